@@ -1,0 +1,56 @@
+//! The continuation layer: the linear system F_U·U̇ = −ζF − F_x·ẋ − F_t, formed from the
+//! residual alone by forward differences with step h.
+//!
+//! With `F = F(t, x, U)`, `F_s = F(t + h, x + h·ẋ, U)` and `F_1 = F(t + h, x + h·ẋ, U + h·U̇₀)`
+//! (U̇₀ the previous direction, GMRES' warm start), the correction ΔU̇ = U̇ − U̇₀ solves
+//!
+//! ```text
+//! A·ΔU̇ = b,   A·v ≈ (F(t + h, x + h·ẋ, U + h·v) − F_s) / h,   b = −ζF − (F_1 − F) / h,
+//! ```
+//!
+//! so an update costs kmax + 3 residual evaluations.
+
+use crate::error::Error;
+use crate::gmres::LinearOperator;
+use crate::ocp::Ocp;
+use crate::single_shooting::nlp::Nlp;
+
+/// `b = −ζF − (F_1 − F)/h`.
+pub(crate) fn rhs(zeta: f64, h: f64, f: &[f64], f1: &[f64], b: &mut [f64]) {
+    let inv_h = 1.0 / h;
+    for ((bi, fi), f1i) in b.iter_mut().zip(f).zip(f1) {
+        *bi = -zeta * fi - (f1i - fi) * inv_h;
+    }
+}
+
+/// `A·v = (F(t_s, x_s, U + h·v) − F_s)/h` at the shifted time and state.
+pub(crate) struct ForwardDifference<'a, O: Ocp> {
+    pub(crate) ocp: &'a O,
+    pub(crate) nlp: &'a mut Nlp,
+    pub(crate) t: f64,
+    pub(crate) dtau: f64,
+    pub(crate) x: &'a [f64],
+    pub(crate) u: &'a [f64],
+    pub(crate) f_base: &'a [f64],
+    pub(crate) u_trial: &'a mut [f64],
+    pub(crate) h: f64,
+}
+
+impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
+    fn dim(&self) -> usize {
+        self.u.len()
+    }
+
+    fn apply(&mut self, v: &[f64], y: &mut [f64]) -> Result<(), Error> {
+        for ((ut, ui), vi) in self.u_trial.iter_mut().zip(self.u).zip(v) {
+            *ut = ui + self.h * vi;
+        }
+        self.nlp
+            .residual(self.ocp, self.t, self.dtau, self.x, self.u_trial, y)?;
+        let inv_h = 1.0 / self.h;
+        for (yi, fi) in y.iter_mut().zip(self.f_base) {
+            *yi = (*yi - fi) * inv_h;
+        }
+        Ok(())
+    }
+}

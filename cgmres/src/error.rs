@@ -1,0 +1,135 @@
+//! Error types: one enum per domain, wrapped by [`Error`].
+
+use thiserror::Error;
+
+/// A setting that failed validation. Each variant names the field.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SettingsError {
+    /// `stages` (N) must be at least 1.
+    #[error("`stages` must be at least 1, got {0}")]
+    Stages(usize),
+    /// `kmax` must be at least 1.
+    #[error("`kmax` must be at least 1, got {0}")]
+    Kmax(usize),
+    /// A setting that must be finite and strictly positive is not.
+    #[error("`{name}` must be finite and > 0, got {value}")]
+    NotPositive {
+        /// The field's name.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// A setting that must be finite and non-negative is not.
+    #[error("`{name}` must be finite and >= 0, got {value}")]
+    Negative {
+        /// The field's name.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+    },
+    /// The RK4 integrator needs at least one sub-step per stage.
+    #[error("`integrator`: RK4 needs at least 1 sub-step per stage, got {0}")]
+    Substeps(usize),
+}
+
+/// Everything that can go wrong in `cgmres`.
+///
+/// Numerical trouble found during an update (non-finite values, a GMRES breakdown, a prediction
+/// that leaves a barrier's domain) is reported here and leaves the solver's last good solution in
+/// place, so the caller may go on with the next sample.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Error {
+    /// Invalid settings.
+    #[error("invalid settings: {0}")]
+    Settings(#[from] SettingsError),
+    /// A slice passed in has the wrong length.
+    #[error("`{what}` has length {got}, expected {expected}")]
+    Dimension {
+        /// Which argument.
+        what: &'static str,
+        /// Its expected length.
+        expected: usize,
+        /// Its actual length.
+        got: usize,
+    },
+    /// The time passed in is NaN or infinite.
+    #[error("the time is not finite ({0})")]
+    NonFiniteTime(f64),
+    /// An entry of the state passed in is NaN or infinite.
+    #[error("state entry {index} is not finite ({value})")]
+    NonFiniteState {
+        /// Index of the entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// An entry of an input vector passed in is NaN or infinite.
+    #[error("input entry {index} is not finite ({value})")]
+    NonFiniteInput {
+        /// Index of the entry.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
+    /// A problem parameter is NaN or infinite.
+    #[error("parameter `{0}` is not finite")]
+    NonFiniteParameter(&'static str),
+    /// An exogenous signal evaluated over the horizon is NaN or infinite.
+    #[error("signal {index} is not finite at t = {time}")]
+    NonFiniteSignal {
+        /// Index of the signal.
+        index: usize,
+        /// The time at which it was evaluated.
+        time: f64,
+    },
+    /// The optimality residual F is NaN or infinite (the prediction blew up).
+    #[error("the optimality residual is not finite (first at stage {stage})")]
+    NonFiniteResidual {
+        /// The first stage whose residual is not finite.
+        stage: usize,
+    },
+    /// The continuation direction U̇ came out NaN or infinite.
+    #[error("the update direction is not finite")]
+    NonFiniteDirection,
+    /// GMRES broke down: the Krylov basis or its Hessenberg matrix became singular or non-finite.
+    #[error("GMRES broke down at iteration {iteration}")]
+    GmresBreakdown {
+        /// The Arnoldi iteration at which it happened.
+        iteration: usize,
+    },
+    /// A predicted trajectory left the domain of a log barrier.
+    #[error("stage {stage} leaves the domain of the barrier on inequality {constraint} (value {value}, bounds [{lower}, {upper}])")]
+    BarrierDomain {
+        /// The stage of the horizon.
+        stage: usize,
+        /// The inequality's index.
+        constraint: usize,
+        /// The constrained quantity's value.
+        value: f64,
+        /// Its lower bound.
+        lower: f64,
+        /// Its upper bound.
+        upper: f64,
+    },
+    /// An inequality's bounds or weight are invalid.
+    #[error("inequality {index}: {reason}")]
+    InvalidInequality {
+        /// The inequality's index.
+        index: usize,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// An inequality's method (dummy or barrier) differs from the one at construction, which fixed
+    /// the number of unknowns.
+    #[error("inequality {0} changed method after construction")]
+    MethodChanged(usize),
+    /// A dense Newton step met a singular Jacobian.
+    #[error("the Jacobian of the optimality residual is singular")]
+    SingularJacobian,
+    /// `update` was called before an initialiser.
+    #[error("the solver has not been initialised (call an `init_*` method first)")]
+    NotInitialized,
+    /// Writing a log failed.
+    #[error("i/o: {0}")]
+    Io(String),
+}

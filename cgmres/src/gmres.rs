@@ -1,0 +1,294 @@
+//! Restart-free GMRES on a linear operator: modified Gram–Schmidt Arnoldi, Givens rotations, a
+//! fixed iteration budget with an optional relative tolerance, and breakdown detection.
+
+use crate::error::Error;
+use crate::status::GmresInfo;
+
+/// A square linear operator y = A·x, known only through its action.
+pub trait LinearOperator {
+    /// The dimension n of A.
+    fn dim(&self) -> usize;
+    /// Writes `y = A·x`. An error aborts the solve and is passed on.
+    fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), Error>;
+}
+
+/// A GMRES workspace for n unknowns and at most kmax iterations, allocated once.
+///
+/// ```
+/// use cgmres::{Error, LinearOperator, MatrixFreeGmres};
+/// struct Diag;
+/// impl LinearOperator for Diag {
+///     fn dim(&self) -> usize { 3 }
+///     fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), Error> {
+///         for i in 0..3 { y[i] = (i + 1) as f64 * x[i]; }
+///         Ok(())
+///     }
+/// }
+/// let mut gmres = MatrixFreeGmres::new(3, 10);
+/// let mut x = [0.0; 3];
+/// let info = gmres.solve(&mut Diag, &[1.0, 2.0, 3.0], &mut x, 0.0).unwrap();
+/// assert!(info.iterations <= 3);
+/// for xi in x { assert!((xi - 1.0).abs() < 1e-12); }
+/// ```
+#[derive(Debug, Clone)]
+pub struct MatrixFreeGmres {
+    n: usize,
+    kmax: usize,
+    /// Krylov basis, (kmax + 1) vectors of length n.
+    basis: Vec<f64>,
+    /// Hessenberg matrix, column j at `j * (kmax + 1)`.
+    hess: Vec<f64>,
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+    g: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl MatrixFreeGmres {
+    /// A workspace for `n` unknowns; `kmax` is clipped to `n` (and raised to 1).
+    pub fn new(n: usize, kmax: usize) -> Self {
+        let kmax = kmax.min(n).max(1);
+        MatrixFreeGmres {
+            n,
+            kmax,
+            basis: vec![0.0; (kmax + 1) * n],
+            hess: vec![0.0; (kmax + 1) * kmax],
+            cos: vec![0.0; kmax],
+            sin: vec![0.0; kmax],
+            g: vec![0.0; kmax + 1],
+            y: vec![0.0; kmax],
+        }
+    }
+
+    /// The iteration budget after clipping.
+    pub fn kmax(&self) -> usize {
+        self.kmax
+    }
+
+    /// Solves `A·x = b` from `x = 0` and writes the Krylov solution into `x`.
+    ///
+    /// Stops after kmax iterations, when the residual is at most `tolerance·‖b‖`, or at a lucky
+    /// breakdown (the Krylov space holds the exact solution). Non-finite or singular Arnoldi data
+    /// give [`Error::GmresBreakdown`]; an error of the operator is passed on. Allocates nothing.
+    pub fn solve<A: LinearOperator + ?Sized>(
+        &mut self,
+        a: &mut A,
+        b: &[f64],
+        x: &mut [f64],
+        tolerance: f64,
+    ) -> Result<GmresInfo, Error> {
+        let n = self.n;
+        for (what, len) in [("b", b.len()), ("x", x.len()), ("operator", a.dim())] {
+            if len != n {
+                return Err(Error::Dimension {
+                    what,
+                    expected: n,
+                    got: len,
+                });
+            }
+        }
+        x.fill(0.0);
+        let beta = norm(b);
+        if !beta.is_finite() {
+            return Err(Error::GmresBreakdown { iteration: 0 });
+        }
+        if beta == 0.0 {
+            return Ok(GmresInfo::default());
+        }
+        let ld = self.kmax + 1;
+        for (v, bi) in self.basis[..n].iter_mut().zip(b) {
+            *v = bi / beta;
+        }
+        self.g.fill(0.0);
+        self.g[0] = beta;
+        let mut k = 0;
+        let mut residual = beta;
+        while k < self.kmax {
+            let j = k;
+            let (done, rest) = self.basis.split_at_mut((j + 1) * n);
+            let w = &mut rest[..n];
+            a.apply(&done[j * n..], w)?;
+            let col = &mut self.hess[j * ld..(j + 1) * ld];
+            for (i, vi) in done.chunks_exact(n).enumerate() {
+                let hij = dot(w, vi);
+                col[i] = hij;
+                axpy(-hij, vi, w);
+            }
+            let hnext = norm(w);
+            if !hnext.is_finite() || col[..=j].iter().any(|h| !h.is_finite()) {
+                return Err(Error::GmresBreakdown { iteration: j });
+            }
+            col[j + 1] = hnext;
+            for i in 0..j {
+                let (c, s) = (self.cos[i], self.sin[i]);
+                let (hi, hi1) = (col[i], col[i + 1]);
+                col[i] = c * hi + s * hi1;
+                col[i + 1] = -s * hi + c * hi1;
+            }
+            let r = col[j].hypot(col[j + 1]);
+            k = j + 1;
+            if r == 0.0 {
+                return Err(Error::GmresBreakdown { iteration: j });
+            }
+            let (c, s) = (col[j] / r, col[j + 1] / r);
+            self.cos[j] = c;
+            self.sin[j] = s;
+            col[j] = r;
+            col[j + 1] = 0.0;
+            self.g[j + 1] = -s * self.g[j];
+            self.g[j] *= c;
+            residual = self.g[j + 1].abs();
+            if hnext <= f64::EPSILON * beta || residual <= tolerance * beta {
+                break;
+            }
+            let inv = 1.0 / hnext;
+            w.iter_mut().for_each(|wi| *wi *= inv);
+        }
+        // Back substitution on the k × k upper triangle.
+        for i in (0..k).rev() {
+            let mut acc = self.g[i];
+            for l in i + 1..k {
+                acc -= self.hess[l * ld + i] * self.y[l];
+            }
+            let d = self.hess[i * ld + i];
+            if d == 0.0 {
+                return Err(Error::GmresBreakdown { iteration: i });
+            }
+            self.y[i] = acc / d;
+        }
+        for (yi, vi) in self.y[..k].iter().zip(self.basis.chunks_exact(n)) {
+            axpy(*yi, vi, x);
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(Error::GmresBreakdown { iteration: k });
+        }
+        Ok(GmresInfo {
+            iterations: k,
+            residual,
+            relative_residual: residual / beta,
+        })
+    }
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+pub(crate) fn norm(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// `y += alpha·x`.
+pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += alpha * xi;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Dense {
+        n: usize,
+        a: Vec<f64>,
+    }
+
+    impl LinearOperator for Dense {
+        fn dim(&self) -> usize {
+            self.n
+        }
+        fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), Error> {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = dot(&self.a[i * self.n..(i + 1) * self.n], x);
+            }
+            Ok(())
+        }
+    }
+
+    fn lcg(seed: &mut u64) -> f64 {
+        *seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+
+    #[test]
+    fn full_krylov_space_solves_a_nonsymmetric_system() {
+        let n = 12;
+        let mut seed = 7;
+        let mut a: Vec<f64> = (0..n * n).map(|_| lcg(&mut seed)).collect();
+        for i in 0..n {
+            a[i * n + i] += 4.0;
+        }
+        let x_true: Vec<f64> = (0..n).map(|_| lcg(&mut seed)).collect();
+        let mut op = Dense { n, a };
+        let mut b = vec![0.0; n];
+        op.apply(&x_true, &mut b).unwrap();
+        let mut gmres = MatrixFreeGmres::new(n, 40);
+        assert_eq!(gmres.kmax(), n);
+        let mut x = vec![0.0; n];
+        let info = gmres.solve(&mut op, &b, &mut x, 0.0).unwrap();
+        for (xi, ti) in x.iter().zip(&x_true) {
+            assert!((xi - ti).abs() < 1e-10, "{xi} vs {ti}");
+        }
+        assert!(info.relative_residual < 1e-12);
+    }
+
+    #[test]
+    fn residual_estimate_matches_true_residual_and_decreases() {
+        let n = 30;
+        let mut seed = 3;
+        let mut a: Vec<f64> = (0..n * n).map(|_| 0.3 * lcg(&mut seed)).collect();
+        for i in 0..n {
+            a[i * n + i] += 2.0 + i as f64 * 0.1;
+        }
+        let b: Vec<f64> = (0..n).map(|_| lcg(&mut seed)).collect();
+        let mut op = Dense { n, a };
+        let mut last = f64::INFINITY;
+        for k in 1..8 {
+            let mut gmres = MatrixFreeGmres::new(n, k);
+            let mut x = vec![0.0; n];
+            let info = gmres.solve(&mut op, &b, &mut x, 0.0).unwrap();
+            let mut ax = vec![0.0; n];
+            op.apply(&x, &mut ax).unwrap();
+            let r: Vec<f64> = b.iter().zip(&ax).map(|(bi, ai)| bi - ai).collect();
+            assert!((norm(&r) - info.residual).abs() < 1e-10 * norm(&b));
+            assert!(info.residual <= last + 1e-14);
+            last = info.residual;
+        }
+    }
+
+    #[test]
+    fn zero_rhs_gives_zero_and_singular_operator_breaks_down() {
+        let mut op = Dense {
+            n: 2,
+            a: vec![0.0; 4],
+        };
+        let mut gmres = MatrixFreeGmres::new(2, 2);
+        let mut x = [1.0, 1.0];
+        let info = gmres.solve(&mut op, &[0.0, 0.0], &mut x, 0.0).unwrap();
+        assert_eq!((info.iterations, x), (0, [0.0, 0.0]));
+        let err = gmres.solve(&mut op, &[1.0, 0.0], &mut x, 0.0).unwrap_err();
+        assert!(matches!(err, Error::GmresBreakdown { .. }));
+        let err = gmres
+            .solve(&mut op, &[f64::NAN, 0.0], &mut x, 0.0)
+            .unwrap_err();
+        assert!(matches!(err, Error::GmresBreakdown { iteration: 0 }));
+    }
+
+    #[test]
+    fn tolerance_stops_early() {
+        let n = 20;
+        let a: Vec<f64> = (0..n * n)
+            .map(|k| if k % (n + 1) == 0 { 1.0 } else { 1e-3 })
+            .collect();
+        let mut op = Dense { n, a };
+        let b = vec![1.0; n];
+        let mut gmres = MatrixFreeGmres::new(n, n);
+        let mut x = vec![0.0; n];
+        let info = gmres.solve(&mut op, &b, &mut x, 1e-6).unwrap();
+        assert!(info.iterations < n);
+        assert!(info.relative_residual <= 1e-6);
+    }
+}

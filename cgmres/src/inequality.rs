@@ -1,0 +1,107 @@
+//! The terms an inequality adds: the log barrier, or the dummy-input equality ψ(z) + s² = 0.
+
+use crate::ocp::Inequality;
+
+/// The barrier `−ε·[ln(z − lower) + ln(upper − z)]` (finite bounds only), or `None` outside its
+/// domain.
+pub(crate) fn barrier(spec: &Inequality, z: f64) -> Option<f64> {
+    let eps = spec.method.weight();
+    let mut b = 0.0;
+    if spec.lower.is_finite() {
+        let d = z - spec.lower;
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        b -= eps * d.ln();
+    }
+    if spec.upper.is_finite() {
+        let d = spec.upper - z;
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        b -= eps * d.ln();
+    }
+    Some(b)
+}
+
+/// d(barrier)/dz, for z inside the domain.
+pub(crate) fn barrier_slope(spec: &Inequality, z: f64) -> f64 {
+    let eps = spec.method.weight();
+    let mut g = 0.0;
+    if spec.lower.is_finite() {
+        g -= eps / (z - spec.lower);
+    }
+    if spec.upper.is_finite() {
+        g += eps / (spec.upper - z);
+    }
+    g
+}
+
+/// ψ(z), non-positive exactly on the feasible set: `(z − lo)(z − hi)` for a box, `lo − z` or
+/// `z − hi` for one bound.
+pub(crate) fn psi(spec: &Inequality, z: f64) -> f64 {
+    match (spec.lower.is_finite(), spec.upper.is_finite()) {
+        (true, true) => (z - spec.lower) * (z - spec.upper),
+        (true, false) => spec.lower - z,
+        _ => z - spec.upper,
+    }
+}
+
+/// dψ/dz.
+pub(crate) fn psi_slope(spec: &Inequality, z: f64) -> f64 {
+    match (spec.lower.is_finite(), spec.upper.is_finite()) {
+        (true, true) => 2.0 * z - spec.lower - spec.upper,
+        (true, false) => -1.0,
+        _ => 1.0,
+    }
+}
+
+/// The consistent dummy input and multiplier for a given z: `s = √max(−ψ, s_min²)` and, from
+/// ∂H/∂s = 2μs − r = 0, `μ = r / (2s)`.
+pub(crate) fn consistent_dummy(spec: &Inequality, z: f64) -> (f64, f64) {
+    const S_MIN: f64 = 1e-3;
+    let s = (-psi(spec, z)).max(S_MIN * S_MIN).sqrt();
+    (s, spec.method.weight() / (2.0 * s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ocp::Method;
+
+    fn slope_fd(f: impl Fn(f64) -> f64, z: f64) -> f64 {
+        let h = 1e-6;
+        (f(z + h) - f(z - h)) / (2.0 * h)
+    }
+
+    #[test]
+    fn slopes_match_finite_differences() {
+        let specs = [
+            Inequality::new(-1.0, 2.0, Method::Barrier { weight: 0.3 }),
+            Inequality::at_least(0.5, Method::Barrier { weight: 0.3 }),
+            Inequality::at_most(0.5, Method::Barrier { weight: 0.3 }),
+        ];
+        for spec in specs {
+            for z in [-0.4, 0.1, 0.3] {
+                let fd = slope_fd(|z| barrier(&spec, z).unwrap_or(f64::NAN), z);
+                if fd.is_finite() {
+                    assert!((fd - barrier_slope(&spec, z)).abs() < 1e-6);
+                }
+                let fd = slope_fd(|z| psi(&spec, z), z);
+                assert!((fd - psi_slope(&spec, z)).abs() < 1e-8);
+            }
+        }
+    }
+
+    #[test]
+    fn barrier_domain_and_feasible_sign() {
+        let spec = Inequality::new(0.0, 1.0, Method::Dummy { weight: 0.1 });
+        assert!(barrier(&spec, 0.0).is_none());
+        assert!(barrier(&spec, 1.5).is_none());
+        assert!(barrier(&spec, f64::NAN).is_none());
+        assert!(psi(&spec, 0.5) < 0.0 && psi(&spec, 1.5) > 0.0);
+        let (s, mu) = consistent_dummy(&spec, 0.5);
+        assert!((psi(&spec, 0.5) + s * s).abs() < 1e-15);
+        assert!((2.0 * mu * s - 0.1).abs() < 1e-15);
+    }
+}

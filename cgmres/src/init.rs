@@ -1,0 +1,310 @@
+//! Initialisers: a consistent initial guess, Newton–GMRES on the full horizon, dense Newton
+//! (forward-difference Jacobian factorised by faer) and the zero-horizon problem.
+
+use std::time::Instant;
+
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+
+use crate::error::Error;
+use crate::gmres::{norm, LinearOperator, MatrixFreeGmres};
+use crate::inequality::consistent_dummy;
+use crate::ocp::Ocp;
+use crate::settings::InitSettings;
+use crate::single_shooting::nlp::Nlp;
+use crate::single_shooting::{check_len, SingleShooting};
+use crate::status::InitInfo;
+
+/// How a Newton step's direction is found.
+enum Direction {
+    /// Matrix-free GMRES on forward-difference products.
+    Gmres(MatrixFreeGmres),
+    /// A dense forward-difference Jacobian, LU-factorised with full pivoting.
+    Dense,
+}
+
+/// The problem at one fixed (t, x, Δτ), as Newton sees it.
+struct Fixed<'a, O: Ocp> {
+    ocp: &'a O,
+    nlp: &'a mut Nlp,
+    t: f64,
+    dtau: f64,
+    x: &'a [f64],
+}
+
+impl<O: Ocp> Fixed<'_, O> {
+    fn residual(&mut self, u: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        self.nlp.residual(self.ocp, self.t, self.dtau, self.x, u, out)
+    }
+}
+
+/// `v ↦ (F(U + h·v) − F(U)) / h` at a fixed point.
+struct Jacobian<'a, 'b, O: Ocp> {
+    fixed: &'a mut Fixed<'b, O>,
+    u: &'a [f64],
+    f: &'a [f64],
+    trial: &'a mut [f64],
+    h: f64,
+}
+
+impl<O: Ocp> LinearOperator for Jacobian<'_, '_, O> {
+    fn dim(&self) -> usize {
+        self.u.len()
+    }
+    fn apply(&mut self, v: &[f64], y: &mut [f64]) -> Result<(), Error> {
+        let scale = self.h * self.u.iter().map(|x| x.abs()).fold(1.0, f64::max);
+        for ((t, u), v) in self.trial.iter_mut().zip(self.u).zip(v) {
+            *t = u + scale * v;
+        }
+        self.fixed.residual(self.trial, y)?;
+        for (yi, fi) in y.iter_mut().zip(self.f) {
+            *yi = (*yi - fi) / scale;
+        }
+        Ok(())
+    }
+}
+
+/// Writes a Newton direction `dir` with `J·dir = −F`.
+fn direction<O: Ocp>(
+    how: &mut Direction,
+    fixed: &mut Fixed<'_, O>,
+    u: &[f64],
+    f: &[f64],
+    dir: &mut [f64],
+    s: &InitSettings,
+) -> Result<(), Error> {
+    let n = u.len();
+    let mut trial = vec![0.0; n];
+    let neg_f: Vec<f64> = f.iter().map(|v| -v).collect();
+    match how {
+        Direction::Gmres(gmres) => {
+            let mut jac = Jacobian {
+                fixed,
+                u,
+                f,
+                trial: &mut trial,
+                h: s.fd_step,
+            };
+            gmres.solve(&mut jac, &neg_f, dir, 0.0)?;
+        }
+        Direction::Dense => {
+            let mut jac = Mat::<f64>::zeros(n, n);
+            let mut col = vec![0.0; n];
+            trial.copy_from_slice(u);
+            for j in 0..n {
+                let h = s.fd_step * u[j].abs().max(1.0);
+                trial[j] = u[j] + h;
+                fixed.residual(&trial, &mut col)?;
+                trial[j] = u[j];
+                for i in 0..n {
+                    jac[(i, j)] = (col[i] - f[i]) / h;
+                }
+            }
+            let lu = jac.full_piv_lu();
+            let mut rhs = Mat::<f64>::from_fn(n, 1, |i, _| neg_f[i]);
+            lu.solve_in_place(&mut rhs);
+            for (i, d) in dir.iter_mut().enumerate() {
+                *d = rhs[(i, 0)];
+            }
+            if dir.iter().any(|v| !v.is_finite()) {
+                return Err(Error::SingularJacobian);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Damped Newton on F(U) = 0 at a fixed point: a full step, halved until ‖F‖ decreases.
+fn newton<O: Ocp>(
+    fixed: &mut Fixed<'_, O>,
+    u: &mut [f64],
+    how: &mut Direction,
+    s: &InitSettings,
+) -> Result<InitInfo, Error> {
+    let start = Instant::now();
+    let n = u.len();
+    let (mut f, mut dir, mut trial, mut f_trial) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    fixed.residual(u, &mut f)?;
+    let mut error = norm(&f);
+    let mut iterations = 0;
+    while error > s.tolerance && iterations < s.max_iterations {
+        iterations += 1;
+        direction(how, fixed, u, &f, &mut dir, s)?;
+        let mut alpha = 1.0;
+        let mut accepted = false;
+        for _ in 0..30 {
+            for ((t, ui), di) in trial.iter_mut().zip(u.iter()).zip(&dir) {
+                *t = ui + alpha * di;
+            }
+            if fixed.residual(&trial, &mut f_trial).is_ok() {
+                let e = norm(&f_trial);
+                if e < (1.0 - 1e-4 * alpha) * error {
+                    u.copy_from_slice(&trial);
+                    f.copy_from_slice(&f_trial);
+                    error = e;
+                    accepted = true;
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        if !accepted {
+            break;
+        }
+    }
+    Ok(InitInfo {
+        converged: error <= s.tolerance,
+        iterations,
+        error,
+        elapsed: start.elapsed(),
+    })
+}
+
+/// Writes a U with every stage's inputs `u_guess`, the equality multipliers zero, and each
+/// dummy input and multiplier consistent with the predicted trajectory: s = √(−ψ(z)) (floored)
+/// and μ = r/(2s), so that ∂H/∂s = 0 and ψ(z) + s² = 0 hold where the guess is feasible.
+fn consistent_guess<O: Ocp>(
+    fixed: &mut Fixed<'_, O>,
+    u_guess: &[f64],
+    u: &mut [f64],
+) -> Result<(), Error> {
+    let layout = fixed.nlp.layout;
+    u.fill(0.0);
+    for i in 0..layout.stages {
+        u[layout.u(i)].copy_from_slice(u_guess);
+    }
+    if layout.nd == 0 {
+        return Ok(());
+    }
+    fixed
+        .nlp
+        .forward(fixed.ocp, fixed.t, fixed.dtau, fixed.x, u)?;
+    let nx = O::NX;
+    let mut z = vec![0.0; O::NI];
+    let mut w = vec![0.0; O::NW];
+    for i in 0..layout.stages {
+        let ti = fixed.t + i as f64 * fixed.dtau;
+        fixed.ocp.signals(ti, &mut w);
+        let xi = &fixed.nlp.states()[i * nx..(i + 1) * nx];
+        fixed.ocp.inequalities(ti, xi, u_guess, &w, &mut z);
+        for (j, spec) in fixed.nlp.specs().iter().enumerate() {
+            if let Some(k) = fixed.nlp.dummy_of(j) {
+                let (s, mu) = consistent_dummy(spec, z[j]);
+                u[layout.dummy(i).start + k] = s;
+                u[layout.mu_d(i).start + k] = mu;
+            }
+        }
+    }
+    Ok(())
+}
+
+impl<O: Ocp> SingleShooting<O> {
+    fn start(&mut self, t0: f64, x0: &[f64], u_guess: &[f64], s: &InitSettings) -> Result<(), Error> {
+        s.validate()?;
+        self.t0 = t0;
+        self.check_point(t0, x0)?;
+        check_len("u_guess", u_guess.len(), O::NU)?;
+        if let Some(index) = u_guess.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteInput {
+                index,
+                value: u_guess[index],
+            });
+        }
+        Ok(())
+    }
+
+    fn finish(&mut self, u: &[f64], info: InitInfo) -> InitInfo {
+        self.u.copy_from_slice(u);
+        self.udot.fill(0.0);
+        self.initialized = true;
+        info
+    }
+
+    fn init_full(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+        mut how: Direction,
+    ) -> Result<InitInfo, Error> {
+        self.start(t0, x0, u_guess, s)?;
+        let dtau = self.stage_length(t0);
+        let mut u = vec![0.0; self.u.len()];
+        let mut fixed = Fixed {
+            ocp: &self.ocp,
+            nlp: &mut self.nlp,
+            t: t0,
+            dtau,
+            x: x0,
+        };
+        consistent_guess(&mut fixed, u_guess, &mut u)?;
+        let info = newton(&mut fixed, &mut u, &mut how, s)?;
+        Ok(self.finish(&u, info))
+    }
+
+    /// Newton–GMRES on the full horizon at (t0, x0) from a consistent guess with every stage's
+    /// inputs `u_guess`: matrix-free, `s.kmax` GMRES iterations per step, damped.
+    ///
+    /// The solver takes the result (converged or not, see [`InitInfo`]) and t0 as its start.
+    pub fn init_newton_gmres(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        let how = Direction::Gmres(MatrixFreeGmres::new(self.u.len(), s.kmax));
+        self.init_full(t0, x0, u_guess, s, how)
+    }
+
+    /// Dense Newton on the full horizon: the Jacobian of F by forward differences (one residual
+    /// per unknown), factorised by faer. The robust reference for problems small enough to form it.
+    pub fn init_dense_newton(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        self.init_full(t0, x0, u_guess, s, Direction::Dense)
+    }
+
+    /// Solves the zero-length-horizon problem at (t0, x0) (one stage, λ = φ_x, exact for a
+    /// horizon that grows from zero) by dense Newton, and copies it to every stage.
+    pub fn init_zero_horizon(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        self.start(t0, x0, u_guess, s)?;
+        let mut one = Nlp::new(&self.ocp, 1, self.settings.integrator)?;
+        let d = one.layout.stage_dim();
+        let mut u = vec![0.0; d];
+        let mut fixed = Fixed {
+            ocp: &self.ocp,
+            nlp: &mut one,
+            t: t0,
+            dtau: 0.0,
+            x: x0,
+        };
+        consistent_guess(&mut fixed, u_guess, &mut u)?;
+        let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s)?;
+        let full: Vec<f64> = u.iter().copied().cycle().take(self.u.len()).collect();
+        Ok(self.finish(&full, info))
+    }
+
+    /// Starts from a given solution U at time t0 (for example a stored one), with U̇ = 0.
+    pub fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {
+        if !t0.is_finite() {
+            return Err(Error::NonFiniteTime(t0));
+        }
+        self.set_solution(u)?;
+        self.t0 = t0;
+        self.initialized = true;
+        Ok(())
+    }
+}

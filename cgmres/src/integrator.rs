@@ -1,0 +1,158 @@
+//! One stage of the prediction: explicit Euler or RK4 with sub-steps, and the exact discrete
+//! adjoint of each.
+//!
+//! With the input held over a stage of length Δτ split into m steps of h = Δτ/m, RK4 stores the
+//! four evaluation points of every step on a tape. The signals of a stage are sampled at the
+//! half-steps: sample k is at `t + k·h/2`, k = 0..=2m.
+
+use crate::ocp::Ocp;
+
+/// Scratch vectors for one stage, allocated once.
+#[derive(Debug, Clone)]
+pub(crate) struct StageScratch {
+    k: Vec<f64>,
+    acc: Vec<f64>,
+    xbar: Vec<f64>,
+    kappa: Vec<f64>,
+    xb: Vec<f64>,
+    ub: Vec<f64>,
+}
+
+impl StageScratch {
+    pub(crate) fn new(nx: usize, nu: usize) -> Self {
+        StageScratch {
+            k: vec![0.0; nx],
+            acc: vec![0.0; nx],
+            xbar: vec![0.0; nx],
+            kappa: vec![0.0; nx],
+            xb: vec![0.0; nx],
+            ub: vec![0.0; nu],
+        }
+    }
+}
+
+/// `x_next = x + dt·f(t, x, u, w)`.
+pub(crate) fn euler_step<O: Ocp>(
+    ocp: &O,
+    t: f64,
+    dt: f64,
+    x: &[f64],
+    u: &[f64],
+    w: &[f64],
+    x_next: &mut [f64],
+) {
+    ocp.f(t, x, u, w, x_next);
+    for (xn, xi) in x_next.iter_mut().zip(x) {
+        *xn = xi + dt * *xn;
+    }
+}
+
+/// Signal sample `k` of a stage (all signals of a stage, `nw` each).
+fn sample(w: &[f64], nw: usize, k: usize) -> &[f64] {
+    &w[k * nw..(k + 1) * nw]
+}
+
+/// RK4 over one stage in `m` steps, recording the evaluation points (4·m·nx values) on `tape`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rk4_stage<O: Ocp>(
+    ocp: &O,
+    t: f64,
+    dtau: f64,
+    m: usize,
+    x: &[f64],
+    u: &[f64],
+    w: &[f64],
+    tape: &mut [f64],
+    sc: &mut StageScratch,
+    x_next: &mut [f64],
+) {
+    let nx = x.len();
+    let nw = O::NW;
+    let h = dtau / m as f64;
+    x_next.copy_from_slice(x);
+    for (j, pts) in tape.chunks_exact_mut(4 * nx).enumerate() {
+        let tj = t + j as f64 * h;
+        let (p1, rest) = pts.split_at_mut(nx);
+        let (p2, rest) = rest.split_at_mut(nx);
+        let (p3, p4) = rest.split_at_mut(nx);
+        p1.copy_from_slice(x_next);
+        ocp.f(tj, p1, u, sample(w, nw, 2 * j), &mut sc.k);
+        sc.acc.copy_from_slice(&sc.k);
+        for i in 0..nx {
+            p2[i] = p1[i] + 0.5 * h * sc.k[i];
+        }
+        ocp.f(tj + 0.5 * h, p2, u, sample(w, nw, 2 * j + 1), &mut sc.k);
+        for i in 0..nx {
+            sc.acc[i] += 2.0 * sc.k[i];
+            p3[i] = p1[i] + 0.5 * h * sc.k[i];
+        }
+        ocp.f(tj + 0.5 * h, p3, u, sample(w, nw, 2 * j + 1), &mut sc.k);
+        for i in 0..nx {
+            sc.acc[i] += 2.0 * sc.k[i];
+            p4[i] = p1[i] + h * sc.k[i];
+        }
+        ocp.f(tj + h, p4, u, sample(w, nw, 2 * j + 2), &mut sc.k);
+        for i in 0..nx {
+            x_next[i] = p1[i] + h / 6.0 * (sc.acc[i] + sc.k[i]);
+        }
+    }
+}
+
+/// The adjoint of [`rk4_stage`]: on entry `lam` is λ⁺ (the adjoint of the stage's end state);
+/// on exit it is Φ_xᵀλ⁺, and `u_out` has Φ_uᵀλ⁺ / Δτ added (finite as Δτ → 0, where it tends to
+/// f_uᵀλ⁺).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rk4_stage_adjoint<O: Ocp>(
+    ocp: &O,
+    t: f64,
+    dtau: f64,
+    m: usize,
+    u: &[f64],
+    w: &[f64],
+    tape: &[f64],
+    sc: &mut StageScratch,
+    lam: &mut [f64],
+    u_out: &mut [f64],
+) {
+    let nx = lam.len();
+    let nw = O::NW;
+    let h = dtau / m as f64;
+    let inv_m = 1.0 / m as f64;
+    for (j, pts) in tape.chunks_exact(4 * nx).enumerate().rev() {
+        let tj = t + j as f64 * h;
+        sc.xbar.copy_from_slice(lam);
+        sc.xb.fill(0.0);
+        // (time offset, signal sample, coefficient of λ⁺ in κ, coefficient of the later X̄ in κ)
+        let steps = [
+            (h, 2 * j + 2, 1.0 / 6.0, 0.0),
+            (0.5 * h, 2 * j + 1, 1.0 / 3.0, 1.0),
+            (0.5 * h, 2 * j + 1, 1.0 / 3.0, 0.5),
+            (0.0, 2 * j, 1.0 / 6.0, 0.5),
+        ];
+        for (s, &(dt, k, cl, cx)) in steps.iter().enumerate() {
+            let p = &pts[(3 - s) * nx..(4 - s) * nx];
+            for i in 0..nx {
+                sc.kappa[i] = cl * lam[i] + cx * sc.xb[i];
+            }
+            sc.xb.fill(0.0);
+            sc.ub.fill(0.0);
+            ocp.f_vjp(
+                tj + dt,
+                p,
+                u,
+                sample(w, nw, k),
+                &sc.kappa,
+                &mut sc.xb,
+                &mut sc.ub,
+            );
+            for i in 0..nx {
+                sc.xb[i] *= h;
+                sc.xbar[i] += sc.xb[i];
+            }
+            for (uo, ub) in u_out.iter_mut().zip(&sc.ub) {
+                *uo += inv_m * ub;
+            }
+        }
+        lam.copy_from_slice(&sc.xbar);
+    }
+}

@@ -1,0 +1,85 @@
+//! Where each stage's unknowns sit in the stacked vector U (only stride arithmetic lives here).
+
+use std::ops::Range;
+
+/// Per stage, U holds `[u (NU) | s (ND) | μ_C (NC) | μ_D (ND)]`: inputs, dummy inputs, the
+/// equality constraints' multipliers and the dummy constraints' multipliers. F has the same
+/// layout: `[H_u | H_s | C | ψ + s²]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Layout {
+    /// Inputs per stage.
+    pub nu: usize,
+    /// Dummy inputs per stage (one per inequality imposed by the dummy method).
+    pub nd: usize,
+    /// Equality constraints per stage.
+    pub nc: usize,
+    /// Number of stages.
+    pub stages: usize,
+}
+
+impl Layout {
+    /// Unknowns per stage.
+    pub fn stage_dim(&self) -> usize {
+        self.nu + 2 * self.nd + self.nc
+    }
+
+    /// Unknowns in all.
+    pub fn dim(&self) -> usize {
+        self.stage_dim() * self.stages
+    }
+
+    /// All unknowns of stage `i`.
+    pub fn stage(&self, i: usize) -> Range<usize> {
+        let d = self.stage_dim();
+        i * d..(i + 1) * d
+    }
+
+    /// The inputs of stage `i`.
+    pub fn u(&self, i: usize) -> Range<usize> {
+        let b = i * self.stage_dim();
+        b..b + self.nu
+    }
+
+    /// The dummy inputs of stage `i`.
+    pub fn dummy(&self, i: usize) -> Range<usize> {
+        let b = i * self.stage_dim() + self.nu;
+        b..b + self.nd
+    }
+
+    /// The equality multipliers of stage `i`.
+    pub fn mu_c(&self, i: usize) -> Range<usize> {
+        let b = i * self.stage_dim() + self.nu + self.nd;
+        b..b + self.nc
+    }
+
+    /// The dummy multipliers of stage `i`.
+    pub fn mu_d(&self, i: usize) -> Range<usize> {
+        let b = i * self.stage_dim() + self.nu + self.nd + self.nc;
+        b..b + self.nd
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_tile_each_stage() {
+        let l = Layout {
+            nu: 2,
+            nd: 1,
+            nc: 3,
+            stages: 4,
+        };
+        assert_eq!(l.stage_dim(), 7);
+        assert_eq!(l.dim(), 28);
+        for i in 0..4 {
+            let s = l.stage(i);
+            assert_eq!(l.u(i).start, s.start);
+            assert_eq!(l.u(i).end, l.dummy(i).start);
+            assert_eq!(l.dummy(i).end, l.mu_c(i).start);
+            assert_eq!(l.mu_c(i).end, l.mu_d(i).start);
+            assert_eq!(l.mu_d(i).end, s.end);
+        }
+    }
+}

@@ -1,0 +1,290 @@
+//! The problem contract: what an optimal control problem provides to the solver.
+
+/// How an inequality is imposed.
+///
+/// The method's kind is fixed when the solver is built (it decides the number of unknowns); its
+/// weight may change between updates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Ohtsuka's dummy-input (slack) method: a dummy input `s` and a multiplier `μ` are added per
+    /// inequality, with `ψ(z) + s² = 0` as an equality (ψ ≤ 0 is the feasible set, see
+    /// [`Inequality`]) and the linear penalty `−weight·s` in the stage cost, which keeps `s` away
+    /// from zero.
+    Dummy {
+        /// The dummy penalty r (> 0).
+        weight: f64,
+    },
+    /// A log barrier `−weight·[ln(z − lower) + ln(upper − z)]` (finite bounds only) added to the
+    /// stage cost, with no extra unknowns. A prediction that leaves the barrier's domain is an
+    /// error naming the stage.
+    Barrier {
+        /// The barrier weight ε (> 0).
+        weight: f64,
+    },
+}
+
+impl Method {
+    /// The dummy penalty or barrier weight.
+    pub fn weight(&self) -> f64 {
+        match *self {
+            Method::Dummy { weight } | Method::Barrier { weight } => weight,
+        }
+    }
+
+    /// Whether this is the dummy-input method.
+    pub fn is_dummy(&self) -> bool {
+        matches!(self, Method::Dummy { .. })
+    }
+}
+
+/// One inequality `lower ≤ z(t, x, u, w) ≤ upper` on a scalar function z, with its method.
+///
+/// One bound may be infinite. For the dummy method the equality is
+/// `(z − lower)(z − upper) + s² = 0` for a box, `lower − z + s² = 0` for a lower bound only and
+/// `z − upper + s² = 0` for an upper bound only.
+///
+/// ```
+/// use cgmres::{Inequality, Method};
+/// let box_bound = Inequality::new(-15.0, 15.0, Method::Dummy { weight: 0.1 });
+/// assert!(box_bound.validate().is_ok());
+/// let positive = Inequality::at_least(0.0, Method::Barrier { weight: 1e-6 });
+/// assert!(positive.validate().is_ok());
+/// assert!(Inequality::new(1.0, -1.0, Method::Barrier { weight: 1.0 }).validate().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inequality {
+    /// The lower bound (may be −∞).
+    pub lower: f64,
+    /// The upper bound (may be +∞).
+    pub upper: f64,
+    /// How the inequality is imposed.
+    pub method: Method,
+}
+
+impl Inequality {
+    /// `lower ≤ z ≤ upper`.
+    pub fn new(lower: f64, upper: f64, method: Method) -> Self {
+        Inequality {
+            lower,
+            upper,
+            method,
+        }
+    }
+
+    /// `z ≥ lower`.
+    pub fn at_least(lower: f64, method: Method) -> Self {
+        Self::new(lower, f64::INFINITY, method)
+    }
+
+    /// `z ≤ upper`.
+    pub fn at_most(upper: f64, method: Method) -> Self {
+        Self::new(f64::NEG_INFINITY, upper, method)
+    }
+
+    /// Checks the bounds and the weight; the solver calls this at every update.
+    pub fn validate(&self) -> Result<(), &'static str> {
+        let w = self.method.weight();
+        if !(w.is_finite() && w > 0.0) {
+            return Err("the weight must be finite and > 0");
+        }
+        if self.lower.is_nan() || self.upper.is_nan() {
+            return Err("a bound is NaN");
+        }
+        if self.lower == f64::INFINITY || self.upper == f64::NEG_INFINITY {
+            return Err("a bound is infinite on the wrong side");
+        }
+        if self.lower.is_infinite() && self.upper.is_infinite() {
+            return Err("at least one bound must be finite");
+        }
+        if self.lower >= self.upper {
+            return Err("the lower bound must be below the upper bound");
+        }
+        Ok(())
+    }
+}
+
+/// An optimal control problem, as the solver sees it:
+///
+/// ```text
+/// minimise   φ(t+T, x(t+T)) + ∫ L(τ, x, u, w) dτ
+/// subject to ẋ = f(τ, x, u, w),  C(τ, x, u, w) = 0,  lowerᵢ ≤ zᵢ(τ, x, u, w) ≤ upperᵢ
+/// ```
+///
+/// where w(τ) are exogenous signals known over the horizon. The implementing struct's fields are
+/// the problem's parameters; the solver owns the problem and lends it out between updates
+/// ([`SingleShooting::ocp_mut`](crate::SingleShooting::ocp_mut)), so parameters can change live.
+///
+/// `#[derive(Ocp)]` generates all of this from the math; it can also be written by hand.
+///
+/// # Conventions
+/// - Slices have the lengths of the constants: `x: NX`, `u: NU`, `w: NW`, `λ: NX`, `μ: NC`,
+///   `ν: NI`. The solver guarantees them, so implementations may index without checks.
+/// - Every gradient and vector–Jacobian product **adds** its result into `out` (so H_x can be
+///   accumulated from its parts without temporaries); dense Jacobians and Hessians **overwrite**
+///   theirs, row-major.
+/// - Evaluators do not fail: non-finite results are caught by the solver.
+pub trait Ocp {
+    /// Number of states.
+    const NX: usize;
+    /// Number of control inputs.
+    const NU: usize;
+    /// Number of equality constraints C = 0.
+    const NC: usize = 0;
+    /// Number of inequalities (each with its own [`Method`]).
+    const NI: usize = 0;
+    /// Number of exogenous signals.
+    const NW: usize = 0;
+
+    /// Writes the exogenous signals w(t).
+    fn signals(&self, _t: f64, _w: &mut [f64]) {}
+
+    /// The name of a parameter that is NaN or infinite, if any.
+    fn nonfinite_parameter(&self) -> Option<&'static str> {
+        None
+    }
+
+    /// Writes ẋ = f(t, x, u, w).
+    fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]);
+
+    /// The stage cost L(t, x, u, w).
+    fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64;
+
+    /// The terminal cost φ(t, x, w).
+    fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64;
+
+    /// Adds L_x.
+    fn l_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);
+
+    /// Adds L_u.
+    fn l_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);
+
+    /// Adds φ_x.
+    fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]);
+
+    /// Adds f_xᵀ·v.
+    fn f_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]);
+
+    /// Adds f_uᵀ·v.
+    fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]);
+
+    /// Adds f_xᵀ·v to `out_x` and f_uᵀ·v to `out_u` (fused; the default calls both).
+    #[allow(clippy::too_many_arguments)]
+    fn f_vjp(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        self.f_x_t(t, x, u, w, v, out_x);
+        self.f_u_t(t, x, u, w, v, out_u);
+    }
+
+    /// Writes C(t, x, u, w).
+    fn constraints(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _c: &mut [f64]) {}
+
+    /// Adds C_xᵀ·μ.
+    fn c_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {
+    }
+
+    /// Adds C_uᵀ·μ.
+    fn c_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {
+    }
+
+    /// The bounds and method of inequality `i` (`i < NI`). Every problem with `NI > 0` must
+    /// declare each one; `None` is reported as [`Error::InvalidInequality`](crate::Error).
+    fn inequality(&self, _i: usize) -> Option<Inequality> {
+        None
+    }
+
+    /// Writes the constrained quantities z(t, x, u, w).
+    fn inequalities(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _z: &mut [f64]) {}
+
+    /// Adds z_xᵀ·ν to `out_x` and z_uᵀ·ν to `out_u`.
+    #[allow(clippy::too_many_arguments)]
+    fn inequalities_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        _nu: &[f64],
+        _out_x: &mut [f64],
+        _out_u: &mut [f64],
+    ) {
+    }
+
+    /// Adds H_x = L_x + f_xᵀλ + C_xᵀμ.
+    #[allow(clippy::too_many_arguments)]
+    fn h_x(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        out: &mut [f64],
+    ) {
+        self.l_x(t, x, u, w, out);
+        self.f_x_t(t, x, u, w, lambda, out);
+        self.c_x_t(t, x, u, w, mu, out);
+    }
+
+    /// Adds H_u = L_u + f_uᵀλ + C_uᵀμ.
+    #[allow(clippy::too_many_arguments)]
+    fn h_u(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        out: &mut [f64],
+    ) {
+        self.l_u(t, x, u, w, out);
+        self.f_u_t(t, x, u, w, lambda, out);
+        self.c_u_t(t, x, u, w, mu, out);
+    }
+
+    /// Adds H_x to `out_x` and H_u to `out_u` (fused; the default calls [`h_x`](Ocp::h_x) and
+    /// [`h_u`](Ocp::h_u)).
+    #[allow(clippy::too_many_arguments)]
+    fn h_grad(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        self.h_x(t, x, u, w, lambda, mu, out_x);
+        self.h_u(t, x, u, w, lambda, mu, out_u);
+    }
+
+    /// Writes the dense Jacobian f_x (NX × NX, row-major).
+    fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);
+
+    /// Writes the dense Jacobian f_u (NX × NU, row-major).
+    fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);
+
+    /// Writes the Hessians of L: `lxx` (NX × NX), `lxu` (NX × NU) and `luu` (NU × NU), row-major.
+    #[allow(clippy::too_many_arguments)]
+    fn l_hessians(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lxx: &mut [f64],
+        lxu: &mut [f64],
+        luu: &mut [f64],
+    );
+}

@@ -1,0 +1,164 @@
+//! Solver settings, validated once at construction.
+
+use crate::error::SettingsError;
+use crate::horizon::Horizon;
+
+/// How the prediction model is discretised over one stage of the horizon.
+///
+/// Both come with their exact discrete adjoint, so the residual the solver drives to zero is the
+/// true gradient of the discretised problem.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integrator {
+    /// Explicit Euler, `x⁺ = x + Δτ·f(t, x, u)`: Ohtsuka's and AutoGenU's discretisation.
+    Euler,
+    /// Classical fourth-order Runge–Kutta with `substeps` equal steps per stage, the input held
+    /// constant over the stage. Use it for stiff models where Euler is unstable at the stage length.
+    Rk4 {
+        /// Number of RK4 steps per stage (≥ 1).
+        substeps: usize,
+    },
+}
+
+impl Integrator {
+    pub(crate) fn substeps(self) -> usize {
+        match self {
+            Integrator::Euler => 1,
+            Integrator::Rk4 { substeps } => substeps,
+        }
+    }
+}
+
+/// Settings of the continuation solver.
+///
+/// ```
+/// use cgmres::{Horizon, Integrator, Settings};
+/// let s = Settings {
+///     sampling_time: 1e-3,
+///     stages: 100,
+///     horizon: Horizon::growing(2.0, 1.0),
+///     integrator: Integrator::Euler,
+///     ..Settings::default()
+/// };
+/// assert!(s.validate().is_ok());
+/// assert!(Settings { stages: 0, ..s }.validate().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Δt: the time between two updates, in seconds (> 0). Default 1e-3.
+    pub sampling_time: f64,
+    /// ζ: the continuation's stabilisation gain, in 1/s (> 0); F decays like e^(−ζt).
+    /// Default 1000 (about 1/Δt).
+    pub zeta: f64,
+    /// h: the forward-difference step of the matrix-free products (> 0). Default 1e-8.
+    pub fd_step: f64,
+    /// kmax: the number of GMRES iterations per update (≥ 1; clipped to the number of unknowns).
+    /// Default 10.
+    pub kmax: usize,
+    /// Relative GMRES residual at which the iterations stop before kmax (≥ 0; 0 runs all kmax).
+    /// Default 0.
+    pub gmres_tolerance: f64,
+    /// N: the number of stages of the horizon (≥ 1). Default 50.
+    pub stages: usize,
+    /// The horizon length as a function of time. Default fixed, 1 s.
+    pub horizon: Horizon,
+    /// The prediction integrator. Default [`Integrator::Euler`].
+    pub integrator: Integrator,
+    /// Whether `update` also evaluates ‖F‖ for the new solution at the predicted next time and
+    /// state (one more residual evaluation). Default true.
+    pub measure_error_after: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            sampling_time: 1e-3,
+            zeta: 1000.0,
+            fd_step: 1e-8,
+            kmax: 10,
+            gmres_tolerance: 0.0,
+            stages: 50,
+            horizon: Horizon::fixed(1.0),
+            integrator: Integrator::Euler,
+            measure_error_after: true,
+        }
+    }
+}
+
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), SettingsError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::NotPositive { name, value })
+    }
+}
+
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), SettingsError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::Negative { name, value })
+    }
+}
+
+impl Settings {
+    /// Checks every field; the solver's constructor calls this.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        positive("sampling_time", self.sampling_time)?;
+        positive("zeta", self.zeta)?;
+        positive("fd_step", self.fd_step)?;
+        non_negative("gmres_tolerance", self.gmres_tolerance)?;
+        if self.kmax == 0 {
+            return Err(SettingsError::Kmax(self.kmax));
+        }
+        if self.stages == 0 {
+            return Err(SettingsError::Stages(self.stages));
+        }
+        if let Integrator::Rk4 { substeps: 0 } = self.integrator {
+            return Err(SettingsError::Substeps(0));
+        }
+        self.horizon.validate()
+    }
+}
+
+/// Settings of the initialisers (Newton–GMRES, zero-horizon and dense Newton).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitSettings {
+    /// Stop when ‖F‖ ≤ this (> 0). Default 1e-8.
+    pub tolerance: f64,
+    /// The most Newton iterations (≥ 1). Default 50.
+    pub max_iterations: usize,
+    /// GMRES iterations per Newton step of the Newton–GMRES initialiser (≥ 1; clipped to the
+    /// number of unknowns). Default 50.
+    pub kmax: usize,
+    /// Forward-difference step for Jacobian products or columns (> 0). Default 1e-8.
+    pub fd_step: f64,
+}
+
+impl Default for InitSettings {
+    fn default() -> Self {
+        InitSettings {
+            tolerance: 1e-8,
+            max_iterations: 50,
+            kmax: 50,
+            fd_step: 1e-8,
+        }
+    }
+}
+
+impl InitSettings {
+    /// Checks every field; every initialiser calls this.
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        positive("tolerance", self.tolerance)?;
+        positive("fd_step", self.fd_step)?;
+        if self.kmax == 0 {
+            return Err(SettingsError::Kmax(self.kmax));
+        }
+        if self.max_iterations == 0 {
+            return Err(SettingsError::NotPositive {
+                name: "max_iterations",
+                value: 0.0,
+            });
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,195 @@
+//! Closed-loop simulation: the plant integrated on its own (RK4 with fine sub-steps, the input
+//! held over each sample), the controller updated at its sampling time, every step logged.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::error::Error;
+use crate::ocp::Ocp;
+use crate::single_shooting::SingleShooting;
+
+/// How long to simulate and how finely to integrate the plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosedLoop {
+    /// Simulated time after t0, in seconds.
+    pub duration: f64,
+    /// RK4 steps of the plant per controller sample (≥ 1).
+    pub plant_substeps: usize,
+}
+
+impl Default for ClosedLoop {
+    fn default() -> Self {
+        ClosedLoop {
+            duration: 10.0,
+            plant_substeps: 10,
+        }
+    }
+}
+
+/// One classical RK4 step of `dx = f(t, x, u)` over `dt`, in place. `work` holds 5·nx values.
+pub fn rk4_step<F>(f: &mut F, t: f64, dt: f64, x: &mut [f64], u: &[f64], work: &mut [f64])
+where
+    F: FnMut(f64, &[f64], &[f64], &mut [f64]),
+{
+    let n = x.len();
+    let (k1, rest) = work.split_at_mut(n);
+    let (k2, rest) = rest.split_at_mut(n);
+    let (k3, rest) = rest.split_at_mut(n);
+    let (k4, xt) = rest.split_at_mut(n);
+    let xt = &mut xt[..n];
+    f(t, x, u, k1);
+    for i in 0..n {
+        xt[i] = x[i] + 0.5 * dt * k1[i];
+    }
+    f(t + 0.5 * dt, xt, u, k2);
+    for i in 0..n {
+        xt[i] = x[i] + 0.5 * dt * k2[i];
+    }
+    f(t + 0.5 * dt, xt, u, k3);
+    for i in 0..n {
+        xt[i] = x[i] + dt * k3[i];
+    }
+    f(t + dt, xt, u, k4);
+    for i in 0..n {
+        x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
+/// The record of a closed-loop run: one row per controller sample.
+#[derive(Debug, Clone, Default)]
+pub struct Log {
+    /// States per row.
+    pub nx: usize,
+    /// Inputs per row.
+    pub nu: usize,
+    /// Sample times.
+    pub t: Vec<f64>,
+    /// States at the sample times, row-major.
+    pub x: Vec<f64>,
+    /// Inputs applied from each sample time on, row-major.
+    pub u: Vec<f64>,
+    /// ‖F‖ before each update.
+    pub error: Vec<f64>,
+    /// Wall-clock time of each update, in seconds.
+    pub update_time: Vec<f64>,
+    /// GMRES iterations of each update.
+    pub gmres_iterations: Vec<usize>,
+    /// Where and why the run stopped early, if it did.
+    pub failure: Option<(f64, Error)>,
+}
+
+impl Log {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether the log has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// The state of row `k`.
+    pub fn state(&self, k: usize) -> &[f64] {
+        &self.x[k * self.nx..(k + 1) * self.nx]
+    }
+
+    /// The input of row `k`.
+    pub fn input(&self, k: usize) -> &[f64] {
+        &self.u[k * self.nu..(k + 1) * self.nu]
+    }
+
+    /// Writes the log as CSV: `t, x0.., u0.., error, update_us, gmres_iterations`.
+    pub fn write_csv<W: Write>(&self, out: W) -> Result<(), Error> {
+        let mut w = csv::Writer::from_writer(out);
+        let mut header = vec!["t".to_string()];
+        header.extend((0..self.nx).map(|i| format!("x{i}")));
+        header.extend((0..self.nu).map(|i| format!("u{i}")));
+        header.extend(["error", "update_us", "gmres_iterations"].map(String::from));
+        w.write_record(&header).map_err(io)?;
+        for k in 0..self.len() {
+            let mut row = vec![self.t[k].to_string()];
+            row.extend(self.state(k).iter().map(f64::to_string));
+            row.extend(self.input(k).iter().map(f64::to_string));
+            row.push(self.error[k].to_string());
+            row.push((self.update_time[k] * 1e6).to_string());
+            row.push(self.gmres_iterations[k].to_string());
+            w.write_record(&row).map_err(io)?;
+        }
+        w.flush().map_err(|e| Error::Io(e.to_string()))
+    }
+
+    /// Writes the log as CSV to a file.
+    pub fn save_csv(&self, path: impl AsRef<Path>) -> Result<(), Error> {
+        let file = std::fs::File::create(path.as_ref())
+            .map_err(|e| Error::Io(format!("{}: {e}", path.as_ref().display())))?;
+        self.write_csv(std::io::BufWriter::new(file))
+    }
+}
+
+fn io(e: csv::Error) -> Error {
+    Error::Io(e.to_string())
+}
+
+/// Runs `solver` in closed loop with `plant` (`dx = plant(t, x, u)`) from (t0, x0).
+///
+/// Before each update `hook(t, x, ocp)` may change the problem's parameters or the plant state
+/// (a mode switch, a disturbance). The run stops early, with the reason in [`Log::failure`], when
+/// an update fails or the plant state stops being finite. The solver must be initialised.
+pub fn simulate<O, P, H>(
+    solver: &mut SingleShooting<O>,
+    mut plant: P,
+    t0: f64,
+    x0: &[f64],
+    config: &ClosedLoop,
+    mut hook: H,
+) -> Log
+where
+    O: Ocp,
+    P: FnMut(f64, &[f64], &[f64], &mut [f64]),
+    H: FnMut(f64, &mut [f64], &mut O),
+{
+    let dt = solver.settings().sampling_time;
+    let steps = (config.duration / dt).round().max(0.0) as usize;
+    let m = config.plant_substeps.max(1);
+    let mut log = Log {
+        nx: O::NX,
+        nu: O::NU,
+        ..Log::default()
+    };
+    let mut x = x0.to_vec();
+    let mut work = vec![0.0; 5 * O::NX];
+    for k in 0..steps {
+        let t = t0 + k as f64 * dt;
+        hook(t, &mut x, solver.ocp_mut());
+        let info = match solver.update(t, &x) {
+            Ok(info) => info,
+            Err(e) => {
+                log.failure = Some((t, e));
+                break;
+            }
+        };
+        log.t.push(t);
+        log.x.extend_from_slice(&x);
+        log.u.extend_from_slice(solver.input());
+        log.error.push(info.error_before);
+        log.update_time.push(info.elapsed.as_secs_f64());
+        log.gmres_iterations.push(info.gmres.iterations);
+        let u = solver.input();
+        let h = dt / m as f64;
+        for j in 0..m {
+            rk4_step(&mut plant, t + j as f64 * h, h, &mut x, u, &mut work);
+        }
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            log.failure = Some((
+                t + dt,
+                Error::NonFiniteState {
+                    index,
+                    value: x[index],
+                },
+            ));
+            break;
+        }
+    }
+    log
+}

@@ -1,0 +1,380 @@
+//! The single-shooting NLP: the optimality residual F(U; t, x) of the discretised problem, by a
+//! forward state recursion and a backward costate recursion.
+//!
+//! The discretised problem on stages tᵢ = t + i·Δτ, Δτ = T/N, is
+//!
+//! ```text
+//! J = φ(t_N, x_N) + Σᵢ Δτ·[ L(tᵢ, xᵢ, uᵢ) + μᵢᵀC(tᵢ, xᵢ, uᵢ) + Σ_barriers B(z) + Σ_dummies (μ(ψ(z) + s²) − r·s) ]
+//! x_{i+1} = Φᵢ(xᵢ, uᵢ)   (Euler or RK4 with sub-steps)
+//! ```
+//!
+//! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
+
+use crate::error::Error;
+use crate::inequality::{barrier, barrier_slope, psi, psi_slope};
+use crate::integrator::{euler_step, rk4_stage, rk4_stage_adjoint, StageScratch};
+use crate::layout::Layout;
+use crate::ocp::{Inequality, Ocp};
+use crate::settings::Integrator;
+
+/// Signals sampled over one time grid, cached by (t, Δτ).
+#[derive(Debug, Clone)]
+struct SignalGrid {
+    t: f64,
+    dtau: f64,
+    valid: bool,
+    w: Vec<f64>,
+}
+
+/// Workspace and fixed structure of the residual, allocated once.
+#[derive(Debug, Clone)]
+pub(crate) struct Nlp {
+    pub(crate) layout: Layout,
+    integrator: Integrator,
+    /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4.
+    samples: usize,
+    /// For each inequality, its dummy index if it uses the dummy method.
+    dummy_of: Vec<Option<usize>>,
+    /// The inequalities as read at the last refresh.
+    specs: Vec<Inequality>,
+    grids: [SignalGrid; 2],
+    next_grid: usize,
+    xs: Vec<f64>,
+    tape: Vec<f64>,
+    lam: Vec<f64>,
+    gx: Vec<f64>,
+    z: Vec<f64>,
+    nu_ineq: Vec<f64>,
+    sc: StageScratch,
+}
+
+impl Nlp {
+    /// Reads the problem's inequalities to fix the layout.
+    pub(crate) fn new<O: Ocp>(ocp: &O, stages: usize, integrator: Integrator) -> Result<Self, Error> {
+        let mut specs = Vec::with_capacity(O::NI);
+        let mut dummy_of = Vec::with_capacity(O::NI);
+        let mut nd = 0;
+        for i in 0..O::NI {
+            let spec = read_inequality(ocp, i)?;
+            if spec.method.is_dummy() {
+                dummy_of.push(Some(nd));
+                nd += 1;
+            } else {
+                dummy_of.push(None);
+            }
+            specs.push(spec);
+        }
+        let layout = Layout {
+            nu: O::NU,
+            nd,
+            nc: O::NC,
+            stages,
+        };
+        let m = integrator.substeps();
+        let samples = match integrator {
+            Integrator::Euler => 1,
+            Integrator::Rk4 { substeps } => 2 * substeps + 1,
+        };
+        let tape = match integrator {
+            Integrator::Euler => 0,
+            Integrator::Rk4 { .. } => stages * 4 * m * O::NX,
+        };
+        let grid = SignalGrid {
+            t: f64::NAN,
+            dtau: f64::NAN,
+            valid: false,
+            w: vec![0.0; (stages * samples + 1) * O::NW],
+        };
+        Ok(Nlp {
+            layout,
+            integrator,
+            samples,
+            dummy_of,
+            specs,
+            grids: [grid.clone(), grid],
+            next_grid: 0,
+            xs: vec![0.0; (stages + 1) * O::NX],
+            tape: vec![0.0; tape],
+            lam: vec![0.0; O::NX],
+            gx: vec![0.0; O::NX],
+            z: vec![0.0; O::NI],
+            nu_ineq: vec![0.0; O::NI],
+            sc: StageScratch::new(O::NX, O::NU),
+        })
+    }
+
+    /// Re-reads the inequalities (their bounds and weights may change between updates) and
+    /// forgets the cached signals (they may depend on parameters).
+    pub(crate) fn refresh<O: Ocp>(&mut self, ocp: &O) -> Result<(), Error> {
+        for (i, spec) in self.specs.iter_mut().enumerate() {
+            let new = read_inequality(ocp, i)?;
+            if new.method.is_dummy() != spec.method.is_dummy() {
+                return Err(Error::MethodChanged(i));
+            }
+            *spec = new;
+        }
+        for g in &mut self.grids {
+            g.valid = false;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn specs(&self) -> &[Inequality] {
+        &self.specs
+    }
+
+    pub(crate) fn dummy_of(&self, i: usize) -> Option<usize> {
+        self.dummy_of[i]
+    }
+
+    /// The predicted states of the last forward pass, (N + 1)·NX values.
+    pub(crate) fn states(&self) -> &[f64] {
+        &self.xs
+    }
+
+    /// Samples the signals on the grid (t, Δτ) unless cached; returns the grid's slot.
+    fn grid<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<usize, Error> {
+        if O::NW == 0 {
+            return Ok(0);
+        }
+        for (slot, g) in self.grids.iter().enumerate() {
+            if g.valid && g.t == t && g.dtau == dtau {
+                return Ok(slot);
+            }
+        }
+        let slot = self.next_grid;
+        self.next_grid = 1 - slot;
+        let g = &mut self.grids[slot];
+        let nw = O::NW;
+        let stages = self.layout.stages;
+        let m = self.integrator.substeps() as f64;
+        let half = 0.5 * dtau / m;
+        for (k, w) in g.w.chunks_exact_mut(nw).enumerate() {
+            let (stage, s) = (k / self.samples, k % self.samples);
+            let time = if stage == stages {
+                t + stages as f64 * dtau
+            } else {
+                t + stage as f64 * dtau + s as f64 * half
+            };
+            ocp.signals(time, w);
+            if let Some(index) = w.iter().position(|v| !v.is_finite()) {
+                g.valid = false;
+                return Err(Error::NonFiniteSignal { index, time });
+            }
+        }
+        g.t = t;
+        g.dtau = dtau;
+        g.valid = true;
+        Ok(slot)
+    }
+
+    /// The signals at time t (the first sample of the grid (t, Δτ)).
+    pub(crate) fn signals_now<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<&[f64], Error> {
+        let slot = self.grid(ocp, t, dtau)?;
+        Ok(&self.grids[slot].w[..O::NW])
+    }
+
+    /// The forward recursion: fills the predicted states from x0 with the inputs in `u`.
+    pub(crate) fn forward<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &[f64],
+    ) -> Result<(), Error> {
+        let slot = self.grid(ocp, t, dtau)?;
+        let (nx, nw) = (O::NX, O::NW);
+        let stride = self.samples * nw;
+        let w = &self.grids[slot].w;
+        self.xs[..nx].copy_from_slice(x0);
+        let m = self.integrator.substeps();
+        for i in 0..self.layout.stages {
+            let ti = t + i as f64 * dtau;
+            let (done, rest) = self.xs.split_at_mut((i + 1) * nx);
+            let xi = &done[i * nx..];
+            let xn = &mut rest[..nx];
+            let ui = &u[self.layout.u(i)];
+            let wi = &w[i * stride..(i + 1) * stride];
+            match self.integrator {
+                Integrator::Euler => euler_step(ocp, ti, dtau, xi, ui, wi, xn),
+                Integrator::Rk4 { .. } => {
+                    let tape = &mut self.tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
+                    rk4_stage(ocp, ti, dtau, m, xi, ui, wi, tape, &mut self.sc, xn)
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// F(U; t, x0) into `out`.
+    pub(crate) fn residual<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        self.forward(ocp, t, dtau, x0, u)?;
+        let slot = self.grid(ocp, t, dtau)?;
+        let (nx, nw) = (O::NX, O::NW);
+        let stride = self.samples * nw;
+        let n = self.layout.stages;
+        let m = self.integrator.substeps();
+        let Nlp {
+            layout,
+            integrator,
+            dummy_of,
+            specs,
+            grids,
+            xs,
+            tape,
+            lam,
+            gx,
+            z,
+            nu_ineq,
+            sc,
+            ..
+        } = self;
+        let w = &grids[slot].w;
+        let tn = t + n as f64 * dtau;
+        lam.fill(0.0);
+        ocp.phi_x(tn, &xs[n * nx..], &w[n * stride..], lam);
+        for i in (0..n).rev() {
+            let ti = t + i as f64 * dtau;
+            let xi = &xs[i * nx..(i + 1) * nx];
+            let ui = &u[layout.u(i)];
+            let wi = &w[i * stride..(i + 1) * stride];
+            let w0 = &wi[..nw];
+            let mu_c = &u[layout.mu_c(i)];
+            let stage = &mut out[layout.stage(i)];
+            let (f_u, rest) = stage.split_at_mut(layout.nu);
+            let (f_s, rest) = rest.split_at_mut(layout.nd);
+            let (f_c, f_d) = rest.split_at_mut(layout.nc);
+            if O::NI > 0 {
+                ocp.inequalities(ti, xi, ui, w0, z);
+                let s = &u[layout.dummy(i)];
+                let mu_d = &u[layout.mu_d(i)];
+                for (j, spec) in specs.iter().enumerate() {
+                    nu_ineq[j] = match dummy_of[j] {
+                        None => {
+                            if barrier(spec, z[j]).is_none() {
+                                return Err(Error::BarrierDomain {
+                                    stage: i,
+                                    constraint: j,
+                                    value: z[j],
+                                    lower: spec.lower,
+                                    upper: spec.upper,
+                                });
+                            }
+                            barrier_slope(spec, z[j])
+                        }
+                        Some(k) => {
+                            f_s[k] = 2.0 * mu_d[k] * s[k] - spec.method.weight();
+                            f_d[k] = psi(spec, z[j]) + s[k] * s[k];
+                            mu_d[k] * psi_slope(spec, z[j])
+                        }
+                    };
+                }
+            }
+            if O::NC > 0 {
+                ocp.constraints(ti, xi, ui, w0, f_c);
+            }
+            f_u.fill(0.0);
+            gx.fill(0.0);
+            match integrator {
+                Integrator::Euler => {
+                    ocp.h_grad(ti, xi, ui, w0, lam, mu_c, gx, f_u);
+                }
+                Integrator::Rk4 { .. } => {
+                    let tp = &tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
+                    rk4_stage_adjoint(ocp, ti, dtau, m, ui, wi, tp, sc, lam, f_u);
+                    ocp.l_x(ti, xi, ui, w0, gx);
+                    ocp.l_u(ti, xi, ui, w0, f_u);
+                    if O::NC > 0 {
+                        ocp.c_x_t(ti, xi, ui, w0, mu_c, gx);
+                        ocp.c_u_t(ti, xi, ui, w0, mu_c, f_u);
+                    }
+                }
+            }
+            if O::NI > 0 {
+                ocp.inequalities_vjp(ti, xi, ui, w0, nu_ineq, gx, f_u);
+            }
+            if i > 0 {
+                // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
+                for (l, g) in lam.iter_mut().zip(gx.iter()) {
+                    *l += dtau * g;
+                }
+            }
+        }
+        if let Some(p) = out.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteResidual {
+                stage: p / layout.stage_dim(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The discretised Lagrangian J(U; t, x0) whose gradient is Δτ·F.
+    pub(crate) fn lagrangian<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &[f64],
+    ) -> Result<f64, Error> {
+        self.forward(ocp, t, dtau, x0, u)?;
+        let slot = self.grid(ocp, t, dtau)?;
+        let (nx, nw) = (O::NX, O::NW);
+        let stride = self.samples * nw;
+        let n = self.layout.stages;
+        let layout = self.layout;
+        let w = &self.grids[slot].w;
+        let mut c = vec![0.0; O::NC];
+        let mut z = vec![0.0; O::NI];
+        let mut j = ocp.terminal_cost(t + n as f64 * dtau, &self.xs[n * nx..], &w[n * stride..]);
+        for i in 0..n {
+            let ti = t + i as f64 * dtau;
+            let xi = &self.xs[i * nx..(i + 1) * nx];
+            let ui = &u[layout.u(i)];
+            let w0 = &w[i * stride..i * stride + nw];
+            let mut l = ocp.stage_cost(ti, xi, ui, w0);
+            ocp.constraints(ti, xi, ui, w0, &mut c);
+            l += c.iter().zip(&u[layout.mu_c(i)]).map(|(a, b)| a * b).sum::<f64>();
+            ocp.inequalities(ti, xi, ui, w0, &mut z);
+            for (k, spec) in self.specs.iter().enumerate() {
+                match self.dummy_of[k] {
+                    None => {
+                        l += barrier(spec, z[k]).ok_or(Error::BarrierDomain {
+                            stage: i,
+                            constraint: k,
+                            value: z[k],
+                            lower: spec.lower,
+                            upper: spec.upper,
+                        })?
+                    }
+                    Some(d) => {
+                        let s = u[layout.dummy(i)][d];
+                        let mu = u[layout.mu_d(i)][d];
+                        l += mu * (psi(spec, z[k]) + s * s) - spec.method.weight() * s;
+                    }
+                }
+            }
+            j += dtau * l;
+        }
+        Ok(j)
+    }
+}
+
+fn read_inequality<O: Ocp>(ocp: &O, index: usize) -> Result<Inequality, Error> {
+    let spec = ocp.inequality(index).ok_or(Error::InvalidInequality {
+        index,
+        reason: "not declared (`Ocp::inequality` returned None)",
+    })?;
+    spec.validate()
+        .map_err(|reason| Error::InvalidInequality { index, reason })?;
+    Ok(spec)
+}

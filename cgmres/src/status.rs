@@ -1,0 +1,54 @@
+//! What an update or an initialisation reports.
+
+use std::time::Duration;
+
+/// What GMRES did in one solve.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct GmresInfo {
+    /// Arnoldi iterations run.
+    pub iterations: usize,
+    /// The final residual ‖b − A·x‖ (the Givens estimate).
+    pub residual: f64,
+    /// The final residual relative to ‖b‖ (0 when b = 0).
+    pub relative_residual: f64,
+}
+
+/// Diagnostics of one continuation update.
+///
+/// ```
+/// # use cgmres::UpdateInfo;
+/// let info = UpdateInfo::default();
+/// assert!(info.error_before == 0.0 && info.error_after.is_none());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct UpdateInfo {
+    /// ‖F(t, x, U)‖₂, the optimality error of the solution the update started from.
+    pub error_before: f64,
+    /// ‖F(t + Δt, x + Δt·ẋ, U⁺)‖₂, the optimality error of the new solution at the predicted next
+    /// time and state; `None` unless `Settings::measure_error_after`.
+    pub error_after: Option<f64>,
+    /// The GMRES solve of the continuation equation.
+    pub gmres: GmresInfo,
+    /// Wall-clock time of the update.
+    pub elapsed: Duration,
+}
+
+/// What an initialiser reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InitInfo {
+    /// Whether ‖F‖ reached the tolerance.
+    pub converged: bool,
+    /// Newton iterations run.
+    pub iterations: usize,
+    /// The final ‖F‖₂.
+    pub error: f64,
+    /// Wall-clock time.
+    pub elapsed: Duration,
+}
+
+impl InitInfo {
+    /// Whether ‖F‖ reached the tolerance.
+    pub fn has_converged(&self) -> bool {
+        self.converged
+    }
+}

@@ -1,0 +1,8 @@
+//! Shared pieces of the examples, benchmarks and integration tests of `cgmres`:
+//! hand-written reference problems and a forward-mode dual-number adapter that turns a model
+//! written once, generically, into an exact [`cgmres::Ocp`] (an oracle independent of both the
+//! hand-written derivatives and `#[derive(Ocp)]`).
+#![warn(missing_docs)]
+
+pub mod dual;
+pub mod problems;

@@ -1,0 +1,5 @@
+//! Reference problems, with hand-written derivatives, and the same problems as generic
+//! [`Model`](crate::dual::Model)s for the dual-number oracle.
+
+pub mod cartpole;
+pub mod lq;
