@@ -1,0 +1,105 @@
+//! The cart-pole swing-up with the reference implementation's parameters and settings, and the
+//! hand-written cart-pole derivatives against the dual-number oracle.
+
+mod common;
+
+use cgmres::sim::{simulate, ClosedLoop};
+use cgmres::{Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting};
+use cgmres_examples::dual::Auto;
+use cgmres_examples::problems::cartpole::CartPole;
+use common::Lcg;
+
+fn close(a: &[f64], b: &[f64], what: &str) {
+    for (x, y) in a.iter().zip(b) {
+        assert!((x - y).abs() <= 1e-10 * (1.0 + y.abs()), "{what}: {a:?} vs {b:?}");
+    }
+}
+
+#[test]
+fn hand_written_derivatives_match_duals() {
+    let hand = CartPole::default();
+    let auto = Auto(CartPole::default());
+    let mut rng = Lcg(42);
+    for _ in 0..200 {
+        let x: Vec<f64> = (0..4).map(|_| rng.uniform(-4.0, 4.0)).collect();
+        let u = [rng.uniform(-15.0, 15.0)];
+        let v: Vec<f64> = (0..4).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+        hand.f_x_t(0.0, &x, &u, &[], &v, &mut a);
+        auto.f_x_t(0.0, &x, &u, &[], &v, &mut b);
+        close(&a, &b, "f_x^T v");
+        let (mut a, mut b) = ([0.0; 1], [0.0; 1]);
+        hand.f_u_t(0.0, &x, &u, &[], &v, &mut a);
+        auto.f_u_t(0.0, &x, &u, &[], &v, &mut b);
+        close(&a, &b, "f_u^T v");
+        let (mut a, mut b) = ([0.0; 16], [0.0; 16]);
+        hand.f_x(0.0, &x, &u, &[], &mut a);
+        auto.f_x(0.0, &x, &u, &[], &mut b);
+        close(&a, &b, "f_x");
+        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
+        hand.f_u(0.0, &x, &u, &[], &mut a);
+        auto.f_u(0.0, &x, &u, &[], &mut b);
+        close(&a, &b, "f_u");
+        let (mut hx, mut hu, mut ax, mut au) = ([0.0; 4], [0.0; 1], [0.0; 4], [0.0; 1]);
+        hand.h_grad(0.0, &x, &u, &[], &v, &[], &mut hx, &mut hu);
+        auto.h_grad(0.0, &x, &u, &[], &v, &[], &mut ax, &mut au);
+        close(&hx, &ax, "H_x");
+        close(&hu, &au, "H_u");
+        let (mut a1, mut a2, mut a3) = ([0.0; 16], [0.0; 4], [0.0; 1]);
+        let (mut b1, mut b2, mut b3) = ([0.0; 16], [0.0; 4], [0.0; 1]);
+        hand.l_hessians(0.0, &x, &u, &[], &mut a1, &mut a2, &mut a3);
+        auto.l_hessians(0.0, &x, &u, &[], &mut b1, &mut b2, &mut b3);
+        close(&a1, &b1, "L_xx");
+        close(&a2, &b2, "L_xu");
+        close(&a3, &b3, "L_uu");
+    }
+}
+
+/// The reference configuration: single shooting, T_f = 2 s growing at α = 1, N = 100, kmax = 10,
+/// Δt = 1 ms, ζ = 1000, h = 1e-8, Euler prediction, u = 0.01 initially, 10 s from rest.
+fn reference_settings() -> Settings {
+    Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax: 10,
+        stages: 100,
+        horizon: Horizon::growing(2.0, 1.0),
+        integrator: Integrator::Euler,
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn swings_up_and_holds_with_the_reference_settings() {
+    let model = CartPole::default();
+    let mut solver = SingleShooting::new(model.clone(), reference_settings()).unwrap();
+    let x0 = [0.0; 4];
+    let init = solver
+        .init_zero_horizon(0.0, &x0, &[0.01], &InitSettings::default())
+        .unwrap();
+    assert!(init.converged, "{init:?}");
+    let config = ClosedLoop {
+        duration: 10.0,
+        plant_substeps: 10,
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
+    assert!(log.failure.is_none(), "{:?}", log.failure);
+    assert_eq!(log.len(), 10_000);
+    let last = log.state(log.len() - 1);
+    assert!((last[1] - std::f64::consts::PI).abs() < 0.01, "θ(10 s) = {}", last[1]);
+    // The dummy-input bound is an equality that continuation tracks, not enforces: |u| ≤ 15 holds
+    // up to the tracking error.
+    let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(umax <= 15.0 * (1.0 + 1e-3), "max |u| = {umax}");
+    // Single shooting over 2 s of an unstable plant makes F extremely sensitive to the state
+    // (F_x ~ e^(2·4.6·2) ~ 1e8 near the upright: measured, a 2e-6 rad state mismatch moves ‖F‖
+    // from 0.03 to 17), so ‖F‖ before an update is dominated by the O(Δt²) gap between the
+    // predicted and the measured state and stays of order 1 after the swing-up. It must stay
+    // bounded and settle: no divergence, and below 1 over the last second.
+    let peak = log.error.iter().cloned().fold(0.0, f64::max);
+    assert!(peak < 100.0, "‖F‖ peaked at {peak}");
+    let settled = log.error[9000..].iter().cloned().fold(0.0, f64::max);
+    assert!(settled < 1.0, "‖F‖ over the last second reached {settled}");
+}
