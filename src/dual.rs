@@ -145,7 +145,10 @@ impl<S: Scalar> Scalar for Dual<S> {
     }
     fn exp(self) -> Self {
         let e = self.v.exp();
-        Dual { v: e, d: self.d * e }
+        Dual {
+            v: e,
+            d: self.d * e,
+        }
     }
     fn ln(self) -> Self {
         Dual {

@@ -3,6 +3,8 @@
 //! written once, generically, into an exact [`cgmres::Ocp`] (an oracle independent of both the
 //! hand-written derivatives and `#[derive(Ocp)]`).
 #![warn(missing_docs)]
+// Index loops read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod dual;
 pub mod problems;

@@ -52,7 +52,10 @@ fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
         let fd = (jp - jm) / (2.0 * h) / dtau;
         worst = worst.max((fd - f[k]).abs() / scale);
     }
-    assert!(worst < 1e-7, "{integrator:?} {horizon:?}: relative gap {worst}");
+    assert!(
+        worst < 1e-7,
+        "{integrator:?} {horizon:?}: relative gap {worst}"
+    );
 }
 
 #[test]
@@ -64,8 +67,18 @@ fn euler_residual_is_the_discrete_gradient() {
 #[test]
 fn rk4_residual_is_the_discrete_gradient() {
     for m in [1, 2, 4] {
-        check(Integrator::Rk4 { substeps: m }, Horizon::fixed(0.8), 0.2, 3 + m as u64);
-        check(Integrator::Rk4 { substeps: m }, Horizon::growing(1.0, 2.0), 0.7, 9 + m as u64);
+        check(
+            Integrator::Rk4 { substeps: m },
+            Horizon::fixed(0.8),
+            0.2,
+            3 + m as u64,
+        );
+        check(
+            Integrator::Rk4 { substeps: m },
+            Horizon::growing(1.0, 2.0),
+            0.7,
+            9 + m as u64,
+        );
     }
 }
 

@@ -11,7 +11,10 @@ use common::Lcg;
 
 fn close(a: &[f64], b: &[f64], what: &str) {
     for (x, y) in a.iter().zip(b) {
-        assert!((x - y).abs() <= 1e-10 * (1.0 + y.abs()), "{what}: {a:?} vs {b:?}");
+        assert!(
+            (x - y).abs() <= 1e-10 * (1.0 + y.abs()),
+            "{what}: {a:?} vs {b:?}"
+        );
     }
 }
 
@@ -88,7 +91,11 @@ fn swings_up_and_holds_with_the_reference_settings() {
     assert!(log.failure.is_none(), "{:?}", log.failure);
     assert_eq!(log.len(), 10_000);
     let last = log.state(log.len() - 1);
-    assert!((last[1] - std::f64::consts::PI).abs() < 0.01, "θ(10 s) = {}", last[1]);
+    assert!(
+        (last[1] - std::f64::consts::PI).abs() < 0.01,
+        "θ(10 s) = {}",
+        last[1]
+    );
     // The dummy-input bound is an equality that continuation tracks, not enforces: |u| ≤ 15 holds
     // up to the tracking error.
     let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));

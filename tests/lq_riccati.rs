@@ -10,7 +10,12 @@ fn dm<const R: usize, const C: usize>(m: &[[f64; C]; R]) -> DMatrix<f64> {
 }
 
 /// The stage map x⁺ = A_d·x + B_d·u of the integrator, in closed form for a linear ODE.
-fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, dtau: f64, integ: Integrator) -> (DMatrix<f64>, DMatrix<f64>) {
+fn discretise(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    dtau: f64,
+    integ: Integrator,
+) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = a.nrows();
     let id = DMatrix::<f64>::identity(n, n);
     match integ {
@@ -35,7 +40,13 @@ fn discretise(a: &DMatrix<f64>, b: &DMatrix<f64>, dtau: f64, integ: Integrator) 
 }
 
 /// The optimal inputs of `Σ Δτ(½xᵀQx + ½uᵀRu) + ½x_Nᵀ Q_f x_N` from x0, by the Riccati recursion.
-fn riccati<const X: usize, const U: usize>(p: &Lq<X, U>, x0: &[f64], t_len: f64, n: usize, integ: Integrator) -> Vec<f64> {
+fn riccati<const X: usize, const U: usize>(
+    p: &Lq<X, U>,
+    x0: &[f64],
+    t_len: f64,
+    n: usize,
+    integ: Integrator,
+) -> Vec<f64> {
     let dtau = t_len / n as f64;
     let (ad, bd) = discretise(&dm(&p.a), &dm(&p.b), dtau, integ);
     let (q, r) = (dm(&p.q) * dtau, dm(&p.r) * dtau);
@@ -60,7 +71,12 @@ fn riccati<const X: usize, const U: usize>(p: &Lq<X, U>, x0: &[f64], t_len: f64,
 }
 
 fn rel(a: &[f64], b: &[f64]) -> f64 {
-    let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let d: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     let n: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt();
     d / n
 }
@@ -96,7 +112,12 @@ fn three_by_two() -> Lq<3, 2> {
     }
 }
 
-fn converged<const X: usize, const U: usize>(p: Lq<X, U>, x0: &[f64], integ: Integrator, n: usize) -> (Vec<f64>, Vec<f64>) {
+fn converged<const X: usize, const U: usize>(
+    p: Lq<X, U>,
+    x0: &[f64],
+    integ: Integrator,
+    n: usize,
+) -> (Vec<f64>, Vec<f64>) {
     let t_len = 1.5;
     let reference = riccati(&p, x0, t_len, n, integ);
     let settings = Settings {
@@ -117,13 +138,25 @@ fn converged<const X: usize, const U: usize>(p: Lq<X, U>, x0: &[f64], integ: Int
 
 #[test]
 fn converged_solution_equals_riccati() {
-    let integrators = [Integrator::Euler, Integrator::Rk4 { substeps: 1 }, Integrator::Rk4 { substeps: 3 }];
+    let integrators = [
+        Integrator::Euler,
+        Integrator::Rk4 { substeps: 1 },
+        Integrator::Rk4 { substeps: 3 },
+    ];
     for integ in integrators {
         for n in [5, 20, 40] {
             let (u, r) = converged(double_integrator(), &[1.0, -0.5], integ, n);
-            assert!(rel(&u, &r) < 1e-6, "double integrator {integ:?} N={n}: {}", rel(&u, &r));
+            assert!(
+                rel(&u, &r) < 1e-6,
+                "double integrator {integ:?} N={n}: {}",
+                rel(&u, &r)
+            );
             let (u, r) = converged(unstable(), &[0.3, 0.2], integ, n);
-            assert!(rel(&u, &r) < 1e-6, "unstable {integ:?} N={n}: {}", rel(&u, &r));
+            assert!(
+                rel(&u, &r) < 1e-6,
+                "unstable {integ:?} N={n}: {}",
+                rel(&u, &r)
+            );
             let (u, r) = converged(three_by_two(), &[0.5, -1.0, 0.25], integ, n);
             assert!(rel(&u, &r) < 1e-6, "3x2 {integ:?} N={n}: {}", rel(&u, &r));
         }
@@ -148,14 +181,19 @@ fn newton_gmres_and_dense_newton_agree_with_riccati() {
         kmax: 60,
         ..InitSettings::default()
     };
-    let info = solver.init_newton_gmres(0.0, &x0, &[0.0, 0.0], &init).unwrap();
+    let info = solver
+        .init_newton_gmres(0.0, &x0, &[0.0, 0.0], &init)
+        .unwrap();
     assert!(info.converged, "{info:?}");
     assert!(rel(solver.solution(), &reference) < 1e-6);
 }
 
 #[test]
 fn continuation_tracks_riccati_in_closed_loop() {
-    for (integ, p) in [(Integrator::Euler, unstable()), (Integrator::Rk4 { substeps: 2 }, unstable())] {
+    for (integ, p) in [
+        (Integrator::Euler, unstable()),
+        (Integrator::Rk4 { substeps: 2 }, unstable()),
+    ] {
         let (t_len, n, dt) = (1.0, 20, 1e-3);
         let settings = Settings {
             stages: n,
@@ -168,7 +206,9 @@ fn continuation_tracks_riccati_in_closed_loop() {
         };
         let mut solver = SingleShooting::new(p.clone(), settings).unwrap();
         let mut x = vec![0.8, -0.3];
-        solver.init_dense_newton(0.0, &x, &[0.0], &InitSettings::default()).unwrap();
+        solver
+            .init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())
+            .unwrap();
         let mut worst_error: f64 = 0.0;
         let mut worst_gap: f64 = 0.0;
         for k in 0..2000 {
@@ -185,7 +225,10 @@ fn continuation_tracks_riccati_in_closed_loop() {
             worst_gap = worst_gap.max((u - r[0]).abs() / r[0].abs().max(1e-2));
         }
         assert!(worst_error < 1e-3, "{integ:?}: ‖F‖ reached {worst_error}");
-        assert!(worst_gap < 1e-2, "{integ:?}: input off Riccati by {worst_gap}");
+        assert!(
+            worst_gap < 1e-2,
+            "{integ:?}: input off Riccati by {worst_gap}"
+        );
         // The unstable plant is being stabilised: the state has more than halved in 2 s.
         assert!(x[0].hypot(x[1]) < 0.5 * 0.8f64.hypot(0.3), "{x:?}");
     }

@@ -32,10 +32,7 @@ impl Horizon {
 
     /// A horizon that grows from zero to `final_length` at rate `rate`.
     pub fn growing(final_length: f64, rate: f64) -> Self {
-        Horizon {
-            final_length,
-            rate,
-        }
+        Horizon { final_length, rate }
     }
 
     /// The length at time `t`, for a solver initialised at `t0`.

@@ -34,7 +34,8 @@ struct Fixed<'a, O: Ocp> {
 
 impl<O: Ocp> Fixed<'_, O> {
     fn residual(&mut self, u: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        self.nlp.residual(self.ocp, self.t, self.dtau, self.x, u, out)
+        self.nlp
+            .residual(self.ocp, self.t, self.dtau, self.x, u, out)
     }
 }
 
@@ -200,7 +201,13 @@ fn consistent_guess<O: Ocp>(
 }
 
 impl<O: Ocp> SingleShooting<O> {
-    fn start(&mut self, t0: f64, x0: &[f64], u_guess: &[f64], s: &InitSettings) -> Result<(), Error> {
+    fn start(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<(), Error> {
         s.validate()?;
         self.t0 = t0;
         self.check_point(t0, x0)?;

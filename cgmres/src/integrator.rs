@@ -131,8 +131,8 @@ pub(crate) fn rk4_stage_adjoint<O: Ocp>(
         ];
         for (s, &(dt, k, cl, cx)) in steps.iter().enumerate() {
             let p = &pts[(3 - s) * nx..(4 - s) * nx];
-            for i in 0..nx {
-                sc.kappa[i] = cl * lam[i] + cx * sc.xb[i];
+            for ((k, l), xb) in sc.kappa.iter_mut().zip(lam.iter()).zip(&sc.xb) {
+                *k = cl * l + cx * xb;
             }
             sc.xb.fill(0.0);
             sc.ub.fill(0.0);
@@ -145,9 +145,9 @@ pub(crate) fn rk4_stage_adjoint<O: Ocp>(
                 &mut sc.xb,
                 &mut sc.ub,
             );
-            for i in 0..nx {
-                sc.xb[i] *= h;
-                sc.xbar[i] += sc.xb[i];
+            for (xb, xbar) in sc.xb.iter_mut().zip(sc.xbar.iter_mut()) {
+                *xb *= h;
+                *xbar += *xb;
             }
             for (uo, ub) in u_out.iter_mut().zip(&sc.ub) {
                 *uo += inv_m * ub;

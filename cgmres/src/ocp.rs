@@ -187,12 +187,10 @@ pub trait Ocp {
     fn constraints(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _c: &mut [f64]) {}
 
     /// Adds C_xᵀ·μ.
-    fn c_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {
-    }
+    fn c_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {}
 
     /// Adds C_uᵀ·μ.
-    fn c_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {
-    }
+    fn c_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {}
 
     /// The bounds and method of inequality `i` (`i < NI`). Every problem with `NI > 0` must
     /// declare each one; `None` is reported as [`Error::InvalidInequality`](crate::Error).

@@ -44,6 +44,19 @@ impl<const X: usize, const U: usize> Ocp for Lq<X, U> {
     const NX: usize = X;
     const NU: usize = U;
 
+    fn nonfinite_parameter(&self) -> Option<&'static str> {
+        let bad = |m: &[f64]| m.iter().any(|v| !v.is_finite());
+        [
+            ("a", self.a.iter().any(|r| bad(r))),
+            ("b", self.b.iter().any(|r| bad(r))),
+            ("q", self.q.iter().any(|r| bad(r))),
+            ("r", self.r.iter().any(|r| bad(r))),
+            ("qf", self.qf.iter().any(|r| bad(r))),
+        ]
+        .into_iter()
+        .find_map(|(name, b)| b.then_some(name))
+    }
+
     fn f(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], dx: &mut [f64]) {
         dx.fill(0.0);
         mat_vec(&self.a, x, dx);

@@ -23,6 +23,10 @@ impl Lcg {
 pub struct Rich {
     pub dummy_weight: f64,
     pub barrier_weight: f64,
+    /// The first signal is NaN after this time.
+    pub nan_signal_after: f64,
+    /// Impose the input box by a barrier instead of a dummy input.
+    pub box_by_barrier: bool,
 }
 
 impl Default for Rich {
@@ -30,6 +34,8 @@ impl Default for Rich {
         Rich {
             dummy_weight: 0.05,
             barrier_weight: 1e-2,
+            nan_signal_after: f64::INFINITY,
+            box_by_barrier: false,
         }
     }
 }
@@ -42,7 +48,11 @@ impl Model for Rich {
     const NW: usize = 2;
 
     fn signals(&self, t: f64, w: &mut [f64]) {
-        w[0] = 1.0 + 0.5 * (2.0 * t).sin();
+        w[0] = if t > self.nan_signal_after {
+            f64::NAN
+        } else {
+            1.0 + 0.5 * (2.0 * t).sin()
+        };
         w[1] = 0.3 * t.cos();
     }
     fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], w: &[f64], dx: &mut [S]) {
@@ -68,8 +78,26 @@ impl Model for Rich {
     }
     fn inequality(&self, i: usize) -> Option<Inequality> {
         match i {
-            0 => Some(Inequality::new(-2.0, 2.0, Method::Dummy { weight: self.dummy_weight })),
-            1 => Some(Inequality::at_least(0.0, Method::Barrier { weight: self.barrier_weight })),
+            0 if self.box_by_barrier => Some(Inequality::new(
+                -2.0,
+                2.0,
+                Method::Barrier {
+                    weight: self.dummy_weight,
+                },
+            )),
+            0 => Some(Inequality::new(
+                -2.0,
+                2.0,
+                Method::Dummy {
+                    weight: self.dummy_weight,
+                },
+            )),
+            1 => Some(Inequality::at_least(
+                0.0,
+                Method::Barrier {
+                    weight: self.barrier_weight,
+                },
+            )),
             _ => None,
         }
     }

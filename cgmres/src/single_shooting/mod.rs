@@ -184,7 +184,8 @@ impl<O: Ocp> SingleShooting<O> {
     pub fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
         self.check_point(t, x)?;
         let dtau = self.stage_length(t);
-        self.nlp.residual(&self.ocp, t, dtau, x, &self.u, &mut self.f)?;
+        self.nlp
+            .residual(&self.ocp, t, dtau, x, &self.u, &mut self.f)?;
         Ok(norm(&self.f))
     }
 

@@ -50,7 +50,11 @@ pub(crate) struct Nlp {
 
 impl Nlp {
     /// Reads the problem's inequalities to fix the layout.
-    pub(crate) fn new<O: Ocp>(ocp: &O, stages: usize, integrator: Integrator) -> Result<Self, Error> {
+    pub(crate) fn new<O: Ocp>(
+        ocp: &O,
+        stages: usize,
+        integrator: Integrator,
+    ) -> Result<Self, Error> {
         let mut specs = Vec::with_capacity(O::NI);
         let mut dummy_of = Vec::with_capacity(O::NI);
         let mut nd = 0;
@@ -169,7 +173,12 @@ impl Nlp {
     }
 
     /// The signals at time t (the first sample of the grid (t, Δτ)).
-    pub(crate) fn signals_now<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<&[f64], Error> {
+    pub(crate) fn signals_now<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+    ) -> Result<&[f64], Error> {
         let slot = self.grid(ocp, t, dtau)?;
         Ok(&self.grids[slot].w[..O::NW])
     }
@@ -240,6 +249,7 @@ impl Nlp {
         } = self;
         let w = &grids[slot].w;
         let tn = t + n as f64 * dtau;
+        let mut outside = None;
         lam.fill(0.0);
         ocp.phi_x(tn, &xs[n * nx..], &w[n * stride..], lam);
         for i in (0..n).rev() {
@@ -261,7 +271,8 @@ impl Nlp {
                     nu_ineq[j] = match dummy_of[j] {
                         None => {
                             if barrier(spec, z[j]).is_none() {
-                                return Err(Error::BarrierDomain {
+                                // Keep going down to report the earliest stage.
+                                outside = Some(Error::BarrierDomain {
                                     stage: i,
                                     constraint: j,
                                     value: z[j],
@@ -309,6 +320,9 @@ impl Nlp {
                 }
             }
         }
+        if let Some(e) = outside {
+            return Err(e);
+        }
         if let Some(p) = out.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteResidual {
                 stage: p / layout.stage_dim(),
@@ -343,7 +357,11 @@ impl Nlp {
             let w0 = &w[i * stride..i * stride + nw];
             let mut l = ocp.stage_cost(ti, xi, ui, w0);
             ocp.constraints(ti, xi, ui, w0, &mut c);
-            l += c.iter().zip(&u[layout.mu_c(i)]).map(|(a, b)| a * b).sum::<f64>();
+            l += c
+                .iter()
+                .zip(&u[layout.mu_c(i)])
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
             ocp.inequalities(ti, xi, ui, w0, &mut z);
             for (k, spec) in self.specs.iter().enumerate() {
                 match self.dummy_of[k] {

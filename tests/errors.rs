@@ -1,0 +1,419 @@
+//! Every rejected input gives its error value, never a panic, and the solver stays usable.
+
+mod common;
+
+use cgmres::{
+    Error, Horizon, InitSettings, Integrator, Ocp, Settings, SettingsError, SingleShooting,
+};
+use cgmres_examples::dual::Auto;
+use cgmres_examples::problems::lq::Lq;
+use common::Rich;
+
+fn lq() -> Lq<2, 1> {
+    Lq {
+        a: [[0.0, 1.0], [0.0, 0.0]],
+        b: [[0.0], [1.0]],
+        q: [[1.0, 0.0], [0.0, 1.0]],
+        r: [[0.1]],
+        qf: [[1.0, 0.0], [0.0, 1.0]],
+    }
+}
+
+fn settings() -> Settings {
+    Settings {
+        stages: 10,
+        ..Settings::default()
+    }
+}
+
+fn ready<O: Ocp>(ocp: O, s: Settings, x: &[f64]) -> SingleShooting<O> {
+    let mut solver = SingleShooting::new(ocp, s).unwrap();
+    let guess = vec![0.0; O::NU];
+    solver
+        .init_dense_newton(0.0, x, &guess, &InitSettings::default())
+        .unwrap();
+    solver
+}
+
+fn settings_error(s: Settings) -> SettingsError {
+    match SingleShooting::new(lq(), s) {
+        Err(Error::Settings(e)) => e,
+        other => panic!("expected a settings error, got {other:?}"),
+    }
+}
+
+#[test]
+fn each_bad_setting_is_named() {
+    let base = settings();
+    assert_eq!(
+        settings_error(Settings { stages: 0, ..base }),
+        SettingsError::Stages(0)
+    );
+    assert_eq!(
+        settings_error(Settings { kmax: 0, ..base }),
+        SettingsError::Kmax(0)
+    );
+    let positive = |name: &str, s: Settings| match settings_error(s) {
+        SettingsError::NotPositive { name: n, .. } => assert_eq!(n, name),
+        e => panic!("{name}: {e:?}"),
+    };
+    positive("zeta", Settings { zeta: 0.0, ..base });
+    positive("zeta", Settings { zeta: -1.0, ..base });
+    positive(
+        "zeta",
+        Settings {
+            zeta: f64::NAN,
+            ..base
+        },
+    );
+    positive(
+        "fd_step",
+        Settings {
+            fd_step: 0.0,
+            ..base
+        },
+    );
+    positive(
+        "fd_step",
+        Settings {
+            fd_step: f64::INFINITY,
+            ..base
+        },
+    );
+    positive(
+        "sampling_time",
+        Settings {
+            sampling_time: -1e-3,
+            ..base
+        },
+    );
+    positive(
+        "horizon.final_length",
+        Settings {
+            horizon: Horizon::fixed(0.0),
+            ..base
+        },
+    );
+    positive(
+        "horizon.final_length",
+        Settings {
+            horizon: Horizon::fixed(f64::NAN),
+            ..base
+        },
+    );
+    assert!(matches!(
+        settings_error(Settings {
+            horizon: Horizon::growing(1.0, -1.0),
+            ..base
+        }),
+        SettingsError::Negative {
+            name: "horizon.rate",
+            ..
+        }
+    ));
+    assert!(matches!(
+        settings_error(Settings {
+            gmres_tolerance: -1.0,
+            ..base
+        }),
+        SettingsError::Negative {
+            name: "gmres_tolerance",
+            ..
+        }
+    ));
+    assert_eq!(
+        settings_error(Settings {
+            integrator: Integrator::Rk4 { substeps: 0 },
+            ..base
+        }),
+        SettingsError::Substeps(0)
+    );
+}
+
+#[test]
+fn bad_init_settings_and_guesses_are_rejected() {
+    let mut solver = SingleShooting::new(lq(), settings()).unwrap();
+    let bad = InitSettings {
+        tolerance: 0.0,
+        ..InitSettings::default()
+    };
+    assert!(matches!(
+        solver.init_dense_newton(0.0, &[1.0, 0.0], &[0.0], &bad),
+        Err(Error::Settings(SettingsError::NotPositive {
+            name: "tolerance",
+            ..
+        }))
+    ));
+    let bad = InitSettings {
+        kmax: 0,
+        ..InitSettings::default()
+    };
+    assert!(solver
+        .init_newton_gmres(0.0, &[1.0, 0.0], &[0.0], &bad)
+        .is_err());
+    let ok = InitSettings::default();
+    assert!(matches!(
+        solver.init_dense_newton(0.0, &[1.0, 0.0], &[0.0, 0.0], &ok),
+        Err(Error::Dimension {
+            what: "u_guess",
+            expected: 1,
+            got: 2
+        })
+    ));
+    assert!(matches!(
+        solver.init_zero_horizon(0.0, &[1.0, 0.0], &[f64::NAN], &ok),
+        Err(Error::NonFiniteInput { index: 0, .. })
+    ));
+    assert!(matches!(
+        solver.init_zero_horizon(f64::NAN, &[1.0, 0.0], &[0.0], &ok),
+        Err(Error::NonFiniteTime(_))
+    ));
+    assert!(matches!(
+        solver.set_solution(&[0.0; 3]),
+        Err(Error::Dimension {
+            what: "solution",
+            ..
+        })
+    ));
+    assert!(matches!(
+        solver.init_with_solution(f64::INFINITY, &[0.0; 10]),
+        Err(Error::NonFiniteTime(_))
+    ));
+}
+
+#[test]
+fn update_before_initialisation_is_an_error() {
+    let mut solver = SingleShooting::new(lq(), settings()).unwrap();
+    assert!(matches!(
+        solver.update(0.0, &[1.0, 0.0]),
+        Err(Error::NotInitialized)
+    ));
+}
+
+/// Runs a failing update and checks that the solution is untouched and the next good update works.
+fn fails_then_recovers<O: Ocp>(
+    solver: &mut SingleShooting<O>,
+    bad: impl FnOnce(&mut SingleShooting<O>) -> Result<cgmres::UpdateInfo, Error>,
+    check: impl FnOnce(&Error) -> bool,
+    good_t: f64,
+    good_x: &[f64],
+) {
+    let before = solver.solution().to_vec();
+    let direction = solver.direction().to_vec();
+    let err = bad(solver).unwrap_err();
+    assert!(check(&err), "unexpected error {err:?}");
+    assert_eq!(solver.solution(), &before[..]);
+    assert_eq!(solver.direction(), &direction[..]);
+    solver.update(good_t, good_x).unwrap();
+}
+
+#[test]
+fn non_finite_time_state_and_dimensions() {
+    let x = [1.0, 0.0];
+    let mut solver = ready(lq(), settings(), &x);
+    solver.update(0.0, &x).unwrap();
+    fails_then_recovers(
+        &mut solver,
+        |s| s.update(f64::NAN, &x),
+        |e| matches!(e, Error::NonFiniteTime(_)),
+        1e-3,
+        &x,
+    );
+    fails_then_recovers(
+        &mut solver,
+        |s| s.update(2e-3, &[1.0, f64::NAN]),
+        |e| matches!(e, Error::NonFiniteState { index: 1, .. }),
+        2e-3,
+        &x,
+    );
+    fails_then_recovers(
+        &mut solver,
+        |s| s.update(3e-3, &[f64::INFINITY, 0.0]),
+        |e| matches!(e, Error::NonFiniteState { index: 0, .. }),
+        3e-3,
+        &x,
+    );
+    fails_then_recovers(
+        &mut solver,
+        |s| s.update(4e-3, &[1.0]),
+        |e| {
+            matches!(
+                e,
+                Error::Dimension {
+                    what: "x",
+                    expected: 2,
+                    got: 1
+                }
+            )
+        },
+        4e-3,
+        &x,
+    );
+}
+
+#[test]
+fn non_finite_parameter_is_named() {
+    let x = [1.0, 0.0];
+    let mut bad = lq();
+    bad.r[0][0] = f64::NAN;
+    assert!(matches!(
+        SingleShooting::new(bad, settings()),
+        Err(Error::NonFiniteParameter("r"))
+    ));
+    let mut solver = ready(lq(), settings(), &x);
+    solver.ocp_mut().q[1][1] = f64::INFINITY;
+    let before = solver.solution().to_vec();
+    assert!(matches!(
+        solver.update(0.0, &x),
+        Err(Error::NonFiniteParameter("q"))
+    ));
+    assert_eq!(solver.solution(), &before[..]);
+    solver.ocp_mut().q[1][1] = 1.0;
+    solver.update(0.0, &x).unwrap();
+}
+
+#[test]
+fn non_finite_signal_is_named_with_its_time() {
+    let x = [0.3, -0.2, 0.1];
+    let mut solver = ready(Auto(Rich::default()), settings(), &x);
+    solver.ocp_mut().0.nan_signal_after = 0.5;
+    let before = solver.solution().to_vec();
+    let err = solver.update(0.0, &x).unwrap_err();
+    assert!(
+        matches!(err, Error::NonFiniteSignal { index: 0, time } if time > 0.5),
+        "{err:?}"
+    );
+    assert_eq!(solver.solution(), &before[..]);
+    solver.ocp_mut().0.nan_signal_after = f64::INFINITY;
+    solver.update(0.0, &x).unwrap();
+}
+
+#[test]
+fn leaving_a_barrier_domain_names_the_stage() {
+    let x = [0.3, -0.2, 0.1];
+    let mut solver = ready(Auto(Rich::default()), settings(), &x);
+    // z₁ = x₀ + x₁ + 3 ≥ 0 fails at the first stage.
+    fails_then_recovers(
+        &mut solver,
+        |s| s.update(0.0, &[-4.0, 0.0, 0.0]),
+        |e| {
+            matches!(
+                e,
+                Error::BarrierDomain {
+                    stage: 0,
+                    constraint: 1,
+                    ..
+                }
+            )
+        },
+        0.0,
+        &x,
+    );
+}
+
+#[test]
+fn invalid_inequalities_and_method_changes() {
+    let x = [0.3, -0.2, 0.1];
+    let bad = Rich {
+        dummy_weight: -1.0,
+        ..Rich::default()
+    };
+    assert!(matches!(
+        SingleShooting::new(Auto(bad), settings()),
+        Err(Error::InvalidInequality { index: 0, .. })
+    ));
+    let mut solver = ready(Auto(Rich::default()), settings(), &x);
+    solver.ocp_mut().0.barrier_weight = f64::NAN;
+    assert!(matches!(
+        solver.update(0.0, &x),
+        Err(Error::InvalidInequality { index: 1, .. })
+    ));
+    solver.ocp_mut().0.barrier_weight = 1e-2;
+    solver.ocp_mut().0.box_by_barrier = true;
+    assert!(matches!(
+        solver.update(0.0, &x),
+        Err(Error::MethodChanged(0))
+    ));
+    solver.ocp_mut().0.box_by_barrier = false;
+    solver.update(0.0, &x).unwrap();
+}
+
+/// `L = u`, `ẋ = −x`: F ≡ 1 whatever U, so F_U = 0 and GMRES has nothing to work with.
+struct Degenerate;
+
+impl Ocp for Degenerate {
+    const NX: usize = 1;
+    const NU: usize = 1;
+    fn f(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], dx: &mut [f64]) {
+        dx[0] = -x[0];
+    }
+    fn stage_cost(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
+        u[0]
+    }
+    fn terminal_cost(&self, _t: f64, _x: &[f64], _w: &[f64]) -> f64 {
+        0.0
+    }
+    fn l_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _out: &mut [f64]) {}
+    fn l_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
+        out[0] += 1.0;
+    }
+    fn phi_x(&self, _t: f64, _x: &[f64], _w: &[f64], _out: &mut [f64]) {}
+    fn f_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
+        out[0] -= v[0];
+    }
+    fn f_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _v: &[f64], _out: &mut [f64]) {}
+    fn f_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
+        out[0] = -1.0;
+    }
+    fn f_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
+        out[0] = 0.0;
+    }
+    fn l_hessians(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        a: &mut [f64],
+        b: &mut [f64],
+        c: &mut [f64],
+    ) {
+        a[0] = 0.0;
+        b[0] = 0.0;
+        c[0] = 0.0;
+    }
+}
+
+#[test]
+fn gmres_breakdown_and_singular_jacobian() {
+    let mut solver = SingleShooting::new(Degenerate, settings()).unwrap();
+    assert!(matches!(
+        solver.init_dense_newton(0.0, &[1.0], &[0.0], &InitSettings::default()),
+        Err(Error::SingularJacobian)
+    ));
+    solver.init_with_solution(0.0, &[0.0; 10]).unwrap();
+    let err = solver.update(0.0, &[1.0]).unwrap_err();
+    assert!(matches!(err, Error::GmresBreakdown { .. }), "{err:?}");
+    assert_eq!(solver.solution(), &[0.0; 10]);
+}
+
+#[test]
+fn a_prediction_that_blows_up_is_a_non_finite_residual() {
+    let x = [1.0, 0.0];
+    let mut solver = ready(
+        lq(),
+        Settings {
+            horizon: Horizon::fixed(1.0),
+            ..settings()
+        },
+        &x,
+    );
+    // An absurd plant parameter makes the prediction overflow to infinity.
+    solver.ocp_mut().a[0][0] = 1e300;
+    let before = solver.solution().to_vec();
+    let err = solver.update(0.0, &x).unwrap_err();
+    assert!(matches!(err, Error::NonFiniteResidual { .. }), "{err:?}");
+    assert_eq!(solver.solution(), &before[..]);
+    solver.ocp_mut().a[0][0] = 0.0;
+    solver.update(0.0, &x).unwrap();
+}

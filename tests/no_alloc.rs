@@ -1,0 +1,77 @@
+//! `update` allocates nothing after construction: counted by a global allocator.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use cgmres::{Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting};
+use cgmres_examples::dual::Auto;
+use cgmres_examples::problems::cartpole::CartPole;
+use common::Rich;
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Allocations made by 200 updates (and by one failing update) after initialisation.
+fn count<O: Ocp>(ocp: O, settings: Settings, x: &[f64], guess: &[f64]) -> usize {
+    let mut solver = SingleShooting::new(ocp, settings).unwrap();
+    solver
+        .init_dense_newton(0.0, x, guess, &InitSettings::default())
+        .unwrap();
+    let mut bad = x.to_vec();
+    bad[0] = f64::NAN;
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for k in 0..200 {
+        let info = solver.update(k as f64 * 1e-3, x).unwrap();
+        assert!(info.error_before.is_finite());
+    }
+    assert!(solver.update(0.2, &bad).is_err());
+    ALLOCATIONS.load(Ordering::SeqCst) - before
+}
+
+#[test]
+fn update_allocates_nothing() {
+    let euler = Settings {
+        stages: 50,
+        horizon: Horizon::growing(2.0, 1.0),
+        ..Settings::default()
+    };
+    assert_eq!(count(CartPole::default(), euler, &[0.0; 4], &[0.01]), 0);
+    let rk4 = Settings {
+        stages: 10,
+        horizon: Horizon::fixed(0.5),
+        integrator: Integrator::Rk4 { substeps: 2 },
+        ..Settings::default()
+    };
+    assert_eq!(
+        count(Auto(Rich::default()), rk4, &[0.3, -0.2, 0.1], &[0.1, 0.1]),
+        0
+    );
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let v = std::hint::black_box(vec![1.0f64; 16]);
+    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before);
+    drop(v);
+}
