@@ -14,7 +14,7 @@ fn cartpole(measure_error_after: bool) -> (SingleShooting<CartPole>, Vec<f64>) {
     let settings = Settings {
         sampling_time: 1e-3,
         zeta: 1000.0,
-        fd_step: 1e-8,
+        fd_step: 1e-6,
         kmax: 10,
         stages: 100,
         horizon: Horizon::growing(2.0, 1.0),

@@ -59,12 +59,20 @@ fn hand_written_derivatives_match_duals() {
 }
 
 /// The reference configuration: single shooting, T_f = 2 s growing at α = 1, N = 100, kmax = 10,
-/// Δt = 1 ms, ζ = 1000, h = 1e-8, Euler prediction, u = 0.01 initially, 10 s from rest.
+/// Δt = 1 ms, ζ = 1000, Euler prediction, u = 0.01 initially, 10 s from rest; but with the
+/// forward-difference step h = 1e-6 instead of 1e-8.
+///
+/// Why h differs: single shooting over 2 s of this unstable plant makes F_U badly conditioned, and
+/// at h = 1e-8 the rounding noise of the forward differences decides the outcome. Measured with the
+/// correct θ̇² model: at h = 1e-8, merely reordering the sums of GMRES' dot products switches the
+/// closed loop between holding the pole at θ = π and settling at θ ≈ 2.86 after a ‖F‖ excursion to
+/// 3e4. Every h from 1e-7 to 3e-6 gives the same trajectory (and so do kmax 8–12 and ζ 800–1000),
+/// so the test sits in the middle of that range.
 fn reference_settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
         zeta: 1000.0,
-        fd_step: 1e-8,
+        fd_step: 1e-6,
         kmax: 10,
         stages: 100,
         horizon: Horizon::growing(2.0, 1.0),
