@@ -29,6 +29,8 @@ pub trait Scalar:
     fn ln(self) -> Self;
     /// Square root.
     fn sqrt(self) -> Self;
+    /// Arctangent.
+    fn atan(self) -> Self;
     /// The value, dropping derivatives.
     fn value(self) -> f64;
 }
@@ -48,6 +50,9 @@ impl Scalar for f64 {
     }
     fn sqrt(self) -> Self {
         f64::sqrt(self)
+    }
+    fn atan(self) -> Self {
+        f64::atan(self)
     }
     fn value(self) -> f64 {
         self
@@ -161,6 +166,12 @@ impl<S: Scalar> Scalar for Dual<S> {
         Dual {
             v: r,
             d: self.d / (S::from(2.0) * r),
+        }
+    }
+    fn atan(self) -> Self {
+        Dual {
+            v: self.v.atan(),
+            d: self.d / (S::from(1.0) + self.v * self.v),
         }
     }
     fn value(self) -> f64 {

@@ -135,6 +135,15 @@ pub trait Ocp {
     /// Number of exogenous signals.
     const NW: usize = 0;
 
+    /// For derived problems, the arithmetic operations of each generated method (a call of a
+    /// special function counts one); empty for hand-written ones.
+    fn operation_counts() -> &'static [(&'static str, usize)]
+    where
+        Self: Sized,
+    {
+        &[]
+    }
+
     /// Writes the exogenous signals w(t).
     fn signals(&self, _t: f64, _w: &mut [f64]) {}
 

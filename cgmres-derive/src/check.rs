@@ -1,0 +1,129 @@
+//! Rules that span several attributes, one function per rule.
+
+use std::collections::HashMap;
+
+use proc_macro2::Span;
+
+use crate::ctxt::Ctxt;
+use crate::parse::Problem;
+use crate::symbol::TIME;
+
+pub(crate) fn check(cx: &Ctxt, p: &Problem) {
+    unique_names(cx, p);
+    one_equation_per_state(cx, p);
+    required_items(cx, p);
+    signals_have_a_source(cx, p);
+    inequalities_have_a_method(cx, p);
+}
+
+/// A name means one thing: states, inputs, signals, `let`s, parameters and `t` never share one.
+/// A duplicate is reported at its second declaration.
+fn unique_names(cx: &Ctxt, p: &Problem) {
+    let mut seen: HashMap<String, &'static str> = HashMap::new();
+    let mut declare = |name: &syn::Ident, what: &'static str| {
+        let s = name.to_string();
+        if s == TIME {
+            cx.error(name.span(), "`t` is the time and cannot be redeclared");
+        } else if let Some(first) = seen.get(&s) {
+            cx.error(
+                name.span(),
+                format!("duplicate name `{s}` (already a {first})"),
+            );
+        } else {
+            seen.insert(s, what);
+        }
+    };
+    for f in &p.fields {
+        declare(&f.ident, "parameter");
+    }
+    for n in &p.states {
+        declare(n, "state");
+    }
+    for n in &p.inputs {
+        declare(n, "input");
+    }
+    for n in &p.signals {
+        declare(n, "signal");
+    }
+    for (n, _) in &p.lets {
+        declare(n, "`let` definition");
+    }
+}
+
+/// `dynamics(..)` has exactly one equation for each state and none for anything else.
+fn one_equation_per_state(cx: &Ctxt, p: &Problem) {
+    let mut count: HashMap<String, usize> = HashMap::new();
+    for (name, _) in &p.dynamics {
+        let s = name.to_string();
+        if !p.states.iter().any(|x| *x == s) {
+            cx.error(
+                name.span(),
+                format!("`{s}` is not a state\nhelp: declare it in `states(..)`"),
+            );
+            continue;
+        }
+        let c = count.entry(s.clone()).or_default();
+        *c += 1;
+        if *c == 2 {
+            cx.error(name.span(), format!("duplicate equation for state `{s}`"));
+        }
+    }
+    for x in &p.states {
+        if !count.contains_key(&x.to_string()) {
+            cx.error(
+                x.span(),
+                format!("state `{x}` has no equation\nhelp: add `{x} = ..` to `dynamics(..)`"),
+            );
+        }
+    }
+}
+
+/// States, inputs and a stage cost are required.
+fn required_items(cx: &Ctxt, p: &Problem) {
+    let missing = |what: &str, help: &str| {
+        cx.error(p.span, format!("missing `#[ocp({what})]`\nhelp: {help}"));
+    };
+    if p.states.is_empty() {
+        missing("states(..)", "name the states, for example `states(x, v)`");
+    }
+    if p.inputs.is_empty() {
+        missing("inputs(..)", "name the inputs, for example `inputs(force)`");
+    }
+    if p.stage_cost.is_none() {
+        missing("stage_cost = ..", "write the stage cost L as an expression");
+    }
+}
+
+/// Declared signals need a function that computes them, and the function needs signals.
+fn signals_have_a_source(cx: &Ctxt, p: &Problem) {
+    match (&p.signals.first(), &p.signal_fn) {
+        (Some(first), None) => cx.error(
+            first.span(),
+            "signals need `signal_fn = method`\nhelp: a method `fn(&self, t: f64, w: &mut [f64])` that writes them",
+        ),
+        (None, Some(path)) => cx.error(
+            syn::spanned::Spanned::span(path),
+            "`signal_fn` without `signals(..)`",
+        ),
+        _ => {}
+    }
+}
+
+/// Every inequality names its method and at least one bound.
+fn inequalities_have_a_method(cx: &Ctxt, p: &Problem) {
+    for i in &p.inequalities {
+        let span: Span = i.span;
+        if i.method.is_none() {
+            cx.error(
+                span,
+                "an inequality needs a method\nhelp: add `dummy = weight` or `barrier = weight`",
+            );
+        }
+        if i.lower.is_none() && i.upper.is_none() {
+            cx.error(
+                span,
+                "an inequality needs a bound\nhelp: add `lower = ..` and/or `upper = ..`",
+            );
+        }
+    }
+}

@@ -1,0 +1,303 @@
+//! Emits the `Ocp` impl: each trait method as straight-line code over the scheduled DAG.
+
+use proc_macro2::{Ident, Span, TokenStream};
+use quote::quote;
+
+use crate::cse::{schedule, Block};
+use crate::diff::gradient;
+use crate::ir::{Graph, Id, Sym};
+use crate::lower::Model;
+use crate::parse::Problem;
+
+struct Gen<'a> {
+    p: &'a Problem,
+    g: Graph,
+    counts: Vec<(String, usize)>,
+}
+
+impl Gen<'_> {
+    fn leaf(&self) -> impl Fn(Sym) -> TokenStream + '_ {
+        move |s| {
+            let i = |k: usize| proc_macro2::Literal::usize_unsuffixed(k);
+            match s {
+                Sym::T => quote!(t),
+                Sym::X(k) => {
+                    let k = i(k);
+                    quote!(x[#k])
+                }
+                Sym::U(k) => {
+                    let k = i(k);
+                    quote!(u[#k])
+                }
+                Sym::W(k) => {
+                    let k = i(k);
+                    quote!(w[#k])
+                }
+                Sym::Lam(k) => {
+                    let k = i(k);
+                    quote!(lambda[#k])
+                }
+                Sym::Mu(k) => {
+                    let k = i(k);
+                    quote!(mu[#k])
+                }
+                Sym::V(k) => {
+                    let k = i(k);
+                    quote!(v[#k])
+                }
+                Sym::Nu(k) => {
+                    let k = i(k);
+                    quote!(nu[#k])
+                }
+                Sym::Param(f, None) => {
+                    let name = &self.p.fields[f].ident;
+                    quote!(self.#name)
+                }
+                Sym::Param(f, Some(k)) => {
+                    let name = &self.p.fields[f].ident;
+                    let k = i(k);
+                    quote!(self.#name[#k])
+                }
+            }
+        }
+    }
+
+    fn block(&mut self, name: &str, roots: &[Id]) -> Block {
+        let b = schedule(&self.g, roots, &self.leaf());
+        self.counts.push((name.to_string(), b.ops));
+        b
+    }
+
+    /// `out[i] += e_i` for the nonzero entries (`add`), or `out[i] = e_i` for all (`!add`).
+    fn assign(&self, b: &Block, out: &Ident, exprs: &[Id], add: bool) -> TokenStream {
+        let mut ts = TokenStream::new();
+        for (i, &e) in exprs.iter().enumerate() {
+            if add && self.g.as_const(e) == Some(0.0) {
+                continue;
+            }
+            let v = b.get(e);
+            let i = proc_macro2::Literal::usize_unsuffixed(i);
+            ts.extend(if add {
+                quote!(#out[#i] += #v;)
+            } else {
+                quote!(#out[#i] = #v;)
+            });
+        }
+        ts
+    }
+
+    /// A method that writes several groups of outputs.
+    fn body(&mut self, name: &str, groups: &[(&str, &[Id], bool)]) -> TokenStream {
+        let roots: Vec<Id> = groups
+            .iter()
+            .flat_map(|(_, e, _)| e.iter().copied())
+            .collect();
+        let b = self.block(name, &roots);
+        let lets = &b.lets;
+        let mut out = quote!(#lets);
+        for (target, exprs, add) in groups {
+            out.extend(self.assign(&b, &Ident::new(target, Span::call_site()), exprs, *add));
+        }
+        out
+    }
+
+    fn scalar(&mut self, name: &str, e: Id) -> TokenStream {
+        let b = self.block(name, &[e]);
+        let lets = &b.lets;
+        let v = b.get(e);
+        quote!(#lets #v)
+    }
+}
+
+fn syms(n: usize, f: impl Fn(usize) -> Sym) -> Vec<Sym> {
+    (0..n).map(f).collect()
+}
+
+/// Σ weights_i · exprs_i as one DAG node.
+fn dot(g: &mut Graph, weights: &[Sym], exprs: &[Id]) -> Id {
+    let terms: Vec<Id> = weights
+        .iter()
+        .zip(exprs)
+        .map(|(w, e)| {
+            let w = g.sym(*w);
+            g.mul(&[w, *e])
+        })
+        .collect();
+    g.add(&terms)
+}
+
+/// Splits a gradient over [x; u] into its parts.
+fn split(v: Vec<Id>, nx: usize) -> (Vec<Id>, Vec<Id>) {
+    let u = v[nx..].to_vec();
+    let mut x = v;
+    x.truncate(nx);
+    (x, u)
+}
+
+pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
+    let (nx, nu, nw) = (model.nx, model.nu, model.nw);
+    let mut gen = Gen {
+        p,
+        g: std::mem::take(&mut model.g),
+        counts: Vec::new(),
+    };
+    let m = &model;
+    let nc = m.c.len();
+    let ni = m.ineq.len();
+    let xu: Vec<Sym> = syms(nx, Sym::X)
+        .into_iter()
+        .chain(syms(nu, Sym::U))
+        .collect();
+    let xs = syms(nx, Sym::X);
+    let g = &mut gen.g;
+
+    let (lx, lu) = split(gradient(g, m.l, &xu), nx);
+    let phix = gradient(g, m.phi, &xs);
+    let vf = dot(g, &syms(nx, Sym::V), &m.f);
+    let (fxt, fut) = split(gradient(g, vf, &xu), nx);
+    let muc = dot(g, &syms(nc, Sym::Mu), &m.c);
+    let (cxt, cut) = split(gradient(g, muc, &xu), nx);
+    let zs: Vec<Id> = m.ineq.iter().map(|i| i.z).collect();
+    let nuz = dot(g, &syms(ni, Sym::Nu), &zs);
+    let (zxt, zut) = split(gradient(g, nuz, &xu), nx);
+    let lamf = dot(g, &syms(nx, Sym::Lam), &m.f);
+    let h = g.add(&[m.l, lamf, muc]);
+    let (hx, hu) = split(gradient(g, h, &xu), nx);
+    let mut fx = Vec::new();
+    let mut fu = Vec::new();
+    for &fi in &m.f {
+        let (a, b) = split(gradient(g, fi, &xu), nx);
+        fx.extend(a);
+        fu.extend(b);
+    }
+    let (mut lxx, mut lxu, mut luu) = (Vec::new(), Vec::new(), Vec::new());
+    for (k, &gk) in lx.iter().chain(&lu).enumerate() {
+        let (a, b) = split(gradient(g, gk, &xu), nx);
+        if k < nx {
+            lxx.extend(a);
+            lxu.extend(b);
+        } else {
+            luu.extend(b);
+        }
+    }
+
+    let f_body = gen.body("f", &[("dx", &m.f, false)]);
+    let l_body = gen.scalar("stage_cost", m.l);
+    let phi_body = gen.scalar("terminal_cost", m.phi);
+    let lx_body = gen.body("l_x", &[("out", &lx, true)]);
+    let lu_body = gen.body("l_u", &[("out", &lu, true)]);
+    let phix_body = gen.body("phi_x", &[("out", &phix, true)]);
+    let fxt_body = gen.body("f_x_t", &[("out", &fxt, true)]);
+    let fut_body = gen.body("f_u_t", &[("out", &fut, true)]);
+    let fvjp_body = gen.body("f_vjp", &[("out_x", &fxt, true), ("out_u", &fut, true)]);
+    let c_body = gen.body("constraints", &[("c", &m.c, false)]);
+    let cxt_body = gen.body("c_x_t", &[("out", &cxt, true)]);
+    let cut_body = gen.body("c_u_t", &[("out", &cut, true)]);
+    let z_body = gen.body("inequalities", &[("z", &zs, false)]);
+    let zvjp_body = gen.body(
+        "inequalities_vjp",
+        &[("out_x", &zxt, true), ("out_u", &zut, true)],
+    );
+    let hx_body = gen.body("h_x", &[("out", &hx, true)]);
+    let hu_body = gen.body("h_u", &[("out", &hu, true)]);
+    let hgrad_body = gen.body("h_grad", &[("out_x", &hx, true), ("out_u", &hu, true)]);
+    let fx_body = gen.body("f_x", &[("out", &fx, false)]);
+    let fu_body = gen.body("f_u", &[("out", &fu, false)]);
+    let hess_body = gen.body(
+        "l_hessians",
+        &[
+            ("lxx", &lxx, false),
+            ("lxu", &lxu, false),
+            ("luu", &luu, false),
+        ],
+    );
+
+    let mut arms = TokenStream::new();
+    for (i, q) in m.ineq.iter().enumerate() {
+        let roots: Vec<Id> = [q.lower, q.upper, Some(q.weight)]
+            .into_iter()
+            .flatten()
+            .collect();
+        let b = schedule(&gen.g, &roots, &gen.leaf());
+        let lets = &b.lets;
+        let lower = q
+            .lower
+            .map_or(quote!(::core::f64::NEG_INFINITY), |e| b.get(e));
+        let upper = q.upper.map_or(quote!(::core::f64::INFINITY), |e| b.get(e));
+        let weight = b.get(q.weight);
+        let method = if q.dummy {
+            quote!(Dummy)
+        } else {
+            quote!(Barrier)
+        };
+        let i = proc_macro2::Literal::usize_unsuffixed(i);
+        arms.extend(quote! {
+            #i => {
+                #lets
+                ::core::option::Option::Some(::cgmres::__private::Inequality::new(
+                    #lower, #upper, ::cgmres::__private::Method::#method { weight: #weight }))
+            }
+        });
+    }
+
+    let signals = match &p.signal_fn {
+        Some(path) if path.get_ident().is_some() => quote!(Self::#path(self, t, w)),
+        Some(path) => quote!(#path(self, t, w)),
+        None => quote!(),
+    };
+    let checks = p.fields.iter().map(|f| {
+        let name = &f.ident;
+        let lit = name.to_string();
+        match f.len {
+            None => quote!(if !self.#name.is_finite() { return ::core::option::Option::Some(#lit); }),
+            Some(_) => quote!(if self.#name.iter().any(|v| !v.is_finite()) { return ::core::option::Option::Some(#lit); }),
+        }
+    });
+    let count_names = gen.counts.iter().map(|(n, _)| n.clone());
+    let count_values = gen.counts.iter().map(|(_, c)| *c);
+    let ident = &p.ident;
+    quote! {
+        const _: () = {
+            #[automatically_derived]
+            #[allow(unused_variables, clippy::all, clippy::pedantic)]
+            impl ::cgmres::__private::Ocp for #ident {
+                const NX: usize = #nx;
+                const NU: usize = #nu;
+                const NC: usize = #nc;
+                const NI: usize = #ni;
+                const NW: usize = #nw;
+                fn signals(&self, t: f64, w: &mut [f64]) { #signals }
+                fn nonfinite_parameter(&self) -> ::core::option::Option<&'static str> {
+                    #(#checks)*
+                    ::core::option::Option::None
+                }
+                fn operation_counts() -> &'static [(&'static str, usize)] {
+                    &[#((#count_names, #count_values)),*]
+                }
+                fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) { #f_body }
+                fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 { #l_body }
+                fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 { #phi_body }
+                fn l_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #lx_body }
+                fn l_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #lu_body }
+                fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #phix_body }
+                fn f_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #fxt_body }
+                fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #fut_body }
+                fn f_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #fvjp_body }
+                fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) { #c_body }
+                fn c_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #cxt_body }
+                fn c_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #cut_body }
+                fn inequality(&self, i: usize) -> ::core::option::Option<::cgmres::__private::Inequality> {
+                    match i { #arms _ => ::core::option::Option::None }
+                }
+                fn inequalities(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], z: &mut [f64]) { #z_body }
+                fn inequalities_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], nu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #zvjp_body }
+                fn h_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #hx_body }
+                fn h_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #hu_body }
+                fn h_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #hgrad_body }
+                fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fx_body }
+                fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fu_body }
+                fn l_hessians(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lxx: &mut [f64], lxu: &mut [f64], luu: &mut [f64]) { #hess_body }
+            }
+        };
+    }
+}

@@ -1,0 +1,146 @@
+//! Schedules shared subexpressions: every node the outputs need is computed once, in
+//! topological order, into a `let`; leaves are used in place. Also counts the arithmetic.
+
+use std::collections::HashMap;
+
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::quote;
+
+use crate::ir::{Graph, Id, Node, Sym};
+
+/// The straight-line code for a set of outputs.
+pub(crate) struct Block {
+    /// The `let`s.
+    pub(crate) lets: TokenStream,
+    /// How to refer to each scheduled node.
+    refs: HashMap<Id, TokenStream>,
+    /// Arithmetic operations in the `let`s (a call of a special function counts one).
+    pub(crate) ops: usize,
+}
+
+impl Block {
+    /// The expression for node `id` (after the `let`s).
+    pub(crate) fn get(&self, id: Id) -> TokenStream {
+        self.refs[&id].clone()
+    }
+}
+
+pub(crate) fn constant(v: f64) -> TokenStream {
+    if v.is_nan() {
+        quote!(::core::f64::NAN)
+    } else if v.is_infinite() {
+        if v > 0.0 {
+            quote!(::core::f64::INFINITY)
+        } else {
+            quote!(::core::f64::NEG_INFINITY)
+        }
+    } else if v < 0.0 {
+        let l = Literal::f64_suffixed(-v);
+        quote!((-#l))
+    } else {
+        let l = Literal::f64_suffixed(v);
+        quote!(#l)
+    }
+}
+
+/// `b^k` for k ≥ 1 as products for small k.
+fn power(b: &TokenStream, k: i32) -> (TokenStream, usize) {
+    match k {
+        1 => (b.clone(), 0),
+        2 => (quote!((#b * #b)), 1),
+        3 => (quote!((#b * #b * #b)), 2),
+        _ => {
+            let k = Literal::i32_suffixed(k);
+            (quote!(#b.powi(#k)), 1)
+        }
+    }
+}
+
+/// `a * b * c`.
+fn product(factors: Vec<TokenStream>) -> TokenStream {
+    let mut it = factors.into_iter();
+    let first = it.next().unwrap_or_else(|| constant(1.0));
+    it.fold(first, |acc, f| quote!(#acc * #f))
+}
+
+pub(crate) fn schedule(g: &Graph, roots: &[Id], leaf: &dyn Fn(Sym) -> TokenStream) -> Block {
+    let mut refs: HashMap<Id, TokenStream> = HashMap::new();
+    let mut lets = TokenStream::new();
+    let mut ops = 0;
+    for n in g.reachable(roots) {
+        let r = |i: &Id| refs[i].clone();
+        let (expr, count) = match g.node(n) {
+            Node::Const(b) => {
+                refs.insert(n, constant(f64::from_bits(*b)));
+                continue;
+            }
+            Node::Sym(s) => {
+                refs.insert(n, leaf(*s));
+                continue;
+            }
+            Node::Add(ts) => {
+                let ts: Vec<TokenStream> = ts.iter().map(r).collect();
+                (quote!(#(#ts)+*), ts.len() - 1)
+            }
+            Node::Mul(fs) => {
+                let mut coef = 1.0;
+                let (mut num, mut den) = (Vec::new(), Vec::new());
+                let mut c = 0;
+                for f in fs {
+                    match g.node(*f) {
+                        Node::Const(b) => coef = f64::from_bits(*b),
+                        Node::Powi(b, k) if *k < 0 => {
+                            let (p, pc) = power(&refs[b], -k);
+                            c += pc;
+                            den.push(p);
+                        }
+                        _ => num.push(r(f)),
+                    }
+                }
+                let neg = coef == -1.0;
+                if coef != 1.0 && !neg {
+                    num.insert(0, constant(coef));
+                }
+                if num.is_empty() {
+                    num.push(constant(1.0));
+                }
+                c += num.len() - 1 + den.len() + usize::from(neg);
+                let num = product(num);
+                let body = if den.is_empty() {
+                    num
+                } else {
+                    let den = product(den);
+                    quote!(#num / (#den))
+                };
+                let body = if neg { quote!(-(#body)) } else { body };
+                (body, c)
+            }
+            Node::Powi(b, k) => {
+                if *k > 0 {
+                    power(&refs[b], *k)
+                } else {
+                    let (p, c) = power(&refs[b], -k);
+                    (quote!(1.0f64 / #p), c + 1)
+                }
+            }
+            Node::Powf(a, b) => {
+                let (a, b) = (r(a), r(b));
+                (quote!(#a.powf(#b)), 1)
+            }
+            Node::Func(f, a) => {
+                let a = r(a);
+                let m = Ident::new(f.name(), Span::call_site());
+                (quote!(#a.#m()), 1)
+            }
+            Node::Atan2(y, x) => {
+                let (y, x) = (r(y), r(x));
+                (quote!(#y.atan2(#x)), 1)
+            }
+        };
+        let name = Ident::new(&format!("t{n}"), Span::call_site());
+        lets.extend(quote!(let #name: f64 = #expr;));
+        refs.insert(n, quote!(#name));
+        ops += count;
+    }
+    Block { lets, refs, ops }
+}

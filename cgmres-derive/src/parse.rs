@@ -1,0 +1,306 @@
+//! Parses the struct and its `#[ocp(...)]` attributes into an AST that keeps spans.
+
+use proc_macro2::Span;
+use syn::parse::{Parse, ParseStream};
+use syn::punctuated::Punctuated;
+use syn::spanned::Spanned;
+use syn::{Data, DeriveInput, Expr, Fields, Ident, Token, Type};
+
+use crate::ctxt::Ctxt;
+use crate::symbol::*;
+
+/// A parameter: a field of type f64 or [f64; N].
+pub(crate) struct Field {
+    pub(crate) ident: Ident,
+    /// The array length, or None for a scalar.
+    pub(crate) len: Option<usize>,
+}
+
+/// How an inequality is imposed, with its weight expression.
+pub(crate) enum MethodKind {
+    Dummy,
+    Barrier,
+}
+
+pub(crate) struct Ineq {
+    pub(crate) span: Span,
+    pub(crate) z: Expr,
+    pub(crate) lower: Option<Expr>,
+    pub(crate) upper: Option<Expr>,
+    pub(crate) method: Option<(MethodKind, Expr)>,
+}
+
+/// Everything the attributes declare.
+pub(crate) struct Problem {
+    pub(crate) ident: Ident,
+    pub(crate) span: Span,
+    pub(crate) fields: Vec<Field>,
+    pub(crate) states: Vec<Ident>,
+    pub(crate) inputs: Vec<Ident>,
+    pub(crate) signals: Vec<Ident>,
+    pub(crate) signal_fn: Option<syn::Path>,
+    pub(crate) lets: Vec<(Ident, Expr)>,
+    pub(crate) dynamics: Vec<(Ident, Expr)>,
+    pub(crate) stage_cost: Option<Expr>,
+    pub(crate) terminal_cost: Option<Expr>,
+    pub(crate) equalities: Vec<Expr>,
+    pub(crate) inequalities: Vec<Ineq>,
+}
+
+/// One comma-separated item of an `#[ocp(...)]` attribute.
+#[allow(clippy::large_enum_variant)] // parsed once per attribute item
+enum Item {
+    Names(Ident, Punctuated<Ident, Token![,]>),
+    SignalFn(syn::Path),
+    Let(Ident, Expr),
+    Dynamics(Punctuated<Equation, Token![,]>),
+    Cost(Ident, Expr),
+    Equality(Expr),
+    Inequality(Ineq),
+}
+
+struct Equation(Ident, Expr);
+
+impl Parse for Equation {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        let name: Ident = input.parse()?;
+        input.parse::<Token![=]>()?;
+        Ok(Equation(name, input.parse()?))
+    }
+}
+
+/// `key = expr` inside `inequality(...)`.
+struct Option_(Ident, Expr);
+
+impl Parse for Option_ {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        let name: Ident = input.parse()?;
+        input.parse::<Token![=]>()?;
+        Ok(Option_(name, input.parse()?))
+    }
+}
+
+impl Parse for Item {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        if input.peek(Token![let]) {
+            input.parse::<Token![let]>()?;
+            let name: Ident = input.parse()?;
+            input.parse::<Token![=]>()?;
+            return Ok(Item::Let(name, input.parse()?));
+        }
+        let key: Ident = input.parse()?;
+        let k = key.to_string();
+        let parens = |input: ParseStream| -> syn::Result<proc_macro2::TokenStream> {
+            let content;
+            syn::parenthesized!(content in input);
+            content.parse()
+        };
+        match k.as_str() {
+            STATES | INPUTS | SIGNALS => {
+                let content;
+                syn::parenthesized!(content in input);
+                Ok(Item::Names(key, content.parse_terminated(Ident::parse, Token![,])?))
+            }
+            SIGNAL_FN => {
+                input.parse::<Token![=]>()?;
+                Ok(Item::SignalFn(input.parse()?))
+            }
+            DYNAMICS => {
+                let content;
+                syn::parenthesized!(content in input);
+                Ok(Item::Dynamics(content.parse_terminated(Equation::parse, Token![,])?))
+            }
+            STAGE_COST | TERMINAL_COST => {
+                input.parse::<Token![=]>()?;
+                Ok(Item::Cost(key, input.parse()?))
+            }
+            EQUALITY => {
+                let tokens = parens(input)?;
+                Ok(Item::Equality(syn::parse2(tokens)?))
+            }
+            INEQUALITY => {
+                let content;
+                syn::parenthesized!(content in input);
+                let z: Expr = content.parse()?;
+                let mut ineq = Ineq {
+                    span: key.span(),
+                    z,
+                    lower: None,
+                    upper: None,
+                    method: None,
+                };
+                while !content.is_empty() {
+                    content.parse::<Token![,]>()?;
+                    if content.is_empty() {
+                        break;
+                    }
+                    let Option_(name, e) = content.parse()?;
+                    let slot_taken = |what: &str| {
+                        syn::Error::new(name.span(), format!("duplicate `{what}` in `inequality(...)`"))
+                    };
+                    match name.to_string().as_str() {
+                        LOWER if ineq.lower.is_none() => ineq.lower = Some(e),
+                        UPPER if ineq.upper.is_none() => ineq.upper = Some(e),
+                        DUMMY | BARRIER if ineq.method.is_some() => {
+                            return Err(syn::Error::new(
+                                name.span(),
+                                "an inequality takes one method: `dummy = weight` or `barrier = weight`",
+                            ))
+                        }
+                        DUMMY => ineq.method = Some((MethodKind::Dummy, e)),
+                        BARRIER => ineq.method = Some((MethodKind::Barrier, e)),
+                        LOWER | UPPER => return Err(slot_taken(&name.to_string())),
+                        other => {
+                            return Err(syn::Error::new(
+                                name.span(),
+                                format!("unknown `inequality` option `{other}`\nhelp: expected `lower = ..`, `upper = ..`, `dummy = weight` or `barrier = weight`"),
+                            ))
+                        }
+                    }
+                }
+                Ok(Item::Inequality(ineq))
+            }
+            other => Err(syn::Error::new(
+                key.span(),
+                format!(
+                    "unknown `ocp` item `{other}`\nhelp: expected one of `states(..)`, `inputs(..)`, `signals(..)`, `signal_fn = path`, `let name = expr`, `dynamics(..)`, `stage_cost = expr`, `terminal_cost = expr`, `equality(expr)`, `inequality(expr, ..)`"
+                ),
+            )),
+        }
+    }
+}
+
+fn field_of(cx: &Ctxt, f: &syn::Field) -> Option<Field> {
+    let ident = f.ident.clone()?;
+    let is_f64 =
+        |t: &Type| matches!(t, Type::Path(p) if p.qself.is_none() && p.path.is_ident("f64"));
+    let len = match &f.ty {
+        t if is_f64(t) => None,
+        Type::Array(a) if is_f64(&a.elem) => match &a.len {
+            Expr::Lit(syn::ExprLit {
+                lit: syn::Lit::Int(n),
+                ..
+            }) => match n.base10_parse::<usize>() {
+                Ok(n) => Some(n),
+                Err(e) => {
+                    cx.syn_error(e);
+                    return None;
+                }
+            },
+            other => {
+                cx.error(other.span(), "array length must be an integer literal");
+                return None;
+            }
+        },
+        other => {
+            cx.error(
+                other.span(),
+                format!(
+                    "field `{ident}` is not f64\nhelp: parameters are `f64` or `[f64; N]` fields"
+                ),
+            );
+            return None;
+        }
+    };
+    Some(Field { ident, len })
+}
+
+impl Problem {
+    /// Reads the struct and its attributes; records every error and returns what it could read.
+    pub(crate) fn from_input(cx: &Ctxt, input: &DeriveInput) -> Option<Problem> {
+        if !input.generics.params.is_empty() {
+            cx.error(
+                input.generics.span(),
+                "`#[derive(Ocp)]` does not support generic structs",
+            );
+        }
+        let fields = match &input.data {
+            Data::Struct(s) => match &s.fields {
+                Fields::Named(n) => n.named.iter().filter_map(|f| field_of(cx, f)).collect(),
+                Fields::Unit => Vec::new(),
+                Fields::Unnamed(u) => {
+                    cx.error(
+                        u.span(),
+                        "`#[derive(Ocp)]` needs named fields (the parameters)",
+                    );
+                    Vec::new()
+                }
+            },
+            _ => {
+                cx.error(
+                    input.ident.span(),
+                    "`#[derive(Ocp)]` applies to structs only",
+                );
+                return None;
+            }
+        };
+        let mut p = Problem {
+            ident: input.ident.clone(),
+            span: input.ident.span(),
+            fields,
+            states: Vec::new(),
+            inputs: Vec::new(),
+            signals: Vec::new(),
+            signal_fn: None,
+            lets: Vec::new(),
+            dynamics: Vec::new(),
+            stage_cost: None,
+            terminal_cost: None,
+            equalities: Vec::new(),
+            inequalities: Vec::new(),
+        };
+        for attr in input.attrs.iter().filter(|a| a.path().is_ident(OCP)) {
+            let items = match attr.parse_args_with(Punctuated::<Item, Token![,]>::parse_terminated)
+            {
+                Ok(items) => items,
+                Err(e) => {
+                    cx.syn_error(e);
+                    continue;
+                }
+            };
+            for item in items {
+                p.take(cx, item);
+            }
+        }
+        Some(p)
+    }
+
+    fn take(&mut self, cx: &Ctxt, item: Item) {
+        match item {
+            Item::Names(key, names) => {
+                let list = match key.to_string().as_str() {
+                    STATES => &mut self.states,
+                    INPUTS => &mut self.inputs,
+                    _ => &mut self.signals,
+                };
+                if !list.is_empty() {
+                    cx.error(key.span(), format!("duplicate `{key}(..)`"));
+                }
+                list.extend(names);
+            }
+            Item::SignalFn(path) => {
+                if self.signal_fn.is_some() {
+                    cx.error(path.span(), "duplicate `signal_fn`");
+                }
+                self.signal_fn = Some(path);
+            }
+            Item::Let(name, e) => self.lets.push((name, e)),
+            Item::Dynamics(eqs) => self
+                .dynamics
+                .extend(eqs.into_iter().map(|Equation(n, e)| (n, e))),
+            Item::Cost(key, e) => {
+                let slot = if key == STAGE_COST {
+                    &mut self.stage_cost
+                } else {
+                    &mut self.terminal_cost
+                };
+                if slot.is_some() {
+                    cx.error(key.span(), format!("duplicate `{key}`"));
+                }
+                *slot = Some(e);
+            }
+            Item::Equality(e) => self.equalities.push(e),
+            Item::Inequality(i) => self.inequalities.push(i),
+        }
+    }
+}
