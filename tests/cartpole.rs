@@ -118,3 +118,35 @@ fn swings_up_and_holds_with_the_reference_settings() {
     let settled = log.error[9000..].iter().cloned().fold(0.0, f64::max);
     assert!(settled < 1.0, "‖F‖ over the last second reached {settled}");
 }
+
+#[test]
+fn closed_loop_log_writes_csv() {
+    let model = CartPole::default();
+    let mut solver = SingleShooting::new(model.clone(), reference_settings()).unwrap();
+    let x0 = [0.0; 4];
+    solver
+        .init_zero_horizon(0.0, &x0, &[0.01], &InitSettings::default())
+        .unwrap();
+    let config = ClosedLoop {
+        duration: 0.05,
+        plant_substeps: 4,
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
+    assert_eq!(log.len(), 50);
+    let mut buf = Vec::new();
+    log.write_csv(&mut buf).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines[0],
+        "t,x0,x1,x2,x3,u0,error,update_us,gmres_iterations"
+    );
+    assert_eq!(lines.len(), 51);
+    let row: Vec<f64> = lines[10].split(',').map(|v| v.parse().unwrap()).collect();
+    assert_eq!(row[0], log.t[9]);
+    assert_eq!(&row[1..5], log.state(9));
+    assert_eq!(row[5], log.input(9)[0]);
+    // An unwritable path is an error value.
+    assert!(log.save_csv("/nonexistent-dir/log.csv").is_err());
+}
