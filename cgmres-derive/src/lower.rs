@@ -46,10 +46,8 @@ struct Lowering<'a> {
     names: HashMap<String, Binding>,
 }
 
+/// Lowers every expression (also after check errors, to report the expressions' own errors).
 pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
-    if cx.has_errors() {
-        return None;
-    }
     let mut lw = Lowering {
         cx,
         g: Graph::default(),

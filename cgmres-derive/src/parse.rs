@@ -250,16 +250,32 @@ impl Problem {
             inequalities: Vec::new(),
         };
         for attr in input.attrs.iter().filter(|a| a.path().is_ident(OCP)) {
-            let items = match attr.parse_args_with(Punctuated::<Item, Token![,]>::parse_terminated)
-            {
-                Ok(items) => items,
-                Err(e) => {
-                    cx.syn_error(e);
-                    continue;
+            // Parse item by item, so that one bad item does not hide the others.
+            let parsed = attr.parse_args_with(|input: ParseStream| {
+                let mut items = Vec::new();
+                while !input.is_empty() {
+                    match input.parse::<Item>() {
+                        Ok(item) => items.push(item),
+                        Err(e) => {
+                            cx.syn_error(e);
+                            while !input.is_empty() && !input.peek(Token![,]) {
+                                input.parse::<proc_macro2::TokenTree>()?;
+                            }
+                        }
+                    }
+                    if !input.is_empty() {
+                        input.parse::<Token![,]>()?;
+                    }
                 }
-            };
-            for item in items {
-                p.take(cx, item);
+                Ok(items)
+            });
+            match parsed {
+                Ok(items) => {
+                    for item in items {
+                        p.take(cx, item);
+                    }
+                }
+                Err(e) => cx.syn_error(e),
             }
         }
         Some(p)

@@ -103,6 +103,65 @@
 //! assert!(x[0].abs() < 0.1 && x[1].abs() < 0.1, "{x:?}");
 //! # Ok::<(), cgmres::Error>(())
 //! ```
+//!
+//! ## Deriving a problem
+//! With the `derive` feature (on by default), `#[derive(Ocp)]` writes the whole trait from the
+//! math: the struct's `f64` and `[f64; N]` fields are the parameters, and `#[ocp(...)]`
+//! attributes declare, as Rust expressions,
+//!
+//! | item | meaning |
+//! |---|---|
+//! | `states(a, b, ..)`, `inputs(..)` | the names of x and u, in order |
+//! | `signals(..)`, `signal_fn = method` | exogenous signals w, written by `fn method(&self, t: f64, w: &mut [f64])` |
+//! | `let name = expr` | an intermediate definition later expressions reuse |
+//! | `dynamics(state = expr, ..)` | ẋ, one equation per state |
+//! | `stage_cost = expr`, `terminal_cost = expr` | L and φ (φ may not use inputs) |
+//! | `equality(expr)` | C = 0 |
+//! | `inequality(expr, lower = e, upper = e, dummy = r \| barrier = ε)` | a bounded quantity and its [`Method`]; bounds and weights may use parameters |
+//!
+//! Expressions use numbers, names, `t`, `+ - * /`, unary `-`, `.sin() .cos() .tan() .exp() .ln()
+//! .sqrt() .abs() .tanh() .powi(n) .powf(p) .atan2(x)` and `f64::consts::*`. The macro forms
+//! H = L + λᵀf + μᵀC, differentiates symbolically in reverse mode, simplifies, shares common
+//! subexpressions and emits straight-line code with no allocation; a mistake is a compile error
+//! at the offending token, all of them at once.
+//!
+//! The cart-pole swing-up:
+//!
+//! ```
+//! use cgmres::{Horizon, InitSettings, Ocp, Settings, SingleShooting};
+//!
+//! #[derive(Ocp)]
+//! #[ocp(states(y, th, dy, dth), inputs(force))]
+//! #[ocp(
+//!     let s = th.sin(),
+//!     let c = th.cos(),
+//!     let d = m_c + m_p * s * s,
+//!     dynamics(
+//!         y = dy,
+//!         th = dth,
+//!         dy = (force + m_p * s * (l * dth.powi(2) + g * c)) / d,
+//!         dth = (-force * c - m_p * l * dth.powi(2) * c * s - (m_c + m_p) * g * s) / (l * d),
+//!     ),
+//!     stage_cost = 0.5 * (q[0] * y.powi(2) + q[1] * (th - f64::consts::PI).powi(2)
+//!         + q[2] * dy.powi(2) + q[3] * dth.powi(2)) + 0.5 * r * force.powi(2),
+//!     terminal_cost = 0.5 * (q[0] * y.powi(2) + q[1] * (th - f64::consts::PI).powi(2)
+//!         + q[2] * dy.powi(2) + q[3] * dth.powi(2)),
+//!     inequality(force, lower = -u_max, upper = u_max, dummy = 0.1),
+//! )]
+//! struct CartPole { m_c: f64, m_p: f64, l: f64, g: f64, q: [f64; 4], r: f64, u_max: f64 }
+//!
+//! let model = CartPole { m_c: 2.0, m_p: 0.2, l: 0.5, g: 9.80665, q: [2.5, 10.0, 0.01, 0.01],
+//!                        r: 1.0, u_max: 15.0 };
+//! assert_eq!((CartPole::NX, CartPole::NU, CartPole::NI), (4, 1, 1));
+//! let settings = Settings { stages: 100, horizon: Horizon::growing(2.0, 1.0), fd_step: 1e-6,
+//!                           ..Settings::default() };
+//! let mut solver = SingleShooting::new(model, settings)?;
+//! let x = [0.0; 4];
+//! assert!(solver.init_zero_horizon(0.0, &x, &[0.01], &InitSettings::default())?.converged);
+//! let info = solver.update(0.0, &x)?;
+//! assert!(info.error_before < 1e-6 && solver.input()[0].abs() <= 15.0);
+//! # Ok::<(), cgmres::Error>(())
+//! ```
 #![warn(missing_docs)]
 
 mod continuation;
