@@ -5,7 +5,7 @@ mod common;
 use cgmres::{Inequality, Method, Ocp};
 use cgmres_examples::dual::{Auto, Model, Scalar};
 use cgmres_examples::problems::cartpole::CartPole;
-use common::Lcg;
+use common::{compare, Lcg};
 
 /// The cart-pole written as math.
 #[derive(Ocp, Clone)]
@@ -122,125 +122,6 @@ impl Model for FeaturesModel {
             1 => Some(Inequality::new(-1.0, 1.0, Method::Dummy { weight: 0.1 })),
             _ => None,
         }
-    }
-}
-
-fn compare<A: Ocp, B: Ocp>(a: &A, b: &B, x: &[f64], u: &[f64], w: &[f64], t: f64, rng: &mut Lcg) {
-    let (nx, nu) = (A::NX, A::NU);
-    let close = |p: &[f64], q: &[f64], what: &str| {
-        for (i, (x, y)) in p.iter().zip(q).enumerate() {
-            assert!(
-                (x - y).abs() <= 1e-7 * (1.0 + y.abs()),
-                "{what}[{i}]: {x} vs {y}"
-            );
-        }
-    };
-    let rnd = |n: usize, rng: &mut Lcg| (0..n).map(|_| rng.uniform(-1.0, 1.0)).collect::<Vec<_>>();
-    let (lam, mu, nu_) = (rnd(nx, rng), rnd(A::NC, rng), rnd(A::NI, rng));
-    let (mut p, mut q) = (vec![0.0; nx], vec![0.0; nx]);
-    a.f(t, x, u, w, &mut p);
-    b.f(t, x, u, w, &mut q);
-    close(&p, &q, "f");
-    assert!((a.stage_cost(t, x, u, w) - b.stage_cost(t, x, u, w)).abs() < 1e-9);
-    assert!((a.terminal_cost(t, x, w) - b.terminal_cost(t, x, w)).abs() < 1e-9);
-    let vx = |f: &dyn Fn(&mut [f64])| {
-        let mut o = vec![0.0; nx];
-        f(&mut o);
-        o
-    };
-    let vu = |f: &dyn Fn(&mut [f64])| {
-        let mut o = vec![0.0; nu];
-        f(&mut o);
-        o
-    };
-    close(
-        &vx(&|o| a.l_x(t, x, u, w, o)),
-        &vx(&|o| b.l_x(t, x, u, w, o)),
-        "l_x",
-    );
-    close(
-        &vu(&|o| a.l_u(t, x, u, w, o)),
-        &vu(&|o| b.l_u(t, x, u, w, o)),
-        "l_u",
-    );
-    close(
-        &vx(&|o| a.phi_x(t, x, w, o)),
-        &vx(&|o| b.phi_x(t, x, w, o)),
-        "phi_x",
-    );
-    close(
-        &vx(&|o| a.f_x_t(t, x, u, w, &lam, o)),
-        &vx(&|o| b.f_x_t(t, x, u, w, &lam, o)),
-        "f_x^T",
-    );
-    close(
-        &vu(&|o| a.f_u_t(t, x, u, w, &lam, o)),
-        &vu(&|o| b.f_u_t(t, x, u, w, &lam, o)),
-        "f_u^T",
-    );
-    close(
-        &vx(&|o| a.c_x_t(t, x, u, w, &mu, o)),
-        &vx(&|o| b.c_x_t(t, x, u, w, &mu, o)),
-        "C_x^T",
-    );
-    close(
-        &vu(&|o| a.c_u_t(t, x, u, w, &mu, o)),
-        &vu(&|o| b.c_u_t(t, x, u, w, &mu, o)),
-        "C_u^T",
-    );
-    close(
-        &vx(&|o| a.h_x(t, x, u, w, &lam, &mu, o)),
-        &vx(&|o| b.h_x(t, x, u, w, &lam, &mu, o)),
-        "H_x",
-    );
-    close(
-        &vu(&|o| a.h_u(t, x, u, w, &lam, &mu, o)),
-        &vu(&|o| b.h_u(t, x, u, w, &lam, &mu, o)),
-        "H_u",
-    );
-    let (mut ax, mut au, mut bx, mut bu) =
-        (vec![0.0; nx], vec![0.0; nu], vec![0.0; nx], vec![0.0; nu]);
-    a.h_grad(t, x, u, w, &lam, &mu, &mut ax, &mut au);
-    b.h_grad(t, x, u, w, &lam, &mu, &mut bx, &mut bu);
-    close(&ax, &bx, "h_grad x");
-    close(&au, &bu, "h_grad u");
-    let (mut ax, mut au, mut bx, mut bu) =
-        (vec![0.0; nx], vec![0.0; nu], vec![0.0; nx], vec![0.0; nu]);
-    a.f_vjp(t, x, u, w, &lam, &mut ax, &mut au);
-    b.f_vjp(t, x, u, w, &lam, &mut bx, &mut bu);
-    close(&ax, &bx, "f_vjp x");
-    close(&au, &bu, "f_vjp u");
-    let (mut za, mut zb) = (vec![0.0; A::NI], vec![0.0; A::NI]);
-    a.inequalities(t, x, u, w, &mut za);
-    b.inequalities(t, x, u, w, &mut zb);
-    close(&za, &zb, "z");
-    let (mut ax, mut au, mut bx, mut bu) =
-        (vec![0.0; nx], vec![0.0; nu], vec![0.0; nx], vec![0.0; nu]);
-    a.inequalities_vjp(t, x, u, w, &nu_, &mut ax, &mut au);
-    b.inequalities_vjp(t, x, u, w, &nu_, &mut bx, &mut bu);
-    close(&ax, &bx, "z vjp x");
-    close(&au, &bu, "z vjp u");
-    let (mut ca, mut cb) = (vec![0.0; A::NC], vec![0.0; A::NC]);
-    a.constraints(t, x, u, w, &mut ca);
-    b.constraints(t, x, u, w, &mut cb);
-    close(&ca, &cb, "C");
-    let (mut fa, mut fb) = (vec![0.0; nx * nx], vec![0.0; nx * nx]);
-    a.f_x(t, x, u, w, &mut fa);
-    b.f_x(t, x, u, w, &mut fb);
-    close(&fa, &fb, "f_x");
-    let (mut fa, mut fb) = (vec![0.0; nx * nu], vec![0.0; nx * nu]);
-    a.f_u(t, x, u, w, &mut fa);
-    b.f_u(t, x, u, w, &mut fb);
-    close(&fa, &fb, "f_u");
-    let (mut h1, mut h2, mut h3) = (vec![0.0; nx * nx], vec![0.0; nx * nu], vec![0.0; nu * nu]);
-    let (mut g1, mut g2, mut g3) = (vec![0.0; nx * nx], vec![0.0; nx * nu], vec![0.0; nu * nu]);
-    a.l_hessians(t, x, u, w, &mut h1, &mut h2, &mut h3);
-    b.l_hessians(t, x, u, w, &mut g1, &mut g2, &mut g3);
-    close(&h1, &g1, "L_xx");
-    close(&h2, &g2, "L_xu");
-    close(&h3, &g3, "L_uu");
-    for i in 0..A::NI {
-        assert_eq!(a.inequality(i), b.inequality(i));
     }
 }
 

@@ -1,0 +1,325 @@
+//! The standard problems written with `#[derive(Ocp)]` against the same problems written
+//! generically and differentiated by dual numbers, at many seeded random points.
+
+mod common;
+
+use cgmres::{Inequality, Method, Ocp};
+use cgmres_examples::dual::{Auto, Model, Scalar};
+use common::{compare, Lcg};
+
+const G: f64 = 9.80665;
+
+#[derive(Ocp)]
+#[ocp(states(th, om), inputs(tau))]
+#[ocp(
+    dynamics(th = om, om = -(g / l) * th.sin() - b * om + tau / (m * l * l)),
+    stage_cost = 0.5 * (q[0] * (th - f64::consts::PI).powi(2) + q[1] * om.powi(2) + r * tau.powi(2)),
+    terminal_cost = 0.5 * (q[0] * (th - f64::consts::PI).powi(2) + q[1] * om.powi(2)),
+)]
+struct Pendulum {
+    g: f64,
+    l: f64,
+    m: f64,
+    b: f64,
+    q: [f64; 2],
+    r: f64,
+}
+
+struct PendulumModel;
+
+impl Model for PendulumModel {
+    const NX: usize = 2;
+    const NU: usize = 1;
+    fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+        dx[0] = x[1];
+        dx[1] = -S::from(G / 0.7) * x[0].sin() - S::from(0.1) * x[1] + u[0] / S::from(1.3 * 0.49);
+    }
+    fn l<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64]) -> S {
+        let e = x[0] - S::from(std::f64::consts::PI);
+        S::from(0.5)
+            * (S::from(2.0) * e * e + S::from(0.5) * x[1] * x[1] + S::from(0.3) * u[0] * u[0])
+    }
+    fn phi<S: Scalar>(&self, _t: f64, x: &[S], _w: &[f64]) -> S {
+        let e = x[0] - S::from(std::f64::consts::PI);
+        S::from(0.5) * (S::from(2.0) * e * e + S::from(0.5) * x[1] * x[1])
+    }
+}
+
+#[test]
+fn pendulum() {
+    let derived = Pendulum {
+        g: G,
+        l: 0.7,
+        m: 1.3,
+        b: 0.1,
+        q: [2.0, 0.5],
+        r: 0.3,
+    };
+    let oracle = Auto(PendulumModel);
+    let mut rng = Lcg(1);
+    for _ in 0..200 {
+        let x = [rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0)];
+        let u = [rng.uniform(-3.0, 3.0)];
+        compare(&derived, &oracle, &x, &u, &[], 0.0, &mut rng);
+    }
+}
+
+/// The hexacopter of BENCH_PROBLEMS.md, with its time-varying reference.
+#[derive(Ocp)]
+#[ocp(
+    states(px, py, pz, phi, theta, psi, vx, vy, vz, dphi, dtheta, dpsi),
+    inputs(u0, u1, u2, u3, u4, u5)
+)]
+#[ocp(
+    let u_1 = u0 + u1 + u2 + u3 + u4 + u5,
+    let u_2 = l * (-u0 / 2.0 - u1 - u2 / 2.0 + u3 / 2.0 + u4 + u5 / 2.0),
+    let u_3 = l * (3.0f64.sqrt() / 2.0) * (-u0 + u2 + u3 - u5),
+    let u_4 = k * (-u0 + u1 - u2 + u3 - u4 + u5) - gamma * dpsi,
+    let xr = (2.0 * t).sin(),
+    let yr = 1.0 - (2.0 * t).cos(),
+    let zr = z_ref + 2.0 * t.sin(),
+    let vxr = 2.0 * (2.0 * t).cos(),
+    let vyr = 2.0 * (2.0 * t).sin(),
+    let vzr = 2.0 * t.cos(),
+    let hover = m * g / 6.0,
+    dynamics(
+        px = vx, py = vy, pz = vz, phi = dphi, theta = dtheta, psi = dpsi,
+        vx = (psi.cos() * theta.sin() * phi.cos() + psi.sin() * phi.sin()) * u_1 / m,
+        vy = (psi.sin() * theta.sin() * phi.cos() - psi.cos() * phi.sin()) * u_1 / m,
+        vz = -g + phi.cos() * theta.cos() * u_1 / m,
+        dphi = ((i_yy - i_zz) / i_xx) * dtheta * dpsi + u_2 / i_xx,
+        dtheta = ((i_zz - i_xx) / i_yy) * dphi * dpsi + u_3 / i_yy,
+        dpsi = ((i_xx - i_yy) / i_zz) * dphi * dtheta + u_4 / i_zz,
+    ),
+    stage_cost = 0.5 * (q[0] * (px - xr).powi(2) + q[1] * (py - yr).powi(2) + q[2] * (pz - zr).powi(2)
+        + q[3] * phi.powi(2) + q[4] * theta.powi(2) + q[5] * psi.powi(2)
+        + q[6] * (vx - vxr).powi(2) + q[7] * (vy - vyr).powi(2) + q[8] * (vz - vzr).powi(2)
+        + q[9] * dphi.powi(2) + q[10] * dtheta.powi(2) + q[11] * dpsi.powi(2))
+        + 0.5 * r * ((u0 - hover).powi(2) + (u1 - hover).powi(2) + (u2 - hover).powi(2)
+        + (u3 - hover).powi(2) + (u4 - hover).powi(2) + (u5 - hover).powi(2)),
+    terminal_cost = 0.5 * (q[0] * (px - xr).powi(2) + q[1] * (py - yr).powi(2) + q[2] * (pz - zr).powi(2)
+        + q[3] * phi.powi(2) + q[4] * theta.powi(2) + q[5] * psi.powi(2)
+        + q[6] * (vx - vxr).powi(2) + q[7] * (vy - vyr).powi(2) + q[8] * (vz - vzr).powi(2)
+        + q[9] * dphi.powi(2) + q[10] * dtheta.powi(2) + q[11] * dpsi.powi(2)),
+    inequality(u0, lower = u_min, upper = u_max, dummy = 0.1),
+    inequality(u1, lower = u_min, upper = u_max, dummy = 0.1),
+    inequality(u2, lower = u_min, upper = u_max, dummy = 0.1),
+    inequality(u3, lower = u_min, upper = u_max, dummy = 0.1),
+    inequality(u4, lower = u_min, upper = u_max, dummy = 0.1),
+    inequality(u5, lower = u_min, upper = u_max, dummy = 0.1),
+)]
+struct Hexacopter {
+    m: f64,
+    l: f64,
+    k: f64,
+    i_xx: f64,
+    i_yy: f64,
+    i_zz: f64,
+    gamma: f64,
+    g: f64,
+    z_ref: f64,
+    q: [f64; 12],
+    r: f64,
+    u_min: f64,
+    u_max: f64,
+}
+
+const HEX_Q: [f64; 12] = [
+    1.0, 1.0, 1.0, 0.01, 0.01, 0.0, 0.01, 0.01, 0.01, 0.1, 0.1, 0.001,
+];
+
+fn hexacopter() -> Hexacopter {
+    Hexacopter {
+        m: 1.44,
+        l: 0.23,
+        k: 1.6e-9,
+        i_xx: 0.0348,
+        i_yy: 0.0459,
+        i_zz: 0.0977,
+        gamma: 0.01,
+        g: G,
+        z_ref: 5.0,
+        q: HEX_Q,
+        r: 0.01,
+        u_min: 0.144,
+        u_max: 6.0,
+    }
+}
+
+struct HexModel(Hexacopter);
+
+impl HexModel {
+    fn refs(t: f64) -> [f64; 6] {
+        [
+            (2.0 * t).sin(),
+            1.0 - (2.0 * t).cos(),
+            5.0 + 2.0 * t.sin(),
+            2.0 * (2.0 * t).cos(),
+            2.0 * (2.0 * t).sin(),
+            2.0 * t.cos(),
+        ]
+    }
+    fn cost<S: Scalar>(&self, t: f64, x: &[S]) -> S {
+        let r = Self::refs(t);
+        let target = [
+            r[0], r[1], r[2], 0.0, 0.0, 0.0, r[3], r[4], r[5], 0.0, 0.0, 0.0,
+        ];
+        let mut acc = S::from(0.0);
+        for i in 0..12 {
+            let e = x[i] - S::from(target[i]);
+            acc = acc + S::from(0.5 * HEX_Q[i]) * e * e;
+        }
+        acc
+    }
+}
+
+impl Model for HexModel {
+    const NX: usize = 12;
+    const NU: usize = 6;
+    const NI: usize = 6;
+    fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+        let p = &self.0;
+        let c = |v: f64| S::from(v);
+        let u1 = u[0] + u[1] + u[2] + u[3] + u[4] + u[5];
+        let u2 =
+            c(p.l) * (-u[0] / c(2.0) - u[1] - u[2] / c(2.0) + u[3] / c(2.0) + u[4] + u[5] / c(2.0));
+        let u3 = c(p.l * 3.0f64.sqrt() / 2.0) * (-u[0] + u[2] + u[3] - u[5]);
+        let u4 = c(p.k) * (-u[0] + u[1] - u[2] + u[3] - u[4] + u[5]) - c(p.gamma) * x[11];
+        let (phi, th, psi) = (x[3], x[4], x[5]);
+        for i in 0..6 {
+            dx[i] = x[6 + i];
+        }
+        dx[6] = (psi.cos() * th.sin() * phi.cos() + psi.sin() * phi.sin()) * u1 / c(p.m);
+        dx[7] = (psi.sin() * th.sin() * phi.cos() - psi.cos() * phi.sin()) * u1 / c(p.m);
+        dx[8] = -c(p.g) + phi.cos() * th.cos() * u1 / c(p.m);
+        dx[9] = c((p.i_yy - p.i_zz) / p.i_xx) * x[10] * x[11] + u2 / c(p.i_xx);
+        dx[10] = c((p.i_zz - p.i_xx) / p.i_yy) * x[9] * x[11] + u3 / c(p.i_yy);
+        dx[11] = c((p.i_xx - p.i_yy) / p.i_zz) * x[9] * x[10] + u4 / c(p.i_zz);
+    }
+    fn l<S: Scalar>(&self, t: f64, x: &[S], u: &[S], _w: &[f64]) -> S {
+        let hover = self.0.m * G / 6.0;
+        let mut acc = self.cost(t, x);
+        for ui in u.iter().take(6) {
+            let e = *ui - S::from(hover);
+            acc = acc + S::from(0.5 * 0.01) * e * e;
+        }
+        acc
+    }
+    fn phi<S: Scalar>(&self, t: f64, x: &[S], _w: &[f64]) -> S {
+        self.cost(t, x)
+    }
+    fn z<S: Scalar>(&self, _t: f64, _x: &[S], u: &[S], _w: &[f64], z: &mut [S]) {
+        z[..6].copy_from_slice(&u[..6]);
+    }
+    fn inequality(&self, i: usize) -> Option<Inequality> {
+        (i < 6).then(|| Inequality::new(0.144, 6.0, Method::Dummy { weight: 0.1 }))
+    }
+}
+
+#[test]
+fn hexacopter_matches() {
+    let derived = hexacopter();
+    let oracle = Auto(HexModel(hexacopter()));
+    let mut rng = Lcg(2);
+    for _ in 0..100 {
+        let t = rng.uniform(0.0, 10.0);
+        let x: Vec<f64> = (0..12).map(|_| rng.uniform(-1.5, 1.5)).collect();
+        let u: Vec<f64> = (0..6).map(|_| rng.uniform(0.2, 5.0)).collect();
+        compare(&derived, &oracle, &x, &u, &[], t, &mut rng);
+    }
+}
+
+/// The mobile robot with two circular obstacles, (x − X)² + (y − Y)² ≥ R², by barriers.
+#[derive(Ocp)]
+#[ocp(states(px, py, heading), inputs(v, w))]
+#[ocp(
+    dynamics(px = v * heading.cos(), py = v * heading.sin(), heading = w),
+    stage_cost = 0.5 * (10.0 * (px - 0.4 * t).powi(2) + py.powi(2) + 0.01 * heading.powi(2))
+        + 0.5 * (0.1 * (v * heading.cos() - 0.4).powi(2) + 0.1 * w.powi(2)),
+    terminal_cost = 0.5 * (10.0 * (px - 0.4 * t).powi(2) + py.powi(2) + 0.01 * heading.powi(2)),
+    inequality((px - obstacles[0]).powi(2) + (py - obstacles[1]).powi(2), lower = obstacles[2].powi(2), barrier = 0.01),
+    inequality((px - obstacles[3]).powi(2) + (py - obstacles[4]).powi(2), lower = obstacles[5].powi(2), barrier = 0.01),
+    inequality(v, lower = -1.0, upper = 1.0, dummy = 0.1),
+    inequality(w, lower = -1.0, upper = 1.0, dummy = 0.1),
+)]
+struct MobileRobot {
+    obstacles: [f64; 6],
+}
+
+struct RobotModel;
+
+impl Model for RobotModel {
+    const NX: usize = 3;
+    const NU: usize = 2;
+    const NI: usize = 4;
+    fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+        dx[0] = u[0] * x[2].cos();
+        dx[1] = u[0] * x[2].sin();
+        dx[2] = u[1];
+    }
+    fn l<S: Scalar>(&self, t: f64, x: &[S], u: &[S], w: &[f64]) -> S {
+        let e = u[0] * x[2].cos() - S::from(0.4);
+        self.phi(t, x, w) + S::from(0.5) * (S::from(0.1) * e * e + S::from(0.1) * u[1] * u[1])
+    }
+    fn phi<S: Scalar>(&self, t: f64, x: &[S], _w: &[f64]) -> S {
+        let e = x[0] - S::from(0.4 * t);
+        S::from(0.5) * (S::from(10.0) * e * e + x[1] * x[1] + S::from(0.01) * x[2] * x[2])
+    }
+    fn z<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], z: &mut [S]) {
+        let d = |a: f64, b: f64| {
+            (x[0] - S::from(a)) * (x[0] - S::from(a)) + (x[1] - S::from(b)) * (x[1] - S::from(b))
+        };
+        z[0] = d(1.0, 0.25);
+        z[1] = d(2.0, -0.25);
+        z[2] = u[0];
+        z[3] = u[1];
+    }
+    fn inequality(&self, i: usize) -> Option<Inequality> {
+        match i {
+            0 | 1 => Some(Inequality::at_least(0.25, Method::Barrier { weight: 0.01 })),
+            2 | 3 => Some(Inequality::new(-1.0, 1.0, Method::Dummy { weight: 0.1 })),
+            _ => None,
+        }
+    }
+}
+
+#[test]
+fn mobile_robot_matches() {
+    let derived = MobileRobot {
+        obstacles: [1.0, 0.25, 0.5, 2.0, -0.25, 0.5],
+    };
+    let oracle = Auto(RobotModel);
+    let mut rng = Lcg(3);
+    for _ in 0..200 {
+        let t = rng.uniform(0.0, 10.0);
+        let x = [
+            rng.uniform(-1.0, 4.0),
+            rng.uniform(-1.0, 1.0),
+            rng.uniform(-3.0, 3.0),
+        ];
+        let u = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
+        compare(&derived, &oracle, &x, &u, &[], t, &mut rng);
+    }
+}
+
+#[test]
+fn operation_counts_are_reported() {
+    for (model, counts) in [
+        ("pendulum", <Pendulum as Ocp>::operation_counts()),
+        ("hexacopter", <Hexacopter as Ocp>::operation_counts()),
+        ("mobile robot", <MobileRobot as Ocp>::operation_counts()),
+    ] {
+        let get = |n: &str| {
+            counts
+                .iter()
+                .find(|(name, _)| *name == n)
+                .map(|c| c.1)
+                .unwrap()
+        };
+        let (f, l, h) = (get("f"), get("stage_cost"), get("h_grad"));
+        println!("{model}: f {f}, L {l}, h_grad {h}, f_x {}", get("f_x"));
+        // Reverse mode's cheap-gradient bound: the whole gradient of H = L + λᵀf costs a small
+        // multiple of evaluating L and f (Baur–Strassen: at most about 4–5×).
+        assert!(h <= 4 * (f + l + 3), "{model}: h_grad {h} vs f {f} + L {l}");
+    }
+}
