@@ -7,4 +7,5 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod dual;
+pub mod haptic;
 pub mod problems;

@@ -93,6 +93,7 @@ fn swings_up_and_holds_with_the_reference_settings() {
     let config = ClosedLoop {
         duration: 10.0,
         plant_substeps: 10,
+        ..ClosedLoop::default()
     };
     let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
     let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
@@ -130,6 +131,7 @@ fn closed_loop_log_writes_csv() {
     let config = ClosedLoop {
         duration: 0.05,
         plant_substeps: 4,
+        ..ClosedLoop::default()
     };
     let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
     let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});

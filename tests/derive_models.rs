@@ -186,9 +186,7 @@ impl Model for HexModel {
         let u3 = c(p.l * 3.0f64.sqrt() / 2.0) * (-u[0] + u[2] + u[3] - u[5]);
         let u4 = c(p.k) * (-u[0] + u[1] - u[2] + u[3] - u[4] + u[5]) - c(p.gamma) * x[11];
         let (phi, th, psi) = (x[3], x[4], x[5]);
-        for i in 0..6 {
-            dx[i] = x[6 + i];
-        }
+        dx[..6].copy_from_slice(&x[6..12]);
         dx[6] = (psi.cos() * th.sin() * phi.cos() + psi.sin() * phi.sin()) * u1 / c(p.m);
         dx[7] = (psi.sin() * th.sin() * phi.cos() - psi.cos() * phi.sin()) * u1 / c(p.m);
         dx[8] = -c(p.g) + phi.cos() * th.cos() * u1 / c(p.m);

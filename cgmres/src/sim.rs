@@ -8,6 +8,17 @@ use crate::error::Error;
 use crate::ocp::Ocp;
 use crate::single_shooting::SingleShooting;
 
+/// Which input the plant receives over a sample [t, t + Δt).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Applied {
+    /// The first input of the solution the update at t produced (meant for t + Δt): the most
+    /// recent one, as AutoGenU applies it.
+    Updated,
+    /// The first input of the solution at t, before the update: the input the update's
+    /// prediction ẋ = f(t, x, u) assumed, so the prediction matches the plant.
+    Current,
+}
+
 /// How long to simulate and how finely to integrate the plant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoop {
@@ -15,6 +26,8 @@ pub struct ClosedLoop {
     pub duration: f64,
     /// RK4 steps of the plant per controller sample (≥ 1).
     pub plant_substeps: usize,
+    /// Which input is applied.
+    pub applied: Applied,
 }
 
 impl Default for ClosedLoop {
@@ -22,6 +35,7 @@ impl Default for ClosedLoop {
         ClosedLoop {
             duration: 10.0,
             plant_substeps: 10,
+            applied: Applied::Updated,
         }
     }
 }
@@ -74,6 +88,8 @@ pub struct Log {
     pub update_time: Vec<f64>,
     /// GMRES iterations of each update.
     pub gmres_iterations: Vec<usize>,
+    /// The fraction of each update's step taken (see [`UpdateInfo::step`](crate::UpdateInfo)).
+    pub step: Vec<f64>,
     /// Where and why the run stopped early, if it did.
     pub failure: Option<(f64, Error)>,
 }
@@ -159,9 +175,11 @@ where
     };
     let mut x = x0.to_vec();
     let mut work = vec![0.0; 5 * O::NX];
+    let mut u = vec![0.0; O::NU];
     for k in 0..steps {
         let t = t0 + k as f64 * dt;
         hook(t, &mut x, solver.ocp_mut());
+        u.copy_from_slice(solver.input());
         let info = match solver.update(t, &x) {
             Ok(info) => info,
             Err(e) => {
@@ -169,16 +187,19 @@ where
                 break;
             }
         };
+        if config.applied == Applied::Updated {
+            u.copy_from_slice(solver.input());
+        }
         log.t.push(t);
         log.x.extend_from_slice(&x);
-        log.u.extend_from_slice(solver.input());
+        log.u.extend_from_slice(&u);
         log.error.push(info.error_before);
         log.update_time.push(info.elapsed.as_secs_f64());
         log.gmres_iterations.push(info.gmres.iterations);
-        let u = solver.input();
+        log.step.push(info.step);
         let h = dt / m as f64;
         for j in 0..m {
-            rk4_step(&mut plant, t + j as f64 * h, h, &mut x, u, &mut work);
+            rk4_step(&mut plant, t + j as f64 * h, h, &mut x, &u, &mut work);
         }
         if let Some(index) = x.iter().position(|v| !v.is_finite()) {
             log.failure = Some((

@@ -29,6 +29,10 @@ pub struct UpdateInfo {
     pub error_after: Option<f64>,
     /// The GMRES solve of the continuation equation.
     pub gmres: GmresInfo,
+    /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
+    /// the predicted next state would have left a barrier's domain (halved until it does not;
+    /// kept at 1 when no fraction down to 1/1024 helps).
+    pub step: f64,
     /// Wall-clock time of the update.
     pub elapsed: Duration,
 }

@@ -265,13 +265,36 @@ impl<O: Ocp> SingleShooting<O> {
         if delta.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFiniteDirection);
         }
-        for ((ut, ui), d) in u_trial.iter_mut().zip(u.iter()).zip(delta.iter()) {
-            *ut = ui + s.sampling_time * d;
+        // The predicted next state, where the new solution will be used.
+        for ((xs, xi), di) in x_shift.iter_mut().zip(x).zip(xdot.iter()) {
+            *xs = xi + s.sampling_time * di;
+        }
+        // Fraction to the boundary: halve the step until the new solution's prediction from the
+        // predicted next state stays inside every barrier's domain. When no fraction does (the
+        // state's own motion carries the prediction out), the full step is kept and the next
+        // update, at the measured state, decides.
+        let mut step = 1.0;
+        loop {
+            for ((ut, ui), d) in u_trial.iter_mut().zip(u.iter()).zip(delta.iter()) {
+                *ut = ui + step * s.sampling_time * d;
+            }
+            if !nlp.has_barriers()
+                || nlp
+                    .barrier_violation(ocp, t_next, dtau_next, x_shift, u_trial)?
+                    .is_none()
+            {
+                break;
+            }
+            if step < MIN_STEP {
+                step = 1.0;
+                for ((ut, ui), d) in u_trial.iter_mut().zip(u.iter()).zip(delta.iter()) {
+                    *ut = ui + s.sampling_time * d;
+                }
+                break;
+            }
+            step *= 0.5;
         }
         let error_after = if s.measure_error_after {
-            for ((xs, xi), di) in x_shift.iter_mut().zip(x).zip(xdot.iter()) {
-                *xs = xi + s.sampling_time * di;
-            }
             nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, f1)?;
             Some(norm(f1))
         } else {
@@ -283,10 +306,14 @@ impl<O: Ocp> SingleShooting<O> {
             error_before,
             error_after,
             gmres: gmres_info,
+            step,
             elapsed: start.elapsed(),
         })
     }
 }
+
+/// The smallest step fraction tried before a barrier violation is reported.
+const MIN_STEP: f64 = 1.0 / 1024.0;
 
 pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), Error> {
     if got == expected {

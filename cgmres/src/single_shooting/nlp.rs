@@ -272,13 +272,7 @@ impl Nlp {
                         None => {
                             if barrier(spec, z[j]).is_none() {
                                 // Keep going down to report the earliest stage.
-                                outside = Some(Error::BarrierDomain {
-                                    stage: i,
-                                    constraint: j,
-                                    value: z[j],
-                                    lower: spec.lower,
-                                    upper: spec.upper,
-                                });
+                                outside = Some(domain_error(spec, i, j, z[j]));
                             }
                             barrier_slope(spec, z[j])
                         }
@@ -331,6 +325,39 @@ impl Nlp {
         Ok(())
     }
 
+    /// Whether the problem has barrier inequalities.
+    pub(crate) fn has_barriers(&self) -> bool {
+        self.dummy_of.iter().any(Option::is_none)
+    }
+
+    /// The first stage whose prediction from x0 with `u` leaves a barrier's domain, if any.
+    pub(crate) fn barrier_violation<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &[f64],
+    ) -> Result<Option<Error>, Error> {
+        self.forward(ocp, t, dtau, x0, u)?;
+        let slot = self.grid(ocp, t, dtau)?;
+        let (nx, nw) = (O::NX, O::NW);
+        let stride = self.samples * nw;
+        let w = &self.grids[slot].w;
+        for i in 0..self.layout.stages {
+            let ti = t + i as f64 * dtau;
+            let xi = &self.xs[i * nx..(i + 1) * nx];
+            let w0 = &w[i * stride..i * stride + nw];
+            ocp.inequalities(ti, xi, &u[self.layout.u(i)], w0, &mut self.z);
+            for (j, spec) in self.specs.iter().enumerate() {
+                if self.dummy_of[j].is_none() && barrier(spec, self.z[j]).is_none() {
+                    return Ok(Some(domain_error(spec, i, j, self.z[j])));
+                }
+            }
+        }
+        Ok(None)
+    }
+
     /// The discretised Lagrangian J(U; t, x0) whose gradient is Δτ·F.
     pub(crate) fn lagrangian<O: Ocp>(
         &mut self,
@@ -366,13 +393,7 @@ impl Nlp {
             for (k, spec) in self.specs.iter().enumerate() {
                 match self.dummy_of[k] {
                     None => {
-                        l += barrier(spec, z[k]).ok_or(Error::BarrierDomain {
-                            stage: i,
-                            constraint: k,
-                            value: z[k],
-                            lower: spec.lower,
-                            upper: spec.upper,
-                        })?
+                        l += barrier(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?
                     }
                     Some(d) => {
                         let s = u[layout.dummy(i)][d];
@@ -384,6 +405,16 @@ impl Nlp {
             j += dtau * l;
         }
         Ok(j)
+    }
+}
+
+fn domain_error(spec: &Inequality, stage: usize, constraint: usize, value: f64) -> Error {
+    Error::BarrierDomain {
+        stage,
+        constraint,
+        value,
+        lower: spec.lower,
+        upper: spec.upper,
     }
 }
 

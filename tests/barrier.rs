@@ -1,0 +1,82 @@
+//! The fraction-to-the-boundary rule: an update whose full step would carry the prediction out
+//! of a barrier's domain is shortened, and the solution stays strictly inside.
+
+mod common;
+
+use cgmres::{Horizon, Inequality, Method, Settings, SingleShooting};
+use cgmres_examples::dual::{Auto, Model, Scalar};
+
+/// ẋ = u, L = ½u² + a·x (pushes x down), x ≥ 0 by a barrier: the optimum sits near x = ε/a.
+struct Push {
+    a: f64,
+    eps: f64,
+}
+
+impl Model for Push {
+    const NX: usize = 1;
+    const NU: usize = 1;
+    const NI: usize = 1;
+    fn f<S: Scalar>(&self, _t: f64, _x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+        dx[0] = u[0];
+    }
+    fn l<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64]) -> S {
+        S::from(0.5) * u[0] * u[0] + S::from(self.a) * x[0]
+    }
+    fn phi<S: Scalar>(&self, _t: f64, _x: &[S], _w: &[f64]) -> S {
+        S::from(0.0)
+    }
+    fn z<S: Scalar>(&self, _t: f64, x: &[S], _u: &[S], _w: &[f64], z: &mut [S]) {
+        z[0] = x[0];
+    }
+    fn inequality(&self, _i: usize) -> Option<Inequality> {
+        Some(Inequality::at_least(
+            0.0,
+            Method::Barrier { weight: self.eps },
+        ))
+    }
+}
+
+#[test]
+fn a_step_that_would_leave_the_domain_is_shortened() {
+    // ζ·Δt = 3: each continuation step overshoots its target threefold, which near the
+    // boundary would carry the prediction below x = 0.
+    let settings = Settings {
+        stages: 10,
+        horizon: Horizon::fixed(1.0),
+        sampling_time: 1e-2,
+        zeta: 300.0,
+        ..Settings::default()
+    };
+    let mut solver = SingleShooting::new(Auto(Push { a: 0.3, eps: 1e-2 }), settings).unwrap();
+    let mut x = [0.05];
+    let init = solver
+        .init_dense_newton(0.0, &x, &[0.0], &cgmres::InitSettings::default())
+        .unwrap();
+    assert!(init.converged);
+    // The pull towards the boundary triples: the solution must move towards it quickly.
+    solver.ocp_mut().0.a = 1.0;
+    let mut shortened = 0;
+    for k in 0..100 {
+        // The plant, ẋ = u, with the input the update's prediction assumes.
+        let u_now = solver.input()[0];
+        let info = solver
+            .update(k as f64 * 1e-2, &x)
+            .unwrap_or_else(|e| panic!("k = {k}, x = {x:?}: {e}"));
+        assert!(info.step > 0.0 && info.step <= 1.0);
+        if info.step < 1.0 {
+            shortened += 1;
+        }
+        x[0] += 1e-2 * u_now;
+        // The new solution's prediction from the next state stays inside the domain.
+        let u = solver.solution().to_vec();
+        let mut f = vec![0.0; u.len()];
+        solver
+            .evaluate_residual((k + 1) as f64 * 1e-2, &x, &u, &mut f)
+            .unwrap();
+        assert!(solver.predicted_states().iter().all(|v| *v > 0.0));
+    }
+    assert!(
+        shortened > 0,
+        "no full step left the domain: the test does not test the rule"
+    );
+}

@@ -1,0 +1,177 @@
+//! The flagship scenarios: every claim of the paper (HAPTIC_SPEC.md) holds for every mode, the
+//! figures agree with the spec's exact-NLP reference where the formulations match, and nothing
+//! diverges. The example runs this same scenario code.
+
+use cgmres_examples::haptic::metrics::{claims, summarize, Summary};
+use cgmres_examples::haptic::model::{HapticBarrier, Mode};
+use cgmres_examples::haptic::scenario::{
+    driver_alone, run_pair, Bounds, Controller, Run, Scenario,
+};
+
+fn summaries(scenario: &Scenario, from: f64, to: f64) -> (Run, Summary, Summary) {
+    let (adaptive, fixed) = run_pair(Bounds::Barrier, scenario, &Controller::default());
+    let adaptive = adaptive.unwrap();
+    assert!(
+        adaptive.failure.is_none(),
+        "{}: {:?}",
+        scenario.name,
+        adaptive.failure
+    );
+    let m = HapticBarrier::new();
+    let a = summarize(&adaptive, m.k_t, m.rho, from, to);
+    let f = summarize(&fixed, m.k_t, m.rho, from, to);
+    (adaptive, a, f)
+}
+
+/// Within `rel` of the reference value.
+fn near(value: f64, reference: f64, rel: f64) -> bool {
+    (value - reference).abs() <= rel * reference.abs()
+}
+
+fn solver_health(run: &Run, name: &str) {
+    let m = HapticBarrier::new();
+    for (k, x) in run.x.iter().enumerate() {
+        assert!(
+            x.iter().all(|v| v.is_finite()),
+            "{name}: non-finite state at row {k}"
+        );
+        assert!(
+            x[6] > 0.0 && x[6] < m.b_max,
+            "{name}: B_A = {} outside (0, {})",
+            x[6],
+            m.b_max
+        );
+        assert!(
+            x[7] > 0.0 && x[7] < m.k_max,
+            "{name}: K_A = {} outside (0, {})",
+            x[7],
+            m.k_max
+        );
+    }
+    let worst = run.error.iter().cloned().fold(0.0, f64::max);
+    assert!(worst < 1e-4, "{name}: optimality error reached {worst}");
+}
+
+#[test]
+fn driver_alone_error_falls_as_the_driver_stiffens() {
+    let ctl = Controller::default();
+    let e: Vec<(f64, f64)> = [[0.1, 0.1], [0.3, 0.5], [0.5, 1.0]]
+        .iter()
+        .map(|z| driver_alone(HapticBarrier::new(), *z, &ctl))
+        .collect();
+    assert!(e[0].0 > e[1].0 && e[1].0 > e[2].0, "{e:?}");
+    assert!(e[0].1 > e[1].1 && e[1].1 > e[2].1, "{e:?}");
+    // An order of magnitude below the paper's Table 2 (0.2327, 0.0777, 0.0426), as the spec
+    // measured with an accurate integration of the paper's own equations.
+    assert!(e[0].0 < 0.05 && e[2].0 < 0.005, "{e:?}");
+}
+
+#[test]
+fn every_claim_holds_in_every_mode() {
+    for scenario in Scenario::four_modes() {
+        let (run, a, f) = summaries(&scenario, 0.0, scenario.duration);
+        solver_health(&run, &scenario.name);
+        let p = scenario.phases[0];
+        for c in claims(p.mode, p.cooperation, &a, &f) {
+            assert!(c.holds, "{}: {}", scenario.name, c.text);
+        }
+    }
+}
+
+#[test]
+fn figures_agree_with_the_exact_nlp_reference() {
+    // Reference values: HAPTIC_SPEC.md, an interior-point NLP solved at every step.
+    let by_name = |n: &str| {
+        Scenario::four_modes()
+            .into_iter()
+            .find(|s| s.name == n)
+            .unwrap()
+    };
+    let (_, a, f) = summaries(&by_name("autopilot-cooperative"), 0.0, 15.0);
+    assert!(
+        near(f.rms_tau_t, 0.031, 0.05) && near(a.rms_tau_t, 0.0014, 0.15),
+        "{a:?} {f:?}"
+    );
+    let (_, a, f) = summaries(&by_name("autopilot-uncooperative"), 0.0, 15.0);
+    assert!(
+        near(f.rms_tau_t, 0.59, 0.05) && a.rms_tau_t < 0.005,
+        "{a:?} {f:?}"
+    );
+    assert!(
+        near(f.mean_driver_error, 0.44, 0.05) && a.mean_driver_error < 0.003,
+        "{a:?} {f:?}"
+    );
+    let (_, a, f) = summaries(&by_name("active-safety-cooperative"), 0.0, 15.0);
+    assert!(near(f.mean_automation_error, 0.028, 0.05), "{f:?}");
+    assert!(near(a.mean_automation_error, 0.016, 0.10), "{a:?}");
+    let (_, a, f) = summaries(&by_name("active-safety-uncooperative"), 0.0, 15.0);
+    assert!(
+        near(f.mean_automation_error, 0.44, 0.05) && near(a.mean_automation_error, 0.12, 0.20),
+        "{a:?}"
+    );
+    assert!(
+        near(f.rms_tau_t, 0.061, 0.05) && near(a.rms_tau_t, 0.107, 0.05),
+        "{a:?} {f:?}"
+    );
+}
+
+#[test]
+fn combined_scenario_switches_modes_live_and_every_phase_holds_its_claims() {
+    let scenario = Scenario::combined();
+    let (adaptive, fixed) = run_pair(Bounds::Barrier, &scenario, &Controller::default());
+    let adaptive = adaptive.unwrap();
+    assert!(adaptive.failure.is_none(), "{:?}", adaptive.failure);
+    solver_health(&adaptive, "combined");
+    let m = HapticBarrier::new();
+    for (i, p) in scenario.phases.iter().enumerate() {
+        let end = p.start + 15.0;
+        let a = summarize(&adaptive, m.k_t, m.rho, p.start, end);
+        let f = summarize(&fixed, m.k_t, m.rho, p.start, end);
+        for c in claims(p.mode, p.cooperation, &a, &f) {
+            assert!(
+                c.holds,
+                "phase {i} ({:?} {:?}): {}",
+                p.mode, p.cooperation, c.text
+            );
+        }
+        // The driver's gains switched with the mode.
+        let k = adaptive.t.iter().position(|t| *t >= p.start + 1.0).unwrap();
+        assert_eq!([adaptive.x[k][4], adaptive.x[k][5]], p.mode.driver_gains());
+    }
+    assert_eq!(scenario.phase_at(20.0).mode, Mode::Autopilot);
+}
+
+#[test]
+fn the_slack_formulation_runs_and_reports_its_outcome() {
+    // The paper's slack form with a 1e-3 dummy penalty is measured to diverge (HAPTIC_SPEC.md);
+    // whatever happens, it is an error value with its time, never a panic.
+    let scenario = Scenario::single(
+        Mode::Autopilot,
+        cgmres_examples::haptic::model::Cooperation::Cooperative,
+    );
+    let (adaptive, _) = run_pair(Bounds::Slack, &scenario, &Controller::default());
+    let run = adaptive.unwrap();
+    match &run.failure {
+        Some((t, _)) => assert!(*t > 0.0 && *t < scenario.duration),
+        None => assert_eq!(run.t.len(), 1500),
+    }
+}
+
+#[test]
+fn csv_has_the_trajectory_columns() {
+    let scenario = Scenario::single(
+        Mode::ActiveSafety,
+        cgmres_examples::haptic::model::Cooperation::Cooperative,
+    );
+    let (adaptive, _) = run_pair(Bounds::Barrier, &scenario, &Controller::default());
+    let run = adaptive.unwrap();
+    let mut buf = Vec::new();
+    run.write_csv(&mut buf, 1000.0, 1.0).unwrap();
+    let text = String::from_utf8(buf).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,theta_h,theta_a,theta_s,tau_h,tau_a,tau_t,b_h,k_h,b_a,k_a,gamma_ba,gamma_ka,optimality_error,update_us"
+    );
+    assert_eq!(lines.count(), run.t.len());
+}
