@@ -10,10 +10,13 @@
 //! - input penalty ½·1e-5·|Γ_A|²: the cost is linear in Γ_A, so without it F_U is singular;
 //! - upper bounds B_A ≤ 2, K_A ≤ 5: without them the uncooperative active-safety case drives K_A
 //!   past 1e7 and diverges;
-//! - the bounds as log barriers, ε = 1e-6 (`--bounds barrier`, the default): measured to match an
-//!   exact NLP solver; the paper's slack form (`--bounds slack`, dummy penalty 1e-3) is offered and
-//!   its outcome reported as it is. The solver halves a continuation step whose prediction would
-//!   leave a barrier's domain (fraction to the boundary);
+//! - the bounds as log barriers, ε = 1e-6 (`--bounds barrier`, the default): every claim holds,
+//!   ‖F‖ stays below 1e-4, and the figures agree with the spec's exact-NLP reference (the K_A
+//!   peaks come out lower: 0.33 and 0.62 against 0.37 and 0.74). The paper's slack form
+//!   (`--bounds slack`, dummy penalty 1e-3) is offered and reported as it is: measured, it
+//!   diverges in every mode (autopilot-cooperative at 9.5 s, as B_A nears 0; the active-safety
+//!   modes within the first second). The solver halves a continuation step whose prediction
+//!   would leave a barrier's domain (fraction to the boundary);
 //! - horizon 0.1 s in N = 10 stages, kmax = 12, ζ = 1/Δt, h = 1e-8 (the paper's);
 //! - RK4 with 2 sub-steps per 10 ms stage: Euler amplifies the 426 rad/s torque-sensor mode 4.4×
 //!   per step and RK4 needs steps below 6.6 ms; the plant is integrated separately by RK4 at 1 ms;
