@@ -33,11 +33,21 @@ fn unwritable_output_folder_is_an_error_not_a_panic() {
 fn one_scenario_writes_its_files_and_its_claims_hold() {
     let dir = std::env::temp_dir().join(format!("haptic-cli-out-{}", std::process::id()));
     let out = Command::new(example())
-        .args(["--quiet", "--scenarios", "active-safety-uncooperative", "--out"])
+        .args([
+            "--quiet",
+            "--scenarios",
+            "active-safety-uncooperative",
+            "--out",
+        ])
         .arg(&dir)
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     for f in [
         "active-safety-uncooperative.png",
         "active-safety-uncooperative-adaptive.csv",

@@ -233,3 +233,38 @@ fn continuation_tracks_riccati_in_closed_loop() {
         assert!(x[0].hypot(x[1]) < 0.5 * 0.8f64.hypot(0.3), "{x:?}");
     }
 }
+
+#[test]
+fn closed_loop_applies_the_chosen_input() {
+    use cgmres::sim::{simulate, Applied, ClosedLoop};
+    let p = unstable();
+    let run = |applied: Applied| {
+        let settings = Settings {
+            stages: 20,
+            horizon: Horizon::fixed(1.0),
+            ..Settings::default()
+        };
+        let mut solver = SingleShooting::new(p.clone(), settings).unwrap();
+        let x0 = [0.8, -0.3];
+        solver
+            .init_dense_newton(0.0, &x0, &[0.0], &InitSettings::default())
+            .unwrap();
+        let initial = solver.input()[0];
+        let mut manual = solver.clone();
+        let plant =
+            |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| cgmres::Ocp::f(&p, t, x, u, &[], dx);
+        let config = ClosedLoop {
+            duration: 1e-3,
+            plant_substeps: 1,
+            applied,
+        };
+        let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
+        manual.update(0.0, &x0).unwrap();
+        (log.u[0], initial, manual.input()[0])
+    };
+    let (applied, before, _) = run(Applied::Current);
+    assert_eq!(applied, before);
+    let (applied, before, after) = run(Applied::Updated);
+    assert_eq!(applied, after);
+    assert_ne!(after, before);
+}
