@@ -5,6 +5,7 @@ mod common;
 
 use cgmres::{Inequality, Method, Ocp};
 use cgmres_examples::dual::{Auto, Model, Scalar};
+use cgmres_examples::problems::hexacopter::{hexacopter, Hexacopter, HEX_Q};
 use common::{compare, Lcg};
 
 const G: f64 = 9.80665;
@@ -61,88 +62,6 @@ fn pendulum() {
         let x = [rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0)];
         let u = [rng.uniform(-3.0, 3.0)];
         compare(&derived, &oracle, &x, &u, &[], 0.0, &mut rng);
-    }
-}
-
-/// The hexacopter of BENCH_PROBLEMS.md, with its time-varying reference.
-#[derive(Ocp)]
-#[ocp(
-    states(px, py, pz, phi, theta, psi, vx, vy, vz, dphi, dtheta, dpsi),
-    inputs(u0, u1, u2, u3, u4, u5)
-)]
-#[ocp(
-    let u_1 = u0 + u1 + u2 + u3 + u4 + u5,
-    let u_2 = l * (-u0 / 2.0 - u1 - u2 / 2.0 + u3 / 2.0 + u4 + u5 / 2.0),
-    let u_3 = l * (3.0f64.sqrt() / 2.0) * (-u0 + u2 + u3 - u5),
-    let u_4 = k * (-u0 + u1 - u2 + u3 - u4 + u5) - gamma * dpsi,
-    let xr = (2.0 * t).sin(),
-    let yr = 1.0 - (2.0 * t).cos(),
-    let zr = z_ref + 2.0 * t.sin(),
-    let vxr = 2.0 * (2.0 * t).cos(),
-    let vyr = 2.0 * (2.0 * t).sin(),
-    let vzr = 2.0 * t.cos(),
-    let hover = m * g / 6.0,
-    dynamics(
-        px = vx, py = vy, pz = vz, phi = dphi, theta = dtheta, psi = dpsi,
-        vx = (psi.cos() * theta.sin() * phi.cos() + psi.sin() * phi.sin()) * u_1 / m,
-        vy = (psi.sin() * theta.sin() * phi.cos() - psi.cos() * phi.sin()) * u_1 / m,
-        vz = -g + phi.cos() * theta.cos() * u_1 / m,
-        dphi = ((i_yy - i_zz) / i_xx) * dtheta * dpsi + u_2 / i_xx,
-        dtheta = ((i_zz - i_xx) / i_yy) * dphi * dpsi + u_3 / i_yy,
-        dpsi = ((i_xx - i_yy) / i_zz) * dphi * dtheta + u_4 / i_zz,
-    ),
-    stage_cost = 0.5 * (q[0] * (px - xr).powi(2) + q[1] * (py - yr).powi(2) + q[2] * (pz - zr).powi(2)
-        + q[3] * phi.powi(2) + q[4] * theta.powi(2) + q[5] * psi.powi(2)
-        + q[6] * (vx - vxr).powi(2) + q[7] * (vy - vyr).powi(2) + q[8] * (vz - vzr).powi(2)
-        + q[9] * dphi.powi(2) + q[10] * dtheta.powi(2) + q[11] * dpsi.powi(2))
-        + 0.5 * r * ((u0 - hover).powi(2) + (u1 - hover).powi(2) + (u2 - hover).powi(2)
-        + (u3 - hover).powi(2) + (u4 - hover).powi(2) + (u5 - hover).powi(2)),
-    terminal_cost = 0.5 * (q[0] * (px - xr).powi(2) + q[1] * (py - yr).powi(2) + q[2] * (pz - zr).powi(2)
-        + q[3] * phi.powi(2) + q[4] * theta.powi(2) + q[5] * psi.powi(2)
-        + q[6] * (vx - vxr).powi(2) + q[7] * (vy - vyr).powi(2) + q[8] * (vz - vzr).powi(2)
-        + q[9] * dphi.powi(2) + q[10] * dtheta.powi(2) + q[11] * dpsi.powi(2)),
-    inequality(u0, lower = u_min, upper = u_max, dummy = 0.1),
-    inequality(u1, lower = u_min, upper = u_max, dummy = 0.1),
-    inequality(u2, lower = u_min, upper = u_max, dummy = 0.1),
-    inequality(u3, lower = u_min, upper = u_max, dummy = 0.1),
-    inequality(u4, lower = u_min, upper = u_max, dummy = 0.1),
-    inequality(u5, lower = u_min, upper = u_max, dummy = 0.1),
-)]
-struct Hexacopter {
-    m: f64,
-    l: f64,
-    k: f64,
-    i_xx: f64,
-    i_yy: f64,
-    i_zz: f64,
-    gamma: f64,
-    g: f64,
-    z_ref: f64,
-    q: [f64; 12],
-    r: f64,
-    u_min: f64,
-    u_max: f64,
-}
-
-const HEX_Q: [f64; 12] = [
-    1.0, 1.0, 1.0, 0.01, 0.01, 0.0, 0.01, 0.01, 0.01, 0.1, 0.1, 0.001,
-];
-
-fn hexacopter() -> Hexacopter {
-    Hexacopter {
-        m: 1.44,
-        l: 0.23,
-        k: 1.6e-9,
-        i_xx: 0.0348,
-        i_yy: 0.0459,
-        i_zz: 0.0977,
-        gamma: 0.01,
-        g: G,
-        z_ref: 5.0,
-        q: HEX_Q,
-        r: 0.01,
-        u_min: 0.144,
-        u_max: 6.0,
     }
 }
 

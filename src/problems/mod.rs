@@ -2,4 +2,5 @@
 //! [`Model`](crate::dual::Model)s for the dual-number oracle.
 
 pub mod cartpole;
+pub mod hexacopter;
 pub mod lq;
