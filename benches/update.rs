@@ -1,56 +1,80 @@
-//! One continuation update against the residual evaluations it cannot avoid.
+//! One continuation update against the residual evaluations it cannot avoid, on the standard
+//! problems; how the update grows with N and kmax; derived against hand-written model functions;
+//! the initialisers.
 //!
-//! Prints, besides criterion's own estimates, the medians of interleaved batches of both and
-//! their ratio `update / ((kmax + 3)·F)` (`kmax + 4` with `measure_error_after`).
+//! Besides criterion's estimates, each case prints the medians of interleaved batches of the
+//! update and of one residual evaluation, and their ratio `update / ((kmax + 3)·F)`: the
+//! overhead above the unavoidable work. (`cargo test --benches` runs every case once, briefly.)
 
 use std::hint::black_box;
 use std::time::Instant;
 
 use cgmres::{Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting};
-use cgmres_examples::problems::cartpole::CartPole;
-use criterion::{criterion_group, criterion_main, Criterion};
+use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
+use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario};
+use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
+use cgmres_examples::problems::hexacopter::hexacopter;
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
-fn cartpole(measure_error_after: bool) -> (SingleShooting<CartPole>, Vec<f64>) {
-    let settings = Settings {
+/// Whether criterion is measuring (`cargo bench`) rather than smoke-testing (`cargo test`).
+fn measuring() -> bool {
+    std::env::args().any(|a| a == "--bench")
+}
+
+fn cartpole_settings(stages: usize, kmax: usize) -> Settings {
+    Settings {
         sampling_time: 1e-3,
         zeta: 1000.0,
         fd_step: 1e-6,
-        kmax: 10,
-        stages: 100,
+        kmax,
+        stages,
         horizon: Horizon::growing(2.0, 1.0),
         integrator: Integrator::Euler,
-        measure_error_after,
+        measure_error_after: false,
         ..Settings::default()
-    };
-    let mut solver = SingleShooting::new(CartPole::default(), settings).unwrap();
-    let x = vec![0.1, 0.5, 0.0, 0.0];
-    solver
-        .init_zero_horizon(0.0, &x, &[0.01], &InitSettings::default())
-        .unwrap();
-    // Let the horizon grow to its full length first.
-    for k in 0..3000 {
-        solver.update(k as f64 * 1e-3, &x).unwrap();
     }
-    (solver, x)
+}
+
+/// A solver after `warmup` updates at a fixed state (a growing horizon has grown by then),
+/// initialised by the zero-horizon problem (growing horizons) or dense Newton (fixed ones).
+fn warmed<O: Ocp>(
+    ocp: O,
+    settings: Settings,
+    x: &[f64],
+    guess: &[f64],
+    warmup: usize,
+) -> SingleShooting<O> {
+    let mut solver = SingleShooting::new(ocp, settings).unwrap();
+    let init = InitSettings::default();
+    if settings.horizon.rate > 0.0 {
+        solver.init_zero_horizon(0.0, x, guess, &init).unwrap();
+    } else {
+        solver.init_dense_newton(0.0, x, guess, &init).unwrap();
+    }
+    let dt = settings.sampling_time;
+    for k in 0..warmup {
+        solver.update(k as f64 * dt, x).unwrap();
+    }
+    solver
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
 }
 
 /// Medians (seconds per call) of interleaved batches of the update and of one residual.
-fn side_by_side<O: Ocp>(solver: &mut SingleShooting<O>, x: &[f64]) -> (f64, f64) {
-    let dim = solver.layout().dim();
+fn side_by_side<O: Ocp>(solver: &mut SingleShooting<O>, x: &[f64], t0: f64) -> (f64, f64) {
     let u = solver.solution().to_vec();
-    let mut f = vec![0.0; dim];
+    let mut f = vec![0.0; u.len()];
+    let (batches, batch) = if measuring() { (31, 100) } else { (3, 2) };
     let (mut upd, mut res) = (Vec::new(), Vec::new());
-    let batch = 200;
-    let mut t = 3.0;
-    for _ in 0..51 {
+    let dt = solver.settings().sampling_time;
+    let mut t = t0;
+    for _ in 0..batches {
         let s = Instant::now();
         for _ in 0..batch {
-            t += 1e-3;
+            t += dt;
             black_box(solver.update(t, x).unwrap());
         }
         upd.push(s.elapsed().as_secs_f64() / batch as f64);
@@ -64,41 +88,310 @@ fn side_by_side<O: Ocp>(solver: &mut SingleShooting<O>, x: &[f64]) -> (f64, f64)
     (median(upd), median(res))
 }
 
-fn bench(c: &mut Criterion) {
-    for after in [false, true] {
-        let (mut solver, x) = cartpole(after);
-        let name = if after {
-            "cartpole_ss_n100_k10_with_error_after"
-        } else {
-            "cartpole_ss_n100_k10"
-        };
-        let mut group = c.benchmark_group(name);
+fn report<O: Ocp>(name: &str, solver: &mut SingleShooting<O>, x: &[f64], t0: f64) -> f64 {
+    let (upd, res) = side_by_side(solver, x, t0);
+    let s = solver.settings();
+    let evals = (s.kmax.min(solver.layout().dim()) + 3 + usize::from(s.measure_error_after)) as f64;
+    println!(
+        "{name}: median update {:.2} µs, F {:.3} µs, update / ({evals}·F) = {:.3}",
+        upd * 1e6,
+        res * 1e6,
+        upd / (evals * res)
+    );
+    upd
+}
+
+/// Like [`report`], replaying the recorded states from row `from` on.
+fn report_replay<O: Ocp>(name: &str, solver: &mut SingleShooting<O>, run: &Run, from: usize) {
+    let (batches, batch) = if measuring() { (31, 20) } else { (3, 2) };
+    let (mut upd, mut res) = (Vec::new(), Vec::new());
+    let mut k = from;
+    let mut f = vec![0.0; solver.layout().dim()];
+    for _ in 0..batches {
+        let s = Instant::now();
+        for _ in 0..batch {
+            black_box(solver.update(run.t[k], &run.x[k]).unwrap());
+            k += 1;
+        }
+        upd.push(s.elapsed().as_secs_f64() / batch as f64);
+        let u = solver.solution().to_vec();
+        let s = Instant::now();
+        for _ in 0..batch {
+            solver
+                .evaluate_residual(run.t[k], &run.x[k], &u, &mut f)
+                .unwrap();
+            black_box(&f);
+        }
+        res.push(s.elapsed().as_secs_f64() / batch as f64);
+    }
+    let (upd, res) = (median(upd), median(res));
+    let evals = (solver.settings().kmax + 3) as f64;
+    println!(
+        "{name}: median update {:.2} µs, F {:.3} µs, update / ({evals}·F) = {:.3}",
+        upd * 1e6,
+        res * 1e6,
+        upd / (evals * res)
+    );
+}
+
+/// One update of each standard problem, with criterion and side by side with F.
+fn updates(c: &mut Criterion) {
+    let mut group = c.benchmark_group("update");
+    let x = [0.1, 0.5, 0.0, 0.0];
+    let mut hand = warmed(
+        CartPole::default(),
+        cartpole_settings(100, 10),
+        &x,
+        &[0.01],
+        3000,
+    );
+    let mut derived = warmed(
+        DerivedCartPole::new(),
+        cartpole_settings(100, 10),
+        &x,
+        &[0.01],
+        3000,
+    );
+    // The haptic problem replays the states of its own closed loop (active safety,
+    // uncooperative), so every update sees the manoeuvre as it happens.
+    let ctl = Controller::default();
+    let scenario = Scenario::single(Mode::ActiveSafety, Cooperation::Uncooperative);
+    let trajectory = run_adaptive(HapticBarrier::new(), &scenario, &ctl).unwrap();
+    let mut haptic_model = HapticBarrier::new();
+    haptic_model.set_mode(Mode::ActiveSafety, Cooperation::Uncooperative);
+    let mut haptic = SingleShooting::new(haptic_model, ctl.settings()).unwrap();
+    let fresh = || {
+        let mut h = haptic.clone();
+        h.init_dense_newton(
+            0.0,
+            &trajectory.x[0],
+            &[0.0, 0.0],
+            &InitSettings {
+                tolerance: 1e-10,
+                ..InitSettings::default()
+            },
+        )
+        .unwrap();
+        h
+    };
+    haptic = fresh();
+    let start = haptic.clone();
+    let hex_settings = Settings {
+        stages: 50,
+        kmax: 6,
+        horizon: Horizon::fixed(1.0),
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        measure_error_after: false,
+        ..Settings::default()
+    };
+    let xq = [0.0; 12];
+    let hover = 1.44 * 9.80665 / 6.0;
+    let mut hex = warmed(hexacopter(), hex_settings, &xq, &[hover; 6], 100);
+    let mut t = 3.0;
+    group.bench_function("cartpole_ss_n100_k10_hand_written", |b| {
+        b.iter(|| {
+            t += 1e-3;
+            black_box(hand.update(t, &x).unwrap())
+        })
+    });
+    group.bench_function("cartpole_ss_n100_k10_derived", |b| {
+        b.iter(|| {
+            t += 1e-3;
+            black_box(derived.update(t, &x).unwrap())
+        })
+    });
+    let mut k = 0;
+    group.bench_function("haptic_n10_k12_rk4x2", |b| {
+        b.iter(|| {
+            if k == trajectory.t.len() {
+                k = 0;
+                haptic = start.clone();
+            }
+            let info = haptic.update(trajectory.t[k], &trajectory.x[k]).unwrap();
+            k += 1;
+            black_box(info)
+        })
+    });
+    let mut tq = 0.1;
+    group.bench_function("hexacopter_ss_n50_k6", |b| {
+        b.iter(|| {
+            tq += 1e-3;
+            black_box(hex.update(tq, &xq).unwrap())
+        })
+    });
+    group.finish();
+    report(
+        "cart-pole SS N=100 kmax=10 (hand-written)",
+        &mut hand,
+        &x,
+        100.0,
+    );
+    report(
+        "cart-pole SS N=100 kmax=10 (derived)",
+        &mut derived,
+        &x,
+        100.0,
+    );
+    let mut haptic = start.clone();
+    for k in 0..500 {
+        haptic.update(trajectory.t[k], &trajectory.x[k]).unwrap();
+    }
+    report_replay(
+        "haptic N=10 kmax=12 RK4×2 (derived)",
+        &mut haptic,
+        &trajectory,
+        500,
+    );
+    report("hexacopter SS N=50 kmax=6 (derived)", &mut hex, &xq, 100.0);
+}
+
+/// Time per update against N (kmax = 10) and kmax (N = 100) on the cart-pole.
+fn scaling(c: &mut Criterion) {
+    let x = [0.1, 0.5, 0.0, 0.0];
+    let mut group = c.benchmark_group("cartpole_scaling");
+    let mut by_n = Vec::new();
+    for n in [10, 25, 50, 100, 200, 400] {
+        let mut solver = warmed(
+            CartPole::default(),
+            cartpole_settings(n, 10),
+            &x,
+            &[0.01],
+            3000,
+        );
         let mut t = 3.0;
-        group.bench_function("update", |b| {
+        group.bench_with_input(BenchmarkId::new("stages", n), &n, |b, _| {
             b.iter(|| {
                 t += 1e-3;
                 black_box(solver.update(t, &x).unwrap())
             })
         });
-        let u = solver.solution().to_vec();
-        let mut f = vec![0.0; solver.layout().dim()];
-        group.bench_function("residual", |b| {
+        by_n.push((
+            n as f64,
+            report(&format!("cart-pole N={n} kmax=10"), &mut solver, &x, 100.0),
+        ));
+    }
+    for kmax in [2, 5, 10, 20, 30] {
+        let mut solver = warmed(
+            CartPole::default(),
+            cartpole_settings(100, kmax),
+            &x,
+            &[0.01],
+            3000,
+        );
+        let mut t = 3.0;
+        group.bench_with_input(BenchmarkId::new("kmax", kmax), &kmax, |b, _| {
             b.iter(|| {
-                solver.evaluate_residual(t, &x, &u, &mut f).unwrap();
-                black_box(f[0])
+                t += 1e-3;
+                black_box(solver.update(t, &x).unwrap())
             })
         });
-        group.finish();
-        let (upd, res) = side_by_side(&mut solver, &x);
-        let evals = 10.0 + 3.0 + if after { 1.0 } else { 0.0 };
-        println!(
-            "{name}: median update {:.2} µs, residual {:.3} µs, update / ({evals}·F) = {:.3}",
-            upd * 1e6,
-            res * 1e6,
-            upd / (evals * res)
+        report(
+            &format!("cart-pole N=100 kmax={kmax}"),
+            &mut solver,
+            &x,
+            100.0,
         );
     }
+    group.finish();
+    // Least-squares slope of log(time) against log(N) for N from 50 to 400.
+    let pts: Vec<(f64, f64)> = by_n
+        .iter()
+        .filter(|p| p.0 >= 50.0)
+        .map(|p| (p.0.ln(), p.1.ln()))
+        .collect();
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+        / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+    println!("cart-pole: time per update ∝ N^{slope:.3} for N from 50 to 400");
 }
 
-criterion_group!(benches, bench);
+/// Derived against hand-written model functions of the cart-pole.
+fn model_functions(c: &mut Criterion) {
+    let hand = CartPole::default();
+    let derived = DerivedCartPole::new();
+    let x = [0.3, 2.0, -0.4, 1.1];
+    let u = [3.0];
+    let lam = [0.2, -0.7, 1.3, 0.4];
+    let mut group = c.benchmark_group("cartpole_model");
+    macro_rules! pair {
+        ($name:literal, $call:expr) => {{
+            group.bench_function(concat!($name, "_hand_written"), |b| b.iter(|| $call(&hand)));
+            group.bench_function(concat!($name, "_derived"), |b| b.iter(|| $call(&derived)));
+        }};
+    }
+    fn h_grad<O: Ocp>(o: &O, x: &[f64], u: &[f64], lam: &[f64]) -> f64 {
+        let (mut hx, mut hu) = ([0.0; 4], [0.0; 1]);
+        o.h_grad(
+            0.0,
+            black_box(x),
+            black_box(u),
+            &[],
+            black_box(lam),
+            &[],
+            &mut hx,
+            &mut hu,
+        );
+        hx[1] + hu[0]
+    }
+    fn f<O: Ocp>(o: &O, x: &[f64], u: &[f64]) -> f64 {
+        let mut dx = [0.0; 4];
+        o.f(0.0, black_box(x), black_box(u), &[], &mut dx);
+        dx[3]
+    }
+    fn f_vjp<O: Ocp>(o: &O, x: &[f64], u: &[f64], lam: &[f64]) -> f64 {
+        let (mut ox, mut ou) = ([0.0; 4], [0.0; 1]);
+        o.f_vjp(
+            0.0,
+            black_box(x),
+            black_box(u),
+            &[],
+            black_box(lam),
+            &mut ox,
+            &mut ou,
+        );
+        ox[1] + ou[0]
+    }
+    pair!("h_grad", |o| black_box(h_grad(o, &x, &u, &lam)));
+    pair!("f", |o| black_box(f(o, &x, &u)));
+    pair!("f_vjp", |o| black_box(f_vjp(o, &x, &u, &lam)));
+    group.finish();
+}
+
+/// The initialisers, for context: dense Newton on the haptic problem, zero-horizon on the cart-pole.
+fn initialisation(c: &mut Criterion) {
+    let ctl = Controller::default();
+    let xh = [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 0.5, 1.0];
+    let init = InitSettings {
+        tolerance: 1e-10,
+        ..InitSettings::default()
+    };
+    let mut group = c.benchmark_group("init");
+    let mut haptic = SingleShooting::new(HapticBarrier::new(), ctl.settings()).unwrap();
+    group.bench_function("haptic_dense_newton", |b| {
+        b.iter(|| {
+            black_box(
+                haptic
+                    .init_dense_newton(0.0, &xh, &[0.0, 0.0], &init)
+                    .unwrap(),
+            )
+        })
+    });
+    let mut cart = SingleShooting::new(CartPole::default(), cartpole_settings(100, 10)).unwrap();
+    group.bench_function("cartpole_zero_horizon", |b| {
+        b.iter(|| {
+            black_box(
+                cart.init_zero_horizon(0.0, &[0.0; 4], &[0.01], &init)
+                    .unwrap(),
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, updates, scaling, model_functions, initialisation);
 criterion_main!(benches);

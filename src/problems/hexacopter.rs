@@ -89,4 +89,3 @@ pub fn hexacopter() -> Hexacopter {
         u_max: 6.0,
     }
 }
-
