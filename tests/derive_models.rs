@@ -240,3 +240,79 @@ fn operation_counts_are_reported() {
         assert!(h <= 4 * (f + l + 3), "{model}: h_grad {h} vs f {f} + L {l}");
     }
 }
+
+/// The haptic steering model, written generically with the same parameters as
+/// `HapticBarrier::new()` in active safety, uncooperative.
+struct HapticOracle(cgmres_examples::haptic::model::HapticBarrier);
+
+impl Model for HapticOracle {
+    const NX: usize = 8;
+    const NU: usize = 2;
+    const NI: usize = 2;
+    const NW: usize = 7;
+    fn signals(&self, t: f64, w: &mut [f64]) {
+        cgmres::Ocp::signals(&self.0, t, w)
+    }
+    fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], w: &[f64], dx: &mut [S]) {
+        let p = &self.0;
+        let c = |v: f64| S::from(v);
+        let tau_t = c(p.k_t) * (x[0] - x[2]);
+        dx[0] = x[1];
+        dx[1] = (x[4] * (c(w[1]) - x[1]) + x[5] * (c(w[0]) - x[0]) - tau_t) / c(p.j_sw + p.j_h);
+        dx[2] = x[3];
+        dx[3] = (c(p.rho) * x[6] * (c(w[3]) - c(p.rho) * x[3])
+            + c(p.rho) * x[7] * (c(w[2]) - c(p.rho) * x[2])
+            + tau_t
+            + c(w[4]))
+            / c(p.j_s + p.rho * p.rho * p.j_m);
+        dx[4] = c(p.alpha_bh) * x[4] + c(p.beta_bh * w[5]);
+        dx[5] = c(p.alpha_kh) * x[5] + c(p.beta_kh * w[6]);
+        dx[6] = c(p.alpha_ba) * x[6] + c(p.beta_ba) * u[0];
+        dx[7] = c(p.alpha_ka) * x[7] + c(p.beta_ka) * u[1];
+    }
+    fn l<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], w: &[f64]) -> S {
+        let p = &self.0;
+        let c = |v: f64| S::from(v);
+        let (eh, ea) = (c(w[0]) - x[2], c(w[2]) - x[2]);
+        let tau_t = c(p.k_t) * (x[0] - x[2]);
+        c(p.w1) * eh * eh
+            + c(p.w2) * ea * ea
+            + c(p.w3) * tau_t * tau_t
+            + c(0.5 * p.r) * (u[0] * u[0] + u[1] * u[1])
+    }
+    fn phi<S: Scalar>(&self, _t: f64, _x: &[S], _w: &[f64]) -> S {
+        S::from(0.0)
+    }
+    fn z<S: Scalar>(&self, _t: f64, x: &[S], _u: &[S], _w: &[f64], z: &mut [S]) {
+        z[0] = x[6];
+        z[1] = x[7];
+    }
+    fn inequality(&self, i: usize) -> Option<Inequality> {
+        cgmres::Ocp::inequality(&self.0, i)
+    }
+}
+
+#[test]
+fn haptic_matches() {
+    use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
+    let mut derived = HapticBarrier::new();
+    derived.set_mode(Mode::ActiveSafety, Cooperation::Uncooperative);
+    let oracle = Auto(HapticOracle(derived.clone()));
+    let mut rng = Lcg(4);
+    for _ in 0..200 {
+        let t = rng.uniform(0.0, 15.0);
+        let mut w = [0.0; 7];
+        derived.signals(t, &mut w);
+        let x: Vec<f64> = (0..8)
+            .map(|i| {
+                if i >= 4 {
+                    rng.uniform(0.05, 1.5)
+                } else {
+                    rng.uniform(-1.0, 1.0)
+                }
+            })
+            .collect();
+        let u = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
+        compare(&derived, &oracle, &x, &u, &w, t, &mut rng);
+    }
+}

@@ -83,37 +83,23 @@ pub(crate) fn schedule(g: &Graph, roots: &[Id], leaf: &dyn Fn(Sym) -> TokenStrea
                 (quote!(#(#ts)+*), ts.len() - 1)
             }
             Node::Mul(fs) => {
+                // A reciprocal factor is its own shared `let` (one division, however many
+                // products use it), so a product is multiplications only.
                 let mut coef = 1.0;
-                let (mut num, mut den) = (Vec::new(), Vec::new());
-                let mut c = 0;
+                let mut factors = Vec::new();
                 for f in fs {
                     match g.node(*f) {
                         Node::Const(b) => coef = f64::from_bits(*b),
-                        Node::Powi(b, k) if *k < 0 => {
-                            let (p, pc) = power(&refs[b], -k);
-                            c += pc;
-                            den.push(p);
-                        }
-                        _ => num.push(r(f)),
+                        _ => factors.push(r(f)),
                     }
                 }
                 let neg = coef == -1.0;
                 if coef != 1.0 && !neg {
-                    num.insert(0, constant(coef));
+                    factors.insert(0, constant(coef));
                 }
-                if num.is_empty() {
-                    num.push(constant(1.0));
-                }
-                c += num.len() - 1 + den.len() + usize::from(neg);
-                let num = product(num);
-                let body = if den.is_empty() {
-                    num
-                } else {
-                    let den = product(den);
-                    quote!(#num / (#den))
-                };
-                let body = if neg { quote!(-(#body)) } else { body };
-                (body, c)
+                let c = factors.len().saturating_sub(1) + usize::from(neg);
+                let body = product(factors);
+                (if neg { quote!(-(#body)) } else { body }, c)
             }
             Node::Powi(b, k) => {
                 if *k > 0 {

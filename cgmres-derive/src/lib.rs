@@ -47,3 +47,39 @@ fn expand(input: &DeriveInput) -> proc_macro2::TokenStream {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// The cart-pole's generated code, for reading (`cargo test -p cgmres-derive -- --nocapture`).
+    #[test]
+    fn cartpole_expansion_is_straight_line() {
+        let input: syn::DeriveInput = syn::parse_str(
+            r#"
+            #[ocp(states(y, th, dy, dth), inputs(force))]
+            #[ocp(
+                let s = th.sin(),
+                let c = th.cos(),
+                let d = m_c + m_p * s * s,
+                dynamics(
+                    y = dy,
+                    th = dth,
+                    dy = (force + m_p * s * (l * dth.powi(2) + g * c)) / d,
+                    dth = (-force * c - m_p * l * dth.powi(2) * c * s - (m_c + m_p) * g * s) / (l * d),
+                ),
+                stage_cost = 0.5 * (q[0] * y.powi(2) + q[1] * (th - 3.0).powi(2)) + 0.5 * r * force.powi(2),
+            )]
+            struct CartPole { m_c: f64, m_p: f64, l: f64, g: f64, q: [f64; 4], r: f64 }
+            "#,
+        )
+        .unwrap();
+        let out = super::expand(&input).to_string();
+        assert!(!out.contains("compile_error"), "{out}");
+        assert!(
+            !out.contains("Vec") && !out.contains("vec !"),
+            "no heap allocation"
+        );
+        if let Some(h) = out.find("fn h_grad") {
+            println!("{}", &out[h..h + out[h..].find("fn f_x").unwrap_or(2000)]);
+        }
+    }
+}
