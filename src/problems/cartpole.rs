@@ -315,3 +315,9 @@ impl DerivedCartPole {
         }
     }
 }
+
+impl Default for DerivedCartPole {
+    fn default() -> Self {
+        Self::new()
+    }
+}
