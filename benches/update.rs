@@ -160,21 +160,13 @@ fn updates(c: &mut Criterion) {
     let mut haptic_model = HapticBarrier::new();
     haptic_model.set_mode(Mode::ActiveSafety, Cooperation::Uncooperative);
     let mut haptic = SingleShooting::new(haptic_model, ctl.settings()).unwrap();
-    let fresh = || {
-        let mut h = haptic.clone();
-        h.init_dense_newton(
-            0.0,
-            &trajectory.x[0],
-            &[0.0, 0.0],
-            &InitSettings {
-                tolerance: 1e-10,
-                ..InitSettings::default()
-            },
-        )
-        .unwrap();
-        h
+    let init = InitSettings {
+        tolerance: 1e-10,
+        ..InitSettings::default()
     };
-    haptic = fresh();
+    haptic
+        .init_dense_newton(0.0, &trajectory.x[0], &[0.0, 0.0], &init)
+        .unwrap();
     let start = haptic.clone();
     let hex_settings = Settings {
         stages: 50,
