@@ -373,6 +373,25 @@ impl<M: Model> Ocp for Auto<M> {
             }
         }
     }
+    fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) {
+        let n = M::NX;
+        let mut xs = [DD::from(0.0); MAX];
+        for a in 0..n {
+            for b in a..n {
+                for (i, s) in xs[..n].iter_mut().enumerate() {
+                    let da = if i == a { 1.0 } else { 0.0 };
+                    let db = if i == b { 1.0 } else { 0.0 };
+                    *s = Dual {
+                        v: Dual::seeded(x[i], db),
+                        d: Dual::from(da),
+                    };
+                }
+                let h = self.0.phi(t, &xs[..n], w).d.d;
+                out[a * n + b] = h;
+                out[b * n + a] = h;
+            }
+        }
+    }
     fn l_hessians(
         &self,
         t: f64,

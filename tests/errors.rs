@@ -368,6 +368,9 @@ impl Ocp for Degenerate {
     fn f_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
         out[0] = 0.0;
     }
+    fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], out: &mut [f64]) {
+        out[0] = 0.0;
+    }
     fn l_hessians(
         &self,
         _t: f64,

@@ -170,6 +170,10 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
         fx.extend(a);
         fu.extend(b);
     }
+    let mut phixx = Vec::new();
+    for &gk in &phix {
+        phixx.extend(gradient(g, gk, &xs));
+    }
     let (mut lxx, mut lxu, mut luu) = (Vec::new(), Vec::new(), Vec::new());
     for (k, &gk) in lx.iter().chain(&lu).enumerate() {
         let (a, b) = split(gradient(g, gk, &xu), nx);
@@ -203,6 +207,7 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
     let hgrad_body = gen.body("h_grad", &[("out_x", &hx, true), ("out_u", &hu, true)]);
     let fx_body = gen.body("f_x", &[("out", &fx, false)]);
     let fu_body = gen.body("f_u", &[("out", &fu, false)]);
+    let phixx_body = gen.body("phi_xx", &[("out", &phixx, false)]);
     let hess_body = gen.body(
         "l_hessians",
         &[
@@ -296,6 +301,7 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 fn h_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #hgrad_body }
                 fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fx_body }
                 fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fu_body }
+                fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #phixx_body }
                 fn l_hessians(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lxx: &mut [f64], lxu: &mut [f64], luu: &mut [f64]) { #hess_body }
             }
         };

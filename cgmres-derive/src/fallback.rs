@@ -23,6 +23,7 @@ pub(crate) fn stub(input: &DeriveInput) -> TokenStream {
                 fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { unreachable!() }
                 fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { unreachable!() }
                 fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { unreachable!() }
+                fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { unreachable!() }
                 fn l_hessians(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lxx: &mut [f64], lxu: &mut [f64], luu: &mut [f64]) { unreachable!() }
             }
         };

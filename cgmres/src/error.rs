@@ -129,6 +129,9 @@ pub enum Error {
     /// `update` was called before an initialiser.
     #[error("the solver has not been initialised (call an `init_*` method first)")]
     NotInitialized,
+    /// The QP cross-check did not solve (Clarabel's status or setup error).
+    #[error("the QP was not solved: {0}")]
+    Qp(String),
     /// Writing a log failed.
     #[error("i/o: {0}")]
     Io(String),

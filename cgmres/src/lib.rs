@@ -79,6 +79,9 @@
 //!     fn f_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
 //!         out.copy_from_slice(&[0.0, 1.0]);
 //!     }
+//!     fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], out: &mut [f64]) {
+//!         out.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
+//!     }
 //!     fn l_hessians(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64],
 //!                   lxx: &mut [f64], lxu: &mut [f64], luu: &mut [f64]) {
 //!         lxx.copy_from_slice(&[self.q, 0.0, 0.0, self.q]);
@@ -173,6 +176,8 @@ mod init;
 mod integrator;
 mod layout;
 mod ocp;
+#[cfg(feature = "qp")]
+pub mod qp;
 mod settings;
 pub mod sim;
 mod single_shooting;

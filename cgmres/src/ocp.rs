@@ -282,6 +282,9 @@ pub trait Ocp {
     /// Writes the dense Jacobian f_u (NX × NU, row-major).
     fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);
 
+    /// Writes the Hessian φ_xx (NX × NX, row-major).
+    fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]);
+
     /// Writes the Hessians of L: `lxx` (NX × NX), `lxu` (NX × NU) and `luu` (NU × NU), row-major.
     #[allow(clippy::too_many_arguments)]
     fn l_hessians(

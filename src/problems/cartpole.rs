@@ -202,6 +202,12 @@ impl Ocp for CartPole {
         let k = self.terms(x[1], x[3], u[0]);
         out.copy_from_slice(&[0.0, 0.0, k.f2_u, k.f3_u]);
     }
+    fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for i in 0..4 {
+            out[i * 5] = self.q_terminal[i];
+        }
+    }
     fn l_hessians(
         &self,
         _t: f64,

@@ -93,6 +93,11 @@ impl<const X: usize, const U: usize> Ocp for Lq<X, U> {
             o.copy_from_slice(b);
         }
     }
+    fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], out: &mut [f64]) {
+        for (o, q) in out.chunks_exact_mut(X).zip(&self.qf) {
+            o.copy_from_slice(q);
+        }
+    }
     fn l_hessians(
         &self,
         _t: f64,

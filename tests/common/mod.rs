@@ -226,6 +226,10 @@ pub fn compare<A: Ocp, B: Ocp>(
     close(&h1, &g1, "L_xx");
     close(&h2, &g2, "L_xu");
     close(&h3, &g3, "L_uu");
+    let (mut pa, mut pb) = (vec![0.0; nx * nx], vec![0.0; nx * nx]);
+    a.phi_xx(t, x, w, &mut pa);
+    b.phi_xx(t, x, w, &mut pb);
+    close(&pa, &pb, "phi_xx");
     for i in 0..A::NI {
         assert_eq!(a.inequality(i), b.inequality(i));
     }
