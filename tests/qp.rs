@@ -1,9 +1,12 @@
 //! The Clarabel QP of the linearised problem against converged C/GMRES: on random
 //! linear-quadratic problems they are the same problem, so they must give the same numbers.
 
+// Index loops read like the matrices they fill.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
-use cgmres::qp::solve_linearised;
+use cgmres::qp::{solve_linearised, Discretisation};
 use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting};
 use cgmres_examples::problems::lq::Lq;
 use common::Lcg;
@@ -88,7 +91,13 @@ fn check<const X: usize, const U: usize>(seed: u64) {
         // Linearise around an arbitrary nominal input: the problem is linear-quadratic, so the
         // QP is exact whatever the nominal.
         let nominal: Vec<f64> = (0..n * U).map(|_| rng.uniform(-0.5, 0.5)).collect();
-        let qp = solve_linearised(&p, &horizon, n, integrator, 0.0, 0.0, &x0, &nominal).unwrap();
+        let d = Discretisation {
+            horizon,
+            stages: n,
+            integrator,
+            t0: 0.0,
+        };
+        let qp = solve_linearised(&p, &d, 0.0, &x0, &nominal).unwrap();
         let ours: Vec<f64> = (0..n)
             .flat_map(|i| solver.stage_input(i).unwrap().to_vec())
             .collect();
@@ -117,4 +126,124 @@ fn random_linear_quadratic_problems_agree_with_clarabel() {
     check::<5, 3>(3);
     check::<8, 2>(4);
     check::<6, 1>(5);
+}
+
+#[test]
+fn haptic_linearised_in_every_mode_agrees_with_clarabel() {
+    use cgmres::{Linearised, Ocp};
+    use cgmres_examples::haptic::model::{HapticBarrier, HapticModel};
+    use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Scenario};
+    let ctl = Controller::default();
+    for scenario in Scenario::four_modes() {
+        let run = run_adaptive(HapticBarrier::new(), &scenario, &ctl).unwrap();
+        let p = scenario.phases[0];
+        let mut model = HapticBarrier::new();
+        model.set_mode(p.mode, p.cooperation);
+        // Several states along the manoeuvre, where the gains are well inside their bounds.
+        for k in [150, 400, 700, 1000] {
+            let (t, x, u) = (run.t[k], run.x[k], run.u[k]);
+            let lin = Linearised::new(&model, t, &x, &u);
+            let settings = ctl.settings();
+            let mut solver = SingleShooting::new(lin.clone(), settings).unwrap();
+            let init = InitSettings {
+                tolerance: 1e-12,
+                ..InitSettings::default()
+            };
+            let info = solver.init_dense_newton(t, &x, &u, &init).unwrap();
+            assert!(info.converged, "{} k={k}: {info:?}", scenario.name);
+            let n = settings.stages;
+            let nominal: Vec<f64> = (0..n).flat_map(|_| u.to_vec()).collect();
+            let qp =
+                solve_linearised(&lin, &Discretisation::of(&settings, t), t, &x, &nominal).unwrap();
+            let ours: Vec<f64> = (0..n)
+                .flat_map(|i| solver.stage_input(i).unwrap().to_vec())
+                .collect();
+            let gap = ours
+                .iter()
+                .zip(&qp.u)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            let size = qp.u.iter().map(|v| v * v).sum::<f64>().sqrt().max(1e-12);
+            let mut fq = vec![0.0; qp.u.len()];
+            solver.evaluate_residual(t, &x, &qp.u, &mut fq).unwrap();
+            let mut fo = vec![0.0; qp.u.len()];
+            let uo = solver.solution().to_vec();
+            solver.evaluate_residual(t, &x, &uo, &mut fo).unwrap();
+            let nrm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            let xs = solver.predicted_states().to_vec();
+            let xgap = xs
+                .iter()
+                .zip(&qp.x)
+                .map(|(a, b)| (a - b).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / nrm(&qp.x);
+            let (rq, ro) = (nrm(&fq), nrm(&fo));
+            // The states agree to 1e-6 everywhere. The inputs are 1e5 times more sensitive
+            // (the input penalty is 1e-5), so they agree to 1e-6 unless the QP's own optimality
+            // residual, measured by our F, is far larger than ours; then to 1e-5 (measured: 15
+            // of the 16 points within 4e-7, one at 2e-6 where F(QP) = 2e-11 against 1e-13).
+            assert!(xgap <= 1e-6, "{} k={k}: state gap {xgap:e}", scenario.name);
+            let ugap = gap / size;
+            assert!(
+                ugap <= 1e-6 || (rq > 10.0 * ro && ugap <= 1e-5),
+                "{} k={k}: input gap {ugap:e}, F(QP) {rq:e}, F(C/GMRES) {ro:e}",
+                scenario.name
+            );
+            assert_eq!(<Linearised<HapticBarrier> as Ocp>::NX, 8);
+        }
+    }
+}
+
+#[test]
+fn an_infeasible_qp_is_an_error_value() {
+    use cgmres::{Error, Inequality, Method};
+    use cgmres_examples::dual::{Auto, Model, Scalar};
+    /// ẋ = u with u ≥ 1 and u ≤ −1 at once: no feasible point.
+    struct Contradiction;
+    impl Model for Contradiction {
+        const NX: usize = 1;
+        const NU: usize = 1;
+        const NI: usize = 2;
+        fn f<S: Scalar>(&self, _t: f64, _x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+            dx[0] = u[0];
+        }
+        fn l<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64]) -> S {
+            x[0] * x[0] + u[0] * u[0]
+        }
+        fn phi<S: Scalar>(&self, _t: f64, _x: &[S], _w: &[f64]) -> S {
+            S::from(0.0)
+        }
+        fn z<S: Scalar>(&self, _t: f64, _x: &[S], u: &[S], _w: &[f64], z: &mut [S]) {
+            z[0] = u[0];
+            z[1] = u[0];
+        }
+        fn inequality(&self, i: usize) -> Option<Inequality> {
+            Some(if i == 0 {
+                Inequality::at_least(1.0, Method::Dummy { weight: 0.1 })
+            } else {
+                Inequality::at_most(-1.0, Method::Dummy { weight: 0.1 })
+            })
+        }
+    }
+    let d = Discretisation {
+        horizon: Horizon::fixed(1.0),
+        stages: 5,
+        integrator: Integrator::Euler,
+        t0: 0.0,
+    };
+    let r = solve_linearised(&Auto(Contradiction), &d, 0.0, &[0.0], &[0.0; 5]);
+    assert!(matches!(r, Err(Error::Qp(_))), "{r:?}");
+    let r = solve_linearised(&Auto(Contradiction), &d, 0.0, &[0.0], &[0.0; 4]);
+    assert!(
+        matches!(
+            r,
+            Err(Error::Dimension {
+                what: "u_nominal",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
 }

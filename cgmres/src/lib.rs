@@ -175,6 +175,7 @@ mod inequality;
 mod init;
 mod integrator;
 mod layout;
+mod linearised;
 mod ocp;
 #[cfg(feature = "qp")]
 pub mod qp;
@@ -187,6 +188,7 @@ pub use error::{Error, SettingsError};
 pub use gmres::{LinearOperator, MatrixFreeGmres};
 pub use horizon::Horizon;
 pub use layout::Layout;
+pub use linearised::Linearised;
 pub use ocp::{Inequality, Method, Ocp};
 pub use settings::{InitSettings, Integrator, Settings};
 pub use single_shooting::SingleShooting;

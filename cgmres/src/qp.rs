@@ -14,6 +14,9 @@
 //! where Aᵢ, Bᵢ are the exact Jacobians of the stage map Φᵢ (Euler, or RK4 with its sub-steps)
 //! and every inequality is kept as a hard one, whatever its method in the NMPC problem.
 
+// Index loops read like the matrix formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 use std::time::Duration;
 
 use clarabel::algebra::CscMatrix;
@@ -141,21 +144,46 @@ fn stage<O: Ocp>(
     StageModel { a: s, b: tm }
 }
 
+/// The discretisation the QP shares with the solver.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Discretisation {
+    /// The horizon.
+    pub horizon: Horizon,
+    /// N.
+    pub stages: usize,
+    /// The stage integrator.
+    pub integrator: Integrator,
+    /// The time a growing horizon started from.
+    pub t0: f64,
+}
+
+impl Discretisation {
+    /// The discretisation of a solver with these settings, initialised at `t0`.
+    pub fn of(settings: &crate::Settings, t0: f64) -> Self {
+        Discretisation {
+            horizon: settings.horizon,
+            stages: settings.stages,
+            integrator: settings.integrator,
+            t0,
+        }
+    }
+}
+
+type Vjp<'a> = &'a dyn Fn(&[f64], &mut [f64], &mut [f64]);
+
 /// Builds and solves the linearised-quadratic problem of `ocp` at time `t` from `x0` around
-/// the nominal inputs `u_nominal` (N·NU values), on the horizon, stages and integrator given.
+/// the nominal inputs `u_nominal` (N·NU values), on the discretisation `d`.
 ///
 /// Returns an error value if an input is malformed, a linearisation is not finite, or Clarabel
 /// does not report the QP solved (infeasible, non-convex, iteration limit, ...).
 pub fn solve_linearised<O: Ocp>(
     ocp: &O,
-    horizon: &Horizon,
-    stages: usize,
-    integrator: Integrator,
+    d: &Discretisation,
     t: f64,
-    t0: f64,
     x0: &[f64],
     u_nominal: &[f64],
 ) -> Result<QpSolution, Error> {
+    let (horizon, stages, integrator, t0) = (&d.horizon, d.stages, d.integrator, d.t0);
     let (nx, nu, nc, ni) = (O::NX, O::NU, O::NC, O::NI);
     crate::single_shooting::check_len("x0", x0.len(), nx)?;
     crate::single_shooting::check_len("u_nominal", u_nominal.len(), stages * nu)?;
@@ -326,18 +354,17 @@ pub fn solve_linearised<O: Ocp>(
     }
     // Linearised equality constraints and inequalities, with dense Jacobians from the
     // vector–Jacobian products (one unit vector per row).
-    let jac_rows =
-        |count: usize, vjp: &dyn Fn(&[f64], &mut [f64], &mut [f64])| -> Vec<(Vec<f64>, Vec<f64>)> {
-            (0..count)
-                .map(|r| {
-                    let mut e = vec![0.0; count];
-                    e[r] = 1.0;
-                    let (mut gx, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
-                    vjp(&e, &mut gx, &mut gu);
-                    (gx, gu)
-                })
-                .collect()
-        };
+    let jac_rows = |count: usize, vjp: Vjp| -> Vec<(Vec<f64>, Vec<f64>)> {
+        (0..count)
+            .map(|r| {
+                let mut e = vec![0.0; count];
+                e[r] = 1.0;
+                let (mut gx, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
+                vjp(&e, &mut gx, &mut gu);
+                (gx, gu)
+            })
+            .collect()
+    };
     let mut n_eq_c = 0;
     let mut ineq_rows: Vec<(usize, Vec<f64>, Vec<f64>, f64)> = Vec::new(); // (stage, gx, gu, rhs)
     for i in 0..n {
@@ -456,4 +483,17 @@ pub fn solve_linearised<O: Ocp>(
         solve_time: Duration::from_secs_f64(sol.solve_time),
         objective: sol.obj_val,
     })
+}
+
+impl<O: Ocp> crate::SingleShooting<O> {
+    /// The QP of the linearisation around the solver's current inputs and the trajectory they
+    /// predict from (t, x), on the solver's own discretisation (a diagnostic; allocates).
+    pub fn cross_check(&self, t: f64, x: &[f64]) -> Result<QpSolution, Error> {
+        let layout = self.layout();
+        let nominal: Vec<f64> = (0..layout.stages)
+            .flat_map(|i| self.solution()[layout.u(i)].to_vec())
+            .collect();
+        let d = Discretisation::of(self.settings(), self.initial_time());
+        solve_linearised(self.ocp(), &d, t, x, &nominal)
+    }
 }
