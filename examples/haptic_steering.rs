@@ -37,7 +37,7 @@ use cgmres_examples::haptic::metrics::{claims, summarize, Claim, Summary};
 use cgmres_examples::haptic::model::HapticBarrier;
 use cgmres_examples::haptic::plot::figure;
 use cgmres_examples::haptic::scenario::{
-    driver_alone, run_pair, Bounds, Controller, Run, Scenario,
+    cross_check, driver_alone, run_pair, Bounds, Controller, Run, Scenario,
 };
 use clap::{Parser, ValueEnum};
 
@@ -94,6 +94,10 @@ struct Args {
     /// Print only the claims' verdicts and failures.
     #[arg(long)]
     quiet: bool,
+    /// Also solve, every 1.5 s, the Clarabel QP of the linearisation around the current state
+    /// and C/GMRES trajectory, and print both first inputs.
+    #[arg(long)]
+    cross_check: bool,
 }
 
 fn main() -> ExitCode {
@@ -161,6 +165,9 @@ fn run(args: &Args) -> Result<bool, String> {
             .map_err(|e| format!("{}: the controller could not start: {e}", scenario.name))?;
         write_outputs(args, &scenario, &adaptive, &fixed, k_t, rho)?;
         all_hold &= report(&scenario, &adaptive, &fixed, k_t, rho, args.quiet);
+        if args.cross_check && adaptive.failure.is_none() && bounds == Bounds::Barrier {
+            report_cross_check(&scenario, &ctl, &adaptive)?;
+        }
     }
     if !args.quiet {
         println!(
@@ -195,6 +202,23 @@ fn write_outputs(
         k_t,
         rho,
     )
+}
+
+fn report_cross_check(scenario: &Scenario, ctl: &Controller, run: &Run) -> Result<(), String> {
+    let checks =
+        cross_check(HapticBarrier::new(), scenario, ctl, run, 1.5).map_err(|e| e.to_string())?;
+    println!("  cross-check: first input Γ_A = [Γ_bA, Γ_kA], C/GMRES (nonlinear, barriers) vs Clarabel QP (linearised, hard bounds)");
+    println!("  (the QP keeps the gain bounds hard where C/GMRES has ε·ln barriers; with the input penalty 1e-5, the barrier's pull ε/B_A moves Γ_A by about 0.1 when a gain is near 0)");
+    for c in checks {
+        match c.qp {
+            Ok(q) => println!(
+                "    t = {:5.2} s   C/GMRES [{:+.4e}, {:+.4e}]   QP [{:+.4e}, {:+.4e}]   difference [{:+.2e}, {:+.2e}]",
+                c.t, c.cgmres[0], c.cgmres[1], q[0], q[1], c.cgmres[0] - q[0], c.cgmres[1] - q[1]
+            ),
+            Err(e) => println!("    t = {:5.2} s   C/GMRES [{:+.4e}, {:+.4e}]   QP: {e}", c.t, c.cgmres[0], c.cgmres[1]),
+        }
+    }
+    Ok(())
 }
 
 fn print_claims(claims: &[Claim]) -> bool {

@@ -247,3 +247,83 @@ fn an_infeasible_qp_is_an_error_value() {
         "{r:?}"
     );
 }
+
+#[test]
+fn the_dummy_input_solution_approaches_the_qp_as_the_penalty_shrinks() {
+    use cgmres::{Inequality, Method};
+    use cgmres_examples::dual::{Auto, Model, Scalar};
+    /// A double integrator driven hard from x0 with |u| ≤ 1, so the bound is active early on.
+    struct Bounded {
+        penalty: f64,
+    }
+    impl Model for Bounded {
+        const NX: usize = 2;
+        const NU: usize = 1;
+        const NI: usize = 1;
+        fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+            dx[0] = x[1];
+            dx[1] = u[0];
+        }
+        fn l<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64]) -> S {
+            S::from(5.0) * x[0] * x[0] + x[1] * x[1] + S::from(0.05) * u[0] * u[0]
+        }
+        fn phi<S: Scalar>(&self, _t: f64, x: &[S], _w: &[f64]) -> S {
+            S::from(5.0) * x[0] * x[0] + x[1] * x[1]
+        }
+        fn z<S: Scalar>(&self, _t: f64, _x: &[S], u: &[S], _w: &[f64], z: &mut [S]) {
+            z[0] = u[0];
+        }
+        fn inequality(&self, _i: usize) -> Option<Inequality> {
+            Some(Inequality::new(
+                -1.0,
+                1.0,
+                Method::Dummy {
+                    weight: self.penalty,
+                },
+            ))
+        }
+    }
+    let settings = Settings {
+        stages: 30,
+        horizon: Horizon::fixed(1.5),
+        ..Settings::default()
+    };
+    let x0 = [1.0, 0.0];
+    let d = Discretisation::of(&settings, 0.0);
+    let qp = solve_linearised(&Auto(Bounded { penalty: 1e-2 }), &d, 0.0, &x0, &[0.0; 30]).unwrap();
+    // The bound is active in the QP's solution.
+    assert!(
+        qp.u.iter().any(|u| (u.abs() - 1.0).abs() < 1e-6),
+        "{:?}",
+        qp.u
+    );
+    let mut gaps = Vec::new();
+    let init = InitSettings {
+        tolerance: 1e-10,
+        max_iterations: 200,
+        ..InitSettings::default()
+    };
+    // Follow the penalty down from the solution at 1e-2: started cold at a small penalty,
+    // Newton can land on the mirror branch (u = +1 where the optimum has −1, the same s = 0).
+    let mut solver = SingleShooting::new(Auto(Bounded { penalty: 1e-2 }), settings).unwrap();
+    let info = solver.init_dense_newton(0.0, &x0, &[0.0], &init).unwrap();
+    assert!(info.converged, "{info:?}");
+    for penalty in [1e-2, 1e-3, 1e-4] {
+        solver.ocp_mut().0.penalty = penalty;
+        let info = solver.refine_dense_newton(0.0, &x0, &init).unwrap();
+        assert!(info.converged, "penalty {penalty}: {info:?}");
+        let ours: Vec<f64> = (0..30).map(|i| solver.stage_input(i).unwrap()[0]).collect();
+        // The QP's bound is hard; the dummy's is exact too, but its penalty biases the optimum.
+        // Re-solve the QP linearised around our own inputs, so the two share the nominal.
+        let qp = solve_linearised(solver.ocp(), &d, 0.0, &x0, &ours).unwrap();
+        let gap = ours
+            .iter()
+            .zip(&qp.u)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        gaps.push(gap);
+    }
+    eprintln!("max input gap to the QP for penalties 1e-2, 1e-3, 1e-4: {gaps:?}");
+    assert!(gaps[0] > gaps[1] && gaps[1] > gaps[2], "gaps {gaps:?}");
+    assert!(gaps[2] < 0.1 * gaps[0], "gaps {gaps:?}");
+}

@@ -304,6 +304,29 @@ impl<O: Ocp> SingleShooting<O> {
         Ok(self.finish(&full, info))
     }
 
+    /// Dense Newton from the current solution (for example after a parameter change, or to
+    /// follow a homotopy), at (t, x); the solver takes the result and U̇ = 0.
+    pub fn refine_dense_newton(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        s.validate()?;
+        self.check_point(t, x)?;
+        let dtau = self.stage_length(t);
+        let mut u = self.u.clone();
+        let mut fixed = Fixed {
+            ocp: &self.ocp,
+            nlp: &mut self.nlp,
+            t,
+            dtau,
+            x,
+        };
+        let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s)?;
+        Ok(self.finish(&u, info))
+    }
+
     /// Starts from a given solution U at time t0 (for example a stored one), with U̇ = 0.
     pub fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {
         if !t0.is_finite() {

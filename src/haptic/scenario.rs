@@ -402,3 +402,61 @@ impl Run {
         Ok(())
     }
 }
+
+/// The first input of C/GMRES on the nonlinear problem beside the first input of the Clarabel
+/// QP of its linearisation around the current state and C/GMRES trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CrossCheck {
+    /// The time (s).
+    pub t: f64,
+    /// C/GMRES's first input Γ_A.
+    pub cgmres: [f64; 2],
+    /// The QP's first input, or why it has none.
+    pub qp: Result<[f64; 2], String>,
+}
+
+/// Replays an adaptive run (the same solver from the same start sees the same states, so it
+/// reproduces the run exactly) and cross-checks it against the QP every `every` seconds.
+pub fn cross_check<M: HapticModel>(
+    model: M,
+    scenario: &Scenario,
+    ctl: &Controller,
+    run: &Run,
+    every: f64,
+) -> Result<Vec<CrossCheck>, Error> {
+    let first = scenario.phases[0];
+    let mut ocp = model;
+    ocp.set_mode(first.mode, first.cooperation);
+    ocp.set_adaptive(true);
+    ocp.set_period(scenario.period);
+    let mut solver = SingleShooting::new(ocp, ctl.settings())?;
+    let init = InitSettings {
+        tolerance: 1e-10,
+        ..InitSettings::default()
+    };
+    solver.init_dense_newton(0.0, &run.x[0], &[0.0, 0.0], &init)?;
+    let stride = ((every / ctl.sampling_time).round() as usize).max(1);
+    let mut current = first;
+    let mut out = Vec::new();
+    for k in 0..run.t.len() {
+        let p = scenario.phase_at(run.t[k]);
+        if p != current {
+            current = p;
+            solver.ocp_mut().set_mode(p.mode, p.cooperation);
+        }
+        if k % stride == 0 && k > 0 {
+            let qp = solver
+                .cross_check(run.t[k], &run.x[k])
+                .map(|s| [s.u[0], s.u[1]])
+                .map_err(|e| e.to_string());
+            let u = solver.input();
+            out.push(CrossCheck {
+                t: run.t[k],
+                cgmres: [u[0], u[1]],
+                qp,
+            });
+        }
+        solver.update(run.t[k], &run.x[k])?;
+    }
+    Ok(out)
+}
