@@ -175,3 +175,22 @@ fn csv_has_the_trajectory_columns() {
     );
     assert_eq!(lines.count(), run.t.len());
 }
+
+#[test]
+fn cross_check_replays_the_run_exactly_and_solves_each_qp() {
+    use cgmres_examples::haptic::model::Cooperation;
+    use cgmres_examples::haptic::scenario::cross_check;
+    let ctl = Controller::default();
+    let scenario = Scenario::single(Mode::ActiveSafety, Cooperation::Cooperative);
+    let (adaptive, _) = run_pair(Bounds::Barrier, &scenario, &ctl);
+    let run = adaptive.unwrap();
+    let checks = cross_check(HapticBarrier::new(), &scenario, &ctl, &run, 1.5).unwrap();
+    assert_eq!(checks.len(), 9);
+    for c in &checks {
+        // The replay sees the same states from the same start: the same inputs, bit for bit.
+        let k = run.t.iter().position(|t| *t == c.t).unwrap();
+        assert_eq!(c.cgmres, run.u[k]);
+        let qp = c.qp.as_ref().unwrap();
+        assert!(qp.iter().all(|v| v.is_finite()));
+    }
+}
