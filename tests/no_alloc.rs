@@ -10,22 +10,44 @@ use cgmres_examples::dual::Auto;
 use cgmres_examples::problems::cartpole::CartPole;
 use common::Rich;
 
+/// Counts the allocations of the threads that opted in (the test harness runs tests, and
+/// allocates, on other threads at the same time).
 struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+fn note() {
+    if COUNTED.with(|c| c.get()) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        note();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        note();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
+}
+
+/// Allocations this thread makes while running `f`.
+fn allocations_in(f: impl FnOnce()) -> usize {
+    COUNTED.with(|c| c.set(true));
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    f();
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTED.with(|c| c.set(false));
+    after - before
 }
 
 #[global_allocator]
@@ -39,13 +61,13 @@ fn count<O: Ocp>(ocp: O, settings: Settings, x: &[f64], guess: &[f64]) -> usize 
         .unwrap();
     let mut bad = x.to_vec();
     bad[0] = f64::NAN;
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    for k in 0..200 {
-        let info = solver.update(k as f64 * 1e-3, x).unwrap();
-        assert!(info.error_before.is_finite());
-    }
-    assert!(solver.update(0.2, &bad).is_err());
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    allocations_in(|| {
+        for k in 0..200 {
+            let info = solver.update(k as f64 * 1e-3, x).unwrap();
+            assert!(info.error_before.is_finite());
+        }
+        assert!(solver.update(0.2, &bad).is_err());
+    })
 }
 
 #[test]
@@ -66,12 +88,17 @@ fn update_allocates_nothing() {
         count(Auto(Rich::default()), rk4, &[0.3, -0.2, 0.1], &[0.1, 0.1]),
         0
     );
+    // Derived code, signals, RK4 and barriers (with their fraction-to-the-boundary check).
+    let ctl = cgmres_examples::haptic::scenario::Controller::default();
+    let x = [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 0.5, 1.0];
+    assert_eq!(
+        count(cgmres_examples::haptic::model::HapticBarrier::new(), ctl.settings(), &x, &[0.0, 0.0]),
+        0
+    );
 }
 
 #[test]
 fn the_counter_sees_allocations() {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    let v = std::hint::black_box(vec![1.0f64; 16]);
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > before);
-    drop(v);
+    let n = allocations_in(|| drop(std::hint::black_box(vec![1.0f64; 16])));
+    assert_eq!(n, 1);
 }
