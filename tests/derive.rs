@@ -123,8 +123,8 @@ fn generated_code_is_compact() {
         println!("cart-pole {name}: {n} operations");
     }
     let get = |name: &str| counts.iter().find(|(n, _)| *n == name).unwrap().1;
-    // H_x and H_u together (the fused h_grad): measured 116 operations with sin and cos counted
-    // one each; the target is about 100.
-    assert!(get("h_grad") <= 120, "h_grad takes {}", get("h_grad"));
+    // H_x and H_u together (the fused h_grad) in about 100 operations, sin and cos counted one
+    // each (measured: 102 after factoring, 114 before).
+    assert!(get("h_grad") <= 105, "h_grad takes {}", get("h_grad"));
     assert!(get("f") <= 35, "f takes {}", get("f"));
 }

@@ -92,7 +92,12 @@ fn update_allocates_nothing() {
     let ctl = cgmres_examples::haptic::scenario::Controller::default();
     let x = [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 0.5, 1.0];
     assert_eq!(
-        count(cgmres_examples::haptic::model::HapticBarrier::new(), ctl.settings(), &x, &[0.0, 0.0]),
+        count(
+            cgmres_examples::haptic::model::HapticBarrier::new(),
+            ctl.settings(),
+            &x,
+            &[0.0, 0.0]
+        ),
         0
     );
 }

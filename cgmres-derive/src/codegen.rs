@@ -8,11 +8,15 @@ use crate::diff::gradient;
 use crate::ir::{Graph, Id, Sym};
 use crate::lower::Model;
 use crate::parse::Problem;
+use crate::simplify::factor;
+
+use std::collections::HashMap;
 
 struct Gen<'a> {
     p: &'a Problem,
     g: Graph,
     counts: Vec<(String, usize)>,
+    memo: HashMap<Id, Id>,
 }
 
 impl Gen<'_> {
@@ -63,15 +67,22 @@ impl Gen<'_> {
     }
 
     fn block(&mut self, name: &str, roots: &[Id]) -> Block {
-        let b = schedule(&self.g, roots, &self.leaf());
+        let roots: Vec<Id> = roots.iter().map(|&r| self.factored(r)).collect();
+        let b = schedule(&self.g, &roots, &self.leaf());
         self.counts.push((name.to_string(), b.ops));
         b
     }
 
     /// `out[i] += e_i` for the nonzero entries (`add`), or `out[i] = e_i` for all (`!add`).
-    fn assign(&self, b: &Block, out: &Ident, exprs: &[Id], add: bool) -> TokenStream {
+    /// The factored form of `id` (see [`factor`]).
+    fn factored(&mut self, id: Id) -> Id {
+        factor(&mut self.g, id, &mut self.memo)
+    }
+
+    fn assign(&mut self, b: &Block, out: &Ident, exprs: &[Id], add: bool) -> TokenStream {
         let mut ts = TokenStream::new();
         for (i, &e) in exprs.iter().enumerate() {
+            let e = self.factored(e);
             if add && self.g.as_const(e) == Some(0.0) {
                 continue;
             }
@@ -104,7 +115,7 @@ impl Gen<'_> {
     fn scalar(&mut self, name: &str, e: Id) -> TokenStream {
         let b = self.block(name, &[e]);
         let lets = &b.lets;
-        let v = b.get(e);
+        let v = b.get(self.factored(e));
         quote!(#lets #v)
     }
 }
@@ -140,6 +151,7 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
         p,
         g: std::mem::take(&mut model.g),
         counts: Vec::new(),
+        memo: HashMap::new(),
     };
     let m = &model;
     let nc = m.c.len();

@@ -6,7 +6,7 @@
 //!
 //! Stages: [`parse`] the attributes into an AST that keeps spans, [`check`] it (every error is
 //! collected), [`lower`] it into the hash-consed expression DAG of [`ir`] (which simplifies as it
-//! builds), differentiate in reverse mode ([`diff`]), schedule the shared subexpressions
+//! builds), differentiate in reverse mode ([`diff`]), factor common factors out of sums ([`simplify`]), schedule the shared subexpressions
 //! ([`cse`]) and emit the code ([`codegen`]). On any error the macro emits the errors and a stub
 //! impl ([`fallback`]) so that no cascade of follow-up errors hides them.
 
@@ -19,6 +19,7 @@ mod fallback;
 mod ir;
 mod lower;
 mod parse;
+mod simplify;
 mod symbol;
 
 use proc_macro::TokenStream;
