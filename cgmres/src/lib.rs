@@ -28,6 +28,9 @@
 //! - [`SingleShooting`]: the solver; [`Settings`] and [`InitSettings`] configure it.
 //! - [`MatrixFreeGmres`] on a [`LinearOperator`]: the Krylov solver it uses.
 //! - [`sim`]: closed-loop simulation and CSV logs.
+//! - [`Linearised`]: a problem's linear-quadratic model around a point, itself an [`Ocp`].
+//! - `qp` (feature `qp`): the linearised-quadratic problem as a sparse QP solved by Clarabel,
+//!   and [`SingleShooting::cross_check`], to check C/GMRES against an independent solver.
 //!
 //! ## Errors and panics
 //! Constructors validate dimensions, settings and inequalities and return [`Error`]. `update`
