@@ -30,7 +30,7 @@
 //! - [`sim`]: closed-loop simulation and CSV logs.
 //! - [`Linearised`]: a problem's linear-quadratic model around a point, itself an [`Ocp`].
 //! - `qp` (feature `qp`): the linearised-quadratic problem as a sparse QP solved by Clarabel,
-//!   and [`SingleShooting::cross_check`], to check C/GMRES against an independent solver.
+//!   and `SingleShooting::cross_check`, to check C/GMRES against an independent solver.
 //!
 //! ## Errors and panics
 //! Constructors validate dimensions, settings and inequalities and return [`Error`]. `update`
