@@ -4,11 +4,11 @@
 //!
 //! See the `cgmres` crate's documentation for the attribute syntax.
 //!
-//! Stages: [`parse`] the attributes into an AST that keeps spans, [`check`] it (every error is
-//! collected), [`lower`] it into the hash-consed expression DAG of [`ir`] (which simplifies as it
-//! builds), differentiate in reverse mode ([`diff`]), factor common factors out of sums ([`simplify`]), schedule the shared subexpressions
-//! ([`cse`]) and emit the code ([`codegen`]). On any error the macro emits the errors and a stub
-//! impl ([`fallback`]) so that no cascade of follow-up errors hides them.
+//! Stages: `parse` the attributes into an AST that keeps spans, `check` it (every error is
+//! collected), `lower` it into the hash-consed expression DAG of `ir` (which simplifies as it
+//! builds), differentiate in reverse mode (`diff`), factor common factors out of sums (`simplify`), schedule the shared subexpressions
+//! (`cse`) and emit the code (`codegen`). On any error the macro emits the errors and a stub
+//! impl (`fallback`) so that no cascade of follow-up errors hides them.
 
 mod check;
 mod codegen;
