@@ -3,7 +3,7 @@
 //! State x = [θ_SW, θ̇_SW, θ_S, θ̇_S, B_H, K_H, B_A, K_A]; input u = [Γ_bA, Γ_kA]; signals
 //! w = [θ_H, θ̇_H, θ_A, θ̇_A, τ_V, Γ_bH, Γ_kH], known over the horizon.
 //!
-//! Choices the paper leaves open, as named parameters (values in [`Haptic::new`]):
+//! Choices the paper leaves open, as named parameters (values in `HapticBarrier::new`):
 //! - `r`: a regularising input penalty ½·r·|u|². The cost is linear in u, so without it H_uu = 0
 //!   and F_U is singular. 1e-5 is the value the exact NLP reference used.
 //! - `b_max`, `k_max`: upper bounds on B_A and K_A (2 and 5). Without them the uncooperative

@@ -1,5 +1,5 @@
 //! Cart-pole swing-up, exactly as the reference C/GMRES benchmark poses it, with the physically
-//! correct θ̇² terms. x = [y, θ, ẏ, θ̇], u = [force]; |u| ≤ 15 by a dummy input.
+//! correct θ̇² terms. x = (y, θ, ẏ, θ̇), u = (force); |u| ≤ 15 by a dummy input.
 
 use cgmres::{Inequality, Method, Ocp};
 
