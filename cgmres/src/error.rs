@@ -88,6 +88,14 @@ pub enum Error {
         /// The first stage whose residual is not finite.
         stage: usize,
     },
+    /// A given state or costate trajectory holds NaN or infinity.
+    #[error("trajectory value {index} is not finite ({value})")]
+    NonFiniteTrajectory {
+        /// Index into the states followed by the costates.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
     /// The continuation direction U̇ came out NaN or infinite.
     #[error("the update direction is not finite")]
     NonFiniteDirection,

@@ -11,7 +11,7 @@ use crate::gmres::{norm, LinearOperator, MatrixFreeGmres};
 use crate::inequality::consistent_dummy;
 use crate::ocp::Ocp;
 use crate::settings::InitSettings;
-use crate::single_shooting::nlp::Nlp;
+use crate::single_shooting::nlp::{Nlp, Trajectory};
 use crate::single_shooting::{check_len, SingleShooting};
 use crate::status::InitInfo;
 
@@ -180,7 +180,7 @@ fn consistent_guess<O: Ocp>(
     }
     fixed
         .nlp
-        .forward(fixed.ocp, fixed.t, fixed.dtau, fixed.x, u)?;
+        .forward(fixed.ocp, fixed.t, fixed.dtau, fixed.x, u, &mut Trajectory::Simulated)?;
     let nx = O::NX;
     let mut z = vec![0.0; O::NI];
     let mut w = vec![0.0; O::NW];

@@ -179,6 +179,7 @@ mod init;
 mod integrator;
 mod layout;
 mod linearised;
+mod multiple_shooting;
 mod ocp;
 #[cfg(feature = "qp")]
 pub mod qp;
@@ -192,6 +193,7 @@ pub use gmres::{LinearOperator, MatrixFreeGmres};
 pub use horizon::Horizon;
 pub use layout::Layout;
 pub use linearised::Linearised;
+pub use multiple_shooting::MultipleShooting;
 pub use ocp::{Inequality, Method, Ocp};
 pub use settings::{InitSettings, Integrator, Settings};
 pub use single_shooting::SingleShooting;

@@ -5,8 +5,46 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::error::Error;
+use crate::multiple_shooting::MultipleShooting;
 use crate::ocp::Ocp;
 use crate::single_shooting::SingleShooting;
+use crate::status::UpdateInfo;
+
+/// A solver [`simulate`] can run in closed loop: [`SingleShooting`] or [`MultipleShooting`].
+pub trait Controller {
+    /// The problem it solves.
+    type Problem: Ocp;
+    /// The controller's sampling time Δt.
+    fn sampling_time(&self) -> f64;
+    /// The problem, to change its parameters between updates.
+    fn problem_mut(&mut self) -> &mut Self::Problem;
+    /// The input to apply now.
+    fn current_input(&self) -> &[f64];
+    /// One update at (t, x).
+    fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error>;
+}
+
+macro_rules! controller {
+    ($solver:ident) => {
+        impl<O: Ocp> Controller for $solver<O> {
+            type Problem = O;
+            fn sampling_time(&self) -> f64 {
+                self.settings().sampling_time
+            }
+            fn problem_mut(&mut self) -> &mut O {
+                self.ocp_mut()
+            }
+            fn current_input(&self) -> &[f64] {
+                self.input()
+            }
+            fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
+                self.update(t, x)
+            }
+        }
+    };
+}
+controller!(SingleShooting);
+controller!(MultipleShooting);
 
 /// Which input the plant receives over a sample [t, t + Δt).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -152,8 +190,8 @@ fn io(e: csv::Error) -> Error {
 /// Before each update `hook(t, x, ocp)` may change the problem's parameters or the plant state
 /// (a mode switch, a disturbance). The run stops early, with the reason in [`Log::failure`], when
 /// an update fails or the plant state stops being finite. The solver must be initialised.
-pub fn simulate<O, P, H>(
-    solver: &mut SingleShooting<O>,
+pub fn simulate<C, P, H>(
+    solver: &mut C,
     mut plant: P,
     t0: f64,
     x0: &[f64],
@@ -161,26 +199,27 @@ pub fn simulate<O, P, H>(
     mut hook: H,
 ) -> Log
 where
-    O: Ocp,
+    C: Controller,
     P: FnMut(f64, &[f64], &[f64], &mut [f64]),
-    H: FnMut(f64, &mut [f64], &mut O),
+    H: FnMut(f64, &mut [f64], &mut C::Problem),
 {
-    let dt = solver.settings().sampling_time;
+    let (nx, nu) = (C::Problem::NX, C::Problem::NU);
+    let dt = solver.sampling_time();
     let steps = (config.duration / dt).round().max(0.0) as usize;
     let m = config.plant_substeps.max(1);
     let mut log = Log {
-        nx: O::NX,
-        nu: O::NU,
+        nx,
+        nu,
         ..Log::default()
     };
     let mut x = x0.to_vec();
-    let mut work = vec![0.0; 5 * O::NX];
-    let mut u = vec![0.0; O::NU];
+    let mut work = vec![0.0; 5 * nx];
+    let mut u = vec![0.0; nu];
     for k in 0..steps {
         let t = t0 + k as f64 * dt;
-        hook(t, &mut x, solver.ocp_mut());
-        u.copy_from_slice(solver.input());
-        let info = match solver.update(t, &x) {
+        hook(t, &mut x, solver.problem_mut());
+        u.copy_from_slice(solver.current_input());
+        let info = match solver.step(t, &x) {
             Ok(info) => info,
             Err(e) => {
                 log.failure = Some((t, e));
@@ -188,7 +227,7 @@ where
             }
         };
         if config.applied == Applied::Updated {
-            u.copy_from_slice(solver.input());
+            u.copy_from_slice(solver.current_input());
         }
         log.t.push(t);
         log.x.extend_from_slice(&x);

@@ -30,17 +30,17 @@ pub struct SingleShooting<O: Ocp> {
     pub(crate) ocp: O,
     pub(crate) settings: Settings,
     pub(crate) nlp: Nlp,
-    gmres: MatrixFreeGmres,
+    pub(crate) gmres: MatrixFreeGmres,
     pub(crate) u: Vec<f64>,
     pub(crate) udot: Vec<f64>,
     pub(crate) f: Vec<f64>,
-    f_shift: Vec<f64>,
-    f1: Vec<f64>,
-    b: Vec<f64>,
-    delta: Vec<f64>,
+    pub(crate) f_shift: Vec<f64>,
+    pub(crate) f1: Vec<f64>,
+    pub(crate) b: Vec<f64>,
+    pub(crate) delta: Vec<f64>,
     pub(crate) u_trial: Vec<f64>,
-    x_shift: Vec<f64>,
-    xdot: Vec<f64>,
+    pub(crate) x_shift: Vec<f64>,
+    pub(crate) xdot: Vec<f64>,
     pub(crate) t0: f64,
     pub(crate) initialized: bool,
 }
@@ -229,17 +229,8 @@ impl<O: Ocp> SingleShooting<O> {
         } = self;
         nlp.residual(ocp, t, dtau, x, u, f)?;
         let error_before = norm(f);
-        let w = nlp.signals_now(ocp, t, dtau)?;
-        ocp.f(t, x, &u[..O::NU], w, xdot);
-        if let Some(index) = xdot.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFiniteState {
-                index,
-                value: xdot[index],
-            });
-        }
-        for ((xs, xi), di) in x_shift.iter_mut().zip(x).zip(xdot.iter()) {
-            *xs = xi + h * di;
-        }
+        state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
+        advance(x, xdot, h, x_shift);
         nlp.residual(ocp, ts, dtau_s, x_shift, u, f_shift)?;
         for ((ut, ui), di) in u_trial.iter_mut().zip(u.iter()).zip(udot.iter()) {
             *ut = ui + h * di;
@@ -256,6 +247,7 @@ impl<O: Ocp> SingleShooting<O> {
             f_base: f_shift,
             u_trial,
             h,
+            offsets: None,
         };
         let gmres_info = gmres.solve(&mut op, b, delta, s.gmres_tolerance)?;
         // Candidate direction and solution, committed only if finite.
@@ -266,9 +258,7 @@ impl<O: Ocp> SingleShooting<O> {
             return Err(Error::NonFiniteDirection);
         }
         // The predicted next state, where the new solution will be used.
-        for ((xs, xi), di) in x_shift.iter_mut().zip(x).zip(xdot.iter()) {
-            *xs = xi + s.sampling_time * di;
-        }
+        advance(x, xdot, s.sampling_time, x_shift);
         // Fraction to the boundary: halve the step until the new solution's prediction from the
         // predicted next state stays inside every barrier's domain. When no fraction does (the
         // state's own motion carries the prediction out), the full step is kept and the next
@@ -309,6 +299,34 @@ impl<O: Ocp> SingleShooting<O> {
             step,
             elapsed: start.elapsed(),
         })
+    }
+}
+
+/// ẋ = f(t, x, u₀, w(t)), the model's rate of the measured state, which must be finite.
+pub(crate) fn state_rate<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    t: f64,
+    dtau: f64,
+    x: &[f64],
+    u0: &[f64],
+    xdot: &mut [f64],
+) -> Result<(), Error> {
+    let w = nlp.signals_now(ocp, t, dtau)?;
+    ocp.f(t, x, u0, w, xdot);
+    match xdot.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFiniteState {
+            index,
+            value: xdot[index],
+        }),
+        None => Ok(()),
+    }
+}
+
+/// `out = x + dt·xdot`.
+pub(crate) fn advance(x: &[f64], xdot: &[f64], dt: f64, out: &mut [f64]) {
+    for ((o, xi), di) in out.iter_mut().zip(x).zip(xdot) {
+        *o = xi + dt * di;
     }
 }
 

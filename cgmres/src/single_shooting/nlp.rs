@@ -26,6 +26,27 @@ struct SignalGrid {
     w: Vec<f64>,
 }
 
+/// Where the stage states xᵢ and costates λᵢ of an evaluation come from.
+///
+/// Offsets and defects are stored like the states, (N + 1)·NX values with slot i for stage i
+/// (slot 0 of each is unused).
+#[derive(Debug)]
+pub(crate) enum Trajectory<'a> {
+    /// Single shooting: x by simulation from x0, λ by the adjoint recursion from φ_x.
+    Simulated,
+    /// Both recursions with an offset at every stage: x_{i+1} = Φᵢ(xᵢ) + dx_{i+1},
+    /// λ_N = φ_x(x_N) + dλ_N and λᵢ = Ψᵢ(xᵢ, λᵢ₊₁) + dλᵢ (Ψ the discrete adjoint step).
+    Offset { dx: &'a [f64], dl: &'a [f64] },
+    /// Stored trajectories X and Λ; writes their defects dx_{i+1} = X_{i+1} − Φᵢ(Xᵢ),
+    /// dλ_N = Λ_N − φ_x(X_N) and dλᵢ = Λᵢ − Ψᵢ(Xᵢ, Λᵢ₊₁).
+    Pinned {
+        xs: &'a [f64],
+        ls: &'a [f64],
+        dx: &'a mut [f64],
+        dl: &'a mut [f64],
+    },
+}
+
 /// Workspace and fixed structure of the residual, allocated once.
 #[derive(Debug, Clone)]
 pub(crate) struct Nlp {
@@ -40,6 +61,8 @@ pub(crate) struct Nlp {
     grids: [SignalGrid; 2],
     next_grid: usize,
     xs: Vec<f64>,
+    /// The costates of the last backward pass, slot i for λᵢ (slot 0 unused).
+    ls: Vec<f64>,
     tape: Vec<f64>,
     lam: Vec<f64>,
     gx: Vec<f64>,
@@ -98,6 +121,7 @@ impl Nlp {
             grids: [grid.clone(), grid],
             next_grid: 0,
             xs: vec![0.0; (stages + 1) * O::NX],
+            ls: vec![0.0; (stages + 1) * O::NX],
             tape: vec![0.0; tape],
             lam: vec![0.0; O::NX],
             gx: vec![0.0; O::NX],
@@ -134,6 +158,11 @@ impl Nlp {
     /// The predicted states of the last forward pass, (N + 1)·NX values.
     pub(crate) fn states(&self) -> &[f64] {
         &self.xs
+    }
+
+    /// The costates of the last backward pass, (N + 1)·NX values, slot i for λᵢ (slot 0 unused).
+    pub(crate) fn costates(&self) -> &[f64] {
+        &self.ls
     }
 
     /// Samples the signals on the grid (t, Δτ) unless cached; returns the grid's slot.
@@ -191,6 +220,7 @@ impl Nlp {
         dtau: f64,
         x0: &[f64],
         u: &[f64],
+        traj: &mut Trajectory<'_>,
     ) -> Result<(), Error> {
         let slot = self.grid(ocp, t, dtau)?;
         let (nx, nw) = (O::NX, O::NW);
@@ -212,11 +242,26 @@ impl Nlp {
                     rk4_stage(ocp, ti, dtau, m, xi, ui, wi, tape, &mut self.sc, xn)
                 }
             }
+            let next = (i + 1) * nx..(i + 2) * nx;
+            match traj {
+                Trajectory::Simulated => {}
+                Trajectory::Offset { dx, .. } => {
+                    for (x, d) in xn.iter_mut().zip(&dx[next]) {
+                        *x += d;
+                    }
+                }
+                Trajectory::Pinned { xs, dx, .. } => {
+                    for ((x, d), stored) in xn.iter_mut().zip(&mut dx[next.clone()]).zip(&xs[next]) {
+                        *d = stored - *x;
+                        *x = *stored;
+                    }
+                }
+            }
         }
         Ok(())
     }
 
-    /// F(U; t, x0) into `out`.
+    /// F(U; t, x0) into `out`, single shooting.
     pub(crate) fn residual<O: Ocp>(
         &mut self,
         ocp: &O,
@@ -226,7 +271,23 @@ impl Nlp {
         u: &[f64],
         out: &mut [f64],
     ) -> Result<(), Error> {
-        self.forward(ocp, t, dtau, x0, u)?;
+        self.evaluate(ocp, t, dtau, x0, u, &mut Trajectory::Simulated, out)
+    }
+
+    /// The input part of the residual, F_U = ∂H/∂(u, s, μ) at every stage, along the states and
+    /// costates that `traj` gives, into `out`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn evaluate<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &[f64],
+        traj: &mut Trajectory<'_>,
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        self.forward(ocp, t, dtau, x0, u, traj)?;
         let slot = self.grid(ocp, t, dtau)?;
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
@@ -239,6 +300,7 @@ impl Nlp {
             specs,
             grids,
             xs,
+            ls,
             tape,
             lam,
             gx,
@@ -252,6 +314,8 @@ impl Nlp {
         let mut outside = None;
         lam.fill(0.0);
         ocp.phi_x(tn, &xs[n * nx..], &w[n * stride..], lam);
+        offset_costate(traj, n * nx, lam);
+        ls[n * nx..].copy_from_slice(lam);
         for i in (0..n).rev() {
             let ti = t + i as f64 * dtau;
             let xi = &xs[i * nx..(i + 1) * nx];
@@ -312,6 +376,8 @@ impl Nlp {
                 for (l, g) in lam.iter_mut().zip(gx.iter()) {
                     *l += dtau * g;
                 }
+                offset_costate(traj, i * nx, lam);
+                ls[i * nx..(i + 1) * nx].copy_from_slice(lam);
             }
         }
         if let Some(e) = outside {
@@ -339,7 +405,7 @@ impl Nlp {
         x0: &[f64],
         u: &[f64],
     ) -> Result<Option<Error>, Error> {
-        self.forward(ocp, t, dtau, x0, u)?;
+        self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
         let slot = self.grid(ocp, t, dtau)?;
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
@@ -367,7 +433,7 @@ impl Nlp {
         x0: &[f64],
         u: &[f64],
     ) -> Result<f64, Error> {
-        self.forward(ocp, t, dtau, x0, u)?;
+        self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
         let slot = self.grid(ocp, t, dtau)?;
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
@@ -405,6 +471,25 @@ impl Nlp {
             j += dtau * l;
         }
         Ok(j)
+    }
+}
+
+/// Applies the trajectory's costate offset of slot `at` to the costate just computed there.
+fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
+    let slot = at..at + lam.len();
+    match traj {
+        Trajectory::Simulated => {}
+        Trajectory::Offset { dl, .. } => {
+            for (l, d) in lam.iter_mut().zip(&dl[slot]) {
+                *l += d;
+            }
+        }
+        Trajectory::Pinned { ls, dl, .. } => {
+            for ((l, d), stored) in lam.iter_mut().zip(&mut dl[slot.clone()]).zip(&ls[slot]) {
+                *d = stored - *l;
+                *l = *stored;
+            }
+        }
     }
 }
 

@@ -1,0 +1,453 @@
+//! The multiple-shooting C/GMRES solver (Shimizu, Ohtsuka and Diehl 2009): the stage states and
+//! costates are unknowns beside U, and are condensed out of the Krylov system.
+//!
+//! With stored trajectories X = (x₁..x_N) and Λ = (λ₁..λ_N), the optimality conditions are
+//! F_U(t, x₀, U, X, Λ) = 0 (the same stage gradients as single shooting, at the stored states
+//! and costates) and the defects
+//!
+//! ```text
+//! dx_{i+1} = x_{i+1} − Φᵢ(xᵢ, uᵢ) = 0,   dλ_N = λ_N − φ_x(x_N) = 0,   dλᵢ = λᵢ − Ψᵢ(xᵢ, uᵢ, λᵢ₊₁) = 0,
+//! ```
+//!
+//! Φ the prediction step and Ψ its exact discrete adjoint. Continuation asks every condition to
+//! decay at the rate ζ. The defect conditions fix Ẋ and Λ̇ given U̇, by the forward and backward
+//! recursions with offsets (1 − hζ)·d at (t + h, x₀ + h·ẋ₀); so GMRES solves for U̇ alone, on
+//!
+//! ```text
+//! A·v = (G(v) − G(0)) / h,   b = −ζ·F_U − (G(U̇₀) − F_U) / h,
+//! G(v) = F_U(t + h, x₀ + h·ẋ₀, U + h·v) along those recursions,
+//! ```
+//!
+//! at kmax + 3 evaluations as in single shooting, plus one for the expansion
+//! X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇ with Ẋ = (X(G(U̇)) − X)/h.
+
+use std::time::Instant;
+
+use crate::continuation::{rhs, ForwardDifference};
+use crate::error::Error;
+use crate::layout::Layout;
+use crate::ocp::Ocp;
+use crate::settings::{InitSettings, Settings};
+use crate::single_shooting::nlp::Trajectory;
+use crate::single_shooting::{advance, check_len, state_rate, SingleShooting};
+use crate::status::{InitInfo, UpdateInfo};
+
+/// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
+///
+/// The same problem, settings, initialisers and diagnostics as [`SingleShooting`]; in addition
+/// it carries the stage states and costates, which need not satisfy the prediction exactly:
+/// their defects decay at the rate ζ. That keeps an unstable plant's prediction bounded over a
+/// fixed horizon, where single shooting needs a horizon that grows from zero.
+///
+/// The initialisers set U; the states and costates are then simulated from U at the first
+/// update (or given with [`set_trajectories`](Self::set_trajectories)). An update costs
+/// kmax + 4 residual evaluations and allocates nothing.
+///
+/// ```
+/// use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+///
+/// /// ẋ = x + u: unstable without control.
+/// #[derive(Ocp)]
+/// #[ocp(states(p), inputs(u), dynamics(p = p + u),
+///       stage_cost = 0.5 * (p.powi(2) + u.powi(2)), terminal_cost = 0.5 * p.powi(2))]
+/// struct Unstable {}
+///
+/// let settings = Settings { stages: 20, horizon: Horizon::fixed(1.0), ..Settings::default() };
+/// let mut solver = MultipleShooting::new(Unstable {}, settings)?;
+/// let mut x = [1.0];
+/// solver.init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())?;
+/// for k in 0..2000 {
+///     let info = solver.update(k as f64 * 1e-3, &x)?;
+///     assert!(info.error_before < 1e-3);
+///     x[0] += 1e-3 * (x[0] + solver.input()[0]);
+/// }
+/// assert!(x[0].abs() < 0.2, "{x:?}");
+/// # Ok::<(), cgmres::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct MultipleShooting<O: Ocp> {
+    ss: SingleShooting<O>,
+    /// X, (N + 1)·NX: slot 0 holds x₀ of the last update.
+    xs: Vec<f64>,
+    /// Λ, (N + 1)·NX: slot 0 unused.
+    ls: Vec<f64>,
+    /// Ẋ and Λ̇ of the last update.
+    xs_dot: Vec<f64>,
+    ls_dot: Vec<f64>,
+    /// The defects at the base point, then (1 − hζ) times them.
+    dx: Vec<f64>,
+    dl: Vec<f64>,
+    /// Whether X and Λ hold trajectories (else they are simulated at the next update).
+    trajectories: bool,
+}
+
+impl<O: Ocp> MultipleShooting<O> {
+    /// Validates the settings and the problem's inequalities, and allocates every work vector.
+    pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
+        let ss = SingleShooting::new(ocp, settings)?;
+        let n = (settings.stages + 1) * O::NX;
+        Ok(MultipleShooting {
+            ss,
+            xs: vec![0.0; n],
+            ls: vec![0.0; n],
+            xs_dot: vec![0.0; n],
+            ls_dot: vec![0.0; n],
+            dx: vec![0.0; n],
+            dl: vec![0.0; n],
+            trajectories: false,
+        })
+    }
+
+    /// The problem.
+    pub fn ocp(&self) -> &O {
+        self.ss.ocp()
+    }
+
+    /// The problem, to change its parameters between updates.
+    pub fn ocp_mut(&mut self) -> &mut O {
+        self.ss.ocp_mut()
+    }
+
+    /// The settings (fixed at construction).
+    pub fn settings(&self) -> &Settings {
+        self.ss.settings()
+    }
+
+    /// Where each stage's unknowns sit in [`solution`](Self::solution).
+    pub fn layout(&self) -> Layout {
+        self.ss.layout()
+    }
+
+    /// The whole solution U.
+    pub fn solution(&self) -> &[f64] {
+        self.ss.solution()
+    }
+
+    /// The continuation direction U̇ of the last update.
+    pub fn direction(&self) -> &[f64] {
+        self.ss.direction()
+    }
+
+    /// The input to apply now: the first stage's inputs.
+    pub fn input(&self) -> &[f64] {
+        self.ss.input()
+    }
+
+    /// The inputs of stage `i` (`None` past the horizon).
+    pub fn stage_input(&self, i: usize) -> Option<&[f64]> {
+        self.ss.stage_input(i)
+    }
+
+    /// The time the solver was initialised at (t0 of a growing horizon).
+    pub fn initial_time(&self) -> f64 {
+        self.ss.initial_time()
+    }
+
+    /// The stage length Δτ = T(t)/N.
+    pub fn stage_length(&self, t: f64) -> f64 {
+        self.ss.stage_length(t)
+    }
+
+    /// The stage states x₁..x_N, N·NX values, stage-major (empty until the first update or
+    /// [`set_trajectories`](Self::set_trajectories)).
+    pub fn states(&self) -> &[f64] {
+        if self.trajectories {
+            &self.xs[O::NX..]
+        } else {
+            &[]
+        }
+    }
+
+    /// The stage costates λ₁..λ_N, N·NX values (empty like [`states`](Self::states)).
+    pub fn costates(&self) -> &[f64] {
+        if self.trajectories {
+            &self.ls[O::NX..]
+        } else {
+            &[]
+        }
+    }
+
+    /// Ẋ of the last update, N·NX values.
+    pub fn state_direction(&self) -> &[f64] {
+        &self.xs_dot[O::NX..]
+    }
+
+    /// Λ̇ of the last update, N·NX values.
+    pub fn costate_direction(&self) -> &[f64] {
+        &self.ls_dot[O::NX..]
+    }
+
+    /// Replaces U (and resets U̇); the states and costates are simulated again at the next update.
+    pub fn set_solution(&mut self, u: &[f64]) -> Result<(), Error> {
+        self.ss.set_solution(u)?;
+        self.trajectories = false;
+        Ok(())
+    }
+
+    /// Replaces the stage states x₁..x_N and costates λ₁..λ_N (N·NX values each).
+    pub fn set_trajectories(&mut self, states: &[f64], costates: &[f64]) -> Result<(), Error> {
+        let n = self.xs.len() - O::NX;
+        check_len("states", states.len(), n)?;
+        check_len("costates", costates.len(), n)?;
+        if let Some(index) = states.iter().chain(costates).position(|v| !v.is_finite()) {
+            let value = states.iter().chain(costates).nth(index).copied();
+            return Err(Error::NonFiniteTrajectory {
+                index,
+                value: value.unwrap_or(f64::NAN),
+            });
+        }
+        self.xs[O::NX..].copy_from_slice(states);
+        self.ls[O::NX..].copy_from_slice(costates);
+        self.xs_dot.fill(0.0);
+        self.ls_dot.fill(0.0);
+        self.trajectories = true;
+        Ok(())
+    }
+
+    /// Sets U by [`SingleShooting::init_newton_gmres`]; X and Λ follow at the first update.
+    pub fn init_newton_gmres(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        self.trajectories = false;
+        self.ss.init_newton_gmres(t0, x0, u_guess, s)
+    }
+
+    /// Sets U by [`SingleShooting::init_dense_newton`]; X and Λ follow at the first update.
+    pub fn init_dense_newton(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        self.trajectories = false;
+        self.ss.init_dense_newton(t0, x0, u_guess, s)
+    }
+
+    /// Sets U by [`SingleShooting::init_zero_horizon`]; X and Λ follow at the first update.
+    pub fn init_zero_horizon(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        self.trajectories = false;
+        self.ss.init_zero_horizon(t0, x0, u_guess, s)
+    }
+
+    /// Starts from a given U at time t0, with U̇ = 0; X and Λ follow at the first update.
+    pub fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {
+        self.trajectories = false;
+        self.ss.init_with_solution(t0, u)
+    }
+
+    /// The whole residual at given trajectories (a diagnostic; not real-time): F_U into `out_u`
+    /// (as [`solution`](Self::solution)), the state defects dx₁..dx_N into `out_x` and the
+    /// costate defects dλ₁..dλ_N into `out_l` (N·NX each).
+    #[allow(clippy::too_many_arguments)]
+    pub fn evaluate_residual(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        states: &[f64],
+        costates: &[f64],
+        out_u: &mut [f64],
+        out_x: &mut [f64],
+        out_l: &mut [f64],
+    ) -> Result<(), Error> {
+        let nx = O::NX;
+        let n = self.xs.len() - nx;
+        self.ss.check_point(t, x)?;
+        check_len("U", u.len(), self.ss.u.len())?;
+        check_len("states", states.len(), n)?;
+        check_len("costates", costates.len(), n)?;
+        check_len("out_u", out_u.len(), self.ss.u.len())?;
+        check_len("out_x", out_x.len(), n)?;
+        check_len("out_l", out_l.len(), n)?;
+        let mut xs = vec![0.0; n + nx];
+        let mut ls = vec![0.0; n + nx];
+        xs[nx..].copy_from_slice(states);
+        ls[nx..].copy_from_slice(costates);
+        let dtau = self.ss.stage_length(t);
+        let mut traj = Trajectory::Pinned {
+            xs: &xs,
+            ls: &ls,
+            dx: &mut self.dx,
+            dl: &mut self.dl,
+        };
+        self.ss
+            .nlp
+            .evaluate(&self.ss.ocp, t, dtau, x, u, &mut traj, out_u)?;
+        out_x.copy_from_slice(&self.dx[nx..]);
+        out_l.copy_from_slice(&self.dl[nx..]);
+        Ok(())
+    }
+
+    /// The optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²) of the current solution and trajectories.
+    pub fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
+        if !self.ss.initialized {
+            return Err(Error::NotInitialized);
+        }
+        self.ss.check_point(t, x)?;
+        let dtau = self.ss.stage_length(t);
+        self.ensure_trajectories(t, dtau, x)?;
+        self.pinned(t, dtau, x)
+    }
+
+    /// Simulates X and Λ from U at (t, x) unless they are set.
+    fn ensure_trajectories(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<(), Error> {
+        if self.trajectories {
+            return Ok(());
+        }
+        let ss = &mut self.ss;
+        ss.nlp.residual(&ss.ocp, t, dtau, x, &ss.u, &mut ss.f)?;
+        self.xs.copy_from_slice(ss.nlp.states());
+        self.ls.copy_from_slice(ss.nlp.costates());
+        self.xs_dot.fill(0.0);
+        self.ls_dot.fill(0.0);
+        self.trajectories = true;
+        Ok(())
+    }
+
+    /// F_U at the stored trajectories into `ss.f`, their defects into `dx`, `dl`; the full norm.
+    fn pinned(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<f64, Error> {
+        let ss = &mut self.ss;
+        let mut traj = Trajectory::Pinned {
+            xs: &self.xs,
+            ls: &self.ls,
+            dx: &mut self.dx,
+            dl: &mut self.dl,
+        };
+        ss.nlp
+            .evaluate(&ss.ocp, t, dtau, x, &ss.u, &mut traj, &mut ss.f)?;
+        let nx = O::NX;
+        let sq = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
+        Ok((sq(&ss.f) + sq(&self.dx[nx..]) + sq(&self.dl[nx..])).sqrt())
+    }
+
+    /// One continuation step at time `t` and measured state `x`: U ← U + Δt·U̇, X ← X + Δt·Ẋ,
+    /// Λ ← Λ + Δt·Λ̇.
+    ///
+    /// On `Err` the solution and trajectories are left as they were, and the next call may go
+    /// on. Allocates nothing.
+    pub fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
+        let start = Instant::now();
+        if !self.ss.initialized {
+            return Err(Error::NotInitialized);
+        }
+        self.ss.check_point(t, x)?;
+        let s = self.ss.settings;
+        let h = s.fd_step;
+        let dtau = self.ss.stage_length(t);
+        let ts = t + h;
+        let dtau_s = self.ss.stage_length(ts);
+        self.ensure_trajectories(t, dtau, x)?;
+        let error_before = self.pinned(t, dtau, x)?;
+        let decay = 1.0 - h * s.zeta;
+        for d in self.dx.iter_mut().chain(self.dl.iter_mut()) {
+            *d *= decay;
+        }
+        let nx = O::NX;
+        let Self {
+            ss,
+            xs,
+            ls,
+            xs_dot,
+            ls_dot,
+            dx,
+            dl,
+            ..
+        } = self;
+        let SingleShooting {
+            ocp,
+            nlp,
+            gmres,
+            u,
+            udot,
+            f,
+            f_shift,
+            f1,
+            b,
+            delta,
+            u_trial,
+            x_shift,
+            xdot,
+            ..
+        } = ss;
+        state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
+        advance(x, xdot, h, x_shift);
+        let (dx, dl): (&[f64], &[f64]) = (dx, dl);
+        let mut traj = Trajectory::Offset { dx, dl };
+        nlp.evaluate(ocp, ts, dtau_s, x_shift, u, &mut traj, f_shift)?;
+        advance(u, udot, h, u_trial);
+        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
+        rhs(s.zeta, h, f, f1, b);
+        let mut op = ForwardDifference {
+            ocp,
+            nlp,
+            t: ts,
+            dtau: dtau_s,
+            x: x_shift,
+            u,
+            f_base: f_shift,
+            u_trial,
+            h,
+            offsets: Some((dx, dl)),
+        };
+        let gmres_info = gmres.solve(&mut op, b, delta, s.gmres_tolerance)?;
+        for (d, ud) in delta.iter_mut().zip(udot.iter()) {
+            *d += ud;
+        }
+        if delta.iter().any(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteDirection);
+        }
+        // The expansion: the recursions along the new direction give Ẋ and Λ̇.
+        advance(u, delta, h, u_trial);
+        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
+        let inv_h = 1.0 / h;
+        let rate = |new: &[f64], old: &[f64], out: &mut [f64]| {
+            for ((o, a), b) in out.iter_mut().zip(new).zip(old).skip(nx) {
+                *o = (a - b) * inv_h;
+            }
+        };
+        rate(nlp.states(), xs, xs_dot);
+        rate(nlp.costates(), ls, ls_dot);
+        if xs_dot.iter().chain(ls_dot.iter()).any(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteDirection);
+        }
+        advance(u, delta, s.sampling_time, u_trial);
+        u.copy_from_slice(u_trial);
+        udot.copy_from_slice(delta);
+        for (xi, di) in xs.iter_mut().zip(xs_dot.iter()).skip(nx) {
+            *xi += s.sampling_time * di;
+        }
+        for (li, di) in ls.iter_mut().zip(ls_dot.iter()).skip(nx) {
+            *li += s.sampling_time * di;
+        }
+        xs[..nx].copy_from_slice(x);
+        let error_after = if s.measure_error_after {
+            let t_next = t + s.sampling_time;
+            let dtau_next = self.ss.stage_length(t_next);
+            advance(x, &self.ss.xdot, s.sampling_time, &mut self.ss.x_shift);
+            let x_pred = std::mem::take(&mut self.ss.x_shift);
+            let e = self.pinned(t_next, dtau_next, &x_pred);
+            self.ss.x_shift = x_pred;
+            Some(e?)
+        } else {
+            None
+        };
+        Ok(UpdateInfo {
+            error_before,
+            error_after,
+            gmres: gmres_info,
+            step: 1.0,
+            elapsed: start.elapsed(),
+        })
+    }
+}
