@@ -420,3 +420,66 @@ fn a_prediction_that_blows_up_is_a_non_finite_residual() {
     solver.ocp_mut().a[0][0] = 0.0;
     solver.update(0.0, &x).unwrap();
 }
+
+#[test]
+fn multiple_shooting_rejects_bad_input_and_recovers() {
+    use cgmres::MultipleShooting;
+    let x = [1.0, 0.0];
+    let mut solver = MultipleShooting::new(lq(), settings()).unwrap();
+    assert!(matches!(solver.update(0.0, &x), Err(Error::NotInitialized)));
+    assert!(matches!(
+        solver.optimality_error(0.0, &x),
+        Err(Error::NotInitialized)
+    ));
+    assert!(solver.states().is_empty());
+    solver
+        .init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())
+        .unwrap();
+    solver.update(0.0, &x).unwrap();
+    assert_eq!(solver.states().len(), 10 * 2);
+    let keep = |s: &MultipleShooting<Lq<2, 1>>| {
+        (
+            s.solution().to_vec(),
+            s.states().to_vec(),
+            s.costates().to_vec(),
+        )
+    };
+    let before = keep(&solver);
+    let bad_state = [f64::NAN, 0.0];
+    assert!(matches!(
+        solver.update(1e-3, &bad_state),
+        Err(Error::NonFiniteState { index: 0, .. })
+    ));
+    assert!(matches!(
+        solver.update(f64::INFINITY, &x),
+        Err(Error::NonFiniteTime(_))
+    ));
+    assert!(matches!(
+        solver.update(1e-3, &[1.0]),
+        Err(Error::Dimension { what: "x", .. })
+    ));
+    assert_eq!(keep(&solver), before);
+    // Trajectories of the wrong length or with NaN are refused and change nothing.
+    let n = solver.states().len();
+    assert!(matches!(
+        solver.set_trajectories(&vec![0.0; n - 1], &vec![0.0; n]),
+        Err(Error::Dimension {
+            what: "states",
+            ..
+        })
+    ));
+    let mut nan = vec![0.0; n];
+    nan[3] = f64::NAN;
+    assert!(matches!(
+        solver.set_trajectories(&vec![0.0; n], &nan),
+        Err(Error::NonFiniteTrajectory { index, .. }) if index == n + 3
+    ));
+    assert_eq!(keep(&solver), before);
+    let info = solver.update(1e-3, &x).unwrap();
+    assert!(info.error_before < 1e-2, "{info:?}");
+    // A prediction that blows up is an error, and the solver goes on from where it was.
+    let before = keep(&solver);
+    assert!(solver.update(2e-3, &[1e300, 1e300]).is_err());
+    assert_eq!(keep(&solver), before);
+    solver.update(2e-3, &x).unwrap();
+}

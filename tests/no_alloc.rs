@@ -5,7 +5,8 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cgmres::{Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting};
+use cgmres::sim::Controller;
+use cgmres::{Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting};
 use cgmres_examples::dual::Auto;
 use cgmres_examples::problems::cartpole::CartPole;
 use common::Rich;
@@ -53,20 +54,30 @@ fn allocations_in(f: impl FnOnce()) -> usize {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// Allocations made by 200 updates (and by one failing update) after initialisation.
-fn count<O: Ocp>(ocp: O, settings: Settings, x: &[f64], guess: &[f64]) -> usize {
-    let mut solver = SingleShooting::new(ocp, settings).unwrap();
-    solver
-        .init_dense_newton(0.0, x, guess, &InitSettings::default())
-        .unwrap();
+/// Allocations made by 200 updates (and by one failing update) of both solvers after
+/// initialisation; the multiple-shooting one also measures the error after each update.
+fn count<O: Ocp + Clone>(ocp: O, settings: Settings, x: &[f64], guess: &[f64]) -> usize {
+    let init = InitSettings::default();
+    let mut single = SingleShooting::new(ocp.clone(), settings).unwrap();
+    single.init_dense_newton(0.0, x, guess, &init).unwrap();
+    let settings = Settings {
+        measure_error_after: true,
+        ..settings
+    };
+    let mut multiple = MultipleShooting::new(ocp, settings).unwrap();
+    multiple.init_dense_newton(0.0, x, guess, &init).unwrap();
+    updates(&mut single, x) + updates(&mut multiple, x)
+}
+
+fn updates<C: Controller>(solver: &mut C, x: &[f64]) -> usize {
     let mut bad = x.to_vec();
     bad[0] = f64::NAN;
     allocations_in(|| {
         for k in 0..200 {
-            let info = solver.update(k as f64 * 1e-3, x).unwrap();
+            let info = solver.step(k as f64 * 1e-3, x).unwrap();
             assert!(info.error_before.is_finite());
         }
-        assert!(solver.update(0.2, &bad).is_err());
+        assert!(solver.step(0.2, &bad).is_err());
     })
 }
 
