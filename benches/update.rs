@@ -9,7 +9,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use cgmres::{Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting};
+use cgmres::{Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting};
 use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
 use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario};
 use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
@@ -238,6 +238,107 @@ fn updates(c: &mut Criterion) {
     report("hexacopter SS N=50 kmax=6 (derived)", &mut hex, &xq, 100.0);
 }
 
+/// A multiple-shooting solver after `warmup` updates at a fixed state, U from the zero-horizon
+/// problem as the reference implementation starts it.
+fn warmed_ms<O: Ocp>(
+    ocp: O,
+    settings: Settings,
+    x: &[f64],
+    guess: &[f64],
+    warmup: usize,
+) -> MultipleShooting<O> {
+    let mut solver = MultipleShooting::new(ocp, settings).unwrap();
+    solver
+        .init_zero_horizon(0.0, x, guess, &InitSettings::default())
+        .unwrap();
+    for k in 0..warmup {
+        solver.update(k as f64 * settings.sampling_time, x).unwrap();
+    }
+    solver
+}
+
+/// Like [`report`] for multiple shooting: its update against one residual evaluation of the
+/// same problem and U (an update costs kmax + 4 of them).
+fn report_ms<O: Ocp + Clone>(name: &str, solver: &mut MultipleShooting<O>, x: &[f64], t0: f64) {
+    let mut single = SingleShooting::new(solver.ocp().clone(), *solver.settings()).unwrap();
+    let u = solver.solution().to_vec();
+    let mut f = vec![0.0; u.len()];
+    let (batches, batch) = if measuring() { (31, 100) } else { (3, 2) };
+    let (mut upd, mut res) = (Vec::new(), Vec::new());
+    let dt = solver.settings().sampling_time;
+    let mut t = t0;
+    for _ in 0..batches {
+        let s = Instant::now();
+        for _ in 0..batch {
+            t += dt;
+            black_box(solver.update(t, x).unwrap());
+        }
+        upd.push(s.elapsed().as_secs_f64() / batch as f64);
+        let s = Instant::now();
+        for _ in 0..batch {
+            single.evaluate_residual(t, x, &u, &mut f).unwrap();
+            black_box(&f);
+        }
+        res.push(s.elapsed().as_secs_f64() / batch as f64);
+    }
+    let (upd, res) = (median(upd), median(res));
+    let s = solver.settings();
+    let evals = (s.kmax.min(solver.layout().dim()) + 4 + usize::from(s.measure_error_after)) as f64;
+    println!(
+        "{name}: median update {:.2} µs, F {:.3} µs, update / ({evals}·F) = {:.3}",
+        upd * 1e6,
+        res * 1e6,
+        upd / (evals * res)
+    );
+}
+
+/// Multiple shooting on the reference configurations.
+fn multiple_shooting(c: &mut Criterion) {
+    let mut group = c.benchmark_group("update_ms");
+    let x = [0.1, 0.5, 0.0, 0.0];
+    let cartpole = Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax: 5,
+        stages: 100,
+        horizon: Horizon::fixed(2.0),
+        measure_error_after: false,
+        ..Settings::default()
+    };
+    let mut cp = warmed_ms(CartPole::default(), cartpole, &x, &[0.01], 1000);
+    let mut t = 3.0;
+    group.bench_function("cartpole_ms_n100_k5", |b| {
+        b.iter(|| {
+            t += 1e-3;
+            black_box(cp.update(t, &x).unwrap())
+        })
+    });
+    let hex_settings = Settings {
+        stages: 50,
+        kmax: 6,
+        horizon: Horizon::growing(1.0, 1.0),
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        measure_error_after: false,
+        ..Settings::default()
+    };
+    let xq = [0.0; 12];
+    let hover = 1.44 * 9.80665 / 6.0;
+    let mut hex = warmed_ms(hexacopter(), hex_settings, &xq, &[hover; 6], 1000);
+    let mut tq = 1.0;
+    group.bench_function("hexacopter_ms_n50_k6", |b| {
+        b.iter(|| {
+            tq += 1e-3;
+            black_box(hex.update(tq, &xq).unwrap())
+        })
+    });
+    group.finish();
+    report_ms("cart-pole MS N=100 kmax=5 (hand-written)", &mut cp, &x, 100.0);
+    report_ms("hexacopter MS N=50 kmax=6 (derived)", &mut hex, &xq, 100.0);
+}
+
 /// Time per update against N (kmax = 10) and kmax (N = 100) on the cart-pole.
 fn scaling(c: &mut Criterion) {
     let x = [0.1, 0.5, 0.0, 0.0];
@@ -385,5 +486,12 @@ fn initialisation(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, updates, scaling, model_functions, initialisation);
+criterion_group!(
+    benches,
+    updates,
+    multiple_shooting,
+    scaling,
+    model_functions,
+    initialisation
+);
 criterion_main!(benches);

@@ -5,7 +5,7 @@ use cgmres::Ocp;
 const G: f64 = 9.80665;
 
 /// The hexacopter of BENCH_PROBLEMS.md, with its time-varying reference.
-#[derive(Ocp)]
+#[derive(Ocp, Debug, Clone)]
 #[ocp(
     states(px, py, pz, phi, theta, psi, vx, vy, vz, dphi, dtheta, dpsi),
     inputs(u0, u1, u2, u3, u4, u5)
