@@ -335,7 +335,12 @@ fn multiple_shooting(c: &mut Criterion) {
         })
     });
     group.finish();
-    report_ms("cart-pole MS N=100 kmax=5 (hand-written)", &mut cp, &x, 100.0);
+    report_ms(
+        "cart-pole MS N=100 kmax=5 (hand-written)",
+        &mut cp,
+        &x,
+        100.0,
+    );
     report_ms("hexacopter MS N=50 kmax=6 (derived)", &mut hex, &xq, 100.0);
 }
 

@@ -8,4 +8,6 @@
 
 pub mod dual;
 pub mod haptic;
+pub mod plot;
 pub mod problems;
+pub mod report;

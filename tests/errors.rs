@@ -463,10 +463,7 @@ fn multiple_shooting_rejects_bad_input_and_recovers() {
     let n = solver.states().len();
     assert!(matches!(
         solver.set_trajectories(&vec![0.0; n - 1], &vec![0.0; n]),
-        Err(Error::Dimension {
-            what: "states",
-            ..
-        })
+        Err(Error::Dimension { what: "states", .. })
     ));
     let mut nan = vec![0.0; n];
     nan[3] = f64::NAN;

@@ -4,9 +4,9 @@
 mod common;
 
 use cgmres::sim::{simulate, ClosedLoop};
-use faer::linalg::solvers::Solve;
 use cgmres::{Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings};
 use cgmres_examples::problems::cartpole::CartPole;
+use faer::linalg::solvers::Solve;
 
 /// The reference multiple-shooting configuration: fixed T = 2 s, N = 100, kmax = 5, Δt = 1 ms,
 /// ζ = 1000, h = 1e-8, Euler, u = 0.01 initially, 10 s from rest.
@@ -78,16 +78,7 @@ impl<O: Ocp> Full<'_, O> {
         let (ru, rest) = r.split_at_mut(nu);
         let (rx, rl) = rest.split_at_mut(nx);
         self.solver
-            .evaluate_residual(
-                t,
-                x0,
-                &z[..nu],
-                &z[nu..nu + nx],
-                &z[nu + nx..],
-                ru,
-                rx,
-                rl,
-            )
+            .evaluate_residual(t, x0, &z[..nu], &z[nu..nu + nx], &z[nu + nx..], ru, rx, rl)
             .unwrap();
         r
     }
@@ -121,7 +112,12 @@ impl<O: Ocp> Full<'_, O> {
 }
 
 fn relative(a: &[f64], b: &[f64]) -> f64 {
-    let d: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let d: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).powi(2))
+        .sum::<f64>()
+        .sqrt();
     d / b.iter().map(|y| y * y).sum::<f64>().sqrt()
 }
 
@@ -201,7 +197,12 @@ fn check_direction<O: Ocp + Clone>(ocp: O, integrator: Integrator, seed: u64, to
 fn condensed_direction_matches_the_dense_system_cartpole() {
     for seed in 1..4 {
         check_direction(CartPole::default(), Integrator::Euler, seed, 1e-6);
-        check_direction(CartPole::default(), Integrator::Rk4 { substeps: 2 }, seed, 1e-6);
+        check_direction(
+            CartPole::default(),
+            Integrator::Rk4 { substeps: 2 },
+            seed,
+            1e-6,
+        );
     }
 }
 

@@ -51,8 +51,15 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
             None => Trajectory::Simulated,
             Some((dx, dl)) => Trajectory::Offset { dx, dl },
         };
-        self.nlp
-            .evaluate(self.ocp, self.t, self.dtau, self.x, self.u_trial, &mut traj, y)?;
+        self.nlp.evaluate(
+            self.ocp,
+            self.t,
+            self.dtau,
+            self.x,
+            self.u_trial,
+            &mut traj,
+            y,
+        )?;
         let inv_h = 1.0 / self.h;
         for (yi, fi) in y.iter_mut().zip(self.f_base) {
             *yi = (*yi - fi) * inv_h;

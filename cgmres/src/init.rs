@@ -178,9 +178,14 @@ fn consistent_guess<O: Ocp>(
     if layout.nd == 0 {
         return Ok(());
     }
-    fixed
-        .nlp
-        .forward(fixed.ocp, fixed.t, fixed.dtau, fixed.x, u, &mut Trajectory::Simulated)?;
+    fixed.nlp.forward(
+        fixed.ocp,
+        fixed.t,
+        fixed.dtau,
+        fixed.x,
+        u,
+        &mut Trajectory::Simulated,
+    )?;
     let nx = O::NX;
     let mut z = vec![0.0; O::NI];
     let mut w = vec![0.0; O::NW];

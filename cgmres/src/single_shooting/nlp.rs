@@ -251,7 +251,8 @@ impl Nlp {
                     }
                 }
                 Trajectory::Pinned { xs, dx, .. } => {
-                    for ((x, d), stored) in xn.iter_mut().zip(&mut dx[next.clone()]).zip(&xs[next]) {
+                    for ((x, d), stored) in xn.iter_mut().zip(&mut dx[next.clone()]).zip(&xs[next])
+                    {
                         *d = stored - *x;
                         *x = *stored;
                     }

@@ -1,0 +1,121 @@
+//! Cart-pole swing-up (`BENCH_PROBLEMS.md`) by both solvers, with the reference implementation's
+//! configurations: single shooting over a horizon growing to 2 s (N = 100, kmax = 10) and
+//! multiple shooting over a fixed 2 s horizon (N = 100, kmax = 5). Writes a CSV per solver and
+//! `cartpole.png`, prints a summary, and exits with 1 unless both hold the pole within 0.01 rad
+//! of upright at the end.
+//!
+//! Run: `cargo run --release --example cartpole -- --help`.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cgmres::sim::{simulate, ClosedLoop, Log};
+use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting};
+use cgmres_examples::problems::cartpole::CartPole;
+use cgmres_examples::report::{print_summary, write, Labelled};
+use clap::Parser;
+
+#[derive(Parser, Debug)]
+#[command(about = "Cart-pole swing-up by single- and multiple-shooting C/GMRES")]
+struct Args {
+    /// Directory for the CSVs and the figure.
+    #[arg(long, default_value = "target/cartpole")]
+    out: PathBuf,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 10.0)]
+    duration: f64,
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match run(&args) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(args: &Args) -> Result<bool, String> {
+    let model = CartPole::default();
+    let x0 = [0.0; 4];
+    let config = ClosedLoop {
+        duration: args.duration,
+        plant_substeps: 10,
+        ..ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let init = InitSettings::default();
+    let e = |e: cgmres::Error| e.to_string();
+
+    // h = 1e-6 for single shooting: at 1e-8 its badly conditioned F_U makes the outcome depend
+    // on rounding (see tests/cartpole.rs).
+    let single_settings = Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-6,
+        kmax: 10,
+        stages: 100,
+        horizon: Horizon::growing(2.0, 1.0),
+        ..Settings::default()
+    };
+    let mut single = SingleShooting::new(model.clone(), single_settings).map_err(e)?;
+    single
+        .init_zero_horizon(0.0, &x0, &[0.01], &init)
+        .map_err(e)?;
+    let single_log = simulate(&mut single, plant, 0.0, &x0, &config, |_, _, _| {});
+
+    let multiple_settings = Settings {
+        fd_step: 1e-8,
+        kmax: 5,
+        horizon: Horizon::fixed(2.0),
+        ..single_settings
+    };
+    let mut multiple = MultipleShooting::new(model.clone(), multiple_settings).map_err(e)?;
+    multiple
+        .init_zero_horizon(0.0, &x0, &[0.01], &init)
+        .map_err(e)?;
+    let multiple_log = simulate(&mut multiple, plant, 0.0, &x0, &config, |_, _, _| {});
+
+    let runs = [
+        Labelled {
+            label: "single_shooting",
+            log: &single_log,
+        },
+        Labelled {
+            label: "multiple_shooting",
+            log: &multiple_log,
+        },
+    ];
+    write(
+        &args.out,
+        "cartpole",
+        "Cart-pole swing-up: single shooting (T growing to 2 s, kmax 10) and multiple shooting (T = 2 s, kmax 5)",
+        &runs,
+        &["y", "θ", "ẏ", "θ̇"],
+        &["u"],
+    )?;
+    let mut ok = true;
+    for run in &runs {
+        print_summary(run);
+        let up = upright(run.log);
+        println!(
+            "{:<24} |θ − π| at the end = {up:.2e} (claim < 0.01: {})",
+            "",
+            if up < 0.01 { "holds" } else { "FAILS" }
+        );
+        ok &= up < 0.01;
+    }
+    println!("wrote {}", args.out.display());
+    Ok(ok)
+}
+
+fn upright(log: &Log) -> f64 {
+    if log.failure.is_some() || log.is_empty() {
+        return f64::INFINITY;
+    }
+    (log.state(log.len() - 1)[1] - PI).abs()
+}

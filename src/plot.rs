@@ -1,0 +1,135 @@
+//! Figures: panels of time series drawn with plotters into a PNG, with the bundled DejaVu Sans.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+static FONT: Once = Once::new();
+
+/// Registers the bundled DejaVu Sans as "sans-serif" (the bitmap backend has no system fonts).
+fn register_font() {
+    FONT.call_once(|| {
+        // The bytes are a valid TTF shipped by the `dejavu` crate.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// One named curve: (label, colour, points (t, y)).
+pub type Series = (String, RGBColor, Vec<(f64, f64)>);
+
+/// One chart: a caption, the y unit, its curves and shaded time intervals (start, end, colour).
+pub struct Panel<'a> {
+    /// The chart's caption.
+    pub caption: String,
+    /// The y axis' unit.
+    pub unit: &'a str,
+    /// The curves.
+    pub series: Vec<Series>,
+    /// Shaded intervals of t.
+    pub shading: Vec<(f64, f64, RGBColor)>,
+}
+
+/// Colours for up to eight curves of a panel.
+pub const PALETTE: [RGBColor; 8] = [
+    RGBColor(200, 40, 40),
+    RGBColor(40, 80, 200),
+    RGBColor(20, 20, 20),
+    RGBColor(40, 160, 70),
+    RGBColor(230, 140, 20),
+    RGBColor(140, 60, 180),
+    RGBColor(20, 160, 170),
+    RGBColor(150, 110, 60),
+];
+
+/// Writes `path` (PNG, `size` pixels): `title` above `panels` laid out row-major in `cols`
+/// columns, every chart over t ∈ [0, t_end].
+pub fn figure(
+    path: &Path,
+    size: (u32, u32),
+    title: &str,
+    cols: usize,
+    panels: Vec<Panel<'_>>,
+    t_end: f64,
+) -> Result<(), String> {
+    register_font();
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let (head, body) = root.split_vertically(40);
+    head.titled(title, ("sans-serif", 22))
+        .map_err(|e| err(&e))?;
+    let cols = cols.max(1);
+    let rows = panels.len().div_ceil(cols).max(1);
+    let areas = body.split_evenly((rows, cols));
+    for (panel, area) in panels.into_iter().zip(&areas) {
+        draw(area, panel, t_end.max(1e-3)).map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}
+
+fn draw<'a>(
+    area: &DrawingArea<BitMapBackend<'a>, Shift>,
+    panel: Panel<'_>,
+    t_end: f64,
+) -> Result<(), Box<dyn std::error::Error + 'a>> {
+    let (lo, hi) = bounds(&panel.series);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.caption, ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..t_end, lo..hi)?;
+    chart
+        .configure_mesh()
+        .x_desc("t [s]")
+        .y_desc(panel.unit)
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    for (start, end, c) in panel.shading {
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(start, lo), (end, hi)],
+            c.mix(0.15).filled(),
+        )))?;
+    }
+    for (name, colour, points) in panel.series {
+        chart
+            .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
+            .label(name)
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()?;
+    Ok(())
+}
+
+/// A y-range that holds every finite point of every series, with a margin.
+fn bounds(series: &[Series]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, _, pts) in series {
+        for &(_, y) in pts {
+            if y.is_finite() {
+                lo = lo.min(y);
+                hi = hi.max(y);
+            }
+        }
+    }
+    if !lo.is_finite() || !hi.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.08).max(1e-3);
+    (lo - pad, hi + pad)
+}

@@ -1,0 +1,112 @@
+//! What the standard examples write and print: a CSV per run, a figure of states, inputs and
+//! optimality error, and a one-line summary per run.
+
+use std::path::Path;
+
+use cgmres::sim::Log;
+
+use crate::plot::{figure, Panel, Series, PALETTE};
+
+/// One closed-loop run to report: its label (also the CSV's name) and log.
+pub struct Labelled<'a> {
+    /// Short name, used in file names and legends.
+    pub label: &'a str,
+    /// The run.
+    pub log: &'a Log,
+}
+
+/// Median, 99th percentile and maximum of the update times of a log, in µs.
+pub fn update_times(log: &Log) -> (f64, f64, f64) {
+    let mut v: Vec<f64> = log.update_time.iter().map(|s| s * 1e6).collect();
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    v.sort_by(|a, b| a.total_cmp(b));
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.99), v[v.len() - 1])
+}
+
+/// Prints a summary line of a run: final state, peak |u|, error and update times.
+pub fn print_summary(run: &Labelled<'_>) {
+    let log = run.log;
+    let n = log.len();
+    let (med, p99, max) = update_times(log);
+    let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    let emax = log.error.iter().cloned().fold(0.0, f64::max);
+    let elast = log.error.last().copied().unwrap_or(f64::NAN);
+    let last = if n > 0 { log.state(n - 1) } else { &[] };
+    println!(
+        "{:<24} {} steps, x(end) = {:?}, max |u| = {umax:.3}, max ‖F‖ = {emax:.2e}, ‖F‖(end) = {elast:.2e}, update median {med:.1} µs (p99 {p99:.1}, max {max:.1})",
+        run.label,
+        n,
+        last.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+    );
+    if let Some((t, e)) = &log.failure {
+        println!("{:<24} stopped at t = {t:.3}: {e}", "");
+    }
+}
+
+/// Writes `<label>.csv` for every run and `<name>.png`: one column per run, rows for the states
+/// (named `states`), the inputs (`inputs`) and log10 ‖F‖.
+pub fn write(
+    dir: &Path,
+    name: &str,
+    title: &str,
+    runs: &[Labelled<'_>],
+    states: &[&str],
+    inputs: &[&str],
+) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    for run in runs {
+        let path = dir.join(format!("{}.csv", run.label));
+        run.log.save_csv(&path).map_err(|e| e.to_string())?;
+    }
+    let t_end = runs
+        .iter()
+        .filter_map(|r| r.log.t.last().copied())
+        .fold(0.0, f64::max);
+    let series = |log: &Log, names: &[&str], value: &dyn Fn(usize, usize) -> f64| {
+        names
+            .iter()
+            .enumerate()
+            .map(|(j, n)| {
+                let pts = (0..log.len()).map(|k| (log.t[k], value(k, j))).collect();
+                (n.to_string(), PALETTE[j % PALETTE.len()], pts)
+            })
+            .collect::<Vec<Series>>()
+    };
+    let mut rows: [Vec<Panel>; 3] = [Vec::new(), Vec::new(), Vec::new()];
+    for run in runs {
+        let log = run.log;
+        rows[0].push(Panel {
+            caption: format!("{}: states", run.label),
+            unit: "",
+            series: series(log, states, &|k, j| log.state(k)[j]),
+            shading: Vec::new(),
+        });
+        rows[1].push(Panel {
+            caption: format!("{}: inputs", run.label),
+            unit: "",
+            series: series(log, inputs, &|k, j| log.input(k)[j]),
+            shading: Vec::new(),
+        });
+        rows[2].push(Panel {
+            caption: format!("{}: optimality error", run.label),
+            unit: "log10 ‖F‖",
+            series: series(log, &["log10 ‖F‖"], &|k, _| {
+                log.error[k].max(1e-16).log10()
+            }),
+            shading: Vec::new(),
+        });
+    }
+    let panels = rows.into_iter().flatten().collect();
+    let cols = runs.len().max(1);
+    figure(
+        &dir.join(format!("{name}.png")),
+        (700 * cols as u32, 1200),
+        title,
+        cols,
+        panels,
+        t_end,
+    )
+}
