@@ -4,3 +4,4 @@
 pub mod cartpole;
 pub mod hexacopter;
 pub mod lq;
+pub mod pendubot;

@@ -1,0 +1,97 @@
+//! The pendubot: its derived equations of motion against energy conservation, and the swing-up
+//! by multiple shooting.
+
+mod common;
+
+use cgmres::sim::{rk4_step, simulate, ClosedLoop};
+use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+use cgmres_examples::problems::pendubot::Pendubot;
+use common::Lcg;
+
+/// dE/dt along the dynamics, by central differences of the energy computed from positions and
+/// velocities, is the input's power u·θ̇₁ (zero with u = 0).
+#[test]
+fn energy_changes_at_the_input_power() {
+    let p = Pendubot::default();
+    let mut rng = Lcg(7);
+    for _ in 0..200 {
+        let x: Vec<f64> = (0..4).map(|_| rng.uniform(-4.0, 4.0)).collect();
+        for u in [0.0, rng.uniform(-5.0, 5.0)] {
+            let mut dx = [0.0; 4];
+            p.f(0.0, &x, &[u], &[], &mut dx);
+            let e = 1e-6;
+            let along = |s: f64| -> Vec<f64> { x.iter().zip(&dx).map(|(a, b)| a + s * b).collect() };
+            let rate = (p.energy(&along(e)) - p.energy(&along(-e))) / (2.0 * e);
+            let power = u * x[2];
+            let scale = 1.0 + dx.iter().map(|v| v.abs()).fold(0.0, f64::max);
+            assert!(
+                (rate - power).abs() < 1e-6 * scale,
+                "x = {x:?}, u = {u}: dE/dt = {rate}, u·θ̇₁ = {power}"
+            );
+        }
+    }
+}
+
+/// Unforced, from a large swing, the energy stays constant over 5 s of fine RK4.
+#[test]
+fn unforced_motion_conserves_energy() {
+    let p = Pendubot::default();
+    let mut x = [2.0, -1.0, 3.0, -2.0];
+    let e0 = p.energy(&x);
+    let mut work = [0.0; 20];
+    let mut f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| p.f(t, x, u, &[], dx);
+    let dt = 1e-4;
+    let mut drift: f64 = 0.0;
+    for k in 0..50_000 {
+        rk4_step(&mut f, k as f64 * dt, dt, &mut x, &[0.0], &mut work);
+        drift = drift.max((p.energy(&x) - e0).abs());
+    }
+    assert!(drift < 1e-9 * (1.0 + e0.abs()), "energy drift {drift} from {e0}");
+}
+
+/// The swing-up configuration: multiple shooting, T = 1 s, N = 50, kmax = 5, Δt = 1 ms, ζ = 1000.
+pub fn settings() -> Settings {
+    Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax: 5,
+        stages: 50,
+        horizon: Horizon::fixed(1.0),
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn swings_up_both_links() {
+    let model = Pendubot::default();
+    let mut solver = MultipleShooting::new(model.clone(), settings()).unwrap();
+    let x0 = [0.0; 4];
+    let init = solver
+        .init_zero_horizon(0.0, &x0, &[0.01], &InitSettings::default())
+        .unwrap();
+    assert!(init.converged, "{init:?}");
+    let config = ClosedLoop {
+        duration: 10.0,
+        plant_substeps: 10,
+        ..ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
+    assert!(log.failure.is_none(), "{:?}", log.failure);
+    let last = log.state(log.len() - 1);
+    assert!(
+        (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
+        "x(10 s) = {last:?}"
+    );
+    // Up by 3 s; from then on ‖F‖ (defects included) stays at the forward differences' noise,
+    // about 2e-3 (measured: it does not fall with kmax = 20, and h = 1e-6 loses the swing-up).
+    let settled = log.error[3000..].iter().cloned().fold(0.0, f64::max);
+    assert!(settled < 1e-2, "‖F‖ after the swing-up reached {settled}");
+    // The dummy-input bound is tracked at the rate ζ, not enforced: in the fast swing-up the input
+    // overshoots it by up to 12 % (5.61, measured), and holds it once up.
+    let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(umax <= 5.0 * 1.15, "max |u| = {umax}");
+    let umax_up = log.u[3000..].iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(umax_up <= 5.0, "max |u| after 3 s = {umax_up}");
+}
