@@ -13,7 +13,7 @@ use std::process::ExitCode;
 use cgmres::sim::{simulate, ClosedLoop, Log};
 use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting};
 use cgmres_examples::problems::cartpole::CartPole;
-use cgmres_examples::report::{print_summary, write, Labelled};
+use cgmres_examples::report::{claim, exit_code, print_summary, write, Labelled};
 use clap::Parser;
 
 #[derive(Parser, Debug)]
@@ -28,15 +28,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match run(&args) {
-        Ok(true) => ExitCode::SUCCESS,
-        Ok(false) => ExitCode::from(1),
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(2)
-        }
-    }
+    exit_code(run(&Args::parse()))
 }
 
 fn run(args: &Args) -> Result<bool, String> {
@@ -102,12 +94,7 @@ fn run(args: &Args) -> Result<bool, String> {
     for run in &runs {
         print_summary(run);
         let up = upright(run.log);
-        println!(
-            "{:<24} |θ − π| at the end = {up:.2e} (claim < 0.01: {})",
-            "",
-            if up < 0.01 { "holds" } else { "FAILS" }
-        );
-        ok &= up < 0.01;
+        ok &= claim("|θ − π| < 0.01 at the end", up, up < 0.01);
     }
     println!("wrote {}", args.out.display());
     Ok(ok)

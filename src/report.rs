@@ -110,3 +110,24 @@ pub fn write(
         t_end,
     )
 }
+
+/// The exit code of an example: 0 when every claim holds, 1 when one fails, 2 on an error.
+pub fn exit_code(outcome: Result<bool, String>) -> std::process::ExitCode {
+    match outcome {
+        Ok(true) => std::process::ExitCode::SUCCESS,
+        Ok(false) => std::process::ExitCode::from(1),
+        Err(e) => {
+            eprintln!("error: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+/// Prints a claim with its measured value and whether it holds; returns whether it does.
+pub fn claim(what: &str, measured: f64, holds: bool) -> bool {
+    println!(
+        "  claim: {what}: measured {measured:.3e}: {}",
+        if holds { "holds" } else { "FAILS" }
+    );
+    holds
+}

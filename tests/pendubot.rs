@@ -20,7 +20,8 @@ fn energy_changes_at_the_input_power() {
             let mut dx = [0.0; 4];
             p.f(0.0, &x, &[u], &[], &mut dx);
             let e = 1e-6;
-            let along = |s: f64| -> Vec<f64> { x.iter().zip(&dx).map(|(a, b)| a + s * b).collect() };
+            let along =
+                |s: f64| -> Vec<f64> { x.iter().zip(&dx).map(|(a, b)| a + s * b).collect() };
             let rate = (p.energy(&along(e)) - p.energy(&along(-e))) / (2.0 * e);
             let power = u * x[2];
             let scale = 1.0 + dx.iter().map(|v| v.abs()).fold(0.0, f64::max);
@@ -46,7 +47,10 @@ fn unforced_motion_conserves_energy() {
         rk4_step(&mut f, k as f64 * dt, dt, &mut x, &[0.0], &mut work);
         drift = drift.max((p.energy(&x) - e0).abs());
     }
-    assert!(drift < 1e-9 * (1.0 + e0.abs()), "energy drift {drift} from {e0}");
+    assert!(
+        drift < 1e-9 * (1.0 + e0.abs()),
+        "energy drift {drift} from {e0}"
+    );
 }
 
 /// The swing-up configuration: multiple shooting, T = 1 s, N = 50, kmax = 5, Δt = 1 ms, ζ = 1000.

@@ -1,0 +1,84 @@
+//! Pendubot swing-up (a double pendulum actuated at the shoulder) by multiple-shooting C/GMRES:
+//! T = 1 s, N = 50, kmax = 5, |u| ≤ 5 by a dummy input. The equations of motion are derived in
+//! `src/problems/pendubot.rs` and written with `#[derive(Ocp)]`. Writes `pendubot.csv` and
+//! `pendubot.png`, prints a summary, and exits with 1 unless both links are upright within
+//! 0.01 rad at the end.
+//!
+//! Run: `cargo run --release --example pendubot -- --help`.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cgmres::sim::{simulate, ClosedLoop};
+use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+use cgmres_examples::problems::pendubot::Pendubot;
+use cgmres_examples::report::{claim, exit_code, print_summary, write, Labelled};
+use clap::Parser;
+
+#[derive(Parser, Debug)]
+#[command(about = "Pendubot swing-up by multiple-shooting C/GMRES")]
+struct Args {
+    /// Directory for the CSV and the figure.
+    #[arg(long, default_value = "target/pendubot")]
+    out: PathBuf,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 10.0)]
+    duration: f64,
+}
+
+fn main() -> ExitCode {
+    exit_code(run(&Args::parse()))
+}
+
+fn run(args: &Args) -> Result<bool, String> {
+    let model = Pendubot::default();
+    let settings = Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax: 5,
+        stages: 50,
+        horizon: Horizon::fixed(1.0),
+        ..Settings::default()
+    };
+    let e = |e: cgmres::Error| e.to_string();
+    let mut solver = MultipleShooting::new(model.clone(), settings).map_err(e)?;
+    let x0 = [0.0; 4];
+    solver
+        .init_zero_horizon(0.0, &x0, &[0.01], &InitSettings::default())
+        .map_err(e)?;
+    let config = ClosedLoop {
+        duration: args.duration,
+        ..ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
+    let run = Labelled {
+        label: "pendubot",
+        log: &log,
+    };
+    write(
+        &args.out,
+        "pendubot",
+        "Pendubot swing-up: multiple shooting, T = 1 s, N = 50, kmax = 5",
+        std::slice::from_ref(&run),
+        &["θ₁", "θ₂", "θ̇₁", "θ̇₂"],
+        &["u"],
+    )?;
+    print_summary(&run);
+    let off = match (log.failure.is_none(), log.len()) {
+        (true, n) if n > 0 => {
+            let x = log.state(n - 1);
+            (x[0] - PI).abs().max(x[1].abs())
+        }
+        _ => f64::INFINITY,
+    };
+    let ok = claim(
+        "both links upright within 0.01 rad at the end",
+        off,
+        off < 0.01,
+    );
+    println!("wrote {}", args.out.display());
+    Ok(ok)
+}
