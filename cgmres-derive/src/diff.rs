@@ -150,8 +150,8 @@ mod tests {
         let e = g.add(&[t1, t2, t3, t4, t5, t6, t7]);
         let at = [0.4, -0.7, 1.3];
         let grad = gradient(&mut g, e, &[Sym::X(0), Sym::X(1), Sym::X(2), Sym::U(0)]);
-        for k in 0..3 {
-            let exact = g.eval(grad[k], &|s| match s {
+        for (k, &d) in grad.iter().enumerate().take(3) {
+            let exact = g.eval(d, &|s| match s {
                 Sym::X(i) => at[i],
                 _ => 0.0,
             });
