@@ -63,41 +63,60 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Medians (seconds per call) of interleaved batches of the update and of one residual.
-fn side_by_side<O: Ocp>(solver: &mut SingleShooting<O>, x: &[f64], t0: f64) -> (f64, f64) {
-    let u = solver.solution().to_vec();
-    let mut f = vec![0.0; u.len()];
+/// Medians (seconds per call) of interleaved batches of `update(t)` and `residual(t)`, with t
+/// advancing by `dt` from `t0`.
+fn side_by_side(
+    dt: f64,
+    t0: f64,
+    mut update: impl FnMut(f64),
+    mut residual: impl FnMut(f64),
+) -> (f64, f64) {
     let (batches, batch) = if measuring() { (31, 100) } else { (3, 2) };
     let (mut upd, mut res) = (Vec::new(), Vec::new());
-    let dt = solver.settings().sampling_time;
     let mut t = t0;
     for _ in 0..batches {
         let s = Instant::now();
         for _ in 0..batch {
             t += dt;
-            black_box(solver.update(t, x).unwrap());
+            update(t);
         }
         upd.push(s.elapsed().as_secs_f64() / batch as f64);
         let s = Instant::now();
         for _ in 0..batch {
-            solver.evaluate_residual(t, x, &u, &mut f).unwrap();
-            black_box(&f);
+            residual(t);
         }
         res.push(s.elapsed().as_secs_f64() / batch as f64);
     }
     (median(upd), median(res))
 }
 
-fn report<O: Ocp>(name: &str, solver: &mut SingleShooting<O>, x: &[f64], t0: f64) -> f64 {
-    let (upd, res) = side_by_side(solver, x, t0);
-    let s = solver.settings();
-    let evals = (s.kmax.min(solver.layout().dim()) + 3 + usize::from(s.measure_error_after)) as f64;
+fn print_ratio(name: &str, upd: f64, res: f64, evals: usize) {
     println!(
         "{name}: median update {:.2} µs, F {:.3} µs, update / ({evals}·F) = {:.3}",
         upd * 1e6,
         res * 1e6,
-        upd / (evals * res)
+        upd / (evals as f64 * res)
     );
+}
+
+fn report<O: Ocp + Clone>(name: &str, solver: &mut SingleShooting<O>, x: &[f64], t0: f64) -> f64 {
+    let s = *solver.settings();
+    let evals = s.kmax.min(solver.layout().dim()) + 3 + usize::from(s.measure_error_after);
+    let u = solver.solution().to_vec();
+    let mut f = vec![0.0; u.len()];
+    let mut other = solver.clone();
+    let (upd, res) = side_by_side(
+        s.sampling_time,
+        t0,
+        |t| {
+            black_box(solver.update(t, x).unwrap());
+        },
+        |t| {
+            other.evaluate_residual(t, x, &u, &mut f).unwrap();
+            black_box(&f);
+        },
+    );
+    print_ratio(name, upd, res, evals);
     upd
 }
 
@@ -124,14 +143,8 @@ fn report_replay<O: Ocp>(name: &str, solver: &mut SingleShooting<O>, run: &Run, 
         }
         res.push(s.elapsed().as_secs_f64() / batch as f64);
     }
-    let (upd, res) = (median(upd), median(res));
-    let evals = (solver.settings().kmax + 3) as f64;
-    println!(
-        "{name}: median update {:.2} µs, F {:.3} µs, update / ({evals}·F) = {:.3}",
-        upd * 1e6,
-        res * 1e6,
-        upd / (evals * res)
-    );
+    let evals = solver.settings().kmax + 3;
+    print_ratio(name, median(upd), median(res), evals);
 }
 
 /// One update of each standard problem, with criterion and side by side with F.
@@ -260,36 +273,23 @@ fn warmed_ms<O: Ocp>(
 /// Like [`report`] for multiple shooting: its update against one residual evaluation of the
 /// same problem and U (an update costs kmax + 4 of them).
 fn report_ms<O: Ocp + Clone>(name: &str, solver: &mut MultipleShooting<O>, x: &[f64], t0: f64) {
-    let mut single = SingleShooting::new(solver.ocp().clone(), *solver.settings()).unwrap();
+    let s = *solver.settings();
+    let evals = s.kmax.min(solver.layout().dim()) + 4 + usize::from(s.measure_error_after);
+    let mut single = SingleShooting::new(solver.ocp().clone(), s).unwrap();
     let u = solver.solution().to_vec();
     let mut f = vec![0.0; u.len()];
-    let (batches, batch) = if measuring() { (31, 100) } else { (3, 2) };
-    let (mut upd, mut res) = (Vec::new(), Vec::new());
-    let dt = solver.settings().sampling_time;
-    let mut t = t0;
-    for _ in 0..batches {
-        let s = Instant::now();
-        for _ in 0..batch {
-            t += dt;
+    let (upd, res) = side_by_side(
+        s.sampling_time,
+        t0,
+        |t| {
             black_box(solver.update(t, x).unwrap());
-        }
-        upd.push(s.elapsed().as_secs_f64() / batch as f64);
-        let s = Instant::now();
-        for _ in 0..batch {
+        },
+        |t| {
             single.evaluate_residual(t, x, &u, &mut f).unwrap();
             black_box(&f);
-        }
-        res.push(s.elapsed().as_secs_f64() / batch as f64);
-    }
-    let (upd, res) = (median(upd), median(res));
-    let s = solver.settings();
-    let evals = (s.kmax.min(solver.layout().dim()) + 4 + usize::from(s.measure_error_after)) as f64;
-    println!(
-        "{name}: median update {:.2} µs, F {:.3} µs, update / ({evals}·F) = {:.3}",
-        upd * 1e6,
-        res * 1e6,
-        upd / (evals * res)
+        },
     );
+    print_ratio(name, upd, res, evals);
 }
 
 /// Multiple shooting on the reference configurations.
