@@ -1,7 +1,8 @@
 //! The hexacopter tracks its time-varying reference by multiple shooting.
 
-use cgmres::sim::{simulate, ClosedLoop};
-use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+mod common;
+
+use cgmres::{Horizon, Settings};
 use cgmres_examples::problems::hexacopter::hexacopter;
 
 #[test]
@@ -16,22 +17,8 @@ fn tracks_the_reference_by_multiple_shooting() {
         horizon: Horizon::growing(1.0, 1.0),
         ..Settings::default()
     };
-    let mut solver = MultipleShooting::new(model.clone(), settings).unwrap();
-    let x0 = [0.0; 12];
     let hover = model.m * model.g / 6.0;
-    let init = solver
-        .init_zero_horizon(0.0, &x0, &[hover; 6], &InitSettings::default())
-        .unwrap();
-    assert!(init.converged, "{init:?}");
-    let config = ClosedLoop {
-        duration: 10.0,
-        plant_substeps: 10,
-        ..ClosedLoop::default()
-    };
-    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
-    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
-    assert!(log.failure.is_none(), "{:?}", log.failure);
-    assert_eq!(log.len(), 10_000);
+    let log = common::multiple_shooting_run(&model, settings, &[0.0; 12], &[hover; 6], 10.0);
     assert!(log
         .x
         .iter()
@@ -45,6 +32,5 @@ fn tracks_the_reference_by_multiple_shooting() {
         let e = (0..3).map(|i| (x[i] - r[i]).powi(2)).sum::<f64>().sqrt();
         worst = worst.max(e);
     }
-    eprintln!("worst {worst}");
     assert!(worst < 0.5, "position error after 5 s up to {worst} m");
 }

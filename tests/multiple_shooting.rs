@@ -3,7 +3,6 @@
 
 mod common;
 
-use cgmres::sim::{simulate, ClosedLoop};
 use cgmres::{Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings};
 use cgmres_examples::problems::cartpole::CartPole;
 use faer::linalg::solvers::Solve;
@@ -25,22 +24,13 @@ fn reference_settings() -> Settings {
 
 #[test]
 fn cartpole_swings_up_and_holds_over_a_fixed_horizon() {
-    let model = CartPole::default();
-    let mut solver = MultipleShooting::new(model.clone(), reference_settings()).unwrap();
-    let x0 = [0.0; 4];
-    let init = solver
-        .init_zero_horizon(0.0, &x0, &[0.01], &InitSettings::default())
-        .unwrap();
-    assert!(init.converged, "{init:?}");
-    let config = ClosedLoop {
-        duration: 10.0,
-        plant_substeps: 10,
-        ..ClosedLoop::default()
-    };
-    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
-    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
-    assert!(log.failure.is_none(), "{:?}", log.failure);
-    assert_eq!(log.len(), 10_000);
+    let log = common::multiple_shooting_run(
+        &CartPole::default(),
+        reference_settings(),
+        &[0.0; 4],
+        &[0.01],
+        10.0,
+    );
     let last = log.state(log.len() - 1);
     assert!(
         (last[1] - std::f64::consts::PI).abs() < 0.01,

@@ -3,8 +3,8 @@
 
 mod common;
 
-use cgmres::sim::{rk4_step, simulate, ClosedLoop};
-use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+use cgmres::sim::rk4_step;
+use cgmres::{Horizon, Ocp, Settings};
 use cgmres_examples::problems::pendubot::Pendubot;
 use common::Lcg;
 
@@ -68,21 +68,8 @@ pub fn settings() -> Settings {
 
 #[test]
 fn swings_up_both_links() {
-    let model = Pendubot::default();
-    let mut solver = MultipleShooting::new(model.clone(), settings()).unwrap();
-    let x0 = [0.0; 4];
-    let init = solver
-        .init_zero_horizon(0.0, &x0, &[0.01], &InitSettings::default())
-        .unwrap();
-    assert!(init.converged, "{init:?}");
-    let config = ClosedLoop {
-        duration: 10.0,
-        plant_substeps: 10,
-        ..ClosedLoop::default()
-    };
-    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
-    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
-    assert!(log.failure.is_none(), "{:?}", log.failure);
+    let log =
+        common::multiple_shooting_run(&Pendubot::default(), settings(), &[0.0; 4], &[0.01], 10.0);
     let last = log.state(log.len() - 1);
     assert!(
         (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,

@@ -234,3 +234,33 @@ pub fn compare<A: Ocp, B: Ocp>(
         assert_eq!(a.inequality(i), b.inequality(i));
     }
 }
+
+/// Multiple shooting on `model` from the zero-horizon solution at (0, x0) with every input
+/// `guess`, in closed loop for `duration` seconds with the model itself as the plant (RK4 × 10
+/// per sample); the run must not fail.
+pub fn multiple_shooting_run<O: Ocp + Clone>(
+    model: &O,
+    settings: cgmres::Settings,
+    x0: &[f64],
+    guess: &[f64],
+    duration: f64,
+) -> cgmres::sim::Log {
+    let mut solver = cgmres::MultipleShooting::new(model.clone(), settings).unwrap();
+    let init = solver
+        .init_zero_horizon(0.0, x0, guess, &cgmres::InitSettings::default())
+        .unwrap();
+    assert!(init.converged, "{init:?}");
+    let config = cgmres::sim::ClosedLoop {
+        duration,
+        plant_substeps: 10,
+        ..cgmres::sim::ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = cgmres::sim::simulate(&mut solver, plant, 0.0, x0, &config, |_, _, _| {});
+    assert!(log.failure.is_none(), "{:?}", log.failure);
+    assert_eq!(
+        log.len(),
+        (duration / settings.sampling_time).round() as usize
+    );
+    log
+}
