@@ -9,6 +9,12 @@ use cgmres_examples::dual::Auto;
 use common::{Lcg, Rich};
 
 fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
+    check_problem(Rich::default(), integrator, horizon, t, seed);
+}
+
+/// F against the finite-difference gradient of the discretised Lagrangian; a semi-smooth
+/// multiplier's row is no gradient, but ν + g − √(ν² + g² + ε) at the predicted state.
+fn check_problem(rich: Rich, integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
     let n = 8;
     let settings = Settings {
         stages: n,
@@ -16,7 +22,8 @@ fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
         integrator,
         ..Settings::default()
     };
-    let mut solver = SingleShooting::new(Auto(Rich::default()), settings).unwrap();
+    let eps = rich.barrier_weight;
+    let mut solver = SingleShooting::new(Auto(rich), settings).unwrap();
     let x = [0.3, -0.2, 0.1];
     // Initialise at t0 = 0 so a growing horizon has a nonzero length at t.
     solver
@@ -35,6 +42,9 @@ fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
         for k in layout.mu_c(i).chain(layout.mu_d(i)) {
             u[k] = rng.uniform(-1.0, 1.0);
         }
+        for k in layout.nu_f(i) {
+            u[k] = rng.uniform(0.0, 1.0);
+        }
     }
     let mut f = vec![0.0; u.len()];
     solver.evaluate_residual(t, &x, &u, &mut f).unwrap();
@@ -43,7 +53,14 @@ fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
     let h = 1e-5;
     let mut worst: f64 = 0.0;
     let scale = f.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    for k in 0..u.len() {
+    let semismooth: Vec<usize> = (0..n).flat_map(|i| layout.nu_f(i)).collect();
+    for (i, k) in (0..n).flat_map(|i| layout.nu_f(i).map(move |k| (i, k))) {
+        let xi = &solver.predicted_states()[i * 3..(i + 1) * 3];
+        let g = xi[0] + xi[1] + 3.0;
+        let fb = u[k] + g - (u[k] * u[k] + g * g + eps).sqrt();
+        assert!((f[k] - fb).abs() < 1e-14, "stage {i}: {} vs {fb}", f[k]);
+    }
+    for k in (0..u.len()).filter(|k| !semismooth.contains(k)) {
         let mut up = u.clone();
         up[k] += h;
         let jp = solver.evaluate_lagrangian(t, &x, &up).unwrap();
@@ -62,6 +79,16 @@ fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
 fn euler_residual_is_the_discrete_gradient() {
     check(Integrator::Euler, Horizon::fixed(0.8), 0.2, 1);
     check(Integrator::Euler, Horizon::growing(1.0, 2.0), 0.7, 2);
+}
+
+#[test]
+fn semismooth_residual_is_the_gradient_and_the_complementarity() {
+    let rich = Rich {
+        state_bound_semismooth: true,
+        ..Rich::default()
+    };
+    check_problem(rich.clone(), Integrator::Euler, Horizon::fixed(0.8), 0.2, 21);
+    check_problem(rich, Integrator::Rk4 { substeps: 2 }, Horizon::fixed(0.8), 0.2, 22);
 }
 
 #[test]

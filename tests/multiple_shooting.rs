@@ -204,3 +204,15 @@ fn condensed_direction_matches_the_dense_system_rich() {
         check_direction(rich.clone(), Integrator::Rk4 { substeps: 2 }, seed, 1e-6);
     }
 }
+
+#[test]
+fn condensed_direction_matches_the_dense_system_semismooth() {
+    let rich = cgmres_examples::dual::Auto(common::Rich {
+        state_bound_semismooth: true,
+        ..common::Rich::default()
+    });
+    for seed in 1..4 {
+        check_direction(rich.clone(), Integrator::Euler, seed, 1e-6);
+        check_direction(rich.clone(), Integrator::Rk4 { substeps: 2 }, seed, 1e-6);
+    }
+}

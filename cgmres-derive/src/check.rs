@@ -5,7 +5,7 @@ use std::collections::HashMap;
 use proc_macro2::Span;
 
 use crate::ctxt::Ctxt;
-use crate::parse::Problem;
+use crate::parse::{MethodKind, Problem};
 use crate::symbol::TIME;
 
 pub(crate) fn check(cx: &Ctxt, p: &Problem) {
@@ -116,7 +116,14 @@ fn inequalities_have_a_method(cx: &Ctxt, p: &Problem) {
         if i.method.is_none() {
             cx.error(
                 span,
-                "an inequality needs a method\nhelp: add `dummy = weight` or `barrier = weight`",
+                "an inequality needs a method\nhelp: add `dummy = weight`, `barrier = weight` or `semismooth = epsilon`",
+            );
+        }
+        // The Fischer–Burmeister condition pairs one multiplier with one slack.
+        if matches!(i.method, Some((MethodKind::SemiSmooth, _))) && i.lower.is_some() && i.upper.is_some() {
+            cx.error(
+                span,
+                "`semismooth` takes one bound\nhelp: write a box as two inequalities, one with `lower = ..` and one with `upper = ..`",
             );
         }
         if i.lower.is_none() && i.upper.is_none() {

@@ -6,6 +6,7 @@ use quote::quote;
 use crate::cse::{schedule, Block};
 use crate::diff::gradient;
 use crate::ir::{Graph, Id, Sym};
+use crate::parse::MethodKind;
 use crate::lower::Model;
 use crate::parse::Problem;
 use crate::simplify::factor;
@@ -242,10 +243,10 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
             .map_or(quote!(::core::f64::NEG_INFINITY), |e| b.get(e));
         let upper = q.upper.map_or(quote!(::core::f64::INFINITY), |e| b.get(e));
         let weight = b.get(q.weight);
-        let method = if q.dummy {
-            quote!(Dummy)
-        } else {
-            quote!(Barrier)
+        let method = match q.method {
+            MethodKind::Dummy => quote!(Dummy),
+            MethodKind::Barrier => quote!(Barrier),
+            MethodKind::SemiSmooth => quote!(SemiSmooth),
         };
         let i = proc_macro2::Literal::usize_unsuffixed(i);
         arms.extend(quote! {

@@ -17,7 +17,7 @@ pub(crate) struct IneqIr {
     pub(crate) lower: Option<Id>,
     pub(crate) upper: Option<Id>,
     pub(crate) weight: Id,
-    pub(crate) dummy: bool,
+    pub(crate) method: MethodKind,
 }
 
 /// The lowered problem.
@@ -95,9 +95,9 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
         let z = lw.expr(&i.z);
         let lower = i.lower.as_ref().map(|e| lw.parameter_expr(e));
         let upper = i.upper.as_ref().map(|e| lw.parameter_expr(e));
-        let (dummy, weight) = match &i.method {
-            Some((kind, e)) => (matches!(kind, MethodKind::Dummy), lw.parameter_expr(e)),
-            None => (false, None),
+        let (method, weight) = match &i.method {
+            Some((kind, e)) => (*kind, lw.parameter_expr(e)),
+            None => (MethodKind::Barrier, None),
         };
         if let (Some(z), Some(weight)) = (z, weight) {
             ineq.push(IneqIr {
@@ -105,7 +105,7 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
                 lower: lower.flatten(),
                 upper: upper.flatten(),
                 weight,
-                dummy,
+                method,
             });
         }
     }

@@ -17,9 +17,11 @@ pub(crate) struct Field {
 }
 
 /// How an inequality is imposed, with its weight expression.
+#[derive(Clone, Copy, PartialEq, Eq)]
 pub(crate) enum MethodKind {
     Dummy,
     Barrier,
+    SemiSmooth,
 }
 
 pub(crate) struct Ineq {
@@ -141,19 +143,20 @@ impl Parse for Item {
                     match name.to_string().as_str() {
                         LOWER if ineq.lower.is_none() => ineq.lower = Some(e),
                         UPPER if ineq.upper.is_none() => ineq.upper = Some(e),
-                        DUMMY | BARRIER if ineq.method.is_some() => {
+                        DUMMY | BARRIER | SEMISMOOTH if ineq.method.is_some() => {
                             return Err(syn::Error::new(
                                 name.span(),
-                                "an inequality takes one method: `dummy = weight` or `barrier = weight`",
+                                "an inequality takes one method: `dummy = weight`, `barrier = weight` or `semismooth = epsilon`",
                             ))
                         }
                         DUMMY => ineq.method = Some((MethodKind::Dummy, e)),
                         BARRIER => ineq.method = Some((MethodKind::Barrier, e)),
+                        SEMISMOOTH => ineq.method = Some((MethodKind::SemiSmooth, e)),
                         LOWER | UPPER => return Err(slot_taken(&name.to_string())),
                         other => {
                             return Err(syn::Error::new(
                                 name.span(),
-                                format!("unknown `inequality` option `{other}`\nhelp: expected `lower = ..`, `upper = ..`, `dummy = weight` or `barrier = weight`"),
+                                format!("unknown `inequality` option `{other}`\nhelp: expected `lower = ..`, `upper = ..`, `dummy = weight`, `barrier = weight` or `semismooth = epsilon`"),
                             ))
                         }
                     }

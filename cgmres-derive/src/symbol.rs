@@ -14,6 +14,7 @@ pub(crate) const LOWER: &str = "lower";
 pub(crate) const UPPER: &str = "upper";
 pub(crate) const DUMMY: &str = "dummy";
 pub(crate) const BARRIER: &str = "barrier";
+pub(crate) const SEMISMOOTH: &str = "semismooth";
 /// The time, usable in every expression.
 pub(crate) const TIME: &str = "t";
 

@@ -1,4 +1,5 @@
-//! The terms an inequality adds: the log barrier, or the dummy-input equality ψ(z) + s² = 0.
+//! The terms an inequality adds: the log barrier, the dummy-input equality ψ(z) + s² = 0, or the
+//! semi-smooth Fischer–Burmeister condition on a multiplier.
 
 use crate::ocp::Inequality;
 
@@ -64,6 +65,28 @@ pub(crate) fn consistent_dummy(spec: &Inequality, z: f64) -> (f64, f64) {
     (s, spec.method.weight() / (2.0 * s))
 }
 
+/// The slack g of a one-sided inequality (z − lower, or upper − z) and dg/dz (±1).
+pub(crate) fn slack(spec: &Inequality, z: f64) -> (f64, f64) {
+    if spec.lower.is_finite() {
+        (z - spec.lower, 1.0)
+    } else {
+        (spec.upper - z, -1.0)
+    }
+}
+
+/// The smoothed Fischer–Burmeister function `ν + g − √(ν² + g² + ε)`.
+pub(crate) fn fischer_burmeister(nu: f64, g: f64, eps: f64) -> f64 {
+    nu + g - (nu * nu + g * g + eps).sqrt()
+}
+
+/// The multiplier on the smoothed complementarity curve for slack g: ν = ε/(2g), with g floored
+/// at √ε where the guess violates the constraint.
+pub(crate) fn consistent_multiplier(spec: &Inequality, z: f64) -> f64 {
+    let eps = spec.method.weight();
+    let g = slack(spec, z).0.max(eps.sqrt());
+    eps / (2.0 * g)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -100,6 +123,17 @@ mod tests {
         assert!(barrier(&spec, 1.5).is_none());
         assert!(barrier(&spec, f64::NAN).is_none());
         assert!(psi(&spec, 0.5) < 0.0 && psi(&spec, 1.5) > 0.0);
+        let fb = Inequality::at_least(1.0, Method::SemiSmooth { weight: 0.01 });
+        for z in [1.5, 3.0, 0.5] {
+            let nu = consistent_multiplier(&fb, z);
+            let g = slack(&fb, z).0;
+            if g > 0.0 {
+                assert!(fischer_burmeister(nu, g, 0.01).abs() < 1e-15);
+            } else {
+                assert!(nu > 0.0 && nu.is_finite());
+            }
+        }
+        assert_eq!(slack(&Inequality::at_most(2.0, fb.method), 0.5), (1.5, -1.0));
         let (s, mu) = consistent_dummy(&spec, 0.5);
         assert!((psi(&spec, 0.5) + s * s).abs() < 1e-15);
         assert!((2.0 * mu * s - 0.1).abs() < 1e-15);

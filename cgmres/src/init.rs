@@ -8,10 +8,10 @@ use faer::Mat;
 
 use crate::error::Error;
 use crate::gmres::{norm, LinearOperator, MatrixFreeGmres};
-use crate::inequality::consistent_dummy;
+use crate::inequality::{consistent_dummy, consistent_multiplier};
 use crate::ocp::Ocp;
 use crate::settings::InitSettings;
-use crate::single_shooting::nlp::{Nlp, Trajectory};
+use crate::single_shooting::nlp::{Nlp, Role, Trajectory};
 use crate::single_shooting::{check_len, SingleShooting};
 use crate::status::InitInfo;
 
@@ -164,7 +164,8 @@ fn newton<O: Ocp>(
 
 /// Writes a U with every stage's inputs `u_guess`, the equality multipliers zero, and each
 /// dummy input and multiplier consistent with the predicted trajectory: s = √(−ψ(z)) (floored)
-/// and μ = r/(2s), so that ∂H/∂s = 0 and ψ(z) + s² = 0 hold where the guess is feasible.
+/// and μ = r/(2s), so that ∂H/∂s = 0 and ψ(z) + s² = 0 hold where the guess is feasible; each
+/// semi-smooth multiplier on its complementarity curve, ν = ε/(2g).
 fn consistent_guess<O: Ocp>(
     fixed: &mut Fixed<'_, O>,
     u_guess: &[f64],
@@ -175,7 +176,7 @@ fn consistent_guess<O: Ocp>(
     for i in 0..layout.stages {
         u[layout.u(i)].copy_from_slice(u_guess);
     }
-    if layout.nd == 0 {
+    if layout.nd + layout.nf == 0 {
         return Ok(());
     }
     fixed.nlp.forward(
@@ -195,10 +196,16 @@ fn consistent_guess<O: Ocp>(
         let xi = &fixed.nlp.states()[i * nx..(i + 1) * nx];
         fixed.ocp.inequalities(ti, xi, u_guess, &w, &mut z);
         for (j, spec) in fixed.nlp.specs().iter().enumerate() {
-            if let Some(k) = fixed.nlp.dummy_of(j) {
-                let (s, mu) = consistent_dummy(spec, z[j]);
-                u[layout.dummy(i).start + k] = s;
-                u[layout.mu_d(i).start + k] = mu;
+            match fixed.nlp.role(j) {
+                Role::Dummy(k) => {
+                    let (s, mu) = consistent_dummy(spec, z[j]);
+                    u[layout.dummy(i).start + k] = s;
+                    u[layout.mu_d(i).start + k] = mu;
+                }
+                Role::SemiSmooth(k) => {
+                    u[layout.nu_f(i).start + k] = consistent_multiplier(spec, z[j]);
+                }
+                Role::Barrier => {}
             }
         }
     }

@@ -2,9 +2,10 @@
 
 use std::ops::Range;
 
-/// Per stage, U holds `[u (NU) | s (ND) | μ_C (NC) | μ_D (ND)]`: inputs, dummy inputs, the
-/// equality constraints' multipliers and the dummy constraints' multipliers. F has the same
-/// layout: `[H_u | H_s | C | ψ + s²]`.
+/// Per stage, U holds `[u (NU) | s (ND) | μ_C (NC) | μ_D (ND) | ν (NF)]`: inputs, dummy inputs,
+/// the equality constraints' multipliers, the dummy constraints' multipliers and the
+/// semi-smooth inequalities' multipliers. F has the same layout:
+/// `[H_u | H_s | C | ψ + s² | ν + g − √(ν² + g² + ε)]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Layout {
     /// Inputs per stage.
@@ -13,6 +14,8 @@ pub struct Layout {
     pub nd: usize,
     /// Equality constraints per stage.
     pub nc: usize,
+    /// Semi-smooth (Fischer–Burmeister) multipliers per stage, one per such inequality.
+    pub nf: usize,
     /// Number of stages.
     pub stages: usize,
 }
@@ -20,7 +23,7 @@ pub struct Layout {
 impl Layout {
     /// Unknowns per stage.
     pub fn stage_dim(&self) -> usize {
-        self.nu + 2 * self.nd + self.nc
+        self.nu + 2 * self.nd + self.nc + self.nf
     }
 
     /// Unknowns in all.
@@ -57,6 +60,12 @@ impl Layout {
         let b = i * self.stage_dim() + self.nu + self.nd + self.nc;
         b..b + self.nd
     }
+
+    /// The semi-smooth multipliers of stage `i`.
+    pub fn nu_f(&self, i: usize) -> Range<usize> {
+        let b = i * self.stage_dim() + self.nu + 2 * self.nd + self.nc;
+        b..b + self.nf
+    }
 }
 
 #[cfg(test)]
@@ -69,17 +78,19 @@ mod tests {
             nu: 2,
             nd: 1,
             nc: 3,
+            nf: 2,
             stages: 4,
         };
-        assert_eq!(l.stage_dim(), 7);
-        assert_eq!(l.dim(), 28);
+        assert_eq!(l.stage_dim(), 9);
+        assert_eq!(l.dim(), 36);
         for i in 0..4 {
             let s = l.stage(i);
             assert_eq!(l.u(i).start, s.start);
             assert_eq!(l.u(i).end, l.dummy(i).start);
             assert_eq!(l.dummy(i).end, l.mu_c(i).start);
             assert_eq!(l.mu_c(i).end, l.mu_d(i).start);
-            assert_eq!(l.mu_d(i).end, s.end);
+            assert_eq!(l.mu_d(i).end, l.nu_f(i).start);
+            assert_eq!(l.nu_f(i).end, s.end);
         }
     }
 }

@@ -21,14 +21,30 @@ pub enum Method {
         /// The barrier weight ε (> 0).
         weight: f64,
     },
+    /// The semi-smooth Fischer–Burmeister method, for an inequality with exactly one finite
+    /// bound: a multiplier ν is added (the term −ν·g in the stage cost, with g = z − lower or
+    /// upper − z the constraint's slack), and its condition is the smoothed complementarity
+    /// `ν + g − √(ν² + g² + ε) = 0`, which holds where ν > 0, g > 0 and 2νg = ε. Unlike the
+    /// barrier it needs no feasible start, and unlike the dummy method no dummy input.
+    SemiSmooth {
+        /// The smoothing ε (> 0).
+        weight: f64,
+    },
 }
 
 impl Method {
     /// The dummy penalty or barrier weight.
     pub fn weight(&self) -> f64 {
         match *self {
-            Method::Dummy { weight } | Method::Barrier { weight } => weight,
+            Method::Dummy { weight } | Method::Barrier { weight } | Method::SemiSmooth { weight } => {
+                weight
+            }
         }
+    }
+
+    /// Whether this is the semi-smooth Fischer–Burmeister method.
+    pub fn is_semismooth(&self) -> bool {
+        matches!(self, Method::SemiSmooth { .. })
     }
 
     /// Whether this is the dummy-input method.
@@ -41,7 +57,7 @@ impl Method {
 ///
 /// One bound may be infinite. For the dummy method the equality is
 /// `(z − lower)(z − upper) + s² = 0` for a box, `lower − z + s² = 0` for a lower bound only and
-/// `z − upper + s² = 0` for an upper bound only.
+/// `z − upper + s² = 0` for an upper bound only. The semi-smooth method takes one finite bound.
 ///
 /// ```
 /// use cgmres::{Inequality, Method};
@@ -98,6 +114,9 @@ impl Inequality {
         }
         if self.lower >= self.upper {
             return Err("the lower bound must be below the upper bound");
+        }
+        if self.method.is_semismooth() && self.lower.is_finite() && self.upper.is_finite() {
+            return Err("the semi-smooth method takes one bound: write a box as two inequalities");
         }
         Ok(())
     }

@@ -4,4 +4,5 @@
 pub mod cartpole;
 pub mod hexacopter;
 pub mod lq;
+pub mod mobile_robot;
 pub mod pendubot;

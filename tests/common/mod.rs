@@ -27,6 +27,8 @@ pub struct Rich {
     pub nan_signal_after: f64,
     /// Impose the input box by a barrier instead of a dummy input.
     pub box_by_barrier: bool,
+    /// Impose the state bound by the semi-smooth method instead of a barrier.
+    pub state_bound_semismooth: bool,
 }
 
 impl Default for Rich {
@@ -36,6 +38,7 @@ impl Default for Rich {
             barrier_weight: 1e-2,
             nan_signal_after: f64::INFINITY,
             box_by_barrier: false,
+            state_bound_semismooth: false,
         }
     }
 }
@@ -90,6 +93,12 @@ impl Model for Rich {
                 2.0,
                 Method::Dummy {
                     weight: self.dummy_weight,
+                },
+            )),
+            1 if self.state_bound_semismooth => Some(Inequality::at_least(
+                0.0,
+                Method::SemiSmooth {
+                    weight: self.barrier_weight,
                 },
             )),
             1 => Some(Inequality::at_least(

@@ -11,10 +11,10 @@
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
 use crate::error::Error;
-use crate::inequality::{barrier, barrier_slope, psi, psi_slope};
+use crate::inequality::{barrier, barrier_slope, fischer_burmeister, psi, psi_slope, slack};
 use crate::integrator::{euler_step, rk4_stage, rk4_stage_adjoint, StageScratch};
 use crate::layout::Layout;
-use crate::ocp::{Inequality, Ocp};
+use crate::ocp::{Inequality, Method, Ocp};
 use crate::settings::Integrator;
 
 /// Signals sampled over one time grid, cached by (t, Δτ).
@@ -47,6 +47,17 @@ pub(crate) enum Trajectory<'a> {
     },
 }
 
+/// How one inequality enters the residual, with its index among its method's unknowns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Role {
+    /// A log barrier in the stage cost; no unknowns.
+    Barrier,
+    /// The k-th dummy input and dummy multiplier.
+    Dummy(usize),
+    /// The k-th semi-smooth multiplier.
+    SemiSmooth(usize),
+}
+
 /// Workspace and fixed structure of the residual, allocated once.
 #[derive(Debug, Clone)]
 pub(crate) struct Nlp {
@@ -54,8 +65,8 @@ pub(crate) struct Nlp {
     integrator: Integrator,
     /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4.
     samples: usize,
-    /// For each inequality, its dummy index if it uses the dummy method.
-    dummy_of: Vec<Option<usize>>,
+    /// How each inequality enters.
+    roles: Vec<Role>,
     /// The inequalities as read at the last refresh.
     specs: Vec<Inequality>,
     grids: [SignalGrid; 2],
@@ -79,22 +90,28 @@ impl Nlp {
         integrator: Integrator,
     ) -> Result<Self, Error> {
         let mut specs = Vec::with_capacity(O::NI);
-        let mut dummy_of = Vec::with_capacity(O::NI);
-        let mut nd = 0;
+        let mut roles = Vec::with_capacity(O::NI);
+        let (mut nd, mut nf) = (0, 0);
         for i in 0..O::NI {
             let spec = read_inequality(ocp, i)?;
-            if spec.method.is_dummy() {
-                dummy_of.push(Some(nd));
-                nd += 1;
-            } else {
-                dummy_of.push(None);
-            }
+            roles.push(match spec.method {
+                Method::Barrier { .. } => Role::Barrier,
+                Method::Dummy { .. } => {
+                    nd += 1;
+                    Role::Dummy(nd - 1)
+                }
+                Method::SemiSmooth { .. } => {
+                    nf += 1;
+                    Role::SemiSmooth(nf - 1)
+                }
+            });
             specs.push(spec);
         }
         let layout = Layout {
             nu: O::NU,
             nd,
             nc: O::NC,
+            nf,
             stages,
         };
         let m = integrator.substeps();
@@ -116,7 +133,7 @@ impl Nlp {
             layout,
             integrator,
             samples,
-            dummy_of,
+            roles,
             specs,
             grids: [grid.clone(), grid],
             next_grid: 0,
@@ -136,7 +153,7 @@ impl Nlp {
     pub(crate) fn refresh<O: Ocp>(&mut self, ocp: &O) -> Result<(), Error> {
         for (i, spec) in self.specs.iter_mut().enumerate() {
             let new = read_inequality(ocp, i)?;
-            if new.method.is_dummy() != spec.method.is_dummy() {
+            if std::mem::discriminant(&new.method) != std::mem::discriminant(&spec.method) {
                 return Err(Error::MethodChanged(i));
             }
             *spec = new;
@@ -151,8 +168,8 @@ impl Nlp {
         &self.specs
     }
 
-    pub(crate) fn dummy_of(&self, i: usize) -> Option<usize> {
-        self.dummy_of[i]
+    pub(crate) fn role(&self, i: usize) -> Role {
+        self.roles[i]
     }
 
     /// The predicted states of the last forward pass, (N + 1)·NX values.
@@ -297,7 +314,7 @@ impl Nlp {
         let Nlp {
             layout,
             integrator,
-            dummy_of,
+            roles,
             specs,
             grids,
             xs,
@@ -327,24 +344,31 @@ impl Nlp {
             let stage = &mut out[layout.stage(i)];
             let (f_u, rest) = stage.split_at_mut(layout.nu);
             let (f_s, rest) = rest.split_at_mut(layout.nd);
-            let (f_c, f_d) = rest.split_at_mut(layout.nc);
+            let (f_c, rest) = rest.split_at_mut(layout.nc);
+            let (f_d, f_f) = rest.split_at_mut(layout.nd);
             if O::NI > 0 {
                 ocp.inequalities(ti, xi, ui, w0, z);
                 let s = &u[layout.dummy(i)];
                 let mu_d = &u[layout.mu_d(i)];
+                let nu_f = &u[layout.nu_f(i)];
                 for (j, spec) in specs.iter().enumerate() {
-                    nu_ineq[j] = match dummy_of[j] {
-                        None => {
+                    nu_ineq[j] = match roles[j] {
+                        Role::Barrier => {
                             if barrier(spec, z[j]).is_none() {
                                 // Keep going down to report the earliest stage.
                                 outside = Some(domain_error(spec, i, j, z[j]));
                             }
                             barrier_slope(spec, z[j])
                         }
-                        Some(k) => {
+                        Role::Dummy(k) => {
                             f_s[k] = 2.0 * mu_d[k] * s[k] - spec.method.weight();
                             f_d[k] = psi(spec, z[j]) + s[k] * s[k];
                             mu_d[k] * psi_slope(spec, z[j])
+                        }
+                        Role::SemiSmooth(k) => {
+                            let (g, dg) = slack(spec, z[j]);
+                            f_f[k] = fischer_burmeister(nu_f[k], g, spec.method.weight());
+                            -nu_f[k] * dg
                         }
                     };
                 }
@@ -394,7 +418,7 @@ impl Nlp {
 
     /// Whether the problem has barrier inequalities.
     pub(crate) fn has_barriers(&self) -> bool {
-        self.dummy_of.iter().any(Option::is_none)
+        self.roles.contains(&Role::Barrier)
     }
 
     /// The first stage whose prediction from x0 with `u` leaves a barrier's domain, if any.
@@ -417,7 +441,7 @@ impl Nlp {
             let w0 = &w[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, &u[self.layout.u(i)], w0, &mut self.z);
             for (j, spec) in self.specs.iter().enumerate() {
-                if self.dummy_of[j].is_none() && barrier(spec, self.z[j]).is_none() {
+                if self.roles[j] == Role::Barrier && barrier(spec, self.z[j]).is_none() {
                     return Ok(Some(domain_error(spec, i, j, self.z[j])));
                 }
             }
@@ -458,15 +482,16 @@ impl Nlp {
                 .sum::<f64>();
             ocp.inequalities(ti, xi, ui, w0, &mut z);
             for (k, spec) in self.specs.iter().enumerate() {
-                match self.dummy_of[k] {
-                    None => {
+                match self.roles[k] {
+                    Role::Barrier => {
                         l += barrier(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?
                     }
-                    Some(d) => {
+                    Role::Dummy(d) => {
                         let s = u[layout.dummy(i)][d];
                         let mu = u[layout.mu_d(i)][d];
                         l += mu * (psi(spec, z[k]) + s * s) - spec.method.weight() * s;
                     }
+                    Role::SemiSmooth(f) => l -= u[layout.nu_f(i)][f] * slack(spec, z[k]).0,
                 }
             }
             j += dtau * l;
