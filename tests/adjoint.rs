@@ -87,8 +87,20 @@ fn semismooth_residual_is_the_gradient_and_the_complementarity() {
         state_bound_semismooth: true,
         ..Rich::default()
     };
-    check_problem(rich.clone(), Integrator::Euler, Horizon::fixed(0.8), 0.2, 21);
-    check_problem(rich, Integrator::Rk4 { substeps: 2 }, Horizon::fixed(0.8), 0.2, 22);
+    check_problem(
+        rich.clone(),
+        Integrator::Euler,
+        Horizon::fixed(0.8),
+        0.2,
+        21,
+    );
+    check_problem(
+        rich,
+        Integrator::Rk4 { substeps: 2 },
+        Horizon::fixed(0.8),
+        0.2,
+        22,
+    );
 }
 
 #[test]

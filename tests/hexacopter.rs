@@ -18,7 +18,14 @@ fn tracks_the_reference_by_multiple_shooting() {
         ..Settings::default()
     };
     let hover = model.m * model.g / 6.0;
-    let log = common::multiple_shooting_run(&model, settings, &[0.0; 12], &[hover; 6], 10.0);
+    let log = common::multiple_shooting_run(
+        &model,
+        settings,
+        cgmres::Dummies::ClosedForm,
+        &[0.0; 12],
+        &[hover; 6],
+        10.0,
+    );
     assert!(log
         .x
         .iter()

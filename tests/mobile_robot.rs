@@ -1,34 +1,53 @@
-//! The mobile robot passes two obstacles, kept out of them by the semi-smooth method.
+//! The mobile robot passes two obstacles, kept out of them by the semi-smooth method, with the
+//! reference configuration (multiple shooting, T growing to 1.5 s, N = 50, kmax = 10).
 
 mod common;
 
-use cgmres::{Horizon, Settings};
+use cgmres::{Dummies, Horizon, Settings};
 use cgmres_examples::problems::mobile_robot::MobileRobot;
 
-pub fn settings() -> Settings {
+fn settings(kmax: usize) -> Settings {
     Settings {
         sampling_time: 1e-3,
         zeta: 1000.0,
         fd_step: 1e-8,
-        kmax: 10,
+        kmax,
         stages: 50,
         horizon: Horizon::growing(1.5, 1.0),
         ..Settings::default()
     }
 }
 
-#[test]
-fn passes_the_obstacles_without_touching_them() {
+/// Every simulated step outside both obstacles, and x₀ ≥ 3.9 at 10 s.
+fn passes(dummies: Dummies, kmax: usize) {
     let model = MobileRobot::default();
-    let log = common::multiple_shooting_run(&model, settings(), &[0.0; 3], &[0.1, 0.1], 10.0);
+    let log = common::multiple_shooting_run(
+        &model,
+        settings(kmax),
+        dummies,
+        &[0.0; 3],
+        &[0.1, 0.1],
+        10.0,
+    );
     let closest = (0..log.len())
         .map(|k| model.clearance(log.state(k)))
         .fold(f64::INFINITY, f64::min);
     let last = log.state(log.len() - 1);
-    for k in (0..log.len()).step_by(1000) {
-        eprintln!("{} {:?} {:?} {:.2e} {:.3}", log.t[k], log.state(k), log.input(k), log.error[k], model.clearance(log.state(k)));
-    }
-    eprintln!("closest {closest} last {last:?}");
     assert!(closest > 0.0, "entered an obstacle: clearance {closest}");
     assert!(last[0] >= 3.9, "x₀(10 s) = {}", last[0]);
+}
+
+/// The input bounds' dummies in closed form, as the reference solver treats them. (Measured:
+/// the closest approach is 2e-4 m: the path hugs the first obstacle, held off it by the
+/// smoothed complementarity 2νg = ε. With the dummies as GMRES
+/// unknowns the same run stalls at the first obstacle and diverges at kmax = 10, and passes
+/// from kmax = 15.)
+#[test]
+fn passes_the_obstacles_with_closed_form_dummies() {
+    passes(Dummies::ClosedForm, 10);
+}
+
+#[test]
+fn passes_the_obstacles_with_dummy_unknowns_and_kmax_15() {
+    passes(Dummies::Unknowns, 15);
 }

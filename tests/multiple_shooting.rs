@@ -3,7 +3,7 @@
 
 mod common;
 
-use cgmres::{Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings};
+use cgmres::{Dummies, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings};
 use cgmres_examples::problems::cartpole::CartPole;
 use faer::linalg::solvers::Solve;
 
@@ -27,6 +27,7 @@ fn cartpole_swings_up_and_holds_over_a_fixed_horizon() {
     let log = common::multiple_shooting_run(
         &CartPole::default(),
         reference_settings(),
+        cgmres::Dummies::Unknowns,
         &[0.0; 4],
         &[0.01],
         10.0,
@@ -111,7 +112,7 @@ fn relative(a: &[f64], b: &[f64]) -> f64 {
     d / b.iter().map(|y| y * y).sum::<f64>().sqrt()
 }
 
-/// From a random point (U, X, Λ) near the optimum (U off it by up to 0.05, X and Λ off the
+/// With the dummies as unknowns and in closed form: from a random point (U, X, Λ) near the optimum (U off it by up to 0.05, X and Λ off the
 /// simulated ones by up to 5e-3, so the defects are not zero), one update's U̇, Ẋ and Λ̇ with
 /// full GMRES against the dense solution of the whole continuation system.
 ///
@@ -119,6 +120,18 @@ fn relative(a: &[f64], b: &[f64]) -> f64 {
 /// linearly with h from 1e-6 down to 1e-8 (truncation) and stops falling below (rounding), at
 /// 1e-7–9e-7 for the cart-pole and about 1e-7 for `Rich`.
 fn check_direction<O: Ocp + Clone>(ocp: O, integrator: Integrator, seed: u64, tol: f64) {
+    for dummies in [Dummies::Unknowns, Dummies::ClosedForm] {
+        check_direction_with(ocp.clone(), dummies, integrator, seed, tol);
+    }
+}
+
+fn check_direction_with<O: Ocp + Clone>(
+    ocp: O,
+    dummies: Dummies,
+    integrator: Integrator,
+    seed: u64,
+    tol: f64,
+) {
     let stages = 8;
     let settings = Settings {
         stages,
@@ -137,6 +150,7 @@ fn check_direction<O: Ocp + Clone>(ocp: O, integrator: Integrator, seed: u64, to
     };
     let mut rng = common::Lcg(seed);
     let mut solver = MultipleShooting::new(ocp.clone(), settings).unwrap();
+    solver.set_dummies(dummies);
     let t = rng.uniform(0.0, 1.0);
     let x0: Vec<f64> = (0..O::NX).map(|_| rng.uniform(-0.5, 0.5)).collect();
     let guess: Vec<f64> = (0..O::NU).map(|_| rng.uniform(-0.5, 0.5)).collect();
@@ -174,12 +188,16 @@ fn check_direction<O: Ocp + Clone>(ocp: O, integrator: Integrator, seed: u64, to
     let dense = full.direction(t, &x0, &z, &xdot, settings.zeta);
 
     let info = solver.update(t, &x0).unwrap();
-    assert_eq!(info.gmres.iterations, dim);
+    let unknowns = match dummies {
+        Dummies::Unknowns => dim,
+        Dummies::ClosedForm => dim - 2 * stages * layout.nd,
+    };
+    assert_eq!(info.gmres.iterations, unknowns);
     let (du, dx, dl) = (&dense[..dim], &dense[dim..dim + nx], &dense[dim + nx..]);
     let eu = relative(solver.direction(), du);
     let ex = relative(solver.state_direction(), dx);
     let el = relative(solver.costate_direction(), dl);
-    eprintln!("{integrator:?} seed {seed}: U̇ {eu:.1e}, Ẋ {ex:.1e}, Λ̇ {el:.1e}");
+    eprintln!("{dummies:?} {integrator:?} seed {seed}: U̇ {eu:.1e}, Ẋ {ex:.1e}, Λ̇ {el:.1e}");
     assert!(eu < tol && ex < tol && el < tol, "U̇ {eu}, Ẋ {ex}, Λ̇ {el}");
 }
 

@@ -64,9 +64,12 @@ fn count<O: Ocp + Clone>(ocp: O, settings: Settings, x: &[f64], guess: &[f64]) -
         measure_error_after: true,
         ..settings
     };
-    let mut multiple = MultipleShooting::new(ocp, settings).unwrap();
+    let mut multiple = MultipleShooting::new(ocp.clone(), settings).unwrap();
     multiple.init_dense_newton(0.0, x, guess, &init).unwrap();
-    updates(&mut single, x) + updates(&mut multiple, x)
+    let mut closed = MultipleShooting::new(ocp, settings).unwrap();
+    closed.set_dummies(cgmres::Dummies::ClosedForm);
+    closed.init_dense_newton(0.0, x, guess, &init).unwrap();
+    updates(&mut single, x) + updates(&mut multiple, x) + updates(&mut closed, x)
 }
 
 fn updates<C: Controller>(solver: &mut C, x: &[f64]) -> usize {

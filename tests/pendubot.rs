@@ -68,8 +68,14 @@ pub fn settings() -> Settings {
 
 #[test]
 fn swings_up_both_links() {
-    let log =
-        common::multiple_shooting_run(&Pendubot::default(), settings(), &[0.0; 4], &[0.01], 10.0);
+    let log = common::multiple_shooting_run(
+        &Pendubot::default(),
+        settings(),
+        cgmres::Dummies::Unknowns,
+        &[0.0; 4],
+        &[0.01],
+        10.0,
+    );
     let last = log.state(log.len() - 1);
     assert!(
         (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,

@@ -120,7 +120,10 @@ fn inequalities_have_a_method(cx: &Ctxt, p: &Problem) {
             );
         }
         // The Fischer–Burmeister condition pairs one multiplier with one slack.
-        if matches!(i.method, Some((MethodKind::SemiSmooth, _))) && i.lower.is_some() && i.upper.is_some() {
+        if matches!(i.method, Some((MethodKind::SemiSmooth, _)))
+            && i.lower.is_some()
+            && i.upper.is_some()
+        {
             cx.error(
                 span,
                 "`semismooth` takes one bound\nhelp: write a box as two inequalities, one with `lower = ..` and one with `upper = ..`",

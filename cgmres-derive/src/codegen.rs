@@ -6,8 +6,8 @@ use quote::quote;
 use crate::cse::{schedule, Block};
 use crate::diff::gradient;
 use crate::ir::{Graph, Id, Sym};
-use crate::parse::MethodKind;
 use crate::lower::Model;
+use crate::parse::MethodKind;
 use crate::parse::Problem;
 use crate::simplify::factor;
 

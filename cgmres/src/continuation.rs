@@ -13,7 +13,7 @@
 use crate::error::Error;
 use crate::gmres::LinearOperator;
 use crate::ocp::Ocp;
-use crate::single_shooting::nlp::{Nlp, Trajectory};
+use crate::single_shooting::nlp::Nlp;
 
 /// `b = −ζF − (F_1 − F)/h`.
 pub(crate) fn rhs(zeta: f64, h: f64, f: &[f64], f1: &[f64], b: &mut [f64]) {
@@ -34,8 +34,6 @@ pub(crate) struct ForwardDifference<'a, O: Ocp> {
     pub(crate) f_base: &'a [f64],
     pub(crate) u_trial: &'a mut [f64],
     pub(crate) h: f64,
-    /// Multiple shooting: the state and costate offsets (dx, dλ) of the recursions.
-    pub(crate) offsets: Option<(&'a [f64], &'a [f64])>,
 }
 
 impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
@@ -47,19 +45,8 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
         for ((ut, ui), vi) in self.u_trial.iter_mut().zip(self.u).zip(v) {
             *ut = ui + self.h * vi;
         }
-        let mut traj = match self.offsets {
-            None => Trajectory::Simulated,
-            Some((dx, dl)) => Trajectory::Offset { dx, dl },
-        };
-        self.nlp.evaluate(
-            self.ocp,
-            self.t,
-            self.dtau,
-            self.x,
-            self.u_trial,
-            &mut traj,
-            y,
-        )?;
+        self.nlp
+            .residual(self.ocp, self.t, self.dtau, self.x, self.u_trial, y)?;
         let inv_h = 1.0 / self.h;
         for (yi, fi) in y.iter_mut().zip(self.f_base) {
             *yi = (*yi - fi) * inv_h;

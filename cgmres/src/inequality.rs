@@ -57,10 +57,12 @@ pub(crate) fn psi_slope(spec: &Inequality, z: f64) -> f64 {
     }
 }
 
+/// The smallest magnitude a dummy input is given where its inequality is active or violated.
+pub(crate) const S_MIN: f64 = 1e-3;
+
 /// The consistent dummy input and multiplier for a given z: `s = √max(−ψ, s_min²)` and, from
 /// ∂H/∂s = 2μs − r = 0, `μ = r / (2s)`.
 pub(crate) fn consistent_dummy(spec: &Inequality, z: f64) -> (f64, f64) {
-    const S_MIN: f64 = 1e-3;
     let s = (-psi(spec, z)).max(S_MIN * S_MIN).sqrt();
     (s, spec.method.weight() / (2.0 * s))
 }
@@ -133,7 +135,10 @@ mod tests {
                 assert!(nu > 0.0 && nu.is_finite());
             }
         }
-        assert_eq!(slack(&Inequality::at_most(2.0, fb.method), 0.5), (1.5, -1.0));
+        assert_eq!(
+            slack(&Inequality::at_most(2.0, fb.method), 0.5),
+            (1.5, -1.0)
+        );
         let (s, mu) = consistent_dummy(&spec, 0.5);
         assert!((psi(&spec, 0.5) + s * s).abs() < 1e-15);
         assert!((2.0 * mu * s - 0.1).abs() < 1e-15);

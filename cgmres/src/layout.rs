@@ -68,6 +68,63 @@ impl Layout {
     }
 }
 
+/// The unknowns GMRES sees: all of them, or, with the dummy inputs and their multipliers
+/// condensed out (`condensed`), `[u | μ_C | ν]` per stage.
+impl Layout {
+    /// Unknowns per stage GMRES sees.
+    pub(crate) fn kept_stage_dim(&self, condensed: bool) -> usize {
+        if condensed {
+            self.nu + self.nc + self.nf
+        } else {
+            self.stage_dim()
+        }
+    }
+
+    /// Unknowns in all GMRES sees.
+    pub(crate) fn kept_dim(&self, condensed: bool) -> usize {
+        self.kept_stage_dim(condensed) * self.stages
+    }
+
+    /// The kept blocks of a stage: (offset in the stage, length).
+    fn kept_blocks(&self, condensed: bool) -> [(usize, usize); 3] {
+        if condensed {
+            [
+                (0, self.nu),
+                (self.nu + self.nd, self.nc),
+                (self.nu + 2 * self.nd + self.nc, self.nf),
+            ]
+        } else {
+            [(0, self.stage_dim()), (0, 0), (0, 0)]
+        }
+    }
+
+    /// `kept = the kept entries of full`.
+    pub(crate) fn gather(&self, condensed: bool, full: &[f64], kept: &mut [f64]) {
+        let (d, k) = (self.stage_dim(), self.kept_stage_dim(condensed));
+        for (f, c) in full.chunks_exact(d).zip(kept.chunks_exact_mut(k)) {
+            let mut at = 0;
+            for (start, len) in self.kept_blocks(condensed) {
+                c[at..at + len].copy_from_slice(&f[start..start + len]);
+                at += len;
+            }
+        }
+    }
+
+    /// `full[kept entries] += scale·kept`; the other entries are left alone.
+    pub(crate) fn add_kept(&self, condensed: bool, kept: &[f64], scale: f64, full: &mut [f64]) {
+        let (d, k) = (self.stage_dim(), self.kept_stage_dim(condensed));
+        for (f, c) in full.chunks_exact_mut(d).zip(kept.chunks_exact(k)) {
+            let mut at = 0;
+            for (start, len) in self.kept_blocks(condensed) {
+                for (a, b) in f[start..start + len].iter_mut().zip(&c[at..at + len]) {
+                    *a += scale * b;
+                }
+                at += len;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +149,18 @@ mod tests {
             assert_eq!(l.mu_d(i).end, l.nu_f(i).start);
             assert_eq!(l.nu_f(i).end, s.end);
         }
+        let full: Vec<f64> = (0..l.dim()).map(|v| v as f64).collect();
+        let mut kept = vec![0.0; l.kept_dim(true)];
+        l.gather(true, &full, &mut kept);
+        assert_eq!(&kept[..7], &[0.0, 1.0, 3.0, 4.0, 5.0, 7.0, 8.0]);
+        let mut back = vec![0.0; l.dim()];
+        l.add_kept(true, &kept, 2.0, &mut back);
+        assert_eq!(
+            &back[..9],
+            &[0.0, 2.0, 0.0, 6.0, 8.0, 10.0, 0.0, 14.0, 16.0]
+        );
+        let mut all = vec![0.0; l.kept_dim(false)];
+        l.gather(false, &full, &mut all);
+        assert_eq!(all, full);
     }
 }

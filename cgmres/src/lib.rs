@@ -199,7 +199,7 @@ pub use gmres::{LinearOperator, MatrixFreeGmres};
 pub use horizon::Horizon;
 pub use layout::Layout;
 pub use linearised::Linearised;
-pub use multiple_shooting::MultipleShooting;
+pub use multiple_shooting::{Dummies, MultipleShooting};
 pub use ocp::{Inequality, Method, Ocp};
 pub use settings::{InitSettings, Integrator, Settings};
 pub use single_shooting::SingleShooting;

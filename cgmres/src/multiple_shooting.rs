@@ -20,11 +20,19 @@
 //!
 //! at kmax + 3 evaluations as in single shooting, plus one for the expansion
 //! X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇ with Ẋ = (X(G(U̇)) − X)/h.
+//!
+//! With [`Dummies::ClosedForm`] the dummy inputs s and their multipliers μ are condensed the
+//! same way: along G their rows, linearised at the current (s, μ), are held at (1 − hζ) times
+//! their values at the base point, which fixes s and μ in closed form from the stage's z.
+//! GMRES then sees only the inputs, the equality multipliers and the semi-smooth multipliers;
+//! ṡ and μ̇ come from the expansion.
 
 use std::time::Instant;
 
-use crate::continuation::{rhs, ForwardDifference};
+use crate::continuation::rhs;
 use crate::error::Error;
+use crate::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::inequality::S_MIN;
 use crate::layout::Layout;
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
@@ -38,6 +46,9 @@ use crate::status::{InitInfo, UpdateInfo};
 /// it carries the stage states and costates, which need not satisfy the prediction exactly:
 /// their defects decay at the rate ζ. That keeps an unstable plant's prediction bounded over a
 /// fixed horizon, where single shooting needs a horizon that grows from zero.
+///
+/// Dummy inputs and their multipliers are GMRES unknowns, or condensed in closed form too
+/// ([`set_dummies`](Self::set_dummies)).
 ///
 /// The initialisers set U; the states and costates are then simulated from U at the first
 /// update (or given with [`set_trajectories`](Self::set_trajectories)). An update costs
@@ -77,8 +88,29 @@ pub struct MultipleShooting<O: Ocp> {
     /// The defects at the base point, then (1 − hζ) times them.
     dx: Vec<f64>,
     dl: Vec<f64>,
+    /// The dummies' row offsets (1 − hζ)·(2μs − r, ψ + s²), per stage `[e_s | e_ψ]`.
+    dummy_offsets: Vec<f64>,
+    /// GMRES on the unknowns without the dummies, with its vectors.
+    gmres: MatrixFreeGmres,
+    b: Vec<f64>,
+    delta: Vec<f64>,
+    udot0: Vec<f64>,
+    /// How the dummies are treated.
+    dummies: Dummies,
     /// Whether X and Λ hold trajectories (else they are simulated at the next update).
     trajectories: bool,
+}
+
+/// How [`MultipleShooting`] treats the dummy inputs and their multipliers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dummies {
+    /// As GMRES unknowns, like single shooting (the default).
+    #[default]
+    Unknowns,
+    /// In closed form from their conditions, linearised at each stage's current (s, μ), with
+    /// |s| kept ≥ 1e-3: GMRES sees only the inputs, equality multipliers and semi-smooth
+    /// multipliers. As an active bound drives s to 0 the closed form divides by it.
+    ClosedForm,
 }
 
 impl<O: Ocp> MultipleShooting<O> {
@@ -86,7 +118,15 @@ impl<O: Ocp> MultipleShooting<O> {
     pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
         let ss = SingleShooting::new(ocp, settings)?;
         let n = (settings.stages + 1) * O::NX;
+        let layout = ss.layout();
+        let kept = layout.kept_dim(false);
         Ok(MultipleShooting {
+            dummies: Dummies::Unknowns,
+            dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
+            gmres: MatrixFreeGmres::new(kept, settings.kmax),
+            b: vec![0.0; kept],
+            delta: vec![0.0; kept],
+            udot0: vec![0.0; kept],
             ss,
             xs: vec![0.0; n],
             ls: vec![0.0; n],
@@ -96,6 +136,27 @@ impl<O: Ocp> MultipleShooting<O> {
             dl: vec![0.0; n],
             trajectories: false,
         })
+    }
+
+    /// Chooses how the dummy inputs and their multipliers are found (reallocates GMRES'
+    /// workspace; call it before the updates). Measured: the closed form makes the GMRES system
+    /// smaller and lets the mobile robot pass its obstacles with kmax = 10, where unknowns need
+    /// 15; as unknowns, the cart-pole swings up with kmax = 5 (the closed form needs kmax ≥ 8)
+    /// and the pendubot swings up at all (the closed form fails within 0.06 s, its input bound
+    /// active from the start).
+    pub fn set_dummies(&mut self, how: Dummies) {
+        self.dummies = how;
+        let kept = self.ss.layout().kept_dim(how == Dummies::ClosedForm);
+        self.gmres = MatrixFreeGmres::new(kept, self.ss.settings.kmax);
+        for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
+            v.clear();
+            v.resize(kept, 0.0);
+        }
+    }
+
+    /// How the dummy inputs and their multipliers are found.
+    pub fn dummies(&self) -> Dummies {
+        self.dummies
     }
 
     /// The problem.
@@ -354,6 +415,22 @@ impl<O: Ocp> MultipleShooting<O> {
             *d *= decay;
         }
         let nx = O::NX;
+        let layout = self.ss.layout();
+        let nd = layout.nd;
+        let closed = self.dummies == Dummies::ClosedForm;
+        for (i, e) in self
+            .dummy_offsets
+            .chunks_exact_mut(2 * nd.max(1))
+            .enumerate()
+        {
+            let (e_s, e_psi) = e.split_at_mut(nd);
+            for (o, f) in e_s.iter_mut().zip(&self.ss.f[layout.dummy(i)]) {
+                *o = decay * f;
+            }
+            for (o, f) in e_psi.iter_mut().zip(&self.ss.f[layout.mu_d(i)]) {
+                *o = decay * f;
+            }
+        }
         let Self {
             ss,
             xs,
@@ -362,12 +439,16 @@ impl<O: Ocp> MultipleShooting<O> {
             ls_dot,
             dx,
             dl,
+            dummy_offsets,
+            gmres,
+            b: b_kept,
+            delta: delta_kept,
+            udot0,
             ..
         } = self;
         let SingleShooting {
             ocp,
             nlp,
-            gmres,
             u,
             udot,
             f,
@@ -382,13 +463,17 @@ impl<O: Ocp> MultipleShooting<O> {
         } = ss;
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
-        let (dx, dl): (&[f64], &[f64]) = (dx, dl);
-        let mut traj = Trajectory::Offset { dx, dl };
+        let (dx, dl, dummies): (&[f64], &[f64], &[f64]) = (dx, dl, dummy_offsets);
+        let dummies = closed.then_some(dummies);
+        let mut traj = Trajectory::Offset { dx, dl, dummies };
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u, &mut traj, f_shift)?;
-        advance(u, udot, h, u_trial);
+        layout.gather(closed, udot, udot0);
+        u_trial.copy_from_slice(u);
+        layout.add_kept(closed, udot0, h, u_trial);
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
         rhs(s.zeta, h, f, f1, b);
-        let mut op = ForwardDifference {
+        layout.gather(closed, b, b_kept);
+        let mut op = Condensed {
             ocp,
             nlp,
             t: ts,
@@ -397,33 +482,62 @@ impl<O: Ocp> MultipleShooting<O> {
             u,
             f_base: f_shift,
             u_trial,
+            y: f1,
             h,
-            offsets: Some((dx, dl)),
+            dx,
+            dl,
+            dummies,
+            layout,
+            closed,
         };
-        let gmres_info = gmres.solve(&mut op, b, delta, s.gmres_tolerance)?;
-        for (d, ud) in delta.iter_mut().zip(udot.iter()) {
-            *d += ud;
+        let gmres_info = gmres.solve(&mut op, b_kept, delta_kept, s.gmres_tolerance)?;
+        for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
+            *d += *ud;
         }
-        if delta.iter().any(|v| !v.is_finite()) {
+        if delta_kept.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFiniteDirection);
         }
-        // The expansion: the recursions along the new direction give Ẋ and Λ̇.
-        advance(u, delta, h, u_trial);
+        // The expansion: the recursions along the new direction give Ẋ, Λ̇ and the dummies'
+        // rates.
+        u_trial.copy_from_slice(u);
+        layout.add_kept(closed, delta_kept, h, u_trial);
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
         let inv_h = 1.0 / h;
         let rate = |new: &[f64], old: &[f64], out: &mut [f64]| {
-            for ((o, a), b) in out.iter_mut().zip(new).zip(old).skip(nx) {
+            for ((o, a), b) in out.iter_mut().zip(new).zip(old) {
                 *o = (a - b) * inv_h;
             }
         };
-        rate(nlp.states(), xs, xs_dot);
-        rate(nlp.costates(), ls, ls_dot);
-        if xs_dot.iter().chain(ls_dot.iter()).any(|v| !v.is_finite()) {
+        rate(&nlp.states()[nx..], &xs[nx..], &mut xs_dot[nx..]);
+        rate(&nlp.costates()[nx..], &ls[nx..], &mut ls_dot[nx..]);
+        delta.fill(0.0);
+        layout.add_kept(closed, delta_kept, 1.0, delta);
+        if closed {
+            for (i, v) in nlp.dummy_values().chunks_exact(2 * nd.max(1)).enumerate() {
+                rate(&v[..nd], &u[layout.dummy(i)], &mut delta[layout.dummy(i)]);
+                rate(&v[nd..], &u[layout.mu_d(i)], &mut delta[layout.mu_d(i)]);
+            }
+        }
+        if delta
+            .iter()
+            .chain(xs_dot.iter())
+            .chain(ls_dot.iter())
+            .any(|v| !v.is_finite())
+        {
             return Err(Error::NonFiniteDirection);
         }
         advance(u, delta, s.sampling_time, u_trial);
         u.copy_from_slice(u_trial);
         udot.copy_from_slice(delta);
+        // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
+        // (the defect this leaves decays like any other).
+        for i in (0..layout.stages).filter(|_| closed) {
+            for v in &mut u[layout.dummy(i)] {
+                if v.abs() < S_MIN {
+                    *v = S_MIN.copysign(*v);
+                }
+            }
+        }
         for (xi, di) in xs.iter_mut().zip(xs_dot.iter()).skip(nx) {
             *xi += s.sampling_time * di;
         }
@@ -449,5 +563,56 @@ impl<O: Ocp> MultipleShooting<O> {
             step: 1.0,
             elapsed: start.elapsed(),
         })
+    }
+}
+
+/// `A·v = (G(U + h·v) − G(U))/h` on the unknowns without the dummies, G the residual along the
+/// offset recursions with the dummies solved from their rows.
+struct Condensed<'a, O: Ocp> {
+    ocp: &'a O,
+    nlp: &'a mut crate::single_shooting::nlp::Nlp,
+    t: f64,
+    dtau: f64,
+    x: &'a [f64],
+    u: &'a [f64],
+    f_base: &'a [f64],
+    u_trial: &'a mut [f64],
+    y: &'a mut [f64],
+    h: f64,
+    dx: &'a [f64],
+    dl: &'a [f64],
+    dummies: Option<&'a [f64]>,
+    layout: Layout,
+    closed: bool,
+}
+
+impl<O: Ocp> LinearOperator for Condensed<'_, O> {
+    fn dim(&self) -> usize {
+        self.layout.kept_dim(self.closed)
+    }
+
+    fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        self.u_trial.copy_from_slice(self.u);
+        self.layout.add_kept(self.closed, v, self.h, self.u_trial);
+        let mut traj = Trajectory::Offset {
+            dx: self.dx,
+            dl: self.dl,
+            dummies: self.dummies,
+        };
+        self.nlp.evaluate(
+            self.ocp,
+            self.t,
+            self.dtau,
+            self.x,
+            self.u_trial,
+            &mut traj,
+            self.y,
+        )?;
+        let inv_h = 1.0 / self.h;
+        for (yi, fi) in self.y.iter_mut().zip(self.f_base) {
+            *yi = (*yi - fi) * inv_h;
+        }
+        self.layout.gather(self.closed, self.y, out);
+        Ok(())
     }
 }

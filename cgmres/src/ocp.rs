@@ -36,9 +36,9 @@ impl Method {
     /// The dummy penalty or barrier weight.
     pub fn weight(&self) -> f64 {
         match *self {
-            Method::Dummy { weight } | Method::Barrier { weight } | Method::SemiSmooth { weight } => {
-                weight
-            }
+            Method::Dummy { weight }
+            | Method::Barrier { weight }
+            | Method::SemiSmooth { weight } => weight,
         }
     }
 

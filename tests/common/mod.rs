@@ -244,17 +244,19 @@ pub fn compare<A: Ocp, B: Ocp>(
     }
 }
 
-/// Multiple shooting on `model` from the zero-horizon solution at (0, x0) with every input
+/// Multiple shooting on `model` (dummies treated as `dummies`) from the zero-horizon solution at (0, x0) with every input
 /// `guess`, in closed loop for `duration` seconds with the model itself as the plant (RK4 × 10
 /// per sample); the run must not fail.
 pub fn multiple_shooting_run<O: Ocp + Clone>(
     model: &O,
     settings: cgmres::Settings,
+    dummies: cgmres::Dummies,
     x0: &[f64],
     guess: &[f64],
     duration: f64,
 ) -> cgmres::sim::Log {
     let mut solver = cgmres::MultipleShooting::new(model.clone(), settings).unwrap();
+    solver.set_dummies(dummies);
     let init = solver
         .init_zero_horizon(0.0, x0, guess, &cgmres::InitSettings::default())
         .unwrap();

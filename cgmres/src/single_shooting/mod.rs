@@ -247,7 +247,6 @@ impl<O: Ocp> SingleShooting<O> {
             f_base: f_shift,
             u_trial,
             h,
-            offsets: None,
         };
         let gmres_info = gmres.solve(&mut op, b, delta, s.gmres_tolerance)?;
         // Candidate direction and solution, committed only if finite.

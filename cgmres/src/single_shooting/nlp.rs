@@ -36,7 +36,16 @@ pub(crate) enum Trajectory<'a> {
     Simulated,
     /// Both recursions with an offset at every stage: x_{i+1} = Φᵢ(xᵢ) + dx_{i+1},
     /// λ_N = φ_x(x_N) + dλ_N and λᵢ = Ψᵢ(xᵢ, λᵢ₊₁) + dλᵢ (Ψ the discrete adjoint step).
-    Offset { dx: &'a [f64], dl: &'a [f64] },
+    ///
+    /// With `dummies`, the dummy inputs and their multipliers are not read from U but solved
+    /// from their rows linearised at U's (s₀, μ₀), with offsets per stage `[e_s (ND) | e_ψ (ND)]`:
+    /// ψ(z) + s₀² + 2s₀(s − s₀) = e_ψ and 2μ₀s₀ + 2s₀(μ − μ₀) + 2μ₀(s − s₀) − r = e_s; the values
+    /// are kept ([`Nlp::dummy_values`]).
+    Offset {
+        dx: &'a [f64],
+        dl: &'a [f64],
+        dummies: Option<&'a [f64]>,
+    },
     /// Stored trajectories X and Λ; writes their defects dx_{i+1} = X_{i+1} − Φᵢ(Xᵢ),
     /// dλ_N = Λ_N − φ_x(X_N) and dλᵢ = Λᵢ − Ψᵢ(Xᵢ, Λᵢ₊₁).
     Pinned {
@@ -74,6 +83,9 @@ pub(crate) struct Nlp {
     xs: Vec<f64>,
     /// The costates of the last backward pass, slot i for λᵢ (slot 0 unused).
     ls: Vec<f64>,
+    /// The dummy inputs and multipliers solved by the last condensed evaluation, per stage
+    /// `[s (ND) | μ (ND)]`.
+    dummy_values: Vec<f64>,
     tape: Vec<f64>,
     lam: Vec<f64>,
     gx: Vec<f64>,
@@ -139,6 +151,7 @@ impl Nlp {
             next_grid: 0,
             xs: vec![0.0; (stages + 1) * O::NX],
             ls: vec![0.0; (stages + 1) * O::NX],
+            dummy_values: vec![0.0; stages * 2 * nd],
             tape: vec![0.0; tape],
             lam: vec![0.0; O::NX],
             gx: vec![0.0; O::NX],
@@ -180,6 +193,12 @@ impl Nlp {
     /// The costates of the last backward pass, (N + 1)·NX values, slot i for λᵢ (slot 0 unused).
     pub(crate) fn costates(&self) -> &[f64] {
         &self.ls
+    }
+
+    /// The dummy inputs and multipliers of the last condensed evaluation, per stage
+    /// `[s (ND) | μ (ND)]`.
+    pub(crate) fn dummy_values(&self) -> &[f64] {
+        &self.dummy_values
     }
 
     /// Samples the signals on the grid (t, Δτ) unless cached; returns the grid's slot.
@@ -319,6 +338,7 @@ impl Nlp {
             grids,
             xs,
             ls,
+            dummy_values,
             tape,
             lam,
             gx,
@@ -361,9 +381,26 @@ impl Nlp {
                             barrier_slope(spec, z[j])
                         }
                         Role::Dummy(k) => {
-                            f_s[k] = 2.0 * mu_d[k] * s[k] - spec.method.weight();
-                            f_d[k] = psi(spec, z[j]) + s[k] * s[k];
-                            mu_d[k] * psi_slope(spec, z[j])
+                            let r = spec.method.weight();
+                            let (sk, mk) = match traj {
+                                Trajectory::Offset {
+                                    dummies: Some(e), ..
+                                } => {
+                                    let nd = layout.nd;
+                                    let (e_s, e_psi) = (e[2 * nd * i + k], e[2 * nd * i + nd + k]);
+                                    // One Newton step from U's (s, μ), linear in z.
+                                    let (s0, m0) = (s[k], mu_d[k]);
+                                    let sk = s0 + (e_psi - psi(spec, z[j]) - s0 * s0) / (2.0 * s0);
+                                    let mk = m0 + (e_s + r - 2.0 * m0 * sk) / (2.0 * s0);
+                                    dummy_values[2 * nd * i + k] = sk;
+                                    dummy_values[2 * nd * i + nd + k] = mk;
+                                    (sk, mk)
+                                }
+                                _ => (s[k], mu_d[k]),
+                            };
+                            f_s[k] = 2.0 * mk * sk - r;
+                            f_d[k] = psi(spec, z[j]) + sk * sk;
+                            mk * psi_slope(spec, z[j])
                         }
                         Role::SemiSmooth(k) => {
                             let (g, dg) = slack(spec, z[j]);
