@@ -133,3 +133,69 @@ fn bounds(series: &[Series]) -> (f64, f64) {
     let pad = ((hi - lo) * 0.08).max(1e-3);
     (lo - pad, hi + pad)
 }
+
+/// Writes `path` (PNG): a trajectory in the plane with circular obstacles (x, y, r), equal
+/// scales on both axes.
+pub fn plane_figure(
+    path: &Path,
+    title: &str,
+    trajectory: &[(f64, f64)],
+    circles: &[(f64, f64, f64)],
+) -> Result<(), String> {
+    register_font();
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let root = BitMapBackend::new(path, (1400, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let finite = trajectory
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for &(x, y) in finite.clone() {
+        (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+    }
+    for &(x, y, r) in circles {
+        (x0, x1, y0, y1) = (x0.min(x - r), x1.max(x + r), y0.min(y - r), y1.max(y + r));
+    }
+    // Equal scales: widen the narrower range to the plot's aspect ratio.
+    let (w, h) = ((x1 - x0).max(1e-3) * 1.1, (y1 - y0).max(1e-3) * 1.1);
+    let aspect = 1300.0 / 480.0;
+    let (w, h) = if w / h > aspect {
+        (w, w / aspect)
+    } else {
+        (h * aspect, h)
+    };
+    let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(50)
+        .build_cartesian_2d(cx - w / 2.0..cx + w / 2.0, cy - h / 2.0..cy + h / 2.0)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("x₀")
+        .y_desc("x₁")
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(|e| err(&e))?;
+    for &(x, y, r) in circles {
+        let ring: Vec<(f64, f64)> = (0..=120)
+            .map(|k| {
+                let a = k as f64 / 120.0 * std::f64::consts::TAU;
+                (x + r * a.cos(), y + r * a.sin())
+            })
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                ring,
+                PALETTE[0].mix(0.25).filled(),
+            )))
+            .map_err(|e| err(&e))?;
+    }
+    chart
+        .draw_series(LineSeries::new(finite.copied(), PALETTE[1].stroke_width(2)))
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

@@ -69,10 +69,22 @@ fn hexacopter() {
 }
 
 #[test]
+fn mobile_robot() {
+    runs_and_writes(
+        "mobile_robot",
+        &[
+            "mobile_robot.csv",
+            "mobile_robot.png",
+            "mobile_robot_path.png",
+        ],
+    );
+}
+
+#[test]
 fn unwritable_output_folder_is_exit_code_2() {
     let blocker = std::env::temp_dir().join(format!("examples-cli-{}", std::process::id()));
     std::fs::write(&blocker, b"a file, not a folder").unwrap();
-    for name in ["cartpole", "pendubot", "hexacopter"] {
+    for name in ["cartpole", "pendubot", "hexacopter", "mobile_robot"] {
         let out = Command::new(example(name))
             .args(["--duration", "0.01", "--out"])
             .arg(blocker.join("sub"))

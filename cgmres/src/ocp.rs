@@ -66,6 +66,10 @@ impl Method {
 /// let positive = Inequality::at_least(0.0, Method::Barrier { weight: 1e-6 });
 /// assert!(positive.validate().is_ok());
 /// assert!(Inequality::new(1.0, -1.0, Method::Barrier { weight: 1.0 }).validate().is_err());
+/// let outside = Inequality::at_least(0.25, Method::SemiSmooth { weight: 0.01 });
+/// assert!(outside.validate().is_ok());
+/// // The semi-smooth method pairs one multiplier with one bound.
+/// assert!(Inequality::new(-1.0, 1.0, Method::SemiSmooth { weight: 0.01 }).validate().is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inequality {

@@ -1,0 +1,103 @@
+//! Mobile robot past two circular obstacles (`BENCH_PROBLEMS.md`) by multiple-shooting C/GMRES
+//! with the reference configuration: T growing to 1.5 s, N = 50, kmax = 10, obstacles by the
+//! semi-smooth Fischer–Burmeister method (ε = 0.01), input bounds by dummy inputs in closed form.
+//! Writes `mobile_robot.csv`, `mobile_robot.png` (time series) and `mobile_robot_path.png` (the
+//! path among the obstacles), prints a summary, and exits with 1 unless every simulated step is
+//! outside both obstacles and x₀ ≥ 3.9 at the end.
+//!
+//! Run: `cargo run --release --example mobile_robot -- --help`.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cgmres::sim::{simulate, ClosedLoop};
+use cgmres::{Dummies, Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+use cgmres_examples::plot::plane_figure;
+use cgmres_examples::problems::mobile_robot::MobileRobot;
+use cgmres_examples::report::{claim, exit_code, print_summary, write, Labelled};
+use clap::Parser;
+
+#[derive(Parser, Debug)]
+#[command(about = "Mobile robot past two obstacles by multiple-shooting C/GMRES")]
+struct Args {
+    /// Directory for the CSV and the figures.
+    #[arg(long, default_value = "target/mobile_robot")]
+    out: PathBuf,
+    /// Simulated time, s.
+    #[arg(long, default_value_t = 10.0)]
+    duration: f64,
+}
+
+fn main() -> ExitCode {
+    exit_code(run(&Args::parse()))
+}
+
+fn run(args: &Args) -> Result<bool, String> {
+    let model = MobileRobot::default();
+    let settings = Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax: 10,
+        stages: 50,
+        horizon: Horizon::growing(1.5, 1.0),
+        ..Settings::default()
+    };
+    let e = |e: cgmres::Error| e.to_string();
+    let mut solver = MultipleShooting::new(model.clone(), settings).map_err(e)?;
+    solver.set_dummies(Dummies::ClosedForm);
+    let x0 = [0.0; 3];
+    solver
+        .init_zero_horizon(0.0, &x0, &[0.1, 0.1], &InitSettings::default())
+        .map_err(e)?;
+    let config = ClosedLoop {
+        duration: args.duration,
+        ..ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
+    let run = Labelled {
+        label: "mobile_robot",
+        log: &log,
+    };
+    write(
+        &args.out,
+        "mobile_robot",
+        "Mobile robot: multiple shooting, N = 50, kmax = 10, obstacles by semi-smooth FB",
+        std::slice::from_ref(&run),
+        &["x₀", "x₁", "heading"],
+        &["v", "ω"],
+    )?;
+    let path: Vec<(f64, f64)> = (0..log.len())
+        .map(|k| (log.state(k)[0], log.state(k)[1]))
+        .collect();
+    let circles: Vec<(f64, f64, f64)> = [model.obstacle1, model.obstacle2]
+        .iter()
+        .map(|o| (o[0], o[1], o[2]))
+        .collect();
+    plane_figure(
+        &args.out.join("mobile_robot_path.png"),
+        "Mobile robot path (obstacles shaded)",
+        &path,
+        &circles,
+    )?;
+    print_summary(&run);
+    let ok = log.failure.is_none() && !log.is_empty();
+    let closest = (0..log.len())
+        .map(|k| model.clearance(log.state(k)))
+        .fold(f64::INFINITY, f64::min);
+    let ok = claim(
+        "outside both obstacles at every step (closest clearance)",
+        closest,
+        ok && closest > 0.0,
+    ) & {
+        let end = if ok {
+            log.state(log.len() - 1)[0]
+        } else {
+            f64::NAN
+        };
+        claim("x₀ ≥ 3.9 at the end", end, end >= 3.9)
+    };
+    println!("wrote {}", args.out.display());
+    Ok(ok)
+}
