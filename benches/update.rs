@@ -9,11 +9,14 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use cgmres::{Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting};
+use cgmres::{
+    Dummies, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting,
+};
 use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
 use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario};
 use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
 use cgmres_examples::problems::hexacopter::hexacopter;
+use cgmres_examples::problems::mobile_robot::MobileRobot;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 /// Whether criterion is measuring (`cargo bench`) rather than smoke-testing (`cargo test`).
@@ -256,11 +259,13 @@ fn updates(c: &mut Criterion) {
 fn warmed_ms<O: Ocp>(
     ocp: O,
     settings: Settings,
+    dummies: Dummies,
     x: &[f64],
     guess: &[f64],
     warmup: usize,
 ) -> MultipleShooting<O> {
     let mut solver = MultipleShooting::new(ocp, settings).unwrap();
+    solver.set_dummies(dummies);
     solver
         .init_zero_horizon(0.0, x, guess, &InitSettings::default())
         .unwrap();
@@ -306,7 +311,14 @@ fn multiple_shooting(c: &mut Criterion) {
         measure_error_after: false,
         ..Settings::default()
     };
-    let mut cp = warmed_ms(CartPole::default(), cartpole, &x, &[0.01], 1000);
+    let mut cp = warmed_ms(
+        CartPole::default(),
+        cartpole,
+        Dummies::Unknowns,
+        &x,
+        &[0.01],
+        1000,
+    );
     let mut t = 3.0;
     group.bench_function("cartpole_ms_n100_k5", |b| {
         b.iter(|| {
@@ -326,12 +338,60 @@ fn multiple_shooting(c: &mut Criterion) {
     };
     let xq = [0.0; 12];
     let hover = 1.44 * 9.80665 / 6.0;
-    let mut hex = warmed_ms(hexacopter(), hex_settings, &xq, &[hover; 6], 1000);
+    let mut hex = warmed_ms(
+        hexacopter(),
+        hex_settings,
+        Dummies::Unknowns,
+        &xq,
+        &[hover; 6],
+        1000,
+    );
+    let mut hex_closed = warmed_ms(
+        hexacopter(),
+        hex_settings,
+        Dummies::ClosedForm,
+        &xq,
+        &[hover; 6],
+        1000,
+    );
+    let robot_settings = Settings {
+        stages: 50,
+        kmax: 10,
+        horizon: Horizon::growing(1.5, 1.0),
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        measure_error_after: false,
+        ..Settings::default()
+    };
+    // Beside the first obstacle, so its Fischer–Burmeister condition is in play.
+    let xr = [0.5, -0.2, -0.5];
+    let mut robot = warmed_ms(
+        MobileRobot::default(),
+        robot_settings,
+        Dummies::ClosedForm,
+        &xr,
+        &[0.1, 0.1],
+        1000,
+    );
     let mut tq = 1.0;
     group.bench_function("hexacopter_ms_n50_k6", |b| {
         b.iter(|| {
             tq += 1e-3;
             black_box(hex.update(tq, &xq).unwrap())
+        })
+    });
+    group.bench_function("hexacopter_ms_n50_k6_closed_form", |b| {
+        b.iter(|| {
+            tq += 1e-3;
+            black_box(hex_closed.update(tq, &xq).unwrap())
+        })
+    });
+    let mut tr = 1.0;
+    group.bench_function("mobile_robot_ms_n50_k10_closed_form", |b| {
+        b.iter(|| {
+            tr += 1e-3;
+            black_box(robot.update(tr, &xr).unwrap())
         })
     });
     group.finish();
@@ -342,6 +402,18 @@ fn multiple_shooting(c: &mut Criterion) {
         100.0,
     );
     report_ms("hexacopter MS N=50 kmax=6 (derived)", &mut hex, &xq, 100.0);
+    report_ms(
+        "hexacopter MS N=50 kmax=6, closed-form dummies (derived)",
+        &mut hex_closed,
+        &xq,
+        100.0,
+    );
+    report_ms(
+        "mobile robot MS N=50 kmax=10, closed-form dummies (derived)",
+        &mut robot,
+        &xr,
+        100.0,
+    );
 }
 
 /// Time per update against N (kmax = 10) and kmax (N = 100) on the cart-pole.

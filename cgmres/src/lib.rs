@@ -20,8 +20,8 @@
 //! is kmax + 3 evaluations of F, each one forward state recursion and one backward costate
 //! recursion through the exact discrete adjoint of the chosen [`Integrator`].
 //!
-//! Inequalities are imposed per constraint ([`Method`]): by Ohtsuka's dummy inputs or by a log
-//! barrier.
+//! Inequalities are imposed per constraint ([`Method`]): by Ohtsuka's dummy inputs, by a log
+//! barrier, or by a multiplier with the semi-smooth Fischer–Burmeister condition.
 //!
 //! [`MultipleShooting`] (Shimizu, Ohtsuka and Diehl 2009) also carries the stage states and
 //! costates as unknowns; their defects decay at the rate ζ, and the recursions that follow from
@@ -129,7 +129,7 @@
 //! | `dynamics(state = expr, ..)` | ẋ, one equation per state |
 //! | `stage_cost = expr`, `terminal_cost = expr` | L and φ (φ may not use inputs) |
 //! | `equality(expr)` | C = 0 |
-//! | `inequality(expr, lower = e, upper = e, dummy = r \| barrier = ε)` | a bounded quantity and its [`Method`]; bounds and weights may use parameters |
+//! | `inequality(expr, lower = e, upper = e, dummy = r \| barrier = ε \| semismooth = ε)` | a bounded quantity and its [`Method`] (`semismooth` takes one bound); bounds and weights may use parameters |
 //!
 //! Expressions use numbers, names, `t`, `+ - * /`, unary `-`, `.sin() .cos() .tan() .exp() .ln()
 //! .sqrt() .abs() .tanh() .powi(n) .powf(p) .atan2(x)` and `f64::consts::*`. The macro forms
