@@ -381,19 +381,34 @@ fn multiple_shooting(c: &mut Criterion) {
             black_box(hex.update(tq, &xq).unwrap())
         })
     });
+    // Held at a fixed state for long, the closed-form dummies' bounds become active and their
+    // closed form singular: these restart from the warmed solver every 500 updates.
+    let (hex_start, robot_start) = (hex_closed.clone(), robot.clone());
+    let mut k = 0;
     group.bench_function("hexacopter_ms_n50_k6_closed_form", |b| {
         b.iter(|| {
-            tq += 1e-3;
-            black_box(hex_closed.update(tq, &xq).unwrap())
+            k += 1;
+            if k % 500 == 0 {
+                hex_closed = hex_start.clone();
+            }
+            black_box(
+                hex_closed
+                    .update(1.0 + (k % 500) as f64 * 1e-3, &xq)
+                    .unwrap(),
+            )
         })
     });
-    let mut tr = 1.0;
     group.bench_function("mobile_robot_ms_n50_k10_closed_form", |b| {
         b.iter(|| {
-            tr += 1e-3;
-            black_box(robot.update(tr, &xr).unwrap())
+            k += 1;
+            if k % 500 == 0 {
+                robot = robot_start.clone();
+            }
+            black_box(robot.update(1.0 + (k % 500) as f64 * 1e-3, &xr).unwrap())
         })
     });
+    hex_closed = hex_start;
+    robot = robot_start;
     group.finish();
     report_ms(
         "cart-pole MS N=100 kmax=5 (hand-written)",
@@ -406,13 +421,13 @@ fn multiple_shooting(c: &mut Criterion) {
         "hexacopter MS N=50 kmax=6, closed-form dummies (derived)",
         &mut hex_closed,
         &xq,
-        100.0,
+        1.0,
     );
     report_ms(
         "mobile robot MS N=50 kmax=10, closed-form dummies (derived)",
         &mut robot,
         &xr,
-        100.0,
+        1.0,
     );
 }
 
