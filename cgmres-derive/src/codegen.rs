@@ -3,9 +3,9 @@
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 
-use crate::cse::{schedule, Block};
+use crate::cse::{schedule, schedule_given, Block};
 use crate::diff::gradient;
-use crate::ir::{Graph, Id, Sym};
+use crate::ir::{Graph, Id, Node, Sym};
 use crate::lower::Model;
 use crate::parse::MethodKind;
 use crate::parse::Problem;
@@ -113,6 +113,75 @@ impl Gen<'_> {
         out
     }
 
+    /// `f_cached` and `h_grad_cached`: the special functions and reciprocals that both f and
+    /// H's gradient need are computed by `f` and kept in `cache` for the gradient. Returns the
+    /// two bodies and the cache length.
+    fn cached_pair(&mut self, f: &[Id], hx: &[Id], hu: &[Id]) -> (TokenStream, TokenStream, usize) {
+        let froots: Vec<Id> = f.iter().map(|&r| self.factored(r)).collect();
+        let hroots: Vec<Id> = hx.iter().chain(hu).map(|&r| self.factored(r)).collect();
+        let in_f: std::collections::HashSet<Id> = self.g.reachable(&froots).into_iter().collect();
+        let expensive = |n: &Node| {
+            matches!(
+                n,
+                Node::Func(..) | Node::Powf(..) | Node::Atan2(..) | Node::Powi(_, i32::MIN..=-1)
+            )
+        };
+        let shared: Vec<Id> = self
+            .g
+            .reachable(&hroots)
+            .into_iter()
+            .filter(|n| in_f.contains(n) && expensive(self.g.node(*n)))
+            .collect();
+        let given: HashMap<Id, TokenStream> = shared
+            .iter()
+            .enumerate()
+            .map(|(k, &n)| {
+                let k = proc_macro2::Literal::usize_unsuffixed(k);
+                (n, quote!(cache[#k]))
+            })
+            .collect();
+        // f, with every kept node computed and stored.
+        let roots: Vec<Id> = froots.iter().chain(&shared).copied().collect();
+        let b = schedule(&self.g, &roots, &self.leaf());
+        self.counts.push(("f_cached".to_string(), b.ops));
+        let lets = &b.lets;
+        let mut fc = quote!(#lets);
+        for (i, &e) in froots.iter().enumerate() {
+            let v = b.get(e);
+            let i = proc_macro2::Literal::usize_unsuffixed(i);
+            fc.extend(quote!(dx[#i] = #v;));
+        }
+        for (k, &n) in shared.iter().enumerate() {
+            let v = b.get(n);
+            let k = proc_macro2::Literal::usize_unsuffixed(k);
+            fc.extend(quote!(cache[#k] = #v;));
+        }
+        // H's gradient, reading them back.
+        let b = schedule_given(&self.g, &hroots, &self.leaf(), &given);
+        self.counts.push(("h_grad_cached".to_string(), b.ops));
+        let lets = &b.lets;
+        let mut hc = quote!(#lets);
+        for (i, &e) in hx.iter().enumerate() {
+            let e = self.factored(e);
+            if self.g.as_const(e) == Some(0.0) {
+                continue;
+            }
+            let v = b.get(e);
+            let i = proc_macro2::Literal::usize_unsuffixed(i);
+            hc.extend(quote!(out_x[#i] += #v;));
+        }
+        for (i, &e) in hu.iter().enumerate() {
+            let e = self.factored(e);
+            if self.g.as_const(e) == Some(0.0) {
+                continue;
+            }
+            let v = b.get(e);
+            let i = proc_macro2::Literal::usize_unsuffixed(i);
+            hc.extend(quote!(out_u[#i] += #v;));
+        }
+        (fc, hc, shared.len())
+    }
+
     fn scalar(&mut self, name: &str, e: Id) -> TokenStream {
         let b = self.block(name, &[e]);
         let lets = &b.lets;
@@ -218,6 +287,7 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
     let hx_body = gen.body("h_x", &[("out", &hx, true)]);
     let hu_body = gen.body("h_u", &[("out", &hu, true)]);
     let hgrad_body = gen.body("h_grad", &[("out_x", &hx, true), ("out_u", &hu, true)]);
+    let (fcached_body, hcached_body, ncache) = gen.cached_pair(&m.f, &hx, &hu);
     let fx_body = gen.body("f_x", &[("out", &fx, false)]);
     let fu_body = gen.body("f_u", &[("out", &fu, false)]);
     let phixx_body = gen.body("phi_xx", &[("out", &phixx, false)]);
@@ -284,6 +354,7 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 const NC: usize = #nc;
                 const NI: usize = #ni;
                 const NW: usize = #nw;
+                const NCACHE: usize = #ncache;
                 fn signals(&self, t: f64, w: &mut [f64]) { #signals }
                 fn nonfinite_parameter(&self) -> ::core::option::Option<&'static str> {
                     #(#checks)*
@@ -312,6 +383,8 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 fn h_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #hx_body }
                 fn h_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #hu_body }
                 fn h_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #hgrad_body }
+                fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64], cache: &mut [f64]) { #fcached_body }
+                fn h_grad_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], cache: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #hcached_body }
                 fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fx_body }
                 fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fu_body }
                 fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #phixx_body }

@@ -64,10 +64,25 @@ fn product(factors: Vec<TokenStream>) -> TokenStream {
 }
 
 pub(crate) fn schedule(g: &Graph, roots: &[Id], leaf: &dyn Fn(Sym) -> TokenStream) -> Block {
+    schedule_given(g, roots, leaf, &HashMap::new())
+}
+
+/// Like [`schedule`], with the nodes of `given` already available under the given expressions
+/// (nothing below them is computed for their sake).
+pub(crate) fn schedule_given(
+    g: &Graph,
+    roots: &[Id],
+    leaf: &dyn Fn(Sym) -> TokenStream,
+    given: &HashMap<Id, TokenStream>,
+) -> Block {
     let mut refs: HashMap<Id, TokenStream> = HashMap::new();
     let mut lets = TokenStream::new();
     let mut ops = 0;
-    for n in g.reachable(roots) {
+    for n in g.reachable_until(roots, |n| given.contains_key(&n)) {
+        if let Some(e) = given.get(&n) {
+            refs.insert(n, e.clone());
+            continue;
+        }
         let r = |i: &Id| refs[i].clone();
         let (expr, count) = match g.node(n) {
             Node::Const(b) => {

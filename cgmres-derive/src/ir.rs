@@ -297,12 +297,20 @@ impl Graph {
 
     /// Every node reachable from `roots`, in increasing (topological) order.
     pub(crate) fn reachable(&self, roots: &[Id]) -> Vec<Id> {
+        self.reachable_until(roots, |_| false)
+    }
+
+    /// The nodes reachable from `roots` without passing below a node where `stop` holds (such
+    /// a node is included, its children are not), in topological order.
+    pub(crate) fn reachable_until(&self, roots: &[Id], stop: impl Fn(Id) -> bool) -> Vec<Id> {
         let mut seen = vec![false; self.nodes.len()];
         let mut stack: Vec<Id> = roots.to_vec();
         while let Some(n) = stack.pop() {
             if !seen[n] {
                 seen[n] = true;
-                stack.extend(self.children(n));
+                if !stop(n) {
+                    stack.extend(self.children(n));
+                }
             }
         }
         (0..self.nodes.len()).filter(|&i| seen[i]).collect()

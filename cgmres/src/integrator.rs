@@ -31,7 +31,8 @@ impl StageScratch {
     }
 }
 
-/// `x_next = x + dt·f(t, x, u, w)`.
+/// `x_next = x + dt·f(t, x, u, w)`, keeping the model's cache for the adjoint.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn euler_step<O: Ocp>(
     ocp: &O,
     t: f64,
@@ -40,8 +41,9 @@ pub(crate) fn euler_step<O: Ocp>(
     u: &[f64],
     w: &[f64],
     x_next: &mut [f64],
+    cache: &mut [f64],
 ) {
-    ocp.f(t, x, u, w, x_next);
+    ocp.f_cached(t, x, u, w, x_next, cache);
     for (xn, xi) in x_next.iter_mut().zip(x) {
         *xn = xi + dt * *xn;
     }

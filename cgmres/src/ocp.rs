@@ -157,6 +157,10 @@ pub trait Ocp {
     const NI: usize = 0;
     /// Number of exogenous signals.
     const NW: usize = 0;
+    /// Values per stage that [`f_cached`](Ocp::f_cached) keeps for
+    /// [`h_grad_cached`](Ocp::h_grad_cached) (0: none). `#[derive(Ocp)]` keeps the special
+    /// functions and reciprocals that both need.
+    const NCACHE: usize = 0;
 
     /// For derived problems, the arithmetic operations of each generated method (a call of a
     /// special function counts one); empty for hand-written ones.
@@ -297,6 +301,34 @@ pub trait Ocp {
     ) {
         self.h_x(t, x, u, w, lambda, mu, out_x);
         self.h_u(t, x, u, w, lambda, mu, out_u);
+    }
+
+    /// [`f`](Ocp::f), also writing into `cache` (NCACHE values) what
+    /// [`h_grad_cached`](Ocp::h_grad_cached) can reuse at the same (t, x, u, w). The default
+    /// calls `f`.
+    #[allow(clippy::too_many_arguments)]
+    fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64], cache: &mut [f64]) {
+        let _ = cache;
+        self.f(t, x, u, w, dx);
+    }
+
+    /// [`h_grad`](Ocp::h_grad) at the (t, x, u, w) for which [`f_cached`](Ocp::f_cached)
+    /// filled `cache`. The default calls `h_grad`.
+    #[allow(clippy::too_many_arguments)]
+    fn h_grad_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        cache: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        let _ = cache;
+        self.h_grad(t, x, u, w, lambda, mu, out_x, out_u);
     }
 
     /// Writes the dense Jacobian f_x (NX × NX, row-major).

@@ -200,6 +200,20 @@ pub fn compare<A: Ocp, B: Ocp>(
     b.h_grad(t, x, u, w, &lam, &mu, &mut bx, &mut bu);
     close(&ax, &bx, "h_grad x");
     close(&au, &bu, "h_grad u");
+    // The cached pair: f_cached's f and, from its cache, H's gradient.
+    let mut cache = vec![f64::NAN; A::NCACHE];
+    let mut dx = vec![0.0; nx];
+    a.f_cached(t, x, u, w, &mut dx, &mut cache);
+    b.f(t, x, u, w, &mut q);
+    close(&dx, &q, "f_cached");
+    assert!(
+        cache.iter().all(|v| !v.is_nan()),
+        "f_cached left a cache slot unset"
+    );
+    let (mut ax, mut au) = (vec![0.0; nx], vec![0.0; nu]);
+    a.h_grad_cached(t, x, u, w, &lam, &mu, &cache, &mut ax, &mut au);
+    close(&ax, &bx, "h_grad_cached x");
+    close(&au, &bu, "h_grad_cached u");
     let (mut ax, mut au, mut bx, mut bu) =
         (vec![0.0; nx], vec![0.0; nu], vec![0.0; nx], vec![0.0; nu]);
     a.f_vjp(t, x, u, w, &lam, &mut ax, &mut au);

@@ -87,6 +87,8 @@ pub(crate) struct Nlp {
     /// `[s (ND) | μ (ND)]`.
     dummy_values: Vec<f64>,
     tape: Vec<f64>,
+    /// The model's per-stage cache (Euler), NCACHE values a stage.
+    cache: Vec<f64>,
     lam: Vec<f64>,
     gx: Vec<f64>,
     z: Vec<f64>,
@@ -153,6 +155,7 @@ impl Nlp {
             ls: vec![0.0; (stages + 1) * O::NX],
             dummy_values: vec![0.0; stages * 2 * nd],
             tape: vec![0.0; tape],
+            cache: vec![0.0; stages * O::NCACHE],
             lam: vec![0.0; O::NX],
             gx: vec![0.0; O::NX],
             z: vec![0.0; O::NI],
@@ -272,7 +275,10 @@ impl Nlp {
             let ui = &u[self.layout.u(i)];
             let wi = &w[i * stride..(i + 1) * stride];
             match self.integrator {
-                Integrator::Euler => euler_step(ocp, ti, dtau, xi, ui, wi, xn),
+                Integrator::Euler => {
+                    let cache = &mut self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
+                    euler_step(ocp, ti, dtau, xi, ui, wi, xn, cache)
+                }
                 Integrator::Rk4 { .. } => {
                     let tape = &mut self.tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
                     rk4_stage(ocp, ti, dtau, m, xi, ui, wi, tape, &mut self.sc, xn)
@@ -340,6 +346,7 @@ impl Nlp {
             ls,
             dummy_values,
             tape,
+            cache,
             lam,
             gx,
             z,
@@ -417,7 +424,8 @@ impl Nlp {
             gx.fill(0.0);
             match integrator {
                 Integrator::Euler => {
-                    ocp.h_grad(ti, xi, ui, w0, lam, mu_c, gx, f_u);
+                    let cache = &cache[i * O::NCACHE..(i + 1) * O::NCACHE];
+                    ocp.h_grad_cached(ti, xi, ui, w0, lam, mu_c, cache, gx, f_u);
                 }
                 Integrator::Rk4 { .. } => {
                     let tp = &tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
