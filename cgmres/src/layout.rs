@@ -98,30 +98,30 @@ impl Layout {
         }
     }
 
-    /// `kept = the kept entries of full`.
-    pub(crate) fn gather(&self, condensed: bool, full: &[f64], kept: &mut [f64]) {
-        let (d, k) = (self.stage_dim(), self.kept_stage_dim(condensed));
-        for (f, c) in full.chunks_exact(d).zip(kept.chunks_exact_mut(k)) {
-            let mut at = 0;
-            for (start, len) in self.kept_blocks(condensed) {
-                c[at..at + len].copy_from_slice(&f[start..start + len]);
-                at += len;
-            }
-        }
+    /// The positions in U of the unknowns GMRES sees, in order.
+    pub(crate) fn kept_indices(&self, condensed: bool) -> Vec<usize> {
+        (0..self.stages)
+            .flat_map(|i| {
+                let base = i * self.stage_dim();
+                self.kept_blocks(condensed)
+                    .into_iter()
+                    .flat_map(move |(start, len)| base + start..base + start + len)
+            })
+            .collect()
     }
+}
 
-    /// `full[kept entries] += scale·kept`; the other entries are left alone.
-    pub(crate) fn add_kept(&self, condensed: bool, kept: &[f64], scale: f64, full: &mut [f64]) {
-        let (d, k) = (self.stage_dim(), self.kept_stage_dim(condensed));
-        for (f, c) in full.chunks_exact_mut(d).zip(kept.chunks_exact(k)) {
-            let mut at = 0;
-            for (start, len) in self.kept_blocks(condensed) {
-                for (a, b) in f[start..start + len].iter_mut().zip(&c[at..at + len]) {
-                    *a += scale * b;
-                }
-                at += len;
-            }
-        }
+/// `kept[k] = full[index[k]]`.
+pub(crate) fn gather(index: &[usize], full: &[f64], kept: &mut [f64]) {
+    for (k, &i) in kept.iter_mut().zip(index) {
+        *k = full[i];
+    }
+}
+
+/// `full[index[k]] += scale·kept[k]`.
+pub(crate) fn add_kept(index: &[usize], kept: &[f64], scale: f64, full: &mut [f64]) {
+    for (k, &i) in kept.iter().zip(index) {
+        full[i] += scale * k;
     }
 }
 

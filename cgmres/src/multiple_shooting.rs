@@ -33,7 +33,7 @@ use crate::continuation::rhs;
 use crate::error::Error;
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
-use crate::layout::Layout;
+use crate::layout::{add_kept, gather, Layout};
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
 use crate::single_shooting::nlp::Trajectory;
@@ -97,6 +97,8 @@ pub struct MultipleShooting<O: Ocp> {
     udot0: Vec<f64>,
     /// How the dummies are treated.
     dummies: Dummies,
+    /// The positions in U of the unknowns GMRES sees.
+    kept: Vec<usize>,
     /// Whether X and Λ hold trajectories (else they are simulated at the next update).
     trajectories: bool,
 }
@@ -122,6 +124,7 @@ impl<O: Ocp> MultipleShooting<O> {
         let kept = layout.kept_dim(false);
         Ok(MultipleShooting {
             dummies: Dummies::Unknowns,
+            kept: layout.kept_indices(false),
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
             gmres: MatrixFreeGmres::new(kept, settings.kmax),
             b: vec![0.0; kept],
@@ -146,7 +149,8 @@ impl<O: Ocp> MultipleShooting<O> {
     /// active from the start).
     pub fn set_dummies(&mut self, how: Dummies) {
         self.dummies = how;
-        let kept = self.ss.layout().kept_dim(how == Dummies::ClosedForm);
+        self.kept = self.ss.layout().kept_indices(how == Dummies::ClosedForm);
+        let kept = self.kept.len();
         self.gmres = MatrixFreeGmres::new(kept, self.ss.settings.kmax);
         for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
             v.clear();
@@ -444,8 +448,10 @@ impl<O: Ocp> MultipleShooting<O> {
             b: b_kept,
             delta: delta_kept,
             udot0,
+            kept,
             ..
         } = self;
+        let kept: &[usize] = kept;
         let SingleShooting {
             ocp,
             nlp,
@@ -467,12 +473,12 @@ impl<O: Ocp> MultipleShooting<O> {
         let dummies = closed.then_some(dummies);
         let mut traj = Trajectory::Offset { dx, dl, dummies };
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u, &mut traj, f_shift)?;
-        layout.gather(closed, udot, udot0);
+        gather(kept, udot, udot0);
         u_trial.copy_from_slice(u);
-        layout.add_kept(closed, udot0, h, u_trial);
+        add_kept(kept, udot0, h, u_trial);
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
         rhs(s.zeta, h, f, f1, b);
-        layout.gather(closed, b, b_kept);
+        gather(kept, b, b_kept);
         let mut op = Condensed {
             ocp,
             nlp,
@@ -487,8 +493,7 @@ impl<O: Ocp> MultipleShooting<O> {
             dx,
             dl,
             dummies,
-            layout,
-            closed,
+            kept,
         };
         let gmres_info = gmres.solve(&mut op, b_kept, delta_kept, s.gmres_tolerance)?;
         for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
@@ -500,7 +505,7 @@ impl<O: Ocp> MultipleShooting<O> {
         // The expansion: the recursions along the new direction give Ẋ, Λ̇ and the dummies'
         // rates.
         u_trial.copy_from_slice(u);
-        layout.add_kept(closed, delta_kept, h, u_trial);
+        add_kept(kept, delta_kept, h, u_trial);
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
         let inv_h = 1.0 / h;
         let rate = |new: &[f64], old: &[f64], out: &mut [f64]| {
@@ -511,7 +516,7 @@ impl<O: Ocp> MultipleShooting<O> {
         rate(&nlp.states()[nx..], &xs[nx..], &mut xs_dot[nx..]);
         rate(&nlp.costates()[nx..], &ls[nx..], &mut ls_dot[nx..]);
         delta.fill(0.0);
-        layout.add_kept(closed, delta_kept, 1.0, delta);
+        add_kept(kept, delta_kept, 1.0, delta);
         if closed {
             for (i, v) in nlp.dummy_values().chunks_exact(2 * nd.max(1)).enumerate() {
                 rate(&v[..nd], &u[layout.dummy(i)], &mut delta[layout.dummy(i)]);
@@ -582,18 +587,17 @@ struct Condensed<'a, O: Ocp> {
     dx: &'a [f64],
     dl: &'a [f64],
     dummies: Option<&'a [f64]>,
-    layout: Layout,
-    closed: bool,
+    kept: &'a [usize],
 }
 
 impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     fn dim(&self) -> usize {
-        self.layout.kept_dim(self.closed)
+        self.kept.len()
     }
 
     fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
         self.u_trial.copy_from_slice(self.u);
-        self.layout.add_kept(self.closed, v, self.h, self.u_trial);
+        add_kept(self.kept, v, self.h, self.u_trial);
         let mut traj = Trajectory::Offset {
             dx: self.dx,
             dl: self.dl,
@@ -612,7 +616,7 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
         for (yi, fi) in self.y.iter_mut().zip(self.f_base) {
             *yi = (*yi - fi) * inv_h;
         }
-        self.layout.gather(self.closed, self.y, out);
+        gather(self.kept, self.y, out);
         Ok(())
     }
 }
