@@ -150,17 +150,19 @@ mod tests {
             assert_eq!(l.nu_f(i).end, s.end);
         }
         let full: Vec<f64> = (0..l.dim()).map(|v| v as f64).collect();
+        let index = l.kept_indices(true);
+        assert_eq!(index.len(), l.kept_dim(true));
         let mut kept = vec![0.0; l.kept_dim(true)];
-        l.gather(true, &full, &mut kept);
+        gather(&index, &full, &mut kept);
         assert_eq!(&kept[..7], &[0.0, 1.0, 3.0, 4.0, 5.0, 7.0, 8.0]);
         let mut back = vec![0.0; l.dim()];
-        l.add_kept(true, &kept, 2.0, &mut back);
+        add_kept(&index, &kept, 2.0, &mut back);
         assert_eq!(
             &back[..9],
             &[0.0, 2.0, 0.0, 6.0, 8.0, 10.0, 0.0, 14.0, 16.0]
         );
         let mut all = vec![0.0; l.kept_dim(false)];
-        l.gather(false, &full, &mut all);
+        gather(&l.kept_indices(false), &full, &mut all);
         assert_eq!(all, full);
     }
 }
