@@ -3,7 +3,7 @@
 //! the initialisers.
 //!
 //! Besides criterion's estimates, each case prints the medians of interleaved batches of the
-//! update and of one residual evaluation, and their ratio `update / ((kmax + 3)·F)`: the
+//! update and of one residual evaluation, and their ratio `update / ((kmax + 2)·F)`: the
 //! overhead above the unavoidable work. (`cargo test --benches` runs every case once, briefly.)
 
 use std::hint::black_box;
@@ -104,7 +104,7 @@ fn print_ratio(name: &str, upd: f64, res: f64, evals: usize) {
 
 fn report<O: Ocp + Clone>(name: &str, solver: &mut SingleShooting<O>, x: &[f64], t0: f64) -> f64 {
     let s = *solver.settings();
-    let evals = s.kmax.min(solver.layout().dim()) + 3 + usize::from(s.measure_error_after);
+    let evals = s.kmax.min(solver.layout().dim()) + 2 + usize::from(s.measure_error_after);
     let u = solver.solution().to_vec();
     let mut f = vec![0.0; u.len()];
     let mut other = solver.clone();
@@ -146,7 +146,7 @@ fn report_replay<O: Ocp>(name: &str, solver: &mut SingleShooting<O>, run: &Run, 
         }
         res.push(s.elapsed().as_secs_f64() / batch as f64);
     }
-    let evals = solver.settings().kmax + 3;
+    let evals = solver.settings().kmax + 2;
     print_ratio(name, median(upd), median(res), evals);
 }
 
@@ -276,10 +276,10 @@ fn warmed_ms<O: Ocp>(
 }
 
 /// Like [`report`] for multiple shooting: its update against one residual evaluation of the
-/// same problem and U (an update costs kmax + 4 of them).
+/// same problem and U (an update costs kmax + 2 of them, as in single shooting).
 fn report_ms<O: Ocp + Clone>(name: &str, solver: &mut MultipleShooting<O>, x: &[f64], t0: f64) {
     let s = *solver.settings();
-    let evals = s.kmax.min(solver.layout().dim()) + 4 + usize::from(s.measure_error_after);
+    let evals = s.kmax.min(solver.layout().dim()) + 2 + usize::from(s.measure_error_after);
     let mut single = SingleShooting::new(solver.ocp().clone(), s).unwrap();
     let u = solver.solution().to_vec();
     let mut f = vec![0.0; u.len()];

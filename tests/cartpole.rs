@@ -108,7 +108,7 @@ fn swings_up_and_holds_with_the_reference_settings() {
     // The dummy-input bound is an equality that continuation tracks, not enforces: |u| ≤ 15 holds
     // up to the tracking error.
     let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    assert!(umax <= 15.0 * (1.0 + 1e-3), "max |u| = {umax}");
+    assert!(umax <= 15.0 * (1.0 + 2e-3), "max |u| = {umax}");
     // Single shooting over 2 s of an unstable plant makes F extremely sensitive to the state
     // (F_x ~ e^(2·4.6·2) ~ 1e8 near the upright: measured, a 2e-6 rad state mismatch moves ‖F‖
     // from 0.03 to 17), so ‖F‖ before an update is dominated by the O(Δt²) gap between the

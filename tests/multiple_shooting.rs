@@ -117,9 +117,12 @@ fn relative(a: &[f64], b: &[f64]) -> f64 {
 /// full GMRES against the dense solution of the whole continuation system.
 ///
 /// What separates them is the forward differences at h = 1e-8: measured, the gap scales
-/// linearly with h from 1e-6 down to 1e-8 (truncation) and stops falling below (rounding), at
-/// 1e-7–9e-7 for the cart-pole and about 1e-7 for `Rich`.
-fn check_direction<O: Ocp + Clone>(ocp: O, integrator: Integrator, seed: u64, tol: f64) {
+/// linearly with h from 1e-6 down to 1e-8 (truncation) and stops falling below (rounding):
+/// U̇ within 1e-7–9e-7 for the cart-pole and about 1e-7 for `Rich`. Ẋ and Λ̇ are summed from
+/// the responses of the Krylov vectors, each with rounding ε/h, weighted by GMRES'
+/// coefficients: for the cart-pole, whose Krylov coefficients are large, Λ̇ agrees to
+/// 1e-6–5e-6 (hence its 1e-5 bound); for `Rich` to 2e-7.
+fn check_direction<O: Ocp + Clone>(ocp: O, integrator: Integrator, seed: u64, tol: [f64; 2]) {
     for dummies in [Dummies::Unknowns, Dummies::ClosedForm] {
         check_direction_with(ocp.clone(), dummies, integrator, seed, tol);
     }
@@ -130,7 +133,7 @@ fn check_direction_with<O: Ocp + Clone>(
     dummies: Dummies,
     integrator: Integrator,
     seed: u64,
-    tol: f64,
+    tol: [f64; 2],
 ) {
     let stages = 8;
     let settings = Settings {
@@ -198,18 +201,21 @@ fn check_direction_with<O: Ocp + Clone>(
     let ex = relative(solver.state_direction(), dx);
     let el = relative(solver.costate_direction(), dl);
     eprintln!("{dummies:?} {integrator:?} seed {seed}: U̇ {eu:.1e}, Ẋ {ex:.1e}, Λ̇ {el:.1e}");
-    assert!(eu < tol && ex < tol && el < tol, "U̇ {eu}, Ẋ {ex}, Λ̇ {el}");
+    assert!(
+        eu < tol[0] && ex < tol[1] && el < tol[1],
+        "U̇ {eu}, Ẋ {ex}, Λ̇ {el}"
+    );
 }
 
 #[test]
 fn condensed_direction_matches_the_dense_system_cartpole() {
     for seed in 1..4 {
-        check_direction(CartPole::default(), Integrator::Euler, seed, 1e-6);
+        check_direction(CartPole::default(), Integrator::Euler, seed, [1e-6, 1e-5]);
         check_direction(
             CartPole::default(),
             Integrator::Rk4 { substeps: 2 },
             seed,
-            1e-6,
+            [1e-6, 1e-5],
         );
     }
 }
@@ -218,8 +224,13 @@ fn condensed_direction_matches_the_dense_system_cartpole() {
 fn condensed_direction_matches_the_dense_system_rich() {
     let rich = cgmres_examples::dual::Auto(common::Rich::default());
     for seed in 1..4 {
-        check_direction(rich.clone(), Integrator::Euler, seed, 1e-6);
-        check_direction(rich.clone(), Integrator::Rk4 { substeps: 2 }, seed, 1e-6);
+        check_direction(rich.clone(), Integrator::Euler, seed, [1e-6; 2]);
+        check_direction(
+            rich.clone(),
+            Integrator::Rk4 { substeps: 2 },
+            seed,
+            [1e-6; 2],
+        );
     }
 }
 
@@ -230,7 +241,12 @@ fn condensed_direction_matches_the_dense_system_semismooth() {
         ..common::Rich::default()
     });
     for seed in 1..4 {
-        check_direction(rich.clone(), Integrator::Euler, seed, 1e-6);
-        check_direction(rich.clone(), Integrator::Rk4 { substeps: 2 }, seed, 1e-6);
+        check_direction(rich.clone(), Integrator::Euler, seed, [1e-6; 2]);
+        check_direction(
+            rich.clone(),
+            Integrator::Rk4 { substeps: 2 },
+            seed,
+            [1e-6; 2],
+        );
     }
 }

@@ -1,14 +1,15 @@
 //! The continuation layer: the linear system F_U·U̇ = −ζF − F_x·ẋ − F_t, formed from the
 //! residual alone by forward differences with step h.
 //!
-//! With `F = F(t, x, U)`, `F_s = F(t + h, x + h·ẋ, U)` and `F_1 = F(t + h, x + h·ẋ, U + h·U̇₀)`
-//! (U̇₀ the previous direction, GMRES' warm start), the correction ΔU̇ = U̇ − U̇₀ solves
+//! With `F = F(t, x, U)` and `F_1 = F(t + h, x + h·ẋ, U + h·U̇₀)` (U̇₀ the previous direction,
+//! GMRES' warm start), the correction ΔU̇ = U̇ − U̇₀ solves
 //!
 //! ```text
-//! A·ΔU̇ = b,   A·v ≈ (F(t + h, x + h·ẋ, U + h·v) − F_s) / h,   b = −ζF − (F_1 − F) / h,
+//! A·ΔU̇ = b,   A·v ≈ (F(t + h, x + h·ẋ, U + h·U̇₀ + h·v) − F_1) / h,   b = −ζF − (F_1 − F) / h,
 //! ```
 //!
-//! so an update costs kmax + 3 residual evaluations.
+//! the Jacobian taken at U + h·U̇₀ rather than at U (the same to O(h·|U̇₀|), below the forward
+//! differences' own error), so an update costs kmax + 2 residual evaluations.
 
 use crate::error::Error;
 use crate::gmres::LinearOperator;
@@ -23,7 +24,8 @@ pub(crate) fn rhs(zeta: f64, h: f64, f: &[f64], f1: &[f64], b: &mut [f64]) {
     }
 }
 
-/// `A·v = (F(t_s, x_s, U + h·v) − F_s)/h` at the shifted time and state.
+/// `A·v = (F(t_s, x_s, U_s + h·v) − F(t_s, x_s, U_s))/h` at the shifted time, state and
+/// solution `U_s` (given as `u`, with its residual as `f_base`).
 pub(crate) struct ForwardDifference<'a, O: Ocp> {
     pub(crate) ocp: &'a O,
     pub(crate) nlp: &'a mut Nlp,

@@ -42,6 +42,8 @@ pub struct MatrixFreeGmres {
     sin: Vec<f64>,
     g: Vec<f64>,
     y: Vec<f64>,
+    /// The number of coefficients of the last solve.
+    last: usize,
 }
 
 impl MatrixFreeGmres {
@@ -57,12 +59,19 @@ impl MatrixFreeGmres {
             sin: vec![0.0; kmax],
             g: vec![0.0; kmax + 1],
             y: vec![0.0; kmax],
+            last: 0,
         }
     }
 
     /// The iteration budget after clipping.
     pub fn kmax(&self) -> usize {
         self.kmax
+    }
+
+    /// The coefficients y of the last solution x = Σⱼ yⱼ·vⱼ in the Krylov basis v₀, v₁, … (the
+    /// vectors the operator was applied to, in order); empty before a solve or when b = 0.
+    pub fn coefficients(&self) -> &[f64] {
+        &self.y[..self.last]
     }
 
     /// Solves `A·x = b` from `x = 0` and writes the Krylov solution into `x`.
@@ -88,6 +97,7 @@ impl MatrixFreeGmres {
             }
         }
         x.fill(0.0);
+        self.last = 0;
         let beta = norm(b);
         if !beta.is_finite() {
             return Err(Error::GmresBreakdown { iteration: 0 });
@@ -156,6 +166,7 @@ impl MatrixFreeGmres {
             }
             self.y[i] = acc / d;
         }
+        self.last = k;
         for (yi, vi) in self.y[..k].iter().zip(self.basis.chunks_exact(n)) {
             axpy(*yi, vi, x);
         }

@@ -17,7 +17,7 @@
 //! ```
 //!
 //! solved matrix-free by GMRES with forward-difference products, then `U ← U + Δt·U̇`. An update
-//! is kmax + 3 evaluations of F, each one forward state recursion and one backward costate
+//! is kmax + 2 evaluations of F, each one forward state recursion and one backward costate
 //! recursion through the exact discrete adjoint of the chosen [`Integrator`].
 //!
 //! Inequalities are imposed per constraint ([`Method`]): by Ohtsuka's dummy inputs, by a log
@@ -25,7 +25,7 @@
 //!
 //! [`MultipleShooting`] (Shimizu, Ohtsuka and Diehl 2009) also carries the stage states and
 //! costates as unknowns; their defects decay at the rate ζ, and the recursions that follow from
-//! that condense them out, so GMRES still works on U alone (kmax + 4 evaluations of F). It keeps
+//! that condense them out, so GMRES still works on U alone (kmax + 2 evaluations of F). It keeps
 //! an unstable plant's prediction bounded over a fixed horizon.
 //!
 //! ## Layers

@@ -14,12 +14,13 @@
 //! recursions with offsets (1 − hζ)·d at (t + h, x₀ + h·ẋ₀); so GMRES solves for U̇ alone, on
 //!
 //! ```text
-//! A·v = (G(v) − G(0)) / h,   b = −ζ·F_U − (G(U̇₀) − F_U) / h,
+//! A·v = (G(U̇₀ + v) − G(U̇₀)) / h,   b = −ζ·F_U − (G(U̇₀) − F_U) / h,
 //! G(v) = F_U(t + h, x₀ + h·ẋ₀, U + h·v) along those recursions,
 //! ```
 //!
-//! at kmax + 3 evaluations as in single shooting, plus one for the expansion
-//! X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇ with Ẋ = (X(G(U̇)) − X)/h.
+//! at kmax + 2 evaluations as in single shooting. The expansion X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇
+//! costs none: with U̇ = U̇₀ + Σⱼ yⱼ·vⱼ (vⱼ GMRES' Krylov vectors), Ẋ = (X(G(U̇₀)) − X)/h +
+//! Σⱼ yⱼ·(X(G(U̇₀ + vⱼ)) − X(G(U̇₀)))/h from the trajectories each application already computed.
 //!
 //! With [`Dummies::ClosedForm`] the dummy inputs s and their multipliers μ are condensed the
 //! same way: along G their rows, linearised at the current (s, μ), are held at (1 − hζ) times
@@ -36,7 +37,7 @@ use crate::inequality::S_MIN;
 use crate::layout::{add_kept, gather, Layout};
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
-use crate::single_shooting::nlp::Trajectory;
+use crate::single_shooting::nlp::{Nlp, Trajectory};
 use crate::single_shooting::{advance, check_len, state_rate, SingleShooting};
 use crate::status::{InitInfo, UpdateInfo};
 
@@ -52,7 +53,7 @@ use crate::status::{InitInfo, UpdateInfo};
 ///
 /// The initialisers set U; the states and costates are then simulated from U at the first
 /// update (or given with [`set_trajectories`](Self::set_trajectories)). An update costs
-/// kmax + 4 residual evaluations and allocates nothing.
+/// kmax + 2 residual evaluations, as in single shooting, and allocates nothing.
 ///
 /// ```
 /// use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
@@ -99,6 +100,9 @@ pub struct MultipleShooting<O: Ocp> {
     dummies: Dummies,
     /// The positions in U of the unknowns GMRES sees.
     kept: Vec<usize>,
+    /// The trajectories at G(U̇₀), and each Krylov vector's response.
+    base: Record,
+    responses: Responses,
     /// Whether X and Λ hold trajectories (else they are simulated at the next update).
     trajectories: bool,
 }
@@ -125,6 +129,12 @@ impl<O: Ocp> MultipleShooting<O> {
         Ok(MultipleShooting {
             dummies: Dummies::Unknowns,
             kept: layout.kept_indices(false),
+            base: Record::new(n - O::NX, 2 * layout.nd * layout.stages),
+            responses: Responses::new(
+                settings.kmax.min(kept),
+                n - O::NX,
+                2 * layout.nd * layout.stages,
+            ),
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
             gmres: MatrixFreeGmres::new(kept, settings.kmax),
             b: vec![0.0; kept],
@@ -152,6 +162,11 @@ impl<O: Ocp> MultipleShooting<O> {
         self.kept = self.ss.layout().kept_indices(how == Dummies::ClosedForm);
         let kept = self.kept.len();
         self.gmres = MatrixFreeGmres::new(kept, self.ss.settings.kmax);
+        self.responses = Responses::new(
+            self.gmres.kmax(),
+            self.xs.len() - O::NX,
+            2 * self.ss.layout().nd * self.ss.layout().stages,
+        );
         for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
             v.clear();
             v.resize(kept, 0.0);
@@ -449,6 +464,8 @@ impl<O: Ocp> MultipleShooting<O> {
             delta: delta_kept,
             udot0,
             kept,
+            base,
+            responses,
             ..
         } = self;
         let kept: &[usize] = kept;
@@ -458,7 +475,7 @@ impl<O: Ocp> MultipleShooting<O> {
             u,
             udot,
             f,
-            f_shift,
+            u_shift,
             f1,
             b,
             delta,
@@ -472,11 +489,12 @@ impl<O: Ocp> MultipleShooting<O> {
         let (dx, dl, dummies): (&[f64], &[f64], &[f64]) = (dx, dl, dummy_offsets);
         let dummies = closed.then_some(dummies);
         let mut traj = Trajectory::Offset { dx, dl, dummies };
-        nlp.evaluate(ocp, ts, dtau_s, x_shift, u, &mut traj, f_shift)?;
+        // G(U̇₀): the operator's base point, and the right-hand side.
         gather(kept, udot, udot0);
-        u_trial.copy_from_slice(u);
-        add_kept(kept, udot0, h, u_trial);
-        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
+        u_shift.copy_from_slice(u);
+        add_kept(kept, udot0, h, u_shift);
+        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, f1)?;
+        base.record(nlp, nx);
         rhs(s.zeta, h, f, f1, b);
         gather(kept, b, b_kept);
         let mut op = Condensed {
@@ -485,15 +503,18 @@ impl<O: Ocp> MultipleShooting<O> {
             t: ts,
             dtau: dtau_s,
             x: x_shift,
-            u,
-            f_base: f_shift,
+            u: u_shift,
+            f_base: f1,
             u_trial,
-            y: f1,
+            y: delta,
             h,
             dx,
             dl,
             dummies,
             kept,
+            base,
+            responses,
+            applied: 0,
         };
         let gmres_info = gmres.solve(&mut op, b_kept, delta_kept, s.gmres_tolerance)?;
         for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
@@ -502,25 +523,41 @@ impl<O: Ocp> MultipleShooting<O> {
         if delta_kept.iter().any(|v| !v.is_finite()) {
             return Err(Error::NonFiniteDirection);
         }
-        // The expansion: the recursions along the new direction give Ẋ, Λ̇ and the dummies'
-        // rates.
-        u_trial.copy_from_slice(u);
-        add_kept(kept, delta_kept, h, u_trial);
-        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_trial, &mut traj, f1)?;
+        // The expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ,
+        // from G(U̇₀) and the responses recorded for each Krylov vector vⱼ.
         let inv_h = 1.0 / h;
         let rate = |new: &[f64], old: &[f64], out: &mut [f64]| {
             for ((o, a), b) in out.iter_mut().zip(new).zip(old) {
                 *o = (a - b) * inv_h;
             }
         };
-        rate(&nlp.states()[nx..], &xs[nx..], &mut xs_dot[nx..]);
-        rate(&nlp.costates()[nx..], &ls[nx..], &mut ls_dot[nx..]);
+        rate(&base.x, &xs[nx..], &mut xs_dot[nx..]);
+        rate(&base.l, &ls[nx..], &mut ls_dot[nx..]);
         delta.fill(0.0);
         add_kept(kept, delta_kept, 1.0, delta);
         if closed {
-            for (i, v) in nlp.dummy_values().chunks_exact(2 * nd.max(1)).enumerate() {
+            for (i, v) in base.d.chunks_exact(2 * nd.max(1)).enumerate() {
                 rate(&v[..nd], &u[layout.dummy(i)], &mut delta[layout.dummy(i)]);
                 rate(&v[nd..], &u[layout.mu_d(i)], &mut delta[layout.mu_d(i)]);
+            }
+        }
+        for (j, &y) in gmres.coefficients().iter().enumerate() {
+            let r = responses.get(j);
+            for (o, v) in xs_dot[nx..].iter_mut().zip(r.x) {
+                *o += y * v;
+            }
+            for (o, v) in ls_dot[nx..].iter_mut().zip(r.l) {
+                *o += y * v;
+            }
+            if closed {
+                for (i, v) in r.d.chunks_exact(2 * nd.max(1)).enumerate() {
+                    for (o, w) in delta[layout.dummy(i)].iter_mut().zip(&v[..nd]) {
+                        *o += y * w;
+                    }
+                    for (o, w) in delta[layout.mu_d(i)].iter_mut().zip(&v[nd..]) {
+                        *o += y * w;
+                    }
+                }
             }
         }
         if delta
@@ -571,11 +608,91 @@ impl<O: Ocp> MultipleShooting<O> {
     }
 }
 
-/// `A·v = (G(U + h·v) − G(U))/h` on the unknowns without the dummies, G the residual along the
-/// offset recursions with the dummies solved from their rows.
+/// The trajectories of one evaluation along the offset recursions: stage states x₁..x_N,
+/// costates λ₁..λ_N and (closed form) dummy values, per stage `[s | μ]`.
+#[derive(Debug, Clone)]
+struct Record {
+    x: Vec<f64>,
+    l: Vec<f64>,
+    d: Vec<f64>,
+}
+
+impl Record {
+    fn new(n: usize, nd: usize) -> Self {
+        Record {
+            x: vec![0.0; n],
+            l: vec![0.0; n],
+            d: vec![0.0; nd],
+        }
+    }
+
+    /// Copies the trajectories of the NLP's last evaluation.
+    fn record(&mut self, nlp: &Nlp, nx: usize) {
+        self.x.copy_from_slice(&nlp.states()[nx..]);
+        self.l.copy_from_slice(&nlp.costates()[nx..]);
+        self.d.copy_from_slice(nlp.dummy_values());
+    }
+}
+
+/// Per Krylov vector vⱼ, the trajectories' response (T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h.
+#[derive(Debug, Clone)]
+struct Responses {
+    n: usize,
+    nd: usize,
+    data: Vec<f64>,
+}
+
+/// One response, by part.
+struct Response<'a> {
+    x: &'a [f64],
+    l: &'a [f64],
+    d: &'a [f64],
+}
+
+impl Responses {
+    fn new(kmax: usize, n: usize, nd: usize) -> Self {
+        Responses {
+            n,
+            nd,
+            data: vec![0.0; kmax * (2 * n + nd)],
+        }
+    }
+
+    fn stride(&self) -> usize {
+        2 * self.n + self.nd
+    }
+
+    fn get(&self, j: usize) -> Response<'_> {
+        let r = &self.data[j * self.stride()..(j + 1) * self.stride()];
+        let (x, rest) = r.split_at(self.n);
+        let (l, d) = rest.split_at(self.n);
+        Response { x, l, d }
+    }
+
+    /// Records (T(nlp) − base)/h as response j.
+    fn record(&mut self, j: usize, nlp: &Nlp, base: &Record, nx: usize, inv_h: f64) {
+        let stride = self.stride();
+        let r = &mut self.data[j * stride..(j + 1) * stride];
+        let (x, rest) = r.split_at_mut(self.n);
+        let (l, d) = rest.split_at_mut(self.n);
+        let parts: [(&mut [f64], &[f64], &[f64]); 3] = [
+            (x, &nlp.states()[nx..], &base.x),
+            (l, &nlp.costates()[nx..], &base.l),
+            (d, nlp.dummy_values(), &base.d),
+        ];
+        for (out, new, old) in parts {
+            for ((o, a), b) in out.iter_mut().zip(new).zip(old) {
+                *o = (a - b) * inv_h;
+            }
+        }
+    }
+}
+
+/// `A·v = (G(U_s + h·v) − G(U_s))/h` on the unknowns GMRES sees, U_s = U + h·U̇₀ and G the
+/// residual along the offset recursions; records each application's trajectory response.
 struct Condensed<'a, O: Ocp> {
     ocp: &'a O,
-    nlp: &'a mut crate::single_shooting::nlp::Nlp,
+    nlp: &'a mut Nlp,
     t: f64,
     dtau: f64,
     x: &'a [f64],
@@ -588,6 +705,9 @@ struct Condensed<'a, O: Ocp> {
     dl: &'a [f64],
     dummies: Option<&'a [f64]>,
     kept: &'a [usize],
+    base: &'a Record,
+    responses: &'a mut Responses,
+    applied: usize,
 }
 
 impl<O: Ocp> LinearOperator for Condensed<'_, O> {
@@ -617,6 +737,9 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             *yi = (*yi - fi) * inv_h;
         }
         gather(self.kept, self.y, out);
+        self.responses
+            .record(self.applied, self.nlp, self.base, O::NX, inv_h);
+        self.applied += 1;
         Ok(())
     }
 }

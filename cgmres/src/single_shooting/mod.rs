@@ -18,7 +18,7 @@ use nlp::Nlp;
 ///
 /// The unknowns U stack, per stage, the inputs, the dummy inputs and the multipliers (see
 /// [`Layout`]). Each [`update`](Self::update) integrates U̇ from `F_U·U̇ = −ζF − F_x·ẋ − F_t`
-/// over one sampling time, at the cost of kmax + 3 residual evaluations (one more with
+/// over one sampling time, at the cost of kmax + 2 residual evaluations (one more with
 /// `measure_error_after`), and allocates nothing.
 ///
 /// Build it with [`new`](Self::new), start it with an initialiser
@@ -34,7 +34,8 @@ pub struct SingleShooting<O: Ocp> {
     pub(crate) u: Vec<f64>,
     pub(crate) udot: Vec<f64>,
     pub(crate) f: Vec<f64>,
-    pub(crate) f_shift: Vec<f64>,
+    /// U + h·U̇₀, where the continuation operator is linearised.
+    pub(crate) u_shift: Vec<f64>,
     pub(crate) f1: Vec<f64>,
     pub(crate) b: Vec<f64>,
     pub(crate) delta: Vec<f64>,
@@ -63,7 +64,7 @@ impl<O: Ocp> SingleShooting<O> {
             u: v.clone(),
             udot: v.clone(),
             f: v.clone(),
-            f_shift: v.clone(),
+            u_shift: v.clone(),
             f1: v.clone(),
             b: v.clone(),
             delta: v.clone(),
@@ -218,7 +219,7 @@ impl<O: Ocp> SingleShooting<O> {
             u,
             udot,
             f,
-            f_shift,
+            u_shift,
             f1,
             b,
             delta,
@@ -231,11 +232,8 @@ impl<O: Ocp> SingleShooting<O> {
         let error_before = norm(f);
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
-        nlp.residual(ocp, ts, dtau_s, x_shift, u, f_shift)?;
-        for ((ut, ui), di) in u_trial.iter_mut().zip(u.iter()).zip(udot.iter()) {
-            *ut = ui + h * di;
-        }
-        nlp.residual(ocp, ts, dtau_s, x_shift, u_trial, f1)?;
+        advance(u, udot, h, u_shift);
+        nlp.residual(ocp, ts, dtau_s, x_shift, u_shift, f1)?;
         rhs(s.zeta, h, f, f1, b);
         let mut op = ForwardDifference {
             ocp,
@@ -243,8 +241,8 @@ impl<O: Ocp> SingleShooting<O> {
             t: ts,
             dtau: dtau_s,
             x: x_shift,
-            u,
-            f_base: f_shift,
+            u: u_shift,
+            f_base: f1,
             u_trial,
             h,
         };
