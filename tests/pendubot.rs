@@ -81,14 +81,14 @@ fn swings_up_both_links() {
         (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
         "x(10 s) = {last:?}"
     );
-    // Up by 3 s; from then on ‖F‖ (defects included) stays at the forward differences' noise,
-    // about 2e-3 (measured: it does not fall with kmax = 20, and h = 1e-6 loses the swing-up).
-    let settled = log.error[3000..].iter().cloned().fold(0.0, f64::max);
-    assert!(settled < 1e-2, "‖F‖ after the swing-up reached {settled}");
+    // Up by 4.5 s (measured: the swing-up takes several swings, and their number is sensitive to
+    // the solver's rounding); from then on ‖F‖, defects included, stays below 2e-5 and falls.
+    let settled = log.error[4500..].iter().cloned().fold(0.0, f64::max);
+    assert!(settled < 1e-3, "‖F‖ after the swing-up reached {settled}");
     // The dummy-input bound is tracked at the rate ζ, not enforced: in the fast swing-up the input
-    // overshoots it by up to 12 % (5.61, measured), and holds it once up.
+    // overshoots it by up to 14 % (5.70, measured), and holds it once up.
     let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
     assert!(umax <= 5.0 * 1.15, "max |u| = {umax}");
-    let umax_up = log.u[3000..].iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    assert!(umax_up <= 5.0, "max |u| after 3 s = {umax_up}");
+    let umax_up = log.u[4500..].iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(umax_up <= 5.0, "max |u| after 4.5 s = {umax_up}");
 }

@@ -151,6 +151,14 @@ fn haptic_linearised_in_every_mode_agrees_with_clarabel() {
             };
             let info = solver.init_dense_newton(t, &x, &u, &init).unwrap();
             assert!(info.converged, "{} k={k}: {info:?}", scenario.name);
+            // F is linear here: two more Newton steps take it to rounding, so that what is
+            // compared is two accurate solutions (the inputs are 1e5 times more sensitive than F).
+            let polish = InitSettings {
+                tolerance: 1e-300,
+                max_iterations: 2,
+                ..init
+            };
+            solver.refine_dense_newton(t, &x, &polish).unwrap();
             let n = settings.stages;
             let nominal: Vec<f64> = (0..n).flat_map(|_| u.to_vec()).collect();
             let qp =
@@ -180,14 +188,17 @@ fn haptic_linearised_in_every_mode_agrees_with_clarabel() {
                 .sqrt()
                 / nrm(&qp.x);
             let (rq, ro) = (nrm(&fq), nrm(&fo));
-            // The states agree to 1e-6 everywhere. The inputs are 1e5 times more sensitive
-            // (the input penalty is 1e-5), so they agree to 1e-6 unless the QP's own optimality
-            // residual, measured by our F, is far larger than ours; then to 1e-5 (measured: 15
-            // of the 16 points within 4e-7, one at 2e-6 where F(QP) = 2e-11 against 1e-13).
-            assert!(xgap <= 1e-6, "{} k={k}: state gap {xgap:e}", scenario.name);
+            // Measured: states within 5e-10, inputs within 6e-7 (the inputs are 1e5 times more
+            // sensitive: the input penalty is 1e-5; the largest gaps sit where the QP's own
+            // optimality residual, measured by our F, is 1e-11 against our 1e-15).
             let ugap = gap / size;
+            eprintln!(
+                "{} k={k}: state gap {xgap:.1e}, input gap {ugap:.1e}, F(QP) {rq:.1e}, F(C/GMRES) {ro:.1e}",
+                scenario.name
+            );
+            assert!(xgap <= 1e-9, "{} k={k}: state gap {xgap:e}", scenario.name);
             assert!(
-                ugap <= 1e-6 || (rq > 10.0 * ro && ugap <= 1e-5),
+                ugap <= 1e-6,
                 "{} k={k}: input gap {ugap:e}, F(QP) {rq:e}, F(C/GMRES) {ro:e}",
                 scenario.name
             );

@@ -238,6 +238,52 @@ mod tests {
         ((*seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 
+    /// Records the vectors it is applied to.
+    struct Recording {
+        inner: Dense,
+        seen: Vec<Vec<f64>>,
+    }
+
+    impl LinearOperator for Recording {
+        fn dim(&self) -> usize {
+            self.inner.n
+        }
+        fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), Error> {
+            self.seen.push(x.to_vec());
+            self.inner.apply(x, y)
+        }
+    }
+
+    #[test]
+    fn the_solution_is_the_coefficients_times_the_applied_vectors() {
+        let n = 10;
+        let mut seed = 3;
+        let a: Vec<f64> = (0..n * n)
+            .map(|k| lcg(&mut seed) + if k % (n + 1) == 0 { 4.0 } else { 0.0 })
+            .collect();
+        let b: Vec<f64> = (0..n).map(|_| lcg(&mut seed)).collect();
+        let mut op = Recording {
+            inner: Dense { n, a },
+            seen: Vec::new(),
+        };
+        let mut gmres = MatrixFreeGmres::new(n, 6);
+        assert!(gmres.coefficients().is_empty());
+        let mut x = vec![0.0; n];
+        let info = gmres.solve(&mut op, &b, &mut x, 0.0).unwrap();
+        assert_eq!(info.iterations, 6);
+        assert_eq!(gmres.coefficients().len(), 6);
+        assert_eq!(op.seen.len(), 6);
+        for (i, xi) in x.iter().enumerate() {
+            let sum: f64 = gmres
+                .coefficients()
+                .iter()
+                .zip(&op.seen)
+                .map(|(y, v)| y * v[i])
+                .sum();
+            assert!((xi - sum).abs() < 1e-12, "{xi} vs {sum}");
+        }
+    }
+
     #[test]
     fn full_krylov_space_solves_a_nonsymmetric_system() {
         let n = 12;
