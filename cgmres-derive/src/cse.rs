@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
 
-use crate::ir::{Graph, Id, Node, Sym};
+use crate::ir::{Func, Graph, Id, Node, Sym};
 
 /// The straight-line code for a set of outputs.
 pub(crate) struct Block {
@@ -76,11 +76,34 @@ pub(crate) fn schedule_given(
     given: &HashMap<Id, TokenStream>,
 ) -> Block {
     let mut refs: HashMap<Id, TokenStream> = HashMap::new();
+    // The reciprocal of each base already computed, so that 1/b² is (1/b)² and not a division.
+    let mut recips: HashMap<Id, TokenStream> = HashMap::new();
     let mut lets = TokenStream::new();
     let mut ops = 0;
-    for n in g.reachable_until(roots, |n| given.contains_key(&n)) {
+    let order = g.reachable_until(roots, |n| given.contains_key(&n));
+    // sin a and cos a both needed: one `sin_cos` call.
+    let mut sines: HashMap<Id, Id> = HashMap::new();
+    let mut cosines: HashMap<Id, Id> = HashMap::new();
+    for &n in &order {
+        if given.contains_key(&n) {
+            continue;
+        }
+        match g.node(n) {
+            Node::Func(Func::Sin, a) => {
+                sines.insert(*a, n);
+            }
+            Node::Func(Func::Cos, a) => {
+                cosines.insert(*a, n);
+            }
+            _ => {}
+        }
+    }
+    for n in order {
         if let Some(e) = given.get(&n) {
             refs.insert(n, e.clone());
+            if let Node::Powi(b, -1) = g.node(n) {
+                recips.insert(*b, e.clone());
+            }
             continue;
         }
         let r = |i: &Id| refs[i].clone();
@@ -119,14 +142,51 @@ pub(crate) fn schedule_given(
             Node::Powi(b, k) => {
                 if *k > 0 {
                     power(&refs[b], *k)
+                } else if *k == -1 {
+                    match recips.get(b) {
+                        Some(r) => (r.clone(), 0),
+                        None => {
+                            let rb = &refs[b];
+                            (quote!(1.0f64 / #rb), 1)
+                        }
+                    }
                 } else {
-                    let (p, c) = power(&refs[b], -k);
-                    (quote!(1.0f64 / #p), c + 1)
+                    let (r, extra) = match recips.get(b) {
+                        Some(r) => (r.clone(), 0),
+                        None => {
+                            let rb = &refs[b];
+                            let name = Ident::new(&format!("r{n}"), Span::call_site());
+                            lets.extend(quote!(let #name: f64 = 1.0f64 / #rb;));
+                            recips.insert(*b, quote!(#name));
+                            (quote!(#name), 1)
+                        }
+                    };
+                    let (p, c) = power(&r, -k);
+                    (p, c + extra)
                 }
             }
             Node::Powf(a, b) => {
                 let (a, b) = (r(a), r(b));
                 (quote!(#a.powf(#b)), 1)
+            }
+            Node::Func(Func::Sin | Func::Cos, a)
+                if sines.contains_key(a) && cosines.contains_key(a) =>
+            {
+                if refs.contains_key(&n) {
+                    // Its partner's `sin_cos` defined it.
+                    continue;
+                }
+                let (sn, cn) = (sines[a], cosines[a]);
+                let (ns, nc) = (
+                    Ident::new(&format!("t{sn}"), Span::call_site()),
+                    Ident::new(&format!("t{cn}"), Span::call_site()),
+                );
+                let a = r(a);
+                lets.extend(quote!(let (#ns, #nc): (f64, f64) = #a.sin_cos();));
+                refs.insert(sn, quote!(#ns));
+                refs.insert(cn, quote!(#nc));
+                ops += 2;
+                continue;
             }
             Node::Func(f, a) => {
                 let a = r(a);
@@ -141,6 +201,9 @@ pub(crate) fn schedule_given(
         let name = Ident::new(&format!("t{n}"), Span::call_site());
         lets.extend(quote!(let #name: f64 = #expr;));
         refs.insert(n, quote!(#name));
+        if let Node::Powi(b, -1) = g.node(n) {
+            recips.insert(*b, quote!(#name));
+        }
         ops += count;
     }
     Block { lets, refs, ops }
