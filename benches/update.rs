@@ -17,6 +17,7 @@ use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario}
 use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
 use cgmres_examples::problems::hexacopter::hexacopter;
 use cgmres_examples::problems::mobile_robot::MobileRobot;
+use cgmres_examples::problems::pendubot::Pendubot;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 /// Whether criterion is measuring (`cargo bench`) rather than smoke-testing (`cargo test`).
@@ -381,6 +382,34 @@ fn multiple_shooting(c: &mut Criterion) {
             black_box(hex.update(tq, &xq).unwrap())
         })
     });
+    let pendubot_settings = Settings {
+        stages: 50,
+        kmax: 5,
+        horizon: Horizon::fixed(1.0),
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        measure_error_after: false,
+        ..Settings::default()
+    };
+    // Held upright (a fixed state elsewhere is not one the pendulum can hold: its bound
+    // saturates and the update diverges).
+    let xp = [std::f64::consts::PI, 0.0, 0.0, 0.0];
+    let mut pendubot = warmed_ms(
+        Pendubot::default(),
+        pendubot_settings,
+        Dummies::Unknowns,
+        &xp,
+        &[0.01],
+        1000,
+    );
+    let mut tp = 1.0;
+    group.bench_function("pendubot_ms_n50_k5", |b| {
+        b.iter(|| {
+            tp += 1e-3;
+            black_box(pendubot.update(tp, &xp).unwrap())
+        })
+    });
     // Held at a fixed state for long, the closed-form dummies' bounds become active and their
     // closed form singular: these restart from the warmed solver every 500 updates.
     let (hex_start, robot_start) = (hex_closed.clone(), robot.clone());
@@ -422,6 +451,12 @@ fn multiple_shooting(c: &mut Criterion) {
         &mut hex_closed,
         &xq,
         1.0,
+    );
+    report_ms(
+        "pendubot MS N=50 kmax=5 (derived)",
+        &mut pendubot,
+        &xp,
+        100.0,
     );
     report_ms(
         "mobile robot MS N=50 kmax=10, closed-form dummies (derived)",
