@@ -12,10 +12,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cgmres::sim::{simulate, ClosedLoop};
-use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+use cgmres::{Dummies, Horizon, Settings};
 use cgmres_examples::problems::hexacopter::hexacopter;
-use cgmres_examples::report::{claim, exit_code, print_summary, write, Labelled};
+use cgmres_examples::report::{
+    claim, exit_code, multiple_shooting_run, print_summary, write, Labelled,
+};
 use clap::Parser;
 
 #[derive(Parser, Debug)]
@@ -44,19 +45,15 @@ fn run(args: &Args) -> Result<bool, String> {
         horizon: Horizon::growing(1.0, 1.0),
         ..Settings::default()
     };
-    let e = |e: cgmres::Error| e.to_string();
-    let mut solver = MultipleShooting::new(model.clone(), settings).map_err(e)?;
-    let x0 = [0.0; 12];
     let hover = model.m * model.g / 6.0;
-    solver
-        .init_zero_horizon(0.0, &x0, &[hover; 6], &InitSettings::default())
-        .map_err(e)?;
-    let config = ClosedLoop {
-        duration: args.duration,
-        ..ClosedLoop::default()
-    };
-    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
-    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
+    let log = multiple_shooting_run(
+        &model,
+        settings,
+        Dummies::Unknowns,
+        &[0.0; 12],
+        &[hover; 6],
+        args.duration,
+    )?;
     let run = Labelled {
         label: "hexacopter",
         log: &log,

@@ -131,3 +131,41 @@ pub fn claim(what: &str, measured: f64, holds: bool) -> bool {
     );
     holds
 }
+
+/// Multiple shooting on `model` in closed loop for `duration` seconds, with the model itself as
+/// the plant (RK4 × 10 per sample), from the zero-horizon solution at (0, x0) with every input
+/// `guess`; `dummies` says how the dummy inputs are found.
+pub fn multiple_shooting_run<O: cgmres::Ocp + Clone>(
+    model: &O,
+    settings: cgmres::Settings,
+    dummies: cgmres::Dummies,
+    x0: &[f64],
+    guess: &[f64],
+    duration: f64,
+) -> Result<Log, String> {
+    let e = |e: cgmres::Error| e.to_string();
+    let mut solver = cgmres::MultipleShooting::new(model.clone(), settings).map_err(e)?;
+    solver.set_dummies(dummies);
+    let init = solver
+        .init_zero_horizon(0.0, x0, guess, &cgmres::InitSettings::default())
+        .map_err(e)?;
+    if !init.converged {
+        return Err(format!(
+            "the zero-horizon initialisation did not converge: {init:?}"
+        ));
+    }
+    let config = cgmres::sim::ClosedLoop {
+        duration,
+        plant_substeps: 10,
+        ..cgmres::sim::ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    Ok(cgmres::sim::simulate(
+        &mut solver,
+        plant,
+        0.0,
+        x0,
+        &config,
+        |_, _, _| {},
+    ))
+}

@@ -258,9 +258,7 @@ pub fn compare<A: Ocp, B: Ocp>(
     }
 }
 
-/// Multiple shooting on `model` (dummies treated as `dummies`) from the zero-horizon solution at (0, x0) with every input
-/// `guess`, in closed loop for `duration` seconds with the model itself as the plant (RK4 × 10
-/// per sample); the run must not fail.
+/// [`cgmres_examples::report::multiple_shooting_run`], which must succeed and run to the end.
 pub fn multiple_shooting_run<O: Ocp + Clone>(
     model: &O,
     settings: cgmres::Settings,
@@ -269,19 +267,10 @@ pub fn multiple_shooting_run<O: Ocp + Clone>(
     guess: &[f64],
     duration: f64,
 ) -> cgmres::sim::Log {
-    let mut solver = cgmres::MultipleShooting::new(model.clone(), settings).unwrap();
-    solver.set_dummies(dummies);
-    let init = solver
-        .init_zero_horizon(0.0, x0, guess, &cgmres::InitSettings::default())
-        .unwrap();
-    assert!(init.converged, "{init:?}");
-    let config = cgmres::sim::ClosedLoop {
-        duration,
-        plant_substeps: 10,
-        ..cgmres::sim::ClosedLoop::default()
-    };
-    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
-    let log = cgmres::sim::simulate(&mut solver, plant, 0.0, x0, &config, |_, _, _| {});
+    let log = cgmres_examples::report::multiple_shooting_run(
+        model, settings, dummies, x0, guess, duration,
+    )
+    .unwrap();
     assert!(log.failure.is_none(), "{:?}", log.failure);
     assert_eq!(
         log.len(),
