@@ -39,6 +39,7 @@ use cgmres_examples::haptic::plot::figure;
 use cgmres_examples::haptic::scenario::{
     cross_check, driver_alone, run_pair, Bounds, Controller, Run, Scenario,
 };
+use cgmres_examples::plot::{self, Panel, PALETTE};
 use clap::{Parser, ValueEnum};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -95,7 +96,8 @@ struct Args {
     #[arg(long)]
     quiet: bool,
     /// Also solve, every 1.5 s, the Clarabel QP of the linearisation around the current state
-    /// and C/GMRES trajectory, and print both first inputs.
+    /// and C/GMRES trajectory, print both first inputs, and overlay the QP's on C/GMRES' in
+    /// `<scenario>-cross-check.png`.
     #[arg(long)]
     cross_check: bool,
 }
@@ -166,7 +168,7 @@ fn run(args: &Args) -> Result<bool, String> {
         write_outputs(args, &scenario, &adaptive, &fixed, k_t, rho)?;
         all_hold &= report(&scenario, &adaptive, &fixed, k_t, rho, args.quiet);
         if args.cross_check && adaptive.failure.is_none() && bounds == Bounds::Barrier {
-            report_cross_check(&scenario, &ctl, &adaptive)?;
+            report_cross_check(args, &scenario, &ctl, &adaptive)?;
         }
     }
     if !args.quiet {
@@ -204,9 +206,49 @@ fn write_outputs(
     )
 }
 
-fn report_cross_check(scenario: &Scenario, ctl: &Controller, run: &Run) -> Result<(), String> {
+/// Prints the cross-check and writes `<scenario>-cross-check.png`: C/GMRES' first inputs over
+/// the run with the QP's first inputs overlaid.
+fn report_cross_check(
+    args: &Args,
+    scenario: &Scenario,
+    ctl: &Controller,
+    run: &Run,
+) -> Result<(), String> {
     let checks =
         cross_check(HapticBarrier::new(), scenario, ctl, run, 1.5).map_err(|e| e.to_string())?;
+    let panels = ["Γ_bA (damping rate)", "Γ_kA (stiffness rate)"]
+        .into_iter()
+        .enumerate()
+        .map(|(j, caption)| Panel {
+            caption: caption.to_string(),
+            unit: "per s",
+            series: vec![(
+                "C/GMRES".to_string(),
+                PALETTE[1],
+                (0..run.t.len()).map(|k| (run.t[k], run.u[k][j])).collect(),
+            )],
+            shading: Vec::new(),
+            markers: vec![(
+                "Clarabel QP (linearised)".to_string(),
+                PALETTE[0],
+                checks
+                    .iter()
+                    .filter_map(|c| c.qp.as_ref().ok().map(|q| (c.t, q[j])))
+                    .collect(),
+            )],
+        })
+        .collect();
+    plot::figure(
+        &args.out.join(format!("{}-cross-check.png", scenario.name)),
+        (1500, 900),
+        &format!(
+            "{}: first inputs, C/GMRES and the QP cross-check",
+            scenario.name
+        ),
+        1,
+        panels,
+        run.t.last().copied().unwrap_or(1.0),
+    )?;
     println!("  cross-check: first input Γ_A = [Γ_bA, Γ_kA], C/GMRES (nonlinear, barriers) vs Clarabel QP (linearised, hard bounds)");
     println!("  (the QP keeps the gain bounds hard where C/GMRES has ε·ln barriers; with the input penalty 1e-5, the barrier's pull ε/B_A moves Γ_A by about 0.1 when a gain is near 0)");
     for c in checks {

@@ -34,6 +34,8 @@ pub struct Panel<'a> {
     pub series: Vec<Series>,
     /// Shaded intervals of t.
     pub shading: Vec<(f64, f64, RGBColor)>,
+    /// Points drawn as circles (for values known at a few times only).
+    pub markers: Vec<Series>,
 }
 
 /// Colours for up to eight curves of a panel.
@@ -80,7 +82,8 @@ fn draw<'a>(
     panel: Panel<'_>,
     t_end: f64,
 ) -> Result<(), Box<dyn std::error::Error + 'a>> {
-    let (lo, hi) = bounds(&panel.series);
+    let all: Vec<Series> = panel.series.iter().chain(&panel.markers).cloned().collect();
+    let (lo, hi) = bounds(&all);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.caption, ("sans-serif", 18))
         .margin(10)
@@ -106,6 +109,16 @@ fn draw<'a>(
             .legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
             });
+    }
+    for (name, colour, points) in panel.markers {
+        chart
+            .draw_series(
+                points
+                    .into_iter()
+                    .map(move |p| Circle::new(p, 5, colour.stroke_width(2))),
+            )?
+            .label(name)
+            .legend(move |(x, y)| Circle::new((x + 10, y), 5, colour.stroke_width(2)));
     }
     chart
         .configure_series_labels()

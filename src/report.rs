@@ -83,12 +83,14 @@ pub fn write(
             unit: "",
             series: series(log, states, &|k, j| log.state(k)[j]),
             shading: Vec::new(),
+            markers: Vec::new(),
         });
         rows[1].push(Panel {
             caption: format!("{}: inputs", run.label),
             unit: "",
             series: series(log, inputs, &|k, j| log.input(k)[j]),
             shading: Vec::new(),
+            markers: Vec::new(),
         });
         rows[2].push(Panel {
             caption: format!("{}: optimality error", run.label),
@@ -97,6 +99,7 @@ pub fn write(
                 log.error[k].max(1e-16).log10()
             }),
             shading: Vec::new(),
+            markers: Vec::new(),
         });
     }
     let panels = rows.into_iter().flatten().collect();

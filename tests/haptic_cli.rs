@@ -30,13 +30,14 @@ fn unwritable_output_folder_is_an_error_not_a_panic() {
 }
 
 #[test]
-fn one_scenario_writes_its_files_and_its_claims_hold() {
+fn one_scenario_writes_its_files_its_cross_check_and_its_claims_hold() {
     let dir = std::env::temp_dir().join(format!("haptic-cli-out-{}", std::process::id()));
     let out = Command::new(example())
         .args([
             "--quiet",
             "--scenarios",
             "active-safety-uncooperative",
+            "--cross-check",
             "--out",
         ])
         .arg(&dir)
@@ -48,10 +49,16 @@ fn one_scenario_writes_its_files_and_its_claims_hold() {
         "{}",
         String::from_utf8_lossy(&out.stdout)
     );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("cross-check") && stdout.contains("QP ["),
+        "{stdout}"
+    );
     for f in [
         "active-safety-uncooperative.png",
         "active-safety-uncooperative-adaptive.csv",
         "active-safety-uncooperative-non-adaptive.csv",
+        "active-safety-uncooperative-cross-check.png",
     ] {
         let meta = std::fs::metadata(dir.join(f)).unwrap();
         assert!(meta.len() > 1000, "{f} is too small");

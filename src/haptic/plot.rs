@@ -90,6 +90,7 @@ pub fn figure(
                 unit,
                 series,
                 shading: shading.clone(),
+                markers: Vec::new(),
             };
             if col == 0 {
                 left.push(panel);
