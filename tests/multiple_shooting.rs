@@ -46,7 +46,8 @@ fn cartpole_swings_up_and_holds_over_a_fixed_horizon() {
     let settled = log.error[2500..].iter().cloned().fold(0.0, f64::max);
     assert!(settled < 0.05, "‖F‖ after the swing-up reached {settled}");
     // The dummy-input bound is tracked at the rate ζ, not enforced: during the swing-up the input
-    // overshoots it by up to 2.3 % (15.34).
+    // overshoots it (measured: 0.3 %, 15.045; 2.3 % before the operator's linearisation point
+    // moved to U + h·U̇₀).
     let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
     assert!(umax <= 15.0 * 1.03, "max |u| = {umax}");
 }
