@@ -9,6 +9,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use cgmres::sim::Controller as Solver;
 use cgmres::{
     Dummies, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting,
 };
@@ -104,19 +105,32 @@ fn print_ratio(name: &str, upd: f64, res: f64, evals: usize) {
 }
 
 fn report<O: Ocp + Clone>(name: &str, solver: &mut SingleShooting<O>, x: &[f64], t0: f64) -> f64 {
-    let s = *solver.settings();
-    let evals = s.kmax.min(solver.layout().dim()) + 2 + usize::from(s.measure_error_after);
+    let mut reference = solver.clone();
     let u = solver.solution().to_vec();
+    report_against(name, solver, &mut reference, &u, x, t0)
+}
+
+/// Medians of `solver`'s update (either solver: both cost kmax + 2 evaluations of F) against
+/// one residual evaluation of the same problem at `u` by `reference`; prints their ratio.
+fn report_against<C: Solver, O: Ocp>(
+    name: &str,
+    solver: &mut C,
+    reference: &mut SingleShooting<O>,
+    u: &[f64],
+    x: &[f64],
+    t0: f64,
+) -> f64 {
+    let s = *reference.settings();
+    let evals = s.kmax.min(reference.layout().dim()) + 2 + usize::from(s.measure_error_after);
     let mut f = vec![0.0; u.len()];
-    let mut other = solver.clone();
     let (upd, res) = side_by_side(
         s.sampling_time,
         t0,
         |t| {
-            black_box(solver.update(t, x).unwrap());
+            black_box(solver.step(t, x).unwrap());
         },
         |t| {
-            other.evaluate_residual(t, x, &u, &mut f).unwrap();
+            reference.evaluate_residual(t, x, u, &mut f).unwrap();
             black_box(&f);
         },
     );
@@ -276,26 +290,12 @@ fn warmed_ms<O: Ocp>(
     solver
 }
 
-/// Like [`report`] for multiple shooting: its update against one residual evaluation of the
-/// same problem and U (an update costs kmax + 2 of them, as in single shooting).
+/// Like [`report`] for multiple shooting, against a single-shooting residual of the same
+/// problem and U.
 fn report_ms<O: Ocp + Clone>(name: &str, solver: &mut MultipleShooting<O>, x: &[f64], t0: f64) {
-    let s = *solver.settings();
-    let evals = s.kmax.min(solver.layout().dim()) + 2 + usize::from(s.measure_error_after);
-    let mut single = SingleShooting::new(solver.ocp().clone(), s).unwrap();
+    let mut reference = SingleShooting::new(solver.ocp().clone(), *solver.settings()).unwrap();
     let u = solver.solution().to_vec();
-    let mut f = vec![0.0; u.len()];
-    let (upd, res) = side_by_side(
-        s.sampling_time,
-        t0,
-        |t| {
-            black_box(solver.update(t, x).unwrap());
-        },
-        |t| {
-            single.evaluate_residual(t, x, &u, &mut f).unwrap();
-            black_box(&f);
-        },
-    );
-    print_ratio(name, upd, res, evals);
+    report_against(name, solver, &mut reference, &u, x, t0);
 }
 
 /// Multiple shooting on the reference configurations.

@@ -146,11 +146,7 @@ impl Gen<'_> {
         self.counts.push(("f_cached".to_string(), b.ops));
         let lets = &b.lets;
         let mut fc = quote!(#lets);
-        for (i, &e) in froots.iter().enumerate() {
-            let v = b.get(e);
-            let i = proc_macro2::Literal::usize_unsuffixed(i);
-            fc.extend(quote!(dx[#i] = #v;));
-        }
+        fc.extend(self.assign(&b, &Ident::new("dx", Span::call_site()), f, false));
         for (k, &n) in shared.iter().enumerate() {
             let v = b.get(n);
             let k = proc_macro2::Literal::usize_unsuffixed(k);
@@ -161,24 +157,8 @@ impl Gen<'_> {
         self.counts.push(("h_grad_cached".to_string(), b.ops));
         let lets = &b.lets;
         let mut hc = quote!(#lets);
-        for (i, &e) in hx.iter().enumerate() {
-            let e = self.factored(e);
-            if self.g.as_const(e) == Some(0.0) {
-                continue;
-            }
-            let v = b.get(e);
-            let i = proc_macro2::Literal::usize_unsuffixed(i);
-            hc.extend(quote!(out_x[#i] += #v;));
-        }
-        for (i, &e) in hu.iter().enumerate() {
-            let e = self.factored(e);
-            if self.g.as_const(e) == Some(0.0) {
-                continue;
-            }
-            let v = b.get(e);
-            let i = proc_macro2::Literal::usize_unsuffixed(i);
-            hc.extend(quote!(out_u[#i] += #v;));
-        }
+        hc.extend(self.assign(&b, &Ident::new("out_x", Span::call_site()), hx, true));
+        hc.extend(self.assign(&b, &Ident::new("out_u", Span::call_site()), hu, true));
         (fc, hc, shared.len())
     }
 

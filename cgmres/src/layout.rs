@@ -71,20 +71,6 @@ impl Layout {
 /// The unknowns GMRES sees: all of them, or, with the dummy inputs and their multipliers
 /// condensed out (`condensed`), `[u | μ_C | ν]` per stage.
 impl Layout {
-    /// Unknowns per stage GMRES sees.
-    pub(crate) fn kept_stage_dim(&self, condensed: bool) -> usize {
-        if condensed {
-            self.nu + self.nc + self.nf
-        } else {
-            self.stage_dim()
-        }
-    }
-
-    /// Unknowns in all GMRES sees.
-    pub(crate) fn kept_dim(&self, condensed: bool) -> usize {
-        self.kept_stage_dim(condensed) * self.stages
-    }
-
     /// The kept blocks of a stage: (offset in the stage, length).
     fn kept_blocks(&self, condensed: bool) -> [(usize, usize); 3] {
         if condensed {
@@ -151,8 +137,9 @@ mod tests {
         }
         let full: Vec<f64> = (0..l.dim()).map(|v| v as f64).collect();
         let index = l.kept_indices(true);
-        assert_eq!(index.len(), l.kept_dim(true));
-        let mut kept = vec![0.0; l.kept_dim(true)];
+        // Without the one dummy input and multiplier: 7 of 9 per stage.
+        assert_eq!(index.len(), 28);
+        let mut kept = vec![0.0; index.len()];
         gather(&index, &full, &mut kept);
         assert_eq!(&kept[..7], &[0.0, 1.0, 3.0, 4.0, 5.0, 7.0, 8.0]);
         let mut back = vec![0.0; l.dim()];
@@ -161,7 +148,7 @@ mod tests {
             &back[..9],
             &[0.0, 2.0, 0.0, 6.0, 8.0, 10.0, 0.0, 14.0, 16.0]
         );
-        let mut all = vec![0.0; l.kept_dim(false)];
+        let mut all = vec![0.0; l.dim()];
         gather(&l.kept_indices(false), &full, &mut all);
         assert_eq!(all, full);
     }

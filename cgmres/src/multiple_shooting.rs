@@ -86,6 +86,9 @@ pub struct MultipleShooting<O: Ocp> {
     /// Ẋ and Λ̇ of the last update.
     xs_dot: Vec<f64>,
     ls_dot: Vec<f64>,
+    /// The candidate X and Λ of an update, swapped in when it succeeds.
+    xs_new: Vec<f64>,
+    ls_new: Vec<f64>,
     /// The defects at the base point, then (1 − hζ) times them.
     dx: Vec<f64>,
     dl: Vec<f64>,
@@ -125,16 +128,15 @@ impl<O: Ocp> MultipleShooting<O> {
         let ss = SingleShooting::new(ocp, settings)?;
         let n = (settings.stages + 1) * O::NX;
         let layout = ss.layout();
-        let kept = layout.kept_dim(false);
+        let kept = layout.dim();
         Ok(MultipleShooting {
             dummies: Dummies::Unknowns,
             kept: layout.kept_indices(false),
-            base: Record::new(n - O::NX, 2 * layout.nd * layout.stages),
-            responses: Responses::new(
-                settings.kmax.min(kept),
-                n - O::NX,
-                2 * layout.nd * layout.stages,
-            ),
+            // With the dummies as unknowns, no dummy values are recorded.
+            base: Record::new(n - O::NX, 0),
+            responses: Responses::new(settings.kmax.min(kept), n - O::NX, 0),
+            xs_new: vec![0.0; n],
+            ls_new: vec![0.0; n],
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
             gmres: MatrixFreeGmres::new(kept, settings.kmax),
             b: vec![0.0; kept],
@@ -162,11 +164,15 @@ impl<O: Ocp> MultipleShooting<O> {
         self.kept = self.ss.layout().kept_indices(how == Dummies::ClosedForm);
         let kept = self.kept.len();
         self.gmres = MatrixFreeGmres::new(kept, self.ss.settings.kmax);
-        self.responses = Responses::new(
-            self.gmres.kmax(),
-            self.xs.len() - O::NX,
-            2 * self.ss.layout().nd * self.ss.layout().stages,
-        );
+        let layout = self.ss.layout();
+        let recorded = if how == Dummies::ClosedForm {
+            2 * layout.nd * layout.stages
+        } else {
+            0
+        };
+        let n = self.xs.len() - O::NX;
+        self.base = Record::new(n, recorded);
+        self.responses = Responses::new(self.gmres.kmax(), n, recorded);
         for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
             v.clear();
             v.resize(kept, 0.0);
@@ -269,12 +275,9 @@ impl<O: Ocp> MultipleShooting<O> {
         let n = self.xs.len() - O::NX;
         check_len("states", states.len(), n)?;
         check_len("costates", costates.len(), n)?;
-        if let Some(index) = states.iter().chain(costates).position(|v| !v.is_finite()) {
-            let value = states.iter().chain(costates).nth(index).copied();
-            return Err(Error::NonFiniteTrajectory {
-                index,
-                value: value.unwrap_or(f64::NAN),
-            });
+        let mut values = states.iter().chain(costates).enumerate();
+        if let Some((index, &value)) = values.find(|(_, v)| !v.is_finite()) {
+            return Err(Error::NonFiniteTrajectory { index, value });
         }
         self.xs[O::NX..].copy_from_slice(states);
         self.ls[O::NX..].copy_from_slice(costates);
@@ -398,17 +401,22 @@ impl<O: Ocp> MultipleShooting<O> {
     /// F_U at the stored trajectories into `ss.f`, their defects into `dx`, `dl`; the full norm.
     fn pinned(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<f64, Error> {
         let ss = &mut self.ss;
-        let mut traj = Trajectory::Pinned {
+        let at = Point {
+            t,
+            dtau,
+            x,
+            u: &ss.u,
             xs: &self.xs,
             ls: &self.ls,
-            dx: &mut self.dx,
-            dl: &mut self.dl,
         };
-        ss.nlp
-            .evaluate(&ss.ocp, t, dtau, x, &ss.u, &mut traj, &mut ss.f)?;
-        let nx = O::NX;
-        let sq = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
-        Ok((sq(&ss.f) + sq(&self.dx[nx..]) + sq(&self.dl[nx..])).sqrt())
+        pinned_error(
+            &ss.ocp,
+            &mut ss.nlp,
+            &at,
+            &mut ss.f,
+            &mut self.dx,
+            &mut self.dl,
+        )
     }
 
     /// One continuation step at time `t` and measured state `x`: U ← U + Δt·U̇, X ← X + Δt·Ẋ,
@@ -427,6 +435,8 @@ impl<O: Ocp> MultipleShooting<O> {
         let dtau = self.ss.stage_length(t);
         let ts = t + h;
         let dtau_s = self.ss.stage_length(ts);
+        let t_next = t + s.sampling_time;
+        let dtau_next = self.ss.stage_length(t_next);
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
         let decay = 1.0 - h * s.zeta;
@@ -441,6 +451,7 @@ impl<O: Ocp> MultipleShooting<O> {
             .dummy_offsets
             .chunks_exact_mut(2 * nd.max(1))
             .enumerate()
+            .filter(|_| closed)
         {
             let (e_s, e_psi) = e.split_at_mut(nd);
             for (o, f) in e_s.iter_mut().zip(&self.ss.f[layout.dummy(i)]) {
@@ -466,6 +477,8 @@ impl<O: Ocp> MultipleShooting<O> {
             kept,
             base,
             responses,
+            xs_new,
+            ls_new,
             ..
         } = self;
         let kept: &[usize] = kept;
@@ -486,9 +499,13 @@ impl<O: Ocp> MultipleShooting<O> {
         } = ss;
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
-        let (dx, dl, dummies): (&[f64], &[f64], &[f64]) = (dx, dl, dummy_offsets);
+        let (dxs, dls, dummies): (&[f64], &[f64], &[f64]) = (dx, dl, dummy_offsets);
         let dummies = closed.then_some(dummies);
-        let mut traj = Trajectory::Offset { dx, dl, dummies };
+        let mut traj = Trajectory::Offset {
+            dx: dxs,
+            dl: dls,
+            dummies,
+        };
         // G(U̇₀): the operator's base point, and the right-hand side.
         gather(kept, udot, udot0);
         u_shift.copy_from_slice(u);
@@ -508,8 +525,8 @@ impl<O: Ocp> MultipleShooting<O> {
             u_trial,
             y: delta,
             h,
-            dx,
-            dl,
+            dx: dxs,
+            dl: dls,
             dummies,
             kept,
             base,
@@ -568,36 +585,38 @@ impl<O: Ocp> MultipleShooting<O> {
         {
             return Err(Error::NonFiniteDirection);
         }
+        // The candidate U, X and Λ; committed only if the error after (when measured) succeeds.
         advance(u, delta, s.sampling_time, u_trial);
-        u.copy_from_slice(u_trial);
-        udot.copy_from_slice(delta);
         // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
         // (the defect this leaves decays like any other).
         for i in (0..layout.stages).filter(|_| closed) {
-            for v in &mut u[layout.dummy(i)] {
+            for v in &mut u_trial[layout.dummy(i)] {
                 if v.abs() < S_MIN {
                     *v = S_MIN.copysign(*v);
                 }
             }
         }
-        for (xi, di) in xs.iter_mut().zip(xs_dot.iter()).skip(nx) {
-            *xi += s.sampling_time * di;
-        }
-        for (li, di) in ls.iter_mut().zip(ls_dot.iter()).skip(nx) {
-            *li += s.sampling_time * di;
-        }
-        xs[..nx].copy_from_slice(x);
+        advance(xs, xs_dot, s.sampling_time, xs_new);
+        advance(ls, ls_dot, s.sampling_time, ls_new);
+        xs_new[..nx].copy_from_slice(x);
         let error_after = if s.measure_error_after {
-            let t_next = t + s.sampling_time;
-            let dtau_next = self.ss.stage_length(t_next);
-            advance(x, &self.ss.xdot, s.sampling_time, &mut self.ss.x_shift);
-            let x_pred = std::mem::take(&mut self.ss.x_shift);
-            let e = self.pinned(t_next, dtau_next, &x_pred);
-            self.ss.x_shift = x_pred;
-            Some(e?)
+            advance(x, xdot, s.sampling_time, x_shift);
+            let at = Point {
+                t: t_next,
+                dtau: dtau_next,
+                x: x_shift,
+                u: u_trial,
+                xs: xs_new,
+                ls: ls_new,
+            };
+            Some(pinned_error(ocp, nlp, &at, f1, dx, dl)?)
         } else {
             None
         };
+        u.copy_from_slice(u_trial);
+        udot.copy_from_slice(delta);
+        std::mem::swap(xs, xs_new);
+        std::mem::swap(ls, ls_new);
         Ok(UpdateInfo {
             error_before,
             error_after,
@@ -606,6 +625,39 @@ impl<O: Ocp> MultipleShooting<O> {
             elapsed: start.elapsed(),
         })
     }
+}
+
+/// Where a pinned evaluation is taken: time, stage length, measured state, U and the stored
+/// trajectories.
+struct Point<'a> {
+    t: f64,
+    dtau: f64,
+    x: &'a [f64],
+    u: &'a [f64],
+    xs: &'a [f64],
+    ls: &'a [f64],
+}
+
+/// F_U at `at`'s trajectories into `f` and their defects into `dx`, `dl`; returns the full
+/// optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²).
+fn pinned_error<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    at: &Point<'_>,
+    f: &mut [f64],
+    dx: &mut [f64],
+    dl: &mut [f64],
+) -> Result<f64, Error> {
+    let mut traj = Trajectory::Pinned {
+        xs: at.xs,
+        ls: at.ls,
+        dx: &mut *dx,
+        dl: &mut *dl,
+    };
+    nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, f)?;
+    let nx = O::NX;
+    let sq = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
+    Ok((sq(f) + sq(&dx[nx..]) + sq(&dl[nx..])).sqrt())
 }
 
 /// The trajectories of one evaluation along the offset recursions: stage states x₁..x_N,
@@ -630,7 +682,8 @@ impl Record {
     fn record(&mut self, nlp: &Nlp, nx: usize) {
         self.x.copy_from_slice(&nlp.states()[nx..]);
         self.l.copy_from_slice(&nlp.costates()[nx..]);
-        self.d.copy_from_slice(nlp.dummy_values());
+        let d = self.d.len();
+        self.d.copy_from_slice(&nlp.dummy_values()[..d]);
     }
 }
 
@@ -678,7 +731,7 @@ impl Responses {
         let parts: [(&mut [f64], &[f64], &[f64]); 3] = [
             (x, &nlp.states()[nx..], &base.x),
             (l, &nlp.costates()[nx..], &base.l),
-            (d, nlp.dummy_values(), &base.d),
+            (d, &nlp.dummy_values()[..self.nd], &base.d),
         ];
         for (out, new, old) in parts {
             for ((o, a), b) in out.iter_mut().zip(new).zip(old) {

@@ -287,17 +287,9 @@ impl Nlp {
             let next = (i + 1) * nx..(i + 2) * nx;
             match traj {
                 Trajectory::Simulated => {}
-                Trajectory::Offset { dx, .. } => {
-                    for (x, d) in xn.iter_mut().zip(&dx[next]) {
-                        *x += d;
-                    }
-                }
+                Trajectory::Offset { dx, .. } => add_offset(xn, &dx[next]),
                 Trajectory::Pinned { xs, dx, .. } => {
-                    for ((x, d), stored) in xn.iter_mut().zip(&mut dx[next.clone()]).zip(&xs[next])
-                    {
-                        *d = stored - *x;
-                        *x = *stored;
-                    }
+                    pin(xn, &xs[next.clone()], &mut dx[next]);
                 }
             }
         }
@@ -550,17 +542,23 @@ fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
     let slot = at..at + lam.len();
     match traj {
         Trajectory::Simulated => {}
-        Trajectory::Offset { dl, .. } => {
-            for (l, d) in lam.iter_mut().zip(&dl[slot]) {
-                *l += d;
-            }
-        }
-        Trajectory::Pinned { ls, dl, .. } => {
-            for ((l, d), stored) in lam.iter_mut().zip(&mut dl[slot.clone()]).zip(&ls[slot]) {
-                *d = stored - *l;
-                *l = *stored;
-            }
-        }
+        Trajectory::Offset { dl, .. } => add_offset(lam, &dl[slot]),
+        Trajectory::Pinned { ls, dl, .. } => pin(lam, &ls[slot.clone()], &mut dl[slot]),
+    }
+}
+
+/// `v += offset`.
+fn add_offset(v: &mut [f64], offset: &[f64]) {
+    for (a, d) in v.iter_mut().zip(offset) {
+        *a += d;
+    }
+}
+
+/// Writes the defect `stored − v` and replaces `v` by `stored`.
+fn pin(v: &mut [f64], stored: &[f64], defect: &mut [f64]) {
+    for ((a, d), s) in v.iter_mut().zip(defect).zip(stored) {
+        *d = s - *a;
+        *a = *s;
     }
 }
 
