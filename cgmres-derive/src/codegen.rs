@@ -170,6 +170,22 @@ impl Gen<'_> {
     }
 }
 
+/// Reslices a method's slice arguments to their exact lengths: one bounds check per slice up
+/// front, after which every constant index into them is known to be in range.
+fn sized(slices: &[(&str, usize, bool)]) -> TokenStream {
+    let mut ts = TokenStream::new();
+    for &(name, len, mutable) in slices {
+        let name = Ident::new(name, Span::call_site());
+        let len = proc_macro2::Literal::usize_unsuffixed(len);
+        ts.extend(if mutable {
+            quote!(let #name = &mut #name[..#len];)
+        } else {
+            quote!(let #name = &#name[..#len];)
+        });
+    }
+    ts
+}
+
 fn syms(n: usize, f: impl Fn(usize) -> Sym) -> Vec<Sym> {
     (0..n).map(f).collect()
 }
@@ -280,6 +296,57 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
         ],
     );
 
+    // Each method's slices at their exact lengths (inputs, then outputs).
+    let (x, u, w) = (("x", nx, false), ("u", nu, false), ("w", nw, false));
+    let (lam, v, mu) = (("lambda", nx, false), ("v", nx, false), ("mu", nc, false));
+    let out = |name, len| (name, len, true);
+    let s_f = sized(&[x, u, w, out("dx", nx)]);
+    let s_l = sized(&[x, u, w]);
+    let s_phi = sized(&[x, w]);
+    let s_lx = sized(&[x, u, w, out("out", nx)]);
+    let s_lu = sized(&[x, u, w, out("out", nu)]);
+    let s_phix = sized(&[x, w, out("out", nx)]);
+    let s_fxt = sized(&[x, u, w, v, out("out", nx)]);
+    let s_fut = sized(&[x, u, w, v, out("out", nu)]);
+    let s_fvjp = sized(&[x, u, w, v, out("out_x", nx), out("out_u", nu)]);
+    let s_c = sized(&[x, u, w, out("c", nc)]);
+    let s_cxt = sized(&[x, u, w, mu, out("out", nx)]);
+    let s_cut = sized(&[x, u, w, mu, out("out", nu)]);
+    let s_z = sized(&[x, u, w, out("z", ni)]);
+    let s_zvjp = sized(&[
+        x,
+        u,
+        w,
+        ("nu", ni, false),
+        out("out_x", nx),
+        out("out_u", nu),
+    ]);
+    let s_hx = sized(&[x, u, w, lam, mu, out("out", nx)]);
+    let s_hu = sized(&[x, u, w, lam, mu, out("out", nu)]);
+    let s_hgrad = sized(&[x, u, w, lam, mu, out("out_x", nx), out("out_u", nu)]);
+    let s_fcached = sized(&[x, u, w, out("dx", nx), out("cache", ncache)]);
+    let s_hcached = sized(&[
+        x,
+        u,
+        w,
+        lam,
+        mu,
+        ("cache", ncache, false),
+        out("out_x", nx),
+        out("out_u", nu),
+    ]);
+    let s_fx = sized(&[x, u, w, out("out", nx * nx)]);
+    let s_fu = sized(&[x, u, w, out("out", nx * nu)]);
+    let s_phixx = sized(&[x, w, out("out", nx * nx)]);
+    let s_hess = sized(&[
+        x,
+        u,
+        w,
+        out("lxx", nx * nx),
+        out("lxu", nx * nu),
+        out("luu", nu * nu),
+    ]);
+
     let mut arms = TokenStream::new();
     for (i, q) in m.ineq.iter().enumerate() {
         let roots: Vec<Id> = [q.lower, q.upper, Some(q.weight)]
@@ -335,40 +402,67 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 const NI: usize = #ni;
                 const NW: usize = #nw;
                 const NCACHE: usize = #ncache;
+                #[inline]
                 fn signals(&self, t: f64, w: &mut [f64]) { #signals }
+                #[inline]
                 fn nonfinite_parameter(&self) -> ::core::option::Option<&'static str> {
                     #(#checks)*
                     ::core::option::Option::None
                 }
+                #[inline]
                 fn operation_counts() -> &'static [(&'static str, usize)] {
                     &[#((#count_names, #count_values)),*]
                 }
-                fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) { #f_body }
-                fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 { #l_body }
-                fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 { #phi_body }
-                fn l_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #lx_body }
-                fn l_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #lu_body }
-                fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #phix_body }
-                fn f_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #fxt_body }
-                fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #fut_body }
-                fn f_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #fvjp_body }
-                fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) { #c_body }
-                fn c_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #cxt_body }
-                fn c_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #cut_body }
+                #[inline]
+                fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) { #s_f #f_body }
+                #[inline]
+                fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 { #s_l #l_body }
+                #[inline]
+                fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 { #s_phi #phi_body }
+                #[inline]
+                fn l_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_lx #lx_body }
+                #[inline]
+                fn l_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_lu #lu_body }
+                #[inline]
+                fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #s_phix #phix_body }
+                #[inline]
+                fn f_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #s_fxt #fxt_body }
+                #[inline]
+                fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #s_fut #fut_body }
+                #[inline]
+                fn f_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_fvjp #fvjp_body }
+                #[inline]
+                fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) { #s_c #c_body }
+                #[inline]
+                fn c_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #s_cxt #cxt_body }
+                #[inline]
+                fn c_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #s_cut #cut_body }
+                #[inline]
                 fn inequality(&self, i: usize) -> ::core::option::Option<::cgmres::__private::Inequality> {
                     match i { #arms _ => ::core::option::Option::None }
                 }
-                fn inequalities(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], z: &mut [f64]) { #z_body }
-                fn inequalities_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], nu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #zvjp_body }
-                fn h_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #hx_body }
-                fn h_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #hu_body }
-                fn h_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #hgrad_body }
-                fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64], cache: &mut [f64]) { #fcached_body }
-                fn h_grad_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], cache: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #hcached_body }
-                fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fx_body }
-                fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #fu_body }
-                fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #phixx_body }
-                fn l_hessians(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lxx: &mut [f64], lxu: &mut [f64], luu: &mut [f64]) { #hess_body }
+                #[inline]
+                fn inequalities(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], z: &mut [f64]) { #s_z #z_body }
+                #[inline]
+                fn inequalities_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], nu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_zvjp #zvjp_body }
+                #[inline]
+                fn h_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #s_hx #hx_body }
+                #[inline]
+                fn h_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #s_hu #hu_body }
+                #[inline]
+                fn h_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_hgrad #hgrad_body }
+                #[inline(always)]
+                fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64], cache: &mut [f64]) { #s_fcached #fcached_body }
+                #[inline(always)]
+                fn h_grad_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], cache: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_hcached #hcached_body }
+                #[inline]
+                fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_fx #fx_body }
+                #[inline]
+                fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_fu #fu_body }
+                #[inline]
+                fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #s_phixx #phixx_body }
+                #[inline]
+                fn l_hessians(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lxx: &mut [f64], lxu: &mut [f64], luu: &mut [f64]) { #s_hess #hess_body }
             }
         };
     }

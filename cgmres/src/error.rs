@@ -144,3 +144,13 @@ pub enum Error {
     #[error("i/o: {0}")]
     Io(String),
 }
+
+/// The index of the first non-finite value in `v`, if any. The check itself is branch-free (it
+/// vectorises); only a failing vector is searched.
+pub(crate) fn first_non_finite(v: &[f64]) -> Option<usize> {
+    if v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
+        v.iter().position(|x| !x.is_finite())
+    } else {
+        None
+    }
+}

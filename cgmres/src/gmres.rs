@@ -1,7 +1,7 @@
 //! Restart-free GMRES on a linear operator: modified Gram–Schmidt Arnoldi, Givens rotations, a
 //! fixed iteration budget with an optional relative tolerance, and breakdown detection.
 
-use crate::error::Error;
+use crate::error::{first_non_finite, Error};
 use crate::status::GmresInfo;
 
 /// A square linear operator y = A·x, known only through its action.
@@ -170,7 +170,7 @@ impl MatrixFreeGmres {
         for (yi, vi) in self.y[..k].iter().zip(self.basis.chunks_exact(n)) {
             axpy(*yi, vi, x);
         }
-        if x.iter().any(|v| !v.is_finite()) {
+        if first_non_finite(x).is_some() {
             return Err(Error::GmresBreakdown { iteration: k });
         }
         Ok(GmresInfo {

@@ -32,6 +32,7 @@ impl StageScratch {
 }
 
 /// `x_next = x + dt·f(t, x, u, w)`, keeping the model's cache for the adjoint.
+#[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn euler_step<O: Ocp>(
     ocp: &O,
@@ -44,8 +45,9 @@ pub(crate) fn euler_step<O: Ocp>(
     cache: &mut [f64],
 ) {
     ocp.f_cached(t, x, u, w, x_next, cache);
-    for (xn, xi) in x_next.iter_mut().zip(x) {
-        *xn = xi + dt * *xn;
+    // Fixed-length, so that the model's stores just above stay in registers.
+    for j in 0..O::NX {
+        x_next[j] = x[j] + dt * x_next[j];
     }
 }
 

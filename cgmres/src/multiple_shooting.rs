@@ -31,7 +31,7 @@
 use std::time::Instant;
 
 use crate::continuation::rhs;
-use crate::error::Error;
+use crate::error::{first_non_finite, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
 use crate::layout::{add_kept, gather, Layout};
@@ -537,7 +537,7 @@ impl<O: Ocp> MultipleShooting<O> {
         for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
             *d += *ud;
         }
-        if delta_kept.iter().any(|v| !v.is_finite()) {
+        if first_non_finite(delta_kept).is_some() {
             return Err(Error::NonFiniteDirection);
         }
         // The expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ,
@@ -577,11 +577,9 @@ impl<O: Ocp> MultipleShooting<O> {
                 }
             }
         }
-        if delta
+        if [&delta[..], &xs_dot[..], &ls_dot[..]]
             .iter()
-            .chain(xs_dot.iter())
-            .chain(ls_dot.iter())
-            .any(|v| !v.is_finite())
+            .any(|v| first_non_finite(v).is_some())
         {
             return Err(Error::NonFiniteDirection);
         }

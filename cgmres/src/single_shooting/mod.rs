@@ -6,7 +6,7 @@ pub(crate) mod nlp;
 use std::time::Instant;
 
 use crate::continuation::{rhs, ForwardDifference};
-use crate::error::Error;
+use crate::error::{first_non_finite, Error};
 use crate::gmres::{norm, MatrixFreeGmres};
 use crate::layout::Layout;
 use crate::ocp::Ocp;
@@ -251,7 +251,7 @@ impl<O: Ocp> SingleShooting<O> {
         for (d, ud) in delta.iter_mut().zip(udot.iter()) {
             *d += ud;
         }
-        if delta.iter().any(|v| !v.is_finite()) {
+        if first_non_finite(delta).is_some() {
             return Err(Error::NonFiniteDirection);
         }
         // The predicted next state, where the new solution will be used.

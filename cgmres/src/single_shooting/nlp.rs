@@ -10,7 +10,7 @@
 //!
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
-use crate::error::Error;
+use crate::error::{first_non_finite, Error};
 use crate::inequality::{barrier, barrier_slope, fischer_burmeister, psi, psi_slope, slack};
 use crate::integrator::{euler_step, rk4_stage, rk4_stage_adjoint, StageScratch};
 use crate::layout::Layout;
@@ -349,10 +349,11 @@ impl Nlp {
         let w = &grids[slot].w;
         let tn = t + n as f64 * dtau;
         let mut outside = None;
-        lam.fill(0.0);
-        ocp.phi_x(tn, &xs[n * nx..], &w[n * stride..], lam);
-        offset_costate(traj, n * nx, lam);
-        ls[n * nx..].copy_from_slice(lam);
+        // The costates live in `ls`: stage i reads λᵢ₊₁ from slot i + 1 and writes slot i.
+        let terminal = &mut ls[n * nx..];
+        terminal.fill(0.0);
+        ocp.phi_x(tn, &xs[n * nx..], &w[n * stride..], terminal);
+        offset_costate(traj, n * nx, terminal);
         for i in (0..n).rev() {
             let ti = t + i as f64 * dtau;
             let xi = &xs[i * nx..(i + 1) * nx];
@@ -412,15 +413,23 @@ impl Nlp {
             if O::NC > 0 {
                 ocp.constraints(ti, xi, ui, w0, f_c);
             }
-            f_u.fill(0.0);
-            gx.fill(0.0);
-            match integrator {
+            // Fixed lengths (O::NU, O::NX) keep these tiny fills and the costate loop below free
+            // of calls, and let the model's inlined stores reach their loads through registers.
+            f_u[..O::NU].fill(0.0);
+            gx[..O::NX].fill(0.0);
+            let (done, later) = ls.split_at_mut((i + 1) * nx);
+            let lam_next = &later[..nx];
+            let lam_here = &mut done[i * nx..];
+            // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
+            let base: &[f64] = match integrator {
                 Integrator::Euler => {
                     let cache = &cache[i * O::NCACHE..(i + 1) * O::NCACHE];
-                    ocp.h_grad_cached(ti, xi, ui, w0, lam, mu_c, cache, gx, f_u);
+                    ocp.h_grad_cached(ti, xi, ui, w0, lam_next, mu_c, cache, gx, f_u);
+                    lam_next
                 }
                 Integrator::Rk4 { .. } => {
                     let tp = &tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
+                    lam.copy_from_slice(lam_next);
                     rk4_stage_adjoint(ocp, ti, dtau, m, ui, wi, tp, sc, lam, f_u);
                     ocp.l_x(ti, xi, ui, w0, gx);
                     ocp.l_u(ti, xi, ui, w0, f_u);
@@ -428,24 +437,23 @@ impl Nlp {
                         ocp.c_x_t(ti, xi, ui, w0, mu_c, gx);
                         ocp.c_u_t(ti, xi, ui, w0, mu_c, f_u);
                     }
+                    lam
                 }
-            }
+            };
             if O::NI > 0 {
                 ocp.inequalities_vjp(ti, xi, ui, w0, nu_ineq, gx, f_u);
             }
             if i > 0 {
-                // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
-                for (l, g) in lam.iter_mut().zip(gx.iter()) {
-                    *l += dtau * g;
+                for j in 0..O::NX {
+                    lam_here[j] = base[j] + dtau * gx[j];
                 }
-                offset_costate(traj, i * nx, lam);
-                ls[i * nx..(i + 1) * nx].copy_from_slice(lam);
+                offset_costate(traj, i * nx, lam_here);
             }
         }
         if let Some(e) = outside {
             return Err(e);
         }
-        if let Some(p) = out.iter().position(|v| !v.is_finite()) {
+        if let Some(p) = first_non_finite(out) {
             return Err(Error::NonFiniteResidual {
                 stage: p / layout.stage_dim(),
             });
