@@ -182,11 +182,16 @@ pub(crate) fn schedule_given(
                     Ident::new(&format!("t{cn}"), Span::call_site()),
                 );
                 let a = r(a);
-                lets.extend(quote!(let (#ns, #nc): (f64, f64) = #a.sin_cos();));
+                lets.extend(quote!(let (#ns, #nc): (f64, f64) = ::cgmres::__private::sin_cos(#a);));
                 refs.insert(sn, quote!(#ns));
                 refs.insert(cn, quote!(#nc));
                 ops += 2;
                 continue;
+            }
+            Node::Func(f @ (Func::Sin | Func::Cos), a) => {
+                let a = r(a);
+                let m = Ident::new(f.name(), Span::call_site());
+                (quote!(::cgmres::__private::#m(#a)), 1)
             }
             Node::Func(f, a) => {
                 let a = r(a);

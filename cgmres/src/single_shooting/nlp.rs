@@ -546,6 +546,7 @@ impl Nlp {
 }
 
 /// Applies the trajectory's costate offset of slot `at` to the costate just computed there.
+#[inline(always)]
 fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
     let slot = at..at + lam.len();
     match traj {
@@ -556,6 +557,7 @@ fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
 }
 
 /// `v += offset`.
+#[inline(always)]
 fn add_offset(v: &mut [f64], offset: &[f64]) {
     for (a, d) in v.iter_mut().zip(offset) {
         *a += d;
@@ -563,6 +565,7 @@ fn add_offset(v: &mut [f64], offset: &[f64]) {
 }
 
 /// Writes the defect `stored − v` and replaces `v` by `stored`.
+#[inline(always)]
 fn pin(v: &mut [f64], stored: &[f64], defect: &mut [f64]) {
     for ((a, d), s) in v.iter_mut().zip(defect).zip(stored) {
         *d = s - *a;
