@@ -97,15 +97,25 @@ impl Layout {
     }
 }
 
-/// `kept[k] = full[index[k]]`.
+/// `kept[k] = full[index[k]]`. (Increasing indices: as many as `full` holds is the identity.)
 pub(crate) fn gather(index: &[usize], full: &[f64], kept: &mut [f64]) {
+    if index.len() == full.len() {
+        kept.copy_from_slice(full);
+        return;
+    }
     for (k, &i) in kept.iter_mut().zip(index) {
         *k = full[i];
     }
 }
 
-/// `full[index[k]] += scale·kept[k]`.
+/// `full[index[k]] += scale·kept[k]`. (Increasing indices, as in [`gather`].)
 pub(crate) fn add_kept(index: &[usize], kept: &[f64], scale: f64, full: &mut [f64]) {
+    if index.len() == full.len() {
+        for (f, k) in full.iter_mut().zip(kept) {
+            *f += scale * k;
+        }
+        return;
+    }
     for (k, &i) in kept.iter().zip(index) {
         full[i] += scale * k;
     }
