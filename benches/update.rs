@@ -320,11 +320,25 @@ fn multiple_shooting(c: &mut Criterion) {
         &[0.01],
         1000,
     );
+    let mut cp_derived = warmed_ms(
+        DerivedCartPole::new(),
+        cartpole,
+        Dummies::Unknowns,
+        &x,
+        &[0.01],
+        1000,
+    );
     let mut t = 3.0;
-    group.bench_function("cartpole_ms_n100_k5", |b| {
+    group.bench_function("cartpole_ms_n100_k5_hand_written", |b| {
         b.iter(|| {
             t += 1e-3;
             black_box(cp.update(t, &x).unwrap())
+        })
+    });
+    group.bench_function("cartpole_ms_n100_k5_derived", |b| {
+        b.iter(|| {
+            t += 1e-3;
+            black_box(cp_derived.update(t, &x).unwrap())
         })
     });
     let hex_settings = Settings {
@@ -442,6 +456,12 @@ fn multiple_shooting(c: &mut Criterion) {
     report_ms(
         "cart-pole MS N=100 kmax=5 (hand-written)",
         &mut cp,
+        &x,
+        100.0,
+    );
+    report_ms(
+        "cart-pole MS N=100 kmax=5 (derived)",
+        &mut cp_derived,
         &x,
         100.0,
     );

@@ -188,17 +188,17 @@ fn haptic_linearised_in_every_mode_agrees_with_clarabel() {
                 .sqrt()
                 / nrm(&qp.x);
             let (rq, ro) = (nrm(&fq), nrm(&fo));
-            // Measured: states within 5e-10, inputs within 6e-7 (the inputs are 1e5 times more
-            // sensitive: the input penalty is 1e-5; the largest gaps sit where the QP's own
-            // optimality residual, measured by our F, is 1e-11 against our 1e-15).
+            // Measured (Clarabel at 1e-12 gaps): states within 5e-11, inputs within 2.2e-8 (the
+            // inputs are 1e5 times more sensitive: the input penalty is 1e-5; the largest gaps
+            // sit where the QP's own optimality residual, measured by our F, is largest).
             let ugap = gap / size;
             eprintln!(
                 "{} k={k}: state gap {xgap:.1e}, input gap {ugap:.1e}, F(QP) {rq:.1e}, F(C/GMRES) {ro:.1e}",
                 scenario.name
             );
-            assert!(xgap <= 1e-9, "{} k={k}: state gap {xgap:e}", scenario.name);
+            assert!(xgap <= 1e-10, "{} k={k}: state gap {xgap:e}", scenario.name);
             assert!(
-                ugap <= 1e-6,
+                ugap <= 1e-7,
                 "{} k={k}: input gap {ugap:e}, F(QP) {rq:e}, F(C/GMRES) {ro:e}",
                 scenario.name
             );

@@ -7,6 +7,7 @@ use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
 
 use crate::ir::{Func, Graph, Id, Node, Sym};
+use crate::pairs::{share_pairs, Operand, Pairing};
 
 /// The straight-line code for a set of outputs.
 pub(crate) struct Block {
@@ -56,6 +57,34 @@ fn power(b: &TokenStream, k: i32) -> (TokenStream, usize) {
     }
 }
 
+/// The expression of a planned product's operand, making a shared pair's `let` (and those of
+/// the pairs it is made of) at its first use.
+fn operand(
+    o: Operand,
+    pairing: &Pairing,
+    refs: &HashMap<Id, TokenStream>,
+    made: &mut Vec<Option<TokenStream>>,
+    lets: &mut TokenStream,
+    ops: &mut usize,
+) -> TokenStream {
+    match o {
+        Operand::Node(n) => refs[&n].clone(),
+        Operand::Pair(k) => {
+            if let Some(e) = &made[k] {
+                return e.clone();
+            }
+            let (a, b) = pairing.pairs[k];
+            let a = operand(a, pairing, refs, made, lets, ops);
+            let b = operand(b, pairing, refs, made, lets, ops);
+            let name = Ident::new(&format!("p{k}"), Span::call_site());
+            lets.extend(quote!(let #name: f64 = #a * #b;));
+            *ops += 1;
+            made[k] = Some(quote!(#name));
+            quote!(#name)
+        }
+    }
+}
+
 /// `a * b * c`.
 fn product(factors: Vec<TokenStream>) -> TokenStream {
     let mut it = factors.into_iter();
@@ -81,6 +110,8 @@ pub(crate) fn schedule_given(
     let mut lets = TokenStream::new();
     let mut ops = 0;
     let order = g.reachable_until(roots, |n| given.contains_key(&n));
+    let pairing = share_pairs(g, &order, |n| given.contains_key(&n));
+    let mut made: Vec<Option<TokenStream>> = vec![None; pairing.pairs.len()];
     // sin a and cos a both needed: one `sin_cos` call.
     let mut sines: HashMap<Id, Id> = HashMap::new();
     let mut cosines: HashMap<Id, Id> = HashMap::new();
@@ -122,14 +153,12 @@ pub(crate) fn schedule_given(
             }
             Node::Mul(fs) => {
                 // A reciprocal factor is its own shared `let` (one division, however many
-                // products use it), so a product is multiplications only.
-                let mut coef = 1.0;
+                // products use it), so a product is multiplications only; pairs of factors
+                // that several products share are multiplied once (see `pairs`).
+                let coef = fs.iter().find_map(|&f| g.as_const(f)).unwrap_or(1.0);
                 let mut factors = Vec::new();
-                for f in fs {
-                    match g.node(*f) {
-                        Node::Const(b) => coef = f64::from_bits(*b),
-                        _ => factors.push(r(f)),
-                    }
+                for &o in &pairing.products[&n] {
+                    factors.push(operand(o, &pairing, &refs, &mut made, &mut lets, &mut ops));
                 }
                 let neg = coef == -1.0;
                 if coef != 1.0 && !neg {

@@ -18,6 +18,7 @@ mod diff;
 mod fallback;
 mod ir;
 mod lower;
+mod pairs;
 mod parse;
 mod simplify;
 mod symbol;

@@ -463,8 +463,13 @@ pub fn solve_linearised<O: Ocp>(
     if !ineq_rows.is_empty() {
         cones.push(SupportedConeT::NonnegativeConeT(ineq_rows.len()));
     }
+    // A cross-check: tighter than Clarabel's default 1e-8 gaps, so that the QP's own error
+    // stays below the differences it is meant to find.
     let settings = DefaultSettings {
         verbose: false,
+        tol_gap_abs: 1e-12,
+        tol_gap_rel: 1e-12,
+        tol_feas: 1e-12,
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)

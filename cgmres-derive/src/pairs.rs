@@ -1,0 +1,105 @@
+//! Shares pairs of factors among the products of one block: where several products contain
+//! the same two factors (reverse mode writes many `a·b·c·…` with common parts), the pair is
+//! multiplied once and the products use it. Greedy: the pair in the most products first, until
+//! no pair is in two.
+//!
+//! The graph keeps products flat (its constructors would merge a product into its parent), so
+//! the pairing is a plan for the scheduler, not a rewrite of the graph.
+
+use std::collections::{BTreeMap, HashMap};
+
+use crate::ir::{Graph, Id, Node};
+
+/// A factor of a planned product: a graph node, or a shared pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(crate) enum Operand {
+    Node(Id),
+    Pair(usize),
+}
+
+/// The shared pairs, in the order made (a pair's operands are nodes or earlier pairs), and the
+/// non-constant operands of every product of the block.
+#[derive(Debug, Default)]
+pub(crate) struct Pairing {
+    pub(crate) pairs: Vec<(Operand, Operand)>,
+    pub(crate) products: HashMap<Id, Vec<Operand>>,
+}
+
+/// Plans the pairs for the products among `order` (nodes for which `skip` holds are not
+/// computed in this block and are left alone).
+pub(crate) fn share_pairs(g: &Graph, order: &[Id], skip: impl Fn(Id) -> bool) -> Pairing {
+    let mut products: Vec<(Id, Vec<Operand>)> = order
+        .iter()
+        .filter(|&&n| !skip(n))
+        .filter_map(|&n| match g.node(n) {
+            Node::Mul(fs) => {
+                let ops: Vec<Operand> = fs
+                    .iter()
+                    .filter(|&&f| g.as_const(f).is_none())
+                    .map(|&f| Operand::Node(f))
+                    .collect();
+                Some((n, ops))
+            }
+            _ => None,
+        })
+        .collect();
+    let mut pairs = Vec::new();
+    loop {
+        let mut count: BTreeMap<(Operand, Operand), usize> = BTreeMap::new();
+        for (_, ops) in products.iter().filter(|(_, ops)| ops.len() >= 2) {
+            for (i, &a) in ops.iter().enumerate() {
+                for &b in &ops[i + 1..] {
+                    *count.entry((a.min(b), a.max(b))).or_default() += 1;
+                }
+            }
+        }
+        // The most shared pair; among equals, the first in order (deterministic output).
+        let best = count.iter().fold(
+            None,
+            |best: Option<(&(Operand, Operand), usize)>, (k, &c)| match best {
+                Some((_, bc)) if bc >= c => best,
+                _ => Some((k, c)),
+            },
+        );
+        let Some((&(a, b), c)) = best else { break };
+        if c < 2 {
+            break;
+        }
+        let p = Operand::Pair(pairs.len());
+        pairs.push((a, b));
+        for (_, ops) in &mut products {
+            if ops.contains(&a) && ops.contains(&b) {
+                ops.retain(|&o| o != a && o != b);
+                ops.push(p);
+            }
+        }
+    }
+    Pairing {
+        pairs,
+        products: products.into_iter().collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::Sym;
+
+    #[test]
+    fn a_pair_in_three_products_is_made_once() {
+        let mut g = Graph::default();
+        let [a, b, c, d] = [0, 1, 2, 3].map(|i| g.sym(Sym::X(i)));
+        let abc = g.mul(&[a, b, c]);
+        let abd = g.mul(&[a, b, d]);
+        let ab2 = g.mul(&[a, b]);
+        let cd = g.mul(&[c, d]);
+        let order = g.reachable(&[abc, abd, ab2, cd]);
+        let plan = share_pairs(&g, &order, |_| false);
+        assert_eq!(plan.pairs, vec![(Operand::Node(a), Operand::Node(b))]);
+        let p = Operand::Pair(0);
+        assert_eq!(plan.products[&abc], vec![Operand::Node(c), p]);
+        assert_eq!(plan.products[&abd], vec![Operand::Node(d), p]);
+        assert_eq!(plan.products[&ab2], vec![p]);
+        assert_eq!(plan.products[&cd], vec![Operand::Node(c), Operand::Node(d)]);
+    }
+}
