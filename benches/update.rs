@@ -486,14 +486,14 @@ fn multiple_shooting(c: &mut Criterion) {
     );
 }
 
-/// Time per update against N (kmax = 10) and kmax (N = 100) on the cart-pole.
+/// Time per update against N (kmax = 10) and kmax (N = 100) on the derived cart-pole.
 fn scaling(c: &mut Criterion) {
     let x = [0.1, 0.5, 0.0, 0.0];
     let mut group = c.benchmark_group("cartpole_scaling");
     let mut by_n = Vec::new();
     for n in [10, 25, 50, 100, 200, 400] {
         let mut solver = warmed(
-            CartPole::default(),
+            DerivedCartPole::new(),
             cartpole_settings(n, 10),
             &x,
             &[0.01],
@@ -513,7 +513,7 @@ fn scaling(c: &mut Criterion) {
     }
     for kmax in [2, 5, 10, 20, 30] {
         let mut solver = warmed(
-            CartPole::default(),
+            DerivedCartPole::new(),
             cartpole_settings(100, kmax),
             &x,
             &[0.01],

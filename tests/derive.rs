@@ -123,10 +123,12 @@ fn generated_code_is_compact() {
         println!("cart-pole {name}: {n} operations");
     }
     let get = |name: &str| counts.iter().find(|(n, _)| *n == name).unwrap().1;
-    // H_x and H_u together (the fused h_grad) in under 90 operations, sin and cos counted one
-    // each (measured: 87 with shared pairs of factors, 102 with factoring alone, 114 before),
-    // and the vector–Jacobian product of f in 70 (measured 69, 84 without shared pairs).
-    assert!(get("h_grad") <= 90, "h_grad takes {}", get("h_grad"));
-    assert!(get("f_vjp") <= 70, "f_vjp takes {}", get("f_vjp"));
+    // H_x and H_u together (the fused h_grad) in under 95 operations, sin and cos counted one
+    // each (measured: 93 with shared pairs of costate-free factors, 102 with factoring alone,
+    // 114 before; pairing the costates too gives 87 but lengthens the costate recursion's
+    // critical path and measured slower), and the vector–Jacobian product of f in 78
+    // (measured 75; 84 without shared pairs).
+    assert!(get("h_grad") <= 95, "h_grad takes {}", get("h_grad"));
+    assert!(get("f_vjp") <= 78, "f_vjp takes {}", get("f_vjp"));
     assert!(get("f") <= 35, "f takes {}", get("f"));
 }
