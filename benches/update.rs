@@ -1,6 +1,6 @@
 //! One continuation update against the residual evaluations it cannot avoid, on the standard
 //! problems; how the update grows with N and kmax; derived against hand-written model functions;
-//! the initialisers.
+//! the initialisers and the Clarabel cross-check.
 //!
 //! Besides criterion's estimates, each case prints the medians of interleaved batches of the
 //! update and of one residual evaluation, and their ratio `update / ((kmax + 2)·F)`: the
@@ -620,6 +620,13 @@ fn initialisation(c: &mut Criterion) {
                     .unwrap(),
             )
         })
+    });
+    // The Clarabel QP of the linearisation around that solution (the flagship's cross-check).
+    haptic
+        .init_dense_newton(0.0, &xh, &[0.0, 0.0], &init)
+        .unwrap();
+    group.bench_function("haptic_clarabel_qp", |b| {
+        b.iter(|| black_box(haptic.cross_check(0.0, &xh).unwrap()))
     });
     let mut cart = SingleShooting::new(CartPole::default(), cartpole_settings(100, 10)).unwrap();
     group.bench_function("cartpole_zero_horizon", |b| {
