@@ -37,7 +37,7 @@ use crate::inequality::S_MIN;
 use crate::layout::{add_kept, gather, Layout};
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
-use crate::single_shooting::nlp::{Nlp, Trajectory};
+use crate::single_shooting::nlp::{difference_quotient, Nlp, Trajectory};
 use crate::single_shooting::{advance, check_len, state_rate, SingleShooting};
 use crate::status::{InitInfo, UpdateInfo};
 
@@ -774,7 +774,7 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             dl: self.dl,
             dummies: self.dummies,
         };
-        self.nlp.evaluate(
+        self.nlp.evaluate_unchecked(
             self.ocp,
             self.t,
             self.dtau,
@@ -783,10 +783,8 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             &mut traj,
             self.y,
         )?;
+        difference_quotient(self.nlp, self.y, self.f_base, self.h)?;
         let inv_h = 1.0 / self.h;
-        for (yi, fi) in self.y.iter_mut().zip(self.f_base) {
-            *yi = (*yi - fi) * inv_h;
-        }
         gather(self.kept, self.y, out);
         self.responses
             .record(self.applied, self.nlp, self.base, O::NX, inv_h);
