@@ -599,6 +599,14 @@ fn model_functions(c: &mut Criterion) {
     pair!("h_grad", |o| black_box(h_grad(o, &x, &u, &lam)));
     pair!("f", |o| black_box(f(o, &x, &u)));
     pair!("f_vjp", |o| black_box(f_vjp(o, &x, &u, &lam)));
+    // The sine and cosine each side uses: the system library's (hand-written) and libm's
+    // (generated code), at the pendulum angle above.
+    group.bench_function("sin_cos_system", |b| {
+        b.iter(|| black_box(black_box(x[1]).sin_cos()))
+    });
+    group.bench_function("sin_cos_libm", |b| {
+        b.iter(|| black_box(cgmres::__private::sin_cos(black_box(x[1]))))
+    });
     group.finish();
 }
 

@@ -221,33 +221,25 @@ fn condensed_direction_matches_the_dense_system_cartpole() {
     }
 }
 
-#[test]
-fn condensed_direction_matches_the_dense_system_rich() {
-    let rich = cgmres_examples::dual::Auto(common::Rich::default());
+/// [`check_direction`] on `rich` with Euler and RK4 × 2, three random states each.
+fn check_rich_directions(rich: common::Rich) {
+    let rich = cgmres_examples::dual::Auto(rich);
     for seed in 1..4 {
-        check_direction(rich.clone(), Integrator::Euler, seed, [1e-6; 2]);
-        check_direction(
-            rich.clone(),
-            Integrator::Rk4 { substeps: 2 },
-            seed,
-            [1e-6; 2],
-        );
+        for integrator in [Integrator::Euler, Integrator::Rk4 { substeps: 2 }] {
+            check_direction(rich.clone(), integrator, seed, [1e-6; 2]);
+        }
     }
 }
 
 #[test]
+fn condensed_direction_matches_the_dense_system_rich() {
+    check_rich_directions(common::Rich::default());
+}
+
+#[test]
 fn condensed_direction_matches_the_dense_system_semismooth() {
-    let rich = cgmres_examples::dual::Auto(common::Rich {
+    check_rich_directions(common::Rich {
         state_bound_semismooth: true,
         ..common::Rich::default()
     });
-    for seed in 1..4 {
-        check_direction(rich.clone(), Integrator::Euler, seed, [1e-6; 2]);
-        check_direction(
-            rich.clone(),
-            Integrator::Rk4 { substeps: 2 },
-            seed,
-            [1e-6; 2],
-        );
-    }
 }

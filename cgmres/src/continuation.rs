@@ -14,7 +14,7 @@
 use crate::error::Error;
 use crate::gmres::LinearOperator;
 use crate::ocp::Ocp;
-use crate::single_shooting::nlp::{difference_quotient, Nlp, Trajectory};
+use crate::single_shooting::nlp::{Nlp, Trajectory};
 
 /// `b = −ζF − (F_1 − F)/h`.
 pub(crate) fn rhs(zeta: f64, h: f64, f: &[f64], f1: &[f64], b: &mut [f64]) {
@@ -47,15 +47,16 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
         for ((ut, ui), vi) in self.u_trial.iter_mut().zip(self.u).zip(v) {
             *ut = ui + self.h * vi;
         }
-        self.nlp.evaluate_unchecked(
+        self.nlp.difference_quotient(
             self.ocp,
             self.t,
             self.dtau,
             self.x,
             self.u_trial,
             &mut Trajectory::Simulated,
+            self.f_base,
+            self.h,
             y,
-        )?;
-        difference_quotient(self.nlp, y, self.f_base, self.h)
+        )
     }
 }

@@ -37,7 +37,7 @@ use crate::inequality::S_MIN;
 use crate::layout::{add_kept, gather, Layout};
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
-use crate::single_shooting::nlp::{difference_quotient, Nlp, Trajectory};
+use crate::single_shooting::nlp::{Nlp, Trajectory};
 use crate::single_shooting::{advance, check_len, state_rate, SingleShooting};
 use crate::status::{InitInfo, UpdateInfo};
 
@@ -774,20 +774,20 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             dl: self.dl,
             dummies: self.dummies,
         };
-        self.nlp.evaluate_unchecked(
+        self.nlp.difference_quotient(
             self.ocp,
             self.t,
             self.dtau,
             self.x,
             self.u_trial,
             &mut traj,
+            self.f_base,
+            self.h,
             self.y,
         )?;
-        difference_quotient(self.nlp, self.y, self.f_base, self.h)?;
-        let inv_h = 1.0 / self.h;
         gather(self.kept, self.y, out);
         self.responses
-            .record(self.applied, self.nlp, self.base, O::NX, inv_h);
+            .record(self.applied, self.nlp, self.base, O::NX, 1.0 / self.h);
         self.applied += 1;
         Ok(())
     }

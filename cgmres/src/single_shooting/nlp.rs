@@ -330,16 +330,38 @@ impl Nlp {
     }
 
     /// The error for a non-finite residual entry at position `p`.
-    pub(crate) fn non_finite(&self, p: usize) -> Error {
+    fn non_finite(&self, p: usize) -> Error {
         Error::NonFiniteResidual {
             stage: p / self.layout.stage_dim(),
         }
     }
 
-    /// [`evaluate`](Nlp::evaluate) without its check that `out` is finite, for callers that
-    /// check it in a pass of their own ([`difference_quotient`]).
+    /// `out = (F(U) − base)/h`, F as [`evaluate`](Nlp::evaluate) gives it along `traj`: a
+    /// forward-difference product. F is checked for finiteness in the quotient's own pass (the
+    /// same error, naming the stage).
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn evaluate_unchecked<O: Ocp>(
+    pub(crate) fn difference_quotient<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &[f64],
+        traj: &mut Trajectory<'_>,
+        base: &[f64],
+        h: f64,
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        self.evaluate_unchecked(ocp, t, dtau, x0, u, traj, out)?;
+        match quotient(out, base, h) {
+            Some(p) => Err(self.non_finite(p)),
+            None => Ok(()),
+        }
+    }
+
+    /// [`evaluate`](Nlp::evaluate) without its check that `out` is finite.
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_unchecked<O: Ocp>(
         &mut self,
         ocp: &O,
         t: f64,
@@ -567,24 +589,20 @@ impl Nlp {
     }
 }
 
-/// `y = (y − base)/h` for a residual `y` from [`Nlp::evaluate_unchecked`], checking in the same
-/// pass that `y` was finite (the error names the stage, as [`Nlp::evaluate`]'s does).
-pub(crate) fn difference_quotient(
-    nlp: &Nlp,
-    y: &mut [f64],
-    base: &[f64],
-    h: f64,
-) -> Result<(), Error> {
+/// `y = (y − base)/h`; the position of a non-finite entry of the original `y`, if any (the
+/// check rides along in the same pass; only a failing vector is searched, and a non-finite
+/// entry stays non-finite in the quotient).
+fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
     let inv_h = 1.0 / h;
     let mut bad = false;
     for (yi, fi) in y.iter_mut().zip(base) {
         bad |= !yi.is_finite();
         *yi = (*yi - fi) * inv_h;
     }
-    match bad {
-        // Only a failing vector is searched (a non-finite entry stays non-finite in the quotient).
-        true => Err(nlp.non_finite(first_non_finite(y).unwrap_or(0))),
-        false => Ok(()),
+    if bad {
+        first_non_finite(y)
+    } else {
+        None
     }
 }
 
@@ -640,70 +658,15 @@ fn read_inequality<O: Ocp>(ocp: &O, index: usize) -> Result<Inequality, Error> {
 mod tests {
     use super::*;
 
-    /// ẋ = u, L = u²/2: just enough for a layout of one unknown per stage.
-    struct Integrator1;
-
-    impl Ocp for Integrator1 {
-        const NX: usize = 1;
-        const NU: usize = 1;
-        fn f(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], dx: &mut [f64]) {
-            dx[0] = u[0];
-        }
-        fn stage_cost(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
-            0.5 * u[0] * u[0]
-        }
-        fn terminal_cost(&self, _t: f64, _x: &[f64], _w: &[f64]) -> f64 {
-            0.0
-        }
-        fn l_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _out: &mut [f64]) {}
-        fn l_u(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], out: &mut [f64]) {
-            out[0] += u[0];
-        }
-        fn phi_x(&self, _t: f64, _x: &[f64], _w: &[f64], _out: &mut [f64]) {}
-        fn f_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _v: &[f64], _o: &mut [f64]) {}
-        fn f_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-            out[0] += v[0];
-        }
-        fn f_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-            out[0] = 0.0;
-        }
-        fn f_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-            out[0] = 1.0;
-        }
-        fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], out: &mut [f64]) {
-            out[0] = 0.0;
-        }
-        #[allow(clippy::too_many_arguments)]
-        fn l_hessians(
-            &self,
-            _t: f64,
-            _x: &[f64],
-            _u: &[f64],
-            _w: &[f64],
-            lxx: &mut [f64],
-            lxu: &mut [f64],
-            luu: &mut [f64],
-        ) {
-            lxx[0] = 0.0;
-            lxu[0] = 0.0;
-            luu[0] = 1.0;
-        }
-    }
-
     #[test]
-    fn a_difference_quotient_checks_its_residual_and_names_the_stage() {
-        let nlp = Nlp::new(&Integrator1, 3, Integrator::Euler).unwrap();
+    fn a_quotient_finds_the_non_finite_entry_it_was_given() {
         let base = [1.0, 1.0, 1.0];
         let mut y = [2.0, 3.0, 5.0];
-        difference_quotient(&nlp, &mut y, &base, 0.5).unwrap();
+        assert_eq!(quotient(&mut y, &base, 0.5), None);
         assert_eq!(y, [2.0, 4.0, 8.0]);
         for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            let mut y = [2.0, 3.0, bad];
-            let err = difference_quotient(&nlp, &mut y, &base, 0.5).unwrap_err();
-            assert!(
-                matches!(err, Error::NonFiniteResidual { stage: 2 }),
-                "{err:?}"
-            );
+            let mut y = [2.0, 3.0, bad, 1.0];
+            assert_eq!(quotient(&mut y, &[1.0; 4], 0.5), Some(2), "{bad}");
         }
     }
 }
