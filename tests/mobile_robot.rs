@@ -51,3 +51,32 @@ fn passes_the_obstacles_with_closed_form_dummies() {
 fn passes_the_obstacles_with_dummy_unknowns_and_kmax_15() {
     passes(Dummies::Unknowns, 15);
 }
+
+/// Bounds and weights changed between updates are the ones the residual uses: after
+/// `ocp_mut`, F is exactly that of a solver built with the new parameters (and not the old F).
+#[test]
+fn changed_bounds_and_weights_reach_the_residual() {
+    let x = [0.5, -0.2, 0.1];
+    let changed = MobileRobot {
+        v_max: 0.4,
+        w_max: 0.3,
+        fb_epsilon: 0.02,
+        obstacle1: [1.0, 0.25, 0.6],
+        ..MobileRobot::default()
+    };
+    let mut solver = cgmres::SingleShooting::new(MobileRobot::default(), settings(10)).unwrap();
+    let mut fresh = cgmres::SingleShooting::new(changed.clone(), settings(10)).unwrap();
+    let dim = solver.solution().len();
+    // A point with every dummy, dummy multiplier and semi-smooth multiplier non-zero.
+    let u: Vec<f64> = (0..dim).map(|k| 0.1 + 0.01 * (k % 7) as f64).collect();
+    let residual = |s: &mut cgmres::SingleShooting<MobileRobot>| {
+        let mut f = vec![0.0; dim];
+        s.evaluate_residual(1.0, &x, &u, &mut f).unwrap();
+        f
+    };
+    let before = residual(&mut solver);
+    *solver.ocp_mut() = changed;
+    let after = residual(&mut solver);
+    assert_eq!(after, residual(&mut fresh));
+    assert!(before.iter().zip(&after).filter(|(a, b)| a != b).count() > dim / 2);
+}

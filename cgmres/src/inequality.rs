@@ -41,19 +41,49 @@ pub(crate) fn barrier_slope(spec: &Inequality, z: f64) -> f64 {
 /// ψ(z), non-positive exactly on the feasible set: `(z − lo)(z − hi)` for a box, `lo − z` or
 /// `z − hi` for one bound.
 pub(crate) fn psi(spec: &Inequality, z: f64) -> f64 {
-    match (spec.lower.is_finite(), spec.upper.is_finite()) {
-        (true, true) => (z - spec.lower) * (z - spec.upper),
-        (true, false) => spec.lower - z,
-        _ => z - spec.upper,
-    }
+    Psi::of(spec).value(z)
 }
 
-/// dψ/dz.
-pub(crate) fn psi_slope(spec: &Inequality, z: f64) -> f64 {
-    match (spec.lower.is_finite(), spec.upper.is_finite()) {
-        (true, true) => 2.0 * z - spec.lower - spec.upper,
-        (true, false) => -1.0,
-        _ => 1.0,
+/// ψ in one branch-free form for the three kinds of bound, `ψ(z) = (z − p)·(q·z − r)`:
+/// p = lo, q = 1, r = hi for a box; p = lo, q = 0, r = 1 for a lower bound (lo − z); p = hi,
+/// q = 0, r = −1 for an upper one (z − hi). Each is exact: the stage loops read it without
+/// asking which bounds are finite.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Psi {
+    p: f64,
+    q: f64,
+    r: f64,
+}
+
+impl Psi {
+    pub(crate) fn of(spec: &Inequality) -> Self {
+        match (spec.lower.is_finite(), spec.upper.is_finite()) {
+            (true, true) => Psi {
+                p: spec.lower,
+                q: 1.0,
+                r: spec.upper,
+            },
+            (true, false) => Psi {
+                p: spec.lower,
+                q: 0.0,
+                r: 1.0,
+            },
+            _ => Psi {
+                p: spec.upper,
+                q: 0.0,
+                r: -1.0,
+            },
+        }
+    }
+
+    #[inline(always)]
+    pub(crate) fn value(self, z: f64) -> f64 {
+        (z - self.p) * (self.q * z - self.r)
+    }
+
+    #[inline(always)]
+    pub(crate) fn slope(self, z: f64) -> f64 {
+        2.0 * self.q * z - self.q * self.p - self.r
     }
 }
 
@@ -69,10 +99,35 @@ pub(crate) fn consistent_dummy(spec: &Inequality, z: f64) -> (f64, f64) {
 
 /// The slack g of a one-sided inequality (z − lower, or upper − z) and dg/dz (±1).
 pub(crate) fn slack(spec: &Inequality, z: f64) -> (f64, f64) {
-    if spec.lower.is_finite() {
-        (z - spec.lower, 1.0)
-    } else {
-        (spec.upper - z, -1.0)
+    Slack::of(spec).at(z)
+}
+
+/// The slack in one branch-free form, `g = σ·(z − bound)` with σ = ±1 (exact for both sides).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Slack {
+    bound: f64,
+    sign: f64,
+}
+
+impl Slack {
+    pub(crate) fn of(spec: &Inequality) -> Self {
+        if spec.lower.is_finite() {
+            Slack {
+                bound: spec.lower,
+                sign: 1.0,
+            }
+        } else {
+            Slack {
+                bound: spec.upper,
+                sign: -1.0,
+            }
+        }
+    }
+
+    /// g and dg/dz.
+    #[inline(always)]
+    pub(crate) fn at(self, z: f64) -> (f64, f64) {
+        (self.sign * (z - self.bound), self.sign)
     }
 }
 
@@ -113,8 +168,29 @@ mod tests {
                     assert!((fd - barrier_slope(&spec, z)).abs() < 1e-6);
                 }
                 let fd = slope_fd(|z| psi(&spec, z), z);
-                assert!((fd - psi_slope(&spec, z)).abs() < 1e-8);
+                assert!((fd - Psi::of(&spec).slope(z)).abs() < 1e-8);
             }
+        }
+    }
+
+    #[test]
+    fn the_branch_free_forms_are_the_bounds_own() {
+        let m = Method::Dummy { weight: 0.1 };
+        for z in [-3.25, -0.5, 0.0, 0.7, 2.0, 11.5] {
+            assert_eq!(
+                psi(&Inequality::new(-1.0, 2.0, m), z),
+                (z + 1.0) * (z - 2.0)
+            );
+            assert_eq!(psi(&Inequality::at_least(0.5, m), z), 0.5 - z);
+            assert_eq!(psi(&Inequality::at_most(0.5, m), z), z - 0.5);
+            assert_eq!(
+                Psi::of(&Inequality::new(-1.0, 2.0, m)).slope(z),
+                2.0 * z + 1.0 - 2.0
+            );
+            assert_eq!(Psi::of(&Inequality::at_least(0.5, m)).slope(z), -1.0);
+            assert_eq!(Psi::of(&Inequality::at_most(0.5, m)).slope(z), 1.0);
+            assert_eq!(slack(&Inequality::at_least(0.5, m), z), (z - 0.5, 1.0));
+            assert_eq!(slack(&Inequality::at_most(0.5, m), z), (0.5 - z, -1.0));
         }
     }
 

@@ -11,7 +11,7 @@
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
 use crate::error::{first_non_finite, Error};
-use crate::inequality::{barrier, barrier_slope, fischer_burmeister, psi, psi_slope, slack};
+use crate::inequality::{barrier, barrier_slope, fischer_burmeister, psi, slack, Psi, Slack};
 use crate::integrator::{euler_step, rk4_stage, rk4_stage_adjoint, StageScratch};
 use crate::layout::Layout;
 use crate::ocp::{Inequality, Method, Ocp};
@@ -67,6 +67,71 @@ pub(crate) enum Role {
     SemiSmooth(usize),
 }
 
+/// The inequalities as the stage loop reads them: grouped by method, each with its bounds in a
+/// branch-free form (read again at every refresh).
+#[derive(Debug, Clone, Default)]
+struct Rows {
+    /// Barrier inequalities, by index.
+    barriers: Vec<usize>,
+    dummies: Vec<DummyRow>,
+    semismooth: Vec<SemiSmoothRow>,
+}
+
+/// Inequality `j`, the `k`-th with a dummy input, of weight `r`.
+#[derive(Debug, Clone, Copy)]
+struct DummyRow {
+    j: usize,
+    k: usize,
+    psi: Psi,
+    r: f64,
+}
+
+/// Inequality `j`, the `k`-th semi-smooth one, of smoothing `eps`.
+#[derive(Debug, Clone, Copy)]
+struct SemiSmoothRow {
+    j: usize,
+    k: usize,
+    slack: Slack,
+    eps: f64,
+}
+
+impl Rows {
+    fn new(specs: &[Inequality], roles: &[Role]) -> Self {
+        let mut rows = Rows::default();
+        for (j, (spec, role)) in specs.iter().zip(roles).enumerate() {
+            let weight = spec.method.weight();
+            match *role {
+                Role::Barrier => rows.barriers.push(j),
+                Role::Dummy(k) => rows.dummies.push(DummyRow {
+                    j,
+                    k,
+                    psi: Psi::of(spec),
+                    r: weight,
+                }),
+                Role::SemiSmooth(k) => rows.semismooth.push(SemiSmoothRow {
+                    j,
+                    k,
+                    slack: Slack::of(spec),
+                    eps: weight,
+                }),
+            }
+        }
+        rows
+    }
+
+    /// Reads the bounds and weights again, in place (refreshes allocate nothing).
+    fn reread(&mut self, specs: &[Inequality]) {
+        for d in &mut self.dummies {
+            d.psi = Psi::of(&specs[d.j]);
+            d.r = specs[d.j].method.weight();
+        }
+        for f in &mut self.semismooth {
+            f.slack = Slack::of(&specs[f.j]);
+            f.eps = specs[f.j].method.weight();
+        }
+    }
+}
+
 /// Workspace and fixed structure of the residual, allocated once.
 #[derive(Debug, Clone)]
 pub(crate) struct Nlp {
@@ -78,6 +143,7 @@ pub(crate) struct Nlp {
     roles: Vec<Role>,
     /// The inequalities as read at the last refresh.
     specs: Vec<Inequality>,
+    rows: Rows,
     grids: [SignalGrid; 2],
     next_grid: usize,
     xs: Vec<f64>,
@@ -147,6 +213,7 @@ impl Nlp {
             layout,
             integrator,
             samples,
+            rows: Rows::new(&specs, &roles),
             roles,
             specs,
             grids: [grid.clone(), grid],
@@ -174,6 +241,7 @@ impl Nlp {
             }
             *spec = new;
         }
+        self.rows.reread(&self.specs);
         for g in &mut self.grids {
             g.valid = false;
         }
@@ -380,7 +448,7 @@ impl Nlp {
         let Nlp {
             layout,
             integrator,
-            roles,
+            rows,
             specs,
             grids,
             xs,
@@ -417,46 +485,58 @@ impl Nlp {
             let (f_d, f_f) = rest.split_at_mut(layout.nd);
             if O::NI > 0 {
                 ocp.inequalities(ti, xi, ui, w0, z);
+                for &j in &rows.barriers {
+                    let spec = &specs[j];
+                    if barrier(spec, z[j]).is_none() {
+                        // Keep going down to report the earliest stage.
+                        outside = Some(domain_error(spec, i, j, z[j]));
+                    }
+                    nu_ineq[j] = barrier_slope(spec, z[j]);
+                }
                 let s = &u[layout.dummy(i)];
                 let mu_d = &u[layout.mu_d(i)];
+                let closed = match traj {
+                    Trajectory::Offset {
+                        dummies: Some(e), ..
+                    } => {
+                        let at = 2 * layout.nd * i..2 * layout.nd * (i + 1);
+                        Some((&e[at.clone()], &mut dummy_values[at]))
+                    }
+                    _ => None,
+                };
+                match closed {
+                    // One Newton step from U's (s, μ), linear in z, on the offset rows
+                    // `[e_s | e_ψ]`; the values are kept per stage as `[s | μ]`.
+                    Some((e, values)) => {
+                        let (e_s, e_psi) = e.split_at(layout.nd);
+                        let (v_s, v_mu) = values.split_at_mut(layout.nd);
+                        for d in rows.dummies.iter() {
+                            let (zj, k) = (z[d.j], d.k);
+                            let (s0, m0) = (s[k], mu_d[k]);
+                            let psi = d.psi.value(zj);
+                            let sk = s0 + (e_psi[k] - psi - s0 * s0) / (2.0 * s0);
+                            let mk = m0 + (e_s[k] + d.r - 2.0 * m0 * sk) / (2.0 * s0);
+                            (v_s[k], v_mu[k]) = (sk, mk);
+                            f_s[k] = 2.0 * mk * sk - d.r;
+                            f_d[k] = psi + sk * sk;
+                            nu_ineq[d.j] = mk * d.psi.slope(zj);
+                        }
+                    }
+                    None => {
+                        for d in rows.dummies.iter() {
+                            let (zj, k) = (z[d.j], d.k);
+                            let (sk, mk) = (s[k], mu_d[k]);
+                            f_s[k] = 2.0 * mk * sk - d.r;
+                            f_d[k] = d.psi.value(zj) + sk * sk;
+                            nu_ineq[d.j] = mk * d.psi.slope(zj);
+                        }
+                    }
+                }
                 let nu_f = &u[layout.nu_f(i)];
-                for (j, spec) in specs.iter().enumerate() {
-                    nu_ineq[j] = match roles[j] {
-                        Role::Barrier => {
-                            if barrier(spec, z[j]).is_none() {
-                                // Keep going down to report the earliest stage.
-                                outside = Some(domain_error(spec, i, j, z[j]));
-                            }
-                            barrier_slope(spec, z[j])
-                        }
-                        Role::Dummy(k) => {
-                            let r = spec.method.weight();
-                            let (sk, mk) = match traj {
-                                Trajectory::Offset {
-                                    dummies: Some(e), ..
-                                } => {
-                                    let nd = layout.nd;
-                                    let (e_s, e_psi) = (e[2 * nd * i + k], e[2 * nd * i + nd + k]);
-                                    // One Newton step from U's (s, μ), linear in z.
-                                    let (s0, m0) = (s[k], mu_d[k]);
-                                    let sk = s0 + (e_psi - psi(spec, z[j]) - s0 * s0) / (2.0 * s0);
-                                    let mk = m0 + (e_s + r - 2.0 * m0 * sk) / (2.0 * s0);
-                                    dummy_values[2 * nd * i + k] = sk;
-                                    dummy_values[2 * nd * i + nd + k] = mk;
-                                    (sk, mk)
-                                }
-                                _ => (s[k], mu_d[k]),
-                            };
-                            f_s[k] = 2.0 * mk * sk - r;
-                            f_d[k] = psi(spec, z[j]) + sk * sk;
-                            mk * psi_slope(spec, z[j])
-                        }
-                        Role::SemiSmooth(k) => {
-                            let (g, dg) = slack(spec, z[j]);
-                            f_f[k] = fischer_burmeister(nu_f[k], g, spec.method.weight());
-                            -nu_f[k] * dg
-                        }
-                    };
+                for f in rows.semismooth.iter() {
+                    let (g, dg) = f.slack.at(z[f.j]);
+                    f_f[f.k] = fischer_burmeister(nu_f[f.k], g, f.eps);
+                    nu_ineq[f.j] = -nu_f[f.k] * dg;
                 }
             }
             if O::NC > 0 {
