@@ -14,6 +14,7 @@
 use crate::error::Error;
 use crate::gmres::LinearOperator;
 use crate::ocp::Ocp;
+use crate::single_shooting::advance;
 use crate::single_shooting::nlp::{Nlp, Trajectory};
 
 /// `b = −ζF − (F_1 − F)/h`.
@@ -44,9 +45,7 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
     }
 
     fn apply(&mut self, v: &[f64], y: &mut [f64]) -> Result<(), Error> {
-        for ((ut, ui), vi) in self.u_trial.iter_mut().zip(self.u).zip(v) {
-            *ut = ui + self.h * vi;
-        }
+        advance(self.u, v, self.h, self.u_trial);
         self.nlp.difference_quotient(
             self.ocp,
             self.t,

@@ -132,9 +132,8 @@ impl<O: Ocp> MultipleShooting<O> {
         Ok(MultipleShooting {
             dummies: Dummies::Unknowns,
             kept: layout.kept_indices(false),
-            // With the dummies as unknowns, no dummy values are recorded.
-            base: Record::new(n - O::NX, 0),
-            responses: Responses::new(settings.kmax.min(kept), n - O::NX, 0),
+            base: Record::new(n, ss.nlp.dummy_values().len()),
+            responses: Responses::new(settings.kmax.min(kept), n, ss.nlp.dummy_values().len()),
             xs_new: vec![0.0; n],
             ls_new: vec![0.0; n],
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
@@ -164,15 +163,8 @@ impl<O: Ocp> MultipleShooting<O> {
         self.kept = self.ss.layout().kept_indices(how == Dummies::ClosedForm);
         let kept = self.kept.len();
         self.gmres = MatrixFreeGmres::new(kept, self.ss.settings.kmax);
-        let layout = self.ss.layout();
-        let recorded = if how == Dummies::ClosedForm {
-            2 * layout.nd * layout.stages
-        } else {
-            0
-        };
-        let n = self.xs.len() - O::NX;
-        self.base = Record::new(n, recorded);
-        self.responses = Responses::new(self.gmres.kmax(), n, recorded);
+        let (n, nd) = (self.xs.len(), self.ss.nlp.dummy_values().len());
+        self.responses = Responses::new(self.gmres.kmax(), n, nd);
         for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
             v.clear();
             v.resize(kept, 0.0);
@@ -511,7 +503,7 @@ impl<O: Ocp> MultipleShooting<O> {
         u_shift.copy_from_slice(u);
         add_kept(kept, udot0, h, u_shift);
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, f1)?;
-        base.record(nlp, nx);
+        base.take(nlp);
         rhs(s.zeta, h, f, f1, b);
         gather(kept, b, b_kept);
         let mut op = Condensed {
@@ -529,7 +521,6 @@ impl<O: Ocp> MultipleShooting<O> {
             dl: dls,
             dummies,
             kept,
-            base,
             responses,
             applied: 0,
         };
@@ -548,33 +539,30 @@ impl<O: Ocp> MultipleShooting<O> {
                 *o = (a - b) * inv_h;
             }
         };
-        rate(&base.x, &xs[nx..], &mut xs_dot[nx..]);
-        rate(&base.l, &ls[nx..], &mut ls_dot[nx..]);
+        rate(&base.x[nx..], &xs[nx..], &mut xs_dot[nx..]);
+        rate(&base.l[nx..], &ls[nx..], &mut ls_dot[nx..]);
         delta.fill(0.0);
         add_kept(kept, delta_kept, 1.0, delta);
-        if closed {
-            for (i, v) in base.d.chunks_exact(2 * nd.max(1)).enumerate() {
-                rate(&v[..nd], &u[layout.dummy(i)], &mut delta[layout.dummy(i)]);
-                rate(&v[nd..], &u[layout.mu_d(i)], &mut delta[layout.mu_d(i)]);
-            }
+        for i in (0..layout.stages).filter(|_| closed) {
+            let (s_b, mu_b) = stage_dummies(&base.d, nd, i);
+            rate(s_b, &u[layout.dummy(i)], &mut delta[layout.dummy(i)]);
+            rate(mu_b, &u[layout.mu_d(i)], &mut delta[layout.mu_d(i)]);
         }
+        // Each response (T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h, weighted by yⱼ.
+        let response = |out: &mut [f64], new: &[f64], old: &[f64], c: f64| {
+            for ((o, a), b) in out.iter_mut().zip(new).zip(old) {
+                *o += c * (a - b);
+            }
+        };
         for (j, &y) in gmres.coefficients().iter().enumerate() {
-            let r = responses.get(j);
-            for (o, v) in xs_dot[nx..].iter_mut().zip(r.x) {
-                *o += y * v;
-            }
-            for (o, v) in ls_dot[nx..].iter_mut().zip(r.l) {
-                *o += y * v;
-            }
-            if closed {
-                for (i, v) in r.d.chunks_exact(2 * nd.max(1)).enumerate() {
-                    for (o, w) in delta[layout.dummy(i)].iter_mut().zip(&v[..nd]) {
-                        *o += y * w;
-                    }
-                    for (o, w) in delta[layout.mu_d(i)].iter_mut().zip(&v[nd..]) {
-                        *o += y * w;
-                    }
-                }
+            let (r, c) = (responses.get(j), y * inv_h);
+            response(&mut xs_dot[nx..], &r.x[nx..], &base.x[nx..], c);
+            response(&mut ls_dot[nx..], &r.l[nx..], &base.l[nx..], c);
+            for i in (0..layout.stages).filter(|_| closed) {
+                let ((s_r, mu_r), (s_b, mu_b)) =
+                    (stage_dummies(&r.d, nd, i), stage_dummies(&base.d, nd, i));
+                response(&mut delta[layout.dummy(i)], s_r, s_b, c);
+                response(&mut delta[layout.mu_d(i)], mu_r, mu_b, c);
             }
         }
         if [&delta[..], &xs_dot[..], &ls_dot[..]]
@@ -658,8 +646,10 @@ fn pinned_error<O: Ocp>(
     Ok((sq(f) + sq(&dx[nx..]) + sq(&dl[nx..])).sqrt())
 }
 
-/// The trajectories of one evaluation along the offset recursions: stage states x₁..x_N,
-/// costates λ₁..λ_N and (closed form) dummy values, per stage `[s | μ]`.
+/// The trajectories of one evaluation along the offset recursions: states and costates,
+/// (N + 1)·NX each as the NLP keeps them (slot 0 not read), and the dummy values per stage
+/// `[s | μ]` (written by closed-form evaluations only). Taken from the NLP by exchanging buffers,
+/// not by copying.
 #[derive(Debug, Clone)]
 struct Record {
     x: Vec<f64>,
@@ -676,66 +666,34 @@ impl Record {
         }
     }
 
-    /// Copies the trajectories of the NLP's last evaluation.
-    fn record(&mut self, nlp: &Nlp, nx: usize) {
-        self.x.copy_from_slice(&nlp.states()[nx..]);
-        self.l.copy_from_slice(&nlp.costates()[nx..]);
-        let d = self.d.len();
-        self.d.copy_from_slice(&nlp.dummy_values()[..d]);
+    /// Takes the trajectories of the NLP's last evaluation, leaving it this record's old
+    /// buffers to overwrite.
+    fn take(&mut self, nlp: &mut Nlp) {
+        nlp.exchange_trajectories(&mut self.x, &mut self.l, &mut self.d);
     }
 }
 
-/// Per Krylov vector vⱼ, the trajectories' response (T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h.
-#[derive(Debug, Clone)]
-struct Responses {
-    n: usize,
-    nd: usize,
-    data: Vec<f64>,
+/// Stage i's dummy values `(s, μ)` in a record's per-stage `[s | μ]` layout.
+fn stage_dummies(d: &[f64], nd: usize, i: usize) -> (&[f64], &[f64]) {
+    d[2 * nd * i..2 * nd * (i + 1)].split_at(nd)
 }
 
-/// One response, by part.
-struct Response<'a> {
-    x: &'a [f64],
-    l: &'a [f64],
-    d: &'a [f64],
-}
+/// The trajectories of each Krylov vector vⱼ's evaluation G(U̇₀ + vⱼ).
+#[derive(Debug, Clone)]
+struct Responses(Vec<Record>);
 
 impl Responses {
     fn new(kmax: usize, n: usize, nd: usize) -> Self {
-        Responses {
-            n,
-            nd,
-            data: vec![0.0; kmax * (2 * n + nd)],
-        }
+        Responses(vec![Record::new(n, nd); kmax])
     }
 
-    fn stride(&self) -> usize {
-        2 * self.n + self.nd
+    fn get(&self, j: usize) -> &Record {
+        &self.0[j]
     }
 
-    fn get(&self, j: usize) -> Response<'_> {
-        let r = &self.data[j * self.stride()..(j + 1) * self.stride()];
-        let (x, rest) = r.split_at(self.n);
-        let (l, d) = rest.split_at(self.n);
-        Response { x, l, d }
-    }
-
-    /// Records (T(nlp) − base)/h as response j.
-    fn record(&mut self, j: usize, nlp: &Nlp, base: &Record, nx: usize, inv_h: f64) {
-        let stride = self.stride();
-        let r = &mut self.data[j * stride..(j + 1) * stride];
-        let (x, rest) = r.split_at_mut(self.n);
-        let (l, d) = rest.split_at_mut(self.n);
-        let parts: [(&mut [f64], &[f64], &[f64]); 3] = [
-            (x, &nlp.states()[nx..], &base.x),
-            (l, &nlp.costates()[nx..], &base.l),
-            (d, &nlp.dummy_values()[..self.nd], &base.d),
-        ];
-        for (out, new, old) in parts {
-            for ((o, a), b) in out.iter_mut().zip(new).zip(old) {
-                *o = (a - b) * inv_h;
-            }
-        }
+    /// Takes the NLP's last evaluation as vector j's.
+    fn take(&mut self, j: usize, nlp: &mut Nlp) {
+        self.0[j].take(nlp);
     }
 }
 
@@ -756,7 +714,6 @@ struct Condensed<'a, O: Ocp> {
     dl: &'a [f64],
     dummies: Option<&'a [f64]>,
     kept: &'a [usize],
-    base: &'a Record,
     responses: &'a mut Responses,
     applied: usize,
 }
@@ -767,13 +724,20 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     }
 
     fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        self.u_trial.copy_from_slice(self.u);
-        add_kept(self.kept, v, self.h, self.u_trial);
+        // Every unknown kept: v is U-sized, and the quotient goes straight to `out`.
+        let all = self.kept.len() == self.u.len();
+        if all {
+            advance(self.u, v, self.h, self.u_trial);
+        } else {
+            self.u_trial.copy_from_slice(self.u);
+            add_kept(self.kept, v, self.h, self.u_trial);
+        }
         let mut traj = Trajectory::Offset {
             dx: self.dx,
             dl: self.dl,
             dummies: self.dummies,
         };
+        let y = if all { &mut *out } else { &mut *self.y };
         self.nlp.difference_quotient(
             self.ocp,
             self.t,
@@ -783,11 +747,12 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             &mut traj,
             self.f_base,
             self.h,
-            self.y,
+            y,
         )?;
-        gather(self.kept, self.y, out);
-        self.responses
-            .record(self.applied, self.nlp, self.base, O::NX, 1.0 / self.h);
+        if !all {
+            gather(self.kept, self.y, out);
+        }
+        self.responses.take(self.applied, self.nlp);
         self.applied += 1;
         Ok(())
     }

@@ -266,6 +266,23 @@ impl Nlp {
         &self.ls
     }
 
+    /// Exchanges the trajectories of the last evaluation (states, costates, dummy values) with
+    /// buffers of the same lengths, which the next evaluation overwrites.
+    pub(crate) fn exchange_trajectories(
+        &mut self,
+        xs: &mut Vec<f64>,
+        ls: &mut Vec<f64>,
+        dummy_values: &mut Vec<f64>,
+    ) {
+        debug_assert_eq!(
+            (xs.len(), ls.len(), dummy_values.len()),
+            (self.xs.len(), self.ls.len(), self.dummy_values.len())
+        );
+        std::mem::swap(&mut self.xs, xs);
+        std::mem::swap(&mut self.ls, ls);
+        std::mem::swap(&mut self.dummy_values, dummy_values);
+    }
+
     /// The dummy inputs and multipliers of the last condensed evaluation, per stage
     /// `[s (ND) | μ (ND)]`.
     pub(crate) fn dummy_values(&self) -> &[f64] {
