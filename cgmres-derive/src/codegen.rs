@@ -13,6 +13,15 @@ use crate::simplify::factor;
 
 use std::collections::HashMap;
 
+/// The cached pair's bodies and lengths.
+struct CachedPair {
+    time_values: TokenStream,
+    ntime: usize,
+    f: TokenStream,
+    h_grad: TokenStream,
+    ncache: usize,
+}
+
 struct Gen<'a> {
     p: &'a Problem,
     g: Graph,
@@ -113,13 +122,32 @@ impl Gen<'_> {
         out
     }
 
-    /// `f_cached` and `h_grad_cached`: the special functions and reciprocals that both f and
-    /// H's gradient need are computed by `f` and kept in `cache` for the gradient. Returns the
-    /// two bodies and the cache length.
-    fn cached_pair(&mut self, f: &[Id], hx: &[Id], hu: &[Id]) -> (TokenStream, TokenStream, usize) {
+    /// `time_values`, `f_cached` and `h_grad_cached`. The largest subexpressions of the pair
+    /// that depend on the time, signals and parameters only are computed by `time_values`, once
+    /// per time grid, and read back from `time`; the special functions and reciprocals that
+    /// both f and H's gradient need are computed by `f` and kept in `cache` for the gradient.
+    fn cached_pair(&mut self, f: &[Id], hx: &[Id], hu: &[Id]) -> CachedPair {
         let froots: Vec<Id> = f.iter().map(|&r| self.factored(r)).collect();
         let hroots: Vec<Id> = hx.iter().chain(hu).map(|&r| self.factored(r)).collect();
-        let in_f: std::collections::HashSet<Id> = self.g.reachable(&froots).into_iter().collect();
+        let all: Vec<Id> = froots.iter().chain(&hroots).copied().collect();
+        let timed = self.time_only(&all);
+        let mut given: HashMap<Id, TokenStream> = HashMap::new();
+        for (k, &n) in timed.iter().enumerate() {
+            let k = proc_macro2::Literal::usize_unsuffixed(k);
+            given.insert(n, quote!(time[#k]));
+        }
+        let b = schedule(&self.g, &timed, &self.leaf());
+        self.counts.push(("time_values".to_string(), b.ops));
+        let lets = &b.lets;
+        let mut tv = quote!(#lets);
+        for (k, &n) in timed.iter().enumerate() {
+            let v = b.get(n);
+            let k = proc_macro2::Literal::usize_unsuffixed(k);
+            tv.extend(quote!(out[#k] = #v;));
+        }
+        let stop = |n: Id| given.contains_key(&n);
+        let in_f: std::collections::HashSet<Id> =
+            self.g.reachable_until(&froots, stop).into_iter().collect();
         let expensive = |n: &Node| {
             matches!(
                 n,
@@ -128,21 +156,13 @@ impl Gen<'_> {
         };
         let shared: Vec<Id> = self
             .g
-            .reachable(&hroots)
+            .reachable_until(&hroots, stop)
             .into_iter()
-            .filter(|n| in_f.contains(n) && expensive(self.g.node(*n)))
-            .collect();
-        let given: HashMap<Id, TokenStream> = shared
-            .iter()
-            .enumerate()
-            .map(|(k, &n)| {
-                let k = proc_macro2::Literal::usize_unsuffixed(k);
-                (n, quote!(cache[#k]))
-            })
+            .filter(|n| in_f.contains(n) && !stop(*n) && expensive(self.g.node(*n)))
             .collect();
         // f, with every kept node computed and stored.
         let roots: Vec<Id> = froots.iter().chain(&shared).copied().collect();
-        let b = schedule(&self.g, &roots, &self.leaf());
+        let b = schedule_given(&self.g, &roots, &self.leaf(), &given);
         self.counts.push(("f_cached".to_string(), b.ops));
         let lets = &b.lets;
         let mut fc = quote!(#lets);
@@ -151,6 +171,7 @@ impl Gen<'_> {
             let v = b.get(n);
             let k = proc_macro2::Literal::usize_unsuffixed(k);
             fc.extend(quote!(cache[#k] = #v;));
+            given.insert(n, quote!(cache[#k]));
         }
         // H's gradient, reading them back.
         let b = schedule_given(&self.g, &hroots, &self.leaf(), &given);
@@ -159,7 +180,47 @@ impl Gen<'_> {
         let mut hc = quote!(#lets);
         hc.extend(self.assign(&b, &Ident::new("out_x", Span::call_site()), hx, true));
         hc.extend(self.assign(&b, &Ident::new("out_u", Span::call_site()), hu, true));
-        (fc, hc, shared.len())
+        CachedPair {
+            time_values: tv,
+            ntime: timed.len(),
+            f: fc,
+            h_grad: hc,
+            ncache: shared.len(),
+        }
+    }
+
+    /// The largest subexpressions under `roots` that depend on the time or the signals and
+    /// otherwise on parameters only (no state, input, multiplier or seed), in topological order.
+    /// (Parameter-only ones stay in place: the same at every stage, a load would cost as much.)
+    fn time_only(&self, roots: &[Id]) -> Vec<Id> {
+        let order = self.g.reachable(roots);
+        // Per node: free of the stage's variables, and depending on the time or a signal.
+        let mut kind: HashMap<Id, (bool, bool)> = HashMap::new();
+        for &n in &order {
+            let k = match self.g.node(n) {
+                Node::Sym(s) => match s {
+                    Sym::T | Sym::W(_) => (true, true),
+                    Sym::Param(..) => (true, false),
+                    _ => (false, false),
+                },
+                Node::Const(_) => (true, false),
+                _ => self
+                    .g
+                    .children(n)
+                    .iter()
+                    .fold((true, false), |(f, t), c| (f && kind[c].0, t || kind[c].1)),
+            };
+            kind.insert(n, k);
+        }
+        let leaf = |n: Id| matches!(self.g.node(n), Node::Sym(_) | Node::Const(_));
+        let wanted = |n: &Id| kind[n] == (true, true) && !leaf(*n);
+        let mut top: std::collections::HashSet<Id> = roots.iter().copied().filter(wanted).collect();
+        for &n in order.iter().filter(|n| !kind[n].0) {
+            top.extend(self.g.children(n).into_iter().filter(wanted));
+        }
+        let mut top: Vec<Id> = top.into_iter().collect();
+        top.sort_unstable();
+        top
     }
 
     fn scalar(&mut self, name: &str, e: Id) -> TokenStream {
@@ -283,7 +344,9 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
     let hx_body = gen.body("h_x", &[("out", &hx, true)]);
     let hu_body = gen.body("h_u", &[("out", &hu, true)]);
     let hgrad_body = gen.body("h_grad", &[("out_x", &hx, true), ("out_u", &hu, true)]);
-    let (fcached_body, hcached_body, ncache) = gen.cached_pair(&m.f, &hx, &hu);
+    let pair = gen.cached_pair(&m.f, &hx, &hu);
+    let (ntime, ncache) = (pair.ntime, pair.ncache);
+    let (tv_body, fcached_body, hcached_body) = (&pair.time_values, &pair.f, &pair.h_grad);
     let fx_body = gen.body("f_x", &[("out", &fx, false)]);
     let fu_body = gen.body("f_u", &[("out", &fu, false)]);
     let phixx_body = gen.body("phi_xx", &[("out", &phixx, false)]);
@@ -324,11 +387,14 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
     let s_hx = sized(&[x, u, w, lam, mu, out("out", nx)]);
     let s_hu = sized(&[x, u, w, lam, mu, out("out", nu)]);
     let s_hgrad = sized(&[x, u, w, lam, mu, out("out_x", nx), out("out_u", nu)]);
-    let s_fcached = sized(&[x, u, w, out("dx", nx), out("cache", ncache)]);
+    let time = ("time", ntime, false);
+    let s_tv = sized(&[w, out("out", ntime)]);
+    let s_fcached = sized(&[x, u, w, time, out("dx", nx), out("cache", ncache)]);
     let s_hcached = sized(&[
         x,
         u,
         w,
+        time,
         lam,
         mu,
         ("cache", ncache, false),
@@ -402,6 +468,7 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 const NI: usize = #ni;
                 const NW: usize = #nw;
                 const NCACHE: usize = #ncache;
+                const NTIME: usize = #ntime;
                 #[inline]
                 fn signals(&self, t: f64, w: &mut [f64]) { #signals }
                 #[inline]
@@ -451,10 +518,12 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 fn h_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #s_hu #hu_body }
                 #[inline]
                 fn h_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_hgrad #hgrad_body }
+                #[inline]
+                fn time_values(&self, t: f64, w: &[f64], out: &mut [f64]) { #s_tv #tv_body }
                 #[inline(always)]
-                fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64], cache: &mut [f64]) { #s_fcached #fcached_body }
+                fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], time: &[f64], dx: &mut [f64], cache: &mut [f64]) { #s_fcached #fcached_body }
                 #[inline(always)]
-                fn h_grad_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], cache: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_hcached #hcached_body }
+                fn h_grad_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], time: &[f64], lambda: &[f64], mu: &[f64], cache: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_hcached #hcached_body }
                 #[inline]
                 fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_fx #fx_body }
                 #[inline]

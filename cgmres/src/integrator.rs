@@ -31,7 +31,8 @@ impl StageScratch {
     }
 }
 
-/// `x_next = x + dt·f(t, x, u, w)`, keeping the model's cache for the adjoint.
+/// `x_next = x + dt·f(t, x, u, w)`, with the model's time values at t, keeping its cache for
+/// the adjoint.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn euler_step<O: Ocp>(
@@ -41,10 +42,11 @@ pub(crate) fn euler_step<O: Ocp>(
     x: &[f64],
     u: &[f64],
     w: &[f64],
+    time: &[f64],
     x_next: &mut [f64],
     cache: &mut [f64],
 ) {
-    ocp.f_cached(t, x, u, w, x_next, cache);
+    ocp.f_cached(t, x, u, w, time, x_next, cache);
     // Fixed-length, so that the model's stores just above stay in registers.
     for j in 0..O::NX {
         x_next[j] = x[j] + dt * x_next[j];

@@ -135,7 +135,10 @@
 //! .sqrt() .abs() .tanh() .powi(n) .powf(p) .atan2(x)` and `f64::consts::*`. The macro forms
 //! H = L + λᵀf + μᵀC, differentiates symbolically in reverse mode, simplifies, shares common
 //! subexpressions and emits straight-line code with no allocation; a mistake is a compile error
-//! at the offending token, all of them at once.
+//! at the offending token, all of them at once. For the solver's stage loop it also pairs f with
+//! H's gradient (special functions computed once for both), and takes out the subexpressions of
+//! the time and signals alone (a time-varying reference), which the solver computes once per
+//! time grid rather than at every evaluation of an update.
 //!
 //! The cart-pole swing-up:
 //!

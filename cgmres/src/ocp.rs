@@ -161,6 +161,12 @@ pub trait Ocp {
     /// [`h_grad_cached`](Ocp::h_grad_cached) (0: none). `#[derive(Ocp)]` keeps the special
     /// functions and reciprocals that both need.
     const NCACHE: usize = 0;
+    /// Values per stage that depend on the time, the signals and the parameters only, which
+    /// [`time_values`](Ocp::time_values) computes once per time grid and the cached pair reads
+    /// (0: none). `#[derive(Ocp)]` keeps there every such subexpression of the cached pair (a
+    /// time-varying reference, a ratio of parameters), so the solver's evaluations within one
+    /// update, all on the same grid, do not compute them again.
+    const NTIME: usize = 0;
 
     /// For derived problems, the arithmetic operations of each generated method (a call of a
     /// special function counts one); empty for hand-written ones.
@@ -303,17 +309,31 @@ pub trait Ocp {
         self.h_u(t, x, u, w, lambda, mu, out_u);
     }
 
-    /// [`f`](Ocp::f), also writing into `cache` (NCACHE values) what
+    /// Writes the NTIME values at time t, with the signals `w` = w(t), that the cached pair
+    /// reads as `time`. The default writes none.
+    fn time_values(&self, _t: f64, _w: &[f64], _out: &mut [f64]) {}
+
+    /// [`f`](Ocp::f), reading `time` (NTIME values from [`time_values`](Ocp::time_values) at
+    /// the same t) and also writing into `cache` (NCACHE values) what
     /// [`h_grad_cached`](Ocp::h_grad_cached) can reuse at the same (t, x, u, w). The default
     /// calls `f`.
     #[allow(clippy::too_many_arguments)]
-    fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64], cache: &mut [f64]) {
-        let _ = cache;
+    fn f_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        dx: &mut [f64],
+        cache: &mut [f64],
+    ) {
+        let _ = (time, cache);
         self.f(t, x, u, w, dx);
     }
 
     /// [`h_grad`](Ocp::h_grad) at the (t, x, u, w) for which [`f_cached`](Ocp::f_cached)
-    /// filled `cache`. The default calls `h_grad`.
+    /// filled `cache`, with the same `time`. The default calls `h_grad`.
     #[allow(clippy::too_many_arguments)]
     fn h_grad_cached(
         &self,
@@ -321,13 +341,14 @@ pub trait Ocp {
         x: &[f64],
         u: &[f64],
         w: &[f64],
+        time: &[f64],
         lambda: &[f64],
         mu: &[f64],
         cache: &[f64],
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        let _ = cache;
+        let _ = (time, cache);
         self.h_grad(t, x, u, w, lambda, mu, out_x, out_u);
     }
 

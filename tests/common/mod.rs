@@ -200,10 +200,17 @@ pub fn compare<A: Ocp, B: Ocp>(
     b.h_grad(t, x, u, w, &lam, &mu, &mut bx, &mut bu);
     close(&ax, &bx, "h_grad x");
     close(&au, &bu, "h_grad u");
-    // The cached pair: f_cached's f and, from its cache, H's gradient.
+    // The cached pair: f_cached's f and, from its cache, H's gradient, both with the time
+    // values at t.
+    let mut time = vec![f64::NAN; A::NTIME];
+    a.time_values(t, w, &mut time);
+    assert!(
+        time.iter().all(|v| !v.is_nan()),
+        "time_values left a slot unset"
+    );
     let mut cache = vec![f64::NAN; A::NCACHE];
     let mut dx = vec![0.0; nx];
-    a.f_cached(t, x, u, w, &mut dx, &mut cache);
+    a.f_cached(t, x, u, w, &time, &mut dx, &mut cache);
     b.f(t, x, u, w, &mut q);
     close(&dx, &q, "f_cached");
     assert!(
@@ -211,7 +218,7 @@ pub fn compare<A: Ocp, B: Ocp>(
         "f_cached left a cache slot unset"
     );
     let (mut ax, mut au) = (vec![0.0; nx], vec![0.0; nu]);
-    a.h_grad_cached(t, x, u, w, &lam, &mu, &cache, &mut ax, &mut au);
+    a.h_grad_cached(t, x, u, w, &time, &lam, &mu, &cache, &mut ax, &mut au);
     close(&ax, &bx, "h_grad_cached x");
     close(&au, &bu, "h_grad_cached u");
     let (mut ax, mut au, mut bx, mut bu) =

@@ -17,13 +17,16 @@ use crate::layout::Layout;
 use crate::ocp::{Inequality, Method, Ocp};
 use crate::settings::Integrator;
 
-/// Signals sampled over one time grid, cached by (t, Δτ).
+/// Signals sampled over one time grid, and the model's time values at its stages (Euler),
+/// cached by (t, Δτ).
 #[derive(Debug, Clone)]
 struct SignalGrid {
     t: f64,
     dtau: f64,
     valid: bool,
     w: Vec<f64>,
+    /// NTIME values per stage.
+    time: Vec<f64>,
 }
 
 /// Where the stage states xᵢ and costates λᵢ of an evaluation come from.
@@ -208,6 +211,7 @@ impl Nlp {
             dtau: f64::NAN,
             valid: false,
             w: vec![0.0; (stages * samples + 1) * O::NW],
+            time: vec![0.0; stages * O::NTIME],
         };
         Ok(Nlp {
             layout,
@@ -289,9 +293,10 @@ impl Nlp {
         &self.dummy_values
     }
 
-    /// Samples the signals on the grid (t, Δτ) unless cached; returns the grid's slot.
+    /// Samples the signals on the grid (t, Δτ), and the time values at its stages, unless
+    /// cached; returns the grid's slot.
     fn grid<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<usize, Error> {
-        if O::NW == 0 {
+        if O::NW == 0 && O::NTIME == 0 {
             return Ok(0);
         }
         for (slot, g) in self.grids.iter().enumerate() {
@@ -306,7 +311,7 @@ impl Nlp {
         let stages = self.layout.stages;
         let m = self.integrator.substeps() as f64;
         let half = 0.5 * dtau / m;
-        for (k, w) in g.w.chunks_exact_mut(nw).enumerate() {
+        for (k, w) in g.w.chunks_exact_mut(nw.max(1)).enumerate() {
             let (stage, s) = (k / self.samples, k % self.samples);
             let time = if stage == stages {
                 t + stages as f64 * dtau
@@ -317,6 +322,14 @@ impl Nlp {
             if let Some(index) = w.iter().position(|v| !v.is_finite()) {
                 g.valid = false;
                 return Err(Error::NonFiniteSignal { index, time });
+            }
+        }
+        // Only the cached pair, which Euler steps use, reads the time values.
+        if O::NTIME > 0 && self.integrator == Integrator::Euler {
+            let stride = self.samples * nw;
+            for (i, time) in g.time.chunks_exact_mut(O::NTIME).enumerate() {
+                let ti = t + i as f64 * dtau;
+                ocp.time_values(ti, &g.w[i * stride..i * stride + nw], time);
             }
         }
         g.t = t;
@@ -349,7 +362,7 @@ impl Nlp {
         let slot = self.grid(ocp, t, dtau)?;
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
-        let w = &self.grids[slot].w;
+        let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
         self.xs[..nx].copy_from_slice(x0);
         let m = self.integrator.substeps();
         for i in 0..self.layout.stages {
@@ -362,7 +375,8 @@ impl Nlp {
             match self.integrator {
                 Integrator::Euler => {
                     let cache = &mut self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
-                    euler_step(ocp, ti, dtau, xi, ui, wi, xn, cache)
+                    let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
+                    euler_step(ocp, ti, dtau, xi, ui, wi, time, xn, cache)
                 }
                 Integrator::Rk4 { .. } => {
                     let tape = &mut self.tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
@@ -480,7 +494,7 @@ impl Nlp {
             sc,
             ..
         } = self;
-        let w = &grids[slot].w;
+        let (w, time) = (&grids[slot].w, &grids[slot].time);
         let tn = t + n as f64 * dtau;
         let mut outside = None;
         // The costates live in `ls`: stage i reads λᵢ₊₁ from slot i + 1 and writes slot i.
@@ -570,7 +584,8 @@ impl Nlp {
             let base: &[f64] = match integrator {
                 Integrator::Euler => {
                     let cache = &cache[i * O::NCACHE..(i + 1) * O::NCACHE];
-                    ocp.h_grad_cached(ti, xi, ui, w0, lam_next, mu_c, cache, gx, f_u);
+                    let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
+                    ocp.h_grad_cached(ti, xi, ui, w0, time, lam_next, mu_c, cache, gx, f_u);
                     lam_next
                 }
                 Integrator::Rk4 { .. } => {
