@@ -42,14 +42,14 @@ fn tracks_the_reference_by_multiple_shooting() {
     assert!(worst < 0.5, "position error after 5 s up to {worst} m");
 }
 
+// The reference is computed as time values (checked at compile time).
+const _: () =
+    assert!(<cgmres_examples::problems::hexacopter::Hexacopter as cgmres::Ocp>::NTIME > 0);
+
 /// The reference's time values are kept per time grid: the residual follows a new time and a
 /// changed parameter exactly as a fresh solver's does.
 #[test]
 fn time_values_follow_the_time_and_the_parameters() {
-    assert!(
-        <cgmres_examples::problems::hexacopter::Hexacopter as cgmres::Ocp>::NTIME > 0,
-        "the reference should be computed as time values"
-    );
     let settings = Settings {
         stages: 20,
         horizon: Horizon::fixed(1.0),
