@@ -94,6 +94,8 @@ pub struct MultipleShooting<O: Ocp> {
     dl: Vec<f64>,
     /// The dummies' row offsets (1 − hζ)·(2μs − r, ψ + s²), per stage `[e_s | e_ψ]`.
     dummy_offsets: Vec<f64>,
+    /// Where each value of that per-stage `[s | μ]` order sits in U.
+    dummy_slots: Vec<usize>,
     /// GMRES on the unknowns without the dummies, with its vectors.
     gmres: MatrixFreeGmres,
     b: Vec<f64>,
@@ -137,6 +139,9 @@ impl<O: Ocp> MultipleShooting<O> {
             xs_new: vec![0.0; n],
             ls_new: vec![0.0; n],
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
+            dummy_slots: (0..layout.stages)
+                .flat_map(|i| layout.dummy(i).chain(layout.mu_d(i)))
+                .collect(),
             gmres: MatrixFreeGmres::new(kept, settings.kmax),
             b: vec![0.0; kept],
             delta: vec![0.0; kept],
@@ -437,20 +442,10 @@ impl<O: Ocp> MultipleShooting<O> {
         }
         let nx = O::NX;
         let layout = self.ss.layout();
-        let nd = layout.nd;
         let closed = self.dummies == Dummies::ClosedForm;
-        for (i, e) in self
-            .dummy_offsets
-            .chunks_exact_mut(2 * nd.max(1))
-            .enumerate()
-            .filter(|_| closed)
-        {
-            let (e_s, e_psi) = e.split_at_mut(nd);
-            for (o, f) in e_s.iter_mut().zip(&self.ss.f[layout.dummy(i)]) {
-                *o = decay * f;
-            }
-            for (o, f) in e_psi.iter_mut().zip(&self.ss.f[layout.mu_d(i)]) {
-                *o = decay * f;
+        if closed {
+            for (o, &slot) in self.dummy_offsets.iter_mut().zip(&self.dummy_slots) {
+                *o = decay * self.ss.f[slot];
             }
         }
         let Self {
@@ -462,6 +457,7 @@ impl<O: Ocp> MultipleShooting<O> {
             dx,
             dl,
             dummy_offsets,
+            dummy_slots,
             gmres,
             b: b_kept,
             delta: delta_kept,
@@ -543,10 +539,9 @@ impl<O: Ocp> MultipleShooting<O> {
         rate(&base.l[nx..], &ls[nx..], &mut ls_dot[nx..]);
         delta.fill(0.0);
         add_kept(kept, delta_kept, 1.0, delta);
-        for i in (0..layout.stages).filter(|_| closed) {
-            let (s_b, mu_b) = stage_dummies(&base.d, nd, i);
-            rate(s_b, &u[layout.dummy(i)], &mut delta[layout.dummy(i)]);
-            rate(mu_b, &u[layout.mu_d(i)], &mut delta[layout.mu_d(i)]);
+        let dummy_slots: &[usize] = if closed { dummy_slots } else { &[] };
+        for (&slot, b) in dummy_slots.iter().zip(&base.d) {
+            delta[slot] = (b - u[slot]) * inv_h;
         }
         // Each response (T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h, weighted by yⱼ.
         let response = |out: &mut [f64], new: &[f64], old: &[f64], c: f64| {
@@ -558,11 +553,8 @@ impl<O: Ocp> MultipleShooting<O> {
             let (r, c) = (responses.get(j), y * inv_h);
             response(&mut xs_dot[nx..], &r.x[nx..], &base.x[nx..], c);
             response(&mut ls_dot[nx..], &r.l[nx..], &base.l[nx..], c);
-            for i in (0..layout.stages).filter(|_| closed) {
-                let ((s_r, mu_r), (s_b, mu_b)) =
-                    (stage_dummies(&r.d, nd, i), stage_dummies(&base.d, nd, i));
-                response(&mut delta[layout.dummy(i)], s_r, s_b, c);
-                response(&mut delta[layout.mu_d(i)], mu_r, mu_b, c);
+            for ((&slot, a), b) in dummy_slots.iter().zip(&r.d).zip(&base.d) {
+                delta[slot] += c * (a - b);
             }
         }
         if [&delta[..], &xs_dot[..], &ls_dot[..]]
@@ -671,11 +663,6 @@ impl Record {
     fn take(&mut self, nlp: &mut Nlp) {
         nlp.exchange_trajectories(&mut self.x, &mut self.l, &mut self.d);
     }
-}
-
-/// Stage i's dummy values `(s, μ)` in a record's per-stage `[s | μ]` layout.
-fn stage_dummies(d: &[f64], nd: usize, i: usize) -> (&[f64], &[f64]) {
-    d[2 * nd * i..2 * nd * (i + 1)].split_at(nd)
 }
 
 /// The trajectories of each Krylov vector vⱼ's evaluation G(U̇₀ + vⱼ).
