@@ -32,7 +32,7 @@ use std::time::Instant;
 
 use crate::continuation::rhs;
 use crate::error::{first_non_finite, Error};
-use crate::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::gmres::{dot, LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
 use crate::layout::{add_kept, gather, Layout};
 use crate::ocp::Ocp;
@@ -634,7 +634,7 @@ fn pinned_error<O: Ocp>(
     };
     nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, f)?;
     let nx = O::NX;
-    let sq = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>();
+    let sq = |v: &[f64]| dot(v, v);
     Ok((sq(f) + sq(&dx[nx..]) + sq(&dl[nx..])).sqrt())
 }
 
