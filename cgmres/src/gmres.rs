@@ -119,12 +119,19 @@ impl MatrixFreeGmres {
             let w = &mut rest[..n];
             a.apply(&done[j * n..], w)?;
             let col = &mut self.hess[j * ld..(j + 1) * ld];
-            for (i, vi) in done.chunks_exact(n).enumerate() {
-                let hij = dot(w, vi);
+            // Modified Gram–Schmidt, each projection's removal fused with the next projection's
+            // dot product (and the last with the norm): one pass over w per basis vector.
+            let mut hij = dot(w, &done[..n]);
+            for i in 0..=j {
                 col[i] = hij;
-                axpy(-hij, vi, w);
+                let vi = &done[i * n..(i + 1) * n];
+                hij = if i < j {
+                    subtract_dot(hij, vi, w, &done[(i + 1) * n..(i + 2) * n])
+                } else {
+                    subtract_dot_self(hij, vi, w)
+                };
             }
-            let hnext = norm(w);
+            let hnext = hij.sqrt();
             if !hnext.is_finite() || col[..=j].iter().any(|h| !h.is_finite()) {
                 return Err(Error::GmresBreakdown { iteration: j });
             }
@@ -196,6 +203,49 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
         for k in 0..8 {
             acc[k] += x[k] * y[k];
         }
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
+}
+
+/// `w −= a·v`, then `w·u`, in one pass (the partial sums of [`dot`]).
+fn subtract_dot(a: f64, v: &[f64], w: &mut [f64], u: &[f64]) -> f64 {
+    let mut acc = [0.0; 8];
+    let mut cw = w.chunks_exact_mut(8);
+    let (mut cv, mut cu) = (v.chunks_exact(8), u.chunks_exact(8));
+    for ((w8, v8), u8) in (&mut cw).zip(&mut cv).zip(&mut cu) {
+        for k in 0..8 {
+            w8[k] -= a * v8[k];
+            acc[k] += w8[k] * u8[k];
+        }
+    }
+    let mut tail = 0.0;
+    for ((wi, vi), ui) in cw
+        .into_remainder()
+        .iter_mut()
+        .zip(cv.remainder())
+        .zip(cu.remainder())
+    {
+        *wi -= a * vi;
+        tail += *wi * ui;
+    }
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
+}
+
+/// `w −= a·v`, then `w·w`, in one pass.
+fn subtract_dot_self(a: f64, v: &[f64], w: &mut [f64]) -> f64 {
+    let mut acc = [0.0; 8];
+    let mut cw = w.chunks_exact_mut(8);
+    let mut cv = v.chunks_exact(8);
+    for (w8, v8) in (&mut cw).zip(&mut cv) {
+        for k in 0..8 {
+            w8[k] -= a * v8[k];
+            acc[k] += w8[k] * w8[k];
+        }
+    }
+    let mut tail = 0.0;
+    for (wi, vi) in cw.into_remainder().iter_mut().zip(cv.remainder()) {
+        *wi -= a * vi;
+        tail += *wi * *wi;
     }
     ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
 }
