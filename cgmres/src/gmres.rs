@@ -204,7 +204,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
             acc[k] += x[k] * y[k];
         }
     }
-    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
+    total(&acc) + tail
 }
 
 /// `w −= a·v`, then `w·u`, in one pass (the partial sums of [`dot`]).
@@ -228,7 +228,7 @@ fn subtract_dot(a: f64, v: &[f64], w: &mut [f64], u: &[f64]) -> f64 {
         *wi -= a * vi;
         tail += *wi * ui;
     }
-    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
+    total(&acc) + tail
 }
 
 /// `w −= a·v`, then `w·w`, in one pass.
@@ -247,7 +247,13 @@ fn subtract_dot_self(a: f64, v: &[f64], w: &mut [f64]) -> f64 {
         *wi -= a * vi;
         tail += *wi * *wi;
     }
-    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7])) + tail
+    total(&acc) + tail
+}
+
+/// The sum of eight partial sums, pairwise.
+#[inline(always)]
+fn total(acc: &[f64; 8]) -> f64 {
+    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
 pub(crate) fn norm(a: &[f64]) -> f64 {
