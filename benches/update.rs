@@ -18,7 +18,7 @@ use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario}
 use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
 use cgmres_examples::problems::hexacopter::hexacopter;
 use cgmres_examples::problems::mobile_robot::MobileRobot;
-use cgmres_examples::problems::pendubot::Pendubot;
+use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 
 /// Whether criterion is measuring (`cargo bench`) rather than smoke-testing (`cargo test`).
@@ -397,14 +397,8 @@ fn multiple_shooting(c: &mut Criterion) {
         })
     });
     let pendubot_settings = Settings {
-        stages: 50,
-        kmax: 5,
-        horizon: Horizon::fixed(1.0),
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-8,
         measure_error_after: false,
-        ..Settings::default()
+        ..swing_up_settings()
     };
     // Held upright (a fixed state elsewhere is not one the pendulum can hold: its bound
     // saturates and the update diverges).

@@ -1,5 +1,5 @@
 //! Pendubot swing-up (a double pendulum actuated at the shoulder) by multiple-shooting C/GMRES:
-//! T = 1 s, N = 50, kmax = 5, |u| ≤ 5 by a dummy input. The equations of motion are derived in
+//! T = 1 s, N = 50, kmax = 5, ζ = 300, |u| ≤ 5 by a dummy input. The equations of motion are derived in
 //! `src/problems/pendubot.rs` and written with `#[derive(Ocp)]`. Writes `pendubot.csv` and
 //! `pendubot.png`, prints a summary, and exits with 1 unless both links are upright within
 //! 0.01 rad at the end.
@@ -10,8 +10,8 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cgmres::{Dummies, Horizon, Settings};
-use cgmres_examples::problems::pendubot::Pendubot;
+use cgmres::Dummies;
+use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
 use cgmres_examples::report::{
     claim, exit_code, multiple_shooting_run, print_summary, write, Labelled,
 };
@@ -34,15 +34,7 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<bool, String> {
     let model = Pendubot::default();
-    let settings = Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-8,
-        kmax: 5,
-        stages: 50,
-        horizon: Horizon::fixed(1.0),
-        ..Settings::default()
-    };
+    let settings = swing_up_settings();
     let log = multiple_shooting_run(
         &model,
         settings,

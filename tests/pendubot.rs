@@ -4,8 +4,8 @@
 mod common;
 
 use cgmres::sim::rk4_step;
-use cgmres::{Horizon, Ocp, Settings};
-use cgmres_examples::problems::pendubot::Pendubot;
+use cgmres::Ocp;
+use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
 use common::Lcg;
 
 /// dE/dt along the dynamics, by central differences of the energy computed from positions and
@@ -53,24 +53,11 @@ fn unforced_motion_conserves_energy() {
     );
 }
 
-/// The swing-up configuration: multiple shooting, T = 1 s, N = 50, kmax = 5, Δt = 1 ms, ζ = 1000.
-pub fn settings() -> Settings {
-    Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-8,
-        kmax: 5,
-        stages: 50,
-        horizon: Horizon::fixed(1.0),
-        ..Settings::default()
-    }
-}
-
 #[test]
 fn swings_up_both_links() {
     let log = common::multiple_shooting_run(
         &Pendubot::default(),
-        settings(),
+        swing_up_settings(),
         cgmres::Dummies::Unknowns,
         &[0.0; 4],
         &[0.01],
@@ -81,14 +68,14 @@ fn swings_up_both_links() {
         (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
         "x(10 s) = {last:?}"
     );
-    // Up by 4.5 s (measured: the swing-up takes several swings, and their number is sensitive to
-    // the solver's rounding); from then on ‖F‖, defects included, stays below 2e-5 and falls.
-    let settled = log.error[4500..].iter().cloned().fold(0.0, f64::max);
+    // Up by 3 s (measured over 40 perturbed initial guesses: settled by 2.2 s, ‖F‖ after 3 s at
+    // most 4.5e-5, defects included); the input then stays far inside its bound (≤ 0.17).
+    let settled = log.error[3000..].iter().cloned().fold(0.0, f64::max);
     assert!(settled < 1e-3, "‖F‖ after the swing-up reached {settled}");
-    // The dummy-input bound is tracked at the rate ζ, not enforced: in the fast swing-up the input
-    // overshoots it by up to 14 % (5.70, measured), and holds it once up.
+    let umax_up = log.u[3000..].iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(umax_up <= 1.0, "max |u| after 3 s = {umax_up}");
+    // The dummy-input bound is tracked at the rate ζ, not enforced: measured overshoot 0.08 %
+    // (5.004) over those 40 runs.
     let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    assert!(umax <= 5.0 * 1.15, "max |u| = {umax}");
-    let umax_up = log.u[4500..].iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    assert!(umax_up <= 5.0, "max |u| after 4.5 s = {umax_up}");
+    assert!(umax <= 5.0 * 1.01, "max |u| = {umax}");
 }
