@@ -87,7 +87,7 @@ fn run(args: &Args) -> Result<bool, String> {
         "cartpole",
         "Cart-pole swing-up: single shooting (T growing to 2 s, kmax 10) and multiple shooting (T = 2 s, kmax 5)",
         &runs,
-        &["y", "θ", "ẏ", "θ̇"],
+        &["y", "θ", "dy/dt", "dθ/dt"],
         &["u"],
     )?;
     let mut ok = true;

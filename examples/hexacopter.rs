@@ -63,7 +63,7 @@ fn run(args: &Args) -> Result<bool, String> {
         "hexacopter",
         "Hexacopter tracking p_ref(t) = (sin 2t, 1 − cos 2t, 5 + 2 sin t): multiple shooting, N = 50, kmax = 5",
         std::slice::from_ref(&run),
-        &["X", "Y", "Z", "φ", "θ", "ψ", "Ẋ", "Ẏ", "Ż", "φ̇", "θ̇", "ψ̇"],
+        &["X", "Y", "Z", "φ", "θ", "ψ", "dX/dt", "dY/dt", "dZ/dt", "dφ/dt", "dθ/dt", "dψ/dt"],
         &["u₀", "u₁", "u₂", "u₃", "u₄", "u₅"],
     )?;
     print_summary(&run);

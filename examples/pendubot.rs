@@ -52,7 +52,7 @@ fn run(args: &Args) -> Result<bool, String> {
         "pendubot",
         "Pendubot swing-up: multiple shooting, T = 1 s, N = 50, kmax = 5",
         std::slice::from_ref(&run),
-        &["θ₁", "θ₂", "θ̇₁", "θ̇₂"],
+        &["θ₁", "θ₂", "dθ₁/dt", "dθ₂/dt"],
         &["u"],
     )?;
     print_summary(&run);
