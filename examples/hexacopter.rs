@@ -61,9 +61,11 @@ fn run(args: &Args) -> Result<bool, String> {
     write(
         &args.out,
         "hexacopter",
-        "Hexacopter tracking p_ref(t) = (sin 2t, 1 − cos 2t, 5 + 2 sin t): multiple shooting, N = 50, kmax = 5",
+        "Hexacopter tracking a moving reference: multiple shooting, N = 50, kmax = 5",
         std::slice::from_ref(&run),
-        &["X", "Y", "Z", "φ", "θ", "ψ", "dX/dt", "dY/dt", "dZ/dt", "dφ/dt", "dθ/dt", "dψ/dt"],
+        &[
+            "X", "Y", "Z", "φ", "θ", "ψ", "dX/dt", "dY/dt", "dZ/dt", "dφ/dt", "dθ/dt", "dψ/dt",
+        ],
         &["u₀", "u₁", "u₂", "u₃", "u₄", "u₅"],
     )?;
     print_summary(&run);

@@ -38,8 +38,8 @@ pub struct Panel<'a> {
     pub markers: Vec<Series>,
 }
 
-/// Colours for up to eight curves of a panel.
-pub const PALETTE: [RGBColor; 8] = [
+/// Colours for up to twelve curves of a panel (the hexacopter's states).
+pub const PALETTE: [RGBColor; 12] = [
     RGBColor(200, 40, 40),
     RGBColor(40, 80, 200),
     RGBColor(20, 20, 20),
@@ -48,6 +48,10 @@ pub const PALETTE: [RGBColor; 8] = [
     RGBColor(140, 60, 180),
     RGBColor(20, 160, 170),
     RGBColor(150, 110, 60),
+    RGBColor(230, 90, 170),
+    RGBColor(130, 130, 130),
+    RGBColor(160, 160, 20),
+    RGBColor(0, 0, 120),
 ];
 
 /// Writes `path` (PNG, `size` pixels): `title` above `panels` laid out row-major in `cols`
@@ -65,7 +69,19 @@ pub fn figure(
     let root = BitMapBackend::new(path, size).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let (head, body) = root.split_vertically(40);
-    head.titled(title, ("sans-serif", 22))
+    // The title at 22 px, or smaller until it fits the width.
+    let mut px = 22.0;
+    while px > 10.0 {
+        let style: TextStyle = ("sans-serif", px).into();
+        let (w, _) = head
+            .estimate_text_size(title, &style)
+            .map_err(|e| err(&e))?;
+        if w + 20 <= size.0 {
+            break;
+        }
+        px -= 1.0;
+    }
+    head.titled(title, ("sans-serif", px))
         .map_err(|e| err(&e))?;
     let cols = cols.max(1);
     let rows = panels.len().div_ceil(cols).max(1);
