@@ -79,3 +79,24 @@ fn swings_up_both_links() {
     let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
     assert!(umax <= 5.0 * 1.01, "max |u| = {umax}");
 }
+
+/// At ζ = 300 the closed-form dummies swing it up too (measured over 30 perturbed initial
+/// guesses: all upright, the input within its bound, at most 4.92).
+#[test]
+fn swings_up_with_closed_form_dummies() {
+    let log = common::multiple_shooting_run(
+        &Pendubot::default(),
+        swing_up_settings(),
+        cgmres::Dummies::ClosedForm,
+        &[0.0; 4],
+        &[0.01],
+        10.0,
+    );
+    let last = log.state(log.len() - 1);
+    assert!(
+        (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
+        "x(10 s) = {last:?}"
+    );
+    let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(umax <= 5.0, "max |u| = {umax}");
+}

@@ -160,9 +160,9 @@ impl<O: Ocp> MultipleShooting<O> {
     /// Chooses how the dummy inputs and their multipliers are found (reallocates GMRES'
     /// workspace; call it before the updates). Measured: the closed form makes the GMRES system
     /// smaller and lets the mobile robot pass its obstacles with kmax = 10, where unknowns need
-    /// 15; as unknowns, the cart-pole swings up with kmax = 5 (the closed form needs kmax ≥ 8)
-    /// and the pendubot swings up at all (the closed form fails within 0.06 s, its input bound
-    /// active from the start).
+    /// 15; as unknowns, the cart-pole swings up with kmax = 5 (the closed form needs kmax ≥ 8),
+    /// and the pendubot at ζ = 1000 (the closed form fails within 0.03 s, its input bound active
+    /// from the start; at the pendubot's ζ = 300 both swing it up).
     pub fn set_dummies(&mut self, how: Dummies) {
         self.dummies = how;
         self.kept = self.ss.layout().kept_indices(how == Dummies::ClosedForm);
