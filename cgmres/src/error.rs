@@ -100,6 +100,8 @@ pub enum Error {
     #[error("the update direction is not finite")]
     NonFiniteDirection,
     /// GMRES broke down: the Krylov basis or its Hessenberg matrix became singular or non-finite.
+    /// At iteration 0 the right-hand side itself is not finite: in an update, the residual's
+    /// change over the difference step overflowed (a diverging prediction).
     #[error("GMRES broke down at iteration {iteration}")]
     GmresBreakdown {
         /// The Arnoldi iteration at which it happened.

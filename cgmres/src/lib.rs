@@ -188,6 +188,7 @@ mod init;
 mod integrator;
 mod layout;
 mod linearised;
+pub mod math;
 mod multiple_shooting;
 mod ocp;
 #[cfg(feature = "qp")]
@@ -214,52 +215,6 @@ pub use cgmres_derive::Ocp;
 /// Paths the derive's expansion uses; not part of the API.
 #[doc(hidden)]
 pub mod __private {
+    pub use crate::math::{cos, sin, sin_cos};
     pub use crate::ocp::{Inequality, Method, Ocp};
-
-    // The generated code's sine and cosine: the `libm` crate's, within one ulp of the system
-    // library's and, being Rust, inlined into the stage loops (measured 30–40 % faster than the
-    // system library's calls on the benchmark machine).
-
-    #[inline(always)]
-    pub fn sin_cos(x: f64) -> (f64, f64) {
-        libm::sincos(x)
-    }
-
-    #[inline(always)]
-    pub fn sin(x: f64) -> f64 {
-        libm::sin(x)
-    }
-
-    #[inline(always)]
-    pub fn cos(x: f64) -> f64 {
-        libm::cos(x)
-    }
-
-    #[cfg(test)]
-    mod tests {
-        /// The distance in ulps between two finite doubles of the same sign.
-        fn ulps(a: f64, b: f64) -> u64 {
-            (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
-        }
-
-        #[test]
-        fn sine_and_cosine_are_within_one_ulp_of_the_system_library() {
-            let mut worst = 0;
-            for i in 0..400_001 {
-                let x = -20.0 + i as f64 * 1e-4;
-                let (s, c) = super::sin_cos(x);
-                let (s0, c0) = x.sin_cos();
-                for (a, b) in [(s, s0), (c, c0), (super::sin(x), s0), (super::cos(x), c0)] {
-                    // Across a sign change the bit distance means nothing; compare there by value.
-                    let d = if a.signum() == b.signum() {
-                        ulps(a, b)
-                    } else {
-                        u64::from((a - b).abs() > f64::EPSILON)
-                    };
-                    worst = worst.max(d);
-                }
-            }
-            assert!(worst <= 1, "{worst} ulps");
-        }
-    }
 }
