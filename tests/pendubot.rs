@@ -53,12 +53,12 @@ fn unforced_motion_conserves_energy() {
     );
 }
 
-#[test]
-fn swings_up_both_links() {
+/// The swing-up from rest over 10 s, both links upright within 0.01 rad at the end; its log.
+fn swing_up(dummies: cgmres::Dummies) -> cgmres::sim::Log {
     let log = common::multiple_shooting_run(
         &Pendubot::default(),
         swing_up_settings(),
-        cgmres::Dummies::Unknowns,
+        dummies,
         &[0.0; 4],
         &[0.01],
         10.0,
@@ -68,35 +68,35 @@ fn swings_up_both_links() {
         (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
         "x(10 s) = {last:?}"
     );
+    log
+}
+
+/// The largest |u| from step `from` on.
+fn umax(log: &cgmres::sim::Log, from: usize) -> f64 {
+    log.u[from..].iter().fold(0.0f64, |m, u| m.max(u.abs()))
+}
+
+#[test]
+fn swings_up_both_links() {
+    let log = swing_up(cgmres::Dummies::Unknowns);
     // Up by 3 s (measured over 40 perturbed initial guesses: settled by 2.2 s, ‖F‖ after 3 s at
     // most 4.5e-5, defects included); the input then stays far inside its bound (≤ 0.17).
     let settled = log.error[3000..].iter().cloned().fold(0.0, f64::max);
     assert!(settled < 1e-3, "‖F‖ after the swing-up reached {settled}");
-    let umax_up = log.u[3000..].iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    assert!(umax_up <= 1.0, "max |u| after 3 s = {umax_up}");
+    assert!(
+        umax(&log, 3000) <= 1.0,
+        "max |u| after 3 s = {}",
+        umax(&log, 3000)
+    );
     // The dummy-input bound is tracked at the rate ζ, not enforced: measured overshoot 0.08 %
     // (5.004) over those 40 runs.
-    let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    assert!(umax <= 5.0 * 1.01, "max |u| = {umax}");
+    assert!(umax(&log, 0) <= 5.0 * 1.01, "max |u| = {}", umax(&log, 0));
 }
 
 /// At ζ = 300 the closed-form dummies swing it up too (measured over 30 perturbed initial
 /// guesses: all upright, the input within its bound, at most 4.92).
 #[test]
 fn swings_up_with_closed_form_dummies() {
-    let log = common::multiple_shooting_run(
-        &Pendubot::default(),
-        swing_up_settings(),
-        cgmres::Dummies::ClosedForm,
-        &[0.0; 4],
-        &[0.01],
-        10.0,
-    );
-    let last = log.state(log.len() - 1);
-    assert!(
-        (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
-        "x(10 s) = {last:?}"
-    );
-    let umax = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
-    assert!(umax <= 5.0, "max |u| = {umax}");
+    let log = swing_up(cgmres::Dummies::ClosedForm);
+    assert!(umax(&log, 0) <= 5.0, "max |u| = {}", umax(&log, 0));
 }
