@@ -114,6 +114,22 @@ fn update_allocates_nothing() {
         ),
         0
     );
+    // Derived code with time values (the hexacopter's moving reference), Euler's cached pair
+    // and six dummy bounds.
+    let hexacopter = Settings {
+        stages: 20,
+        horizon: Horizon::growing(1.0, 1.0),
+        ..Settings::default()
+    };
+    assert_eq!(
+        count(
+            cgmres_examples::problems::hexacopter::hexacopter(),
+            hexacopter,
+            &[0.0; 12],
+            &[1.44 * 9.80665 / 6.0; 6]
+        ),
+        0
+    );
 }
 
 #[test]
