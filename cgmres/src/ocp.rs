@@ -141,7 +141,8 @@ impl Inequality {
 ///
 /// # Conventions
 /// - Slices have the lengths of the constants: `x: NX`, `u: NU`, `w: NW`, `λ: NX`, `μ: NC`,
-///   `ν: NI`. The solver guarantees them, so implementations may index without checks.
+///   `ν: NI`, `time: NTIME`, `cache: NCACHE`. The solver guarantees them, so implementations may
+///   index without checks.
 /// - Every gradient and vector–Jacobian product **adds** its result into `out` (so H_x can be
 ///   accumulated from its parts without temporaries); dense Jacobians and Hessians **overwrite**
 ///   theirs, row-major.
