@@ -121,6 +121,18 @@ pub(crate) fn add_kept(index: &[usize], kept: &[f64], scale: f64, full: &mut [f6
     }
 }
 
+/// `out = base + scale·(kept scattered to full[index])`: one pass when every index is kept.
+pub(crate) fn step_kept(index: &[usize], base: &[f64], kept: &[f64], scale: f64, out: &mut [f64]) {
+    if index.len() == base.len() {
+        for ((o, b), k) in out.iter_mut().zip(base).zip(kept) {
+            *o = b + scale * k;
+        }
+        return;
+    }
+    out.copy_from_slice(base);
+    add_kept(index, kept, scale, out);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,5 +173,12 @@ mod tests {
         let mut all = vec![0.0; l.dim()];
         gather(&l.kept_indices(false), &full, &mut all);
         assert_eq!(all, full);
+        // A step: the identity in one pass, a subset as a copy and a scatter.
+        let mut stepped = vec![0.0; l.dim()];
+        step_kept(&index, &full, &kept, 2.0, &mut stepped);
+        let expected: Vec<f64> = full.iter().zip(&back).map(|(f, b)| f + b).collect();
+        assert_eq!(stepped, expected);
+        step_kept(&l.kept_indices(false), &full, &full, 0.5, &mut stepped);
+        assert_eq!(stepped, full.iter().map(|f| 1.5 * f).collect::<Vec<_>>());
     }
 }

@@ -1,6 +1,7 @@
 //! Sine and cosine for model code: the `libm` crate's, within one ulp of the system library's
-//! and, being Rust, inlined into the solver's stage loops (measured 30–40 % faster there than the
-//! system library's calls on the benchmark machine). `#[derive(Ocp)]` uses them; hand-written
+//! and, being Rust, inlined into the solver's stage loops (`sin_cos` 9.5 against 10.9 ns a call
+//! in isolation, `cartpole_model/sin_cos_*` in the benchmarks; switching the generated code to
+//! them made the derived cart-pole's update 7 % faster). `#[derive(Ocp)]` uses them; hand-written
 //! models can too.
 //!
 //! ```

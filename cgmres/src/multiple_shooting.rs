@@ -34,7 +34,7 @@ use crate::continuation::rhs;
 use crate::error::{first_non_finite, Error};
 use crate::gmres::{dot, LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
-use crate::layout::{add_kept, gather, Layout};
+use crate::layout::{add_kept, gather, step_kept, Layout};
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
 use crate::single_shooting::nlp::{Nlp, Trajectory};
@@ -496,8 +496,7 @@ impl<O: Ocp> MultipleShooting<O> {
         };
         // G(U̇₀): the operator's base point, and the right-hand side.
         gather(kept, udot, udot0);
-        u_shift.copy_from_slice(u);
-        add_kept(kept, udot0, h, u_shift);
+        step_kept(kept, u, udot0, h, u_shift);
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, f1)?;
         base.take(nlp);
         rhs(s.zeta, h, f, f1, b);
@@ -523,9 +522,6 @@ impl<O: Ocp> MultipleShooting<O> {
         let gmres_info = gmres.solve(&mut op, b_kept, delta_kept, s.gmres_tolerance)?;
         for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
             *d += *ud;
-        }
-        if first_non_finite(delta_kept).is_some() {
-            return Err(Error::NonFiniteDirection);
         }
         // The expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ,
         // from G(U̇₀) and the responses recorded for each Krylov vector vⱼ.
@@ -711,19 +707,14 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     }
 
     fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        // Every unknown kept: v is U-sized, and the quotient goes straight to `out`.
-        let all = self.kept.len() == self.u.len();
-        if all {
-            advance(self.u, v, self.h, self.u_trial);
-        } else {
-            self.u_trial.copy_from_slice(self.u);
-            add_kept(self.kept, v, self.h, self.u_trial);
-        }
+        step_kept(self.kept, self.u, v, self.h, self.u_trial);
         let mut traj = Trajectory::Offset {
             dx: self.dx,
             dl: self.dl,
             dummies: self.dummies,
         };
+        // Every unknown kept: the quotient goes straight to `out`.
+        let all = self.kept.len() == self.u.len();
         let y = if all { &mut *out } else { &mut *self.y };
         self.nlp.difference_quotient(
             self.ocp,

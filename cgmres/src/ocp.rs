@@ -164,9 +164,10 @@ pub trait Ocp {
     const NCACHE: usize = 0;
     /// Values per stage that depend on the time, the signals and the parameters only, which
     /// [`time_values`](Ocp::time_values) computes once per time grid and the cached pair reads
-    /// (0: none). `#[derive(Ocp)]` keeps there every such subexpression of the cached pair (a
-    /// time-varying reference, a ratio of parameters), so the solver's evaluations within one
-    /// update, all on the same grid, do not compute them again.
+    /// (0: none). `#[derive(Ocp)]` keeps there the largest subexpressions of the cached pair
+    /// that use the time or a signal and no state, input or multiplier (a time-varying
+    /// reference; ones of parameters alone stay in place), so the solver's evaluations within
+    /// one update, all on the same grid, do not compute them again.
     const NTIME: usize = 0;
 
     /// For derived problems, the arithmetic operations of each generated method (a call of a
