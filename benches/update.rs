@@ -9,9 +9,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use cgmres::sim::Controller as Solver;
 use cgmres::{
     Dummies, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting,
+    Solver,
 };
 use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
 use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario};
@@ -127,7 +127,7 @@ fn report_against<C: Solver, O: Ocp>(
         s.sampling_time,
         t0,
         |t| {
-            black_box(solver.step(t, x).unwrap());
+            black_box(solver.update(t, x).unwrap());
         },
         |t| {
             reference.evaluate_residual(t, x, u, &mut f).unwrap();
@@ -628,7 +628,7 @@ fn initialisation(c: &mut Criterion) {
         .init_dense_newton(0.0, &xh, &[0.0, 0.0], &init)
         .unwrap();
     group.bench_function("haptic_clarabel_qp", |b| {
-        b.iter(|| black_box(haptic.cross_check(0.0, &xh).unwrap()))
+        b.iter(|| black_box(cgmres::qp::cross_check(&haptic, 0.0, &xh).unwrap()))
     });
     let mut cart = SingleShooting::new(CartPole::default(), cartpole_settings(100, 10)).unwrap();
     group.bench_function("cartpole_zero_horizon", |b| {

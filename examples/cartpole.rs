@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use cgmres::sim::{simulate, ClosedLoop, Log};
-use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting};
+use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
 use cgmres_examples::problems::cartpole::CartPole;
 use cgmres_examples::report::{claim, exit_code, print_summary, write, Labelled};
 use clap::Parser;

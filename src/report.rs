@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use cgmres::sim::Log;
+use cgmres::Solver;
 
 use crate::plot::{figure, Panel, Series, PALETTE};
 

@@ -4,8 +4,8 @@
 
 mod common;
 
-use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting};
-use cgmres_examples::dual::Auto;
+use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting, Solver};
+use cgmres_dual::Auto;
 use common::{Lcg, Rich};
 
 fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {

@@ -3,8 +3,8 @@
 
 mod common;
 
-use cgmres::{Horizon, Inequality, Method, Settings, SingleShooting};
-use cgmres_examples::dual::{Auto, Model, Scalar};
+use cgmres::{Horizon, Inequality, Method, Settings, SingleShooting, Solver};
+use cgmres_dual::{Auto, Model, Scalar};
 
 /// ẋ = u, L = ½u² + a·x (pushes x down), x ≥ 0 by a barrier: the optimum sits near x = ε/a.
 struct Push {

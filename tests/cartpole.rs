@@ -4,8 +4,10 @@
 mod common;
 
 use cgmres::sim::{simulate, ClosedLoop};
-use cgmres::{Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting};
-use cgmres_examples::dual::Auto;
+use cgmres::{
+    Horizon, InitSettings, Integrator, Ocp, QuadraticModel, Settings, SingleShooting, Solver,
+};
+use cgmres_dual::Auto;
 use cgmres_examples::problems::cartpole::CartPole;
 use common::Lcg;
 
@@ -27,14 +29,11 @@ fn hand_written_derivatives_match_duals() {
         let x: Vec<f64> = (0..4).map(|_| rng.uniform(-4.0, 4.0)).collect();
         let u = [rng.uniform(-15.0, 15.0)];
         let v: Vec<f64> = (0..4).map(|_| rng.uniform(-1.0, 1.0)).collect();
-        let (mut a, mut b) = ([0.0; 4], [0.0; 4]);
-        hand.f_x_t(0.0, &x, &u, &[], &v, &mut a);
-        auto.f_x_t(0.0, &x, &u, &[], &v, &mut b);
-        close(&a, &b, "f_x^T v");
-        let (mut a, mut b) = ([0.0; 1], [0.0; 1]);
-        hand.f_u_t(0.0, &x, &u, &[], &v, &mut a);
-        auto.f_u_t(0.0, &x, &u, &[], &v, &mut b);
-        close(&a, &b, "f_u^T v");
+        let (mut ax, mut au, mut bx, mut bu) = ([0.0; 4], [0.0; 1], [0.0; 4], [0.0; 1]);
+        hand.f_vjp(0.0, &x, &u, &[], &v, &mut ax, &mut au);
+        auto.f_vjp(0.0, &x, &u, &[], &v, &mut bx, &mut bu);
+        close(&ax, &bx, "f_x^T v");
+        close(&au, &bu, "f_u^T v");
         let (mut a, mut b) = ([0.0; 16], [0.0; 16]);
         hand.f_x(0.0, &x, &u, &[], &mut a);
         auto.f_x(0.0, &x, &u, &[], &mut b);

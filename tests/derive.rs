@@ -3,7 +3,7 @@
 mod common;
 
 use cgmres::{Inequality, Method, Ocp};
-use cgmres_examples::dual::{Auto, Model, Scalar};
+use cgmres_dual::{Auto, Model, Scalar};
 use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
 use common::{compare, Lcg};
 

@@ -4,7 +4,7 @@
 mod common;
 
 use cgmres::{Inequality, Method, Ocp};
-use cgmres_examples::dual::{Auto, Model, Scalar};
+use cgmres_dual::{Auto, Model, Scalar};
 use cgmres_examples::problems::hexacopter::{hexacopter, Hexacopter, HEX_Q};
 use common::{compare, Lcg};
 

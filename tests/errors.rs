@@ -3,9 +3,9 @@
 mod common;
 
 use cgmres::{
-    Error, Horizon, InitSettings, Integrator, Ocp, Settings, SettingsError, SingleShooting,
+    Error, Horizon, InitSettings, Integrator, Ocp, Settings, SettingsError, SingleShooting, Solver,
 };
-use cgmres_examples::dual::Auto;
+use cgmres_dual::Auto;
 use cgmres_examples::problems::lq::Lq;
 use common::Rich;
 
@@ -347,43 +347,21 @@ impl Ocp for Degenerate {
     fn f(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], dx: &mut [f64]) {
         dx[0] = -x[0];
     }
-    fn stage_cost(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
-        u[0]
-    }
-    fn terminal_cost(&self, _t: f64, _x: &[f64], _w: &[f64]) -> f64 {
-        0.0
-    }
-    fn l_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _out: &mut [f64]) {}
-    fn l_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-        out[0] += 1.0;
+    fn l_grad(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _lx: &mut [f64], lu: &mut [f64]) {
+        lu[0] += 1.0;
     }
     fn phi_x(&self, _t: f64, _x: &[f64], _w: &[f64], _out: &mut [f64]) {}
-    fn f_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-        out[0] -= v[0];
-    }
-    fn f_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _v: &[f64], _out: &mut [f64]) {}
-    fn f_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-        out[0] = -1.0;
-    }
-    fn f_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-        out[0] = 0.0;
-    }
-    fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], out: &mut [f64]) {
-        out[0] = 0.0;
-    }
-    fn l_hessians(
+    fn f_vjp(
         &self,
         _t: f64,
         _x: &[f64],
         _u: &[f64],
         _w: &[f64],
-        a: &mut [f64],
-        b: &mut [f64],
-        c: &mut [f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        _out_u: &mut [f64],
     ) {
-        a[0] = 0.0;
-        b[0] = 0.0;
-        c[0] = 0.0;
+        out_x[0] -= v[0];
     }
 }
 

@@ -2,7 +2,7 @@
 
 mod common;
 
-use cgmres::{Horizon, Settings};
+use cgmres::{Horizon, Settings, Solver};
 use cgmres_examples::problems::hexacopter::hexacopter;
 
 #[test]

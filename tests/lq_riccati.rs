@@ -1,7 +1,7 @@
 //! Linear-quadratic problems: the converged C/GMRES solution equals the discrete-time Riccati
 //! solution of the same Euler- or RK4-discretised problem, and continuation tracks it in closed loop.
 
-use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting};
+use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting, Solver};
 use cgmres_examples::problems::lq::Lq;
 use nalgebra::{DMatrix, DVector};
 

@@ -3,7 +3,7 @@
 
 mod common;
 
-use cgmres::{Dummies, Horizon, Settings};
+use cgmres::{Dummies, Horizon, Settings, Solver};
 use cgmres_examples::problems::mobile_robot::MobileRobot;
 
 fn settings(kmax: usize) -> Settings {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use cgmres::{Dummies, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings};
+use cgmres::{Dummies, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, Solver};
 use cgmres_examples::problems::cartpole::CartPole;
 use faer::linalg::solvers::Solve;
 
@@ -226,7 +226,7 @@ fn condensed_direction_matches_the_dense_system_cartpole() {
 
 /// [`check_direction`] on `rich` with Euler and RK4 × 2, three random states each.
 fn check_rich_directions(rich: common::Rich) {
-    let rich = cgmres_examples::dual::Auto(rich);
+    let rich = cgmres_dual::Auto(rich);
     for seed in 1..4 {
         for integrator in [Integrator::Euler, Integrator::Rk4 { substeps: 2 }] {
             check_direction(rich.clone(), integrator, seed, [1e-6; 2]);

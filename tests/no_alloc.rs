@@ -5,9 +5,10 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use cgmres::sim::Controller;
-use cgmres::{Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting};
-use cgmres_examples::dual::Auto;
+use cgmres::{
+    Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting, Solver,
+};
+use cgmres_dual::Auto;
 use cgmres_examples::problems::cartpole::CartPole;
 use common::Rich;
 
@@ -72,15 +73,15 @@ fn count<O: Ocp + Clone>(ocp: O, settings: Settings, x: &[f64], guess: &[f64]) -
     updates(&mut single, x) + updates(&mut multiple, x) + updates(&mut closed, x)
 }
 
-fn updates<C: Controller>(solver: &mut C, x: &[f64]) -> usize {
+fn updates<S: Solver>(solver: &mut S, x: &[f64]) -> usize {
     let mut bad = x.to_vec();
     bad[0] = f64::NAN;
     allocations_in(|| {
         for k in 0..200 {
-            let info = solver.step(k as f64 * 1e-3, x).unwrap();
+            let info = solver.update(k as f64 * 1e-3, x).unwrap();
             assert!(info.error_before.is_finite());
         }
-        assert!(solver.step(0.2, &bad).is_err());
+        assert!(solver.update(0.2, &bad).is_err());
     })
 }
 

@@ -6,8 +6,8 @@
 
 mod common;
 
-use cgmres::qp::{solve_linearised, Discretisation};
-use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting};
+use cgmres::qp::{solve_linearised, Discretisation, QpError};
+use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting, Solver};
 use cgmres_examples::problems::lq::Lq;
 use common::Lcg;
 
@@ -211,7 +211,7 @@ fn haptic_linearised_in_every_mode_agrees_with_clarabel() {
 #[test]
 fn an_infeasible_qp_is_an_error_value() {
     use cgmres::{Error, Inequality, Method};
-    use cgmres_examples::dual::{Auto, Model, Scalar};
+    use cgmres_dual::{Auto, Model, Scalar};
     /// ẋ = u with u ≥ 1 and u ≤ −1 at once: no feasible point.
     struct Contradiction;
     impl Model for Contradiction {
@@ -246,15 +246,15 @@ fn an_infeasible_qp_is_an_error_value() {
         t0: 0.0,
     };
     let r = solve_linearised(&Auto(Contradiction), &d, 0.0, &[0.0], &[0.0; 5]);
-    assert!(matches!(r, Err(Error::Qp(_))), "{r:?}");
+    assert!(matches!(r, Err(QpError::NotSolved(_))), "{r:?}");
     let r = solve_linearised(&Auto(Contradiction), &d, 0.0, &[0.0], &[0.0; 4]);
     assert!(
         matches!(
             r,
-            Err(Error::Dimension {
+            Err(QpError::Problem(Error::Dimension {
                 what: "u_nominal",
                 ..
-            })
+            }))
         ),
         "{r:?}"
     );
@@ -263,7 +263,7 @@ fn an_infeasible_qp_is_an_error_value() {
 #[test]
 fn the_dummy_input_solution_approaches_the_qp_as_the_penalty_shrinks() {
     use cgmres::{Inequality, Method};
-    use cgmres_examples::dual::{Auto, Model, Scalar};
+    use cgmres_dual::{Auto, Model, Scalar};
     /// A double integrator driven hard from x0 with |u| ≤ 1, so the bound is active early on.
     struct Bounded {
         penalty: f64,

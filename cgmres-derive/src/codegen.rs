@@ -327,22 +327,16 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
     let f_body = gen.body("f", &[("dx", &m.f, false)]);
     let l_body = gen.scalar("stage_cost", m.l);
     let phi_body = gen.scalar("terminal_cost", m.phi);
-    let lx_body = gen.body("l_x", &[("out", &lx, true)]);
-    let lu_body = gen.body("l_u", &[("out", &lu, true)]);
+    let lgrad_body = gen.body("l_grad", &[("out_x", &lx, true), ("out_u", &lu, true)]);
     let phix_body = gen.body("phi_x", &[("out", &phix, true)]);
-    let fxt_body = gen.body("f_x_t", &[("out", &fxt, true)]);
-    let fut_body = gen.body("f_u_t", &[("out", &fut, true)]);
     let fvjp_body = gen.body("f_vjp", &[("out_x", &fxt, true), ("out_u", &fut, true)]);
     let c_body = gen.body("constraints", &[("c", &m.c, false)]);
-    let cxt_body = gen.body("c_x_t", &[("out", &cxt, true)]);
-    let cut_body = gen.body("c_u_t", &[("out", &cut, true)]);
+    let cvjp_body = gen.body("c_vjp", &[("out_x", &cxt, true), ("out_u", &cut, true)]);
     let z_body = gen.body("inequalities", &[("z", &zs, false)]);
     let zvjp_body = gen.body(
         "inequalities_vjp",
         &[("out_x", &zxt, true), ("out_u", &zut, true)],
     );
-    let hx_body = gen.body("h_x", &[("out", &hx, true)]);
-    let hu_body = gen.body("h_u", &[("out", &hu, true)]);
     let hgrad_body = gen.body("h_grad", &[("out_x", &hx, true), ("out_u", &hu, true)]);
     let pair = gen.cached_pair(&m.f, &hx, &hu);
     let (ntime, ncache) = (pair.ntime, pair.ncache);
@@ -366,15 +360,11 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
     let s_f = sized(&[x, u, w, out("dx", nx)]);
     let s_l = sized(&[x, u, w]);
     let s_phi = sized(&[x, w]);
-    let s_lx = sized(&[x, u, w, out("out", nx)]);
-    let s_lu = sized(&[x, u, w, out("out", nu)]);
+    let s_lgrad = sized(&[x, u, w, out("out_x", nx), out("out_u", nu)]);
     let s_phix = sized(&[x, w, out("out", nx)]);
-    let s_fxt = sized(&[x, u, w, v, out("out", nx)]);
-    let s_fut = sized(&[x, u, w, v, out("out", nu)]);
     let s_fvjp = sized(&[x, u, w, v, out("out_x", nx), out("out_u", nu)]);
     let s_c = sized(&[x, u, w, out("c", nc)]);
-    let s_cxt = sized(&[x, u, w, mu, out("out", nx)]);
-    let s_cut = sized(&[x, u, w, mu, out("out", nu)]);
+    let s_cvjp = sized(&[x, u, w, mu, out("out_x", nx), out("out_u", nu)]);
     let s_z = sized(&[x, u, w, out("z", ni)]);
     let s_zvjp = sized(&[
         x,
@@ -384,8 +374,6 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
         out("out_x", nx),
         out("out_u", nu),
     ]);
-    let s_hx = sized(&[x, u, w, lam, mu, out("out", nx)]);
-    let s_hu = sized(&[x, u, w, lam, mu, out("out", nu)]);
     let s_hgrad = sized(&[x, u, w, lam, mu, out("out_x", nx), out("out_u", nu)]);
     let time = ("time", ntime, false);
     let s_tv = sized(&[w, out("out", ntime)]);
@@ -483,27 +471,15 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 #[inline]
                 fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) { #s_f #f_body }
                 #[inline]
-                fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 { #s_l #l_body }
-                #[inline]
-                fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 { #s_phi #phi_body }
-                #[inline]
-                fn l_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_lx #lx_body }
-                #[inline]
-                fn l_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_lu #lu_body }
+                fn l_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_lgrad #lgrad_body }
                 #[inline]
                 fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) { #s_phix #phix_body }
-                #[inline]
-                fn f_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #s_fxt #fxt_body }
-                #[inline]
-                fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) { #s_fut #fut_body }
                 #[inline]
                 fn f_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_fvjp #fvjp_body }
                 #[inline]
                 fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) { #s_c #c_body }
                 #[inline]
-                fn c_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #s_cxt #cxt_body }
-                #[inline]
-                fn c_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) { #s_cut #cut_body }
+                fn c_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_cvjp #cvjp_body }
                 #[inline]
                 fn inequality(&self, i: usize) -> ::core::option::Option<::cgmres::__private::Inequality> {
                     match i { #arms _ => ::core::option::Option::None }
@@ -513,10 +489,6 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 #[inline]
                 fn inequalities_vjp(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], nu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_zvjp #zvjp_body }
                 #[inline]
-                fn h_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #s_hx #hx_body }
-                #[inline]
-                fn h_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out: &mut [f64]) { #s_hu #hu_body }
-                #[inline]
                 fn h_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lambda: &[f64], mu: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_hgrad #hgrad_body }
                 #[inline]
                 fn time_values(&self, t: f64, w: &[f64], out: &mut [f64]) { #s_tv #tv_body }
@@ -524,6 +496,15 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
                 fn f_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], time: &[f64], dx: &mut [f64], cache: &mut [f64]) { #s_fcached #fcached_body }
                 #[inline(always)]
                 fn h_grad_cached(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], time: &[f64], lambda: &[f64], mu: &[f64], cache: &[f64], out_x: &mut [f64], out_u: &mut [f64]) { #s_hcached #hcached_body }
+            }
+
+            #[automatically_derived]
+            #[allow(unused_variables, clippy::all, clippy::pedantic)]
+            impl ::cgmres::__private::QuadraticModel for #ident {
+                #[inline]
+                fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 { #s_l #l_body }
+                #[inline]
+                fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 { #s_phi #phi_body }
                 #[inline]
                 fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) { #s_fx #fx_body }
                 #[inline]

@@ -13,9 +13,9 @@
 
 use crate::error::Error;
 use crate::gmres::LinearOperator;
+use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
-use crate::single_shooting::advance;
-use crate::single_shooting::nlp::{Nlp, Trajectory};
+use crate::vector::advance;
 
 /// `b = −ζF − (F_1 − F)/h`.
 pub(crate) fn rhs(zeta: f64, h: f64, f: &[f64], f1: &[f64], b: &mut [f64]) {

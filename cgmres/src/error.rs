@@ -139,20 +139,17 @@ pub enum Error {
     /// `update` was called before an initialiser.
     #[error("the solver has not been initialised (call an `init_*` method first)")]
     NotInitialized,
-    /// The QP cross-check did not solve (Clarabel's status or setup error).
-    #[error("the QP was not solved: {0}")]
-    Qp(String),
-    /// Writing a log failed.
-    #[error("i/o: {0}")]
-    Io(String),
 }
 
-/// The index of the first non-finite value in `v`, if any. The check itself is branch-free (it
-/// vectorises); only a failing vector is searched.
-pub(crate) fn first_non_finite(v: &[f64]) -> Option<usize> {
-    if v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
-        v.iter().position(|x| !x.is_finite())
+/// `Err(Error::Dimension)` unless `got == expected`.
+pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), Error> {
+    if got == expected {
+        Ok(())
     } else {
-        None
+        Err(Error::Dimension {
+            what,
+            expected,
+            got,
+        })
     }
 }

@@ -1,8 +1,9 @@
 //! Restart-free GMRES on a linear operator: modified Gram–Schmidt Arnoldi, Givens rotations, a
 //! fixed iteration budget with an optional relative tolerance, and breakdown detection.
 
-use crate::error::{first_non_finite, Error};
+use crate::error::Error;
 use crate::status::GmresInfo;
+use crate::vector::{axpy, dot, first_non_finite, norm, subtract_dot, subtract_dot_self};
 
 /// A square linear operator y = A·x, known only through its action.
 pub trait LinearOperator {
@@ -185,85 +186,6 @@ impl MatrixFreeGmres {
             residual,
             relative_residual: residual / beta,
         })
-    }
-}
-
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    // Eight independent partial sums, lanes adjacent in memory: four two-wide chains.
-    let mut acc = [0.0; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        let (x, y): (&[f64; 8], &[f64; 8]) = (x.try_into().unwrap(), y.try_into().unwrap());
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    total(&acc) + tail
-}
-
-/// `w −= a·v`, then `w·u`, in one pass (the partial sums of [`dot`]).
-fn subtract_dot(a: f64, v: &[f64], w: &mut [f64], u: &[f64]) -> f64 {
-    let mut acc = [0.0; 8];
-    let mut cw = w.chunks_exact_mut(8);
-    let (mut cv, mut cu) = (v.chunks_exact(8), u.chunks_exact(8));
-    for ((w8, v8), u8) in (&mut cw).zip(&mut cv).zip(&mut cu) {
-        for k in 0..8 {
-            w8[k] -= a * v8[k];
-            acc[k] += w8[k] * u8[k];
-        }
-    }
-    let mut tail = 0.0;
-    for ((wi, vi), ui) in cw
-        .into_remainder()
-        .iter_mut()
-        .zip(cv.remainder())
-        .zip(cu.remainder())
-    {
-        *wi -= a * vi;
-        tail += *wi * ui;
-    }
-    total(&acc) + tail
-}
-
-/// `w −= a·v`, then `w·w`, in one pass.
-fn subtract_dot_self(a: f64, v: &[f64], w: &mut [f64]) -> f64 {
-    let mut acc = [0.0; 8];
-    let mut cw = w.chunks_exact_mut(8);
-    let mut cv = v.chunks_exact(8);
-    for (w8, v8) in (&mut cw).zip(&mut cv) {
-        for k in 0..8 {
-            w8[k] -= a * v8[k];
-            acc[k] += w8[k] * w8[k];
-        }
-    }
-    let mut tail = 0.0;
-    for (wi, vi) in cw.into_remainder().iter_mut().zip(cv.remainder()) {
-        *wi -= a * vi;
-        tail += *wi * *wi;
-    }
-    total(&acc) + tail
-}
-
-/// The sum of eight partial sums, pairwise.
-#[inline(always)]
-fn total(acc: &[f64; 8]) -> f64 {
-    ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
-}
-
-pub(crate) fn norm(a: &[f64]) -> f64 {
-    dot(a, a).sqrt()
-}
-
-/// `y += alpha·x`.
-pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += alpha * xi;
     }
 }
 

@@ -6,14 +6,15 @@ use std::time::Instant;
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 
-use crate::error::Error;
-use crate::gmres::{norm, LinearOperator, MatrixFreeGmres};
+use crate::core::Core;
+use crate::error::{check_len, Error};
+use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::{consistent_dummy, consistent_multiplier};
+use crate::nlp::{Nlp, Role, Trajectory};
 use crate::ocp::Ocp;
 use crate::settings::InitSettings;
-use crate::single_shooting::nlp::{Nlp, Role, Trajectory};
-use crate::single_shooting::{check_len, SingleShooting};
 use crate::status::InitInfo;
+use crate::vector::norm;
 
 /// How a Newton step's direction is found.
 enum Direction {
@@ -212,7 +213,8 @@ fn consistent_guess<O: Ocp>(
     Ok(())
 }
 
-impl<O: Ocp> SingleShooting<O> {
+/// The initialisers, documented where [`Solver`](crate::Solver) offers them.
+impl<O: Ocp> Core<O> {
     fn start(
         &mut self,
         t0: f64,
@@ -263,11 +265,7 @@ impl<O: Ocp> SingleShooting<O> {
         Ok(self.finish(&u, info))
     }
 
-    /// Newton–GMRES on the full horizon at (t0, x0) from a consistent guess with every stage's
-    /// inputs `u_guess`: matrix-free, `s.kmax` GMRES iterations per step, damped.
-    ///
-    /// The solver takes the result (converged or not, see [`InitInfo`]) and t0 as its start.
-    pub fn init_newton_gmres(
+    pub(crate) fn init_newton_gmres(
         &mut self,
         t0: f64,
         x0: &[f64],
@@ -278,9 +276,7 @@ impl<O: Ocp> SingleShooting<O> {
         self.init_full(t0, x0, u_guess, s, how)
     }
 
-    /// Dense Newton on the full horizon: the Jacobian of F by forward differences (one residual
-    /// per unknown), factorised by faer. The robust reference for problems small enough to form it.
-    pub fn init_dense_newton(
+    pub(crate) fn init_dense_newton(
         &mut self,
         t0: f64,
         x0: &[f64],
@@ -290,9 +286,7 @@ impl<O: Ocp> SingleShooting<O> {
         self.init_full(t0, x0, u_guess, s, Direction::Dense)
     }
 
-    /// Solves the zero-length-horizon problem at (t0, x0) (one stage, λ = φ_x, exact for a
-    /// horizon that grows from zero) by dense Newton, and copies it to every stage.
-    pub fn init_zero_horizon(
+    pub(crate) fn init_zero_horizon(
         &mut self,
         t0: f64,
         x0: &[f64],
@@ -316,9 +310,7 @@ impl<O: Ocp> SingleShooting<O> {
         Ok(self.finish(&full, info))
     }
 
-    /// Dense Newton from the current solution (for example after a parameter change, or to
-    /// follow a homotopy), at (t, x); the solver takes the result and U̇ = 0.
-    pub fn refine_dense_newton(
+    pub(crate) fn refine_dense_newton(
         &mut self,
         t: f64,
         x: &[f64],
@@ -339,8 +331,7 @@ impl<O: Ocp> SingleShooting<O> {
         Ok(self.finish(&u, info))
     }
 
-    /// Starts from a given solution U at time t0 (for example a stored one), with U̇ = 0.
-    pub fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {
+    pub(crate) fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {
         if !t0.is_finite() {
             return Err(Error::NonFiniteTime(t0));
         }

@@ -6,10 +6,153 @@
 //! half-steps: sample k is at `t + k·h/2`, k = 0..=2m.
 
 use crate::ocp::Ocp;
+use crate::settings::Integrator;
+
+/// The prediction's stage maps Φᵢ over a horizon of N stages: one forward step and one adjoint
+/// step per stage, with what each forward step records for its adjoint (RK4's tape, the model's
+/// cache), allocated once.
+///
+/// The signals of stage i are given as its samples (`samples()` of them, NW values each), and
+/// for Euler the model's time values at tᵢ.
+#[derive(Debug, Clone)]
+pub(crate) struct Stepper {
+    integrator: Integrator,
+    /// RK4's evaluation points, 4·m·NX values a stage.
+    tape: Vec<f64>,
+    /// The model's cache (Euler), NCACHE values a stage.
+    cache: Vec<f64>,
+    lam: Vec<f64>,
+    sc: StageScratch,
+}
+
+impl Stepper {
+    pub(crate) fn new<O: Ocp>(integrator: Integrator, stages: usize) -> Self {
+        let tape = match integrator {
+            Integrator::Euler => 0,
+            Integrator::Rk4 { substeps } => stages * 4 * substeps * O::NX,
+        };
+        Stepper {
+            integrator,
+            tape: vec![0.0; tape],
+            cache: vec![0.0; stages * O::NCACHE],
+            lam: vec![0.0; O::NX],
+            sc: StageScratch::new(O::NX, O::NU),
+        }
+    }
+
+    /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4 (at the half-steps).
+    pub(crate) fn samples(&self) -> usize {
+        match self.integrator {
+            Integrator::Euler => 1,
+            Integrator::Rk4 { substeps } => 2 * substeps + 1,
+        }
+    }
+
+    /// `x_next = Φᵢ(x, u)` over the stage [t, t + Δτ], recording what the adjoint step needs.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn forward<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        i: usize,
+        t: f64,
+        dtau: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        x_next: &mut [f64],
+    ) {
+        match self.integrator {
+            Integrator::Euler => {
+                let cache = &mut self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
+                euler_step(ocp, t, dtau, x, u, w, time, x_next, cache)
+            }
+            Integrator::Rk4 { substeps: m } => {
+                let tape = &mut self.tape[i * 4 * m * O::NX..(i + 1) * 4 * m * O::NX];
+                rk4_stage(ocp, t, dtau, m, x, u, w, tape, &mut self.sc, x_next)
+            }
+        }
+    }
+
+    /// The adjoint of stage i's step at the point of its last forward step, with the stage's
+    /// cost and equality terms: adds to `gx` and `gu` the gradients in x and u of
+    /// L + μᵀC (Euler: of H = L + λᵀf + μᵀC, λ = `lam_next`), and returns the part of the
+    /// costate recursion λᵢ = base + Δτ·gx that comes from the step itself (Euler: λᵢ₊₁; RK4:
+    /// Φ_xᵀλᵢ₊₁, its Φ_uᵀλᵢ₊₁/Δτ added to `gu`).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn adjoint<'a, O: Ocp>(
+        &'a mut self,
+        ocp: &O,
+        i: usize,
+        t: f64,
+        dtau: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        lam_next: &'a [f64],
+        mu: &[f64],
+        gx: &mut [f64],
+        gu: &mut [f64],
+    ) -> &'a [f64] {
+        let w0 = &w[..O::NW];
+        match self.integrator {
+            Integrator::Euler => {
+                let cache = &self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
+                ocp.h_grad_cached(t, x, u, w0, time, lam_next, mu, cache, gx, gu);
+                lam_next
+            }
+            Integrator::Rk4 { substeps: m } => {
+                let tape = &self.tape[i * 4 * m * O::NX..(i + 1) * 4 * m * O::NX];
+                self.lam.copy_from_slice(lam_next);
+                rk4_stage_adjoint(ocp, t, dtau, m, u, w, tape, &mut self.sc, &mut self.lam, gu);
+                ocp.l_grad(t, x, u, w0, gx, gu);
+                if O::NC > 0 {
+                    ocp.c_vjp(t, x, u, w0, mu, gx, gu);
+                }
+                &self.lam
+            }
+        }
+    }
+
+    /// The step's own vector–Jacobian product at the point of stage i's last forward step:
+    /// `lam ← Φ_xᵀ·lam`, and Φ_uᵀ·lam / Δτ added to `gu` (allocates: for the QP, not the
+    /// real-time path).
+    #[cfg(feature = "qp")]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn vjp<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        i: usize,
+        t: f64,
+        dtau: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lam: &mut [f64],
+        gu: &mut [f64],
+    ) {
+        match self.integrator {
+            Integrator::Euler => {
+                let mut gx = vec![0.0; O::NX];
+                ocp.f_vjp(t, x, u, &w[..O::NW], lam, &mut gx, gu);
+                for (l, g) in lam.iter_mut().zip(&gx) {
+                    *l += dtau * g;
+                }
+            }
+            Integrator::Rk4 { substeps: m } => {
+                let tape = &self.tape[i * 4 * m * O::NX..(i + 1) * 4 * m * O::NX];
+                rk4_stage_adjoint(ocp, t, dtau, m, u, w, tape, &mut self.sc, lam, gu);
+            }
+        }
+    }
+}
 
 /// Scratch vectors for one stage, allocated once.
 #[derive(Debug, Clone)]
-pub(crate) struct StageScratch {
+struct StageScratch {
     k: Vec<f64>,
     acc: Vec<f64>,
     xbar: Vec<f64>,
@@ -19,7 +162,7 @@ pub(crate) struct StageScratch {
 }
 
 impl StageScratch {
-    pub(crate) fn new(nx: usize, nu: usize) -> Self {
+    fn new(nx: usize, nu: usize) -> Self {
         StageScratch {
             k: vec![0.0; nx],
             acc: vec![0.0; nx],
@@ -35,7 +178,7 @@ impl StageScratch {
 /// the adjoint.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn euler_step<O: Ocp>(
+fn euler_step<O: Ocp>(
     ocp: &O,
     t: f64,
     dt: f64,
@@ -60,7 +203,7 @@ fn sample(w: &[f64], nw: usize, k: usize) -> &[f64] {
 
 /// RK4 over one stage in `m` steps, recording the evaluation points (4·m·nx values) on `tape`.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn rk4_stage<O: Ocp>(
+fn rk4_stage<O: Ocp>(
     ocp: &O,
     t: f64,
     dtau: f64,
@@ -108,7 +251,7 @@ pub(crate) fn rk4_stage<O: Ocp>(
 /// on exit it is Φ_xᵀλ⁺, and `u_out` has Φ_uᵀλ⁺ / Δτ added (finite as Δτ → 0, where it tends to
 /// f_uᵀλ⁺).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn rk4_stage_adjoint<O: Ocp>(
+fn rk4_stage_adjoint<O: Ocp>(
     ocp: &O,
     t: f64,
     dtau: f64,

@@ -97,45 +97,10 @@ impl Layout {
     }
 }
 
-/// `kept[k] = full[index[k]]`. (Increasing indices: as many as `full` holds is the identity.)
-pub(crate) fn gather(index: &[usize], full: &[f64], kept: &mut [f64]) {
-    if index.len() == full.len() {
-        kept.copy_from_slice(full);
-        return;
-    }
-    for (k, &i) in kept.iter_mut().zip(index) {
-        *k = full[i];
-    }
-}
-
-/// `full[index[k]] += scale·kept[k]`. (Increasing indices, as in [`gather`].)
-pub(crate) fn add_kept(index: &[usize], kept: &[f64], scale: f64, full: &mut [f64]) {
-    if index.len() == full.len() {
-        for (f, k) in full.iter_mut().zip(kept) {
-            *f += scale * k;
-        }
-        return;
-    }
-    for (k, &i) in kept.iter().zip(index) {
-        full[i] += scale * k;
-    }
-}
-
-/// `out = base + scale·(kept scattered to full[index])`: one pass when every index is kept.
-pub(crate) fn step_kept(index: &[usize], base: &[f64], kept: &[f64], scale: f64, out: &mut [f64]) {
-    if index.len() == base.len() {
-        for ((o, b), k) in out.iter_mut().zip(base).zip(kept) {
-            *o = b + scale * k;
-        }
-        return;
-    }
-    out.copy_from_slice(base);
-    add_kept(index, kept, scale, out);
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::vector::{gather, scatter_add, step_kept};
 
     #[test]
     fn ranges_tile_each_stage() {
@@ -165,7 +130,7 @@ mod tests {
         gather(&index, &full, &mut kept);
         assert_eq!(&kept[..7], &[0.0, 1.0, 3.0, 4.0, 5.0, 7.0, 8.0]);
         let mut back = vec![0.0; l.dim()];
-        add_kept(&index, &kept, 2.0, &mut back);
+        scatter_add(&index, &kept, 2.0, &mut back);
         assert_eq!(
             &back[..9],
             &[0.0, 2.0, 0.0, 6.0, 8.0, 10.0, 0.0, 14.0, 16.0]

@@ -48,7 +48,7 @@
 //! A double integrator driven to the origin:
 //!
 //! ```
-//! use cgmres::{InitSettings, Ocp, Settings, SingleShooting};
+//! use cgmres::{InitSettings, Ocp, Settings, SingleShooting, Solver};
 //!
 //! struct DoubleIntegrator { q: f64, r: f64 }
 //!
@@ -59,43 +59,21 @@
 //!         dx[0] = x[1];
 //!         dx[1] = u[0];
 //!     }
-//!     fn stage_cost(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
-//!         0.5 * self.q * (x[0] * x[0] + x[1] * x[1]) + 0.5 * self.r * u[0] * u[0]
-//!     }
-//!     fn terminal_cost(&self, _t: f64, x: &[f64], _w: &[f64]) -> f64 {
-//!         0.5 * (x[0] * x[0] + x[1] * x[1])
-//!     }
-//!     fn l_x(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-//!         out[0] += self.q * x[0];
-//!         out[1] += self.q * x[1];
-//!     }
-//!     fn l_u(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], out: &mut [f64]) {
-//!         out[0] += self.r * u[0];
+//!     // L = ½q|x|² + ½ru², φ = ½|x|²: their gradients.
+//!     fn l_grad(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], lx: &mut [f64], lu: &mut [f64]) {
+//!         lx[0] += self.q * x[0];
+//!         lx[1] += self.q * x[1];
+//!         lu[0] += self.r * u[0];
 //!     }
 //!     fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
 //!         out[0] += x[0];
 //!         out[1] += x[1];
 //!     }
-//!     fn f_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-//!         out[1] += v[0];
-//!     }
-//!     fn f_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-//!         out[0] += v[1];
-//!     }
-//!     fn f_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-//!         out.copy_from_slice(&[0.0, 1.0, 0.0, 0.0]);
-//!     }
-//!     fn f_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-//!         out.copy_from_slice(&[0.0, 1.0]);
-//!     }
-//!     fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], out: &mut [f64]) {
-//!         out.copy_from_slice(&[1.0, 0.0, 0.0, 1.0]);
-//!     }
-//!     fn l_hessians(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64],
-//!                   lxx: &mut [f64], lxu: &mut [f64], luu: &mut [f64]) {
-//!         lxx.copy_from_slice(&[self.q, 0.0, 0.0, self.q]);
-//!         lxu.fill(0.0);
-//!         luu[0] = self.r;
+//!     // f_xᵀv and f_uᵀv.
+//!     fn f_vjp(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64],
+//!              ox: &mut [f64], ou: &mut [f64]) {
+//!         ox[1] += v[0];
+//!         ou[0] += v[1];
 //!     }
 //! }
 //!
@@ -143,7 +121,7 @@
 //! The cart-pole swing-up:
 //!
 //! ```
-//! use cgmres::{Horizon, InitSettings, Ocp, Settings, SingleShooting};
+//! use cgmres::{Horizon, InitSettings, Ocp, Settings, SingleShooting, Solver};
 //!
 //! #[derive(Ocp)]
 //! #[ocp(states(y, th, dy, dth), inputs(force))]
@@ -180,6 +158,7 @@
 #![warn(missing_docs)]
 
 mod continuation;
+mod core;
 mod error;
 mod gmres;
 mod horizon;
@@ -187,26 +166,33 @@ mod inequality;
 mod init;
 mod integrator;
 mod layout;
+#[cfg(feature = "qp")]
 mod linearised;
 pub mod math;
 mod multiple_shooting;
+mod nlp;
 mod ocp;
 #[cfg(feature = "qp")]
 pub mod qp;
 mod settings;
+#[cfg(feature = "sim")]
 pub mod sim;
 mod single_shooting;
+mod solver;
 mod status;
+mod vector;
 
 pub use error::{Error, SettingsError};
 pub use gmres::{LinearOperator, MatrixFreeGmres};
 pub use horizon::Horizon;
 pub use layout::Layout;
+#[cfg(feature = "qp")]
 pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
-pub use ocp::{Inequality, Method, Ocp};
+pub use ocp::{Inequality, Method, Ocp, QuadraticModel};
 pub use settings::{InitSettings, Integrator, Settings};
 pub use single_shooting::SingleShooting;
+pub use solver::Solver;
 pub use status::{GmresInfo, InitInfo, UpdateInfo};
 
 #[cfg(feature = "derive")]
@@ -216,5 +202,5 @@ pub use cgmres_derive::Ocp;
 #[doc(hidden)]
 pub mod __private {
     pub use crate::math::{cos, sin, sin_cos};
-    pub use crate::ocp::{Inequality, Method, Ocp};
+    pub use crate::ocp::{Inequality, Method, Ocp, QuadraticModel};
 }

@@ -4,7 +4,7 @@
 // Index loops read like the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
-use crate::ocp::Ocp;
+use crate::ocp::{Ocp, QuadraticModel};
 
 /// The linear-quadratic model of `O` around (t̄, x̄, ū) with the signals frozen at w(t̄):
 ///
@@ -17,18 +17,18 @@ use crate::ocp::Ocp;
 /// the QP where no bound is active.
 ///
 /// ```
-/// # use cgmres::{Ocp, Linearised};
+/// # use cgmres::{Ocp, Linearised, QuadraticModel};
 /// # struct Pend;
 /// # impl Ocp for Pend {
 /// #   const NX: usize = 2; const NU: usize = 1;
 /// #   fn f(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], dx: &mut [f64]) { dx[0] = x[1]; dx[1] = -x[0].sin() + u[0]; }
+/// #   fn l_grad(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], ox: &mut [f64], ou: &mut [f64]) { ox[0] += 2.0 * x[0]; ou[0] += 2.0 * u[0]; }
+/// #   fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], o: &mut [f64]) { o[1] += 2.0 * x[1]; }
+/// #   fn f_vjp(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], ox: &mut [f64], ou: &mut [f64]) { ox[0] -= x[0].cos() * v[1]; ox[1] += v[0]; ou[0] += v[1]; }
+/// # }
+/// # impl QuadraticModel for Pend {
 /// #   fn stage_cost(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64]) -> f64 { x[0] * x[0] + u[0] * u[0] }
 /// #   fn terminal_cost(&self, _t: f64, x: &[f64], _w: &[f64]) -> f64 { x[1] * x[1] }
-/// #   fn l_x(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], o: &mut [f64]) { o[0] += 2.0 * x[0]; }
-/// #   fn l_u(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], o: &mut [f64]) { o[0] += 2.0 * u[0]; }
-/// #   fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], o: &mut [f64]) { o[1] += 2.0 * x[1]; }
-/// #   fn f_x_t(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], o: &mut [f64]) { o[0] -= x[0].cos() * v[1]; o[1] += v[0]; }
-/// #   fn f_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], o: &mut [f64]) { o[0] += v[1]; }
 /// #   fn f_x(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], o: &mut [f64]) { o.copy_from_slice(&[0.0, 1.0, -x[0].cos(), 0.0]); }
 /// #   fn f_u(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], o: &mut [f64]) { o.copy_from_slice(&[0.0, 1.0]); }
 /// #   fn phi_xx(&self, _t: f64, _x: &[f64], _w: &[f64], o: &mut [f64]) { o.copy_from_slice(&[0.0, 0.0, 0.0, 2.0]); }
@@ -61,7 +61,7 @@ pub struct Linearised<O> {
     _problem: std::marker::PhantomData<fn() -> O>,
 }
 
-impl<O: Ocp> Linearised<O> {
+impl<O: QuadraticModel> Linearised<O> {
     /// The model of `ocp` around (t, x, u).
     pub fn new(ocp: &O, t: f64, x: &[f64], u: &[f64]) -> Self {
         let (nx, nu) = (O::NX, O::NU);
@@ -87,8 +87,7 @@ impl<O: Ocp> Linearised<O> {
         ocp.f(t, x, u, &w, &mut m.f);
         ocp.f_x(t, x, u, &w, &mut m.a);
         ocp.f_u(t, x, u, &w, &mut m.b);
-        ocp.l_x(t, x, u, &w, &mut m.lx);
-        ocp.l_u(t, x, u, &w, &mut m.lu);
+        ocp.l_grad(t, x, u, &w, &mut m.lx, &mut m.lu);
         ocp.l_hessians(t, x, u, &w, &mut m.lxx, &mut m.lxu, &mut m.luu);
         ocp.phi_x(t, x, &w, &mut m.phix);
         ocp.phi_xx(t, x, &w, &mut m.phixx);
@@ -113,7 +112,7 @@ fn mtv(m: &[f64], c: usize, v: &[f64], out: &mut [f64]) {
     }
 }
 
-impl<O: Ocp> Ocp for Linearised<O> {
+impl<O: QuadraticModel> Ocp for Linearised<O> {
     const NX: usize = O::NX;
     const NU: usize = O::NU;
 
@@ -129,6 +128,61 @@ impl<O: Ocp> Ocp for Linearised<O> {
             }
         }
     }
+    fn l_grad(
+        &self,
+        _t: f64,
+        x: &[f64],
+        u: &[f64],
+        _w: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        let (nx, nu) = (O::NX, O::NU);
+        for i in 0..nx {
+            out_x[i] += self.lx[i];
+            for j in 0..nx {
+                out_x[i] += self.lxx[i * nx + j] * self.dx(x, j);
+            }
+            for j in 0..nu {
+                out_x[i] += self.lxu[i * nu + j] * self.du(u, j);
+            }
+        }
+        for i in 0..nu {
+            out_u[i] += self.lu[i];
+            for j in 0..nu {
+                out_u[i] += self.luu[i * nu + j] * self.du(u, j);
+            }
+            for j in 0..nx {
+                out_u[i] += self.lxu[j * nu + i] * self.dx(x, j);
+            }
+        }
+    }
+    fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
+        let nx = O::NX;
+        for i in 0..nx {
+            out[i] += self.phix[i];
+            for j in 0..nx {
+                out[i] += self.phixx[i * nx + j] * self.dx(x, j);
+            }
+        }
+    }
+    #[allow(clippy::too_many_arguments)]
+    fn f_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        mtv(&self.a, O::NX, v, out_x);
+        mtv(&self.b, O::NU, v, out_u);
+    }
+}
+
+impl<O: QuadraticModel> QuadraticModel for Linearised<O> {
     fn stage_cost(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
         let (nx, nu) = (O::NX, O::NU);
         let mut l = self.l;
@@ -159,45 +213,6 @@ impl<O: Ocp> Ocp for Linearised<O> {
             }
         }
         p
-    }
-    fn l_x(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], out: &mut [f64]) {
-        let (nx, nu) = (O::NX, O::NU);
-        for i in 0..nx {
-            out[i] += self.lx[i];
-            for j in 0..nx {
-                out[i] += self.lxx[i * nx + j] * self.dx(x, j);
-            }
-            for j in 0..nu {
-                out[i] += self.lxu[i * nu + j] * self.du(u, j);
-            }
-        }
-    }
-    fn l_u(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], out: &mut [f64]) {
-        let (nx, nu) = (O::NX, O::NU);
-        for i in 0..nu {
-            out[i] += self.lu[i];
-            for j in 0..nu {
-                out[i] += self.luu[i * nu + j] * self.du(u, j);
-            }
-            for j in 0..nx {
-                out[i] += self.lxu[j * nu + i] * self.dx(x, j);
-            }
-        }
-    }
-    fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
-        let nx = O::NX;
-        for i in 0..nx {
-            out[i] += self.phix[i];
-            for j in 0..nx {
-                out[i] += self.phixx[i * nx + j] * self.dx(x, j);
-            }
-        }
-    }
-    fn f_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-        mtv(&self.a, O::NX, v, out);
-    }
-    fn f_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-        mtv(&self.b, O::NU, v, out);
     }
     fn f_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
         out.copy_from_slice(&self.a);

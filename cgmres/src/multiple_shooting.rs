@@ -31,22 +31,29 @@
 use std::time::Instant;
 
 use crate::continuation::rhs;
-use crate::error::{first_non_finite, Error};
-use crate::gmres::{dot, LinearOperator, MatrixFreeGmres};
+use crate::core::{state_rate, Core};
+use crate::error::{check_len, Error};
+use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
-use crate::layout::{add_kept, gather, step_kept, Layout};
+use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
-use crate::settings::{InitSettings, Settings};
-use crate::single_shooting::nlp::{Nlp, Trajectory};
-use crate::single_shooting::{advance, check_len, state_rate, SingleShooting};
-use crate::status::{InitInfo, UpdateInfo};
+use crate::settings::Settings;
+use crate::solver::Solver;
+use crate::status::UpdateInfo;
+use crate::vector::{advance, dot, first_non_finite, gather, scatter_add, step_kept};
 
 /// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
 ///
-/// The same problem, settings, initialisers and diagnostics as [`SingleShooting`]; in addition
-/// it carries the stage states and costates, which need not satisfy the prediction exactly:
-/// their defects decay at the rate ζ. That keeps an unstable plant's prediction bounded over a
-/// fixed horizon, where single shooting needs a horizon that grows from zero.
+/// The same problem, settings and initialisers as [`SingleShooting`](crate::SingleShooting)
+/// (both implement [`Solver`]); in addition it carries the stage states and costates, which
+/// need not satisfy the prediction exactly: their defects decay at the rate ζ. That keeps an
+/// unstable plant's prediction bounded over a fixed horizon, where single shooting needs a
+/// horizon that grows from zero.
+///
+/// Unlike single shooting, an update takes the full step: it does not shorten it where the
+/// prediction would leave a barrier's domain (the next update reports that as
+/// [`Error::BarrierDomain`]); its diagnostic [`evaluate_residual`](Self::evaluate_residual)
+/// takes the trajectories too, and it has no `evaluate_lagrangian`.
 ///
 /// Dummy inputs and their multipliers are GMRES unknowns, or condensed in closed form too
 /// ([`set_dummies`](Self::set_dummies)).
@@ -56,7 +63,7 @@ use crate::status::{InitInfo, UpdateInfo};
 /// kmax + 2 residual evaluations, as in single shooting, and allocates nothing.
 ///
 /// ```
-/// use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings};
+/// use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, Solver};
 ///
 /// /// ẋ = x + u: unstable without control.
 /// #[derive(Ocp)]
@@ -78,7 +85,20 @@ use crate::status::{InitInfo, UpdateInfo};
 /// ```
 #[derive(Debug, Clone)]
 pub struct MultipleShooting<O: Ocp> {
-    ss: SingleShooting<O>,
+    core: Core<O>,
+    /// F_U at the update's (t, x, U, X, Λ).
+    f: Vec<f64>,
+    /// U + h·U̇₀, where the condensed operator is linearised, and G(U̇₀) there.
+    u_shift: Vec<f64>,
+    f_shift: Vec<f64>,
+    /// The right-hand side and the direction over all of U (GMRES sees the kept part).
+    b_full: Vec<f64>,
+    delta_full: Vec<f64>,
+    /// The operator's trial point, then the candidate solution.
+    u_trial: Vec<f64>,
+    /// x + h·ẋ, then the predicted next state.
+    x_shift: Vec<f64>,
+    xdot: Vec<f64>,
     /// X, (N + 1)·NX: slot 0 holds x₀ of the last update.
     xs: Vec<f64>,
     /// Λ, (N + 1)·NX: slot 0 unused.
@@ -127,15 +147,25 @@ pub enum Dummies {
 impl<O: Ocp> MultipleShooting<O> {
     /// Validates the settings and the problem's inequalities, and allocates every work vector.
     pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
-        let ss = SingleShooting::new(ocp, settings)?;
+        let core = Core::new(ocp, settings)?;
         let n = (settings.stages + 1) * O::NX;
-        let layout = ss.layout();
+        let layout = core.layout();
         let kept = layout.dim();
+        let nd = core.nlp.dummy_values().len();
+        let v = vec![0.0; kept];
         Ok(MultipleShooting {
+            f: v.clone(),
+            u_shift: v.clone(),
+            f_shift: v.clone(),
+            b_full: v.clone(),
+            delta_full: v.clone(),
+            u_trial: v,
+            x_shift: vec![0.0; O::NX],
+            xdot: vec![0.0; O::NX],
             dummies: Dummies::Unknowns,
             kept: layout.kept_indices(false),
-            base: Record::new(n, ss.nlp.dummy_values().len()),
-            responses: Responses::new(settings.kmax.min(kept), n, ss.nlp.dummy_values().len()),
+            base: Record::new(n, nd),
+            responses: Responses::new(settings.kmax.min(kept), n, nd),
             xs_new: vec![0.0; n],
             ls_new: vec![0.0; n],
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
@@ -146,7 +176,7 @@ impl<O: Ocp> MultipleShooting<O> {
             b: vec![0.0; kept],
             delta: vec![0.0; kept],
             udot0: vec![0.0; kept],
-            ss,
+            core,
             xs: vec![0.0; n],
             ls: vec![0.0; n],
             xs_dot: vec![0.0; n],
@@ -165,10 +195,10 @@ impl<O: Ocp> MultipleShooting<O> {
     /// from the start; at the pendubot's ζ = 300 both swing it up).
     pub fn set_dummies(&mut self, how: Dummies) {
         self.dummies = how;
-        self.kept = self.ss.layout().kept_indices(how == Dummies::ClosedForm);
+        self.kept = self.core.layout().kept_indices(how == Dummies::ClosedForm);
         let kept = self.kept.len();
-        self.gmres = MatrixFreeGmres::new(kept, self.ss.settings.kmax);
-        let (n, nd) = (self.xs.len(), self.ss.nlp.dummy_values().len());
+        self.gmres = MatrixFreeGmres::new(kept, self.core.settings.kmax);
+        let (n, nd) = (self.xs.len(), self.core.nlp.dummy_values().len());
         self.responses = Responses::new(self.gmres.kmax(), n, nd);
         for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
             v.clear();
@@ -179,56 +209,6 @@ impl<O: Ocp> MultipleShooting<O> {
     /// How the dummy inputs and their multipliers are found.
     pub fn dummies(&self) -> Dummies {
         self.dummies
-    }
-
-    /// The problem.
-    pub fn ocp(&self) -> &O {
-        self.ss.ocp()
-    }
-
-    /// The problem, to change its parameters between updates.
-    pub fn ocp_mut(&mut self) -> &mut O {
-        self.ss.ocp_mut()
-    }
-
-    /// The settings (fixed at construction).
-    pub fn settings(&self) -> &Settings {
-        self.ss.settings()
-    }
-
-    /// Where each stage's unknowns sit in [`solution`](Self::solution).
-    pub fn layout(&self) -> Layout {
-        self.ss.layout()
-    }
-
-    /// The whole solution U.
-    pub fn solution(&self) -> &[f64] {
-        self.ss.solution()
-    }
-
-    /// The continuation direction U̇ of the last update.
-    pub fn direction(&self) -> &[f64] {
-        self.ss.direction()
-    }
-
-    /// The input to apply now: the first stage's inputs.
-    pub fn input(&self) -> &[f64] {
-        self.ss.input()
-    }
-
-    /// The inputs of stage `i` (`None` past the horizon).
-    pub fn stage_input(&self, i: usize) -> Option<&[f64]> {
-        self.ss.stage_input(i)
-    }
-
-    /// The time the solver was initialised at (t0 of a growing horizon).
-    pub fn initial_time(&self) -> f64 {
-        self.ss.initial_time()
-    }
-
-    /// The stage length Δτ = T(t)/N.
-    pub fn stage_length(&self, t: f64) -> f64 {
-        self.ss.stage_length(t)
     }
 
     /// The stage states x₁..x_N, N·NX values, stage-major (empty until the first update or
@@ -260,13 +240,6 @@ impl<O: Ocp> MultipleShooting<O> {
         &self.ls_dot[O::NX..]
     }
 
-    /// Replaces U (and resets U̇); the states and costates are simulated again at the next update.
-    pub fn set_solution(&mut self, u: &[f64]) -> Result<(), Error> {
-        self.ss.set_solution(u)?;
-        self.trajectories = false;
-        Ok(())
-    }
-
     /// Replaces the stage states x₁..x_N and costates λ₁..λ_N (N·NX values each).
     pub fn set_trajectories(&mut self, states: &[f64], costates: &[f64]) -> Result<(), Error> {
         let n = self.xs.len() - O::NX;
@@ -282,48 +255,6 @@ impl<O: Ocp> MultipleShooting<O> {
         self.ls_dot.fill(0.0);
         self.trajectories = true;
         Ok(())
-    }
-
-    /// Sets U by [`SingleShooting::init_newton_gmres`]; X and Λ follow at the first update.
-    pub fn init_newton_gmres(
-        &mut self,
-        t0: f64,
-        x0: &[f64],
-        u_guess: &[f64],
-        s: &InitSettings,
-    ) -> Result<InitInfo, Error> {
-        self.trajectories = false;
-        self.ss.init_newton_gmres(t0, x0, u_guess, s)
-    }
-
-    /// Sets U by [`SingleShooting::init_dense_newton`]; X and Λ follow at the first update.
-    pub fn init_dense_newton(
-        &mut self,
-        t0: f64,
-        x0: &[f64],
-        u_guess: &[f64],
-        s: &InitSettings,
-    ) -> Result<InitInfo, Error> {
-        self.trajectories = false;
-        self.ss.init_dense_newton(t0, x0, u_guess, s)
-    }
-
-    /// Sets U by [`SingleShooting::init_zero_horizon`]; X and Λ follow at the first update.
-    pub fn init_zero_horizon(
-        &mut self,
-        t0: f64,
-        x0: &[f64],
-        u_guess: &[f64],
-        s: &InitSettings,
-    ) -> Result<InitInfo, Error> {
-        self.trajectories = false;
-        self.ss.init_zero_horizon(t0, x0, u_guess, s)
-    }
-
-    /// Starts from a given U at time t0, with U̇ = 0; X and Λ follow at the first update.
-    pub fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {
-        self.trajectories = false;
-        self.ss.init_with_solution(t0, u)
     }
 
     /// The whole residual at given trajectories (a diagnostic; not real-time): F_U into `out_u`
@@ -343,41 +274,30 @@ impl<O: Ocp> MultipleShooting<O> {
     ) -> Result<(), Error> {
         let nx = O::NX;
         let n = self.xs.len() - nx;
-        self.ss.check_point(t, x)?;
-        check_len("U", u.len(), self.ss.u.len())?;
+        self.core.check_point(t, x)?;
+        check_len("U", u.len(), self.core.u.len())?;
         check_len("states", states.len(), n)?;
         check_len("costates", costates.len(), n)?;
-        check_len("out_u", out_u.len(), self.ss.u.len())?;
+        check_len("out_u", out_u.len(), self.core.u.len())?;
         check_len("out_x", out_x.len(), n)?;
         check_len("out_l", out_l.len(), n)?;
         let mut xs = vec![0.0; n + nx];
         let mut ls = vec![0.0; n + nx];
         xs[nx..].copy_from_slice(states);
         ls[nx..].copy_from_slice(costates);
-        let dtau = self.ss.stage_length(t);
+        let dtau = self.core.stage_length(t);
         let mut traj = Trajectory::Pinned {
             xs: &xs,
             ls: &ls,
             dx: &mut self.dx,
             dl: &mut self.dl,
         };
-        self.ss
+        self.core
             .nlp
-            .evaluate(&self.ss.ocp, t, dtau, x, u, &mut traj, out_u)?;
+            .evaluate(&self.core.ocp, t, dtau, x, u, &mut traj, out_u)?;
         out_x.copy_from_slice(&self.dx[nx..]);
         out_l.copy_from_slice(&self.dl[nx..]);
         Ok(())
-    }
-
-    /// The optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²) of the current solution and trajectories.
-    pub fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
-        if !self.ss.initialized {
-            return Err(Error::NotInitialized);
-        }
-        self.ss.check_point(t, x)?;
-        let dtau = self.ss.stage_length(t);
-        self.ensure_trajectories(t, dtau, x)?;
-        self.pinned(t, dtau, x)
     }
 
     /// Simulates X and Λ from U at (t, x) unless they are set.
@@ -385,55 +305,84 @@ impl<O: Ocp> MultipleShooting<O> {
         if self.trajectories {
             return Ok(());
         }
-        let ss = &mut self.ss;
-        ss.nlp.residual(&ss.ocp, t, dtau, x, &ss.u, &mut ss.f)?;
-        self.xs.copy_from_slice(ss.nlp.states());
-        self.ls.copy_from_slice(ss.nlp.costates());
+        let c = &mut self.core;
+        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, &mut self.f)?;
+        self.xs.copy_from_slice(c.nlp.states());
+        self.ls.copy_from_slice(c.nlp.costates());
         self.xs_dot.fill(0.0);
         self.ls_dot.fill(0.0);
         self.trajectories = true;
         Ok(())
     }
 
-    /// F_U at the stored trajectories into `ss.f`, their defects into `dx`, `dl`; the full norm.
+    /// F_U at the stored trajectories into `f`, their defects into `dx`, `dl`; the full norm.
     fn pinned(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<f64, Error> {
-        let ss = &mut self.ss;
+        let c = &mut self.core;
         let at = Point {
             t,
             dtau,
             x,
-            u: &ss.u,
+            u: &c.u,
             xs: &self.xs,
             ls: &self.ls,
         };
         pinned_error(
-            &ss.ocp,
-            &mut ss.nlp,
+            &c.ocp,
+            &mut c.nlp,
             &at,
-            &mut ss.f,
+            &mut self.f,
             &mut self.dx,
             &mut self.dl,
         )
     }
+}
 
-    /// One continuation step at time `t` and measured state `x`: U ← U + Δt·U̇, X ← X + Δt·Ẋ,
-    /// Λ ← Λ + Δt·Λ̇.
-    ///
-    /// On `Err` the solution and trajectories are left as they were, and the next call may go
-    /// on. Allocates nothing.
-    pub fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        let start = Instant::now();
-        if !self.ss.initialized {
-            return Err(Error::NotInitialized);
+impl<O: Ocp> Solver for MultipleShooting<O> {
+    type Problem = O;
+
+    fn core(&self) -> &Core<O> {
+        &self.core
+    }
+
+    fn core_mut(&mut self) -> &mut Core<O> {
+        &mut self.core
+    }
+
+    /// X and Λ are simulated again from the new U at the next update.
+    fn solution_replaced(&mut self) {
+        self.trajectories = false;
+    }
+
+    /// The stored states x₀..x_N (x₀ the state of the last update; empty before the first
+    /// update or [`set_trajectories`](MultipleShooting::set_trajectories)).
+    fn predicted_states(&self) -> &[f64] {
+        if self.trajectories {
+            &self.xs
+        } else {
+            &[]
         }
-        self.ss.check_point(t, x)?;
-        let s = self.ss.settings;
+    }
+
+    /// √(‖F_U‖² + ‖dx‖² + ‖dλ‖²) of the current solution and trajectories.
+    fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
+        self.core.check_update(t, x)?;
+        let dtau = self.core.stage_length(t);
+        self.ensure_trajectories(t, dtau, x)?;
+        self.pinned(t, dtau, x)
+    }
+
+    /// U ← U + Δt·U̇, X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇; on `Err` the solution and trajectories are
+    /// left as they were.
+    fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
+        let start = Instant::now();
+        self.core.check_update(t, x)?;
+        let s = self.core.settings;
         let h = s.fd_step;
-        let dtau = self.ss.stage_length(t);
+        let dtau = self.core.stage_length(t);
         let ts = t + h;
-        let dtau_s = self.ss.stage_length(ts);
+        let dtau_s = self.core.stage_length(ts);
         let t_next = t + s.sampling_time;
-        let dtau_next = self.ss.stage_length(t_next);
+        let dtau_next = self.core.stage_length(t_next);
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
         let decay = 1.0 - h * s.zeta;
@@ -441,15 +390,23 @@ impl<O: Ocp> MultipleShooting<O> {
             *d *= decay;
         }
         let nx = O::NX;
-        let layout = self.ss.layout();
+        let layout = self.core.layout();
         let closed = self.dummies == Dummies::ClosedForm;
         if closed {
             for (o, &slot) in self.dummy_offsets.iter_mut().zip(&self.dummy_slots) {
-                *o = decay * self.ss.f[slot];
+                *o = decay * self.f[slot];
             }
         }
         let Self {
-            ss,
+            core,
+            f,
+            u_shift,
+            f_shift: f1,
+            b_full: b,
+            delta_full: delta,
+            u_trial,
+            x_shift,
+            xdot,
             xs,
             ls,
             xs_dot,
@@ -470,21 +427,9 @@ impl<O: Ocp> MultipleShooting<O> {
             ..
         } = self;
         let kept: &[usize] = kept;
-        let SingleShooting {
-            ocp,
-            nlp,
-            u,
-            udot,
-            f,
-            u_shift,
-            f1,
-            b,
-            delta,
-            u_trial,
-            x_shift,
-            xdot,
-            ..
-        } = ss;
+        let Core {
+            ocp, nlp, u, udot, ..
+        } = core;
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
         let (dxs, dls, dummies): (&[f64], &[f64], &[f64]) = (dx, dl, dummy_offsets);
@@ -534,7 +479,7 @@ impl<O: Ocp> MultipleShooting<O> {
         rate(&base.x[nx..], &xs[nx..], &mut xs_dot[nx..]);
         rate(&base.l[nx..], &ls[nx..], &mut ls_dot[nx..]);
         delta.fill(0.0);
-        add_kept(kept, delta_kept, 1.0, delta);
+        scatter_add(kept, delta_kept, 1.0, delta);
         let dummy_slots: &[usize] = if closed { dummy_slots } else { &[] };
         for (&slot, b) in dummy_slots.iter().zip(&base.d) {
             delta[slot] = (b - u[slot]) * inv_h;

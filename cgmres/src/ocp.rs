@@ -126,27 +126,33 @@ impl Inequality {
     }
 }
 
-/// An optimal control problem, as the solver sees it:
+/// An optimal control problem, as C/GMRES evaluates it:
 ///
 /// ```text
 /// minimise   φ(t+T, x(t+T)) + ∫ L(τ, x, u, w) dτ
 /// subject to ẋ = f(τ, x, u, w),  C(τ, x, u, w) = 0,  lowerᵢ ≤ zᵢ(τ, x, u, w) ≤ upperᵢ
 /// ```
 ///
-/// where w(τ) are exogenous signals known over the horizon. The implementing struct's fields are
-/// the problem's parameters; the solver owns the problem and lends it out between updates
-/// ([`SingleShooting::ocp_mut`](crate::SingleShooting::ocp_mut)), so parameters can change live.
+/// where w(τ) are exogenous signals known over the horizon. The solver needs f, the gradients
+/// of L and φ, and vector–Jacobian products of f, C and z; the costs themselves, dense
+/// Jacobians and Hessians are only needed to linearise the problem ([`QuadraticModel`]). The
+/// implementing struct's fields are the problem's parameters; the solver owns the problem and
+/// lends it out between updates ([`Solver::ocp_mut`](crate::Solver::ocp_mut)), so parameters
+/// can change live.
 ///
-/// `#[derive(Ocp)]` generates all of this from the math; it can also be written by hand.
+/// `#[derive(Ocp)]` generates this trait and [`QuadraticModel`] from the math; both can also be
+/// written by hand (see the crate documentation's double integrator).
 ///
 /// # Conventions
 /// - Slices have the lengths of the constants: `x: NX`, `u: NU`, `w: NW`, `λ: NX`, `μ: NC`,
-///   `ν: NI`, `time: NTIME`, `cache: NCACHE`. The solver guarantees them, so implementations may
-///   index without checks.
-/// - Every gradient and vector–Jacobian product **adds** its result into `out` (so H_x can be
-///   accumulated from its parts without temporaries); dense Jacobians and Hessians **overwrite**
-///   theirs, row-major.
+///   `ν: NI`. The solver guarantees them, so implementations may index without checks.
+/// - Every gradient and vector–Jacobian product **adds** its result into its outputs (so H's
+///   gradient can be accumulated from its parts without temporaries).
 /// - Evaluators do not fail: non-finite results are caught by the solver.
+///
+/// The hidden items (`NCACHE`, `NTIME`, `time_values`, `f_cached`, `h_grad_cached`,
+/// `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
+/// are right for a hand-written model.
 pub trait Ocp {
     /// Number of states.
     const NX: usize;
@@ -158,26 +164,6 @@ pub trait Ocp {
     const NI: usize = 0;
     /// Number of exogenous signals.
     const NW: usize = 0;
-    /// Values per stage that [`f_cached`](Ocp::f_cached) keeps for
-    /// [`h_grad_cached`](Ocp::h_grad_cached) (0: none). `#[derive(Ocp)]` keeps the special
-    /// functions and reciprocals that both need.
-    const NCACHE: usize = 0;
-    /// Values per stage that depend on the time, the signals and the parameters only, which
-    /// [`time_values`](Ocp::time_values) computes once per time grid and the cached pair reads
-    /// (0: none). `#[derive(Ocp)]` keeps there the largest subexpressions of the cached pair
-    /// that use the time or a signal and no state, input or multiplier (a time-varying
-    /// reference; ones of parameters alone stay in place), so the solver's evaluations within
-    /// one update, all on the same grid, do not compute them again.
-    const NTIME: usize = 0;
-
-    /// For derived problems, the arithmetic operations of each generated method (a call of a
-    /// special function counts one); empty for hand-written ones.
-    fn operation_counts() -> &'static [(&'static str, usize)]
-    where
-        Self: Sized,
-    {
-        &[]
-    }
 
     /// Writes the exogenous signals w(t).
     fn signals(&self, _t: f64, _w: &mut [f64]) {}
@@ -190,28 +176,13 @@ pub trait Ocp {
     /// Writes ẋ = f(t, x, u, w).
     fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]);
 
-    /// The stage cost L(t, x, u, w).
-    fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64;
-
-    /// The terminal cost φ(t, x, w).
-    fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64;
-
-    /// Adds L_x.
-    fn l_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);
-
-    /// Adds L_u.
-    fn l_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);
+    /// Adds L_x to `out_x` and L_u to `out_u`.
+    fn l_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out_x: &mut [f64], out_u: &mut [f64]);
 
     /// Adds φ_x.
     fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]);
 
-    /// Adds f_xᵀ·v.
-    fn f_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]);
-
-    /// Adds f_uᵀ·v.
-    fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]);
-
-    /// Adds f_xᵀ·v to `out_x` and f_uᵀ·v to `out_u` (fused; the default calls both).
+    /// Adds f_xᵀ·v to `out_x` and f_uᵀ·v to `out_u`.
     #[allow(clippy::too_many_arguments)]
     fn f_vjp(
         &self,
@@ -222,19 +193,24 @@ pub trait Ocp {
         v: &[f64],
         out_x: &mut [f64],
         out_u: &mut [f64],
-    ) {
-        self.f_x_t(t, x, u, w, v, out_x);
-        self.f_u_t(t, x, u, w, v, out_u);
-    }
+    );
 
     /// Writes C(t, x, u, w).
     fn constraints(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _c: &mut [f64]) {}
 
-    /// Adds C_xᵀ·μ.
-    fn c_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {}
-
-    /// Adds C_uᵀ·μ.
-    fn c_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _mu: &[f64], _out: &mut [f64]) {}
+    /// Adds C_xᵀ·μ to `out_x` and C_uᵀ·μ to `out_u`.
+    #[allow(clippy::too_many_arguments)]
+    fn c_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        _mu: &[f64],
+        _out_x: &mut [f64],
+        _out_u: &mut [f64],
+    ) {
+    }
 
     /// The bounds and method of inequality `i` (`i < NI`). Every problem with `NI > 0` must
     /// declare each one; `None` is reported as [`Error::InvalidInequality`](crate::Error).
@@ -259,42 +235,8 @@ pub trait Ocp {
     ) {
     }
 
-    /// Adds H_x = L_x + f_xᵀλ + C_xᵀμ.
-    #[allow(clippy::too_many_arguments)]
-    fn h_x(
-        &self,
-        t: f64,
-        x: &[f64],
-        u: &[f64],
-        w: &[f64],
-        lambda: &[f64],
-        mu: &[f64],
-        out: &mut [f64],
-    ) {
-        self.l_x(t, x, u, w, out);
-        self.f_x_t(t, x, u, w, lambda, out);
-        self.c_x_t(t, x, u, w, mu, out);
-    }
-
-    /// Adds H_u = L_u + f_uᵀλ + C_uᵀμ.
-    #[allow(clippy::too_many_arguments)]
-    fn h_u(
-        &self,
-        t: f64,
-        x: &[f64],
-        u: &[f64],
-        w: &[f64],
-        lambda: &[f64],
-        mu: &[f64],
-        out: &mut [f64],
-    ) {
-        self.l_u(t, x, u, w, out);
-        self.f_u_t(t, x, u, w, lambda, out);
-        self.c_u_t(t, x, u, w, mu, out);
-    }
-
-    /// Adds H_x to `out_x` and H_u to `out_u` (fused; the default calls [`h_x`](Ocp::h_x) and
-    /// [`h_u`](Ocp::h_u)).
+    /// Adds H_x to `out_x` and H_u to `out_u`, H = L + λᵀf + μᵀC (fused; the default calls
+    /// [`l_grad`](Ocp::l_grad), [`f_vjp`](Ocp::f_vjp) and [`c_vjp`](Ocp::c_vjp)).
     #[allow(clippy::too_many_arguments)]
     fn h_grad(
         &self,
@@ -307,18 +249,43 @@ pub trait Ocp {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        self.h_x(t, x, u, w, lambda, mu, out_x);
-        self.h_u(t, x, u, w, lambda, mu, out_u);
+        self.l_grad(t, x, u, w, out_x, out_u);
+        self.f_vjp(t, x, u, w, lambda, out_x, out_u);
+        self.c_vjp(t, x, u, w, mu, out_x, out_u);
+    }
+
+    /// Values per stage that [`f_cached`](Ocp::f_cached) keeps for
+    /// [`h_grad_cached`](Ocp::h_grad_cached) (0: none): the special functions and reciprocals
+    /// both need.
+    #[doc(hidden)]
+    const NCACHE: usize = 0;
+
+    /// Values per stage that depend on the time, the signals and the parameters only, which
+    /// [`time_values`](Ocp::time_values) computes once per time grid and the cached pair reads
+    /// (0: none).
+    #[doc(hidden)]
+    const NTIME: usize = 0;
+
+    /// The arithmetic operations of each generated method (a call of a special function counts
+    /// one); empty for hand-written models.
+    #[doc(hidden)]
+    fn operation_counts() -> &'static [(&'static str, usize)]
+    where
+        Self: Sized,
+    {
+        &[]
     }
 
     /// Writes the NTIME values at time t, with the signals `w` = w(t), that the cached pair
-    /// reads as `time`. The default writes none.
+    /// reads as `time` (`out`: NTIME values).
+    #[doc(hidden)]
     fn time_values(&self, _t: f64, _w: &[f64], _out: &mut [f64]) {}
 
     /// [`f`](Ocp::f), reading `time` (NTIME values from [`time_values`](Ocp::time_values) at
     /// the same t) and also writing into `cache` (NCACHE values) what
-    /// [`h_grad_cached`](Ocp::h_grad_cached) can reuse at the same (t, x, u, w). The default
-    /// calls `f`.
+    /// [`h_grad_cached`](Ocp::h_grad_cached) reuses at the same (t, x, u, w). The solver calls
+    /// the two in this order, at the same point.
+    #[doc(hidden)]
     #[allow(clippy::too_many_arguments)]
     fn f_cached(
         &self,
@@ -335,7 +302,8 @@ pub trait Ocp {
     }
 
     /// [`h_grad`](Ocp::h_grad) at the (t, x, u, w) for which [`f_cached`](Ocp::f_cached)
-    /// filled `cache`, with the same `time`. The default calls `h_grad`.
+    /// filled `cache`, with the same `time`.
+    #[doc(hidden)]
     #[allow(clippy::too_many_arguments)]
     fn h_grad_cached(
         &self,
@@ -353,6 +321,19 @@ pub trait Ocp {
         let _ = (time, cache);
         self.h_grad(t, x, u, w, lambda, mu, out_x, out_u);
     }
+}
+
+/// What the problem's linear-quadratic model needs beyond [`Ocp`]: the costs, the dense
+/// Jacobians of f and the Hessians of the costs, for [`Linearised`](crate::Linearised), the
+/// Clarabel cross-check and the Lagrangian diagnostic. The solvers never call it.
+///
+/// Jacobians and Hessians **overwrite** their outputs, row-major.
+pub trait QuadraticModel: Ocp {
+    /// The stage cost L(t, x, u, w).
+    fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64;
+
+    /// The terminal cost φ(t, x, w).
+    fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64;
 
     /// Writes the dense Jacobian f_x (NX × NX, row-major).
     fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]);

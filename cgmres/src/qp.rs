@@ -11,22 +11,44 @@
 //!            C̄ᵢ + C_x δxᵢ + C_u δuᵢ = 0,   lower ≤ z̄ᵢ + z_x δxᵢ + z_u δuᵢ ≤ upper
 //! ```
 //!
-//! where Aᵢ, Bᵢ are the exact Jacobians of the stage map Φᵢ (Euler, or RK4 with its sub-steps)
-//! and every inequality is kept as a hard one, whatever its method in the NMPC problem.
-
-// Index loops read like the matrix formulas they implement.
-#![allow(clippy::needless_range_loop)]
+//! where Aᵢ, Bᵢ are the exact Jacobians of the stage map Φᵢ, taken row by row from the
+//! solver's own stage step and its adjoint (Euler, or RK4 with its sub-steps, with the same
+//! signal samples), and every inequality is kept as a hard one, whatever its method in the NMPC
+//! problem.
 
 use std::time::Duration;
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use faer::Mat;
+use nalgebra::{DMatrix, DVector};
 
-use crate::error::Error;
+use crate::error::{check_len, Error, SettingsError};
 use crate::horizon::Horizon;
-use crate::ocp::Ocp;
-use crate::settings::Integrator;
+use crate::integrator::Stepper;
+use crate::ocp::QuadraticModel;
+use crate::settings::{Integrator, Settings};
+use crate::solver::Solver;
+
+/// Why the QP cross-check gave no solution.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum QpError {
+    /// A malformed argument or problem (a length, the number of stages, an undeclared
+    /// inequality).
+    #[error(transparent)]
+    Problem(#[from] Error),
+    /// The nominal trajectory or its linearisation is not finite from this stage on.
+    #[error("the linearisation is not finite at stage {stage}")]
+    NonFinite {
+        /// The first stage with a non-finite value.
+        stage: usize,
+    },
+    /// Clarabel rejected the QP's data.
+    #[error("Clarabel could not set up the QP: {0}")]
+    Setup(String),
+    /// Clarabel finished with a status other than solved (infeasible, iteration limit, ...).
+    #[error("Clarabel did not solve the QP: {0}")]
+    NotSolved(String),
+}
 
 /// The QP's solution.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,105 +67,6 @@ pub struct QpSolution {
     pub objective: f64,
 }
 
-/// One stage's linearisation.
-struct StageModel {
-    a: Mat<f64>,
-    b: Mat<f64>,
-}
-
-/// Dense f_x, f_u at a point, as faer matrices.
-fn jacobians<O: Ocp>(ocp: &O, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> (Mat<f64>, Mat<f64>) {
-    let (nx, nu) = (O::NX, O::NU);
-    let mut fx = vec![0.0; nx * nx];
-    let mut fu = vec![0.0; nx * nu];
-    ocp.f_x(t, x, u, w, &mut fx);
-    ocp.f_u(t, x, u, w, &mut fu);
-    (
-        Mat::from_fn(nx, nx, |i, j| fx[i * nx + j]),
-        Mat::from_fn(nx, nu, |i, j| fu[i * nu + j]),
-    )
-}
-
-/// The stage map Φ and its exact Jacobians, by tangent propagation through the integrator.
-#[allow(clippy::too_many_arguments)]
-fn stage<O: Ocp>(
-    ocp: &O,
-    integrator: Integrator,
-    t: f64,
-    dtau: f64,
-    x: &[f64],
-    u: &[f64],
-    x_next: &mut [f64],
-) -> StageModel {
-    let (nx, nu) = (O::NX, O::NU);
-    let mut w = vec![0.0; O::NW];
-    let mut k = vec![0.0; nx];
-    // M = [S | T]: the sensitivity of the current state to (x, u).
-    let mut s = Mat::<f64>::identity(nx, nx);
-    let mut tm = Mat::<f64>::zeros(nx, nu);
-    x_next.copy_from_slice(x);
-    let m = integrator.substeps();
-    let h = dtau / m as f64;
-    for j in 0..m {
-        let tj = t + j as f64 * h;
-        match integrator {
-            Integrator::Euler => {
-                ocp.signals(tj, &mut w);
-                let (fx, fu) = jacobians(ocp, tj, x_next, u, &w);
-                ocp.f(tj, x_next, u, &w, &mut k);
-                let ds = &fx * &s;
-                let dt = &fx * &tm + &fu;
-                s += h * ds;
-                tm += h * dt;
-                for (xi, ki) in x_next.iter_mut().zip(&k) {
-                    *xi += h * ki;
-                }
-            }
-            Integrator::Rk4 { .. } => {
-                let x0 = x_next.to_vec();
-                let (mut ps, mut pt) = (s.clone(), tm.clone());
-                let mut acc = vec![0.0; nx];
-                let (mut acc_s, mut acc_t) = (Mat::<f64>::zeros(nx, nx), Mat::<f64>::zeros(nx, nu));
-                let mut point = x0.clone();
-                for (stage, (dt_off, weight, next)) in [
-                    (0.0, 1.0, 0.5),
-                    (0.5, 2.0, 0.5),
-                    (0.5, 2.0, 1.0),
-                    (1.0, 1.0, 0.0),
-                ]
-                .into_iter()
-                .enumerate()
-                {
-                    let ts = tj + dt_off * h;
-                    ocp.signals(ts, &mut w);
-                    let (fx, fu) = jacobians(ocp, ts, &point, u, &w);
-                    ocp.f(ts, &point, u, &w, &mut k);
-                    let dks = &fx * &ps;
-                    let dkt = &fx * &pt + &fu;
-                    for i in 0..nx {
-                        acc[i] += weight * k[i];
-                    }
-                    acc_s += weight * &dks;
-                    acc_t += weight * &dkt;
-                    if stage < 3 {
-                        for i in 0..nx {
-                            point[i] = x0[i] + next * h * k[i];
-                        }
-                        ps = &s + (next * h) * &dks;
-                        pt = &tm + (next * h) * &dkt;
-                    }
-                }
-                for i in 0..nx {
-                    x_next[i] = x0[i] + h / 6.0 * acc[i];
-                }
-                s += (h / 6.0) * &acc_s;
-                tm += (h / 6.0) * &acc_t;
-            }
-        }
-    }
-    StageModel { a: s, b: tm }
-}
-
 /// The discretisation the QP shares with the solver.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Discretisation {
@@ -159,7 +82,7 @@ pub struct Discretisation {
 
 impl Discretisation {
     /// The discretisation of a solver with these settings, initialised at `t0`.
-    pub fn of(settings: &crate::Settings, t0: f64) -> Self {
+    pub fn of(settings: &Settings, t0: f64) -> Self {
         Discretisation {
             horizon: settings.horizon,
             stages: settings.stages,
@@ -169,299 +92,283 @@ impl Discretisation {
     }
 }
 
-type Vjp<'a> = &'a dyn Fn(&[f64], &mut [f64], &mut [f64]);
+/// One stage of the nominal trajectory: its point, the stage map's Jacobians, and the stage
+/// cost's gradient and Hessian in (x, u).
+struct StageModel {
+    t: f64,
+    x: DVector<f64>,
+    u: DVector<f64>,
+    /// Signals at tᵢ.
+    w: Vec<f64>,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    /// Δτ·∇L and Δτ·∇²L over (x, u).
+    grad: DVector<f64>,
+    hess: DMatrix<f64>,
+}
+
+/// The sparse QP's data, as triplets.
+#[derive(Default)]
+struct Triplets {
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+}
+
+impl Triplets {
+    /// Adds the nonzero entries of `m` at (r0, c0); with `upper`, only those on or above the
+    /// diagonal of the whole matrix (the cost's P, as Clarabel reads it).
+    fn block(&mut self, r0: usize, c0: usize, m: &DMatrix<f64>, upper: bool) {
+        for c in 0..m.ncols() {
+            for r in 0..m.nrows() {
+                let v = m[(r, c)];
+                if v != 0.0 && (!upper || r0 + r <= c0 + c) {
+                    self.rows.push(r0 + r);
+                    self.cols.push(c0 + c);
+                    self.vals.push(v);
+                }
+            }
+        }
+    }
+
+    /// Adds the nonzero entries of the row vector `g` in row r at columns c0...
+    fn row(&mut self, r: usize, c0: usize, g: &[f64]) {
+        for (k, &v) in g.iter().enumerate().filter(|(_, v)| **v != 0.0) {
+            self.rows.push(r);
+            self.cols.push(c0 + k);
+            self.vals.push(v);
+        }
+    }
+
+    fn matrix(self, m: usize, n: usize) -> CscMatrix<f64> {
+        CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.vals)
+    }
+}
+
+/// The rows of a vector–Jacobian product's Jacobian, one unit seed each: (∂/∂x, ∂/∂u) of each
+/// of `count` outputs.
+fn jacobian_rows(
+    count: usize,
+    nx: usize,
+    nu: usize,
+    vjp: impl Fn(&[f64], &mut [f64], &mut [f64]),
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (mut jx, mut ju) = (DMatrix::zeros(count, nx), DMatrix::zeros(count, nu));
+    let mut seed = vec![0.0; count];
+    let (mut gx, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
+    for r in 0..count {
+        seed.fill(0.0);
+        seed[r] = 1.0;
+        gx.fill(0.0);
+        gu.fill(0.0);
+        vjp(&seed, &mut gx, &mut gu);
+        for (k, g) in gx.iter().enumerate() {
+            jx[(r, k)] = *g;
+        }
+        for (k, g) in gu.iter().enumerate() {
+            ju[(r, k)] = *g;
+        }
+    }
+    (jx, ju)
+}
+
+/// The nominal trajectory from x0 under `u_nominal` and each stage's model, through the
+/// solver's own stage step.
+fn stage_models<O: QuadraticModel>(
+    ocp: &O,
+    integrator: Integrator,
+    t: f64,
+    dtau: f64,
+    x0: &[f64],
+    u_nominal: &[f64],
+) -> Result<(Vec<StageModel>, DVector<f64>), QpError> {
+    let (nx, nu, nw) = (O::NX, O::NU, O::NW);
+    let n = u_nominal.len() / nu.max(1);
+    let mut stepper = Stepper::new::<O>(integrator, 1);
+    let m = integrator.substeps();
+    let samples = stepper.samples();
+    let mut w = vec![0.0; samples * nw];
+    let mut time = vec![0.0; O::NTIME];
+    let mut x = x0.to_vec();
+    let mut x_next = vec![0.0; nx];
+    let (mut lxx, mut lxu, mut luu) = (vec![0.0; nx * nx], vec![0.0; nx * nu], vec![0.0; nu * nu]);
+    let mut models = Vec::with_capacity(n);
+    for i in 0..n {
+        let ti = t + i as f64 * dtau;
+        for (k, wk) in w.chunks_exact_mut(nw.max(1)).enumerate().take(samples) {
+            ocp.signals(ti + k as f64 * 0.5 * dtau / m as f64, &mut wk[..nw]);
+        }
+        ocp.time_values(ti, &w[..nw], &mut time);
+        let u = &u_nominal[i * nu..(i + 1) * nu];
+        stepper.forward(ocp, 0, ti, dtau, &x, u, &w, &time, &mut x_next);
+        let (mut a, mut b) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nu));
+        let (mut lam, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
+        for r in 0..nx {
+            lam.fill(0.0);
+            lam[r] = 1.0;
+            gu.fill(0.0);
+            stepper.vjp(ocp, 0, ti, dtau, &x, u, &w, &mut lam, &mut gu);
+            for (k, l) in lam.iter().enumerate() {
+                a[(r, k)] = *l;
+            }
+            for (k, g) in gu.iter().enumerate() {
+                b[(r, k)] = dtau * g;
+            }
+        }
+        let w0 = w[..nw].to_vec();
+        let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
+        ocp.l_grad(ti, &x, u, &w0, &mut lx, &mut lu);
+        ocp.l_hessians(ti, &x, u, &w0, &mut lxx, &mut lxu, &mut luu);
+        let lxu_m = DMatrix::from_row_slice(nx, nu, &lxu);
+        let mut hess = DMatrix::zeros(nx + nu, nx + nu);
+        hess.view_mut((0, 0), (nx, nx))
+            .copy_from(&DMatrix::from_row_slice(nx, nx, &lxx));
+        hess.view_mut((0, nx), (nx, nu)).copy_from(&lxu_m);
+        hess.view_mut((nx, 0), (nu, nx))
+            .copy_from(&lxu_m.transpose());
+        hess.view_mut((nx, nx), (nu, nu))
+            .copy_from(&DMatrix::from_row_slice(nu, nu, &luu));
+        let grad = DVector::from_iterator(nx + nu, lx.into_iter().chain(lu));
+        let model = StageModel {
+            t: ti,
+            x: DVector::from_column_slice(&x),
+            u: DVector::from_column_slice(u),
+            w: w0,
+            a,
+            b,
+            grad: dtau * grad,
+            hess: dtau * hess,
+        };
+        let finite = |v: &[f64]| v.iter().all(|v| v.is_finite());
+        if !(finite(&x_next)
+            && finite(model.a.as_slice())
+            && finite(model.b.as_slice())
+            && finite(model.grad.as_slice())
+            && finite(model.hess.as_slice()))
+        {
+            return Err(QpError::NonFinite { stage: i });
+        }
+        models.push(model);
+        x.copy_from_slice(&x_next);
+    }
+    Ok((models, DVector::from_column_slice(&x)))
+}
 
 /// Builds and solves the linearised-quadratic problem of `ocp` at time `t` from `x0` around
 /// the nominal inputs `u_nominal` (N·NU values), on the discretisation `d`.
 ///
 /// Returns an error value if an input is malformed, a linearisation is not finite, or Clarabel
 /// does not report the QP solved (infeasible, non-convex, iteration limit, ...).
-pub fn solve_linearised<O: Ocp>(
+pub fn solve_linearised<O: QuadraticModel>(
     ocp: &O,
     d: &Discretisation,
     t: f64,
     x0: &[f64],
     u_nominal: &[f64],
-) -> Result<QpSolution, Error> {
-    let (horizon, stages, integrator, t0) = (&d.horizon, d.stages, d.integrator, d.t0);
-    let (nx, nu, nc, ni) = (O::NX, O::NU, O::NC, O::NI);
-    crate::single_shooting::check_len("x0", x0.len(), nx)?;
-    crate::single_shooting::check_len("u_nominal", u_nominal.len(), stages * nu)?;
-    if stages == 0 {
-        return Err(Error::Settings(crate::error::SettingsError::Stages(0)));
+) -> Result<QpSolution, QpError> {
+    let (nx, nu, nc, ni, nw) = (O::NX, O::NU, O::NC, O::NI, O::NW);
+    let n = d.stages;
+    check_len("x0", x0.len(), nx)?;
+    check_len("u_nominal", u_nominal.len(), n * nu)?;
+    if n == 0 {
+        return Err(Error::Settings(SettingsError::Stages(0)).into());
     }
-    let dtau = horizon.length(t, t0) / stages as f64;
-    let n = stages;
+    let dtau = d.horizon.length(t, d.t0) / n as f64;
     let nvar = (n + 1) * nx + n * nu;
-    let xi = |i: usize, k: usize| i * nx + k;
-    let ui = |i: usize, k: usize| (n + 1) * nx + i * nu + k;
-    // Nominal trajectory and stage models.
-    let mut xbar = vec![0.0; (n + 1) * nx];
-    xbar[..nx].copy_from_slice(x0);
-    let mut models = Vec::with_capacity(n);
-    for i in 0..n {
-        let (done, rest) = xbar.split_at_mut((i + 1) * nx);
-        let model = stage(
-            ocp,
-            integrator,
-            t + i as f64 * dtau,
-            dtau,
-            &done[i * nx..],
-            &u_nominal[i * nu..(i + 1) * nu],
-            &mut rest[..nx],
-        );
-        models.push(model);
-    }
-    if xbar.iter().any(|v| !v.is_finite()) {
-        return Err(Error::NonFiniteResidual { stage: 0 });
-    }
-    // Cost: P (upper triangle, as triplets) and q.
-    let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
+    let xi = |i: usize| i * nx;
+    let ui = |i: usize| (n + 1) * nx + i * nu;
+    let (models, xn) = stage_models(ocp, d.integrator, t, dtau, x0, u_nominal)?;
+    // Cost ½vᵀPv + qᵀv: per stage Δτ·(½δᵀ∇²L δ + ∇Lᵀδ) with δ = (x − x̄, u − ū), so
+    // q = Δτ·(∇L − ∇²L·(x̄, ū)); the terminal φ likewise.
+    let mut p = Triplets::default();
     let mut q = vec![0.0; nvar];
-    let upper = |r: usize,
-                 c: usize,
-                 v: f64,
-                 pi: &mut Vec<usize>,
-                 pj: &mut Vec<usize>,
-                 pv: &mut Vec<f64>| {
-        if v != 0.0 && r <= c {
-            pi.push(r);
-            pj.push(c);
-            pv.push(v);
-        }
-    };
-    let mut w = vec![0.0; O::NW];
-    let (mut lxx, mut lxu, mut luu) = (vec![0.0; nx * nx], vec![0.0; nx * nu], vec![0.0; nu * nu]);
-    let (mut lx, mut lu) = (vec![0.0; nx], vec![0.0; nu]);
-    for i in 0..n {
-        let ti = t + i as f64 * dtau;
-        ocp.signals(ti, &mut w);
-        let (x, u) = (
-            &xbar[i * nx..(i + 1) * nx],
-            &u_nominal[i * nu..(i + 1) * nu],
+    for (i, m) in models.iter().enumerate() {
+        let (hxx, hxu, huu) = (
+            m.hess.view((0, 0), (nx, nx)).clone_owned(),
+            m.hess.view((0, nx), (nx, nu)).clone_owned(),
+            m.hess.view((nx, nx), (nu, nu)).clone_owned(),
         );
-        ocp.l_hessians(ti, x, u, &w, &mut lxx, &mut lxu, &mut luu);
-        lx.fill(0.0);
-        lu.fill(0.0);
-        ocp.l_x(ti, x, u, &w, &mut lx);
-        ocp.l_u(ti, x, u, &w, &mut lu);
-        for r in 0..nx {
-            let mut g = lx[r];
-            for c in 0..nx {
-                upper(
-                    xi(i, r),
-                    xi(i, c),
-                    dtau * lxx[r * nx + c],
-                    &mut pi,
-                    &mut pj,
-                    &mut pv,
-                );
-                g -= lxx[r * nx + c] * x[c];
-            }
-            for c in 0..nu {
-                upper(
-                    xi(i, r),
-                    ui(i, c),
-                    dtau * lxu[r * nu + c],
-                    &mut pi,
-                    &mut pj,
-                    &mut pv,
-                );
-                g -= lxu[r * nu + c] * u[c];
-            }
-            q[xi(i, r)] += dtau * g;
-        }
-        for r in 0..nu {
-            let mut g = lu[r];
-            for c in 0..nu {
-                upper(
-                    ui(i, r),
-                    ui(i, c),
-                    dtau * luu[r * nu + c],
-                    &mut pi,
-                    &mut pj,
-                    &mut pv,
-                );
-                g -= luu[r * nu + c] * u[c];
-            }
-            for c in 0..nx {
-                g -= lxu[c * nu + r] * x[c];
-            }
-            q[ui(i, r)] += dtau * g;
-        }
+        p.block(xi(i), xi(i), &hxx, true);
+        p.block(xi(i), ui(i), &hxu, true);
+        p.block(ui(i), ui(i), &huu, true);
+        let point = DVector::from_iterator(nx + nu, m.x.iter().chain(m.u.iter()).copied());
+        let g = &m.grad - &m.hess * point;
+        q[xi(i)..xi(i) + nx].copy_from_slice(&g.as_slice()[..nx]);
+        q[ui(i)..ui(i) + nu].copy_from_slice(&g.as_slice()[nx..]);
     }
     let tn = t + n as f64 * dtau;
+    let mut w = vec![0.0; nw];
     ocp.signals(tn, &mut w);
-    let xn = &xbar[n * nx..];
-    let mut pxx = vec![0.0; nx * nx];
-    let mut px = vec![0.0; nx];
-    ocp.phi_xx(tn, xn, &w, &mut pxx);
-    ocp.phi_x(tn, xn, &w, &mut px);
-    for r in 0..nx {
-        let mut g = px[r];
-        for c in 0..nx {
-            upper(
-                xi(n, r),
-                xi(n, c),
-                pxx[r * nx + c],
-                &mut pi,
-                &mut pj,
-                &mut pv,
-            );
-            g -= pxx[r * nx + c] * xn[c];
-        }
-        q[xi(n, r)] += g;
-    }
+    let (mut pxx, mut px) = (vec![0.0; nx * nx], vec![0.0; nx]);
+    ocp.phi_xx(tn, xn.as_slice(), &w, &mut pxx);
+    ocp.phi_x(tn, xn.as_slice(), &w, &mut px);
+    let pxx = DMatrix::from_row_slice(nx, nx, &pxx);
+    p.block(xi(n), xi(n), &pxx, true);
+    let g = DVector::from_column_slice(&px) - &pxx * &xn;
+    q[xi(n)..xi(n) + nx].copy_from_slice(g.as_slice());
     // Constraints A·v + s = b: equalities first (zero cone), then inequalities (s ≥ 0).
-    let (mut ai, mut aj, mut av) = (Vec::new(), Vec::new(), Vec::new());
+    let mut a = Triplets::default();
     let mut b = Vec::new();
-    let mut row = 0;
-    for k in 0..nx {
-        ai.push(row);
-        aj.push(xi(0, k));
-        av.push(1.0);
-        b.push(x0[k]);
-        row += 1;
-    }
+    // x₀ = x0.
+    a.block(0, xi(0), &DMatrix::identity(nx, nx), false);
+    b.extend_from_slice(x0);
+    // x_{i+1} − Aᵢxᵢ − Bᵢuᵢ = x̄_{i+1} − Aᵢx̄ᵢ − Bᵢūᵢ.
     for (i, m) in models.iter().enumerate() {
-        // x_{i+1} − A δx_i − B δu_i = Φ(x̄, ū)  ⇔  x_{i+1} − A x_i − B u_i = x̄_{i+1} − A x̄_i − B ū_i
-        for r in 0..nx {
-            let mut rhs = xbar[xi(i + 1, r)];
-            ai.push(row);
-            aj.push(xi(i + 1, r));
-            av.push(1.0);
-            for c in 0..nx {
-                let a = m.a[(r, c)];
-                if a != 0.0 {
-                    ai.push(row);
-                    aj.push(xi(i, c));
-                    av.push(-a);
-                }
-                rhs -= a * xbar[xi(i, c)];
-            }
-            for c in 0..nu {
-                let bb = m.b[(r, c)];
-                if bb != 0.0 {
-                    ai.push(row);
-                    aj.push(ui(i, c));
-                    av.push(-bb);
-                }
-                rhs -= bb * u_nominal[i * nu + c];
-            }
-            b.push(rhs);
-            row += 1;
-        }
+        let row = b.len();
+        a.block(row, xi(i + 1), &DMatrix::identity(nx, nx), false);
+        a.block(row, xi(i), &-&m.a, false);
+        a.block(row, ui(i), &-&m.b, false);
+        let next = models.get(i + 1).map_or(&xn, |m| &m.x);
+        b.extend((next - &m.a * &m.x - &m.b * &m.u).iter());
     }
-    // Linearised equality constraints and inequalities, with dense Jacobians from the
-    // vector–Jacobian products (one unit vector per row).
-    let jac_rows = |count: usize, vjp: Vjp| -> Vec<(Vec<f64>, Vec<f64>)> {
-        (0..count)
-            .map(|r| {
-                let mut e = vec![0.0; count];
-                e[r] = 1.0;
-                let (mut gx, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
-                vjp(&e, &mut gx, &mut gu);
-                (gx, gu)
-            })
-            .collect()
-    };
-    let mut n_eq_c = 0;
-    let mut ineq_rows: Vec<(usize, Vec<f64>, Vec<f64>, f64)> = Vec::new(); // (stage, gx, gu, rhs)
-    for i in 0..n {
-        let ti = t + i as f64 * dtau;
-        ocp.signals(ti, &mut w);
-        let (x, u) = (
-            &xbar[i * nx..(i + 1) * nx],
-            &u_nominal[i * nu..(i + 1) * nu],
-        );
-        if nc > 0 {
-            let mut c = vec![0.0; nc];
-            ocp.constraints(ti, x, u, &w, &mut c);
-            let rows = jac_rows(nc, &|mu, gx, gu| {
-                ocp.c_x_t(ti, x, u, &w, mu, gx);
-                ocp.c_u_t(ti, x, u, &w, mu, gu);
-            });
-            for (r, (gx, gu)) in rows.iter().enumerate() {
-                // C̄ + C_x(x − x̄) + C_u(u − ū) = 0  ⇔  C_x x + C_u u = C_x x̄ + C_u ū − C̄
-                let mut rhs = -c[r];
-                for k in 0..nx {
-                    ai.push(row);
-                    aj.push(xi(i, k));
-                    av.push(gx[k]);
-                    rhs += gx[k] * x[k];
-                }
-                for k in 0..nu {
-                    ai.push(row);
-                    aj.push(ui(i, k));
-                    av.push(gu[k]);
-                    rhs += gu[k] * u[k];
-                }
-                b.push(rhs);
-                row += 1;
-                n_eq_c += 1;
-            }
-        }
-        if ni > 0 {
-            let mut z = vec![0.0; ni];
-            ocp.inequalities(ti, x, u, &w, &mut z);
-            let rows = jac_rows(ni, &|nu_, gx, gu| {
-                ocp.inequalities_vjp(ti, x, u, &w, nu_, gx, gu)
-            });
-            for (j, (gx, gu)) in rows.into_iter().enumerate() {
-                let spec = ocp.inequality(j).ok_or(Error::InvalidInequality {
-                    index: j,
-                    reason: "not declared (`Ocp::inequality` returned None)",
-                })?;
-                let lin = gx.iter().zip(x).map(|(a, b)| a * b).sum::<f64>()
-                    + gu.iter().zip(u).map(|(a, b)| a * b).sum::<f64>();
-                // z̄ + g·(v − v̄) ≤ upper  ⇔  g·v ≤ upper − z̄ + g·v̄
-                if spec.upper.is_finite() {
-                    ineq_rows.push((i, gx.clone(), gu.clone(), spec.upper - z[j] + lin));
-                }
-                // z̄ + g·(v − v̄) ≥ lower  ⇔  −g·v ≤ −lower + z̄ − g·v̄
-                if spec.lower.is_finite() {
-                    let (nx_, nu_): (Vec<f64>, Vec<f64>) = (
-                        gx.iter().map(|v| -v).collect(),
-                        gu.iter().map(|v| -v).collect(),
-                    );
-                    ineq_rows.push((i, nx_, nu_, -spec.lower + z[j] - lin));
+    // C̄ + C_x(x − x̄) + C_u(u − ū) = 0  ⇔  C_x x + C_u u = C_x x̄ + C_u ū − C̄.
+    for (i, m) in models.iter().enumerate().filter(|_| nc > 0) {
+        let (x, u) = (m.x.as_slice(), m.u.as_slice());
+        let mut c = vec![0.0; nc];
+        ocp.constraints(m.t, x, u, &m.w, &mut c);
+        let (cx, cu) = jacobian_rows(nc, nx, nu, |mu, gx, gu| {
+            ocp.c_vjp(m.t, x, u, &m.w, mu, gx, gu)
+        });
+        let row = b.len();
+        a.block(row, xi(i), &cx, false);
+        a.block(row, ui(i), &cu, false);
+        b.extend((&cx * &m.x + &cu * &m.u - DVector::from_vec(c)).iter());
+    }
+    let n_eq = b.len();
+    // lower ≤ z̄ + z_x(x − x̄) + z_u(u − ū) ≤ upper, each finite bound a row g·v ≤ h.
+    for (i, m) in models.iter().enumerate().filter(|_| ni > 0) {
+        let (x, u) = (m.x.as_slice(), m.u.as_slice());
+        let mut z = vec![0.0; ni];
+        ocp.inequalities(m.t, x, u, &m.w, &mut z);
+        let (zx, zu) = jacobian_rows(ni, nx, nu, |nu_, gx, gu| {
+            ocp.inequalities_vjp(m.t, x, u, &m.w, nu_, gx, gu)
+        });
+        for (j, &zj) in z.iter().enumerate() {
+            let spec = ocp.inequality(j).ok_or(Error::InvalidInequality {
+                index: j,
+                reason: "not declared (`Ocp::inequality` returned None)",
+            })?;
+            let (gx, gu) = (zx.row(j).transpose(), zu.row(j).transpose());
+            let lin = gx.dot(&m.x) + gu.dot(&m.u);
+            for (sign, bound) in [(1.0, spec.upper), (-1.0, spec.lower)] {
+                if bound.is_finite() {
+                    let row = b.len();
+                    a.row(row, xi(i), (sign * &gx).as_slice());
+                    a.row(row, ui(i), (sign * &gu).as_slice());
+                    b.push(sign * (bound - zj + lin));
                 }
             }
         }
     }
-    let n_eq = (n + 1) * nx + n_eq_c;
-    for (i, gx, gu, rhs) in &ineq_rows {
-        for k in 0..nx {
-            if gx[k] != 0.0 {
-                ai.push(row);
-                aj.push(xi(*i, k));
-                av.push(gx[k]);
-            }
-        }
-        for k in 0..nu {
-            if gu[k] != 0.0 {
-                ai.push(row);
-                aj.push(ui(*i, k));
-                av.push(gu[k]);
-            }
-        }
-        b.push(*rhs);
-        row += 1;
+    let rows = b.len();
+    if q.iter().chain(&b).any(|v| !v.is_finite()) {
+        return Err(QpError::NonFinite { stage: 0 });
     }
-    if pv
-        .iter()
-        .chain(&av)
-        .chain(&q)
-        .chain(&b)
-        .any(|v| !v.is_finite())
-    {
-        return Err(Error::NonFiniteResidual { stage: 0 });
-    }
-    let p = CscMatrix::new_from_triplets(nvar, nvar, pi, pj, pv);
-    let a = CscMatrix::new_from_triplets(row, nvar, ai, aj, av);
+    let p = p.matrix(nvar, nvar);
+    let a = a.matrix(rows, nvar);
     let mut cones = vec![SupportedConeT::ZeroConeT(n_eq)];
-    if !ineq_rows.is_empty() {
-        cones.push(SupportedConeT::NonnegativeConeT(ineq_rows.len()));
+    if rows > n_eq {
+        cones.push(SupportedConeT::NonnegativeConeT(rows - n_eq));
     }
     // A cross-check: tighter than Clarabel's default 1e-8 gaps, so that the QP's own error
     // stays below the differences it is meant to find.
@@ -473,12 +380,12 @@ pub fn solve_linearised<O: Ocp>(
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings)
-        .map_err(|e| Error::Qp(e.to_string()))?;
+        .map_err(|e| QpError::Setup(e.to_string()))?;
     solver.solve();
     let sol = &solver.solution;
     match sol.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        other => return Err(Error::Qp(format!("{other:?}"))),
+        other => return Err(QpError::NotSolved(format!("{other:?}"))),
     }
     Ok(QpSolution {
         x: sol.x[..(n + 1) * nx].to_vec(),
@@ -490,15 +397,17 @@ pub fn solve_linearised<O: Ocp>(
     })
 }
 
-impl<O: Ocp> crate::SingleShooting<O> {
-    /// The QP of the linearisation around the solver's current inputs and the trajectory they
-    /// predict from (t, x), on the solver's own discretisation (a diagnostic; allocates).
-    pub fn cross_check(&self, t: f64, x: &[f64]) -> Result<QpSolution, Error> {
-        let layout = self.layout();
-        let nominal: Vec<f64> = (0..layout.stages)
-            .flat_map(|i| self.solution()[layout.u(i)].to_vec())
-            .collect();
-        let d = Discretisation::of(self.settings(), self.initial_time());
-        solve_linearised(self.ocp(), &d, t, x, &nominal)
-    }
+/// The QP of the linearisation around a solver's current inputs and the trajectory they
+/// predict from (t, x), on the solver's own discretisation (a diagnostic; allocates).
+pub fn cross_check<S>(solver: &S, t: f64, x: &[f64]) -> Result<QpSolution, QpError>
+where
+    S: Solver,
+    S::Problem: QuadraticModel,
+{
+    let layout = solver.layout();
+    let nominal: Vec<f64> = (0..layout.stages)
+        .flat_map(|i| solver.solution()[layout.u(i)].to_vec())
+        .collect();
+    let d = Discretisation::of(solver.settings(), solver.initial_time());
+    solve_linearised(solver.ocp(), &d, t, x, &nominal)
 }

@@ -5,46 +5,8 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::error::Error;
-use crate::multiple_shooting::MultipleShooting;
 use crate::ocp::Ocp;
-use crate::single_shooting::SingleShooting;
-use crate::status::UpdateInfo;
-
-/// A solver [`simulate`] can run in closed loop: [`SingleShooting`] or [`MultipleShooting`].
-pub trait Controller {
-    /// The problem it solves.
-    type Problem: Ocp;
-    /// The controller's sampling time Δt.
-    fn sampling_time(&self) -> f64;
-    /// The problem, to change its parameters between updates.
-    fn problem_mut(&mut self) -> &mut Self::Problem;
-    /// The input to apply now.
-    fn current_input(&self) -> &[f64];
-    /// One update at (t, x).
-    fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error>;
-}
-
-macro_rules! controller {
-    ($solver:ident) => {
-        impl<O: Ocp> Controller for $solver<O> {
-            type Problem = O;
-            fn sampling_time(&self) -> f64 {
-                self.settings().sampling_time
-            }
-            fn problem_mut(&mut self) -> &mut O {
-                self.ocp_mut()
-            }
-            fn current_input(&self) -> &[f64] {
-                self.input()
-            }
-            fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-                self.update(t, x)
-            }
-        }
-    };
-}
-controller!(SingleShooting);
-controller!(MultipleShooting);
+use crate::solver::Solver;
 
 /// Which input the plant receives over a sample [t, t + Δt).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,13 +116,13 @@ impl Log {
     }
 
     /// Writes the log as CSV: `t, x0.., u0.., error, update_us, gmres_iterations`.
-    pub fn write_csv<W: Write>(&self, out: W) -> Result<(), Error> {
+    pub fn write_csv<W: Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec!["t".to_string()];
         header.extend((0..self.nx).map(|i| format!("x{i}")));
         header.extend((0..self.nu).map(|i| format!("u{i}")));
         header.extend(["error", "update_us", "gmres_iterations"].map(String::from));
-        w.write_record(&header).map_err(io)?;
+        w.write_record(&header)?;
         for k in 0..self.len() {
             let mut row = vec![self.t[k].to_string()];
             row.extend(self.state(k).iter().map(f64::to_string));
@@ -168,30 +130,27 @@ impl Log {
             row.push(self.error[k].to_string());
             row.push((self.update_time[k] * 1e6).to_string());
             row.push(self.gmres_iterations[k].to_string());
-            w.write_record(&row).map_err(io)?;
+            w.write_record(&row)?;
         }
-        w.flush().map_err(|e| Error::Io(e.to_string()))
+        Ok(w.flush()?)
     }
 
     /// Writes the log as CSV to a file.
-    pub fn save_csv(&self, path: impl AsRef<Path>) -> Result<(), Error> {
-        let file = std::fs::File::create(path.as_ref())
-            .map_err(|e| Error::Io(format!("{}: {e}", path.as_ref().display())))?;
+    pub fn save_csv(&self, path: impl AsRef<Path>) -> Result<(), csv::Error> {
+        let file = std::fs::File::create(path.as_ref())?;
         self.write_csv(std::io::BufWriter::new(file))
     }
 }
 
-fn io(e: csv::Error) -> Error {
-    Error::Io(e.to_string())
-}
-
 /// Runs `solver` in closed loop with `plant` (`dx = plant(t, x, u)`) from (t0, x0).
 ///
-/// Before each update `hook(t, x, ocp)` may change the problem's parameters or the plant state
-/// (a mode switch, a disturbance). The run stops early, with the reason in [`Log::failure`], when
-/// an update fails or the plant state stops being finite. The solver must be initialised.
-pub fn simulate<C, P, H>(
-    solver: &mut C,
+/// Before each update `hook(t, x, solver)` may change the plant state (a disturbance), the
+/// problem's parameters through [`Solver::ocp_mut`] (a mode switch, a new setpoint), or the
+/// solver itself (refine or re-initialise it). The run stops early, with the reason in
+/// [`Log::failure`], when an update fails or the plant state stops being finite. The solver
+/// must be initialised.
+pub fn simulate<S, P, H>(
+    solver: &mut S,
     mut plant: P,
     t0: f64,
     x0: &[f64],
@@ -199,12 +158,12 @@ pub fn simulate<C, P, H>(
     mut hook: H,
 ) -> Log
 where
-    C: Controller,
+    S: Solver,
     P: FnMut(f64, &[f64], &[f64], &mut [f64]),
-    H: FnMut(f64, &mut [f64], &mut C::Problem),
+    H: FnMut(f64, &mut [f64], &mut S),
 {
-    let (nx, nu) = (C::Problem::NX, C::Problem::NU);
-    let dt = solver.sampling_time();
+    let (nx, nu) = (S::Problem::NX, S::Problem::NU);
+    let dt = solver.settings().sampling_time;
     let steps = (config.duration / dt).round().max(0.0) as usize;
     let m = config.plant_substeps.max(1);
     let mut log = Log {
@@ -217,9 +176,9 @@ where
     let mut u = vec![0.0; nu];
     for k in 0..steps {
         let t = t0 + k as f64 * dt;
-        hook(t, &mut x, solver.problem_mut());
-        u.copy_from_slice(solver.current_input());
-        let info = match solver.step(t, &x) {
+        hook(t, &mut x, solver);
+        u.copy_from_slice(solver.input());
+        let info = match solver.update(t, &x) {
             Ok(info) => info,
             Err(e) => {
                 log.failure = Some((t, e));
@@ -227,7 +186,7 @@ where
             }
         };
         if config.applied == Applied::Updated {
-            u.copy_from_slice(solver.current_input());
+            u.copy_from_slice(solver.input());
         }
         log.t.push(t);
         log.x.extend_from_slice(&x);

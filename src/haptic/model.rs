@@ -12,7 +12,7 @@
 //! - `eps`: the weight of the log barrier on 0 ≤ B_A ≤ b_max and 0 ≤ K_A ≤ k_max (1e-6), or
 //!   `dummy`: the dummy penalty of the paper's slack form (z − lo)(z − hi) + s² = 0 (1e-3).
 
-use cgmres::Ocp;
+use cgmres::{Ocp, QuadraticModel};
 
 use super::intent::Intent;
 
@@ -79,7 +79,7 @@ impl Cooperation {
 }
 
 /// What the scenarios need to set on either formulation of the problem.
-pub trait HapticModel: Ocp + Clone {
+pub trait HapticModel: Ocp + QuadraticModel + Clone {
     /// Weights, β_A and θ_A's sign for a mode.
     fn set_mode(&mut self, mode: Mode, cooperation: Cooperation);
     /// α_A = −1 (the gains follow Γ_A) or 0 (Z_A held fixed).

@@ -4,7 +4,7 @@
 use std::cell::RefCell;
 
 use cgmres::sim::{rk4_step, simulate, Applied, ClosedLoop, Log};
-use cgmres::{Error, Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting};
+use cgmres::{Error, Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting, Solver};
 
 use super::model::{Cooperation, HapticModel, Mode};
 
@@ -216,11 +216,11 @@ pub fn run_adaptive<M: HapticModel>(
     };
     solver.init_dense_newton(0.0, &x0, &[0.0, 0.0], &init)?;
     let mut current = first;
-    let hook = |t: f64, x: &mut [f64], ocp: &mut M| {
+    let hook = |t: f64, x: &mut [f64], solver: &mut SingleShooting<M>| {
         let p = scenario.phase_at(t);
         if p != current {
             current = p;
-            ocp.set_mode(p.mode, p.cooperation);
+            solver.ocp_mut().set_mode(p.mode, p.cooperation);
             plant.borrow_mut().set_mode(p.mode, p.cooperation);
             set_gains(x, p.mode, false);
         }
@@ -445,8 +445,7 @@ pub fn cross_check<M: HapticModel>(
             solver.ocp_mut().set_mode(p.mode, p.cooperation);
         }
         if k % stride == 0 && k > 0 {
-            let qp = solver
-                .cross_check(run.t[k], &run.x[k])
+            let qp = cgmres::qp::cross_check(&solver, run.t[k], &run.x[k])
                 .map(|s| [s.u[0], s.u[1]])
                 .map_err(|e| e.to_string());
             let u = solver.input();

@@ -1,9 +1,9 @@
 //! Cart-pole swing-up, exactly as the reference C/GMRES benchmark poses it, with the physically
 //! correct θ̇² terms. x = (y, θ, ẏ, θ̇), u = (force); |u| ≤ 15 by a dummy input.
 
-use cgmres::{Inequality, Method, Ocp};
+use cgmres::{Inequality, Method, Ocp, QuadraticModel};
 
-use crate::dual::{Model, Scalar};
+use cgmres_dual::{Model, Scalar};
 
 /// Parameters of the cart-pole.
 #[derive(Debug, Clone, PartialEq)]
@@ -95,41 +95,16 @@ impl Ocp for CartPole {
         dx[2] = (u[0] + mp * s * (l * om2 + g * c)) / d;
         dx[3] = (-u[0] * c - mp * l * om2 * c * s - (mc + mp) * g * s) / (l * d);
     }
-    fn stage_cost(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
-        let mut l = 0.5 * self.r * u[0] * u[0];
+    fn l_grad(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], lx: &mut [f64], lu: &mut [f64]) {
         for i in 0..4 {
-            let e = x[i] - self.x_ref[i];
-            l += 0.5 * self.q[i] * e * e;
+            lx[i] += self.q[i] * (x[i] - self.x_ref[i]);
         }
-        l
-    }
-    fn terminal_cost(&self, _t: f64, x: &[f64], _w: &[f64]) -> f64 {
-        (0..4)
-            .map(|i| 0.5 * self.q_terminal[i] * (x[i] - self.x_ref[i]).powi(2))
-            .sum()
-    }
-    fn l_x(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-        for i in 0..4 {
-            out[i] += self.q[i] * (x[i] - self.x_ref[i]);
-        }
-    }
-    fn l_u(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], out: &mut [f64]) {
-        out[0] += self.r * u[0];
+        lu[0] += self.r * u[0];
     }
     fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
         for i in 0..4 {
             out[i] += self.q_terminal[i] * (x[i] - self.x_ref[i]);
         }
-    }
-    fn f_x_t(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-        let k = self.terms(x[1], x[3], u[0]);
-        out[1] += v[2] * k.f2_th + v[3] * k.f3_th;
-        out[2] += v[0];
-        out[3] += v[1] + v[2] * k.f2_om + v[3] * k.f3_om;
-    }
-    fn f_u_t(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-        let k = self.terms(x[1], x[3], u[0]);
-        out[0] += v[2] * k.f2_u + v[3] * k.f3_u;
     }
     fn f_vjp(
         &self,
@@ -158,8 +133,7 @@ impl Ocp for CartPole {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        self.l_x(t, x, u, w, out_x);
-        out_u[0] += self.r * u[0];
+        self.l_grad(t, x, u, w, out_x, out_u);
         self.f_vjp(t, x, u, w, lambda, out_x, out_u);
     }
     fn inequality(&self, i: usize) -> Option<Inequality> {
@@ -187,6 +161,22 @@ impl Ocp for CartPole {
         out_u: &mut [f64],
     ) {
         out_u[0] += nu[0];
+    }
+}
+
+impl QuadraticModel for CartPole {
+    fn stage_cost(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
+        let mut l = 0.5 * self.r * u[0] * u[0];
+        for i in 0..4 {
+            let e = x[i] - self.x_ref[i];
+            l += 0.5 * self.q[i] * e * e;
+        }
+        l
+    }
+    fn terminal_cost(&self, _t: f64, x: &[f64], _w: &[f64]) -> f64 {
+        (0..4)
+            .map(|i| 0.5 * self.q_terminal[i] * (x[i] - self.x_ref[i]).powi(2))
+            .sum()
     }
     fn f_x(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], out: &mut [f64]) {
         let k = self.terms(x[1], x[3], u[0]);

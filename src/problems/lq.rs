@@ -1,7 +1,7 @@
 //! Linear-quadratic problems `ẋ = A·x + B·u`, `L = ½xᵀQx + ½uᵀRu`, `φ = ½xᵀQ_f x`, whose
 //! discretised solution is known by a Riccati recursion.
 
-use cgmres::Ocp;
+use cgmres::{Ocp, QuadraticModel};
 
 /// A linear-quadratic problem with `X` states and `U` inputs (matrices row-major; Q, R, Q_f
 /// symmetric).
@@ -62,26 +62,34 @@ impl<const X: usize, const U: usize> Ocp for Lq<X, U> {
         mat_vec(&self.a, x, dx);
         mat_vec(&self.b, u, dx);
     }
+    fn l_grad(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], lx: &mut [f64], lu: &mut [f64]) {
+        mat_vec(&self.q, x, lx);
+        mat_vec(&self.r, u, lu);
+    }
+    fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
+        mat_vec(&self.qf, x, out);
+    }
+    fn f_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        mat_t_vec(&self.a, v, out_x);
+        mat_t_vec(&self.b, v, out_u);
+    }
+}
+
+impl<const X: usize, const U: usize> QuadraticModel for Lq<X, U> {
     fn stage_cost(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
         quad(&self.q, x) + quad(&self.r, u)
     }
     fn terminal_cost(&self, _t: f64, x: &[f64], _w: &[f64]) -> f64 {
         quad(&self.qf, x)
-    }
-    fn l_x(&self, _t: f64, x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
-        mat_vec(&self.q, x, out);
-    }
-    fn l_u(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], out: &mut [f64]) {
-        mat_vec(&self.r, u, out);
-    }
-    fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
-        mat_vec(&self.qf, x, out);
-    }
-    fn f_x_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-        mat_t_vec(&self.a, v, out);
-    }
-    fn f_u_t(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], v: &[f64], out: &mut [f64]) {
-        mat_t_vec(&self.b, v, out);
     }
     fn f_x(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], out: &mut [f64]) {
         for (o, a) in out.chunks_exact_mut(X).zip(&self.a) {

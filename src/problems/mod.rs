@@ -1,5 +1,5 @@
 //! Reference problems, with hand-written derivatives, and the same problems as generic
-//! [`Model`](crate::dual::Model)s for the dual-number oracle.
+//! [`Model`](cgmres_dual::Model)s for the dual-number oracle.
 
 pub mod cartpole;
 pub mod hexacopter;

@@ -1,8 +1,8 @@
 //! Fixtures shared by the integration tests.
 #![allow(dead_code)]
 
-use cgmres::{Inequality, Method, Ocp};
-use cgmres_examples::dual::{Model, Scalar};
+use cgmres::{Inequality, Method, Ocp, QuadraticModel};
+use cgmres_dual::{Model, Scalar};
 
 /// A deterministic generator of uniform numbers in [lo, hi).
 pub struct Lcg(pub u64);
@@ -113,7 +113,7 @@ impl Model for Rich {
 }
 
 /// Checks every method of `a` against `b` at one point, with random λ, μ, ν, to 1e-7 relative.
-pub fn compare<A: Ocp, B: Ocp>(
+pub fn compare<A: QuadraticModel, B: QuadraticModel>(
     a: &A,
     b: &B,
     x: &[f64],
@@ -144,55 +144,30 @@ pub fn compare<A: Ocp, B: Ocp>(
         f(&mut o);
         o
     };
-    let vu = |f: &dyn Fn(&mut [f64])| {
-        let mut o = vec![0.0; nu];
-        f(&mut o);
-        o
+    // Each fused pair of outputs: (∂/∂x, ∂/∂u) written by `eval` into zeroed vectors.
+    let pair = |eval: &dyn Fn(&mut [f64], &mut [f64])| {
+        let (mut ox, mut ou) = (vec![0.0; nx], vec![0.0; nu]);
+        eval(&mut ox, &mut ou);
+        (ox, ou)
     };
-    close(
-        &vx(&|o| a.l_x(t, x, u, w, o)),
-        &vx(&|o| b.l_x(t, x, u, w, o)),
-        "l_x",
-    );
-    close(
-        &vu(&|o| a.l_u(t, x, u, w, o)),
-        &vu(&|o| b.l_u(t, x, u, w, o)),
-        "l_u",
+    let check = |p: (Vec<f64>, Vec<f64>), q: (Vec<f64>, Vec<f64>), what: &str| {
+        close(&p.0, &q.0, &format!("{what} x"));
+        close(&p.1, &q.1, &format!("{what} u"));
+    };
+    check(
+        pair(&|ox, ou| a.l_grad(t, x, u, w, ox, ou)),
+        pair(&|ox, ou| b.l_grad(t, x, u, w, ox, ou)),
+        "l_grad",
     );
     close(
         &vx(&|o| a.phi_x(t, x, w, o)),
         &vx(&|o| b.phi_x(t, x, w, o)),
         "phi_x",
     );
-    close(
-        &vx(&|o| a.f_x_t(t, x, u, w, &lam, o)),
-        &vx(&|o| b.f_x_t(t, x, u, w, &lam, o)),
-        "f_x^T",
-    );
-    close(
-        &vu(&|o| a.f_u_t(t, x, u, w, &lam, o)),
-        &vu(&|o| b.f_u_t(t, x, u, w, &lam, o)),
-        "f_u^T",
-    );
-    close(
-        &vx(&|o| a.c_x_t(t, x, u, w, &mu, o)),
-        &vx(&|o| b.c_x_t(t, x, u, w, &mu, o)),
-        "C_x^T",
-    );
-    close(
-        &vu(&|o| a.c_u_t(t, x, u, w, &mu, o)),
-        &vu(&|o| b.c_u_t(t, x, u, w, &mu, o)),
-        "C_u^T",
-    );
-    close(
-        &vx(&|o| a.h_x(t, x, u, w, &lam, &mu, o)),
-        &vx(&|o| b.h_x(t, x, u, w, &lam, &mu, o)),
-        "H_x",
-    );
-    close(
-        &vu(&|o| a.h_u(t, x, u, w, &lam, &mu, o)),
-        &vu(&|o| b.h_u(t, x, u, w, &lam, &mu, o)),
-        "H_u",
+    check(
+        pair(&|ox, ou| a.c_vjp(t, x, u, w, &mu, ox, ou)),
+        pair(&|ox, ou| b.c_vjp(t, x, u, w, &mu, ox, ou)),
+        "c_vjp",
     );
     let (mut ax, mut au, mut bx, mut bu) =
         (vec![0.0; nx], vec![0.0; nu], vec![0.0; nx], vec![0.0; nu]);

@@ -1,5 +1,6 @@
-//! The single-shooting NLP: the optimality residual F(U; t, x) of the discretised problem, by a
-//! forward state recursion and a backward costate recursion.
+//! The NLP both solvers share: the optimality residual F(U; t, x) of the discretised problem, by
+//! a forward state recursion and a backward costate recursion, along simulated, offset or
+//! pinned trajectories ([`Trajectory`]).
 //!
 //! The discretised problem on stages tᵢ = t + i·Δτ, Δτ = T/N, is
 //!
@@ -10,12 +11,13 @@
 //!
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
-use crate::error::{first_non_finite, Error};
+use crate::error::Error;
 use crate::inequality::{barrier, barrier_slope, fischer_burmeister, psi, slack, Psi, Slack};
-use crate::integrator::{euler_step, rk4_stage, rk4_stage_adjoint, StageScratch};
+use crate::integrator::Stepper;
 use crate::layout::Layout;
-use crate::ocp::{Inequality, Method, Ocp};
+use crate::ocp::{Inequality, Method, Ocp, QuadraticModel};
 use crate::settings::Integrator;
+use crate::vector::{first_non_finite, quotient};
 
 /// Signals sampled over one time grid, and the model's time values at its stages (Euler),
 /// cached by (t, Δτ).
@@ -131,6 +133,8 @@ impl Rows {
 pub(crate) struct Nlp {
     pub(crate) layout: Layout,
     integrator: Integrator,
+    /// The stage maps and their adjoints.
+    stepper: Stepper,
     /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4.
     samples: usize,
     /// How each inequality enters.
@@ -146,14 +150,9 @@ pub(crate) struct Nlp {
     /// The dummy inputs and multipliers solved by the last condensed evaluation, per stage
     /// `[s (ND) | μ (ND)]`.
     dummy_values: Vec<f64>,
-    tape: Vec<f64>,
-    /// The model's per-stage cache (Euler), NCACHE values a stage.
-    cache: Vec<f64>,
-    lam: Vec<f64>,
     gx: Vec<f64>,
     z: Vec<f64>,
     nu_ineq: Vec<f64>,
-    sc: StageScratch,
 }
 
 impl Nlp {
@@ -188,15 +187,8 @@ impl Nlp {
             nf,
             stages,
         };
-        let m = integrator.substeps();
-        let samples = match integrator {
-            Integrator::Euler => 1,
-            Integrator::Rk4 { substeps } => 2 * substeps + 1,
-        };
-        let tape = match integrator {
-            Integrator::Euler => 0,
-            Integrator::Rk4 { .. } => stages * 4 * m * O::NX,
-        };
+        let stepper = Stepper::new::<O>(integrator, stages);
+        let samples = stepper.samples();
         let grid = SignalGrid {
             t: f64::NAN,
             dtau: f64::NAN,
@@ -209,6 +201,7 @@ impl Nlp {
         Ok(Nlp {
             layout,
             integrator,
+            stepper,
             samples,
             rows,
             roles,
@@ -218,13 +211,9 @@ impl Nlp {
             xs: vec![0.0; (stages + 1) * O::NX],
             ls: vec![0.0; (stages + 1) * O::NX],
             dummy_values: vec![0.0; stages * 2 * nd],
-            tape: vec![0.0; tape],
-            cache: vec![0.0; stages * O::NCACHE],
-            lam: vec![0.0; O::NX],
             gx: vec![0.0; O::NX],
             z: vec![0.0; O::NI],
             nu_ineq: vec![0.0; O::NI],
-            sc: StageScratch::new(O::NX, O::NU),
         })
     }
 
@@ -357,7 +346,6 @@ impl Nlp {
         let stride = self.samples * nw;
         let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
         self.xs[..nx].copy_from_slice(x0);
-        let m = self.integrator.substeps();
         for i in 0..self.layout.stages {
             let ti = t + i as f64 * dtau;
             let (done, rest) = self.xs.split_at_mut((i + 1) * nx);
@@ -365,17 +353,8 @@ impl Nlp {
             let xn = &mut rest[..nx];
             let ui = &u[self.layout.u(i)];
             let wi = &w[i * stride..(i + 1) * stride];
-            match self.integrator {
-                Integrator::Euler => {
-                    let cache = &mut self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
-                    let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
-                    euler_step(ocp, ti, dtau, xi, ui, wi, time, xn, cache)
-                }
-                Integrator::Rk4 { .. } => {
-                    let tape = &mut self.tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
-                    rk4_stage(ocp, ti, dtau, m, xi, ui, wi, tape, &mut self.sc, xn)
-                }
-            }
+            let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
+            self.stepper.forward(ocp, i, ti, dtau, xi, ui, wi, time, xn);
             let next = (i + 1) * nx..(i + 2) * nx;
             match traj {
                 Trajectory::Simulated => {}
@@ -468,23 +447,18 @@ impl Nlp {
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let n = self.layout.stages;
-        let m = self.integrator.substeps();
         let Nlp {
             layout,
-            integrator,
+            stepper,
             rows,
             specs,
             grids,
             xs,
             ls,
             dummy_values,
-            tape,
-            cache,
-            lam,
             gx,
             z,
             nu_ineq,
-            sc,
             ..
         } = self;
         let (w, time) = (&grids[slot].w, &grids[slot].time);
@@ -576,26 +550,8 @@ impl Nlp {
             let lam_next = &later[..nx];
             let lam_here = &mut done[i * nx..];
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
-            let base: &[f64] = match integrator {
-                Integrator::Euler => {
-                    let cache = &cache[i * O::NCACHE..(i + 1) * O::NCACHE];
-                    let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
-                    ocp.h_grad_cached(ti, xi, ui, w0, time, lam_next, mu_c, cache, gx, f_u);
-                    lam_next
-                }
-                Integrator::Rk4 { .. } => {
-                    let tp = &tape[i * 4 * m * nx..(i + 1) * 4 * m * nx];
-                    lam.copy_from_slice(lam_next);
-                    rk4_stage_adjoint(ocp, ti, dtau, m, ui, wi, tp, sc, lam, f_u);
-                    ocp.l_x(ti, xi, ui, w0, gx);
-                    ocp.l_u(ti, xi, ui, w0, f_u);
-                    if O::NC > 0 {
-                        ocp.c_x_t(ti, xi, ui, w0, mu_c, gx);
-                        ocp.c_u_t(ti, xi, ui, w0, mu_c, f_u);
-                    }
-                    lam
-                }
-            };
+            let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
+            let base = stepper.adjoint(ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, gx, f_u);
             if O::NI > 0 {
                 ocp.inequalities_vjp(ti, xi, ui, w0, nu_ineq, gx, f_u);
             }
@@ -646,7 +602,7 @@ impl Nlp {
     }
 
     /// The discretised Lagrangian J(U; t, x0) whose gradient is Δτ·F.
-    pub(crate) fn lagrangian<O: Ocp>(
+    pub(crate) fn lagrangian<O: QuadraticModel>(
         &mut self,
         ocp: &O,
         t: f64,
@@ -696,23 +652,6 @@ impl Nlp {
     }
 }
 
-/// `y = (y − base)/h`; the position of a non-finite entry of the original `y`, if any (the
-/// check rides along in the same pass; only a failing vector is searched, and a non-finite
-/// entry stays non-finite in the quotient).
-fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
-    let inv_h = 1.0 / h;
-    let mut bad = false;
-    for (yi, fi) in y.iter_mut().zip(base) {
-        bad |= !yi.is_finite();
-        *yi = (*yi - fi) * inv_h;
-    }
-    if bad {
-        first_non_finite(y)
-    } else {
-        None
-    }
-}
-
 /// Applies the trajectory's costate offset of slot `at` to the costate just computed there.
 #[inline(always)]
 fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
@@ -759,21 +698,4 @@ fn read_inequality<O: Ocp>(ocp: &O, index: usize) -> Result<Inequality, Error> {
     spec.validate()
         .map_err(|reason| Error::InvalidInequality { index, reason })?;
     Ok(spec)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_quotient_finds_the_non_finite_entry_it_was_given() {
-        let base = [1.0, 1.0, 1.0];
-        let mut y = [2.0, 3.0, 5.0];
-        assert_eq!(quotient(&mut y, &base, 0.5), None);
-        assert_eq!(y, [2.0, 4.0, 8.0]);
-        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            let mut y = [2.0, 3.0, bad, 1.0];
-            assert_eq!(quotient(&mut y, &[1.0; 4], 0.5), Some(2), "{bad}");
-        }
-    }
 }

@@ -7,7 +7,7 @@
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-use cgmres::{Inequality, Ocp};
+use cgmres::{Inequality, Ocp, QuadraticModel};
 
 /// The arithmetic a model is written in.
 pub trait Scalar:
@@ -295,42 +295,42 @@ impl<M: Model> Ocp for Auto<M> {
     fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]) {
         self.0.f(t, x, u, w, dx)
     }
-    fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 {
-        self.0.l(t, x, u, w)
-    }
-    fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 {
-        self.0.phi(t, x, w)
-    }
-    fn l_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
+    fn l_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], lx: &mut [f64], lu: &mut [f64]) {
         let l = |x: &[D], u: &[D], y: &mut [D]| y[0] = self.0.l(t, x, u, w);
-        self.vjp(x, u, 1, &[1.0], l, Some(out), None);
-    }
-    fn l_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
-        let l = |x: &[D], u: &[D], y: &mut [D]| y[0] = self.0.l(t, x, u, w);
-        self.vjp(x, u, 1, &[1.0], l, None, Some(out));
+        self.vjp(x, u, 1, &[1.0], l, Some(lx), Some(lu));
     }
     fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) {
         let p = |x: &[D], _u: &[D], y: &mut [D]| y[0] = self.0.phi(t, x, w);
         self.vjp(x, &[], 1, &[1.0], p, Some(out), None);
     }
-    fn f_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
+    fn f_vjp(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
         let f = |x: &[D], u: &[D], y: &mut [D]| self.0.f(t, x, u, w, y);
-        self.vjp(x, u, M::NX, v, f, Some(out), None);
-    }
-    fn f_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
-        let f = |x: &[D], u: &[D], y: &mut [D]| self.0.f(t, x, u, w, y);
-        self.vjp(x, u, M::NX, v, f, None, Some(out));
+        self.vjp(x, u, M::NX, v, f, Some(out_x), Some(out_u));
     }
     fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) {
         self.0.c(t, x, u, w, c)
     }
-    fn c_x_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) {
+    fn c_vjp(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        mu: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
         let c = |x: &[D], u: &[D], y: &mut [D]| self.0.c(t, x, u, w, y);
-        self.vjp(x, u, M::NC, mu, c, Some(out), None);
-    }
-    fn c_u_t(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], mu: &[f64], out: &mut [f64]) {
-        let c = |x: &[D], u: &[D], y: &mut [D]| self.0.c(t, x, u, w, y);
-        self.vjp(x, u, M::NC, mu, c, None, Some(out));
+        self.vjp(x, u, M::NC, mu, c, Some(out_x), Some(out_u));
     }
     fn inequality(&self, i: usize) -> Option<Inequality> {
         self.0.inequality(i)
@@ -350,6 +350,15 @@ impl<M: Model> Ocp for Auto<M> {
     ) {
         let z = |x: &[D], u: &[D], y: &mut [D]| self.0.z(t, x, u, w, y);
         self.vjp(x, u, M::NI, nu, z, Some(out_x), Some(out_u));
+    }
+}
+
+impl<M: Model> QuadraticModel for Auto<M> {
+    fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 {
+        self.0.l(t, x, u, w)
+    }
+    fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 {
+        self.0.phi(t, x, w)
     }
     fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
         let n = M::NX;

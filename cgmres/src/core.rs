@@ -1,0 +1,116 @@
+//! The shooting core both solvers share: the problem, its settings, the NLP, the solution U and
+//! its direction U̇, the start time, and the checks every entry point makes.
+
+use crate::error::{check_len, Error};
+use crate::layout::Layout;
+use crate::nlp::Nlp;
+use crate::ocp::Ocp;
+use crate::settings::Settings;
+
+/// What [`SingleShooting`](crate::SingleShooting) and
+/// [`MultipleShooting`](crate::MultipleShooting) hold alike; reached through
+/// [`Solver`](crate::Solver). Not constructible outside the crate.
+#[derive(Debug, Clone)]
+pub struct Core<O: Ocp> {
+    pub(crate) ocp: O,
+    pub(crate) settings: Settings,
+    pub(crate) nlp: Nlp,
+    /// The solution U.
+    pub(crate) u: Vec<f64>,
+    /// Its continuation direction U̇.
+    pub(crate) udot: Vec<f64>,
+    /// The start of a growing horizon.
+    pub(crate) t0: f64,
+    pub(crate) initialized: bool,
+}
+
+impl<O: Ocp> Core<O> {
+    /// Validates the settings, the parameters and the inequalities, and sizes U.
+    pub(crate) fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
+        settings.validate()?;
+        if let Some(name) = ocp.nonfinite_parameter() {
+            return Err(Error::NonFiniteParameter(name));
+        }
+        let nlp = Nlp::new(&ocp, settings.stages, settings.integrator)?;
+        let dim = nlp.layout.dim();
+        Ok(Core {
+            ocp,
+            settings,
+            nlp,
+            u: vec![0.0; dim],
+            udot: vec![0.0; dim],
+            t0: 0.0,
+            initialized: false,
+        })
+    }
+
+    pub(crate) fn layout(&self) -> Layout {
+        self.nlp.layout
+    }
+
+    /// The stage length Δτ = T(t)/N.
+    pub(crate) fn stage_length(&self, t: f64) -> f64 {
+        self.settings.horizon.length(t, self.t0) / self.settings.stages as f64
+    }
+
+    /// Checks t, x and the parameters, and re-reads the inequalities.
+    pub(crate) fn check_point(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
+        if !t.is_finite() {
+            return Err(Error::NonFiniteTime(t));
+        }
+        check_len("x", x.len(), O::NX)?;
+        if let Some(index) = x.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteState {
+                index,
+                value: x[index],
+            });
+        }
+        if let Some(name) = self.ocp.nonfinite_parameter() {
+            return Err(Error::NonFiniteParameter(name));
+        }
+        self.nlp.refresh(&self.ocp)
+    }
+
+    /// [`check_point`](Self::check_point) for an update: also that an initialiser has run.
+    pub(crate) fn check_update(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
+        if !self.initialized {
+            return Err(Error::NotInitialized);
+        }
+        self.check_point(t, x)
+    }
+
+    /// Replaces U with a finite vector of its length and resets U̇.
+    pub(crate) fn set_solution(&mut self, u: &[f64]) -> Result<(), Error> {
+        check_len("solution", u.len(), self.u.len())?;
+        if let Some(index) = u.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteInput {
+                index,
+                value: u[index],
+            });
+        }
+        self.u.copy_from_slice(u);
+        self.udot.fill(0.0);
+        Ok(())
+    }
+}
+
+/// ẋ = f(t, x, u₀, w(t)), the model's rate of the measured state, which must be finite.
+pub(crate) fn state_rate<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    t: f64,
+    dtau: f64,
+    x: &[f64],
+    u0: &[f64],
+    xdot: &mut [f64],
+) -> Result<(), Error> {
+    let w = nlp.signals_now(ocp, t, dtau)?;
+    ocp.f(t, x, u0, w, xdot);
+    match xdot.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFiniteState {
+            index,
+            value: xdot[index],
+        }),
+        None => Ok(()),
+    }
+}

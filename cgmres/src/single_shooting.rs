@@ -1,0 +1,213 @@
+//! The single-shooting C/GMRES solver: the facade that ties the NLP, the continuation operator
+//! and GMRES together.
+
+use std::time::Instant;
+
+use crate::continuation::{rhs, ForwardDifference};
+use crate::core::{state_rate, Core};
+use crate::error::{check_len, Error};
+use crate::gmres::MatrixFreeGmres;
+use crate::ocp::Ocp;
+use crate::settings::Settings;
+use crate::solver::Solver;
+use crate::status::UpdateInfo;
+use crate::vector::{advance, first_non_finite, norm};
+
+/// Single-shooting Continuation/GMRES (Ohtsuka 2004) for an [`Ocp`].
+///
+/// The unknowns U stack, per stage, the inputs, the dummy inputs and the multipliers (see
+/// [`Layout`](crate::Layout)). Each [`update`](Solver::update) integrates U̇ from
+/// `F_U·U̇ = −ζF − F_x·ẋ − F_t` over one sampling time, at the cost of kmax + 2 residual
+/// evaluations (one more with `measure_error_after`), and allocates nothing. Where the step's
+/// prediction would leave a barrier's domain, the step is shortened (see
+/// [`UpdateInfo::step`]).
+///
+/// Build it with [`new`](Self::new), start it with an initialiser of [`Solver`], then call
+/// `update` once per sample and apply [`input`](Solver::input).
+#[derive(Debug, Clone)]
+pub struct SingleShooting<O: Ocp> {
+    core: Core<O>,
+    gmres: MatrixFreeGmres,
+    /// F at the update's (t, x, U).
+    f: Vec<f64>,
+    /// U + h·U̇₀, where the continuation operator is linearised, and F there.
+    u_shift: Vec<f64>,
+    f_shift: Vec<f64>,
+    /// GMRES' right-hand side and correction ΔU̇.
+    b: Vec<f64>,
+    delta: Vec<f64>,
+    /// The operator's trial point, then the candidate solution.
+    u_trial: Vec<f64>,
+    /// x + h·ẋ, then the predicted next state x + Δt·ẋ.
+    x_shift: Vec<f64>,
+    xdot: Vec<f64>,
+}
+
+impl<O: Ocp> SingleShooting<O> {
+    /// Validates the settings and the problem's inequalities, and allocates every work vector.
+    pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
+        let core = Core::new(ocp, settings)?;
+        let dim = core.u.len();
+        let v = vec![0.0; dim];
+        Ok(SingleShooting {
+            core,
+            gmres: MatrixFreeGmres::new(dim, settings.kmax),
+            f: v.clone(),
+            u_shift: v.clone(),
+            f_shift: v.clone(),
+            b: v.clone(),
+            delta: v.clone(),
+            u_trial: v,
+            x_shift: vec![0.0; O::NX],
+            xdot: vec![0.0; O::NX],
+        })
+    }
+
+    /// Writes F(U; t, x) for any U (a diagnostic; not real-time).
+    pub fn evaluate_residual(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        let c = &mut self.core;
+        c.check_point(t, x)?;
+        check_len("U", u.len(), c.u.len())?;
+        check_len("out", out.len(), c.u.len())?;
+        let dtau = c.stage_length(t);
+        c.nlp.residual(&c.ocp, t, dtau, x, u, out)
+    }
+
+    /// The discretised Lagrangian J(U; t, x), whose gradient in U is Δτ·F (a diagnostic).
+    pub fn evaluate_lagrangian(&mut self, t: f64, x: &[f64], u: &[f64]) -> Result<f64, Error>
+    where
+        O: crate::QuadraticModel,
+    {
+        let c = &mut self.core;
+        c.check_point(t, x)?;
+        check_len("U", u.len(), c.u.len())?;
+        let dtau = c.stage_length(t);
+        c.nlp.lagrangian(&c.ocp, t, dtau, x, u)
+    }
+}
+
+impl<O: Ocp> Solver for SingleShooting<O> {
+    type Problem = O;
+
+    fn core(&self) -> &Core<O> {
+        &self.core
+    }
+
+    fn core_mut(&mut self) -> &mut Core<O> {
+        &mut self.core
+    }
+
+    fn predicted_states(&self) -> &[f64] {
+        self.core.nlp.states()
+    }
+
+    fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
+        let c = &mut self.core;
+        c.check_point(t, x)?;
+        let dtau = c.stage_length(t);
+        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, &mut self.f)?;
+        Ok(norm(&self.f))
+    }
+
+    fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
+        let start = Instant::now();
+        self.core.check_update(t, x)?;
+        let s = self.core.settings;
+        let h = s.fd_step;
+        let dtau = self.core.stage_length(t);
+        let ts = t + h;
+        let dtau_s = self.core.stage_length(ts);
+        let t_next = t + s.sampling_time;
+        let dtau_next = self.core.stage_length(t_next);
+        let Self {
+            core,
+            gmres,
+            f,
+            u_shift,
+            f_shift,
+            b,
+            delta,
+            u_trial,
+            x_shift,
+            xdot,
+        } = self;
+        let Core {
+            ocp, nlp, u, udot, ..
+        } = core;
+        nlp.residual(ocp, t, dtau, x, u, f)?;
+        let error_before = norm(f);
+        state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
+        advance(x, xdot, h, x_shift);
+        advance(u, udot, h, u_shift);
+        nlp.residual(ocp, ts, dtau_s, x_shift, u_shift, f_shift)?;
+        rhs(s.zeta, h, f, f_shift, b);
+        let mut op = ForwardDifference {
+            ocp,
+            nlp,
+            t: ts,
+            dtau: dtau_s,
+            x: x_shift,
+            u: u_shift,
+            f_base: f_shift,
+            u_trial,
+            h,
+        };
+        let gmres_info = gmres.solve(&mut op, b, delta, s.gmres_tolerance)?;
+        // Candidate direction and solution, committed only if finite.
+        for (d, ud) in delta.iter_mut().zip(udot.iter()) {
+            *d += ud;
+        }
+        if first_non_finite(delta).is_some() {
+            return Err(Error::NonFiniteDirection);
+        }
+        // The predicted next state, where the new solution will be used.
+        advance(x, xdot, s.sampling_time, x_shift);
+        // Fraction to the boundary: halve the step until the new solution's prediction from the
+        // predicted next state stays inside every barrier's domain. When no fraction does (the
+        // state's own motion carries the prediction out), the full step is kept and the next
+        // update, at the measured state, decides.
+        let mut step = 1.0;
+        loop {
+            for ((ut, ui), d) in u_trial.iter_mut().zip(u.iter()).zip(delta.iter()) {
+                *ut = ui + step * s.sampling_time * d;
+            }
+            if !nlp.has_barriers()
+                || nlp
+                    .barrier_violation(ocp, t_next, dtau_next, x_shift, u_trial)?
+                    .is_none()
+            {
+                break;
+            }
+            if step < MIN_STEP {
+                step = 1.0;
+                advance(u, delta, s.sampling_time, u_trial);
+                break;
+            }
+            step *= 0.5;
+        }
+        let error_after = if s.measure_error_after {
+            nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, f_shift)?;
+            Some(norm(f_shift))
+        } else {
+            None
+        };
+        u.copy_from_slice(u_trial);
+        udot.copy_from_slice(delta);
+        Ok(UpdateInfo {
+            error_before,
+            error_after,
+            gmres: gmres_info,
+            step,
+            elapsed: start.elapsed(),
+        })
+    }
+}
+
+/// The smallest step fraction tried before a barrier violation is reported.
+const MIN_STEP: f64 = 1.0 / 1024.0;

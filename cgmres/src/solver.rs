@@ -1,0 +1,195 @@
+//! [`Solver`]: what both C/GMRES solvers offer, so that code driving a controller (a control
+//! loop, [`sim`](crate::sim), a benchmark) is written once for either.
+
+use crate::core::Core;
+use crate::error::Error;
+use crate::layout::Layout;
+use crate::ocp::Ocp;
+use crate::settings::{InitSettings, Settings};
+use crate::status::{InitInfo, UpdateInfo};
+
+/// A Continuation/GMRES solver: [`SingleShooting`](crate::SingleShooting) or
+/// [`MultipleShooting`](crate::MultipleShooting).
+///
+/// Build one with its `new`, start it with an initialiser, then call [`update`](Self::update)
+/// once per sample and apply [`input`](Self::input). The trait is implemented by the crate's
+/// two solvers only (its hidden methods reach their shared core).
+///
+/// ```
+/// use cgmres::{InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
+///
+/// #[derive(Ocp)]
+/// #[ocp(states(p), inputs(u), dynamics(p = u),
+///       stage_cost = 0.5 * (p.powi(2) + u.powi(2)), terminal_cost = 0.5 * p.powi(2))]
+/// struct Integrator {}
+///
+/// /// One control loop for either solver.
+/// fn regulate<S: Solver>(mut solver: S) -> Result<f64, cgmres::Error> {
+///     let mut x = [1.0];
+///     solver.init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())?;
+///     for k in 0..1000 {
+///         solver.update(k as f64 * 1e-3, &x)?;
+///         x[0] += 1e-3 * solver.input()[0];
+///     }
+///     Ok(x[0])
+/// }
+///
+/// let settings = Settings { stages: 20, ..Settings::default() };
+/// assert!(regulate(SingleShooting::new(Integrator {}, settings)?)?.abs() < 0.5);
+/// assert!(regulate(MultipleShooting::new(Integrator {}, settings)?)?.abs() < 0.5);
+/// # Ok::<(), cgmres::Error>(())
+/// ```
+pub trait Solver {
+    /// The problem it solves.
+    type Problem: Ocp;
+
+    /// One continuation step at time `t` and measured state `x`: U ← U + Δt·U̇.
+    ///
+    /// On `Err` the solution is left as it was, and the next call may go on. Allocates nothing.
+    fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error>;
+
+    /// The optimality error of the current solution at (t, x): ‖F‖₂ (for multiple shooting,
+    /// with the trajectories' defects).
+    fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error>;
+
+    /// The predicted states x₀..x_N, (N + 1)·NX values, stage-major: for single shooting those
+    /// of the last residual evaluation, for multiple shooting the stored trajectory (empty
+    /// before the first update).
+    fn predicted_states(&self) -> &[f64];
+
+    #[doc(hidden)]
+    fn core(&self) -> &Core<Self::Problem>;
+
+    #[doc(hidden)]
+    fn core_mut(&mut self) -> &mut Core<Self::Problem>;
+
+    /// Called whenever U is replaced from outside the continuation (an initialiser,
+    /// [`set_solution`](Self::set_solution)).
+    #[doc(hidden)]
+    fn solution_replaced(&mut self) {}
+
+    /// The problem.
+    fn ocp(&self) -> &Self::Problem {
+        &self.core().ocp
+    }
+
+    /// The problem, to change its parameters between updates.
+    fn ocp_mut(&mut self) -> &mut Self::Problem {
+        &mut self.core_mut().ocp
+    }
+
+    /// The settings (fixed at construction).
+    fn settings(&self) -> &Settings {
+        &self.core().settings
+    }
+
+    /// Where each stage's unknowns sit in [`solution`](Self::solution).
+    fn layout(&self) -> Layout {
+        self.core().layout()
+    }
+
+    /// The whole solution U.
+    fn solution(&self) -> &[f64] {
+        &self.core().u
+    }
+
+    /// The continuation direction U̇ of the last update.
+    fn direction(&self) -> &[f64] {
+        &self.core().udot
+    }
+
+    /// The input to apply now: the first stage's inputs.
+    fn input(&self) -> &[f64] {
+        &self.core().u[..Self::Problem::NU]
+    }
+
+    /// The inputs of stage `i` (`None` past the horizon).
+    fn stage_input(&self, i: usize) -> Option<&[f64]> {
+        let core = self.core();
+        let layout = core.layout();
+        (i < layout.stages).then(|| &core.u[layout.u(i)])
+    }
+
+    /// The time the solver was initialised at (t0 of a growing horizon).
+    fn initial_time(&self) -> f64 {
+        self.core().t0
+    }
+
+    /// The stage length Δτ = T(t)/N.
+    fn stage_length(&self, t: f64) -> f64 {
+        self.core().stage_length(t)
+    }
+
+    /// Replaces the whole solution U (for example with one computed elsewhere) and resets U̇.
+    fn set_solution(&mut self, u: &[f64]) -> Result<(), Error> {
+        self.core_mut().set_solution(u)?;
+        self.solution_replaced();
+        Ok(())
+    }
+
+    /// Newton–GMRES on the full horizon at (t0, x0) from a consistent guess with every stage's
+    /// inputs `u_guess`: matrix-free, `s.kmax` GMRES iterations per step, damped.
+    ///
+    /// The solver takes the result (converged or not, see [`InitInfo`]) and t0 as its start.
+    fn init_newton_gmres(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        let info = self.core_mut().init_newton_gmres(t0, x0, u_guess, s)?;
+        self.solution_replaced();
+        Ok(info)
+    }
+
+    /// Dense Newton on the full horizon: the Jacobian of F by forward differences (one residual
+    /// per unknown), factorised by faer. The robust reference for problems small enough to form
+    /// it.
+    fn init_dense_newton(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        let info = self.core_mut().init_dense_newton(t0, x0, u_guess, s)?;
+        self.solution_replaced();
+        Ok(info)
+    }
+
+    /// Solves the zero-length-horizon problem at (t0, x0) (one stage, λ = φ_x, exact for a
+    /// horizon that grows from zero) by dense Newton, and copies it to every stage.
+    fn init_zero_horizon(
+        &mut self,
+        t0: f64,
+        x0: &[f64],
+        u_guess: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        let info = self.core_mut().init_zero_horizon(t0, x0, u_guess, s)?;
+        self.solution_replaced();
+        Ok(info)
+    }
+
+    /// Dense Newton on the single-shooting residual from the current U (for example after a
+    /// parameter change, or to follow a homotopy), at (t, x); the solver takes the result and
+    /// U̇ = 0 (multiple shooting simulates its trajectories from it at the next update).
+    fn refine_dense_newton(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        s: &InitSettings,
+    ) -> Result<InitInfo, Error> {
+        let info = self.core_mut().refine_dense_newton(t, x, s)?;
+        self.solution_replaced();
+        Ok(info)
+    }
+
+    /// Starts from a given solution U at time t0 (for example a stored one), with U̇ = 0.
+    fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {
+        self.core_mut().init_with_solution(t0, u)?;
+        self.solution_replaced();
+        Ok(())
+    }
+}
