@@ -7,9 +7,9 @@ use cgmres::sim::{simulate, ClosedLoop};
 use cgmres::{
     Horizon, InitSettings, Integrator, Ocp, QuadraticModel, Settings, SingleShooting, Solver,
 };
-use cgmres_dual::Auto;
 use cgmres_examples::problems::cartpole::CartPole;
-use common::Lcg;
+use cgmres_testkit::dual::Auto;
+use cgmres_testkit::fixtures::Lcg;
 
 fn close(a: &[f64], b: &[f64], what: &str) {
     for (x, y) in a.iter().zip(b) {

@@ -3,9 +3,10 @@
 mod common;
 
 use cgmres::{Inequality, Method, Ocp};
-use cgmres_dual::{Auto, Model, Scalar};
 use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
-use common::{compare, Lcg};
+use cgmres_testkit::dual::{Auto, Model, Scalar};
+use cgmres_testkit::fixtures::Lcg;
+use common::compare;
 
 /// A model with signals, an equality, both inequality methods and every supported function.
 #[derive(Ocp, Clone)]

@@ -4,9 +4,10 @@
 mod common;
 
 use cgmres::{Inequality, Method, Ocp};
-use cgmres_dual::{Auto, Model, Scalar};
 use cgmres_examples::problems::hexacopter::{hexacopter, Hexacopter, HEX_Q};
-use common::{compare, Lcg};
+use cgmres_testkit::dual::{Auto, Model, Scalar};
+use cgmres_testkit::fixtures::Lcg;
+use common::compare;
 
 const G: f64 = 9.80665;
 

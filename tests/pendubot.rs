@@ -6,7 +6,7 @@ mod common;
 use cgmres::sim::rk4_step;
 use cgmres::Ocp;
 use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
-use common::Lcg;
+use cgmres_testkit::fixtures::Lcg;
 
 /// dE/dt along the dynamics, by central differences of the energy computed from positions and
 /// velocities, is the input's power u·θ̇₁ (zero with u = 0).

@@ -3,7 +3,7 @@
 
 use cgmres::{Inequality, Method, Ocp, QuadraticModel};
 
-use cgmres_dual::{Model, Scalar};
+use cgmres_testkit::dual::{Model, Scalar};
 
 /// Parameters of the cart-pole.
 #[derive(Debug, Clone, PartialEq)]
@@ -259,61 +259,6 @@ impl Model for CartPole {
     }
 }
 
-/// The same cart-pole written as math with `#[derive(Ocp)]` (no hand-written derivative).
-#[derive(Ocp, Clone, Debug)]
-#[ocp(states(y, th, dy, dth), inputs(force))]
-#[ocp(
-    let s = th.sin(),
-    let c = th.cos(),
-    let d = m_c + m_p * s * s,
-    dynamics(
-        y = dy,
-        th = dth,
-        dy = (force + m_p * s * (l * dth.powi(2) + g * c)) / d,
-        dth = (-force * c - m_p * l * dth.powi(2) * c * s - (m_c + m_p) * g * s) / (l * d),
-    ),
-    stage_cost = 0.5 * (q[0] * (y - x_ref[0]).powi(2) + q[1] * (th - x_ref[1]).powi(2)
-        + q[2] * (dy - x_ref[2]).powi(2) + q[3] * (dth - x_ref[3]).powi(2)) + 0.5 * r * force.powi(2),
-    terminal_cost = 0.5 * (q_t[0] * (y - x_ref[0]).powi(2) + q_t[1] * (th - x_ref[1]).powi(2)
-        + q_t[2] * (dy - x_ref[2]).powi(2) + q_t[3] * (dth - x_ref[3]).powi(2)),
-    inequality(force, lower = -u_max, upper = u_max, dummy = dummy_weight),
-)]
-// The fields are the parameters named in the benchmark's text.
-#[allow(missing_docs)]
-pub struct DerivedCartPole {
-    pub m_c: f64,
-    pub m_p: f64,
-    pub l: f64,
-    pub g: f64,
-    pub q: [f64; 4],
-    pub q_t: [f64; 4],
-    pub r: f64,
-    pub x_ref: [f64; 4],
-    pub u_max: f64,
-    pub dummy_weight: f64,
-}
-
-impl DerivedCartPole {
-    /// The same parameters as [`CartPole::default`].
-    pub fn new() -> Self {
-        let c = CartPole::default();
-        DerivedCartPole {
-            m_c: c.m_c,
-            m_p: c.m_p,
-            l: c.l,
-            g: c.g,
-            q: c.q,
-            q_t: c.q_terminal,
-            r: c.r,
-            x_ref: c.x_ref,
-            u_max: c.u_max,
-            dummy_weight: c.dummy_weight,
-        }
-    }
-}
-
-impl Default for DerivedCartPole {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+/// The same cart-pole written as math with `#[derive(Ocp)]` (no hand-written derivative), with
+/// the parameters of [`CartPole::default`].
+pub use cgmres_testkit::fixtures::CartPole as DerivedCartPole;

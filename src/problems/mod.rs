@@ -1,8 +1,7 @@
 //! Reference problems, with hand-written derivatives, and the same problems as generic
-//! [`Model`](cgmres_dual::Model)s for the dual-number oracle.
+//! [`Model`](cgmres_testkit::dual::Model)s for the dual-number oracle.
 
 pub mod cartpole;
 pub mod hexacopter;
-pub mod lq;
 pub mod mobile_robot;
 pub mod pendubot;

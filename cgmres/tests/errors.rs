@@ -1,13 +1,11 @@
 //! Every rejected input gives its error value, never a panic, and the solver stays usable.
 
-mod common;
-
 use cgmres::{
     Error, Horizon, InitSettings, Integrator, Ocp, Settings, SettingsError, SingleShooting, Solver,
 };
-use cgmres_dual::Auto;
-use cgmres_examples::problems::lq::Lq;
-use common::Rich;
+use cgmres_testkit::dual::Auto;
+use cgmres_testkit::fixtures::Rich;
+use cgmres_testkit::lq::Lq;
 
 fn lq() -> Lq<2, 1> {
     Lq {

@@ -2,7 +2,7 @@
 //! solution of the same Euler- or RK4-discretised problem, and continuation tracks it in closed loop.
 
 use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting, Solver};
-use cgmres_examples::problems::lq::Lq;
+use cgmres_testkit::lq::Lq;
 use nalgebra::{DMatrix, DVector};
 
 fn dm<const R: usize, const C: usize>(m: &[[f64; C]; R]) -> DMatrix<f64> {

@@ -1,10 +1,8 @@
 //! The fraction-to-the-boundary rule: an update whose full step would carry the prediction out
 //! of a barrier's domain is shortened, and the solution stays strictly inside.
 
-mod common;
-
 use cgmres::{Horizon, Inequality, Method, Settings, SingleShooting, Solver};
-use cgmres_dual::{Auto, Model, Scalar};
+use cgmres_testkit::dual::{Auto, Model, Scalar};
 
 /// ẋ = u, L = ½u² + a·x (pushes x down), x ≥ 0 by a barrier: the optimum sits near x = ε/a.
 struct Push {

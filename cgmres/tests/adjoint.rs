@@ -2,11 +2,9 @@
 //! ∇_U J = Δτ·F, checked against central finite differences of J, for Euler and RK4 with
 //! sub-steps, on a problem with signals, an equality, a dummy-method box and a barrier.
 
-mod common;
-
 use cgmres::{Horizon, InitSettings, Integrator, Settings, SingleShooting, Solver};
-use cgmres_dual::Auto;
-use common::{Lcg, Rich};
+use cgmres_testkit::dual::Auto;
+use cgmres_testkit::fixtures::{Lcg, Rich};
 
 fn check(integrator: Integrator, horizon: Horizon, t: f64, seed: u64) {
     check_problem(Rich::default(), integrator, horizon, t, seed);

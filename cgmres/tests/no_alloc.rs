@@ -1,0 +1,67 @@
+//! `update` allocates nothing after construction: counted by a global allocator, for both
+//! solvers, every inequality method, Euler and RK4, signals, time values and the
+//! fraction-to-the-boundary check.
+
+use cgmres::{Horizon, Integrator, Ocp, Settings};
+use cgmres_testkit::alloc::{allocations_in, update_allocations as count, Counting};
+use cgmres_testkit::dual::Auto;
+use cgmres_testkit::fixtures::{CartPole, Rich};
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// A tracking problem whose reference moves with time (so the derive makes time values) with a
+/// barrier on the state and a dummy bound on the input.
+#[derive(Ocp, Clone)]
+#[ocp(states(p, v), inputs(a))]
+#[ocp(
+    dynamics(p = v, v = a - c * v),
+    stage_cost = 0.5 * (q * (p - (w * t).sin()).powi(2) + v.powi(2) + a.powi(2)),
+    terminal_cost = 0.5 * q * (p - (w * t).sin()).powi(2),
+    inequality(v, lower = -2.0, upper = 2.0, barrier = 1e-3),
+    inequality(a, lower = -5.0, upper = 5.0, dummy = 0.1),
+)]
+struct Tracking {
+    c: f64,
+    q: f64,
+    w: f64,
+}
+
+#[test]
+fn update_allocates_nothing() {
+    let euler = Settings {
+        stages: 50,
+        horizon: Horizon::growing(2.0, 1.0),
+        ..Settings::default()
+    };
+    assert_eq!(count(CartPole::new(), euler, &[0.0; 4], &[0.01]), 0);
+    let rk4 = Settings {
+        stages: 10,
+        horizon: Horizon::fixed(0.5),
+        integrator: Integrator::Rk4 { substeps: 2 },
+        ..Settings::default()
+    };
+    assert_eq!(
+        count(Auto(Rich::default()), rk4, &[0.3, -0.2, 0.1], &[0.1, 0.1]),
+        0
+    );
+    // Derived code with time values, a barrier (and its step shortening) and a dummy bound.
+    let tracking = Tracking {
+        c: 0.5,
+        q: 10.0,
+        w: 2.0,
+    };
+    const { assert!(Tracking::NTIME > 0) };
+    let fixed = Settings {
+        stages: 20,
+        horizon: Horizon::fixed(1.0),
+        ..Settings::default()
+    };
+    assert_eq!(count(tracking, fixed, &[0.0, 0.0], &[0.0]), 0);
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let n = allocations_in(|| drop(std::hint::black_box(vec![1.0f64; 16])));
+    assert_eq!(n, 1);
+}
