@@ -3,13 +3,12 @@
 use proc_macro2::{Ident, Span, TokenStream};
 use quote::quote;
 
-use crate::cse::{schedule, schedule_given, Block};
-use crate::diff::gradient;
-use crate::ir::{Graph, Id, Node, Sym};
+use cgmres_symbolic::{factor, gradient, schedule, schedule_given, Graph, Id, Node, Sym};
+
 use crate::lower::Model;
 use crate::parse::MethodKind;
 use crate::parse::Problem;
-use crate::simplify::factor;
+use crate::render::{render, Block};
 
 use std::collections::HashMap;
 
@@ -78,8 +77,8 @@ impl Gen<'_> {
 
     fn block(&mut self, name: &str, roots: &[Id]) -> Block {
         let roots: Vec<Id> = roots.iter().map(|&r| self.factored(r)).collect();
-        let b = schedule(&self.g, &roots, &self.leaf());
-        self.counts.push((name.to_string(), b.ops));
+        let b = render(&self.g, schedule(&self.g, &roots), &self.leaf(), Vec::new());
+        self.counts.push((name.to_string(), b.ops()));
         b
     }
 
@@ -131,13 +130,16 @@ impl Gen<'_> {
         let hroots: Vec<Id> = hx.iter().chain(hu).map(|&r| self.factored(r)).collect();
         let all: Vec<Id> = froots.iter().chain(&hroots).copied().collect();
         let timed = self.time_only(&all);
-        let mut given: HashMap<Id, TokenStream> = HashMap::new();
+        // Values the pair reads rather than computes: `time[k]`, then `cache[k]`.
+        let mut given: HashMap<Id, usize> = HashMap::new();
+        let mut names: Vec<TokenStream> = Vec::new();
         for (k, &n) in timed.iter().enumerate() {
             let k = proc_macro2::Literal::usize_unsuffixed(k);
-            given.insert(n, quote!(time[#k]));
+            given.insert(n, names.len());
+            names.push(quote!(time[#k]));
         }
-        let b = schedule(&self.g, &timed, &self.leaf());
-        self.counts.push(("time_values".to_string(), b.ops));
+        let b = render(&self.g, schedule(&self.g, &timed), &self.leaf(), Vec::new());
+        self.counts.push(("time_values".to_string(), b.ops()));
         let lets = &b.lets;
         let mut tv = quote!(#lets);
         for (k, &n) in timed.iter().enumerate() {
@@ -162,8 +164,13 @@ impl Gen<'_> {
             .collect();
         // f, with every kept node computed and stored.
         let roots: Vec<Id> = froots.iter().chain(&shared).copied().collect();
-        let b = schedule_given(&self.g, &roots, &self.leaf(), &given);
-        self.counts.push(("f_cached".to_string(), b.ops));
+        let b = render(
+            &self.g,
+            schedule_given(&self.g, &roots, &given),
+            &self.leaf(),
+            names.clone(),
+        );
+        self.counts.push(("f_cached".to_string(), b.ops()));
         let lets = &b.lets;
         let mut fc = quote!(#lets);
         fc.extend(self.assign(&b, &Ident::new("dx", Span::call_site()), f, false));
@@ -171,11 +178,17 @@ impl Gen<'_> {
             let v = b.get(n);
             let k = proc_macro2::Literal::usize_unsuffixed(k);
             fc.extend(quote!(cache[#k] = #v;));
-            given.insert(n, quote!(cache[#k]));
+            given.insert(n, names.len());
+            names.push(quote!(cache[#k]));
         }
         // H's gradient, reading them back.
-        let b = schedule_given(&self.g, &hroots, &self.leaf(), &given);
-        self.counts.push(("h_grad_cached".to_string(), b.ops));
+        let b = render(
+            &self.g,
+            schedule_given(&self.g, &hroots, &given),
+            &self.leaf(),
+            names,
+        );
+        self.counts.push(("h_grad_cached".to_string(), b.ops()));
         let lets = &b.lets;
         let mut hc = quote!(#lets);
         hc.extend(self.assign(&b, &Ident::new("out_x", Span::call_site()), hx, true));
@@ -407,7 +420,7 @@ pub(crate) fn emit(p: &Problem, mut model: Model) -> TokenStream {
             .into_iter()
             .flatten()
             .collect();
-        let b = schedule(&gen.g, &roots, &gen.leaf());
+        let b = render(&gen.g, schedule(&gen.g, &roots), &gen.leaf(), Vec::new());
         let lets = &b.lets;
         let lower = q
             .lower

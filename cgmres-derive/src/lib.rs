@@ -12,15 +12,11 @@
 
 mod check;
 mod codegen;
-mod cse;
 mod ctxt;
-mod diff;
 mod fallback;
-mod ir;
 mod lower;
-mod pairs;
 mod parse;
-mod simplify;
+mod render;
 mod symbol;
 
 use proc_macro::TokenStream;

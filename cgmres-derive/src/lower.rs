@@ -7,9 +7,9 @@ use syn::spanned::Spanned;
 use syn::{BinOp, Expr, Lit, UnOp};
 
 use crate::ctxt::Ctxt;
-use crate::ir::{Func, Graph, Id, Sym};
 use crate::parse::{MethodKind, Problem};
 use crate::symbol::{CONSTS, METHODS, TIME};
+use cgmres_symbolic::{Func, Graph, Id, Sym};
 
 /// An inequality, lowered: bounds and weight are expressions of parameters only.
 pub(crate) struct IneqIr {

@@ -6,7 +6,7 @@ use std::collections::HashMap;
 use crate::ir::{Func, Graph, Id, Node, Sym};
 
 /// The gradient of `root` with respect to `wrt` (zero where it does not depend on one).
-pub(crate) fn gradient(g: &mut Graph, root: Id, wrt: &[Sym]) -> Vec<Id> {
+pub fn gradient(g: &mut Graph, root: Id, wrt: &[Sym]) -> Vec<Id> {
     let order = g.reachable(&[root]);
     let mut adj: HashMap<Id, Vec<Id>> = HashMap::new();
     adj.insert(root, vec![g.constant(1.0)]);

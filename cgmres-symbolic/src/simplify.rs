@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use crate::ir::{Graph, Id, Node};
 
 /// Factors every node reachable from `root`; memoised across calls through `memo`.
-pub(crate) fn factor(g: &mut Graph, root: Id, memo: &mut HashMap<Id, Id>) -> Id {
+pub fn factor(g: &mut Graph, root: Id, memo: &mut HashMap<Id, Id>) -> Id {
     if let Some(&r) = memo.get(&root) {
         return r;
     }

@@ -18,7 +18,7 @@ use crate::ir::{Graph, Id, Node, Sym};
 
 /// A factor of a planned product: a graph node, or a shared pair.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub(crate) enum Operand {
+pub enum Operand {
     Node(Id),
     Pair(usize),
 }
@@ -26,14 +26,14 @@ pub(crate) enum Operand {
 /// The shared pairs, in the order made (a pair's operands are nodes or earlier pairs), and the
 /// non-constant operands of every product of the block.
 #[derive(Debug, Default)]
-pub(crate) struct Pairing {
-    pub(crate) pairs: Vec<(Operand, Operand)>,
-    pub(crate) products: HashMap<Id, Vec<Operand>>,
+pub struct Pairing {
+    pub pairs: Vec<(Operand, Operand)>,
+    pub products: HashMap<Id, Vec<Operand>>,
 }
 
 /// Plans the pairs for the products among `order` (nodes for which `skip` holds are not
 /// computed in this block and are left alone).
-pub(crate) fn share_pairs(g: &Graph, order: &[Id], skip: impl Fn(Id) -> bool) -> Pairing {
+pub fn share_pairs(g: &Graph, order: &[Id], skip: impl Fn(Id) -> bool) -> Pairing {
     // Whether a node depends on a multiplier or seed (children come first in `order`).
     let mut late: HashMap<Id, bool> = HashMap::new();
     for &n in order {

@@ -5,11 +5,11 @@
 
 use std::collections::HashMap;
 
-pub(crate) type Id = usize;
+pub type Id = usize;
 
 /// A leaf that stands for a runtime value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub(crate) enum Sym {
+pub enum Sym {
     /// The time.
     T,
     /// State i.
@@ -32,7 +32,7 @@ pub(crate) enum Sym {
 
 /// A unary function.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub(crate) enum Func {
+pub enum Func {
     Sin,
     Cos,
     Tan,
@@ -45,7 +45,8 @@ pub(crate) enum Func {
 }
 
 impl Func {
-    pub(crate) fn eval(self, a: f64) -> f64 {
+    /// The function's value at `a`.
+    pub fn eval(self, a: f64) -> f64 {
         match self {
             Func::Sin => a.sin(),
             Func::Cos => a.cos(),
@@ -59,7 +60,8 @@ impl Func {
         }
     }
 
-    pub(crate) fn name(self) -> &'static str {
+    /// The method name Rust gives it (`a.sin()`).
+    pub fn name(self) -> &'static str {
         match self {
             Func::Sin => "sin",
             Func::Cos => "cos",
@@ -76,7 +78,7 @@ impl Func {
 
 /// A node of the DAG.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
-pub(crate) enum Node {
+pub enum Node {
     /// A constant, by its bits.
     Const(u64),
     Sym(Sym),
@@ -94,13 +96,24 @@ pub(crate) enum Node {
 
 /// The hash-consed graph.
 #[derive(Debug, Default)]
-pub(crate) struct Graph {
+pub struct Graph {
     nodes: Vec<Node>,
     index: HashMap<Node, Id>,
 }
 
 impl Graph {
-    pub(crate) fn node(&self, id: Id) -> &Node {
+    /// The number of nodes (ids run from 0).
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// Whether the graph has no node.
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    /// The node `id`.
+    pub fn node(&self, id: Id) -> &Node {
         &self.nodes[id]
     }
 
@@ -114,20 +127,20 @@ impl Graph {
         id
     }
 
-    pub(crate) fn constant(&mut self, v: f64) -> Id {
+    pub fn constant(&mut self, v: f64) -> Id {
         // One zero: −0 and 0 are the same constant.
         let v = if v == 0.0 { 0.0 } else { v };
         self.intern(Node::Const(v.to_bits()))
     }
 
-    pub(crate) fn as_const(&self, id: Id) -> Option<f64> {
+    pub fn as_const(&self, id: Id) -> Option<f64> {
         match self.nodes[id] {
             Node::Const(b) => Some(f64::from_bits(b)),
             _ => None,
         }
     }
 
-    pub(crate) fn sym(&mut self, s: Sym) -> Id {
+    pub fn sym(&mut self, s: Sym) -> Id {
         self.intern(Node::Sym(s))
     }
 
@@ -150,7 +163,7 @@ impl Graph {
         (1.0, Some(id))
     }
 
-    pub(crate) fn add(&mut self, terms: &[Id]) -> Id {
+    pub fn add(&mut self, terms: &[Id]) -> Id {
         let mut flat = Vec::with_capacity(terms.len());
         for &t in terms {
             match &self.nodes[t] {
@@ -186,17 +199,17 @@ impl Graph {
         self.intern(Node::Add(out))
     }
 
-    pub(crate) fn sub(&mut self, a: Id, b: Id) -> Id {
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
         let nb = self.neg(b);
         self.add(&[a, nb])
     }
 
-    pub(crate) fn neg(&mut self, a: Id) -> Id {
+    pub fn neg(&mut self, a: Id) -> Id {
         let m1 = self.constant(-1.0);
         self.mul(&[m1, a])
     }
 
-    pub(crate) fn mul(&mut self, factors: &[Id]) -> Id {
+    pub fn mul(&mut self, factors: &[Id]) -> Id {
         let mut flat = Vec::with_capacity(factors.len());
         for &f in factors {
             match &self.nodes[f] {
@@ -239,12 +252,12 @@ impl Graph {
         self.intern(Node::Mul(out))
     }
 
-    pub(crate) fn div(&mut self, a: Id, b: Id) -> Id {
+    pub fn div(&mut self, a: Id, b: Id) -> Id {
         let inv = self.powi(b, -1);
         self.mul(&[a, inv])
     }
 
-    pub(crate) fn powi(&mut self, a: Id, k: i32) -> Id {
+    pub fn powi(&mut self, a: Id, k: i32) -> Id {
         if k == 0 {
             return self.constant(1.0);
         }
@@ -262,7 +275,7 @@ impl Graph {
         self.intern(Node::Powi(a, k))
     }
 
-    pub(crate) fn powf(&mut self, a: Id, b: Id) -> Id {
+    pub fn powf(&mut self, a: Id, b: Id) -> Id {
         match (self.as_const(a), self.as_const(b)) {
             (Some(x), Some(y)) => self.constant(x.powf(y)),
             (_, Some(y)) if y == y.trunc() && y.abs() < 64.0 => self.powi(a, y as i32),
@@ -271,14 +284,14 @@ impl Graph {
         }
     }
 
-    pub(crate) fn func(&mut self, f: Func, a: Id) -> Id {
+    pub fn func(&mut self, f: Func, a: Id) -> Id {
         if let Some(c) = self.as_const(a) {
             return self.constant(f.eval(c));
         }
         self.intern(Node::Func(f, a))
     }
 
-    pub(crate) fn atan2(&mut self, y: Id, x: Id) -> Id {
+    pub fn atan2(&mut self, y: Id, x: Id) -> Id {
         match (self.as_const(y), self.as_const(x)) {
             (Some(a), Some(b)) => self.constant(a.atan2(b)),
             _ => self.intern(Node::Atan2(y, x)),
@@ -286,7 +299,7 @@ impl Graph {
     }
 
     /// The children of a node.
-    pub(crate) fn children(&self, id: Id) -> Vec<Id> {
+    pub fn children(&self, id: Id) -> Vec<Id> {
         match &self.nodes[id] {
             Node::Const(_) | Node::Sym(_) => vec![],
             Node::Add(v) | Node::Mul(v) => v.clone(),
@@ -296,13 +309,13 @@ impl Graph {
     }
 
     /// Every node reachable from `roots`, in increasing (topological) order.
-    pub(crate) fn reachable(&self, roots: &[Id]) -> Vec<Id> {
+    pub fn reachable(&self, roots: &[Id]) -> Vec<Id> {
         self.reachable_until(roots, |_| false)
     }
 
     /// The nodes reachable from `roots` without passing below a node where `stop` holds (such
     /// a node is included, its children are not), in topological order.
-    pub(crate) fn reachable_until(&self, roots: &[Id], stop: impl Fn(Id) -> bool) -> Vec<Id> {
+    pub fn reachable_until(&self, roots: &[Id], stop: impl Fn(Id) -> bool) -> Vec<Id> {
         let mut seen = vec![false; self.nodes.len()];
         let mut stack: Vec<Id> = roots.to_vec();
         while let Some(n) = stack.pop() {
@@ -317,15 +330,15 @@ impl Graph {
     }
 
     /// Whether any symbol matching `pred` is reachable from `root`.
-    pub(crate) fn depends_on(&self, root: Id, pred: impl Fn(Sym) -> bool) -> bool {
+    pub fn depends_on(&self, root: Id, pred: impl Fn(Sym) -> bool) -> bool {
         self.reachable(&[root])
             .into_iter()
             .any(|n| matches!(self.nodes[n], Node::Sym(s) if pred(s)))
     }
 
-    /// Evaluates `root` with symbol values from `value`.
-    #[cfg(test)]
-    pub(crate) fn eval(&self, root: Id, value: &dyn Fn(Sym) -> f64) -> f64 {
+    /// Evaluates `root` with symbol values from `value` (a reference for the tests of the
+    /// passes: what every rewrite must preserve).
+    pub fn eval(&self, root: Id, value: &dyn Fn(Sym) -> f64) -> f64 {
         let order = self.reachable(&[root]);
         let mut vals: HashMap<Id, f64> = HashMap::new();
         for n in order {
