@@ -5,11 +5,14 @@
 //! See the `cgmres` crate's documentation for the attribute syntax.
 //!
 //! Stages: `parse` the attributes into an AST that keeps spans, `check` it (every error is
-//! collected), `lower` it into the hash-consed expression DAG of `ir` (which simplifies as it
-//! builds), differentiate in reverse mode (`diff`), factor common factors out of sums (`simplify`), schedule the shared subexpressions
-//! (`cse`) and emit the code (`codegen`). On any error the macro emits the errors and a stub
-//! impl (`fallback`) so that no cascade of follow-up errors hides them.
+//! collected), `lower` it into the hash-consed expression DAG of the symbolic engine
+//! (`cgmres-symbolic`, which simplifies as it builds), `analysis`: every decision (reverse-mode
+//! derivatives, factoring, time values, the cached pair, the schedule of each method) as one
+//! table of methods, and `codegen`: print the table row by row (`render` prints a schedule).
+//! On any error the macro emits the errors and a stub impl (`fallback`) so that no cascade of
+//! follow-up errors hides them.
 
+mod analysis;
 mod check;
 mod codegen;
 mod ctxt;
@@ -37,7 +40,7 @@ fn expand(input: &DeriveInput) -> proc_macro2::TokenStream {
     }
     let lowered = problem.as_ref().and_then(|p| lower::lower(&cx, p));
     match (cx.check(), problem, lowered) {
-        (Ok(()), Some(problem), Some(model)) => codegen::emit(&problem, model),
+        (Ok(()), Some(problem), Some(model)) => codegen::emit(&problem, &analysis::analyse(model)),
         (result, _, _) => {
             let errors = result.err().map(|e| e.to_compile_error());
             let stub = fallback::stub(input);

@@ -17,11 +17,6 @@ pub(crate) struct Block {
 }
 
 impl Block {
-    /// Arithmetic operations in the `let`s (a call of a special function counts one).
-    pub(crate) fn ops(&self) -> usize {
-        self.schedule.ops
-    }
-
     /// The expression for node `id` (after the `let`s).
     pub(crate) fn get(&self, id: Id) -> TokenStream {
         self.value(self.schedule.get(id))
