@@ -105,7 +105,7 @@ fn split(v: Vec<Id>, nx: usize) -> (Vec<Id>, Vec<Id>) {
     (x, u)
 }
 
-/// The model's derivatives, factored.
+/// The model's derivatives.
 struct Derivatives {
     lx: Vec<Id>,
     lu: Vec<Id>,
@@ -166,27 +166,24 @@ fn derivatives(g: &mut Graph, m: &Model) -> Derivatives {
             luu.extend(b);
         }
     }
-    let mut memo = HashMap::new();
-    let mut f =
-        |v: Vec<Id>| -> Vec<Id> { v.into_iter().map(|e| factor(g, e, &mut memo)).collect() };
     Derivatives {
-        lx: f(lx),
-        lu: f(lu),
-        phix: f(phix),
-        fxt: f(fxt),
-        fut: f(fut),
-        cxt: f(cxt),
-        cut: f(cut),
-        zxt: f(zxt),
-        zut: f(zut),
-        hx: f(hx),
-        hu: f(hu),
-        fx: f(fx),
-        fu: f(fu),
-        phixx: f(phixx),
-        lxx: f(lxx),
-        lxu: f(lxu),
-        luu: f(luu),
+        lx,
+        lu,
+        phix,
+        fxt,
+        fut,
+        cxt,
+        cut,
+        zxt,
+        zut,
+        hx,
+        hu,
+        fx,
+        fu,
+        phixx,
+        lxx,
+        lxu,
+        luu,
     }
 }
 
@@ -262,17 +259,57 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
     let m = &model;
     let (nx, nu, nw) = (m.nx, m.nu, m.nw);
     let (nc, ni) = (m.c.len(), m.ineq.len());
-    let d = derivatives(&mut g, m);
+    let raw = derivatives(&mut g, m);
+    // Every output in its factored form, in the order of the methods (one memo: a subexpression
+    // is factored once; the order fixes the nodes' ids, and so the schedules' order).
     let mut memo = HashMap::new();
     let mut fac = |g: &mut Graph, v: &[Id]| -> Vec<Id> {
         v.iter().map(|&e| factor(g, e, &mut memo)).collect()
     };
     let f = fac(&mut g, &m.f);
-    let c = fac(&mut g, &m.c);
-    let zs: Vec<Id> = m.ineq.iter().map(|i| i.z).collect();
-    let z = fac(&mut g, &zs);
     let l = fac(&mut g, &[m.l])[0];
     let phi = fac(&mut g, &[m.phi])[0];
+    let (lx, lu, phix) = (
+        fac(&mut g, &raw.lx),
+        fac(&mut g, &raw.lu),
+        fac(&mut g, &raw.phix),
+    );
+    let (fxt, fut) = (fac(&mut g, &raw.fxt), fac(&mut g, &raw.fut));
+    let c = fac(&mut g, &m.c);
+    let (cxt, cut) = (fac(&mut g, &raw.cxt), fac(&mut g, &raw.cut));
+    let zs: Vec<Id> = m.ineq.iter().map(|i| i.z).collect();
+    let z = fac(&mut g, &zs);
+    let (zxt, zut) = (fac(&mut g, &raw.zxt), fac(&mut g, &raw.zut));
+    let (hx, hu) = (fac(&mut g, &raw.hx), fac(&mut g, &raw.hu));
+    let (fx, fu, phixx) = (
+        fac(&mut g, &raw.fx),
+        fac(&mut g, &raw.fu),
+        fac(&mut g, &raw.phixx),
+    );
+    let (lxx, lxu, luu) = (
+        fac(&mut g, &raw.lxx),
+        fac(&mut g, &raw.lxu),
+        fac(&mut g, &raw.luu),
+    );
+    let d = Derivatives {
+        lx,
+        lu,
+        phix,
+        fxt,
+        fut,
+        cxt,
+        cut,
+        zxt,
+        zut,
+        hx,
+        hu,
+        fx,
+        fu,
+        phixx,
+        lxx,
+        lxu,
+        luu,
+    };
 
     // The cached pair: time values, then what f keeps for H's gradient.
     let hroots: Vec<Id> = d.hx.iter().chain(&d.hu).copied().collect();
@@ -329,13 +366,18 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
             vec![x, w, o("out", nx)],
             sl(vec![add("out", &d.phix)]),
         ),
-        plain(
-            &g,
-            "f_vjp",
-            ocp,
-            vec![x, u, w, s("v", nx), ox, ou],
-            sl(vec![add("out_x", &d.fxt), add("out_u", &d.fut)]),
-        ),
+        // RK4's adjoint step calls it four times a step: always inlined there, however many
+        // other callers it has.
+        Method {
+            always: true,
+            ..plain(
+                &g,
+                "f_vjp",
+                ocp,
+                vec![x, u, w, s("v", nx), ox, ou],
+                sl(vec![add("out_x", &d.fxt), add("out_u", &d.fut)]),
+            )
+        },
         plain(
             &g,
             "constraints",
