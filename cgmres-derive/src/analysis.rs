@@ -141,8 +141,8 @@ fn derivatives(g: &mut Graph, m: &Model) -> Derivatives {
     let muc = dot(g, &syms(nc, Sym::Mu), &m.c);
     let (cxt, cut) = split(gradient(g, muc, &xu), nx);
     let zs: Vec<Id> = m.ineq.iter().map(|i| i.z).collect();
-    let nuz = dot(g, &syms(ni, Sym::Nu), &zs);
-    let (zxt, zut) = split(gradient(g, nuz, &xu), nx);
+    let vz = dot(g, &syms(ni, Sym::V), &zs);
+    let (zxt, zut) = split(gradient(g, vz, &xu), nx);
     let lamf = dot(g, &syms(nx, Sym::Lam), &m.f);
     let h = g.add(&[m.l, lamf, muc]);
     let (hx, hu) = split(gradient(g, h, &xu), nx);
@@ -349,8 +349,8 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
             &g,
             "f",
             ocp,
-            vec![x, u, w, o("dx", nx)],
-            sl(vec![set("dx", &f)]),
+            vec![x, u, w, o("xdot", nx)],
+            sl(vec![set("xdot", &f)]),
         ),
         plain(
             &g,
@@ -403,7 +403,7 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
             &g,
             "inequalities_vjp",
             ocp,
-            vec![x, u, w, s("nu", ni), ox, ou],
+            vec![x, u, w, s("v", ni), ox, ou],
             sl(vec![add("out_x", &d.zxt), add("out_u", &d.zut)]),
         ),
         plain(
@@ -426,8 +426,8 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
         name: "f_cached",
         of: ocp,
         always: true,
-        slices: vec![x, u, w, s("time", ntime), o("dx", nx), o("cache", ncache)],
-        outputs: sl(vec![set("dx", &f), set("cache", &cache)]),
+        slices: vec![x, u, w, s("time", ntime), o("xdot", nx), o("cache", ncache)],
+        outputs: sl(vec![set("xdot", &f), set("cache", &cache)]),
         given: givens.clone(),
         schedule: schedule_given(&g, &fc_roots, &time_given),
     });

@@ -29,7 +29,6 @@ fn leaf(p: &Problem) -> impl Fn(Sym) -> TokenStream + '_ {
             Sym::Lam(k) => indexed("lambda", k),
             Sym::Mu(k) => indexed("mu", k),
             Sym::V(k) => indexed("v", k),
-            Sym::Nu(k) => indexed("nu", k),
             Sym::Param(f, None) => {
                 let name = &p.fields[f].ident;
                 quote!(self.#name)

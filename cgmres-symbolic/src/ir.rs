@@ -24,8 +24,6 @@ pub enum Sym {
     Mu(usize),
     /// A seed vector's entry i (vector–Jacobian products).
     V(usize),
-    /// An inequality multiplier i (ν).
-    Nu(usize),
     /// A parameter: field index, and the element for an array field.
     Param(usize, Option<usize>),
 }

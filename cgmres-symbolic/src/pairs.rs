@@ -3,7 +3,7 @@
 //! multiplied once and the products use it. Greedy: the pair in the most products first, until
 //! no pair is in two.
 //!
-//! Pairs are formed only among factors free of the multipliers and seeds (λ, μ, ν, v): those
+//! Pairs are formed only among factors free of the multipliers and seeds (λ, μ, v): those
 //! are what the stage recursions carry from one stage to the next, so they enter each product
 //! last (a pair holding one would put a multiplication more on the recursion's critical path).
 //! For the same reason a planned product lists its shared pairs first and its late factors
@@ -39,7 +39,7 @@ pub fn share_pairs(g: &Graph, order: &[Id], skip: impl Fn(Id) -> bool) -> Pairin
     for &n in order {
         let l = !skip(n)
             && match g.node(n) {
-                Node::Sym(s) => matches!(s, Sym::Lam(_) | Sym::Mu(_) | Sym::Nu(_) | Sym::V(_)),
+                Node::Sym(s) => matches!(s, Sym::Lam(_) | Sym::Mu(_) | Sym::V(_)),
                 _ => g.children(n).iter().any(|c| late.get(c) == Some(&true)),
             };
         late.insert(n, l);

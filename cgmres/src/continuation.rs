@@ -18,15 +18,15 @@ use crate::ocp::Ocp;
 use crate::vector::advance;
 
 /// `b = −ζF − (F_1 − F)/h`.
-pub(crate) fn rhs(zeta: f64, h: f64, f: &[f64], f1: &[f64], b: &mut [f64]) {
+pub(crate) fn rhs(zeta: f64, h: f64, res: &[f64], res_shift: &[f64], b: &mut [f64]) {
     let inv_h = 1.0 / h;
-    for ((bi, fi), f1i) in b.iter_mut().zip(f).zip(f1) {
+    for ((bi, fi), f1i) in b.iter_mut().zip(res).zip(res_shift) {
         *bi = -zeta * fi - (f1i - fi) * inv_h;
     }
 }
 
 /// `A·v = (F(t_s, x_s, U_s + h·v) − F(t_s, x_s, U_s))/h` at the shifted time, state and
-/// solution `U_s` (given as `u`, with its residual as `f_base`).
+/// solution `U_s` (given as `u`, with its residual as `res_base`).
 pub(crate) struct ForwardDifference<'a, O: Ocp> {
     pub(crate) ocp: &'a O,
     pub(crate) nlp: &'a mut Nlp,
@@ -34,7 +34,7 @@ pub(crate) struct ForwardDifference<'a, O: Ocp> {
     pub(crate) dtau: f64,
     pub(crate) x: &'a [f64],
     pub(crate) u: &'a [f64],
-    pub(crate) f_base: &'a [f64],
+    pub(crate) res_base: &'a [f64],
     pub(crate) u_trial: &'a mut [f64],
     pub(crate) h: f64,
 }
@@ -53,7 +53,7 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
             self.x,
             self.u_trial,
             &mut Trajectory::Simulated,
-            self.f_base,
+            self.res_base,
             self.h,
             y,
         )

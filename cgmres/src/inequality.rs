@@ -1,7 +1,232 @@
-//! The terms an inequality adds: the log barrier, the dummy-input equality ψ(z) + s² = 0, or the
-//! semi-smooth Fischer–Burmeister condition on a multiplier.
+//! Inequalities: how each is declared ([`Inequality`], [`Method`]) and the terms each method
+//! adds to the residual: the log barrier, the dummy-input equality ψ(z) + s² = 0, or the
+//! semi-smooth Fischer–Burmeister condition on a multiplier; grouped by method into the rows the
+//! NLP's stage loop reads ([`Rows`]).
 
-use crate::ocp::Inequality;
+/// How an inequality is imposed.
+///
+/// The method's kind is fixed when the solver is built (it decides the number of unknowns); its
+/// weight may change between updates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Ohtsuka's dummy-input (slack) method: a dummy input `s` and a multiplier `μ` are added per
+    /// inequality, with `ψ(z) + s² = 0` as an equality (ψ ≤ 0 is the feasible set, see
+    /// [`Inequality`]) and the linear penalty `−weight·s` in the stage cost, which keeps `s` away
+    /// from zero.
+    Dummy {
+        /// The dummy penalty r (> 0).
+        weight: f64,
+    },
+    /// A log barrier `−weight·[ln(z − lower) + ln(upper − z)]` (finite bounds only) added to the
+    /// stage cost, with no extra unknowns. A prediction that leaves the barrier's domain is an
+    /// error naming the stage.
+    Barrier {
+        /// The barrier weight ε (> 0).
+        weight: f64,
+    },
+    /// The semi-smooth Fischer–Burmeister method, for an inequality with exactly one finite
+    /// bound: a multiplier ν is added (the term −ν·g in the stage cost, with g = z − lower or
+    /// upper − z the constraint's slack), and its condition is the smoothed complementarity
+    /// `ν + g − √(ν² + g² + ε) = 0`, which holds where ν > 0, g > 0 and 2νg = ε. Unlike the
+    /// barrier it needs no feasible start, and unlike the dummy method no dummy input.
+    SemiSmooth {
+        /// The smoothing ε (> 0).
+        weight: f64,
+    },
+}
+
+impl Method {
+    /// The dummy penalty or barrier weight.
+    pub fn weight(&self) -> f64 {
+        match *self {
+            Method::Dummy { weight }
+            | Method::Barrier { weight }
+            | Method::SemiSmooth { weight } => weight,
+        }
+    }
+
+    /// Whether this is the semi-smooth Fischer–Burmeister method.
+    pub fn is_semismooth(&self) -> bool {
+        matches!(self, Method::SemiSmooth { .. })
+    }
+
+    /// Whether this is the dummy-input method.
+    pub fn is_dummy(&self) -> bool {
+        matches!(self, Method::Dummy { .. })
+    }
+}
+
+/// One inequality `lower ≤ z(t, x, u, w) ≤ upper` on a scalar function z, with its method.
+///
+/// One bound may be infinite. For the dummy method the equality is
+/// `(z − lower)(z − upper) + s² = 0` for a box, `lower − z + s² = 0` for a lower bound only and
+/// `z − upper + s² = 0` for an upper bound only. The semi-smooth method takes one finite bound.
+///
+/// ```
+/// use cgmres::{Inequality, Method};
+/// let box_bound = Inequality::new(-15.0, 15.0, Method::Dummy { weight: 0.1 });
+/// assert!(box_bound.validate().is_ok());
+/// let positive = Inequality::at_least(0.0, Method::Barrier { weight: 1e-6 });
+/// assert!(positive.validate().is_ok());
+/// assert!(Inequality::new(1.0, -1.0, Method::Barrier { weight: 1.0 }).validate().is_err());
+/// let outside = Inequality::at_least(0.25, Method::SemiSmooth { weight: 0.01 });
+/// assert!(outside.validate().is_ok());
+/// // The semi-smooth method pairs one multiplier with one bound.
+/// assert!(Inequality::new(-1.0, 1.0, Method::SemiSmooth { weight: 0.01 }).validate().is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inequality {
+    /// The lower bound (may be −∞).
+    pub lower: f64,
+    /// The upper bound (may be +∞).
+    pub upper: f64,
+    /// How the inequality is imposed.
+    pub method: Method,
+}
+
+impl Inequality {
+    /// `lower ≤ z ≤ upper`.
+    pub fn new(lower: f64, upper: f64, method: Method) -> Self {
+        Inequality {
+            lower,
+            upper,
+            method,
+        }
+    }
+
+    /// `z ≥ lower`.
+    pub fn at_least(lower: f64, method: Method) -> Self {
+        Self::new(lower, f64::INFINITY, method)
+    }
+
+    /// `z ≤ upper`.
+    pub fn at_most(upper: f64, method: Method) -> Self {
+        Self::new(f64::NEG_INFINITY, upper, method)
+    }
+
+    /// Checks the bounds and the weight; the solver calls this at every update.
+    pub fn validate(&self) -> Result<(), &'static str> {
+        let w = self.method.weight();
+        if !(w.is_finite() && w > 0.0) {
+            return Err("the weight must be finite and > 0");
+        }
+        if self.lower.is_nan() || self.upper.is_nan() {
+            return Err("a bound is NaN");
+        }
+        if self.lower == f64::INFINITY || self.upper == f64::NEG_INFINITY {
+            return Err("a bound is infinite on the wrong side");
+        }
+        if self.lower.is_infinite() && self.upper.is_infinite() {
+            return Err("at least one bound must be finite");
+        }
+        if self.lower >= self.upper {
+            return Err("the lower bound must be below the upper bound");
+        }
+        if self.method.is_semismooth() && self.lower.is_finite() && self.upper.is_finite() {
+            return Err("the semi-smooth method takes one bound: write a box as two inequalities");
+        }
+        Ok(())
+    }
+}
+
+/// How one inequality enters the residual, with its index among its method's unknowns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Role {
+    /// A log barrier in the stage cost; no unknowns.
+    Barrier,
+    /// The k-th dummy input and dummy multiplier.
+    Dummy(usize),
+    /// The k-th semi-smooth multiplier.
+    SemiSmooth(usize),
+}
+
+/// The inequalities as the stage loop reads them: grouped by method, each with its bounds in a
+/// branch-free form (read again at every refresh).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Rows {
+    /// Barrier inequalities, by index.
+    pub(crate) barriers: Vec<usize>,
+    pub(crate) dummies: Vec<DummyRow>,
+    pub(crate) semismooth: Vec<SemiSmoothRow>,
+}
+
+/// Inequality `j`, the `k`-th with a dummy input, of weight `r`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct DummyRow {
+    pub(crate) j: usize,
+    pub(crate) k: usize,
+    psi: Psi,
+    r: f64,
+}
+
+impl DummyRow {
+    /// The rows `(2μs − r, ψ(z) + s²)` of F at (z, s, μ), and μ·ψ'(z), the weight of z's
+    /// gradient in H.
+    #[inline(always)]
+    pub(crate) fn terms(&self, z: f64, s: f64, mu: f64) -> (f64, f64, f64) {
+        (
+            2.0 * mu * s - self.r,
+            self.psi.value(z) + s * s,
+            mu * self.psi.slope(z),
+        )
+    }
+
+    /// (s, μ) in closed form: one Newton step from (s₀, μ₀) on the rows offset by
+    /// `[e_s | e_ψ]`, linear in z (see `Trajectory::Offset`).
+    #[inline(always)]
+    pub(crate) fn closed_form(&self, z: f64, s0: f64, m0: f64, e_s: f64, e_psi: f64) -> (f64, f64) {
+        let s = s0 + (e_psi - self.psi.value(z) - s0 * s0) / (2.0 * s0);
+        let mu = m0 + (e_s + self.r - 2.0 * m0 * s) / (2.0 * s0);
+        (s, mu)
+    }
+}
+
+/// Inequality `j`, the `k`-th semi-smooth one, of smoothing `eps`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SemiSmoothRow {
+    pub(crate) j: usize,
+    pub(crate) k: usize,
+    slack: Slack,
+    eps: f64,
+}
+
+impl SemiSmoothRow {
+    /// The row `ν + g − √(ν² + g² + ε)` of F at (z, ν), and −ν·g'(z), the weight of z's
+    /// gradient in H.
+    #[inline(always)]
+    pub(crate) fn terms(&self, z: f64, nu: f64) -> (f64, f64) {
+        let (g, dg) = self.slack.at(z);
+        (fischer_burmeister(nu, g, self.eps), -nu * dg)
+    }
+}
+
+impl Rows {
+    /// Reads the bounds and weights, in place: after the first reading the rows have their
+    /// capacity, so a refresh allocates nothing.
+    pub(crate) fn read(&mut self, specs: &[Inequality], roles: &[Role]) {
+        self.barriers.clear();
+        self.dummies.clear();
+        self.semismooth.clear();
+        for (j, (spec, role)) in specs.iter().zip(roles).enumerate() {
+            let weight = spec.method.weight();
+            match *role {
+                Role::Barrier => self.barriers.push(j),
+                Role::Dummy(k) => self.dummies.push(DummyRow {
+                    j,
+                    k,
+                    psi: Psi::of(spec),
+                    r: weight,
+                }),
+                Role::SemiSmooth(k) => self.semismooth.push(SemiSmoothRow {
+                    j,
+                    k,
+                    slack: Slack::of(spec),
+                    eps: weight,
+                }),
+            }
+        }
+    }
+}
 
 /// The barrier `−ε·[ln(z − lower) + ln(upper − z)]` (finite bounds only), or `None` outside its
 /// domain.
@@ -132,6 +357,7 @@ impl Slack {
 }
 
 /// The smoothed Fischer–Burmeister function `ν + g − √(ν² + g² + ε)`.
+#[inline(always)]
 pub(crate) fn fischer_burmeister(nu: f64, g: f64, eps: f64) -> f64 {
     nu + g - (nu * nu + g * g + eps).sqrt()
 }
@@ -147,7 +373,7 @@ pub(crate) fn consistent_multiplier(spec: &Inequality, z: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ocp::Method;
+    use crate::inequality::Method;
 
     fn slope_fd(f: impl Fn(f64) -> f64, z: f64) -> f64 {
         let h = 1e-6;

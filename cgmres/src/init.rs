@@ -9,8 +9,9 @@ use faer::Mat;
 use crate::core::Core;
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::inequality::Role;
 use crate::inequality::{consistent_dummy, consistent_multiplier};
-use crate::nlp::{Nlp, Role, Trajectory};
+use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::settings::InitSettings;
 use crate::status::InitInfo;
@@ -204,7 +205,7 @@ fn consistent_guess<O: Ocp>(
                     u[layout.mu_d(i).start + k] = mu;
                 }
                 Role::SemiSmooth(k) => {
-                    u[layout.nu_f(i).start + k] = consistent_multiplier(spec, z[j]);
+                    u[layout.semismooth(i).start + k] = consistent_multiplier(spec, z[j]);
                 }
                 Role::Barrier => {}
             }

@@ -62,7 +62,7 @@ impl Layout {
     }
 
     /// The semi-smooth multipliers of stage `i`.
-    pub fn nu_f(&self, i: usize) -> Range<usize> {
+    pub fn semismooth(&self, i: usize) -> Range<usize> {
         let b = i * self.stage_dim() + self.nu + 2 * self.nd + self.nc;
         b..b + self.nf
     }
@@ -119,8 +119,8 @@ mod tests {
             assert_eq!(l.u(i).end, l.dummy(i).start);
             assert_eq!(l.dummy(i).end, l.mu_c(i).start);
             assert_eq!(l.mu_c(i).end, l.mu_d(i).start);
-            assert_eq!(l.mu_d(i).end, l.nu_f(i).start);
-            assert_eq!(l.nu_f(i).end, s.end);
+            assert_eq!(l.mu_d(i).end, l.semismooth(i).start);
+            assert_eq!(l.semismooth(i).end, s.end);
         }
         let full: Vec<f64> = (0..l.dim()).map(|v| v as f64).collect();
         let index = l.kept_indices(true);

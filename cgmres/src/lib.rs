@@ -185,11 +185,12 @@ mod vector;
 pub use error::{Error, SettingsError};
 pub use gmres::{LinearOperator, MatrixFreeGmres};
 pub use horizon::Horizon;
+pub use inequality::{Inequality, Method};
 pub use layout::Layout;
 #[cfg(feature = "qp")]
 pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
-pub use ocp::{Inequality, Method, Ocp, QuadraticModel};
+pub use ocp::{Ocp, QuadraticModel};
 pub use settings::{InitSettings, Integrator, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
@@ -201,6 +202,7 @@ pub use cgmres_derive::Ocp;
 /// Paths the derive's expansion uses; not part of the API.
 #[doc(hidden)]
 pub mod __private {
+    pub use crate::inequality::{Inequality, Method};
     pub use crate::math::{cos, sin, sin_cos};
-    pub use crate::ocp::{Inequality, Method, Ocp, QuadraticModel};
+    pub use crate::ocp::{Ocp, QuadraticModel};
 }

@@ -87,10 +87,10 @@ use crate::vector::{advance, dot, first_non_finite, gather, scatter_add, step_ke
 pub struct MultipleShooting<O: Ocp> {
     core: Core<O>,
     /// F_U at the update's (t, x, U, X, Λ).
-    f: Vec<f64>,
+    res: Vec<f64>,
     /// U + h·U̇₀, where the condensed operator is linearised, and G(U̇₀) there.
     u_shift: Vec<f64>,
-    f_shift: Vec<f64>,
+    res_shift: Vec<f64>,
     /// The right-hand side and the direction over all of U (GMRES sees the kept part).
     b_full: Vec<f64>,
     delta_full: Vec<f64>,
@@ -110,8 +110,8 @@ pub struct MultipleShooting<O: Ocp> {
     xs_new: Vec<f64>,
     ls_new: Vec<f64>,
     /// The defects at the base point, then (1 − hζ) times them.
-    dx: Vec<f64>,
-    dl: Vec<f64>,
+    defect_x: Vec<f64>,
+    defect_l: Vec<f64>,
     /// The dummies' row offsets (1 − hζ)·(2μs − r, ψ + s²), per stage `[e_s | e_ψ]`.
     dummy_offsets: Vec<f64>,
     /// Where each value of that per-stage `[s | μ]` order sits in U.
@@ -154,9 +154,9 @@ impl<O: Ocp> MultipleShooting<O> {
         let nd = core.nlp.dummy_values().len();
         let v = vec![0.0; kept];
         Ok(MultipleShooting {
-            f: v.clone(),
+            res: v.clone(),
             u_shift: v.clone(),
-            f_shift: v.clone(),
+            res_shift: v.clone(),
             b_full: v.clone(),
             delta_full: v.clone(),
             u_trial: v,
@@ -181,18 +181,17 @@ impl<O: Ocp> MultipleShooting<O> {
             ls: vec![0.0; n],
             xs_dot: vec![0.0; n],
             ls_dot: vec![0.0; n],
-            dx: vec![0.0; n],
-            dl: vec![0.0; n],
+            defect_x: vec![0.0; n],
+            defect_l: vec![0.0; n],
             trajectories: false,
         })
     }
 
     /// Chooses how the dummy inputs and their multipliers are found (reallocates GMRES'
-    /// workspace; call it before the updates). Measured: the closed form makes the GMRES system
-    /// smaller and lets the mobile robot pass its obstacles with kmax = 10, where unknowns need
-    /// 15; as unknowns, the cart-pole swings up with kmax = 5 (the closed form needs kmax ≥ 8),
-    /// and the pendubot at ζ = 1000 (the closed form fails within 0.03 s, its input bound active
-    /// from the start; at the pendubot's ζ = 300 both swing it up).
+    /// workspace; call it before the updates). The closed form makes the GMRES system smaller,
+    /// so a smaller kmax can suffice; as unknowns the dummies are more robust where a bound is
+    /// active from the start or ζ is large (BENCHMARKS.md compares the two on the standard
+    /// problems).
     pub fn set_dummies(&mut self, how: Dummies) {
         self.dummies = how;
         self.kept = self.core.layout().kept_indices(how == Dummies::ClosedForm);
@@ -289,14 +288,14 @@ impl<O: Ocp> MultipleShooting<O> {
         let mut traj = Trajectory::Pinned {
             xs: &xs,
             ls: &ls,
-            dx: &mut self.dx,
-            dl: &mut self.dl,
+            x_defect: &mut self.defect_x,
+            l_defect: &mut self.defect_l,
         };
         self.core
             .nlp
             .evaluate(&self.core.ocp, t, dtau, x, u, &mut traj, out_u)?;
-        out_x.copy_from_slice(&self.dx[nx..]);
-        out_l.copy_from_slice(&self.dl[nx..]);
+        out_x.copy_from_slice(&self.defect_x[nx..]);
+        out_l.copy_from_slice(&self.defect_l[nx..]);
         Ok(())
     }
 
@@ -306,7 +305,7 @@ impl<O: Ocp> MultipleShooting<O> {
             return Ok(());
         }
         let c = &mut self.core;
-        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, &mut self.f)?;
+        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, &mut self.res)?;
         self.xs.copy_from_slice(c.nlp.states());
         self.ls.copy_from_slice(c.nlp.costates());
         self.xs_dot.fill(0.0);
@@ -315,7 +314,7 @@ impl<O: Ocp> MultipleShooting<O> {
         Ok(())
     }
 
-    /// F_U at the stored trajectories into `f`, their defects into `dx`, `dl`; the full norm.
+    /// F_U at the stored trajectories into `f`, their defects into `defect_x`, `defect_l`; the full norm.
     fn pinned(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<f64, Error> {
         let c = &mut self.core;
         let at = Point {
@@ -330,9 +329,9 @@ impl<O: Ocp> MultipleShooting<O> {
             &c.ocp,
             &mut c.nlp,
             &at,
-            &mut self.f,
-            &mut self.dx,
-            &mut self.dl,
+            &mut self.res,
+            &mut self.defect_x,
+            &mut self.defect_l,
         )
     }
 }
@@ -386,7 +385,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
         let decay = 1.0 - h * s.zeta;
-        for d in self.dx.iter_mut().chain(self.dl.iter_mut()) {
+        for d in self.defect_x.iter_mut().chain(self.defect_l.iter_mut()) {
             *d *= decay;
         }
         let nx = O::NX;
@@ -394,14 +393,14 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
         let closed = self.dummies == Dummies::ClosedForm;
         if closed {
             for (o, &slot) in self.dummy_offsets.iter_mut().zip(&self.dummy_slots) {
-                *o = decay * self.f[slot];
+                *o = decay * self.res[slot];
             }
         }
         let Self {
             core,
-            f,
+            res,
             u_shift,
-            f_shift: f1,
+            res_shift,
             b_full: b,
             delta_full: delta,
             u_trial,
@@ -411,8 +410,8 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             ls,
             xs_dot,
             ls_dot,
-            dx,
-            dl,
+            defect_x,
+            defect_l,
             dummy_offsets,
             dummy_slots,
             gmres,
@@ -432,19 +431,20 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
         } = core;
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
-        let (dxs, dls, dummies): (&[f64], &[f64], &[f64]) = (dx, dl, dummy_offsets);
+        let (offset_x, offset_l, dummies): (&[f64], &[f64], &[f64]) =
+            (defect_x, defect_l, dummy_offsets);
         let dummies = closed.then_some(dummies);
         let mut traj = Trajectory::Offset {
-            dx: dxs,
-            dl: dls,
+            x_offset: offset_x,
+            l_offset: offset_l,
             dummies,
         };
         // G(U̇₀): the operator's base point, and the right-hand side.
         gather(kept, udot, udot0);
         step_kept(kept, u, udot0, h, u_shift);
-        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, f1)?;
+        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, res_shift)?;
         base.take(nlp);
-        rhs(s.zeta, h, f, f1, b);
+        rhs(s.zeta, h, res, res_shift, b);
         gather(kept, b, b_kept);
         let mut op = Condensed {
             ocp,
@@ -453,12 +453,12 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             dtau: dtau_s,
             x: x_shift,
             u: u_shift,
-            f_base: f1,
+            res_base: res_shift,
             u_trial,
             y: delta,
             h,
-            dx: dxs,
-            dl: dls,
+            offset_x,
+            offset_l,
             dummies,
             kept,
             responses,
@@ -528,7 +528,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
                 xs: xs_new,
                 ls: ls_new,
             };
-            Some(pinned_error(ocp, nlp, &at, f1, dx, dl)?)
+            Some(pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l)?)
         } else {
             None
         };
@@ -557,26 +557,26 @@ struct Point<'a> {
     ls: &'a [f64],
 }
 
-/// F_U at `at`'s trajectories into `f` and their defects into `dx`, `dl`; returns the full
+/// F_U at `at`'s trajectories into `f` and their defects into `defect_x`, `defect_l`; returns the full
 /// optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²).
 fn pinned_error<O: Ocp>(
     ocp: &O,
     nlp: &mut Nlp,
     at: &Point<'_>,
-    f: &mut [f64],
-    dx: &mut [f64],
-    dl: &mut [f64],
+    res: &mut [f64],
+    defect_x: &mut [f64],
+    defect_l: &mut [f64],
 ) -> Result<f64, Error> {
     let mut traj = Trajectory::Pinned {
         xs: at.xs,
         ls: at.ls,
-        dx: &mut *dx,
-        dl: &mut *dl,
+        x_defect: &mut *defect_x,
+        l_defect: &mut *defect_l,
     };
-    nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, f)?;
+    nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, res)?;
     let nx = O::NX;
     let sq = |v: &[f64]| dot(v, v);
-    Ok((sq(f) + sq(&dx[nx..]) + sq(&dl[nx..])).sqrt())
+    Ok((sq(res) + sq(&defect_x[nx..]) + sq(&defect_l[nx..])).sqrt())
 }
 
 /// The trajectories of one evaluation along the offset recursions: states and costates,
@@ -634,12 +634,12 @@ struct Condensed<'a, O: Ocp> {
     dtau: f64,
     x: &'a [f64],
     u: &'a [f64],
-    f_base: &'a [f64],
+    res_base: &'a [f64],
     u_trial: &'a mut [f64],
     y: &'a mut [f64],
     h: f64,
-    dx: &'a [f64],
-    dl: &'a [f64],
+    offset_x: &'a [f64],
+    offset_l: &'a [f64],
     dummies: Option<&'a [f64]>,
     kept: &'a [usize],
     responses: &'a mut Responses,
@@ -654,8 +654,8 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
         step_kept(self.kept, self.u, v, self.h, self.u_trial);
         let mut traj = Trajectory::Offset {
-            dx: self.dx,
-            dl: self.dl,
+            x_offset: self.offset_x,
+            l_offset: self.offset_l,
             dummies: self.dummies,
         };
         // Every unknown kept: the quotient goes straight to `out`.
@@ -668,7 +668,7 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             self.x,
             self.u_trial,
             &mut traj,
-            self.f_base,
+            self.res_base,
             self.h,
             y,
         )?;

@@ -12,10 +12,11 @@
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
 use crate::error::Error;
-use crate::inequality::{barrier, barrier_slope, fischer_burmeister, psi, slack, Psi, Slack};
+use crate::inequality::{barrier, barrier_slope, psi, slack, Role, Rows};
+use crate::inequality::{Inequality, Method};
 use crate::integrator::Stepper;
 use crate::layout::Layout;
-use crate::ocp::{Inequality, Method, Ocp, QuadraticModel};
+use crate::ocp::{Ocp, QuadraticModel};
 use crate::settings::Integrator;
 use crate::vector::{first_non_finite, quotient};
 
@@ -47,8 +48,8 @@ pub(crate) enum Trajectory<'a> {
     /// ψ(z) + s₀² + 2s₀(s − s₀) = e_ψ and 2μ₀s₀ + 2s₀(μ − μ₀) + 2μ₀(s − s₀) − r = e_s; the values
     /// are kept ([`Nlp::dummy_values`]).
     Offset {
-        dx: &'a [f64],
-        dl: &'a [f64],
+        x_offset: &'a [f64],
+        l_offset: &'a [f64],
         dummies: Option<&'a [f64]>,
     },
     /// Stored trajectories X and Λ; writes their defects dx_{i+1} = X_{i+1} − Φᵢ(Xᵢ),
@@ -56,76 +57,9 @@ pub(crate) enum Trajectory<'a> {
     Pinned {
         xs: &'a [f64],
         ls: &'a [f64],
-        dx: &'a mut [f64],
-        dl: &'a mut [f64],
+        x_defect: &'a mut [f64],
+        l_defect: &'a mut [f64],
     },
-}
-
-/// How one inequality enters the residual, with its index among its method's unknowns.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Role {
-    /// A log barrier in the stage cost; no unknowns.
-    Barrier,
-    /// The k-th dummy input and dummy multiplier.
-    Dummy(usize),
-    /// The k-th semi-smooth multiplier.
-    SemiSmooth(usize),
-}
-
-/// The inequalities as the stage loop reads them: grouped by method, each with its bounds in a
-/// branch-free form (read again at every refresh).
-#[derive(Debug, Clone, Default)]
-struct Rows {
-    /// Barrier inequalities, by index.
-    barriers: Vec<usize>,
-    dummies: Vec<DummyRow>,
-    semismooth: Vec<SemiSmoothRow>,
-}
-
-/// Inequality `j`, the `k`-th with a dummy input, of weight `r`.
-#[derive(Debug, Clone, Copy)]
-struct DummyRow {
-    j: usize,
-    k: usize,
-    psi: Psi,
-    r: f64,
-}
-
-/// Inequality `j`, the `k`-th semi-smooth one, of smoothing `eps`.
-#[derive(Debug, Clone, Copy)]
-struct SemiSmoothRow {
-    j: usize,
-    k: usize,
-    slack: Slack,
-    eps: f64,
-}
-
-impl Rows {
-    /// Reads the bounds and weights, in place: after the first reading the rows have their
-    /// capacity, so a refresh allocates nothing.
-    fn read(&mut self, specs: &[Inequality], roles: &[Role]) {
-        self.barriers.clear();
-        self.dummies.clear();
-        self.semismooth.clear();
-        for (j, (spec, role)) in specs.iter().zip(roles).enumerate() {
-            let weight = spec.method.weight();
-            match *role {
-                Role::Barrier => self.barriers.push(j),
-                Role::Dummy(k) => self.dummies.push(DummyRow {
-                    j,
-                    k,
-                    psi: Psi::of(spec),
-                    r: weight,
-                }),
-                Role::SemiSmooth(k) => self.semismooth.push(SemiSmoothRow {
-                    j,
-                    k,
-                    slack: Slack::of(spec),
-                    eps: weight,
-                }),
-            }
-        }
-    }
 }
 
 /// Workspace and fixed structure of the residual, allocated once.
@@ -152,7 +86,7 @@ pub(crate) struct Nlp {
     dummy_values: Vec<f64>,
     gx: Vec<f64>,
     z: Vec<f64>,
-    nu_ineq: Vec<f64>,
+    z_weights: Vec<f64>,
 }
 
 impl Nlp {
@@ -213,7 +147,7 @@ impl Nlp {
             dummy_values: vec![0.0; stages * 2 * nd],
             gx: vec![0.0; O::NX],
             z: vec![0.0; O::NI],
-            nu_ineq: vec![0.0; O::NI],
+            z_weights: vec![0.0; O::NI],
         })
     }
 
@@ -358,9 +292,9 @@ impl Nlp {
             let next = (i + 1) * nx..(i + 2) * nx;
             match traj {
                 Trajectory::Simulated => {}
-                Trajectory::Offset { dx, .. } => add_offset(xn, &dx[next]),
-                Trajectory::Pinned { xs, dx, .. } => {
-                    pin(xn, &xs[next.clone()], &mut dx[next]);
+                Trajectory::Offset { x_offset, .. } => add_offset(xn, &x_offset[next]),
+                Trajectory::Pinned { xs, x_defect, .. } => {
+                    pin(xn, &xs[next.clone()], &mut x_defect[next]);
                 }
             }
         }
@@ -458,7 +392,7 @@ impl Nlp {
             dummy_values,
             gx,
             z,
-            nu_ineq,
+            z_weights,
             ..
         } = self;
         let (w, time) = (&grids[slot].w, &grids[slot].time);
@@ -489,7 +423,7 @@ impl Nlp {
                         // Keep going down to report the earliest stage.
                         outside = Some(domain_error(spec, i, j, z[j]));
                     }
-                    nu_ineq[j] = barrier_slope(spec, z[j]);
+                    z_weights[j] = barrier_slope(spec, z[j]);
                 }
                 let s = &u[layout.dummy(i)];
                 let mu_d = &u[layout.mu_d(i)];
@@ -512,31 +446,21 @@ impl Nlp {
                         let (v_s, v_mu) = values.split_at_mut(layout.nd);
                         for d in rows.dummies.iter() {
                             let (zj, k) = (z[d.j], d.k);
-                            let (s0, m0) = (s[k], mu_d[k]);
-                            let psi = d.psi.value(zj);
-                            let sk = s0 + (e_psi[k] - psi - s0 * s0) / (2.0 * s0);
-                            let mk = m0 + (e_s[k] + d.r - 2.0 * m0 * sk) / (2.0 * s0);
+                            let (sk, mk) = d.closed_form(zj, s[k], mu_d[k], e_s[k], e_psi[k]);
                             (v_s[k], v_mu[k]) = (sk, mk);
-                            f_s[k] = 2.0 * mk * sk - d.r;
-                            f_d[k] = psi + sk * sk;
-                            nu_ineq[d.j] = mk * d.psi.slope(zj);
+                            (f_s[k], f_d[k], z_weights[d.j]) = d.terms(zj, sk, mk);
                         }
                     }
                     None => {
                         for d in rows.dummies.iter() {
-                            let (zj, k) = (z[d.j], d.k);
-                            let (sk, mk) = (s[k], mu_d[k]);
-                            f_s[k] = 2.0 * mk * sk - d.r;
-                            f_d[k] = d.psi.value(zj) + sk * sk;
-                            nu_ineq[d.j] = mk * d.psi.slope(zj);
+                            let k = d.k;
+                            (f_s[k], f_d[k], z_weights[d.j]) = d.terms(z[d.j], s[k], mu_d[k]);
                         }
                     }
                 }
-                let nu_f = &u[layout.nu_f(i)];
+                let nu_ss = &u[layout.semismooth(i)];
                 for f in rows.semismooth.iter() {
-                    let (g, dg) = f.slack.at(z[f.j]);
-                    f_f[f.k] = fischer_burmeister(nu_f[f.k], g, f.eps);
-                    nu_ineq[f.j] = -nu_f[f.k] * dg;
+                    (f_f[f.k], z_weights[f.j]) = f.terms(z[f.j], nu_ss[f.k]);
                 }
             }
             if O::NC > 0 {
@@ -553,7 +477,7 @@ impl Nlp {
             let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
             let base = stepper.adjoint(ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, gx, f_u);
             if O::NI > 0 {
-                ocp.inequalities_vjp(ti, xi, ui, w0, nu_ineq, gx, f_u);
+                ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, f_u);
             }
             if i > 0 {
                 for j in 0..O::NX {
@@ -643,7 +567,7 @@ impl Nlp {
                         let mu = u[layout.mu_d(i)][d];
                         l += mu * (psi(spec, z[k]) + s * s) - spec.method.weight() * s;
                     }
-                    Role::SemiSmooth(f) => l -= u[layout.nu_f(i)][f] * slack(spec, z[k]).0,
+                    Role::SemiSmooth(f) => l -= u[layout.semismooth(i)][f] * slack(spec, z[k]).0,
                 }
             }
             j += dtau * l;
@@ -658,8 +582,8 @@ fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
     let slot = at..at + lam.len();
     match traj {
         Trajectory::Simulated => {}
-        Trajectory::Offset { dl, .. } => add_offset(lam, &dl[slot]),
-        Trajectory::Pinned { ls, dl, .. } => pin(lam, &ls[slot.clone()], &mut dl[slot]),
+        Trajectory::Offset { l_offset, .. } => add_offset(lam, &l_offset[slot]),
+        Trajectory::Pinned { ls, l_defect, .. } => pin(lam, &ls[slot.clone()], &mut l_defect[slot]),
     }
 }
 

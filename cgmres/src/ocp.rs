@@ -1,130 +1,6 @@
 //! The problem contract: what an optimal control problem provides to the solver.
 
-/// How an inequality is imposed.
-///
-/// The method's kind is fixed when the solver is built (it decides the number of unknowns); its
-/// weight may change between updates.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Method {
-    /// Ohtsuka's dummy-input (slack) method: a dummy input `s` and a multiplier `μ` are added per
-    /// inequality, with `ψ(z) + s² = 0` as an equality (ψ ≤ 0 is the feasible set, see
-    /// [`Inequality`]) and the linear penalty `−weight·s` in the stage cost, which keeps `s` away
-    /// from zero.
-    Dummy {
-        /// The dummy penalty r (> 0).
-        weight: f64,
-    },
-    /// A log barrier `−weight·[ln(z − lower) + ln(upper − z)]` (finite bounds only) added to the
-    /// stage cost, with no extra unknowns. A prediction that leaves the barrier's domain is an
-    /// error naming the stage.
-    Barrier {
-        /// The barrier weight ε (> 0).
-        weight: f64,
-    },
-    /// The semi-smooth Fischer–Burmeister method, for an inequality with exactly one finite
-    /// bound: a multiplier ν is added (the term −ν·g in the stage cost, with g = z − lower or
-    /// upper − z the constraint's slack), and its condition is the smoothed complementarity
-    /// `ν + g − √(ν² + g² + ε) = 0`, which holds where ν > 0, g > 0 and 2νg = ε. Unlike the
-    /// barrier it needs no feasible start, and unlike the dummy method no dummy input.
-    SemiSmooth {
-        /// The smoothing ε (> 0).
-        weight: f64,
-    },
-}
-
-impl Method {
-    /// The dummy penalty or barrier weight.
-    pub fn weight(&self) -> f64 {
-        match *self {
-            Method::Dummy { weight }
-            | Method::Barrier { weight }
-            | Method::SemiSmooth { weight } => weight,
-        }
-    }
-
-    /// Whether this is the semi-smooth Fischer–Burmeister method.
-    pub fn is_semismooth(&self) -> bool {
-        matches!(self, Method::SemiSmooth { .. })
-    }
-
-    /// Whether this is the dummy-input method.
-    pub fn is_dummy(&self) -> bool {
-        matches!(self, Method::Dummy { .. })
-    }
-}
-
-/// One inequality `lower ≤ z(t, x, u, w) ≤ upper` on a scalar function z, with its method.
-///
-/// One bound may be infinite. For the dummy method the equality is
-/// `(z − lower)(z − upper) + s² = 0` for a box, `lower − z + s² = 0` for a lower bound only and
-/// `z − upper + s² = 0` for an upper bound only. The semi-smooth method takes one finite bound.
-///
-/// ```
-/// use cgmres::{Inequality, Method};
-/// let box_bound = Inequality::new(-15.0, 15.0, Method::Dummy { weight: 0.1 });
-/// assert!(box_bound.validate().is_ok());
-/// let positive = Inequality::at_least(0.0, Method::Barrier { weight: 1e-6 });
-/// assert!(positive.validate().is_ok());
-/// assert!(Inequality::new(1.0, -1.0, Method::Barrier { weight: 1.0 }).validate().is_err());
-/// let outside = Inequality::at_least(0.25, Method::SemiSmooth { weight: 0.01 });
-/// assert!(outside.validate().is_ok());
-/// // The semi-smooth method pairs one multiplier with one bound.
-/// assert!(Inequality::new(-1.0, 1.0, Method::SemiSmooth { weight: 0.01 }).validate().is_err());
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inequality {
-    /// The lower bound (may be −∞).
-    pub lower: f64,
-    /// The upper bound (may be +∞).
-    pub upper: f64,
-    /// How the inequality is imposed.
-    pub method: Method,
-}
-
-impl Inequality {
-    /// `lower ≤ z ≤ upper`.
-    pub fn new(lower: f64, upper: f64, method: Method) -> Self {
-        Inequality {
-            lower,
-            upper,
-            method,
-        }
-    }
-
-    /// `z ≥ lower`.
-    pub fn at_least(lower: f64, method: Method) -> Self {
-        Self::new(lower, f64::INFINITY, method)
-    }
-
-    /// `z ≤ upper`.
-    pub fn at_most(upper: f64, method: Method) -> Self {
-        Self::new(f64::NEG_INFINITY, upper, method)
-    }
-
-    /// Checks the bounds and the weight; the solver calls this at every update.
-    pub fn validate(&self) -> Result<(), &'static str> {
-        let w = self.method.weight();
-        if !(w.is_finite() && w > 0.0) {
-            return Err("the weight must be finite and > 0");
-        }
-        if self.lower.is_nan() || self.upper.is_nan() {
-            return Err("a bound is NaN");
-        }
-        if self.lower == f64::INFINITY || self.upper == f64::NEG_INFINITY {
-            return Err("a bound is infinite on the wrong side");
-        }
-        if self.lower.is_infinite() && self.upper.is_infinite() {
-            return Err("at least one bound must be finite");
-        }
-        if self.lower >= self.upper {
-            return Err("the lower bound must be below the upper bound");
-        }
-        if self.method.is_semismooth() && self.lower.is_finite() && self.upper.is_finite() {
-            return Err("the semi-smooth method takes one bound: write a box as two inequalities");
-        }
-        Ok(())
-    }
-}
+use crate::inequality::Inequality;
 
 /// An optimal control problem, as C/GMRES evaluates it:
 ///
@@ -144,8 +20,9 @@ impl Inequality {
 /// written by hand (see the crate documentation's double integrator).
 ///
 /// # Conventions
-/// - Slices have the lengths of the constants: `x: NX`, `u: NU`, `w: NW`, `λ: NX`, `μ: NC`,
-///   `ν: NI`. The solver guarantees them, so implementations may index without checks.
+/// - Slices have the lengths of the constants: `x: NX`, `u: NU`, `w: NW`, `λ: NX`, `μ: NC`;
+///   a vector–Jacobian product's seed `v` is as long as the function's value (`NX` for f, `NI`
+///   for z). The solver guarantees them, so implementations may index without checks.
 /// - Every gradient and vector–Jacobian product **adds** its result into its outputs (so H's
 ///   gradient can be accumulated from its parts without temporaries).
 /// - Evaluators do not fail: non-finite results are caught by the solver.
@@ -160,7 +37,7 @@ pub trait Ocp {
     const NU: usize;
     /// Number of equality constraints C = 0.
     const NC: usize = 0;
-    /// Number of inequalities (each with its own [`Method`]).
+    /// Number of inequalities (each with its own [`Method`](crate::Method)).
     const NI: usize = 0;
     /// Number of exogenous signals.
     const NW: usize = 0;
@@ -174,7 +51,7 @@ pub trait Ocp {
     }
 
     /// Writes ẋ = f(t, x, u, w).
-    fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], dx: &mut [f64]);
+    fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], xdot: &mut [f64]);
 
     /// Adds L_x to `out_x` and L_u to `out_u`.
     fn l_grad(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out_x: &mut [f64], out_u: &mut [f64]);
@@ -221,7 +98,7 @@ pub trait Ocp {
     /// Writes the constrained quantities z(t, x, u, w).
     fn inequalities(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _z: &mut [f64]) {}
 
-    /// Adds z_xᵀ·ν to `out_x` and z_uᵀ·ν to `out_u`.
+    /// Adds z_xᵀ·v to `out_x` and z_uᵀ·v to `out_u` (`v`: NI values).
     #[allow(clippy::too_many_arguments)]
     fn inequalities_vjp(
         &self,
@@ -229,7 +106,7 @@ pub trait Ocp {
         _x: &[f64],
         _u: &[f64],
         _w: &[f64],
-        _nu: &[f64],
+        _v: &[f64],
         _out_x: &mut [f64],
         _out_u: &mut [f64],
     ) {
@@ -294,11 +171,11 @@ pub trait Ocp {
         u: &[f64],
         w: &[f64],
         time: &[f64],
-        dx: &mut [f64],
+        xdot: &mut [f64],
         cache: &mut [f64],
     ) {
         let _ = (time, cache);
-        self.f(t, x, u, w, dx);
+        self.f(t, x, u, w, xdot);
     }
 
     /// [`h_grad`](Ocp::h_grad) at the (t, x, u, w) for which [`f_cached`](Ocp::f_cached)

@@ -29,10 +29,10 @@ pub struct SingleShooting<O: Ocp> {
     core: Core<O>,
     gmres: MatrixFreeGmres,
     /// F at the update's (t, x, U).
-    f: Vec<f64>,
+    res: Vec<f64>,
     /// U + h·U̇₀, where the continuation operator is linearised, and F there.
     u_shift: Vec<f64>,
-    f_shift: Vec<f64>,
+    res_shift: Vec<f64>,
     /// GMRES' right-hand side and correction ΔU̇.
     b: Vec<f64>,
     delta: Vec<f64>,
@@ -52,9 +52,9 @@ impl<O: Ocp> SingleShooting<O> {
         Ok(SingleShooting {
             core,
             gmres: MatrixFreeGmres::new(dim, settings.kmax),
-            f: v.clone(),
+            res: v.clone(),
             u_shift: v.clone(),
-            f_shift: v.clone(),
+            res_shift: v.clone(),
             b: v.clone(),
             delta: v.clone(),
             u_trial: v,
@@ -111,8 +111,8 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         let c = &mut self.core;
         c.check_point(t, x)?;
         let dtau = c.stage_length(t);
-        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, &mut self.f)?;
-        Ok(norm(&self.f))
+        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, &mut self.res)?;
+        Ok(norm(&self.res))
     }
 
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
@@ -128,9 +128,9 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         let Self {
             core,
             gmres,
-            f,
+            res,
             u_shift,
-            f_shift,
+            res_shift,
             b,
             delta,
             u_trial,
@@ -140,13 +140,13 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         let Core {
             ocp, nlp, u, udot, ..
         } = core;
-        nlp.residual(ocp, t, dtau, x, u, f)?;
-        let error_before = norm(f);
+        nlp.residual(ocp, t, dtau, x, u, res)?;
+        let error_before = norm(res);
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
         advance(u, udot, h, u_shift);
-        nlp.residual(ocp, ts, dtau_s, x_shift, u_shift, f_shift)?;
-        rhs(s.zeta, h, f, f_shift, b);
+        nlp.residual(ocp, ts, dtau_s, x_shift, u_shift, res_shift)?;
+        rhs(s.zeta, h, res, res_shift, b);
         let mut op = ForwardDifference {
             ocp,
             nlp,
@@ -154,7 +154,7 @@ impl<O: Ocp> Solver for SingleShooting<O> {
             dtau: dtau_s,
             x: x_shift,
             u: u_shift,
-            f_base: f_shift,
+            res_base: res_shift,
             u_trial,
             h,
         };
@@ -192,8 +192,8 @@ impl<O: Ocp> Solver for SingleShooting<O> {
             step *= 0.5;
         }
         let error_after = if s.measure_error_after {
-            nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, f_shift)?;
-            Some(norm(f_shift))
+            nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift)?;
+            Some(norm(res_shift))
         } else {
             None
         };

@@ -40,7 +40,7 @@ fn check_problem(rich: Rich, integrator: Integrator, horizon: Horizon, t: f64, s
         for k in layout.mu_c(i).chain(layout.mu_d(i)) {
             u[k] = rng.uniform(-1.0, 1.0);
         }
-        for k in layout.nu_f(i) {
+        for k in layout.semismooth(i) {
             u[k] = rng.uniform(0.0, 1.0);
         }
     }
@@ -51,8 +51,8 @@ fn check_problem(rich: Rich, integrator: Integrator, horizon: Horizon, t: f64, s
     let h = 1e-5;
     let mut worst: f64 = 0.0;
     let scale = f.iter().map(|v| v.abs()).fold(0.0, f64::max);
-    let semismooth: Vec<usize> = (0..n).flat_map(|i| layout.nu_f(i)).collect();
-    for (i, k) in (0..n).flat_map(|i| layout.nu_f(i).map(move |k| (i, k))) {
+    let semismooth: Vec<usize> = (0..n).flat_map(|i| layout.semismooth(i)).collect();
+    for (i, k) in (0..n).flat_map(|i| layout.semismooth(i).map(move |k| (i, k))) {
         let xi = &solver.predicted_states()[i * 3..(i + 1) * 3];
         let g = xi[0] + xi[1] + 3.0;
         let fb = u[k] + g - (u[k] * u[k] + g * g + eps).sqrt();
