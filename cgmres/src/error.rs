@@ -153,3 +153,21 @@ pub(crate) fn check_len(what: &'static str, got: usize, expected: usize) -> Resu
         })
     }
 }
+
+/// `Err(SettingsError::NotPositive)` unless `value` is finite and > 0.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), SettingsError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::NotPositive { name, value })
+    }
+}
+
+/// `Err(SettingsError::Negative)` unless `value` is finite and ≥ 0.
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), SettingsError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(SettingsError::Negative { name, value })
+    }
+}

@@ -1,7 +1,7 @@
 //! The prediction horizon's length as a function of time.
 
 use crate::error::SettingsError;
-use crate::settings::{non_negative, positive};
+use crate::error::{non_negative, positive};
 
 /// The horizon length T(t): fixed, or growing from zero as `T_f·(1 − e^(−α(t − t0)))`, where t0 is
 /// the time the solver was initialised at.

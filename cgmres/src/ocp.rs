@@ -201,7 +201,7 @@ pub trait Ocp {
 }
 
 /// What the problem's linear-quadratic model needs beyond [`Ocp`]: the costs, the dense
-/// Jacobians of f and the Hessians of the costs, for [`Linearised`](crate::Linearised), the
+/// Jacobians of f and the Hessians of the costs, for `Linearised` (feature `qp`), the
 /// Clarabel cross-check and the Lagrangian diagnostic. The solvers never call it.
 ///
 /// Jacobians and Hessians **overwrite** their outputs, row-major.

@@ -1,6 +1,6 @@
 //! Solver settings, validated once at construction.
 
-use crate::error::SettingsError;
+use crate::error::{non_negative, positive, SettingsError};
 use crate::horizon::Horizon;
 
 /// How the prediction model is discretised over one stage of the horizon.
@@ -81,22 +81,6 @@ impl Default for Settings {
             integrator: Integrator::Euler,
             measure_error_after: true,
         }
-    }
-}
-
-pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), SettingsError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(SettingsError::NotPositive { name, value })
-    }
-}
-
-pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), SettingsError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(SettingsError::Negative { name, value })
     }
 }
 

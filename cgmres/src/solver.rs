@@ -1,5 +1,5 @@
 //! [`Solver`]: what both C/GMRES solvers offer, so that code driving a controller (a control
-//! loop, [`sim`](crate::sim), a benchmark) is written once for either.
+//! loop, the `sim` feature's closed loop, a benchmark) is written once for either.
 
 use crate::core::Core;
 use crate::error::Error;
