@@ -76,6 +76,7 @@ pub(crate) struct Bound {
     pub(crate) lower: Option<Id>,
     pub(crate) upper: Option<Id>,
     pub(crate) weight: Id,
+    pub(crate) delta: Option<Id>,
     pub(crate) method: MethodKind,
     pub(crate) schedule: Schedule,
 }
@@ -497,7 +498,7 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
         .ineq
         .iter()
         .map(|q| {
-            let roots: Vec<Id> = [q.lower, q.upper, Some(q.weight)]
+            let roots: Vec<Id> = [q.lower, q.upper, Some(q.weight), q.delta]
                 .into_iter()
                 .flatten()
                 .collect();
@@ -505,6 +506,7 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
                 lower: q.lower,
                 upper: q.upper,
                 weight: q.weight,
+                delta: q.delta,
                 method: q.method,
                 schedule: schedule(&g, &roots),
             }

@@ -7,6 +7,7 @@ use proc_macro2::Span;
 use crate::ctxt::Ctxt;
 use crate::parse::{MethodKind, Problem};
 use crate::symbol::TIME;
+use syn::spanned::Spanned;
 
 pub(crate) fn check(cx: &Ctxt, p: &Problem) {
     unique_names(cx, p);
@@ -116,8 +117,21 @@ fn inequalities_have_a_method(cx: &Ctxt, p: &Problem) {
         if i.method.is_none() {
             cx.error(
                 span,
-                "an inequality needs a method\nhelp: add `dummy = weight`, `barrier = weight` or `semismooth = epsilon`",
+                "an inequality needs a method\nhelp: add `dummy = weight`, `barrier = weight`, `relaxed = weight` (with `delta = ..`), `penalty = weight` or `semismooth = epsilon`",
             );
+        }
+        // The relaxed barrier's quadratic starts at a slack δ: it needs one, and no other method
+        // takes one.
+        match (&i.method, &i.delta) {
+            (Some((MethodKind::Relaxed, e)), None) => cx.error(
+                e.span(),
+                "`relaxed` needs `delta = ..`\nhelp: the slack below which the barrier is quadratic, for example `delta = 0.1`",
+            ),
+            (Some((m, _)), Some((span, _))) if *m != MethodKind::Relaxed => cx.error(
+                *span,
+                "`delta` belongs to the relaxed barrier\nhelp: write `relaxed = weight, delta = ..`, or remove `delta`",
+            ),
+            _ => {}
         }
         // The Fischer–Burmeister condition pairs one multiplier with one slack.
         if matches!(i.method, Some((MethodKind::SemiSmooth, _)))

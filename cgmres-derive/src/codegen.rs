@@ -148,17 +148,20 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
             .map_or(quote!(::core::f64::NEG_INFINITY), |e| b.get(e));
         let upper = q.upper.map_or(quote!(::core::f64::INFINITY), |e| b.get(e));
         let weight = b.get(q.weight);
+        let delta = q.delta.map_or(quote!(::core::f64::NAN), |e| b.get(e));
         let method = match q.method {
-            MethodKind::Dummy => quote!(Dummy),
-            MethodKind::Barrier => quote!(Barrier),
-            MethodKind::SemiSmooth => quote!(SemiSmooth),
+            MethodKind::Dummy => quote!(Dummy { weight: #weight }),
+            MethodKind::Barrier => quote!(Barrier { weight: #weight }),
+            MethodKind::Relaxed => quote!(RelaxedBarrier { weight: #weight, delta: #delta }),
+            MethodKind::Penalty => quote!(Penalty { weight: #weight }),
+            MethodKind::SemiSmooth => quote!(SemiSmooth { weight: #weight }),
         };
         let i = Literal::usize_unsuffixed(i);
         arms.extend(quote! {
             #i => {
                 #lets
                 ::core::option::Option::Some(::cgmres::__private::Inequality::new(
-                    #lower, #upper, ::cgmres::__private::Method::#method { weight: #weight }))
+                    #lower, #upper, ::cgmres::__private::Method::#method))
             }
         });
     }

@@ -17,6 +17,8 @@ pub(crate) struct IneqIr {
     pub(crate) lower: Option<Id>,
     pub(crate) upper: Option<Id>,
     pub(crate) weight: Id,
+    /// The relaxed barrier's δ.
+    pub(crate) delta: Option<Id>,
     pub(crate) method: MethodKind,
 }
 
@@ -99,12 +101,14 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
             Some((kind, e)) => (*kind, lw.parameter_expr(e)),
             None => (MethodKind::Barrier, None),
         };
+        let delta = i.delta.as_ref().map(|(_, e)| lw.parameter_expr(e));
         if let (Some(z), Some(weight)) = (z, weight) {
             ineq.push(IneqIr {
                 z,
                 lower: lower.flatten(),
                 upper: upper.flatten(),
                 weight,
+                delta: delta.flatten(),
                 method,
             });
         }

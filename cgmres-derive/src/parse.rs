@@ -21,6 +21,9 @@ pub(crate) struct Field {
 pub(crate) enum MethodKind {
     Dummy,
     Barrier,
+    /// The relaxed barrier; its `delta` is the inequality's own option.
+    Relaxed,
+    Penalty,
     SemiSmooth,
 }
 
@@ -30,6 +33,8 @@ pub(crate) struct Ineq {
     pub(crate) lower: Option<Expr>,
     pub(crate) upper: Option<Expr>,
     pub(crate) method: Option<(MethodKind, Expr)>,
+    /// `delta = ..` (the relaxed barrier's), with the span of its key.
+    pub(crate) delta: Option<(Span, Expr)>,
 }
 
 /// Everything the attributes declare.
@@ -130,6 +135,7 @@ impl Parse for Item {
                     lower: None,
                     upper: None,
                     method: None,
+                    delta: None,
                 };
                 while !content.is_empty() {
                     content.parse::<Token![,]>()?;
@@ -143,20 +149,23 @@ impl Parse for Item {
                     match name.to_string().as_str() {
                         LOWER if ineq.lower.is_none() => ineq.lower = Some(e),
                         UPPER if ineq.upper.is_none() => ineq.upper = Some(e),
-                        DUMMY | BARRIER | SEMISMOOTH if ineq.method.is_some() => {
+                        DELTA if ineq.delta.is_none() => ineq.delta = Some((name.span(), e)),
+                        DUMMY | BARRIER | RELAXED | PENALTY | SEMISMOOTH if ineq.method.is_some() => {
                             return Err(syn::Error::new(
                                 name.span(),
-                                "an inequality takes one method: `dummy = weight`, `barrier = weight` or `semismooth = epsilon`",
+                                "an inequality takes one method: `dummy = weight`, `barrier = weight`, `relaxed = weight` (with `delta = ..`), `penalty = weight` or `semismooth = epsilon`",
                             ))
                         }
                         DUMMY => ineq.method = Some((MethodKind::Dummy, e)),
                         BARRIER => ineq.method = Some((MethodKind::Barrier, e)),
+                        RELAXED => ineq.method = Some((MethodKind::Relaxed, e)),
+                        PENALTY => ineq.method = Some((MethodKind::Penalty, e)),
                         SEMISMOOTH => ineq.method = Some((MethodKind::SemiSmooth, e)),
-                        LOWER | UPPER => return Err(slot_taken(&name.to_string())),
+                        LOWER | UPPER | DELTA => return Err(slot_taken(&name.to_string())),
                         other => {
                             return Err(syn::Error::new(
                                 name.span(),
-                                format!("unknown `inequality` option `{other}`\nhelp: expected `lower = ..`, `upper = ..`, `dummy = weight`, `barrier = weight` or `semismooth = epsilon`"),
+                                format!("unknown `inequality` option `{other}`\nhelp: expected `lower = ..`, `upper = ..`, `dummy = weight`, `barrier = weight`, `relaxed = weight` (with `delta = ..`), `penalty = weight` or `semismooth = epsilon`"),
                             ))
                         }
                     }

@@ -15,6 +15,9 @@ pub(crate) const UPPER: &str = "upper";
 pub(crate) const DUMMY: &str = "dummy";
 pub(crate) const BARRIER: &str = "barrier";
 pub(crate) const SEMISMOOTH: &str = "semismooth";
+pub(crate) const RELAXED: &str = "relaxed";
+pub(crate) const DELTA: &str = "delta";
+pub(crate) const PENALTY: &str = "penalty";
 /// The time, usable in every expression.
 pub(crate) const TIME: &str = "t";
 

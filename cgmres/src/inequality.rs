@@ -1,7 +1,8 @@
 //! Inequalities: how each is declared ([`Inequality`], [`Method`]) and the terms each method
-//! adds to the residual: the log barrier, the dummy-input equality ψ(z) + s² = 0, or the
-//! semi-smooth Fischer–Burmeister condition on a multiplier; grouped by method into the rows the
-//! NLP's stage loop reads ([`Rows`]).
+//! adds to the residual: a cost term (the log barrier, the relaxed log barrier, the exterior
+//! penalty), the dummy-input equality ψ(z) + s² = 0, or the semi-smooth Fischer–Burmeister
+//! condition on a multiplier; grouped by method into the rows the NLP's stage loop reads
+//! ([`Rows`]).
 
 /// How an inequality is imposed.
 ///
@@ -12,7 +13,8 @@ pub enum Method {
     /// Ohtsuka's dummy-input (slack) method: a dummy input `s` and a multiplier `μ` are added per
     /// inequality, with `ψ(z) + s² = 0` as an equality (ψ ≤ 0 is the feasible set, see
     /// [`Inequality`]) and the linear penalty `−weight·s` in the stage cost, which keeps `s` away
-    /// from zero.
+    /// from zero. The bound holds where the optimality conditions do (F = 0): while C/GMRES
+    /// tracks a sudden change, the inputs may leave the box by as much as ‖F‖ allows.
     Dummy {
         /// The dummy penalty r (> 0).
         weight: f64,
@@ -22,6 +24,24 @@ pub enum Method {
     /// error naming the stage.
     Barrier {
         /// The barrier weight ε (> 0).
+        weight: f64,
+    },
+    /// The relaxed log barrier: the log barrier where each slack d (z − lower, upper − z) is
+    /// above `delta`, and below it the quadratic that continues it with the same value, slope
+    /// and curvature, `weight·(½[((d − 2δ)/δ)² − 1] − ln δ)`. Defined for every z (C²), so a
+    /// prediction can never leave its domain; the bound holds only approximately (the cost
+    /// rises steeply past it). No extra unknowns.
+    RelaxedBarrier {
+        /// The barrier weight ε (> 0).
+        weight: f64,
+        /// The slack δ (> 0) below which the barrier is quadratic.
+        delta: f64,
+    },
+    /// A soft constraint: the exterior penalty `½·weight·v²` on the violation v (how far z is
+    /// below `lower` or above `upper`), zero where the constraint holds. For constraints the
+    /// plant may have to break; no extra unknowns.
+    Penalty {
+        /// The penalty weight ρ (> 0).
         weight: f64,
     },
     /// The semi-smooth Fischer–Burmeister method, for an inequality with exactly one finite
@@ -36,13 +56,24 @@ pub enum Method {
 }
 
 impl Method {
-    /// The dummy penalty or barrier weight.
+    /// The dummy penalty, barrier weight, penalty weight or smoothing.
     pub fn weight(&self) -> f64 {
         match *self {
             Method::Dummy { weight }
             | Method::Barrier { weight }
+            | Method::RelaxedBarrier { weight, .. }
+            | Method::Penalty { weight }
             | Method::SemiSmooth { weight } => weight,
         }
+    }
+
+    /// Whether the method adds a term to the stage cost and no unknowns (the barriers and the
+    /// penalty).
+    pub fn is_cost(&self) -> bool {
+        matches!(
+            self,
+            Method::Barrier { .. } | Method::RelaxedBarrier { .. } | Method::Penalty { .. }
+        )
     }
 
     /// Whether this is the semi-smooth Fischer–Burmeister method.
@@ -125,6 +156,11 @@ impl Inequality {
         if self.method.is_semismooth() && self.lower.is_finite() && self.upper.is_finite() {
             return Err("the semi-smooth method takes one bound: write a box as two inequalities");
         }
+        if let Method::RelaxedBarrier { delta, .. } = self.method {
+            if !(delta.is_finite() && delta > 0.0) {
+                return Err("the relaxed barrier's delta must be finite and > 0");
+            }
+        }
         Ok(())
     }
 }
@@ -132,8 +168,8 @@ impl Inequality {
 /// How one inequality enters the residual, with its index among its method's unknowns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Role {
-    /// A log barrier in the stage cost; no unknowns.
-    Barrier,
+    /// A term in the stage cost (barrier, relaxed barrier, penalty); no unknowns.
+    Cost,
     /// The k-th dummy input and dummy multiplier.
     Dummy(usize),
     /// The k-th semi-smooth multiplier.
@@ -144,8 +180,8 @@ pub(crate) enum Role {
 /// branch-free form (read again at every refresh).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Rows {
-    /// Barrier inequalities, by index.
-    pub(crate) barriers: Vec<usize>,
+    /// The cost-term inequalities, by index.
+    pub(crate) costs: Vec<usize>,
     pub(crate) dummies: Vec<DummyRow>,
     pub(crate) semismooth: Vec<SemiSmoothRow>,
 }
@@ -204,13 +240,13 @@ impl Rows {
     /// Reads the bounds and weights, in place: after the first reading the rows have their
     /// capacity, so a refresh allocates nothing.
     pub(crate) fn read(&mut self, specs: &[Inequality], roles: &[Role]) {
-        self.barriers.clear();
+        self.costs.clear();
         self.dummies.clear();
         self.semismooth.clear();
         for (j, (spec, role)) in specs.iter().zip(roles).enumerate() {
             let weight = spec.method.weight();
             match *role {
-                Role::Barrier => self.barriers.push(j),
+                Role::Cost => self.costs.push(j),
                 Role::Dummy(k) => self.dummies.push(DummyRow {
                     j,
                     k,
@@ -228,39 +264,72 @@ impl Rows {
     }
 }
 
-/// The barrier `−ε·[ln(z − lower) + ln(upper − z)]` (finite bounds only), or `None` outside its
-/// domain.
-pub(crate) fn barrier(spec: &Inequality, z: f64) -> Option<f64> {
-    let eps = spec.method.weight();
-    let mut b = 0.0;
-    if spec.lower.is_finite() {
-        let d = z - spec.lower;
-        if d.is_nan() || d <= 0.0 {
-            return None;
-        }
-        b -= eps * d.ln();
-    }
-    if spec.upper.is_finite() {
-        let d = spec.upper - z;
-        if d.is_nan() || d <= 0.0 {
-            return None;
-        }
-        b -= eps * d.ln();
-    }
-    Some(b)
+/// The slacks of an inequality's finite bounds: `z − lower` and `upper − z`, `None` for an
+/// infinite one.
+#[inline(always)]
+fn slacks(spec: &Inequality, z: f64) -> [Option<f64>; 2] {
+    [
+        spec.lower.is_finite().then_some(z - spec.lower),
+        spec.upper.is_finite().then_some(spec.upper - z),
+    ]
 }
 
-/// d(barrier)/dz, for z inside the domain.
-pub(crate) fn barrier_slope(spec: &Inequality, z: f64) -> f64 {
-    let eps = spec.method.weight();
-    let mut g = 0.0;
-    if spec.lower.is_finite() {
-        g -= eps / (z - spec.lower);
+/// A cost-term inequality's term in the stage cost at z, or `None` outside a log barrier's
+/// domain. Per finite bound with slack d: the log barrier `−ε·ln d`; the relaxed barrier, that
+/// for d > δ and `ε·(½[((d − 2δ)/δ)² − 1] − ln δ)` below; the penalty `½ρ·min(d, 0)²`.
+pub(crate) fn cost(spec: &Inequality, z: f64) -> Option<f64> {
+    let mut total = 0.0;
+    for d in slacks(spec, z).into_iter().flatten() {
+        total += match spec.method {
+            Method::Barrier { weight } => {
+                if d.is_nan() || d <= 0.0 {
+                    return None;
+                }
+                -weight * d.ln()
+            }
+            Method::RelaxedBarrier { weight, delta } => {
+                if d > delta {
+                    -weight * d.ln()
+                } else {
+                    let r = (d - 2.0 * delta) / delta;
+                    weight * (0.5 * (r * r - 1.0) - delta.ln())
+                }
+            }
+            Method::Penalty { weight } => 0.5 * weight * d.min(0.0) * d.min(0.0),
+            _ => 0.0,
+        };
     }
-    if spec.upper.is_finite() {
-        g += eps / (spec.upper - z);
+    Some(total)
+}
+
+/// Whether z is inside the domain of the inequality's cost term (always, but for the log
+/// barrier).
+#[inline(always)]
+pub(crate) fn inside(spec: &Inequality, z: f64) -> bool {
+    match spec.method {
+        Method::Barrier { .. } => slacks(spec, z).into_iter().flatten().all(|d| d > 0.0),
+        _ => true,
     }
-    g
+}
+
+/// d(cost)/dz, for z inside the domain: each bound's term's slope in its slack d, times
+/// dd/dz = ±1.
+#[inline(always)]
+pub(crate) fn cost_slope(spec: &Inequality, z: f64) -> f64 {
+    let slope = |d: f64| match spec.method {
+        Method::Barrier { weight } => -weight / d,
+        Method::RelaxedBarrier { weight, delta } => {
+            if d > delta {
+                -weight / d
+            } else {
+                weight * (d - 2.0 * delta) / (delta * delta)
+            }
+        }
+        Method::Penalty { weight } => weight * d.min(0.0),
+        _ => 0.0,
+    };
+    let [lo, hi] = slacks(spec, z);
+    lo.map_or(0.0, slope) - hi.map_or(0.0, slope)
 }
 
 /// ψ(z), non-positive exactly on the feasible set: `(z − lo)(z − hi)` for a box, `lo − z` or
@@ -389,14 +458,89 @@ mod tests {
         ];
         for spec in specs {
             for z in [-0.4, 0.1, 0.3] {
-                let fd = slope_fd(|z| barrier(&spec, z).unwrap_or(f64::NAN), z);
+                let fd = slope_fd(|z| cost(&spec, z).unwrap_or(f64::NAN), z);
                 if fd.is_finite() {
-                    assert!((fd - barrier_slope(&spec, z)).abs() < 1e-6);
+                    assert!((fd - cost_slope(&spec, z)).abs() < 1e-6);
                 }
                 let fd = slope_fd(|z| psi(&spec, z), z);
                 assert!((fd - Psi::of(&spec).slope(z)).abs() < 1e-8);
             }
         }
+    }
+
+    #[test]
+    fn the_relaxed_barrier_continues_the_log_barrier_twice_differentiably() {
+        let (eps, delta) = (0.2, 0.1);
+        let m = Method::RelaxedBarrier { weight: eps, delta };
+        let log = |d: f64| -eps * d.ln();
+        for spec in [Inequality::at_least(1.0, m), Inequality::at_most(1.0, m)] {
+            let d = |z: f64| {
+                if spec.lower.is_finite() {
+                    z - 1.0
+                } else {
+                    1.0 - z
+                }
+            };
+            let z_of = |d: f64| {
+                if spec.lower.is_finite() {
+                    1.0 + d
+                } else {
+                    1.0 - d
+                }
+            };
+            // The log barrier itself above δ, defined everywhere below it.
+            for slack in [0.15, 0.5, 3.0] {
+                let z = z_of(slack);
+                assert!((cost(&spec, z).unwrap() - log(d(z))).abs() < 1e-14);
+            }
+            for slack in [0.05, 0.0, -1.0, -50.0] {
+                assert!(inside(&spec, z_of(slack)) && cost(&spec, z_of(slack)).is_some());
+            }
+            // Value, slope and curvature meet at d = δ from both sides.
+            let f = |slack: f64| cost(&spec, z_of(slack)).unwrap();
+            let (below, above) = (delta - 1e-9, delta + 1e-9);
+            assert!((f(below) - f(above)).abs() < 1e-7);
+            assert!((f(delta) + eps * delta.ln()).abs() < 1e-15);
+            let slope = |slack: f64| cost_slope(&spec, z_of(slack));
+            assert!((slope(below) - slope(above)).abs() < 1e-6);
+            let h = 1e-5;
+            let curve = |s: f64| (slope(s + h) - slope(s - h)) / (2.0 * h);
+            // The curvature: ε/δ² below δ, ε/d² above, equal at δ.
+            for s in [delta - 1e-4, delta + 1e-4] {
+                let sign = if spec.lower.is_finite() { 1.0 } else { -1.0 };
+                let want = eps / (s.max(delta) * s.max(delta));
+                assert!(
+                    (sign * curve(s) - want).abs() < 1e-4 * want,
+                    "{s}: {}",
+                    curve(s)
+                );
+            }
+            for slack in [-0.3, 0.02, 0.08, 0.12, 0.7] {
+                let fd = slope_fd(|z| cost(&spec, z).unwrap(), z_of(slack));
+                assert!(
+                    (fd - cost_slope(&spec, z_of(slack))).abs() < 1e-6,
+                    "{slack}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_penalty_is_half_rho_times_the_violation_squared() {
+        let spec = Inequality::new(-1.0, 2.0, Method::Penalty { weight: 4.0 });
+        for (z, want) in [(0.0, 0.0), (2.0, 0.0), (2.5, 0.5), (-1.5, 0.5), (-3.0, 8.0)] {
+            assert_eq!(cost(&spec, z), Some(want), "{z}");
+        }
+        for z in [-3.0, -0.2, 1.0, 2.7] {
+            let fd = slope_fd(|z| cost(&spec, z).unwrap(), z);
+            assert!((fd - cost_slope(&spec, z)).abs() < 1e-6, "{z}");
+        }
+        assert!(Method::Penalty { weight: 1.0 }.is_cost());
+        let bad = Method::RelaxedBarrier {
+            weight: 1.0,
+            delta: 0.0,
+        };
+        assert!(Inequality::at_least(0.0, bad).validate().is_err());
     }
 
     #[test]
@@ -422,10 +566,12 @@ mod tests {
 
     #[test]
     fn barrier_domain_and_feasible_sign() {
+        let barrier = Inequality::new(0.0, 1.0, Method::Barrier { weight: 0.1 });
+        assert!(cost(&barrier, 0.0).is_none());
+        assert!(cost(&barrier, 1.5).is_none());
+        assert!(cost(&barrier, f64::NAN).is_none());
+        assert!(!inside(&barrier, 0.0) && inside(&barrier, 0.5));
         let spec = Inequality::new(0.0, 1.0, Method::Dummy { weight: 0.1 });
-        assert!(barrier(&spec, 0.0).is_none());
-        assert!(barrier(&spec, 1.5).is_none());
-        assert!(barrier(&spec, f64::NAN).is_none());
         assert!(psi(&spec, 0.5) < 0.0 && psi(&spec, 1.5) > 0.0);
         let fb = Inequality::at_least(1.0, Method::SemiSmooth { weight: 0.01 });
         for z in [1.5, 3.0, 0.5] {

@@ -207,7 +207,7 @@ fn consistent_guess<O: Ocp>(
                 Role::SemiSmooth(k) => {
                     u[layout.semismooth(i).start + k] = consistent_multiplier(spec, z[j]);
                 }
-                Role::Barrier => {}
+                Role::Cost => {}
             }
         }
     }

@@ -113,7 +113,7 @@
 //! | `dynamics(state = expr, ..)` | ẋ, one equation per state |
 //! | `stage_cost = expr`, `terminal_cost = expr` | L and φ (φ may not use inputs) |
 //! | `equality(expr)` | C = 0 |
-//! | `inequality(expr, lower = e, upper = e, dummy = r \| barrier = ε \| semismooth = ε)` | a bounded quantity and its [`Method`] (`semismooth` takes one bound); bounds and weights may use parameters |
+//! | `inequality(expr, lower = e, upper = e, dummy = r \| barrier = ε \| relaxed = ε, delta = δ \| penalty = ρ \| semismooth = ε)` | a bounded quantity and its [`Method`] (`semismooth` takes one bound); bounds and weights may use parameters |
 //!
 //! Expressions use numbers, names, `t`, `+ - * /`, unary `-`, `.sin() .cos() .tan() .exp() .ln()
 //! .sqrt() .abs() .tanh() .powi(n) .powf(p) .atan2(x)` and `f64::consts::*`. The macro forms

@@ -12,7 +12,7 @@
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
 use crate::error::Error;
-use crate::inequality::{barrier, barrier_slope, psi, slack, Role, Rows};
+use crate::inequality::{cost, cost_slope, inside, psi, slack, Role, Rows};
 use crate::inequality::{Inequality, Method};
 use crate::integrator::Stepper;
 use crate::layout::Layout;
@@ -102,7 +102,9 @@ impl Nlp {
         for i in 0..O::NI {
             let spec = read_inequality(ocp, i)?;
             roles.push(match spec.method {
-                Method::Barrier { .. } => Role::Barrier,
+                Method::Barrier { .. } | Method::RelaxedBarrier { .. } | Method::Penalty { .. } => {
+                    Role::Cost
+                }
                 Method::Dummy { .. } => {
                     nd += 1;
                     Role::Dummy(nd - 1)
@@ -417,13 +419,13 @@ impl Nlp {
             let (f_d, f_f) = rest.split_at_mut(layout.nd);
             if O::NI > 0 {
                 ocp.inequalities(ti, xi, ui, w0, z);
-                for &j in &rows.barriers {
+                for &j in &rows.costs {
                     let spec = &specs[j];
-                    if barrier(spec, z[j]).is_none() {
+                    if !inside(spec, z[j]) {
                         // Keep going down to report the earliest stage.
                         outside = Some(domain_error(spec, i, j, z[j]));
                     }
-                    z_weights[j] = barrier_slope(spec, z[j]);
+                    z_weights[j] = cost_slope(spec, z[j]);
                 }
                 let s = &u[layout.dummy(i)];
                 let mu_d = &u[layout.mu_d(i)];
@@ -494,7 +496,9 @@ impl Nlp {
 
     /// Whether the problem has barrier inequalities.
     pub(crate) fn has_barriers(&self) -> bool {
-        self.roles.contains(&Role::Barrier)
+        self.specs
+            .iter()
+            .any(|s| matches!(s.method, Method::Barrier { .. }))
     }
 
     /// The first stage whose prediction from x0 with `u` leaves a barrier's domain, if any.
@@ -517,7 +521,7 @@ impl Nlp {
             let w0 = &w[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, &u[self.layout.u(i)], w0, &mut self.z);
             for (j, spec) in self.specs.iter().enumerate() {
-                if self.roles[j] == Role::Barrier && barrier(spec, self.z[j]).is_none() {
+                if self.roles[j] == Role::Cost && !inside(spec, self.z[j]) {
                     return Ok(Some(domain_error(spec, i, j, self.z[j])));
                 }
             }
@@ -559,8 +563,8 @@ impl Nlp {
             ocp.inequalities(ti, xi, ui, w0, &mut z);
             for (k, spec) in self.specs.iter().enumerate() {
                 match self.roles[k] {
-                    Role::Barrier => {
-                        l += barrier(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?
+                    Role::Cost => {
+                        l += cost(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?
                     }
                     Role::Dummy(d) => {
                         let s = u[layout.dummy(i)][d];

@@ -1,0 +1,8 @@
+use cgmres::Ocp;
+
+#[derive(Ocp)]
+#[ocp(states(x), inputs(u), dynamics(x = u), stage_cost = u.powi(2),
+      inequality(x, lower = -1.0, barrier = 0.01, delta = 0.1))]
+struct Problem {}
+
+fn main() {}
