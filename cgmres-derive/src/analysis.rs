@@ -68,6 +68,9 @@ pub(crate) struct Plan {
     pub(crate) methods: Vec<Method>,
     /// Each inequality's declaration.
     pub(crate) bounds: Vec<Bound>,
+    /// Per input, the inequalities on that input alone that bound it when applied (every
+    /// method but the soft penalty).
+    pub(crate) input_boxes: Vec<Vec<usize>>,
 }
 
 /// An inequality's bounds, weight and method, with their schedule (expressions of
@@ -512,8 +515,21 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
             }
         })
         .collect();
+    let input_boxes = (0..nu)
+        .map(|k| {
+            m.ineq
+                .iter()
+                .enumerate()
+                .filter(|(_, q)| {
+                    q.method != MethodKind::Penalty && *g.node(q.z) == Node::Sym(Sym::U(k))
+                })
+                .map(|(i, _)| i)
+                .collect()
+        })
+        .collect();
     Plan {
         g,
+        input_boxes,
         nx,
         nu,
         nw,

@@ -165,6 +165,39 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
             }
         });
     }
+    // Each input's box: the intersection of its inequalities' bounds, each in its own block
+    // (their schedules' temporaries would collide).
+    let mut boxes = TokenStream::new();
+    for (k, list) in plan
+        .input_boxes
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| !l.is_empty())
+    {
+        let mut body = TokenStream::new();
+        let mut names = Vec::new();
+        for (n, &i) in list.iter().enumerate() {
+            let q = &plan.bounds[i];
+            let b = render(&plan.g, q.schedule.clone(), &leaf(p), Vec::new());
+            let lets = &b.lets;
+            let lower = q
+                .lower
+                .map_or(quote!(::core::f64::NEG_INFINITY), |e| b.get(e));
+            let upper = q.upper.map_or(quote!(::core::f64::INFINITY), |e| b.get(e));
+            let name = Ident::new(&format!("b{n}"), Span::call_site());
+            body.extend(quote!(let #name: (f64, f64) = { #lets (#lower, #upper) };));
+            names.push(name);
+        }
+        let first = &names[0];
+        let rest = &names[1..];
+        let k = Literal::usize_unsuffixed(k);
+        boxes.extend(quote! {
+            #k => {
+                #body
+                (#first.0 #(.max(#rest.0))*, #first.1 #(.min(#rest.1))*)
+            }
+        });
+    }
     let signals = match &p.signal_fn {
         Some(path) if path.get_ident().is_some() => quote!(Self::#path(self, t, w)),
         Some(path) => quote!(#path(self, t, w)),
@@ -205,6 +238,10 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
                 #[inline]
                 fn inequality(&self, i: usize) -> ::core::option::Option<::cgmres::__private::Inequality> {
                     match i { #arms _ => ::core::option::Option::None }
+                }
+                #[inline]
+                fn input_bounds(&self, k: usize) -> (f64, f64) {
+                    match k { #boxes _ => (::core::f64::NEG_INFINITY, ::core::f64::INFINITY) }
                 }
                 #(#ocp_methods)*
             }

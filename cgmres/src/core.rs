@@ -3,7 +3,7 @@
 
 use crate::error::{check_len, Error};
 use crate::layout::Layout;
-use crate::nlp::Nlp;
+use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::settings::Settings;
 
@@ -22,6 +22,8 @@ pub struct Core<O: Ocp> {
     /// The start of a growing horizon.
     pub(crate) t0: f64,
     pub(crate) initialized: bool,
+    /// The first inputs projected onto their boxes (see `Solver::projected_input`).
+    pub(crate) projected: Vec<f64>,
 }
 
 impl<O: Ocp> Core<O> {
@@ -41,6 +43,7 @@ impl<O: Ocp> Core<O> {
             udot: vec![0.0; dim],
             t0: 0.0,
             initialized: false,
+            projected: vec![0.0; O::NU],
         })
     }
 
@@ -77,6 +80,25 @@ impl<O: Ocp> Core<O> {
             return Err(Error::NotInitialized);
         }
         self.check_point(t, x)
+    }
+
+    /// The first stage's inputs, each projected onto its box `Ocp::input_bounds` (max, then
+    /// min: no panic for a NaN or an empty box).
+    pub(crate) fn project(&mut self) -> &[f64] {
+        for (k, p) in self.projected.iter_mut().enumerate() {
+            let (lower, upper) = self.ocp.input_bounds(k);
+            *p = self.u[k].max(lower).min(upper);
+        }
+        &self.projected
+    }
+
+    /// The states the current inputs produce from (t, x), on the grid at t: one forward pass.
+    pub(crate) fn rollout(&mut self, t: f64, x: &[f64]) -> Result<&[f64], Error> {
+        self.check_point(t, x)?;
+        let dtau = self.stage_length(t);
+        self.nlp
+            .forward(&self.ocp, t, dtau, x, &self.u, &mut Trajectory::Simulated)?;
+        Ok(self.nlp.states())
     }
 
     /// Replaces U with a finite vector of its length and resets U̇.

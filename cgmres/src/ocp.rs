@@ -95,6 +95,15 @@ pub trait Ocp {
         None
     }
 
+    /// The box `(lower, upper)` input `k` (`k < NU`) must stay in when it is applied: the
+    /// intersection of the hard inequalities on that input alone. The default is unbounded;
+    /// `#[derive(Ocp)]` collects the inequalities whose quantity is a bare input (all methods
+    /// but `Penalty`, a soft constraint). [`Solver::projected_input`](crate::Solver::projected_input)
+    /// projects onto it.
+    fn input_bounds(&self, _k: usize) -> (f64, f64) {
+        (f64::NEG_INFINITY, f64::INFINITY)
+    }
+
     /// Writes the constrained quantities z(t, x, u, w).
     fn inequalities(&self, _t: f64, _x: &[f64], _u: &[f64], _w: &[f64], _z: &mut [f64]) {}
 

@@ -52,10 +52,19 @@ pub trait Solver {
     /// with the trajectories' defects).
     fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error>;
 
-    /// The predicted states x₀..x_N, (N + 1)·NX values, stage-major: for single shooting those
-    /// of the last residual evaluation, for multiple shooting the stored trajectory (empty
-    /// before the first update).
+    /// The states x₀..x_N the solver holds, (N + 1)·NX values, stage-major: for single
+    /// shooting those of its last residual evaluation (after an update, that may be a GMRES
+    /// probe or the step check rather than the new solution), for multiple shooting the stored
+    /// trajectory (empty before the first update). For the prediction of the current solution,
+    /// use [`rollout`](Self::rollout).
     fn predicted_states(&self) -> &[f64];
+
+    /// The rollout of the current solution: the states x₀..x_N ((N + 1)·NX values,
+    /// stage-major) that its inputs produce from the state `x` at time `t`, on the horizon's
+    /// grid at t, through the solver's own integrator. One forward pass; allocates nothing.
+    fn rollout(&mut self, t: f64, x: &[f64]) -> Result<&[f64], Error> {
+        self.core_mut().rollout(t, x)
+    }
 
     #[doc(hidden)]
     fn core(&self) -> &Core<Self::Problem>;
@@ -101,6 +110,32 @@ pub trait Solver {
     /// The input to apply now: the first stage's inputs.
     fn input(&self) -> &[f64] {
         &self.core().u[..Self::Problem::NU]
+    }
+
+    /// The input to apply now, each entry projected onto its box ([`Ocp::input_bounds`]).
+    ///
+    /// [`input`](Self::input) is the solution itself: right for the solver's own bookkeeping
+    /// and for plants that clip nothing, but while C/GMRES tracks a sudden change (a setpoint
+    /// step, a disturbance) a dummy-input or semi-smooth bound holds only approximately and the
+    /// solution may leave its box. Send an actuator this one.
+    ///
+    /// ```
+    /// use cgmres::{Ocp, Settings, SingleShooting, Solver};
+    ///
+    /// #[derive(Ocp)]
+    /// #[ocp(states(x), inputs(u), dynamics(x = u), stage_cost = u.powi(2),
+    ///       inequality(u, lower = -1.0, upper = 1.0, dummy = 0.1))]
+    /// struct Bounded {}
+    ///
+    /// let mut solver = SingleShooting::new(Bounded {}, Settings { stages: 2, ..Settings::default() })?;
+    /// // u, s, μ per stage: a first input past its bound.
+    /// solver.init_with_solution(0.0, &[1.2, 0.1, 1.0, 0.5, 0.1, 1.0])?;
+    /// assert_eq!(solver.input(), &[1.2]);
+    /// assert_eq!(solver.projected_input(), &[1.0]);
+    /// # Ok::<(), cgmres::Error>(())
+    /// ```
+    fn projected_input(&mut self) -> &[f64] {
+        self.core_mut().project()
     }
 
     /// The inputs of stage `i` (`None` past the horizon).
