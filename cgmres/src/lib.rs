@@ -180,6 +180,7 @@ mod nlp;
 mod ocp;
 #[cfg(feature = "qp")]
 pub mod qp;
+mod reference;
 mod settings;
 #[cfg(feature = "sim")]
 pub mod sim;
@@ -197,6 +198,7 @@ pub use layout::Layout;
 pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
 pub use ocp::{Ocp, QuadraticModel};
+pub use reference::RateLimited;
 pub use settings::{InitSettings, Integrator, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
