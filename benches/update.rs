@@ -642,9 +642,59 @@ fn initialisation(c: &mut Criterion) {
     group.finish();
 }
 
+/// The worst case of bounded recovery: threshold 0, so every update spends its budget (22
+/// evaluations: two Newton directions of 10 GMRES products and a trial each), against the same
+/// solver without recovery, interleaved; the ratio the budget predicts is (12 + 22)/12.
+fn recovery(c: &mut Criterion) {
+    let mut group = c.benchmark_group("recovery");
+    let x = [0.1, 0.5, 0.0, 0.0];
+    let nominal = cartpole_settings(100, 10);
+    let budget = 22;
+    let recovering = Settings {
+        recovery: cgmres::Recovery {
+            threshold: 0.0,
+            evaluations: budget,
+            krylov: 10,
+        },
+        ..nominal
+    };
+    let mut plain = warmed(DerivedCartPole::new(), nominal, &x, &[0.01], 3000);
+    let mut worst = warmed(DerivedCartPole::new(), recovering, &x, &[0.01], 3000);
+    let mut spent = 0;
+    let (rec, nom) = side_by_side(
+        1e-3,
+        3.0,
+        |t| {
+            spent = worst.update(t, &x).unwrap().recovery_evaluations;
+        },
+        |t| {
+            black_box(plain.update(t, &x).unwrap());
+        },
+    );
+    let evals = nominal.kmax + 2;
+    println!(
+        "cart-pole SS N=100 kmax=10, recovery at every update ({spent} of {budget} evaluations \
+         spent): median update {:.2} µs against {:.2} µs without, ratio {:.3}, predicted \
+         ({evals} + {spent})/{evals} = {:.3}",
+        rec * 1e6,
+        nom * 1e6,
+        rec / nom,
+        (evals + spent) as f64 / evals as f64
+    );
+    let mut t = 10.0;
+    group.bench_function("cartpole_ss_n100_k10_recovery_worst_case", |b| {
+        b.iter(|| {
+            t += 1e-3;
+            black_box(worst.update(t, &x).unwrap())
+        })
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
     updates,
+    recovery,
     multiple_shooting,
     scaling,
     model_functions,

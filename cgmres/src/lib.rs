@@ -180,6 +180,7 @@ mod nlp;
 mod ocp;
 #[cfg(feature = "qp")]
 pub mod qp;
+mod recovery;
 mod reference;
 mod settings;
 #[cfg(feature = "sim")]
@@ -199,7 +200,7 @@ pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
 pub use ocp::{Ocp, QuadraticModel};
 pub use reference::RateLimited;
-pub use settings::{InitSettings, Integrator, Settings};
+pub use settings::{InitSettings, Integrator, Recovery, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
 pub use status::{GmresInfo, InitInfo, UpdateInfo};

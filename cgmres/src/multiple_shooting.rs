@@ -37,10 +37,11 @@ use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
+use crate::recovery::{recover, recovery_gmres, Work};
 use crate::settings::Settings;
 use crate::solver::Solver;
 use crate::status::UpdateInfo;
-use crate::vector::{advance, dot, first_non_finite, gather, scatter_add, step_kept};
+use crate::vector::{advance, dot, first_non_finite, gather, norm, scatter_add, step_kept};
 
 /// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
 ///
@@ -118,6 +119,8 @@ pub struct MultipleShooting<O: Ocp> {
     dummy_slots: Vec<usize>,
     /// GMRES on the unknowns without the dummies, with its vectors.
     gmres: MatrixFreeGmres,
+    /// GMRES on all of U, for the recovery's Newton steps (empty unless recovery is on).
+    recovery_gmres: MatrixFreeGmres,
     b: Vec<f64>,
     delta: Vec<f64>,
     udot0: Vec<f64>,
@@ -173,6 +176,7 @@ impl<O: Ocp> MultipleShooting<O> {
                 .flat_map(|i| layout.dummy(i).chain(layout.mu_d(i)))
                 .collect(),
             gmres: MatrixFreeGmres::new(kept, settings.kmax),
+            recovery_gmres: recovery_gmres(kept, &settings),
             b: vec![0.0; kept],
             delta: vec![0.0; kept],
             udot0: vec![0.0; kept],
@@ -336,6 +340,57 @@ impl<O: Ocp> MultipleShooting<O> {
     }
 }
 
+impl<O: Ocp> MultipleShooting<O> {
+    /// The bounded recovery of `Settings::recovery`, where the pinned error `error` exceeds its
+    /// threshold: Newton–GMRES on the single-shooting residual from U (one evaluation for F,
+    /// then the budget), and X, Λ simulated from the result (one evaluation), their defects zero
+    /// and F_U pinned again (one more). Returns the evaluations spent and ‖F‖ after.
+    fn recover(
+        &mut self,
+        t: f64,
+        dtau: f64,
+        x: &[f64],
+        error: f64,
+    ) -> Result<(usize, Option<f64>), Error> {
+        let r = self.core.settings.recovery;
+        if !(error > r.threshold && r.evaluations > 0) {
+            return Ok((0, None));
+        }
+        let h = self.core.settings.fd_step;
+        let Core { ocp, nlp, u, .. } = &mut self.core;
+        // A residual that fails here leaves everything as it was: nothing to recover from.
+        let (spent, _) = match nlp.residual(ocp, t, dtau, x, u, &mut self.res) {
+            Ok(()) => {
+                let work = Work {
+                    gmres: &mut self.recovery_gmres,
+                    b: &mut self.b_full,
+                    d: &mut self.delta_full,
+                    trial: &mut self.u_trial,
+                };
+                let e = norm(&self.res);
+                recover(
+                    ocp,
+                    nlp,
+                    work,
+                    t,
+                    dtau,
+                    x,
+                    u,
+                    &mut self.res,
+                    e,
+                    h,
+                    r.evaluations,
+                )
+            }
+            Err(_) => return Ok((1, Some(error))),
+        };
+        self.trajectories = false;
+        self.ensure_trajectories(t, dtau, x)?;
+        let after = self.pinned(t, dtau, x)?;
+        Ok((spent + 3, Some(after)))
+    }
+}
+
 impl<O: Ocp> Solver for MultipleShooting<O> {
     type Problem = O;
 
@@ -384,6 +439,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
         let dtau_next = self.core.stage_length(t_next);
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
+        let (recovery_evaluations, error_recovered) = self.recover(t, dtau, x, error_before)?;
         let decay = 1.0 - h * s.zeta;
         for d in self.defect_x.iter_mut().chain(self.defect_l.iter_mut()) {
             *d *= decay;
@@ -541,6 +597,8 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             error_after,
             gmres: gmres_info,
             step: 1.0,
+            recovery_evaluations,
+            error_recovered,
             elapsed: start.elapsed(),
         })
     }

@@ -66,6 +66,46 @@ pub struct Settings {
     /// Whether `update` also evaluates ‖F‖ for the new solution at the predicted next time and
     /// state (one more residual evaluation). Default true.
     pub measure_error_after: bool,
+    /// Bounded recovery when tracking is lost (off by default).
+    pub recovery: Recovery,
+}
+
+/// Bounded recovery inside `update`: when the optimality error of the solution an update starts
+/// from exceeds `threshold`, the update first spends at most `evaluations` extra residual
+/// evaluations on damped Newton–GMRES at the measured (t, x): each step `krylov` GMRES products
+/// for the direction, then trial points along it (the full step, halved while ‖F‖ does not
+/// fall), each one evaluation; then it continues as usual from the improved solution. The worst
+/// case is fixed: an update costs at most `evaluations` more than without recovery (multiple
+/// shooting, which recovers on the single-shooting residual and then takes its trajectories from
+/// the recovered inputs, three more).
+///
+/// ```
+/// use cgmres::{Recovery, Settings};
+/// let s = Settings {
+///     recovery: Recovery { threshold: 1.0, evaluations: 50, krylov: 40 },
+///     ..Settings::default()
+/// };
+/// assert!(s.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Recovery {
+    /// ‖F‖ above which an update recovers first (≥ 0). Default +∞ (never).
+    pub threshold: f64,
+    /// The budget of extra residual evaluations per update. Default 0 (off).
+    pub evaluations: usize,
+    /// GMRES iterations per Newton direction (≥ 1; clipped to the number of unknowns).
+    /// Default 40.
+    pub krylov: usize,
+}
+
+impl Default for Recovery {
+    fn default() -> Self {
+        Recovery {
+            threshold: f64::INFINITY,
+            evaluations: 0,
+            krylov: 40,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -80,6 +120,7 @@ impl Default for Settings {
             horizon: Horizon::fixed(1.0),
             integrator: Integrator::Euler,
             measure_error_after: true,
+            recovery: Recovery::default(),
         }
     }
 }
@@ -91,6 +132,15 @@ impl Settings {
         positive("zeta", self.zeta)?;
         positive("fd_step", self.fd_step)?;
         non_negative("gmres_tolerance", self.gmres_tolerance)?;
+        if self.recovery.krylov == 0 {
+            return Err(SettingsError::Kmax(0));
+        }
+        if self.recovery.threshold.is_nan() || self.recovery.threshold < 0.0 {
+            return Err(SettingsError::Negative {
+                name: "recovery.threshold",
+                value: self.recovery.threshold,
+            });
+        }
         if self.kmax == 0 {
             return Err(SettingsError::Kmax(self.kmax));
         }

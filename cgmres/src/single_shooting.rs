@@ -8,6 +8,7 @@ use crate::core::{state_rate, Core};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::Ocp;
+use crate::recovery::{recover, recovery_gmres, Work};
 use crate::settings::Settings;
 use crate::solver::Solver;
 use crate::status::UpdateInfo;
@@ -28,6 +29,8 @@ use crate::vector::{advance, first_non_finite, norm};
 pub struct SingleShooting<O: Ocp> {
     core: Core<O>,
     gmres: MatrixFreeGmres,
+    /// GMRES for the recovery's Newton directions (empty unless recovery is on).
+    recovery_gmres: MatrixFreeGmres,
     /// F at the update's (t, x, U).
     res: Vec<f64>,
     /// U + h·U̇₀, where the continuation operator is linearised, and F there.
@@ -52,6 +55,7 @@ impl<O: Ocp> SingleShooting<O> {
         Ok(SingleShooting {
             core,
             gmres: MatrixFreeGmres::new(dim, settings.kmax),
+            recovery_gmres: recovery_gmres(dim, &settings),
             res: v.clone(),
             u_shift: v.clone(),
             res_shift: v.clone(),
@@ -128,6 +132,7 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         let Self {
             core,
             gmres,
+            recovery_gmres,
             res,
             u_shift,
             res_shift,
@@ -142,6 +147,22 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         } = core;
         nlp.residual(ocp, t, dtau, x, u, res)?;
         let error_before = norm(res);
+        let r = s.recovery;
+        let (recovery_evaluations, error_recovered) = if error_before > r.threshold
+            && r.evaluations > 0
+        {
+            let work = Work {
+                gmres: &mut *recovery_gmres,
+                b: &mut *b,
+                d: &mut *delta,
+                trial: &mut *u_trial,
+            };
+            let budget = r.evaluations;
+            let (spent, e) = recover(ocp, nlp, work, t, dtau, x, u, res, error_before, h, budget);
+            (spent, Some(e))
+        } else {
+            (0, None)
+        };
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
         advance(u, udot, h, u_shift);
@@ -204,6 +225,8 @@ impl<O: Ocp> Solver for SingleShooting<O> {
             error_after,
             gmres: gmres_info,
             step,
+            recovery_evaluations,
+            error_recovered,
             elapsed: start.elapsed(),
         })
     }

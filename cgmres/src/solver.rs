@@ -43,9 +43,11 @@ pub trait Solver {
     /// The problem it solves.
     type Problem: Ocp;
 
-    /// One continuation step at time `t` and measured state `x`: U ← U + Δt·U̇.
+    /// One continuation step at time `t` and measured state `x`: U ← U + Δt·U̇ (after a bounded
+    /// recovery, where [`Settings::recovery`] asks for one).
     ///
-    /// On `Err` the solution is left as it was, and the next call may go on. Allocates nothing.
+    /// On `Err` the solution is left as it was before the continuation step (a recovery that
+    /// improved it is kept), and the next call may go on. Allocates nothing.
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error>;
 
     /// The optimality error of the current solution at (t, x): ‖F‖₂ (for multiple shooting,

@@ -33,6 +33,11 @@ pub struct UpdateInfo {
     /// the predicted next state would have left a barrier's domain (halved until it does not;
     /// kept at 1 when no fraction down to 1/1024 helps).
     pub step: f64,
+    /// Residual evaluations spent on recovery before the continuation step (0 unless
+    /// `Settings::recovery` is on and ‖F‖ exceeded its threshold).
+    pub recovery_evaluations: usize,
+    /// ‖F‖ after recovery, where the update recovered (the continuation then starts from it).
+    pub error_recovered: Option<f64>,
     /// Wall-clock time of the update.
     pub elapsed: Duration,
 }

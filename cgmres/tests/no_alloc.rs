@@ -45,6 +45,26 @@ fn update_allocates_nothing() {
         count(Auto(Rich::default()), rk4, &[0.3, -0.2, 0.1], &[0.1, 0.1]),
         0
     );
+    // Recovery on at every update (threshold 0): its Newton–GMRES steps allocate nothing either.
+    let recovering = Settings {
+        stages: 10,
+        horizon: Horizon::fixed(0.5),
+        recovery: cgmres::Recovery {
+            threshold: 0.0,
+            evaluations: 25,
+            krylov: 10,
+        },
+        ..Settings::default()
+    };
+    assert_eq!(
+        count(
+            Auto(Rich::default()),
+            recovering,
+            &[0.3, -0.2, 0.1],
+            &[0.1, 0.1]
+        ),
+        0
+    );
     // Derived code with time values, a barrier (and its step shortening) and a dummy bound.
     let tracking = Tracking {
         c: 0.5,

@@ -19,18 +19,31 @@ struct Tracker {
 
 /// Runs 4 s at Δt = 1 ms with the setpoint stepped from 0 to 1 at t = 1 s (through `shaping`,
 /// if given); returns the largest ‖F‖ before and after the step, and the largest |input| after.
-fn run(mut shaping: Option<RateLimited>) -> (f64, f64, f64) {
+fn run(shaping: Option<RateLimited>) -> (f64, f64, f64) {
     let settings = Settings {
         stages: 40,
         horizon: Horizon::fixed(1.0),
         ..Settings::default()
     };
-    let mut solver = MultipleShooting::new(Tracker { p_ref: 0.0 }, settings).unwrap();
+    let (before, after, input, _, p) = run_with(
+        MultipleShooting::new(Tracker { p_ref: 0.0 }, settings).unwrap(),
+        shaping,
+    );
+    assert!((p - 1.0).abs() < 0.05, "settles at the setpoint: {p}");
+    (before, after, input)
+}
+
+/// [`run`] with a given solver; also returns ‖F‖ 200 ms after the step and the final position.
+fn run_with<S: Solver<Problem = Tracker>>(
+    mut solver: S,
+    mut shaping: Option<RateLimited>,
+) -> (f64, f64, f64, f64, f64) {
     let mut x = [0.0, 0.0];
     solver
         .init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())
         .unwrap();
-    let (mut before, mut after, mut input) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut before, mut after, mut input, mut later) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let budget = solver.settings().recovery.evaluations;
     for k in 0..4000 {
         let t = k as f64 * 1e-3;
         let target = if t >= 1.0 { 1.0 } else { 0.0 };
@@ -39,6 +52,10 @@ fn run(mut shaping: Option<RateLimited>) -> (f64, f64, f64) {
             None => target,
         };
         let info = solver.update(t, &x).unwrap();
+        assert!(info.recovery_evaluations <= budget + 3, "{info:?}");
+        if k == 1200 {
+            later = info.error_before;
+        }
         if t < 1.0 {
             before = before.max(info.error_before);
         } else {
@@ -49,8 +66,7 @@ fn run(mut shaping: Option<RateLimited>) -> (f64, f64, f64) {
         let a = solver.projected_input()[0];
         x = [x[0] + 1e-3 * x[1], x[1] + 1e-3 * a];
     }
-    assert!((x[0] - 1.0).abs() < 0.05, "settles at the setpoint: {x:?}");
-    (before, after, input)
+    (before, after, input, later, x[0])
 }
 
 #[test]
@@ -64,4 +80,57 @@ fn a_rate_limited_setpoint_keeps_the_optimality_error_bounded() {
     assert!(stepped > 100.0 * shaped, "{stepped} vs {shaped}");
     assert!(shaped < 1e-1, "{shaped}");
     assert!(shaped_input <= 1.0 + 1e-3, "{shaped_input}");
+}
+
+/// With recovery on, the stepped setpoint is pulled back within a few updates: 200 ms after the
+/// step ‖F‖ is back below the threshold, a hundredth of what the continuation alone leaves, and
+/// the plant settles at the new setpoint (at kmax = 5 it does not without recovery), for both
+/// solvers; no update spends more than its budget.
+#[test]
+fn bounded_recovery_pulls_a_stepped_setpoint_back() {
+    use cgmres::{Recovery, SingleShooting};
+    let plain = Settings {
+        stages: 40,
+        horizon: Horizon::fixed(1.0),
+        kmax: 5,
+        ..Settings::default()
+    };
+    let recovering = Settings {
+        recovery: Recovery {
+            threshold: 1e-2,
+            evaluations: 50,
+            krylov: 40,
+        },
+        ..plain
+    };
+    let model = Tracker { p_ref: 0.0 };
+    for (name, without, with) in [
+        (
+            "single shooting",
+            run_with(SingleShooting::new(model.clone(), plain).unwrap(), None),
+            run_with(
+                SingleShooting::new(model.clone(), recovering).unwrap(),
+                None,
+            ),
+        ),
+        (
+            "multiple shooting",
+            run_with(MultipleShooting::new(model.clone(), plain).unwrap(), None),
+            run_with(
+                MultipleShooting::new(model.clone(), recovering).unwrap(),
+                None,
+            ),
+        ),
+    ] {
+        eprintln!(
+            "{name}: ‖F‖ peak {:.1e} / {:.1e}, 200 ms after the step {:.1e} / {:.1e}, \
+             |u| up to {:.2} / {:.2}, final position {:.3} / {:.3} (without / with recovery)",
+            without.1, with.1, without.3, with.3, without.2, with.2, without.4, with.4
+        );
+        assert!(
+            with.3 < 1e-2 && with.3 < without.3 / 100.0,
+            "{name}: {without:?} {with:?}"
+        );
+        assert!((with.4 - 1.0).abs() < 0.01, "{name}: {with:?}");
+    }
 }

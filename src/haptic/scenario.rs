@@ -141,6 +141,7 @@ impl Controller {
             integrator: self.integrator,
             gmres_tolerance: 0.0,
             measure_error_after: false,
+            ..Settings::default()
         }
     }
 }

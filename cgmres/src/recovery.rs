@@ -1,0 +1,96 @@
+//! Bounded recovery: Newton–GMRES steps at a fixed (t, x) on the single-shooting residual, within
+//! a budget of residual evaluations, for an update whose starting point has lost track.
+
+use crate::continuation::ForwardDifference;
+use crate::gmres::MatrixFreeGmres;
+use crate::nlp::Nlp;
+use crate::ocp::Ocp;
+use crate::settings::Settings;
+use crate::vector::{advance, norm};
+
+/// The recovery's GMRES for `dim` unknowns: `krylov` iterations, or none when recovery is off.
+pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres {
+    let r = settings.recovery;
+    let n = if r.evaluations > 0 { dim } else { 0 };
+    MatrixFreeGmres::new(n, r.krylov)
+}
+
+/// The buffers one recovery uses (each as long as U), lent by the solver.
+pub(crate) struct Work<'a> {
+    pub(crate) gmres: &'a mut MatrixFreeGmres,
+    /// −F, GMRES' right-hand side, then the trial point's residual.
+    pub(crate) b: &'a mut [f64],
+    /// The Newton direction.
+    pub(crate) d: &'a mut [f64],
+    /// The operator's trial point, then the Newton step's.
+    pub(crate) trial: &'a mut [f64],
+}
+
+/// Damped Newton–GMRES on F(U; t, x) = 0 from U within `budget` residual evaluations, `res`
+/// holding F(U) with norm `error` on entry: each step solves F_U·d = −F by GMRES on
+/// forward-difference products (as many evaluations as iterations), then tries U + α·d for
+/// α = 1, ½, ¼, … (one evaluation each) and keeps the first that lowers ‖F‖. It stops when the
+/// budget cannot pay for a direction and one trial, when no trial helps, or at a GMRES breakdown
+/// or a failing evaluation. On exit `u` and `res` hold the best point and its residual. Returns
+/// the evaluations spent (at most `budget`) and the final ‖F‖. Never fails; allocates nothing.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn recover<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    w: Work<'_>,
+    t: f64,
+    dtau: f64,
+    x: &[f64],
+    u: &mut [f64],
+    res: &mut [f64],
+    mut error: f64,
+    h: f64,
+    budget: usize,
+) -> (usize, f64) {
+    let mut spent = 0;
+    while spent + w.gmres.kmax() < budget {
+        for (bi, ri) in w.b.iter_mut().zip(res.iter()) {
+            *bi = -ri;
+        }
+        let mut op = ForwardDifference {
+            ocp,
+            nlp: &mut *nlp,
+            t,
+            dtau,
+            x,
+            u,
+            res_base: res,
+            u_trial: &mut *w.trial,
+            h,
+        };
+        match w.gmres.solve(&mut op, w.b, w.d, 0.0) {
+            Ok(info) => spent += info.iterations,
+            Err(_) => {
+                spent += w.gmres.kmax();
+                break;
+            }
+        }
+        let mut improved = false;
+        let mut alpha = 1.0;
+        while spent < budget {
+            advance(u, w.d, alpha, w.trial);
+            spent += 1;
+            // A trial whose prediction fails (a barrier left, an overflow) is no improvement.
+            if nlp.residual(ocp, t, dtau, x, w.trial, w.b).is_ok() {
+                let e = norm(w.b);
+                if e < error {
+                    u.copy_from_slice(w.trial);
+                    res.copy_from_slice(w.b);
+                    error = e;
+                    improved = true;
+                    break;
+                }
+            }
+            alpha *= 0.5;
+        }
+        if !improved {
+            break;
+        }
+    }
+    (spent, error)
+}
