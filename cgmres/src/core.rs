@@ -7,6 +7,10 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::settings::Settings;
 
+/// The smallest step fraction an update tries (fraction to the boundary) before it keeps the
+/// full step.
+pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
+
 /// What [`SingleShooting`](crate::SingleShooting) and
 /// [`MultipleShooting`](crate::MultipleShooting) hold alike; reached through
 /// [`Solver`](crate::Solver). Not constructible outside the crate.

@@ -31,7 +31,7 @@
 use std::time::Instant;
 
 use crate::continuation::rhs;
-use crate::core::{state_rate, Core};
+use crate::core::{state_rate, Core, MIN_STEP};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
@@ -51,10 +51,10 @@ use crate::vector::{advance, dot, first_non_finite, gather, norm, scatter_add, s
 /// unstable plant's prediction bounded over a fixed horizon, where single shooting needs a
 /// horizon that grows from zero.
 ///
-/// Unlike single shooting, an update takes the full step: it does not shorten it where the
-/// prediction would leave a barrier's domain (the next update reports that as
-/// [`Error::BarrierDomain`]); its diagnostic [`evaluate_residual`](Self::evaluate_residual)
-/// takes the trajectories too, and it has no `evaluate_lagrangian`.
+/// Like single shooting, an update shortens its step where the new stored trajectory would
+/// leave a barrier's domain (see [`UpdateInfo::step`]). Unlike it, its diagnostic
+/// [`evaluate_residual`](Self::evaluate_residual) takes the trajectories too, and it has no
+/// `evaluate_lagrangian`.
 ///
 /// Dummy inputs and their multipliers are GMRES unknowns, or condensed in closed form too
 /// ([`set_dummies`](Self::set_dummies)).
@@ -560,20 +560,41 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
         {
             return Err(Error::NonFiniteDirection);
         }
-        // The candidate U, X and Λ; committed only if the error after (when measured) succeeds.
-        advance(u, delta, s.sampling_time, u_trial);
-        // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
-        // (the defect this leaves decays like any other).
-        for i in (0..layout.stages).filter(|_| closed) {
-            for v in &mut u_trial[layout.dummy(i)] {
-                if v.abs() < S_MIN {
-                    *v = S_MIN.copysign(*v);
+        // The candidate U, X and Λ, committed only if the error after (when measured) succeeds:
+        // the full step, halved (fraction to the boundary) until the stored trajectory with the
+        // new inputs stays inside every barrier's domain; when no fraction down to MIN_STEP does,
+        // the full step, and the next update decides.
+        let mut step = 1.0;
+        let mut given_up = false;
+        loop {
+            let dt = step * s.sampling_time;
+            advance(u, delta, dt, u_trial);
+            // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
+            // (the defect this leaves decays like any other).
+            for i in (0..layout.stages).filter(|_| closed) {
+                for v in &mut u_trial[layout.dummy(i)] {
+                    if v.abs() < S_MIN {
+                        *v = S_MIN.copysign(*v);
+                    }
                 }
             }
+            advance(xs, xs_dot, dt, xs_new);
+            advance(ls, ls_dot, dt, ls_new);
+            xs_new[..nx].copy_from_slice(x);
+            if given_up
+                || !nlp.has_barriers()
+                || nlp
+                    .outside(ocp, t_next, dtau_next, xs_new, u_trial)?
+                    .is_none()
+            {
+                break;
+            }
+            if step < MIN_STEP {
+                (step, given_up) = (1.0, true);
+            } else {
+                step *= 0.5;
+            }
         }
-        advance(xs, xs_dot, s.sampling_time, xs_new);
-        advance(ls, ls_dot, s.sampling_time, ls_new);
-        xs_new[..nx].copy_from_slice(x);
         let error_after = if s.measure_error_after {
             advance(x, xdot, s.sampling_time, x_shift);
             let at = Point {
@@ -596,7 +617,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             error_before,
             error_after,
             gmres: gmres_info,
-            step: 1.0,
+            step,
             recovery_evaluations,
             error_recovered,
             elapsed: start.elapsed(),

@@ -511,13 +511,30 @@ impl Nlp {
         u: &[f64],
     ) -> Result<Option<Error>, Error> {
         self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
+        let xs = std::mem::take(&mut self.xs);
+        let found = self.outside(ocp, t, dtau, &xs, u);
+        self.xs = xs;
+        found
+    }
+
+    /// The first stage at which the states `xs` ((N + 1)·NX values, slot i for stage i) with
+    /// `u` leave a barrier's domain, if any: the check for stored (multiple-shooting)
+    /// trajectories.
+    pub(crate) fn outside<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        xs: &[f64],
+        u: &[f64],
+    ) -> Result<Option<Error>, Error> {
         let slot = self.grid(ocp, t, dtau)?;
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let w = &self.grids[slot].w;
         for i in 0..self.layout.stages {
             let ti = t + i as f64 * dtau;
-            let xi = &self.xs[i * nx..(i + 1) * nx];
+            let xi = &xs[i * nx..(i + 1) * nx];
             let w0 = &w[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, &u[self.layout.u(i)], w0, &mut self.z);
             for (j, spec) in self.specs.iter().enumerate() {

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use crate::continuation::{rhs, ForwardDifference};
-use crate::core::{state_rate, Core};
+use crate::core::{state_rate, Core, MIN_STEP};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::Ocp;
@@ -231,6 +231,3 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         })
     }
 }
-
-/// The smallest step fraction tried before a barrier violation is reported.
-const MIN_STEP: f64 = 1.0 / 1024.0;

@@ -30,8 +30,9 @@ pub struct UpdateInfo {
     /// The GMRES solve of the continuation equation.
     pub gmres: GmresInfo,
     /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
-    /// the predicted next state would have left a barrier's domain (halved until it does not;
-    /// kept at 1 when no fraction down to 1/1024 helps).
+    /// the predicted next state (multiple shooting: the new stored trajectory) would have left a
+    /// barrier's domain (halved until it does not; kept at 1 when no fraction down to 1/1024
+    /// helps).
     pub step: f64,
     /// Residual evaluations spent on recovery before the continuation step (0 unless
     /// `Settings::recovery` is on and ‖F‖ exceeded its threshold).

@@ -1,7 +1,7 @@
 //! The fraction-to-the-boundary rule: an update whose full step would carry the prediction out
 //! of a barrier's domain is shortened, and the solution stays strictly inside.
 
-use cgmres::{Horizon, Inequality, Method, Settings, SingleShooting, Solver};
+use cgmres::{Horizon, Inequality, Method, MultipleShooting, Settings, SingleShooting, Solver};
 use cgmres_testkit::dual::{Auto, Model, Scalar};
 
 /// ẋ = u, L = ½u² + a·x (pushes x down), x ≥ 0 by a barrier: the optimum sits near x = ε/a.
@@ -72,6 +72,46 @@ fn a_step_that_would_leave_the_domain_is_shortened() {
             .evaluate_residual((k + 1) as f64 * 1e-2, &x, &u, &mut f)
             .unwrap();
         assert!(solver.predicted_states().iter().all(|v| *v > 0.0));
+    }
+    assert!(
+        shortened > 0,
+        "no full step left the domain: the test does not test the rule"
+    );
+}
+
+/// The same rule under multiple shooting, on its stored trajectory: at ζ·Δt = 1.5 the full step
+/// would carry it below x = 0 (without the rule the first update's successor fails); shortened,
+/// every update succeeds and the stored states stay inside. (At ζ·Δt ≥ 2.5 the Krylov probes
+/// along the offset recursions leave the domain even from a stored trajectory inside it: there
+/// the relaxed barrier is the method to use.)
+#[test]
+fn a_multiple_shooting_step_that_would_leave_the_domain_is_shortened() {
+    let settings = Settings {
+        stages: 10,
+        horizon: Horizon::fixed(1.0),
+        sampling_time: 1e-2,
+        zeta: 150.0,
+        ..Settings::default()
+    };
+    let mut solver = MultipleShooting::new(Auto(Push { a: 0.3, eps: 1e-2 }), settings).unwrap();
+    let mut x = [0.05];
+    let init = solver
+        .init_dense_newton(0.0, &x, &[0.0], &cgmres::InitSettings::default())
+        .unwrap();
+    assert!(init.converged);
+    solver.ocp_mut().0.a = 1.0;
+    let mut shortened = 0;
+    for k in 0..100 {
+        let u_now = solver.input()[0];
+        let info = solver
+            .update(k as f64 * 1e-2, &x)
+            .unwrap_or_else(|e| panic!("k = {k}, x = {x:?}: {e}"));
+        assert!(info.step > 0.0 && info.step <= 1.0);
+        if info.step < 1.0 {
+            shortened += 1;
+        }
+        x[0] += 1e-2 * u_now;
+        assert!(solver.states().iter().all(|v| *v > 0.0), "k = {k}");
     }
     assert!(
         shortened > 0,
