@@ -80,7 +80,7 @@ fn a_step_that_would_leave_the_domain_is_shortened() {
 }
 
 /// The same rule under multiple shooting, on its stored trajectory: at ζ·Δt = 1.5 the full step
-/// would carry it below x = 0 (without the rule the first update's successor fails); shortened,
+/// would carry it below x = 0 (without the rule the very first update fails); shortened,
 /// every update succeeds and the stored states stay inside. (At ζ·Δt ≥ 2.5 the Krylov probes
 /// along the offset recursions leave the domain even from a stored trajectory inside it: there
 /// the relaxed barrier is the method to use.)
