@@ -109,15 +109,21 @@ fn split(v: Vec<Id>, nx: usize) -> (Vec<Id>, Vec<Id>) {
     (x, u)
 }
 
-/// The model's derivatives.
-struct Derivatives {
+/// Every expression the methods print: the model's own (f, L, φ, C, z) and its derivatives,
+/// declared in the order of the methods, which is the order they are factored in.
+struct Exprs {
+    f: Vec<Id>,
+    l: Vec<Id>,
+    phi: Vec<Id>,
     lx: Vec<Id>,
     lu: Vec<Id>,
     phix: Vec<Id>,
     fxt: Vec<Id>,
     fut: Vec<Id>,
+    c: Vec<Id>,
     cxt: Vec<Id>,
     cut: Vec<Id>,
+    z: Vec<Id>,
     zxt: Vec<Id>,
     zut: Vec<Id>,
     hx: Vec<Id>,
@@ -130,7 +136,38 @@ struct Derivatives {
     luu: Vec<Id>,
 }
 
-fn derivatives(g: &mut Graph, m: &Model) -> Derivatives {
+impl Exprs {
+    /// Each list through `f`, in declaration order (so that factoring creates the nodes in the
+    /// order of the methods: the ids fix the schedules' order).
+    fn map(self, mut f: impl FnMut(Vec<Id>) -> Vec<Id>) -> Exprs {
+        Exprs {
+            f: f(self.f),
+            l: f(self.l),
+            phi: f(self.phi),
+            lx: f(self.lx),
+            lu: f(self.lu),
+            phix: f(self.phix),
+            fxt: f(self.fxt),
+            fut: f(self.fut),
+            c: f(self.c),
+            cxt: f(self.cxt),
+            cut: f(self.cut),
+            z: f(self.z),
+            zxt: f(self.zxt),
+            zut: f(self.zut),
+            hx: f(self.hx),
+            hu: f(self.hu),
+            fx: f(self.fx),
+            fu: f(self.fu),
+            phixx: f(self.phixx),
+            lxx: f(self.lxx),
+            lxu: f(self.lxu),
+            luu: f(self.luu),
+        }
+    }
+}
+
+fn derivatives(g: &mut Graph, m: &Model) -> Exprs {
     let (nx, nu) = (m.nx, m.nu);
     let (nc, ni) = (m.c.len(), m.ineq.len());
     let xu: Vec<Sym> = syms(nx, Sym::X)
@@ -170,14 +207,19 @@ fn derivatives(g: &mut Graph, m: &Model) -> Derivatives {
             luu.extend(b);
         }
     }
-    Derivatives {
+    Exprs {
+        f: m.f.clone(),
+        l: vec![m.l],
+        phi: vec![m.phi],
         lx,
         lu,
         phix,
         fxt,
         fut,
+        c: m.c.clone(),
         cxt,
         cut,
+        z: zs,
         zxt,
         zut,
         hx,
@@ -263,57 +305,15 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
     let m = &model;
     let (nx, nu, nw) = (m.nx, m.nu, m.nw);
     let (nc, ni) = (m.c.len(), m.ineq.len());
-    let raw = derivatives(&mut g, m);
-    // Every output in its factored form, in the order of the methods (one memo: a subexpression
-    // is factored once; the order fixes the nodes' ids, and so the schedules' order).
+    // Every output in its factored form (one memo: a subexpression is factored once).
     let mut memo = HashMap::new();
-    let mut fac = |g: &mut Graph, v: &[Id]| -> Vec<Id> {
-        v.iter().map(|&e| factor(g, e, &mut memo)).collect()
-    };
-    let f = fac(&mut g, &m.f);
-    let l = fac(&mut g, &[m.l])[0];
-    let phi = fac(&mut g, &[m.phi])[0];
-    let (lx, lu, phix) = (
-        fac(&mut g, &raw.lx),
-        fac(&mut g, &raw.lu),
-        fac(&mut g, &raw.phix),
-    );
-    let (fxt, fut) = (fac(&mut g, &raw.fxt), fac(&mut g, &raw.fut));
-    let c = fac(&mut g, &m.c);
-    let (cxt, cut) = (fac(&mut g, &raw.cxt), fac(&mut g, &raw.cut));
-    let zs: Vec<Id> = m.ineq.iter().map(|i| i.z).collect();
-    let z = fac(&mut g, &zs);
-    let (zxt, zut) = (fac(&mut g, &raw.zxt), fac(&mut g, &raw.zut));
-    let (hx, hu) = (fac(&mut g, &raw.hx), fac(&mut g, &raw.hu));
-    let (fx, fu, phixx) = (
-        fac(&mut g, &raw.fx),
-        fac(&mut g, &raw.fu),
-        fac(&mut g, &raw.phixx),
-    );
-    let (lxx, lxu, luu) = (
-        fac(&mut g, &raw.lxx),
-        fac(&mut g, &raw.lxu),
-        fac(&mut g, &raw.luu),
-    );
-    let d = Derivatives {
-        lx,
-        lu,
-        phix,
-        fxt,
-        fut,
-        cxt,
-        cut,
-        zxt,
-        zut,
-        hx,
-        hu,
-        fx,
-        fu,
-        phixx,
-        lxx,
-        lxu,
-        luu,
-    };
+    let d = derivatives(&mut g, m).map(|v| {
+        v.into_iter()
+            .map(|e| factor(&mut g, e, &mut memo))
+            .collect()
+    });
+    let (f, c, z) = (d.f.clone(), d.c.clone(), d.z.clone());
+    let (l, phi) = (d.l[0], d.phi[0]);
 
     // The cached pair: time values, then what f keeps for H's gradient.
     let hroots: Vec<Id> = d.hx.iter().chain(&d.hu).copied().collect();

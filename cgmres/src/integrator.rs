@@ -69,7 +69,7 @@ impl Stepper {
                 euler_step(ocp, t, dtau, x, u, w, time, x_next, cache)
             }
             Integrator::Rk4 { substeps: m } => {
-                let tape = &mut self.tape[i * 4 * m * O::NX..(i + 1) * 4 * m * O::NX];
+                let tape = &mut self.tape[tape_of(i, m, O::NX)];
                 rk4_stage(ocp, t, dtau, m, x, u, w, tape, &mut self.sc, x_next)
             }
         }
@@ -105,7 +105,7 @@ impl Stepper {
                 lam_next
             }
             Integrator::Rk4 { substeps: m } => {
-                let tape = &self.tape[i * 4 * m * O::NX..(i + 1) * 4 * m * O::NX];
+                let tape = &self.tape[tape_of(i, m, O::NX)];
                 self.lam.copy_from_slice(lam_next);
                 rk4_stage_adjoint(ocp, t, dtau, m, u, w, tape, &mut self.sc, &mut self.lam, gu);
                 ocp.l_grad(t, x, u, w0, gx, gu);
@@ -143,11 +143,17 @@ impl Stepper {
                 }
             }
             Integrator::Rk4 { substeps: m } => {
-                let tape = &self.tape[i * 4 * m * O::NX..(i + 1) * 4 * m * O::NX];
+                let tape = &self.tape[tape_of(i, m, O::NX)];
                 rk4_stage_adjoint(ocp, t, dtau, m, u, w, tape, &mut self.sc, lam, gu);
             }
         }
     }
+}
+
+/// Stage i's slice of RK4's tape: 4 evaluation points of NX values for each of m steps.
+#[inline(always)]
+fn tape_of(i: usize, m: usize, nx: usize) -> std::ops::Range<usize> {
+    i * 4 * m * nx..(i + 1) * 4 * m * nx
 }
 
 /// Scratch vectors for one stage, allocated once.

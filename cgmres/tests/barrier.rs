@@ -34,18 +34,14 @@ impl Model for Push {
     }
 }
 
-#[test]
-fn a_step_that_would_leave_the_domain_is_shortened() {
-    // ζ·Δt = 3: each continuation step overshoots its target threefold, which near the
-    // boundary would carry the prediction below x = 0.
-    let settings = Settings {
-        stages: 10,
-        horizon: Horizon::fixed(1.0),
-        sampling_time: 1e-2,
-        zeta: 300.0,
-        ..Settings::default()
-    };
-    let mut solver = SingleShooting::new(Auto(Push { a: 0.3, eps: 1e-2 }), settings).unwrap();
+/// 100 updates of `solver` (built with ζ·Δt large enough that each continuation step
+/// overshoots its target) after the pull towards the boundary triples, the plant ẋ = u with the
+/// input the update's prediction assumed; `inside` checks the solver's trajectory after each.
+/// Returns how many updates shortened their step.
+fn pushed<S: Solver<Problem = Auto<Push>>>(
+    mut solver: S,
+    inside: impl Fn(&mut S, f64, &[f64]) -> bool,
+) -> usize {
     let mut x = [0.05];
     let init = solver
         .init_dense_newton(0.0, &x, &[0.0], &cgmres::InitSettings::default())
@@ -55,7 +51,6 @@ fn a_step_that_would_leave_the_domain_is_shortened() {
     solver.ocp_mut().0.a = 1.0;
     let mut shortened = 0;
     for k in 0..100 {
-        // The plant, ẋ = u, with the input the update's prediction assumes.
         let u_now = solver.input()[0];
         let info = solver
             .update(k as f64 * 1e-2, &x)
@@ -65,14 +60,30 @@ fn a_step_that_would_leave_the_domain_is_shortened() {
             shortened += 1;
         }
         x[0] += 1e-2 * u_now;
-        // The new solution's prediction from the next state stays inside the domain.
-        let u = solver.solution().to_vec();
-        let mut f = vec![0.0; u.len()];
-        solver
-            .evaluate_residual((k + 1) as f64 * 1e-2, &x, &u, &mut f)
-            .unwrap();
-        assert!(solver.predicted_states().iter().all(|v| *v > 0.0));
+        assert!(inside(&mut solver, (k + 1) as f64 * 1e-2, &x), "k = {k}");
     }
+    shortened
+}
+
+fn settings(zeta: f64) -> Settings {
+    Settings {
+        stages: 10,
+        horizon: Horizon::fixed(1.0),
+        sampling_time: 1e-2,
+        zeta,
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn a_step_that_would_leave_the_domain_is_shortened() {
+    // ζ·Δt = 3: each continuation step overshoots its target threefold, which near the
+    // boundary would carry the prediction below x = 0. The new solution's prediction from the
+    // next state stays inside the domain.
+    let solver = SingleShooting::new(Auto(Push { a: 0.3, eps: 1e-2 }), settings(300.0)).unwrap();
+    let shortened = pushed(solver, |s, t, x| {
+        s.rollout(t, x).is_ok_and(|xs| xs.iter().all(|v| *v > 0.0))
+    });
     assert!(
         shortened > 0,
         "no full step left the domain: the test does not test the rule"
@@ -86,33 +97,8 @@ fn a_step_that_would_leave_the_domain_is_shortened() {
 /// the relaxed barrier is the method to use.)
 #[test]
 fn a_multiple_shooting_step_that_would_leave_the_domain_is_shortened() {
-    let settings = Settings {
-        stages: 10,
-        horizon: Horizon::fixed(1.0),
-        sampling_time: 1e-2,
-        zeta: 150.0,
-        ..Settings::default()
-    };
-    let mut solver = MultipleShooting::new(Auto(Push { a: 0.3, eps: 1e-2 }), settings).unwrap();
-    let mut x = [0.05];
-    let init = solver
-        .init_dense_newton(0.0, &x, &[0.0], &cgmres::InitSettings::default())
-        .unwrap();
-    assert!(init.converged);
-    solver.ocp_mut().0.a = 1.0;
-    let mut shortened = 0;
-    for k in 0..100 {
-        let u_now = solver.input()[0];
-        let info = solver
-            .update(k as f64 * 1e-2, &x)
-            .unwrap_or_else(|e| panic!("k = {k}, x = {x:?}: {e}"));
-        assert!(info.step > 0.0 && info.step <= 1.0);
-        if info.step < 1.0 {
-            shortened += 1;
-        }
-        x[0] += 1e-2 * u_now;
-        assert!(solver.states().iter().all(|v| *v > 0.0), "k = {k}");
-    }
+    let solver = MultipleShooting::new(Auto(Push { a: 0.3, eps: 1e-2 }), settings(150.0)).unwrap();
+    let shortened = pushed(solver, |s, _, _| s.states().iter().all(|v| *v > 0.0));
     assert!(
         shortened > 0,
         "no full step left the domain: the test does not test the rule"
