@@ -297,7 +297,7 @@ impl<O: Ocp> Core<O> {
         self.start(t0, x0, u_guess, s)?;
         let mut one = Nlp::new(&self.ocp, 1, self.settings.integrator)?;
         let d = one.layout.stage_dim();
-        let mut u = vec![0.0; d];
+        let mut u = vec![0.0; one.layout.dim()];
         let mut fixed = Fixed {
             ocp: &self.ocp,
             nlp: &mut one,
@@ -307,7 +307,13 @@ impl<O: Ocp> Core<O> {
         };
         consistent_guess(&mut fixed, u_guess, &mut u)?;
         let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s)?;
-        let full: Vec<f64> = u.iter().copied().cycle().take(self.u.len()).collect();
+        // Every stage takes the one stage's unknowns, the terminal multipliers its own.
+        let (stage, terminal) = u.split_at(d);
+        let stages = self.nlp.layout.stages;
+        let full: Vec<f64> = (0..stages)
+            .flat_map(|_| stage.iter().copied())
+            .chain(terminal.iter().copied())
+            .collect();
         Ok(self.finish(&full, info))
     }
 

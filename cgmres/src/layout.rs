@@ -18,6 +18,8 @@ pub struct Layout {
     pub nf: usize,
     /// Number of stages.
     pub stages: usize,
+    /// Terminal equality multipliers, after the stages (one per terminal equality).
+    pub terminal: usize,
 }
 
 impl Layout {
@@ -28,7 +30,14 @@ impl Layout {
 
     /// Unknowns in all.
     pub fn dim(&self) -> usize {
-        self.stage_dim() * self.stages
+        self.stage_dim() * self.stages + self.terminal
+    }
+
+    /// The terminal equality multipliers ν_T, after every stage. F has the terminal
+    /// constraints Ψ(x_N) there.
+    pub fn terminal(&self) -> Range<usize> {
+        let b = self.stage_dim() * self.stages;
+        b..b + self.terminal
     }
 
     /// All unknowns of stage `i`.
@@ -93,6 +102,7 @@ impl Layout {
                     .into_iter()
                     .flat_map(move |(start, len)| base + start..base + start + len)
             })
+            .chain(self.terminal())
             .collect()
     }
 }
@@ -110,6 +120,7 @@ mod tests {
             nc: 3,
             nf: 2,
             stages: 4,
+            terminal: 0,
         };
         assert_eq!(l.stage_dim(), 9);
         assert_eq!(l.dim(), 36);

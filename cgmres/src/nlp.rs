@@ -75,6 +75,11 @@ pub(crate) struct Nlp {
     roles: Vec<Role>,
     /// The inequalities as read at the last refresh.
     specs: Vec<Inequality>,
+    /// The terminal inequalities (cost-term methods), likewise.
+    terminal_specs: Vec<Inequality>,
+    /// z_T and the weights of its gradient.
+    zt: Vec<f64>,
+    zt_weights: Vec<f64>,
     rows: Rows,
     grids: [SignalGrid; 2],
     next_grid: usize,
@@ -122,7 +127,11 @@ impl Nlp {
             nc: O::NC,
             nf,
             stages,
+            terminal: O::NTC,
         };
+        let terminal_specs = (0..O::NTI)
+            .map(|i| read_terminal_inequality(ocp, i))
+            .collect::<Result<Vec<_>, _>>()?;
         let stepper = Stepper::new::<O>(integrator, stages);
         let samples = stepper.samples();
         let grid = SignalGrid {
@@ -142,6 +151,9 @@ impl Nlp {
             rows,
             roles,
             specs,
+            terminal_specs,
+            zt: vec![0.0; O::NTI],
+            zt_weights: vec![0.0; O::NTI],
             grids: [grid.clone(), grid],
             next_grid: 0,
             xs: vec![0.0; (stages + 1) * O::NX],
@@ -160,6 +172,13 @@ impl Nlp {
             let new = read_inequality(ocp, i)?;
             if std::mem::discriminant(&new.method) != std::mem::discriminant(&spec.method) {
                 return Err(Error::MethodChanged(i));
+            }
+            *spec = new;
+        }
+        for (i, spec) in self.terminal_specs.iter_mut().enumerate() {
+            let new = read_terminal_inequality(ocp, i)?;
+            if std::mem::discriminant(&new.method) != std::mem::discriminant(&spec.method) {
+                return Err(Error::MethodChanged(O::NI + i));
             }
             *spec = new;
         }
@@ -395,6 +414,9 @@ impl Nlp {
             gx,
             z,
             z_weights,
+            terminal_specs,
+            zt,
+            zt_weights,
             ..
         } = self;
         let (w, time) = (&grids[slot].w, &grids[slot].time);
@@ -403,7 +425,24 @@ impl Nlp {
         // The costates live in `ls`: stage i reads λᵢ₊₁ from slot i + 1 and writes slot i.
         let terminal = &mut ls[n * nx..];
         terminal.fill(0.0);
-        ocp.phi_x(tn, &xs[n * nx..], &w[n * stride..], terminal);
+        let (xn, wn) = (&xs[n * nx..], &w[n * stride..n * stride + nw]);
+        ocp.phi_x(tn, xn, wn, terminal);
+        // λ_N = φ_x + Ψ_xᵀν_T + z_T,xᵀ·(the terminal cost terms' slopes); F_ν = Ψ(x_N).
+        if O::NTC > 0 {
+            let nu_t = &u[layout.terminal()];
+            ocp.terminal_constraints_vjp(tn, xn, wn, nu_t, terminal);
+            ocp.terminal_constraints(tn, xn, wn, &mut out[layout.terminal()]);
+        }
+        if O::NTI > 0 {
+            ocp.terminal_inequalities(tn, xn, wn, zt);
+            for (j, spec) in terminal_specs.iter().enumerate() {
+                if !inside(spec, zt[j]) {
+                    outside = Some(domain_error(spec, n, O::NI + j, zt[j]));
+                }
+                zt_weights[j] = cost_slope(spec, zt[j]);
+            }
+            ocp.terminal_inequalities_vjp(tn, xn, wn, zt_weights, terminal);
+        }
         offset_costate(traj, n * nx, terminal);
         for i in (0..n).rev() {
             let ti = t + i as f64 * dtau;
@@ -543,6 +582,16 @@ impl Nlp {
                 }
             }
         }
+        if O::NTI > 0 {
+            let n = self.layout.stages;
+            let (tn, wn) = (t + n as f64 * dtau, &w[n * stride..n * stride + nw]);
+            ocp.terminal_inequalities(tn, &xs[n * nx..(n + 1) * nx], wn, &mut self.zt);
+            for (j, spec) in self.terminal_specs.iter().enumerate() {
+                if !inside(spec, self.zt[j]) {
+                    return Ok(Some(domain_error(spec, n, O::NI + j, self.zt[j])));
+                }
+            }
+        }
         Ok(None)
     }
 
@@ -564,7 +613,21 @@ impl Nlp {
         let w = &self.grids[slot].w;
         let mut c = vec![0.0; O::NC];
         let mut z = vec![0.0; O::NI];
-        let mut j = ocp.terminal_cost(t + n as f64 * dtau, &self.xs[n * nx..], &w[n * stride..]);
+        let (tn, xn, wn) = (t + n as f64 * dtau, &self.xs[n * nx..], &w[n * stride..]);
+        let mut j = ocp.terminal_cost(tn, xn, wn);
+        // νᵀΨ(x_N) and the terminal inequalities' cost terms.
+        let mut psi_t = vec![0.0; O::NTC];
+        ocp.terminal_constraints(tn, xn, wn, &mut psi_t);
+        j += psi_t
+            .iter()
+            .zip(&u[layout.terminal()])
+            .map(|(a, b)| a * b)
+            .sum::<f64>();
+        let mut zt = vec![0.0; O::NTI];
+        ocp.terminal_inequalities(tn, xn, wn, &mut zt);
+        for (k, spec) in self.terminal_specs.iter().enumerate() {
+            j += cost(spec, zt[k]).ok_or_else(|| domain_error(spec, n, O::NI + k, zt[k]))?;
+        }
         for i in 0..n {
             let ti = t + i as f64 * dtau;
             let xi = &self.xs[i * nx..(i + 1) * nx];
@@ -633,6 +696,24 @@ fn domain_error(spec: &Inequality, stage: usize, constraint: usize, value: f64) 
         lower: spec.lower,
         upper: spec.upper,
     }
+}
+
+/// Terminal inequality `i`, validated: a cost-term method (errors name it as inequality NI + i).
+fn read_terminal_inequality<O: Ocp>(ocp: &O, i: usize) -> Result<Inequality, Error> {
+    let index = O::NI + i;
+    let spec = ocp.terminal_inequality(i).ok_or(Error::InvalidInequality {
+        index,
+        reason: "terminal inequality not declared (`Ocp::terminal_inequality` returned None)",
+    })?;
+    spec.validate()
+        .map_err(|reason| Error::InvalidInequality { index, reason })?;
+    if !spec.method.is_cost() {
+        return Err(Error::InvalidInequality {
+            index,
+            reason: "a terminal inequality takes a barrier, relaxed barrier or penalty",
+        });
+    }
+    Ok(spec)
 }
 
 fn read_inequality<O: Ocp>(ocp: &O, index: usize) -> Result<Inequality, Error> {

@@ -41,6 +41,11 @@ pub trait Ocp {
     const NI: usize = 0;
     /// Number of exogenous signals.
     const NW: usize = 0;
+    /// Number of terminal equality constraints Ψ(t + T, x(t + T), w) = 0.
+    const NTC: usize = 0;
+    /// Number of terminal inequalities on x(t + T), each by a cost-term [`Method`](crate::Method)
+    /// (barrier, relaxed barrier or penalty).
+    const NTI: usize = 0;
 
     /// Writes the exogenous signals w(t).
     fn signals(&self, _t: f64, _w: &mut [f64]) {}
@@ -118,6 +123,40 @@ pub trait Ocp {
         _v: &[f64],
         _out_x: &mut [f64],
         _out_u: &mut [f64],
+    ) {
+    }
+
+    /// Writes the terminal constraints Ψ(t, x, w) (NTC values).
+    fn terminal_constraints(&self, _t: f64, _x: &[f64], _w: &[f64], _psi: &mut [f64]) {}
+
+    /// Adds Ψ_xᵀ·v to `out` (`v`: NTC values).
+    fn terminal_constraints_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _w: &[f64],
+        _v: &[f64],
+        _out: &mut [f64],
+    ) {
+    }
+
+    /// The bounds and method of terminal inequality `i` (`i < NTI`); its method must be a cost
+    /// term (barrier, relaxed barrier or penalty).
+    fn terminal_inequality(&self, _i: usize) -> Option<Inequality> {
+        None
+    }
+
+    /// Writes the terminally constrained quantities z_T(t, x, w) (NTI values).
+    fn terminal_inequalities(&self, _t: f64, _x: &[f64], _w: &[f64], _z: &mut [f64]) {}
+
+    /// Adds z_T,xᵀ·v to `out` (`v`: NTI values).
+    fn terminal_inequalities_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _w: &[f64],
+        _v: &[f64],
+        _out: &mut [f64],
     ) {
     }
 

@@ -8,7 +8,8 @@
 //! minimise   Σᵢ Δτ·[ ½δxᵢᵀL_xx δxᵢ + δxᵢᵀL_xu δuᵢ + ½δuᵢᵀL_uu δuᵢ + L_xᵀδxᵢ + L_uᵀδuᵢ ]
 //!            + ½δx_Nᵀφ_xx δx_N + φ_xᵀδx_N                      (δx = x − x̄, δu = u − ū)
 //! subject to x₀ = x0,  x_{i+1} = Φᵢ(x̄ᵢ, ūᵢ) + Aᵢδxᵢ + Bᵢδuᵢ,
-//!            C̄ᵢ + C_x δxᵢ + C_u δuᵢ = 0,   lower ≤ z̄ᵢ + z_x δxᵢ + z_u δuᵢ ≤ upper
+//!            C̄ᵢ + C_x δxᵢ + C_u δuᵢ = 0,   lower ≤ z̄ᵢ + z_x δxᵢ + z_u δuᵢ ≤ upper,
+//!            Ψ̄ + Ψ_x δx_N = 0,   lower ≤ z̄_T + z_T,x δx_N ≤ upper
 //! ```
 //!
 //! where Aᵢ, Bᵢ are the exact Jacobians of the stage map Φᵢ, taken row by row from the
@@ -334,6 +335,17 @@ pub fn solve_linearised<O: QuadraticModel>(
         a.block(row, ui(i), &cu, false);
         b.extend((&cx * &m.x + &cu * &m.u - DVector::from_vec(c)).iter());
     }
+    // Ψ̄ + Ψ_x(x_N − x̄_N) = 0  ⇔  Ψ_x x_N = Ψ_x x̄_N − Ψ̄.
+    if O::NTC > 0 {
+        let mut psi = vec![0.0; O::NTC];
+        ocp.terminal_constraints(tn, xn.as_slice(), &w, &mut psi);
+        let (px, _) = jacobian_rows(O::NTC, nx, 0, |v, gx, _| {
+            ocp.terminal_constraints_vjp(tn, xn.as_slice(), &w, v, gx)
+        });
+        let row = b.len();
+        a.block(row, xi(n), &px, false);
+        b.extend((&px * &xn - DVector::from_vec(psi)).iter());
+    }
     let n_eq = b.len();
     // lower ≤ z̄ + z_x(x − x̄) + z_u(u − ū) ≤ upper, each finite bound a row g·v ≤ h.
     for (i, m) in models.iter().enumerate().filter(|_| ni > 0) {
@@ -355,6 +367,29 @@ pub fn solve_linearised<O: QuadraticModel>(
                     let row = b.len();
                     a.row(row, xi(i), (sign * &gx).as_slice());
                     a.row(row, ui(i), (sign * &gu).as_slice());
+                    b.push(sign * (bound - zj + lin));
+                }
+            }
+        }
+    }
+    // Terminal inequalities, hard like the others: lower ≤ z̄_T + z_T,x(x_N − x̄_N) ≤ upper.
+    if O::NTI > 0 {
+        let mut z = vec![0.0; O::NTI];
+        ocp.terminal_inequalities(tn, xn.as_slice(), &w, &mut z);
+        let (zx, _) = jacobian_rows(O::NTI, nx, 0, |v, gx, _| {
+            ocp.terminal_inequalities_vjp(tn, xn.as_slice(), &w, v, gx)
+        });
+        for (j, &zj) in z.iter().enumerate() {
+            let spec = ocp.terminal_inequality(j).ok_or(Error::InvalidInequality {
+                index: O::NI + j,
+                reason: "terminal inequality not declared",
+            })?;
+            let gx = zx.row(j).transpose();
+            let lin = gx.dot(&xn);
+            for (sign, bound) in [(1.0, spec.upper), (-1.0, spec.lower)] {
+                if bound.is_finite() {
+                    let row = b.len();
+                    a.row(row, xi(n), (sign * &gx).as_slice());
                     b.push(sign * (bound - zj + lin));
                 }
             }
