@@ -68,6 +68,10 @@ pub(crate) struct Plan {
     pub(crate) methods: Vec<Method>,
     /// Each inequality's declaration.
     pub(crate) bounds: Vec<Bound>,
+    /// Each terminal inequality's.
+    pub(crate) terminal_bounds: Vec<Bound>,
+    pub(crate) ntc: usize,
+    pub(crate) nti: usize,
     /// Per input, the inequalities on that input alone that bound it when applied (every
     /// method but the soft penalty).
     pub(crate) input_boxes: Vec<Vec<usize>>,
@@ -134,6 +138,11 @@ struct Exprs {
     lxx: Vec<Id>,
     lxu: Vec<Id>,
     luu: Vec<Id>,
+    /// Ψ, Ψ_xᵀv, z_T and z_T,xᵀv (terminal, last so that models without them are unchanged).
+    psi: Vec<Id>,
+    psixt: Vec<Id>,
+    zt: Vec<Id>,
+    ztxt: Vec<Id>,
 }
 
 impl Exprs {
@@ -163,6 +172,10 @@ impl Exprs {
             lxx: f(self.lxx),
             lxu: f(self.lxu),
             luu: f(self.luu),
+            psi: f(self.psi),
+            psixt: f(self.psixt),
+            zt: f(self.zt),
+            ztxt: f(self.ztxt),
         }
     }
 }
@@ -207,6 +220,11 @@ fn derivatives(g: &mut Graph, m: &Model) -> Exprs {
             luu.extend(b);
         }
     }
+    let vpsi = dot(g, &syms(m.tc.len(), Sym::V), &m.tc);
+    let psixt = gradient(g, vpsi, &xs);
+    let zt: Vec<Id> = m.tineq.iter().map(|i| i.z).collect();
+    let vzt = dot(g, &syms(zt.len(), Sym::V), &zt);
+    let ztxt = gradient(g, vzt, &xs);
     Exprs {
         f: m.f.clone(),
         l: vec![m.l],
@@ -230,6 +248,10 @@ fn derivatives(g: &mut Graph, m: &Model) -> Exprs {
         lxx,
         lxu,
         luu,
+        psi: m.tc.clone(),
+        psixt,
+        zt,
+        ztxt,
     }
 }
 
@@ -298,6 +320,26 @@ fn plain(g: &Graph, name: &'static str, of: Trait, slices: Vec<Slice>, outputs: 
         given: Vec::new(),
         schedule: schedule(g, &roots),
     }
+}
+
+/// Each inequality's bounds, weight and δ with their schedule.
+fn declarations(g: &Graph, ineq: &[crate::lower::IneqIr]) -> Vec<Bound> {
+    ineq.iter()
+        .map(|q| {
+            let roots: Vec<Id> = [q.lower, q.upper, Some(q.weight), q.delta]
+                .into_iter()
+                .flatten()
+                .collect();
+            Bound {
+                lower: q.lower,
+                upper: q.upper,
+                weight: q.weight,
+                delta: q.delta,
+                method: q.method,
+                schedule: schedule(g, &roots),
+            }
+        })
+        .collect()
 }
 
 pub(crate) fn analyse(mut model: Model) -> Plan {
@@ -425,6 +467,37 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
             sl(vec![set("out", &timed)]),
         ),
     ];
+    let (ntc, nti) = (m.tc.len(), m.tineq.len());
+    methods.extend([
+        plain(
+            &g,
+            "terminal_constraints",
+            ocp,
+            vec![x, w, o("psi", ntc)],
+            sl(vec![set("psi", &d.psi)]),
+        ),
+        plain(
+            &g,
+            "terminal_constraints_vjp",
+            ocp,
+            vec![x, w, s("v", ntc), o("out", nx)],
+            sl(vec![add("out", &d.psixt)]),
+        ),
+        plain(
+            &g,
+            "terminal_inequalities",
+            ocp,
+            vec![x, w, o("z", nti)],
+            sl(vec![set("z", &d.zt)]),
+        ),
+        plain(
+            &g,
+            "terminal_inequalities_vjp",
+            ocp,
+            vec![x, w, s("v", nti), o("out", nx)],
+            sl(vec![add("out", &d.ztxt)]),
+        ),
+    ]);
     let fc_roots: Vec<Id> = f.iter().chain(&cache).copied().collect();
     methods.push(Method {
         name: "f_cached",
@@ -497,24 +570,8 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
             ]),
         ),
     ]);
-    let bounds = m
-        .ineq
-        .iter()
-        .map(|q| {
-            let roots: Vec<Id> = [q.lower, q.upper, Some(q.weight), q.delta]
-                .into_iter()
-                .flatten()
-                .collect();
-            Bound {
-                lower: q.lower,
-                upper: q.upper,
-                weight: q.weight,
-                delta: q.delta,
-                method: q.method,
-                schedule: schedule(&g, &roots),
-            }
-        })
-        .collect();
+    let bounds = declarations(&g, &m.ineq);
+    let terminal_bounds = declarations(&g, &m.tineq);
     let input_boxes = (0..nu)
         .map(|k| {
             m.ineq
@@ -528,6 +585,9 @@ pub(crate) fn analyse(mut model: Model) -> Plan {
         })
         .collect();
     Plan {
+        terminal_bounds,
+        ntc,
+        nti,
         g,
         input_boxes,
         nx,

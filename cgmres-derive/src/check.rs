@@ -15,6 +15,7 @@ pub(crate) fn check(cx: &Ctxt, p: &Problem) {
     required_items(cx, p);
     signals_have_a_source(cx, p);
     inequalities_have_a_method(cx, p);
+    terminal_inequalities_are_cost_terms(cx, p);
 }
 
 /// A name means one thing: states, inputs, signals, `let`s, parameters and `t` never share one.
@@ -110,9 +111,22 @@ fn signals_have_a_source(cx: &Ctxt, p: &Problem) {
     }
 }
 
+/// A terminal inequality is a cost term on x(t + T): it has no stage to carry a dummy input or a
+/// semi-smooth multiplier.
+fn terminal_inequalities_are_cost_terms(cx: &Ctxt, p: &Problem) {
+    for i in &p.terminal_inequalities {
+        if let Some((MethodKind::Dummy | MethodKind::SemiSmooth, e)) = &i.method {
+            cx.error(
+                e.span(),
+                "a terminal inequality is a cost term\nhelp: use `barrier = weight`, `relaxed = weight, delta = ..` or `penalty = weight`",
+            );
+        }
+    }
+}
+
 /// Every inequality names its method and at least one bound.
 fn inequalities_have_a_method(cx: &Ctxt, p: &Problem) {
-    for i in &p.inequalities {
+    for i in p.inequalities.iter().chain(&p.terminal_inequalities) {
         let span: Span = i.span;
         if i.method.is_none() {
             cx.error(

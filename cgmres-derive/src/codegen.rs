@@ -126,21 +126,10 @@ fn assign(
     ts
 }
 
-pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
-    let (nx, nu, nw, nc, ni) = (plan.nx, plan.nu, plan.nw, plan.nc, plan.ni);
-    let (ntime, ncache) = (plan.ntime, plan.ncache);
-    let of = |t: Trait| {
-        plan.methods
-            .iter()
-            .filter(move |m| m.of == t)
-            .map(|m| method(p, plan, m))
-            .collect::<Vec<_>>()
-    };
-    let (ocp_methods, qm_methods) = (of(Trait::Ocp), of(Trait::QuadraticModel));
-    let count_names = plan.methods.iter().map(|m| m.name);
-    let count_values = plan.methods.iter().map(|m| m.schedule.ops);
+/// The match arms `i => Some(Inequality::new(lower, upper, method))` of `bounds`.
+fn declarations(p: &Problem, plan: &Plan, bounds: &[crate::analysis::Bound]) -> TokenStream {
     let mut arms = TokenStream::new();
-    for (i, q) in plan.bounds.iter().enumerate() {
+    for (i, q) in bounds.iter().enumerate() {
         let b = render(&plan.g, q.schedule.clone(), &leaf(p), Vec::new());
         let lets = &b.lets;
         let lower = q
@@ -165,6 +154,25 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
             }
         });
     }
+    arms
+}
+
+pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
+    let (nx, nu, nw, nc, ni) = (plan.nx, plan.nu, plan.nw, plan.nc, plan.ni);
+    let (ntime, ncache) = (plan.ntime, plan.ncache);
+    let (ntc, nti) = (plan.ntc, plan.nti);
+    let of = |t: Trait| {
+        plan.methods
+            .iter()
+            .filter(move |m| m.of == t)
+            .map(|m| method(p, plan, m))
+            .collect::<Vec<_>>()
+    };
+    let (ocp_methods, qm_methods) = (of(Trait::Ocp), of(Trait::QuadraticModel));
+    let count_names = plan.methods.iter().map(|m| m.name);
+    let count_values = plan.methods.iter().map(|m| m.schedule.ops);
+    let arms = declarations(p, plan, &plan.bounds);
+    let terminal_arms = declarations(p, plan, &plan.terminal_bounds);
     // Each input's box: the intersection of its inequalities' bounds, each in its own block
     // (their schedules' temporaries would collide).
     let mut boxes = TokenStream::new();
@@ -224,6 +232,8 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
                 const NW: usize = #nw;
                 const NCACHE: usize = #ncache;
                 const NTIME: usize = #ntime;
+                const NTC: usize = #ntc;
+                const NTI: usize = #nti;
                 #[inline]
                 fn signals(&self, t: f64, w: &mut [f64]) { #signals }
                 #[inline]
@@ -238,6 +248,10 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
                 #[inline]
                 fn inequality(&self, i: usize) -> ::core::option::Option<::cgmres::__private::Inequality> {
                     match i { #arms _ => ::core::option::Option::None }
+                }
+                #[inline]
+                fn terminal_inequality(&self, i: usize) -> ::core::option::Option<::cgmres::__private::Inequality> {
+                    match i { #terminal_arms _ => ::core::option::Option::None }
                 }
                 #[inline]
                 fn input_bounds(&self, k: usize) -> (f64, f64) {

@@ -33,6 +33,9 @@ pub(crate) struct Model {
     pub(crate) phi: Id,
     pub(crate) c: Vec<Id>,
     pub(crate) ineq: Vec<IneqIr>,
+    /// Terminal equalities Ψ and inequalities, functions of x, t, signals and parameters.
+    pub(crate) tc: Vec<Id>,
+    pub(crate) tineq: Vec<IneqIr>,
 }
 
 #[derive(Clone, Copy)]
@@ -92,25 +95,34 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
         None => Some(lw.g.constant(0.0)),
     };
     let c: Vec<Option<Id>> = p.equalities.iter().map(|e| lw.expr(e)).collect();
+    // Terminal items constrain x(t + T), where there is no input.
+    let terminal = |lw: &mut Lowering, e: &Expr| {
+        lw.expr(e).inspect(|&id| {
+            if lw.g.depends_on(id, |s| matches!(s, Sym::U(_))) {
+                cx.error(
+                    e.span(),
+                    "a terminal constraint cannot depend on the inputs",
+                );
+            }
+        })
+    };
+    let tc: Vec<Option<Id>> = p
+        .terminal_equalities
+        .iter()
+        .map(|e| terminal(&mut lw, e))
+        .collect();
+    let mut tineq = Vec::new();
+    for i in &p.terminal_inequalities {
+        let z = terminal(&mut lw, &i.z);
+        if let Some(q) = lower_inequality(&mut lw, i, z) {
+            tineq.push(q);
+        }
+    }
     let mut ineq = Vec::new();
     for i in &p.inequalities {
         let z = lw.expr(&i.z);
-        let lower = i.lower.as_ref().map(|e| lw.parameter_expr(e));
-        let upper = i.upper.as_ref().map(|e| lw.parameter_expr(e));
-        let (method, weight) = match &i.method {
-            Some((kind, e)) => (*kind, lw.parameter_expr(e)),
-            None => (MethodKind::Barrier, None),
-        };
-        let delta = i.delta.as_ref().map(|(_, e)| lw.parameter_expr(e));
-        if let (Some(z), Some(weight)) = (z, weight) {
-            ineq.push(IneqIr {
-                z,
-                lower: lower.flatten(),
-                upper: upper.flatten(),
-                weight,
-                delta: delta.flatten(),
-                method,
-            });
+        if let Some(q) = lower_inequality(&mut lw, i, z) {
+            ineq.push(q);
         }
     }
     if cx.has_errors() {
@@ -125,7 +137,29 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
         phi: phi?,
         c: c.into_iter().collect::<Option<Vec<_>>>()?,
         ineq,
+        tc: tc.into_iter().collect::<Option<Vec<_>>>()?,
+        tineq,
         g: lw.g,
+    })
+}
+
+/// An inequality's bounds, weight and δ lowered (expressions of parameters), with its quantity
+/// `z` if that lowered.
+fn lower_inequality(lw: &mut Lowering, i: &crate::parse::Ineq, z: Option<Id>) -> Option<IneqIr> {
+    let lower = i.lower.as_ref().map(|e| lw.parameter_expr(e));
+    let upper = i.upper.as_ref().map(|e| lw.parameter_expr(e));
+    let (method, weight) = match &i.method {
+        Some((kind, e)) => (*kind, lw.parameter_expr(e)),
+        None => (MethodKind::Barrier, None),
+    };
+    let delta = i.delta.as_ref().map(|(_, e)| lw.parameter_expr(e));
+    Some(IneqIr {
+        z: z?,
+        lower: lower.flatten(),
+        upper: upper.flatten(),
+        weight: weight?,
+        delta: delta.flatten(),
+        method,
     })
 }
 

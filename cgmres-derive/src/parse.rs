@@ -52,6 +52,10 @@ pub(crate) struct Problem {
     pub(crate) terminal_cost: Option<Expr>,
     pub(crate) equalities: Vec<Expr>,
     pub(crate) inequalities: Vec<Ineq>,
+    /// `terminal_equality(..)`: Ψ(x(t + T)) = 0.
+    pub(crate) terminal_equalities: Vec<Expr>,
+    /// `terminal_inequality(..)`, on x(t + T).
+    pub(crate) terminal_inequalities: Vec<Ineq>,
 }
 
 /// One comma-separated item of an `#[ocp(...)]` attribute.
@@ -64,6 +68,8 @@ enum Item {
     Cost(Ident, Expr),
     Equality(Expr),
     Inequality(Ineq),
+    TerminalEquality(Expr),
+    TerminalInequality(Ineq),
 }
 
 struct Equation(Ident, Expr);
@@ -121,11 +127,16 @@ impl Parse for Item {
                 input.parse::<Token![=]>()?;
                 Ok(Item::Cost(key, input.parse()?))
             }
-            EQUALITY => {
+            EQUALITY | TERMINAL_EQUALITY => {
                 let tokens = parens(input)?;
-                Ok(Item::Equality(syn::parse2(tokens)?))
+                let e = syn::parse2(tokens)?;
+                Ok(if key == EQUALITY {
+                    Item::Equality(e)
+                } else {
+                    Item::TerminalEquality(e)
+                })
             }
-            INEQUALITY => {
+            INEQUALITY | TERMINAL_INEQUALITY => {
                 let content;
                 syn::parenthesized!(content in input);
                 let z: Expr = content.parse()?;
@@ -170,12 +181,16 @@ impl Parse for Item {
                         }
                     }
                 }
-                Ok(Item::Inequality(ineq))
+                Ok(if key == INEQUALITY {
+                    Item::Inequality(ineq)
+                } else {
+                    Item::TerminalInequality(ineq)
+                })
             }
             other => Err(syn::Error::new(
                 key.span(),
                 format!(
-                    "unknown `ocp` item `{other}`\nhelp: expected one of `states(..)`, `inputs(..)`, `signals(..)`, `signal_fn = path`, `let name = expr`, `dynamics(..)`, `stage_cost = expr`, `terminal_cost = expr`, `equality(expr)`, `inequality(expr, ..)`"
+                    "unknown `ocp` item `{other}`\nhelp: expected one of `states(..)`, `inputs(..)`, `signals(..)`, `signal_fn = path`, `let name = expr`, `dynamics(..)`, `stage_cost = expr`, `terminal_cost = expr`, `equality(expr)`, `inequality(expr, ..)`, `terminal_equality(expr)`, `terminal_inequality(expr, ..)`"
                 ),
             )),
         }
@@ -260,6 +275,8 @@ impl Problem {
             terminal_cost: None,
             equalities: Vec::new(),
             inequalities: Vec::new(),
+            terminal_equalities: Vec::new(),
+            terminal_inequalities: Vec::new(),
         };
         for attr in input.attrs.iter().filter(|a| a.path().is_ident(OCP)) {
             // Parse item by item, so that one bad item does not hide the others.
@@ -329,6 +346,8 @@ impl Problem {
             }
             Item::Equality(e) => self.equalities.push(e),
             Item::Inequality(i) => self.inequalities.push(i),
+            Item::TerminalEquality(e) => self.terminal_equalities.push(e),
+            Item::TerminalInequality(i) => self.terminal_inequalities.push(i),
         }
     }
 }

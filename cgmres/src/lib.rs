@@ -114,6 +114,8 @@
 //! | `stage_cost = expr`, `terminal_cost = expr` | L and φ (φ may not use inputs) |
 //! | `equality(expr)` | C = 0 |
 //! | `inequality(expr, lower = e, upper = e, dummy = r \| barrier = ε \| relaxed = ε, delta = δ \| penalty = ρ \| semismooth = ε)` | a bounded quantity and its [`Method`] (`semismooth` takes one bound); bounds and weights may use parameters |
+//! | `terminal_equality(expr)` | Ψ(x(t + T)) = 0 (no inputs) |
+//! | `terminal_inequality(expr, lower = e, upper = e, barrier = ε \| relaxed = ε, delta = δ \| penalty = ρ)` | a bound on x(t + T) by a cost term |
 //!
 //! Expressions use numbers, names, `t`, `+ - * /`, unary `-`, `.sin() .cos() .tan() .exp() .ln()
 //! .sqrt() .abs() .tanh() .powi(n) .powf(p) .atan2(x)` and `f64::consts::*`. The macro forms

@@ -230,3 +230,63 @@ fn a_terminal_inequality_takes_a_cost_term_method() {
         Err(Error::InvalidInequality { index: 0, .. })
     ));
 }
+
+/// [`Park`] with its penalty cap, written as math.
+#[derive(Ocp, Clone)]
+#[ocp(states(p, v), inputs(u))]
+#[ocp(
+    dynamics(p = v, v = u),
+    stage_cost = 0.5 * (q * (p.powi(2) + v.powi(2)) + r * u.powi(2)),
+    terminal_cost = 0.5 * wf * v.powi(2),
+    terminal_equality(p - 1.0),
+    terminal_equality(v),
+    terminal_inequality(p + v, upper = cap, penalty = rho),
+)]
+struct DerivedPark {
+    q: f64,
+    r: f64,
+    wf: f64,
+    cap: f64,
+    rho: f64,
+}
+
+#[test]
+fn derived_terminal_constraints_match_the_hand_written_ones() {
+    assert_eq!((DerivedPark::NTC, DerivedPark::NTI), (2, 1));
+    let hand = Park {
+        cap: Some((1.2, Method::Penalty { weight: 5.0 })),
+        ..park()
+    };
+    let derived = DerivedPark {
+        q: 0.5,
+        r: 0.2,
+        wf: 1.0,
+        cap: 1.2,
+        rho: 5.0,
+    };
+    assert_eq!(derived.terminal_inequality(0), hand.terminal_inequality(0));
+    let mut a = SingleShooting::new(hand, settings()).unwrap();
+    let mut b = SingleShooting::new(derived, settings()).unwrap();
+    for seed in 0..5 {
+        let u: Vec<f64> = (0..27)
+            .map(|k| 0.8 * ((k * 7 + seed * 3) as f64 * 0.37).sin())
+            .collect();
+        let x = [0.1 * seed as f64, -0.2];
+        let (mut fa, mut fb) = (vec![0.0; 27], vec![0.0; 27]);
+        a.evaluate_residual(0.0, &x, &u, &mut fa).unwrap();
+        b.evaluate_residual(0.0, &x, &u, &mut fb).unwrap();
+        for k in 0..27 {
+            assert!(
+                (fa[k] - fb[k]).abs() < 1e-12,
+                "F[{k}]: {} vs {}",
+                fa[k],
+                fb[k]
+            );
+        }
+        let (ja, jb) = (
+            a.evaluate_lagrangian(0.0, &x, &u).unwrap(),
+            b.evaluate_lagrangian(0.0, &x, &u).unwrap(),
+        );
+        assert!((ja - jb).abs() < 1e-12, "{ja} vs {jb}");
+    }
+}
