@@ -1,7 +1,7 @@
 //! The symbolic engine behind `#[derive(Ocp)]`, usable on its own (for example by a model built
 //! at run time): an expression DAG that simplifies as it is built ([`ir`]), reverse-mode
 //! differentiation ([`diff`]), factoring of sums ([`simplify`]), and the schedule of shared
-//! subexpressions ([`schedule`], with the products' shared pairs of [`pairs`]) as a list of
+//! subexpressions ([`schedule`](mod@schedule), with the products' shared pairs of [`pairs`]) as a list of
 //! steps that a back end renders (the derive prints Rust) or evaluates ([`schedule::Schedule::eval`]).
 //!
 //! Every pass preserves values: the property tests build random expressions from every
