@@ -17,6 +17,9 @@ pub enum Applied {
     /// The first input of the solution at t, before the update: the input the update's
     /// prediction ẋ = f(t, x, u) assumed, so the prediction matches the plant.
     Current,
+    /// [`Updated`](Self::Updated) projected onto the inputs' boxes
+    /// ([`Solver::projected_input`]): what an actuator that saturates would receive.
+    Projected,
 }
 
 /// How long to simulate and how finely to integrate the plant.
@@ -185,8 +188,10 @@ where
                 break;
             }
         };
-        if config.applied == Applied::Updated {
-            u.copy_from_slice(solver.input());
+        match config.applied {
+            Applied::Updated => u.copy_from_slice(solver.input()),
+            Applied::Projected => u.copy_from_slice(solver.projected_input()),
+            Applied::Current => {}
         }
         log.t.push(t);
         log.x.extend_from_slice(&x);

@@ -134,3 +134,37 @@ fn bounded_recovery_pulls_a_stepped_setpoint_back() {
         assert!((with.4 - 1.0).abs() < 0.01, "{name}: {with:?}");
     }
 }
+
+/// The closed loop of `sim` with the projected input: the plant never receives an input outside
+/// its box, even through an unshaped step (where the solution's own input reaches 8.2).
+#[test]
+fn the_simulated_plant_receives_the_projected_input() {
+    use cgmres::sim::{simulate, Applied, ClosedLoop};
+    let settings = Settings {
+        stages: 40,
+        horizon: Horizon::fixed(1.0),
+        ..Settings::default()
+    };
+    let mut solver = MultipleShooting::new(Tracker { p_ref: 0.0 }, settings).unwrap();
+    solver
+        .init_dense_newton(0.0, &[0.0, 0.0], &[0.0], &InitSettings::default())
+        .unwrap();
+    let config = ClosedLoop {
+        duration: 3.0,
+        plant_substeps: 1,
+        applied: Applied::Projected,
+    };
+    let plant = |_t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
+        dx[0] = x[1];
+        dx[1] = u[0];
+    };
+    let log = simulate(&mut solver, plant, 0.0, &[0.0, 0.0], &config, |t, _x, s| {
+        if t >= 1.0 {
+            s.ocp_mut().p_ref = 1.0;
+        }
+    });
+    assert!(log.failure.is_none(), "{:?}", log.failure);
+    let peak = log.u.iter().fold(0.0f64, |m, u| m.max(u.abs()));
+    assert!(peak <= 1.0, "{peak}");
+    assert!(peak > 0.99, "the bound is reached: {peak}");
+}
