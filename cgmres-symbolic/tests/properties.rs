@@ -160,9 +160,17 @@ fn dual(e: &E, x: &[D; 3]) -> D {
             }
         }
         E::Atan2(y, x_) => {
-            // atan2(y, x) = 2·atan(y / (√(x² + y²) + x)), away from the negative x axis.
+            // atan2 by quadrant, each branch a well-conditioned atan (the half-angle form
+            // cancels for x < 0): atan(y/x) for x > 0, ±π/2 − atan(x/y) otherwise.
             let (y, xx) = (dual(y, x), dual(x_, x));
-            D::from(2.0) * (y / ((xx * xx + y * y).sqrt() + xx)).atan()
+            let half_pi = std::f64::consts::FRAC_PI_2;
+            if xx.value() > 0.0 {
+                (y / xx).atan()
+            } else if y.value() >= 0.0 {
+                D::from(half_pi) - (xx / y).atan()
+            } else {
+                D::from(-half_pi) - (xx / y).atan()
+            }
         }
     }
 }
@@ -221,7 +229,14 @@ fn near_kink(e: &E, p: &[f64; 3]) -> bool {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+    // A fixed seed: CI runs the same 512 cases every time (a failure found by another seed is
+    // added as a case, not left to chance).
+    #![proptest_config(ProptestConfig {
+        cases: 512,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(20261215),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn the_graph_is_the_expression(e in expr(), p in point()) {
@@ -269,4 +284,24 @@ proptest! {
             prop_assert!(close(by_schedule, want, size), "scheduled: {by_schedule} vs {want}");
         }
     }
+}
+
+/// A case another seed found: atan2(x, x) is constant away from 0 (its gradient exactly 0), where
+/// a half-angle reference formula cancelled to 4e-13.
+#[test]
+fn atan2_of_equal_arguments_has_a_zero_gradient() {
+    let e = E::Powf(
+        Box::new(E::Atan2(Box::new(E::X(0)), Box::new(E::X(0)))),
+        Box::new(E::Powi(Box::new(E::C(1.8456864919340352)), 3)),
+    );
+    let p = [-1.0622836506529092, 0.0, 0.0];
+    assert!(well_defined(&e, p));
+    let mut g = Graph::default();
+    let root = build(&mut g, &e);
+    let grad = gradient(&mut g, root, &[Sym::X(0), Sym::X(1), Sym::X(2)]);
+    let size = scale(&g, &grad, p);
+    let mut x = [0, 1, 2].map(|k| D::constant(p[k]));
+    x[0] = D::seeded(p[0], 1.0);
+    let (got, want) = (g.eval(grad[0], &value_at(p)), dual(&e, &x).d);
+    assert!(close(got, want, size), "{got} vs {want}");
 }
