@@ -281,8 +281,13 @@ impl Model for HapticOracle {
             + c(p.w3) * tau_t * tau_t
             + c(0.5 * p.r) * (u[0] * u[0] + u[1] * u[1])
     }
-    fn phi<S: Scalar>(&self, _t: f64, _x: &[S], _w: &[f64]) -> S {
-        S::from(0.0)
+    /// Δτ·ℓ(x_N) without the input penalty: the whole horizon costed.
+    fn phi<S: Scalar>(&self, _t: f64, x: &[S], w: &[f64]) -> S {
+        let p = &self.0;
+        let c = |v: f64| S::from(v);
+        let (eh, ea) = (c(w[0]) - x[2], c(w[2]) - x[2]);
+        let tau_t = c(p.k_t) * (x[0] - x[2]);
+        c(p.terminal_weight) * (c(p.w1) * eh * eh + c(p.w2) * ea * ea + c(p.w3) * tau_t * tau_t)
     }
     fn z<S: Scalar>(&self, _t: f64, x: &[S], _u: &[S], _w: &[f64], z: &mut [S]) {
         z[0] = x[6];

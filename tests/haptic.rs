@@ -194,3 +194,26 @@ fn cross_check_replays_the_run_exactly_and_solves_each_qp() {
         assert!(qp.iter().all(|v| v.is_finite()));
     }
 }
+
+/// The whole horizon is costed (terminal cost Δτ·ℓ(x_N) and the gain barriers at x_N): the
+/// active-safety figures equal the exact NLP solution of that problem (HAPTIC_SPEC.md:
+/// uncooperative 0.1176 / 0.1069 / 0.735, cooperative 0.0148 / K_A peak 0.380) to the reference's
+/// own three or four digits (measured 0.11762 / 0.10686 / 0.73510 and 0.01482 / 0.37982).
+#[test]
+fn the_whole_horizon_is_costed_as_in_the_exact_reference() {
+    let by_name = |n: &str| {
+        Scenario::four_modes()
+            .into_iter()
+            .find(|s| s.name == n)
+            .unwrap()
+    };
+    // 1e-3 relative, plus half a unit of the reference's last printed digit.
+    let close = |got: f64, want: f64, unit: f64| (got - want).abs() <= 1e-3 * want + 0.5 * unit;
+    let (_, a, _) = summaries(&by_name("active-safety-uncooperative"), 0.0, 15.0);
+    assert!(close(a.mean_automation_error, 0.1176, 1e-4), "{a:?}");
+    assert!(close(a.rms_tau_t, 0.1069, 1e-4), "{a:?}");
+    assert!(close(a.k_a[3], 0.735, 1e-3), "{a:?}");
+    let (_, a, _) = summaries(&by_name("active-safety-cooperative"), 0.0, 15.0);
+    assert!(close(a.mean_automation_error, 0.0148, 1e-4), "{a:?}");
+    assert!(close(a.k_a[3], 0.380, 1e-3), "{a:?}");
+}

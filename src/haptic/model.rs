@@ -86,6 +86,8 @@ pub trait HapticModel: Ocp + QuadraticModel + Clone {
     fn set_adaptive(&mut self, adaptive: bool);
     /// The intent's repetition period.
     fn set_period(&mut self, period: f64);
+    /// The stage length Δτ that weights the terminal terms.
+    fn set_stage_length(&mut self, dtau: f64);
     /// (b_max, k_max).
     fn gain_bounds(&self) -> (f64, f64);
     /// K_T.
@@ -119,6 +121,9 @@ macro_rules! haptic_model {
             ),
             stage_cost = w1 * (th_h - th_s).powi(2) + w2 * (th_a - th_s).powi(2) + w3 * tau_t.powi(2)
                 + 0.5 * r * (g_ba.powi(2) + g_ka.powi(2)),
+            // The last stage's state is costed too: Δτ·ℓ(x_N), so the whole horizon counts.
+            terminal_cost = terminal_weight
+                * (w1 * (th_h - th_s).powi(2) + w2 * (th_a - th_s).powi(2) + w3 * tau_t.powi(2)),
             $($bounds)*
         )]
         pub struct $name {
@@ -176,6 +181,9 @@ macro_rules! haptic_model {
             pub width: f64,
             /// The intent repeats with this period (s); 0 for one manoeuvre.
             pub period: f64,
+            /// Δτ, the weight of the terminal cost ℓ(x_N) (and, with barriers, of the gain bounds
+            /// at x_N): the stage length, T/N (> 0).
+            pub terminal_weight: f64,
         }
 
         impl $name {
@@ -202,6 +210,8 @@ macro_rules! haptic_model {
                     w1: 0.2, w2: 0.0, w3: 0.8, r: 1e-5, b_max: 2.0, k_max: 5.0,
                     bound_weight: $name::DEFAULT_BOUND_WEIGHT, cooperation: 1.0,
                     t1: i.t1, t2: i.t2, t3: i.t3, width: i.w, period: 0.0,
+                    // The flagship's T/N = 0.1 s / 10.
+                    terminal_weight: 0.01,
                 }
             }
         }
@@ -223,6 +233,9 @@ macro_rules! haptic_model {
             }
             fn set_period(&mut self, period: f64) {
                 self.period = period;
+            }
+            fn set_stage_length(&mut self, dtau: f64) {
+                self.terminal_weight = dtau;
             }
             fn gain_bounds(&self) -> (f64, f64) {
                 (self.b_max, self.k_max)
@@ -248,6 +261,8 @@ haptic_model!(
     HapticBarrier,
     inequality(b_a, lower = 0.0, upper = b_max, barrier = bound_weight),
     inequality(k_a, lower = 0.0, upper = k_max, barrier = bound_weight),
+    terminal_inequality(b_a, lower = 0.0, upper = b_max, barrier = terminal_weight * bound_weight),
+    terminal_inequality(k_a, lower = 0.0, upper = k_max, barrier = terminal_weight * bound_weight),
 );
 
 haptic_model!(

@@ -207,6 +207,7 @@ pub fn run_adaptive<M: HapticModel>(
     ocp.set_mode(first.mode, first.cooperation);
     ocp.set_adaptive(true);
     ocp.set_period(scenario.period);
+    ocp.set_stage_length(ctl.horizon / ctl.stages as f64);
     let plant = RefCell::new(ocp.clone());
     let mut x0 = [0.0; 8];
     set_gains(&mut x0, first.mode, true);
@@ -430,6 +431,7 @@ pub fn cross_check<M: HapticModel>(
     ocp.set_mode(first.mode, first.cooperation);
     ocp.set_adaptive(true);
     ocp.set_period(scenario.period);
+    ocp.set_stage_length(ctl.horizon / ctl.stages as f64);
     let mut solver = SingleShooting::new(ocp, ctl.settings())?;
     let init = InitSettings {
         tolerance: 1e-10,
