@@ -11,6 +11,39 @@ use crate::settings::Settings;
 /// full step.
 pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
 
+/// Fraction to the boundary: `candidate(α)` builds an update's candidate for the step fraction
+/// α and says whether it stays inside every log barrier's domain. α is halved from 1 until it
+/// does; when no fraction down to [`MIN_STEP`] does (the state's own motion carries the
+/// prediction out), the full step is built again and kept, and the next update, at the measured
+/// state, decides. Returns the fraction taken.
+#[inline(always)]
+pub(crate) fn fraction_to_boundary(
+    mut candidate: impl FnMut(f64) -> Result<bool, Error>,
+) -> Result<f64, Error> {
+    let mut step = 1.0;
+    loop {
+        if candidate(step)? {
+            return Ok(step);
+        }
+        if step < MIN_STEP {
+            candidate(1.0)?;
+            return Ok(1.0);
+        }
+        step *= 0.5;
+    }
+}
+
+/// The times and stage lengths an update evaluates at: its own (t, Δτ), the forward-difference
+/// point t + h, and the next sample t + Δt.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Times {
+    pub(crate) dtau: f64,
+    pub(crate) ts: f64,
+    pub(crate) dtau_s: f64,
+    pub(crate) t_next: f64,
+    pub(crate) dtau_next: f64,
+}
+
 /// What [`SingleShooting`](crate::SingleShooting) and
 /// [`MultipleShooting`](crate::MultipleShooting) hold alike; reached through
 /// [`Solver`](crate::Solver). Not constructible outside the crate.
@@ -58,6 +91,19 @@ impl<O: Ocp> Core<O> {
     /// The stage length Δτ = T(t)/N.
     pub(crate) fn stage_length(&self, t: f64) -> f64 {
         self.settings.horizon.length(t, self.t0) / self.settings.stages as f64
+    }
+
+    /// The times and stage lengths of an update at t.
+    pub(crate) fn times(&self, t: f64) -> Times {
+        let s = &self.settings;
+        let (ts, t_next) = (t + s.fd_step, t + s.sampling_time);
+        Times {
+            dtau: self.stage_length(t),
+            ts,
+            dtau_s: self.stage_length(ts),
+            t_next,
+            dtau_next: self.stage_length(t_next),
+        }
     }
 
     /// Checks t, x and the parameters, and re-reads the inequalities.

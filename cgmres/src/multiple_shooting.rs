@@ -31,7 +31,7 @@
 use std::time::Instant;
 
 use crate::continuation::rhs;
-use crate::core::{state_rate, Core, MIN_STEP};
+use crate::core::{fraction_to_boundary, state_rate, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
@@ -432,11 +432,13 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
         self.core.check_update(t, x)?;
         let s = self.core.settings;
         let h = s.fd_step;
-        let dtau = self.core.stage_length(t);
-        let ts = t + h;
-        let dtau_s = self.core.stage_length(ts);
-        let t_next = t + s.sampling_time;
-        let dtau_next = self.core.stage_length(t_next);
+        let Times {
+            dtau,
+            ts,
+            dtau_s,
+            t_next,
+            dtau_next,
+        } = self.core.times(t);
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
         let (recovery_evaluations, error_recovered) = self.recover(t, dtau, x, error_before)?;
@@ -564,9 +566,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
         // the full step, halved (fraction to the boundary) until the stored trajectory with the
         // new inputs stays inside every barrier's domain; when no fraction down to MIN_STEP does,
         // the full step, and the next update decides.
-        let mut step = 1.0;
-        let mut given_up = false;
-        loop {
+        let step = fraction_to_boundary(|step| {
             let dt = step * s.sampling_time;
             advance(u, delta, dt, u_trial);
             // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
@@ -581,20 +581,11 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             advance(xs, xs_dot, dt, xs_new);
             advance(ls, ls_dot, dt, ls_new);
             xs_new[..nx].copy_from_slice(x);
-            if given_up
-                || !nlp.has_barriers()
+            Ok(!nlp.has_barriers()
                 || nlp
                     .outside(ocp, t_next, dtau_next, xs_new, u_trial)?
-                    .is_none()
-            {
-                break;
-            }
-            if step < MIN_STEP {
-                (step, given_up) = (1.0, true);
-            } else {
-                step *= 0.5;
-            }
-        }
+                    .is_none())
+        })?;
         let error_after = if s.measure_error_after {
             advance(x, xdot, s.sampling_time, x_shift);
             let at = Point {

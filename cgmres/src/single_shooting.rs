@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use crate::continuation::{rhs, ForwardDifference};
-use crate::core::{state_rate, Core, MIN_STEP};
+use crate::core::{fraction_to_boundary, state_rate, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::Ocp;
@@ -124,11 +124,13 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         self.core.check_update(t, x)?;
         let s = self.core.settings;
         let h = s.fd_step;
-        let dtau = self.core.stage_length(t);
-        let ts = t + h;
-        let dtau_s = self.core.stage_length(ts);
-        let t_next = t + s.sampling_time;
-        let dtau_next = self.core.stage_length(t_next);
+        let Times {
+            dtau,
+            ts,
+            dtau_s,
+            t_next,
+            dtau_next,
+        } = self.core.times(t);
         let Self {
             core,
             gmres,
@@ -189,29 +191,17 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         }
         // The predicted next state, where the new solution will be used.
         advance(x, xdot, s.sampling_time, x_shift);
-        // Fraction to the boundary: halve the step until the new solution's prediction from the
-        // predicted next state stays inside every barrier's domain. When no fraction does (the
-        // state's own motion carries the prediction out), the full step is kept and the next
-        // update, at the measured state, decides.
-        let mut step = 1.0;
-        loop {
+        // The new solution's prediction from the predicted next state stays inside every
+        // barrier's domain (see `fraction_to_boundary`).
+        let step = fraction_to_boundary(|step| {
             for ((ut, ui), d) in u_trial.iter_mut().zip(u.iter()).zip(delta.iter()) {
                 *ut = ui + step * s.sampling_time * d;
             }
-            if !nlp.has_barriers()
+            Ok(!nlp.has_barriers()
                 || nlp
                     .barrier_violation(ocp, t_next, dtau_next, x_shift, u_trial)?
-                    .is_none()
-            {
-                break;
-            }
-            if step < MIN_STEP {
-                step = 1.0;
-                advance(u, delta, s.sampling_time, u_trial);
-                break;
-            }
-            step *= 0.5;
-        }
+                    .is_none())
+        })?;
         let error_after = if s.measure_error_after {
             nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift)?;
             Some(norm(res_shift))
