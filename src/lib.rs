@@ -9,3 +9,4 @@ pub mod haptic;
 pub mod plot;
 pub mod problems;
 pub mod report;
+pub mod stress;

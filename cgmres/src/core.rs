@@ -7,15 +7,14 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::settings::Settings;
 
-/// The smallest step fraction an update tries (fraction to the boundary) before it keeps the
-/// full step.
+/// The smallest step fraction an update tries (fraction to the boundary) before it takes none.
 pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
 
 /// Fraction to the boundary: `candidate(α)` builds an update's candidate for the step fraction
 /// α and says whether it stays inside every log barrier's domain. α is halved from 1 until it
-/// does; when no fraction down to [`MIN_STEP`] does (the state's own motion carries the
-/// prediction out), the full step is built again and kept, and the next update, at the measured
-/// state, decides. Returns the fraction taken.
+/// does; when no fraction down to [`MIN_STEP`] does, the candidate of α = 0 (the solution as it
+/// was) is built and kept, and the next update, at the measured state, decides (relaxing the
+/// barriers if it must, see `solver::relaxing`). Returns the fraction taken.
 #[inline(always)]
 pub(crate) fn fraction_to_boundary(
     mut candidate: impl FnMut(f64) -> Result<bool, Error>,
@@ -26,8 +25,8 @@ pub(crate) fn fraction_to_boundary(
             return Ok(step);
         }
         if step < MIN_STEP {
-            candidate(1.0)?;
-            return Ok(1.0);
+            candidate(0.0)?;
+            return Ok(0.0);
         }
         step *= 0.5;
     }

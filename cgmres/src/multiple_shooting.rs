@@ -28,7 +28,7 @@
 //! GMRES then sees only the inputs, the equality multipliers and the semi-smooth multipliers;
 //! ṡ and μ̇ come from the expansion.
 
-use std::time::Instant;
+use std::time::Duration;
 
 use crate::continuation::rhs;
 use crate::core::{fraction_to_boundary, state_rate, Core, Times};
@@ -39,7 +39,7 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::recovery::{recover, recovery_gmres, Work};
 use crate::settings::Settings;
-use crate::solver::Solver;
+use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
 use crate::vector::{advance, dot, first_non_finite, gather, norm, scatter_add, step_kept};
 
@@ -428,7 +428,148 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     /// U ← U + Δt·U̇, X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇; on `Err` the solution and trajectories are
     /// left as they were.
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        let start = Instant::now();
+        relaxing(self, t, x, Self::step)
+    }
+}
+
+/// Where a pinned evaluation is taken: time, stage length, measured state, U and the stored
+/// trajectories.
+struct Point<'a> {
+    t: f64,
+    dtau: f64,
+    x: &'a [f64],
+    u: &'a [f64],
+    xs: &'a [f64],
+    ls: &'a [f64],
+}
+
+/// F_U at `at`'s trajectories into `f` and their defects into `defect_x`, `defect_l`; returns the full
+/// optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²).
+fn pinned_error<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    at: &Point<'_>,
+    res: &mut [f64],
+    defect_x: &mut [f64],
+    defect_l: &mut [f64],
+) -> Result<f64, Error> {
+    let mut traj = Trajectory::Pinned {
+        xs: at.xs,
+        ls: at.ls,
+        x_defect: &mut *defect_x,
+        l_defect: &mut *defect_l,
+    };
+    nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, res)?;
+    let nx = O::NX;
+    let sq = |v: &[f64]| dot(v, v);
+    Ok((sq(res) + sq(&defect_x[nx..]) + sq(&defect_l[nx..])).sqrt())
+}
+
+/// The trajectories of one evaluation along the offset recursions: states and costates,
+/// (N + 1)·NX each as the NLP keeps them (slot 0 not read), and the dummy values per stage
+/// `[s | μ]` (written by closed-form evaluations only). Taken from the NLP by exchanging buffers,
+/// not by copying.
+#[derive(Debug, Clone)]
+struct Record {
+    x: Vec<f64>,
+    l: Vec<f64>,
+    d: Vec<f64>,
+}
+
+impl Record {
+    fn new(n: usize, nd: usize) -> Self {
+        Record {
+            x: vec![0.0; n],
+            l: vec![0.0; n],
+            d: vec![0.0; nd],
+        }
+    }
+
+    /// Takes the trajectories of the NLP's last evaluation, leaving it this record's old
+    /// buffers to overwrite.
+    fn take(&mut self, nlp: &mut Nlp) {
+        nlp.exchange_trajectories(&mut self.x, &mut self.l, &mut self.d);
+    }
+}
+
+/// The trajectories of each Krylov vector vⱼ's evaluation G(U̇₀ + vⱼ).
+#[derive(Debug, Clone)]
+struct Responses(Vec<Record>);
+
+impl Responses {
+    fn new(kmax: usize, n: usize, nd: usize) -> Self {
+        Responses(vec![Record::new(n, nd); kmax])
+    }
+
+    fn get(&self, j: usize) -> &Record {
+        &self.0[j]
+    }
+
+    /// Takes the NLP's last evaluation as vector j's.
+    fn take(&mut self, j: usize, nlp: &mut Nlp) {
+        self.0[j].take(nlp);
+    }
+}
+
+/// `A·v = (G(U_s + h·v) − G(U_s))/h` on the unknowns GMRES sees, U_s = U + h·U̇₀ and G the
+/// residual along the offset recursions; records each application's trajectory response.
+struct Condensed<'a, O: Ocp> {
+    ocp: &'a O,
+    nlp: &'a mut Nlp,
+    t: f64,
+    dtau: f64,
+    x: &'a [f64],
+    u: &'a [f64],
+    res_base: &'a [f64],
+    u_trial: &'a mut [f64],
+    y: &'a mut [f64],
+    h: f64,
+    offset_x: &'a [f64],
+    offset_l: &'a [f64],
+    dummies: Option<&'a [f64]>,
+    kept: &'a [usize],
+    responses: &'a mut Responses,
+    applied: usize,
+}
+
+impl<O: Ocp> LinearOperator for Condensed<'_, O> {
+    fn dim(&self) -> usize {
+        self.kept.len()
+    }
+
+    fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        step_kept(self.kept, self.u, v, self.h, self.u_trial);
+        let mut traj = Trajectory::Offset {
+            x_offset: self.offset_x,
+            l_offset: self.offset_l,
+            dummies: self.dummies,
+        };
+        // Every unknown kept: the quotient goes straight to `out`.
+        let all = self.kept.len() == self.u.len();
+        let y = if all { &mut *out } else { &mut *self.y };
+        self.nlp.difference_quotient(
+            self.ocp,
+            self.t,
+            self.dtau,
+            self.x,
+            self.u_trial,
+            &mut traj,
+            self.res_base,
+            self.h,
+            y,
+        )?;
+        if !all {
+            gather(self.kept, self.y, out);
+        }
+        self.responses.take(self.applied, self.nlp);
+        self.applied += 1;
+        Ok(())
+    }
+}
+
+impl<O: Ocp> MultipleShooting<O> {
+    /// One update with the barriers as they are (see `relaxing`).
+    fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
         self.core.check_update(t, x)?;
         let s = self.core.settings;
         let h = s.fd_step;
@@ -611,142 +752,9 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             step,
             recovery_evaluations,
             error_recovered,
-            elapsed: start.elapsed(),
+            relaxed: false,
+            // Measured by `relaxing`.
+            elapsed: Duration::ZERO,
         })
-    }
-}
-
-/// Where a pinned evaluation is taken: time, stage length, measured state, U and the stored
-/// trajectories.
-struct Point<'a> {
-    t: f64,
-    dtau: f64,
-    x: &'a [f64],
-    u: &'a [f64],
-    xs: &'a [f64],
-    ls: &'a [f64],
-}
-
-/// F_U at `at`'s trajectories into `f` and their defects into `defect_x`, `defect_l`; returns the full
-/// optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²).
-fn pinned_error<O: Ocp>(
-    ocp: &O,
-    nlp: &mut Nlp,
-    at: &Point<'_>,
-    res: &mut [f64],
-    defect_x: &mut [f64],
-    defect_l: &mut [f64],
-) -> Result<f64, Error> {
-    let mut traj = Trajectory::Pinned {
-        xs: at.xs,
-        ls: at.ls,
-        x_defect: &mut *defect_x,
-        l_defect: &mut *defect_l,
-    };
-    nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, res)?;
-    let nx = O::NX;
-    let sq = |v: &[f64]| dot(v, v);
-    Ok((sq(res) + sq(&defect_x[nx..]) + sq(&defect_l[nx..])).sqrt())
-}
-
-/// The trajectories of one evaluation along the offset recursions: states and costates,
-/// (N + 1)·NX each as the NLP keeps them (slot 0 not read), and the dummy values per stage
-/// `[s | μ]` (written by closed-form evaluations only). Taken from the NLP by exchanging buffers,
-/// not by copying.
-#[derive(Debug, Clone)]
-struct Record {
-    x: Vec<f64>,
-    l: Vec<f64>,
-    d: Vec<f64>,
-}
-
-impl Record {
-    fn new(n: usize, nd: usize) -> Self {
-        Record {
-            x: vec![0.0; n],
-            l: vec![0.0; n],
-            d: vec![0.0; nd],
-        }
-    }
-
-    /// Takes the trajectories of the NLP's last evaluation, leaving it this record's old
-    /// buffers to overwrite.
-    fn take(&mut self, nlp: &mut Nlp) {
-        nlp.exchange_trajectories(&mut self.x, &mut self.l, &mut self.d);
-    }
-}
-
-/// The trajectories of each Krylov vector vⱼ's evaluation G(U̇₀ + vⱼ).
-#[derive(Debug, Clone)]
-struct Responses(Vec<Record>);
-
-impl Responses {
-    fn new(kmax: usize, n: usize, nd: usize) -> Self {
-        Responses(vec![Record::new(n, nd); kmax])
-    }
-
-    fn get(&self, j: usize) -> &Record {
-        &self.0[j]
-    }
-
-    /// Takes the NLP's last evaluation as vector j's.
-    fn take(&mut self, j: usize, nlp: &mut Nlp) {
-        self.0[j].take(nlp);
-    }
-}
-
-/// `A·v = (G(U_s + h·v) − G(U_s))/h` on the unknowns GMRES sees, U_s = U + h·U̇₀ and G the
-/// residual along the offset recursions; records each application's trajectory response.
-struct Condensed<'a, O: Ocp> {
-    ocp: &'a O,
-    nlp: &'a mut Nlp,
-    t: f64,
-    dtau: f64,
-    x: &'a [f64],
-    u: &'a [f64],
-    res_base: &'a [f64],
-    u_trial: &'a mut [f64],
-    y: &'a mut [f64],
-    h: f64,
-    offset_x: &'a [f64],
-    offset_l: &'a [f64],
-    dummies: Option<&'a [f64]>,
-    kept: &'a [usize],
-    responses: &'a mut Responses,
-    applied: usize,
-}
-
-impl<O: Ocp> LinearOperator for Condensed<'_, O> {
-    fn dim(&self) -> usize {
-        self.kept.len()
-    }
-
-    fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        step_kept(self.kept, self.u, v, self.h, self.u_trial);
-        let mut traj = Trajectory::Offset {
-            x_offset: self.offset_x,
-            l_offset: self.offset_l,
-            dummies: self.dummies,
-        };
-        // Every unknown kept: the quotient goes straight to `out`.
-        let all = self.kept.len() == self.u.len();
-        let y = if all { &mut *out } else { &mut *self.y };
-        self.nlp.difference_quotient(
-            self.ocp,
-            self.t,
-            self.dtau,
-            self.x,
-            self.u_trial,
-            &mut traj,
-            self.res_base,
-            self.h,
-            y,
-        )?;
-        if !all {
-            gather(self.kept, self.y, out);
-        }
-        self.responses.take(self.applied, self.nlp);
-        self.applied += 1;
-        Ok(())
     }
 }

@@ -77,6 +77,10 @@ pub(crate) struct Nlp {
     specs: Vec<Inequality>,
     /// The terminal inequalities (cost-term methods), likewise.
     terminal_specs: Vec<Inequality>,
+    /// While relaxed (see [`relax`](Self::relax)), the specs as read; otherwise spare room.
+    read_specs: Vec<Inequality>,
+    read_terminal_specs: Vec<Inequality>,
+    relaxed: bool,
     /// z_T and the weights of its gradient.
     zt: Vec<f64>,
     zt_weights: Vec<f64>,
@@ -150,6 +154,9 @@ impl Nlp {
             samples,
             rows,
             roles,
+            read_specs: specs.clone(),
+            read_terminal_specs: terminal_specs.clone(),
+            relaxed: false,
             specs,
             terminal_specs,
             zt: vec![0.0; O::NTI],
@@ -167,7 +174,10 @@ impl Nlp {
 
     /// Re-reads the inequalities (their bounds and weights may change between updates) and
     /// forgets the cached signals (they may depend on parameters).
+    /// A relaxation in force is kept (recomputed from the new values).
     pub(crate) fn refresh<O: Ocp>(&mut self, ocp: &O) -> Result<(), Error> {
+        let relaxed = self.relaxed;
+        self.unrelax();
         for (i, spec) in self.specs.iter_mut().enumerate() {
             let new = read_inequality(ocp, i)?;
             if std::mem::discriminant(&new.method) != std::mem::discriminant(&spec.method) {
@@ -185,6 +195,9 @@ impl Nlp {
         self.rows.read(&self.specs, &self.roles);
         for g in &mut self.grids {
             g.valid = false;
+        }
+        if relaxed {
+            self.relax();
         }
         Ok(())
     }
@@ -533,10 +546,61 @@ impl Nlp {
         }
     }
 
+    /// Evaluates every log barrier as the relaxed log barrier with the same weight and a slack
+    /// δ of 1 % of its bounds' scale (the box's width, or max(1, |bound|) for one bound), so that
+    /// every prediction is inside its domain; the rest is unchanged. Returns false (and changes
+    /// nothing) when there is no barrier or they are relaxed already. Allocates nothing.
+    pub(crate) fn relax(&mut self) -> bool {
+        if self.relaxed || !self.has_barriers() {
+            return false;
+        }
+        let relaxed = |s: &Inequality| match s.method {
+            Method::Barrier { weight } => {
+                let scale = if s.lower.is_finite() && s.upper.is_finite() {
+                    s.upper - s.lower
+                } else {
+                    s.lower.abs().min(s.upper.abs()).max(1.0)
+                };
+                Inequality {
+                    method: Method::RelaxedBarrier {
+                        weight,
+                        delta: 0.01 * scale,
+                    },
+                    ..*s
+                }
+            }
+            _ => *s,
+        };
+        for (r, s) in self.read_specs.iter_mut().zip(&self.specs) {
+            *r = relaxed(s);
+        }
+        for (r, s) in self
+            .read_terminal_specs
+            .iter_mut()
+            .zip(&self.terminal_specs)
+        {
+            *r = relaxed(s);
+        }
+        std::mem::swap(&mut self.specs, &mut self.read_specs);
+        std::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
+        self.relaxed = true;
+        true
+    }
+
+    /// Undoes [`relax`](Self::relax), if it was in force.
+    pub(crate) fn unrelax(&mut self) {
+        if self.relaxed {
+            std::mem::swap(&mut self.specs, &mut self.read_specs);
+            std::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
+            self.relaxed = false;
+        }
+    }
+
     /// Whether the problem has barrier inequalities.
     pub(crate) fn has_barriers(&self) -> bool {
         self.specs
             .iter()
+            .chain(&self.terminal_specs)
             .any(|s| matches!(s.method, Method::Barrier { .. }))
     }
 

@@ -1,7 +1,7 @@
 //! The single-shooting C/GMRES solver: the facade that ties the NLP, the continuation operator
 //! and GMRES together.
 
-use std::time::Instant;
+use std::time::Duration;
 
 use crate::continuation::{rhs, ForwardDifference};
 use crate::core::{fraction_to_boundary, state_rate, Core, Times};
@@ -10,7 +10,7 @@ use crate::gmres::MatrixFreeGmres;
 use crate::ocp::Ocp;
 use crate::recovery::{recover, recovery_gmres, Work};
 use crate::settings::Settings;
-use crate::solver::Solver;
+use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
 use crate::vector::{advance, first_non_finite, norm};
 
@@ -120,7 +120,13 @@ impl<O: Ocp> Solver for SingleShooting<O> {
     }
 
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        let start = Instant::now();
+        relaxing(self, t, x, Self::step)
+    }
+}
+
+impl<O: Ocp> SingleShooting<O> {
+    /// One update with the barriers as they are (see `relaxing`).
+    fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
         self.core.check_update(t, x)?;
         let s = self.core.settings;
         let h = s.fd_step;
@@ -217,7 +223,9 @@ impl<O: Ocp> Solver for SingleShooting<O> {
             step,
             recovery_evaluations,
             error_recovered,
-            elapsed: start.elapsed(),
+            relaxed: false,
+            // Measured by `relaxing`.
+            elapsed: Duration::ZERO,
         })
     }
 }

@@ -8,6 +8,8 @@ use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
 use crate::status::{InitInfo, UpdateInfo};
 
+use std::time::Instant;
+
 /// A Continuation/GMRES solver: [`SingleShooting`](crate::SingleShooting) or
 /// [`MultipleShooting`](crate::MultipleShooting).
 ///
@@ -229,4 +231,32 @@ pub trait Solver {
         self.solution_replaced();
         Ok(())
     }
+}
+
+/// An update that cannot leave a log barrier's domain for good: runs `step`, and where it fails
+/// because a prediction left a barrier's domain (a disturbance, a changed setpoint or a mismatched
+/// plant carried the measured state, or the solution's prediction from it, outside), runs it once
+/// more with every barrier evaluated as its relaxed extension (see `Nlp::relax`) and reports
+/// [`UpdateInfo::relaxed`]. The barriers are exact again for the next update. At most twice the
+/// work of one update; allocates nothing.
+pub(crate) fn relaxing<S: Solver>(
+    solver: &mut S,
+    t: f64,
+    x: &[f64],
+    step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
+) -> Result<UpdateInfo, Error> {
+    let start = Instant::now();
+    let out = match step(solver, t, x) {
+        Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
+            .map(|info| UpdateInfo {
+                relaxed: true,
+                ..info
+            }),
+        other => other,
+    };
+    solver.core_mut().nlp.unrelax();
+    out.map(|info| UpdateInfo {
+        elapsed: start.elapsed(),
+        ..info
+    })
 }

@@ -31,14 +31,19 @@ pub struct UpdateInfo {
     pub gmres: GmresInfo,
     /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
     /// the predicted next state (multiple shooting: the new stored trajectory) would have left a
-    /// barrier's domain (halved until it does not; kept at 1 when no fraction down to 1/1024
-    /// helps).
+    /// barrier's domain (halved until it does not; 0, the solution kept, when no fraction down
+    /// to 1/1024 helps).
     pub step: f64,
     /// Residual evaluations spent on recovery before the continuation step (0 unless
     /// `Settings::recovery` is on and ‖F‖ exceeded its threshold).
     pub recovery_evaluations: usize,
     /// ‖F‖ after recovery, where the update recovered (the continuation then starts from it).
     pub error_recovered: Option<f64>,
+    /// Whether the update evaluated its log barriers relaxed: a prediction had left a barrier's
+    /// domain, so the update ran again with each barrier continued below 1 % of its bounds'
+    /// scale by the relaxed barrier's quadratic (defined everywhere). The next update tries the
+    /// exact barriers first.
+    pub relaxed: bool,
     /// Wall-clock time of the update.
     pub elapsed: Duration,
 }

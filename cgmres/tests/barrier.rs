@@ -104,3 +104,48 @@ fn a_multiple_shooting_step_that_would_leave_the_domain_is_shortened() {
         "no full step left the domain: the test does not test the rule"
     );
 }
+
+/// A disturbance carries the measured state out of the barrier's domain (x = −0.02 < 0): the
+/// update does not fail but runs with the barrier relaxed (and says so); the relaxed barrier's
+/// pull brings the plant back inside, after which the updates use the exact barrier again. Every
+/// update succeeds, in both solvers.
+fn disturbed_out_of_the_domain<S: Solver<Problem = Auto<Push>>>(mut solver: S) {
+    let mut x = [0.05];
+    solver
+        .init_dense_newton(0.0, &x, &[0.0], &cgmres::InitSettings::default())
+        .unwrap();
+    let (mut relaxed, mut exact_after) = (0, 0);
+    for k in 0..200 {
+        if k == 20 {
+            x[0] = -0.02;
+        }
+        let info = solver
+            .update(k as f64 * 1e-2, &x)
+            .unwrap_or_else(|e| panic!("k = {k}, x = {x:?}: {e}"));
+        if info.relaxed {
+            relaxed += 1;
+            assert!(x[0] <= 0.0 || k > 20, "relaxed while inside at k = {k}");
+        } else if relaxed > 0 {
+            exact_after += 1;
+        }
+        assert!(solver.input()[0].is_finite());
+        x[0] += 1e-2 * solver.input()[0];
+    }
+    assert!(relaxed > 0, "the disturbance did not leave the domain");
+    assert!(
+        exact_after > 100,
+        "the exact barrier did not return: {exact_after}"
+    );
+    assert!(
+        x[0] > 0.0 && x[0] < 0.1,
+        "back inside, near its optimum: {}",
+        x[0]
+    );
+}
+
+#[test]
+fn a_state_outside_the_domain_relaxes_the_barrier_for_that_update() {
+    let model = || Auto(Push { a: 0.3, eps: 1e-2 });
+    disturbed_out_of_the_domain(SingleShooting::new(model(), settings(100.0)).unwrap());
+    disturbed_out_of_the_domain(MultipleShooting::new(model(), settings(100.0)).unwrap());
+}

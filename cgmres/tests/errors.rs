@@ -286,6 +286,8 @@ fn non_finite_signal_is_named_with_its_time() {
     solver.update(0.0, &x).unwrap();
 }
 
+/// The optimality error at a state outside a barrier's domain names the stage; an update there
+/// does not fail but relaxes the barrier for that update and says so.
 #[test]
 fn leaving_a_barrier_domain_names_the_stage() {
     let x = [0.3, -0.2, 0.1];
@@ -293,7 +295,10 @@ fn leaving_a_barrier_domain_names_the_stage() {
     // z₁ = x₀ + x₁ + 3 ≥ 0 fails at the first stage.
     fails_then_recovers(
         &mut solver,
-        |s| s.update(0.0, &[-4.0, 0.0, 0.0]),
+        |s| {
+            s.optimality_error(0.0, &[-4.0, 0.0, 0.0])
+                .map(|_| cgmres::UpdateInfo::default())
+        },
         |e| {
             matches!(
                 e,
@@ -307,6 +312,11 @@ fn leaving_a_barrier_domain_names_the_stage() {
         0.0,
         &x,
     );
+    let info = solver.update(1e-3, &[-4.0, 0.0, 0.0]).unwrap();
+    assert!(info.relaxed, "{info:?}");
+    assert!(solver.input().iter().all(|u| u.is_finite()));
+    let info = solver.update(2e-3, &x).unwrap();
+    assert!(!info.relaxed, "exact again inside: {info:?}");
 }
 
 #[test]

@@ -272,6 +272,21 @@ haptic_model!(
     inequality(k_a, lower = 0.0, upper = k_max, dummy = bound_weight),
 );
 
+haptic_model!(
+    /// The problem with the gain bounds as relaxed log barriers (δ = 0.01): defined for every
+    /// gain, so no prediction can leave their domain.
+    HapticRelaxed,
+    inequality(b_a, lower = 0.0, upper = b_max, relaxed = bound_weight, delta = 0.01),
+    inequality(k_a, lower = 0.0, upper = k_max, relaxed = bound_weight, delta = 0.01),
+    terminal_inequality(b_a, lower = 0.0, upper = b_max, relaxed = terminal_weight * bound_weight, delta = 0.01),
+    terminal_inequality(k_a, lower = 0.0, upper = k_max, relaxed = terminal_weight * bound_weight, delta = 0.01),
+);
+
+impl HapticRelaxed {
+    /// ε = 1e-6, as the barrier's.
+    pub const DEFAULT_BOUND_WEIGHT: f64 = 1e-6;
+}
+
 impl HapticBarrier {
     /// ε = 1e-6.
     pub const DEFAULT_BOUND_WEIGHT: f64 = 1e-6;

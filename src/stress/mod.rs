@@ -1,0 +1,675 @@
+//! The stress suite: closed loops that lose tracking on purpose (an unshaped setpoint step, an
+//! impulse on the state, a plant whose parameters are ±20 % from the model's, one non-finite
+//! measurement, a torque impulse on the flagship) under every way of imposing the bounds, in both
+//! solvers, with bounded recovery on. The `stress` example and `tests/stress.rs` run the same
+//! code; [`Verdict`] says whether a run met the acceptance criteria.
+
+pub mod models;
+
+use cgmres::sim::rk4_step;
+use cgmres::{
+    Horizon, InitSettings, MultipleShooting, Ocp, Recovery, Settings, SingleShooting, Solver,
+};
+
+use crate::haptic::model::{
+    Cooperation, HapticBarrier, HapticModel, HapticRelaxed, HapticSlack, Mode,
+};
+use models::*;
+
+pub use models::{Bounding, StressModel};
+
+/// A fault or a command at a given time.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// The setpoint moves at once (through `ocp_mut`, unshaped).
+    Setpoint(Vec<f64>),
+    /// The plant's state jumps: `x[index] += delta` (an impulse of force or torque).
+    Impulse {
+        /// The state that jumps.
+        index: usize,
+        /// By how much.
+        delta: f64,
+    },
+    /// One measurement is NaN (the plant is unaffected); the application holds its last input.
+    NonFinite,
+}
+
+impl Event {
+    /// A short description.
+    pub fn describe(&self) -> String {
+        match self {
+            Event::Setpoint(p) => format!("setpoint to {p:?}"),
+            Event::Impulse { index, delta } => format!("x[{index}] += {delta}"),
+            Event::NonFinite => "one NaN measurement".into(),
+        }
+    }
+}
+
+/// A closed loop with events.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// A file-friendly name.
+    pub name: &'static str,
+    /// Simulated time (s).
+    pub duration: f64,
+    /// The plant's physical parameters are the model's times this (1 for a perfect model).
+    pub plant_scale: f64,
+    /// The events, in time order, each at least 0.3 s after the start and 0.3 s apart.
+    pub events: Vec<(f64, Event)>,
+}
+
+/// How long after an event ‖F‖ must be back (s).
+pub const WINDOW: f64 = 0.2;
+/// How many failed updates in a row a fault may cause.
+pub const MAX_FAILURES: usize = 5;
+
+/// One closed loop's record, one row per sample.
+#[derive(Debug, Clone, Default)]
+pub struct Trace {
+    /// States per row.
+    pub nx: usize,
+    /// Inputs per row.
+    pub nu: usize,
+    /// Times (s).
+    pub t: Vec<f64>,
+    /// The plant's states, `nx` per row.
+    pub x: Vec<f64>,
+    /// The applied inputs (projected onto their boxes), `nu` per row.
+    pub u: Vec<f64>,
+    /// ‖F‖ at the start of each update; NaN where the update failed.
+    pub error: Vec<f64>,
+    /// Residual evaluations spent on recovery.
+    pub recovery: Vec<usize>,
+    /// The plant's state stopped being finite at this time.
+    pub diverged: Option<f64>,
+    /// The first failed update's time and error.
+    pub first_error: Option<(f64, cgmres::Error)>,
+}
+
+/// How a run met the acceptance criteria.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Verdict {
+    /// Largest distance of an applied input outside its box (0 when inside).
+    pub input_violation: f64,
+    /// Largest distance of a plant state outside a bound the method holds hard (barrier and
+    /// relaxed barrier; 0 when inside or when the method holds none).
+    pub state_violation: f64,
+    /// Failed updates.
+    pub failures: usize,
+    /// The longest run of failed updates in a row.
+    pub longest_failure: usize,
+    /// Per event: how ‖F‖ came back.
+    pub events: Vec<Recovered>,
+    /// Whether the plant's state stayed finite and the run reached its end.
+    pub completed: bool,
+    /// The largest recovery spend of an update.
+    pub recovery_peak: usize,
+}
+
+/// How ‖F‖ came back after one event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Recovered {
+    /// When the event happened.
+    pub time: f64,
+    /// The largest ‖F‖ in the 0.1 s before it.
+    pub before: f64,
+    /// The level to come back to: max(2·before, 1e-3).
+    pub target: f64,
+    /// The largest ‖F‖ after it (until the next event or the end).
+    pub peak: f64,
+    /// How long after the event ‖F‖ was at or below the target for good (until the next event or
+    /// the end), if it was.
+    pub back_after: Option<f64>,
+}
+
+impl Verdict {
+    /// Whether every acceptance criterion holds.
+    pub fn holds(&self) -> bool {
+        self.completed
+            && self.input_violation == 0.0
+            && self.state_violation == 0.0
+            && self.longest_failure <= MAX_FAILURES
+            && self
+                .events
+                .iter()
+                .all(|e| e.back_after.is_some_and(|d| d <= WINDOW + 1e-9))
+    }
+}
+
+/// The run's settings beside the solver's: the plant's integration and the initial guess.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// The plant's initial state.
+    pub x0: Vec<f64>,
+    /// Every stage's inputs for the initialiser.
+    pub guess: Vec<f64>,
+    /// RK4 steps of the plant per sample.
+    pub plant_substeps: usize,
+    /// Whether the plant receives the input the update started from (the flagship's
+    /// convention) rather than the one it produced.
+    pub apply_current: bool,
+}
+
+/// The bounded recovery every stress run uses: above ‖F‖ = 1e-3, at most 50 residual
+/// evaluations per update, 40 GMRES iterations per Newton direction.
+pub const RECOVERY: Recovery = Recovery {
+    threshold: 1e-3,
+    evaluations: 50,
+    krylov: 40,
+};
+
+/// Runs `scenario` with `solver` (not yet initialised; it is initialised by dense Newton at
+/// (0, x0)) against a plant that starts as a copy of the model.
+pub fn run<S>(mut solver: S, setup: &Setup, scenario: &Scenario) -> Result<Trace, cgmres::Error>
+where
+    S: Solver,
+    S::Problem: StressModel,
+{
+    let (nx, nu, nw) = (S::Problem::NX, S::Problem::NU, S::Problem::NW);
+    let init = InitSettings {
+        tolerance: 1e-10,
+        ..InitSettings::default()
+    };
+    solver.init_dense_newton(0.0, &setup.x0, &setup.guess, &init)?;
+    let mut plant = solver.ocp().clone();
+    plant.scale_parameters(scenario.plant_scale);
+    let dt = solver.settings().sampling_time;
+    let steps = (scenario.duration / dt).round() as usize;
+    let m = setup.plant_substeps.max(1);
+    let mut trace = Trace {
+        nx,
+        nu,
+        ..Trace::default()
+    };
+    let mut x = setup.x0.clone();
+    let mut y = vec![0.0; nx];
+    let mut u = solver.projected_input().to_vec();
+    let mut w = vec![0.0; nw];
+    let mut work = vec![0.0; 5 * nx];
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        y.copy_from_slice(&x);
+        for (_, event) in scenario
+            .events
+            .iter()
+            .filter(|(te, _)| (te - t).abs() < 0.5 * dt)
+        {
+            match event {
+                Event::Setpoint(p) => solver.ocp_mut().set_setpoint(p),
+                Event::Impulse { index, delta } => {
+                    x[*index] += delta;
+                    y[*index] += delta;
+                }
+                Event::NonFinite => y.fill(f64::NAN),
+            }
+        }
+        let current = solver.projected_input().to_vec();
+        match solver.update(t, &y) {
+            Ok(info) => {
+                u.copy_from_slice(if setup.apply_current {
+                    &current
+                } else {
+                    solver.projected_input()
+                });
+                trace.error.push(info.error_before);
+                trace.recovery.push(info.recovery_evaluations);
+            }
+            // The application holds its last input.
+            Err(e) => {
+                if trace.first_error.is_none() {
+                    trace.first_error = Some((t, e));
+                }
+                trace.error.push(f64::NAN);
+                trace.recovery.push(0);
+            }
+        }
+        trace.t.push(t);
+        trace.x.extend_from_slice(&x);
+        trace.u.extend_from_slice(&u);
+        let h = dt / m as f64;
+        let mut f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
+            plant.signals(t, &mut w);
+            plant.f(t, x, u, &w, dx);
+        };
+        for j in 0..m {
+            rk4_step(&mut f, t + j as f64 * h, h, &mut x, &u, &mut work);
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            trace.diverged = Some(t + dt);
+            break;
+        }
+    }
+    Ok(trace)
+}
+
+/// Judges a trace of `scenario` run on a problem like `model`.
+pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> Verdict {
+    let n = trace.t.len();
+    let mut input_violation = 0.0f64;
+    for k in 0..n {
+        for (j, &v) in trace.u[k * trace.nu..(k + 1) * trace.nu].iter().enumerate() {
+            let (lo, hi) = model.input_bounds(j);
+            input_violation = input_violation.max(lo - v).max(v - hi);
+        }
+    }
+    let mut state_violation = 0.0f64;
+    if O::BOUNDING.holds_states() {
+        for k in 0..n {
+            let x = &trace.x[k * trace.nx..(k + 1) * trace.nx];
+            for &(i, lo, hi) in &model.state_bounds() {
+                state_violation = state_violation.max(lo - x[i]).max(x[i] - hi);
+            }
+        }
+    }
+    let (mut failures, mut longest, mut streak) = (0, 0, 0);
+    for e in &trace.error {
+        if e.is_nan() {
+            failures += 1;
+            streak += 1;
+            longest = longest.max(streak);
+        } else {
+            streak = 0;
+        }
+    }
+    let events = scenario
+        .events
+        .iter()
+        .enumerate()
+        .map(|(j, (te, _))| {
+            let end = scenario
+                .events
+                .get(j + 1)
+                .map_or(f64::INFINITY, |(next, _)| *next);
+            let before = (0..n)
+                .filter(|&k| trace.t[k] < te - 1e-9 && trace.t[k] >= te - 0.1)
+                .map(|k| trace.error[k])
+                .filter(|e| !e.is_nan())
+                .fold(0.0, f64::max);
+            let target = (2.0 * before).max(1e-3);
+            let after: Vec<usize> = (0..n)
+                .filter(|&k| trace.t[k] >= te - 1e-9 && trace.t[k] < end - 1e-9)
+                .collect();
+            let peak = after
+                .iter()
+                .map(|&k| trace.error[k])
+                .filter(|e| !e.is_nan())
+                .fold(0.0, f64::max);
+            // The last sample above the target (a failed update counts as above).
+            let last_above = after
+                .iter()
+                .rev()
+                .find(|&&k| trace.error[k].is_nan() || trace.error[k] > target)
+                .copied();
+            let back_after = match last_above {
+                None => Some(0.0),
+                Some(k) if Some(&k) == after.last() => None,
+                Some(k) => Some(trace.t[k + 1] - te),
+            };
+            Recovered {
+                time: *te,
+                before,
+                target,
+                peak,
+                back_after,
+            }
+        })
+        .collect();
+    Verdict {
+        input_violation,
+        state_violation,
+        failures,
+        longest_failure: longest,
+        events,
+        completed: trace.diverged.is_none(),
+        recovery_peak: trace.recovery.iter().copied().max().unwrap_or(0),
+    }
+}
+
+/// The cart-pole's scenarios, from upright at rest at y = 0: cart position steps of 1 m (out and
+/// back), a push on the pole (θ̇ += 1 rad/s), a step with the plant's masses and length
+/// ±20 % from the model's, one NaN measurement.
+pub fn cartpole_scenarios() -> Vec<Scenario> {
+    let step = |y: f64| Event::Setpoint(vec![y]);
+    vec![
+        Scenario {
+            name: "setpoint",
+            duration: 3.5,
+            plant_scale: 1.0,
+            events: vec![(0.5, step(1.0)), (2.0, step(0.0))],
+        },
+        Scenario {
+            name: "impulse",
+            duration: 2.0,
+            plant_scale: 1.0,
+            events: vec![(
+                0.5,
+                Event::Impulse {
+                    index: 3,
+                    delta: 1.0,
+                },
+            )],
+        },
+        Scenario {
+            name: "mismatch+20",
+            duration: 2.5,
+            plant_scale: 1.2,
+            events: vec![(1.0, step(1.0))],
+        },
+        Scenario {
+            name: "mismatch-20",
+            duration: 2.5,
+            plant_scale: 0.8,
+            events: vec![(1.0, step(1.0))],
+        },
+        Scenario {
+            name: "nonfinite",
+            duration: 1.5,
+            plant_scale: 1.0,
+            events: vec![(0.5, Event::NonFinite)],
+        },
+    ]
+}
+
+/// The hexacopter's scenarios, from hover at (0, 0, 5): waypoints 2 m apart, a roll-rate
+/// impulse (φ̇ += 1 rad/s), a waypoint with the plant's mass, arm and inertias
+/// ±20 % from the model's, one
+/// NaN measurement.
+pub fn hexacopter_scenarios() -> Vec<Scenario> {
+    let to = |x: f64, y: f64| Event::Setpoint(vec![x, y, 5.0]);
+    vec![
+        Scenario {
+            name: "waypoints",
+            duration: 4.5,
+            plant_scale: 1.0,
+            events: vec![(0.5, to(2.0, 0.0)), (2.5, to(2.0, 2.0))],
+        },
+        Scenario {
+            name: "impulse",
+            duration: 2.0,
+            plant_scale: 1.0,
+            events: vec![(
+                0.5,
+                Event::Impulse {
+                    index: 9,
+                    delta: 1.0,
+                },
+            )],
+        },
+        Scenario {
+            name: "mismatch+20",
+            duration: 3.0,
+            plant_scale: 1.2,
+            events: vec![(1.0, to(2.0, 0.0))],
+        },
+        Scenario {
+            name: "mismatch-20",
+            duration: 3.0,
+            plant_scale: 0.8,
+            events: vec![(1.0, to(2.0, 0.0))],
+        },
+        Scenario {
+            name: "nonfinite",
+            duration: 1.5,
+            plant_scale: 1.0,
+            events: vec![(0.5, Event::NonFinite)],
+        },
+    ]
+}
+
+/// The flagship's scenario: uncooperative active safety with a driver-torque impulse of
+/// 0.1 N·m·s on the wheel at 5 s (10 N·m for 10 ms: θ̇_SW jumps by 0.1/(J_SW + J_H) ≈ 9.1
+/// rad/s).
+pub fn flagship_scenarios() -> Vec<Scenario> {
+    vec![Scenario {
+        name: "torque-impulse",
+        duration: 7.0,
+        plant_scale: 1.0,
+        events: vec![(
+            5.0,
+            Event::Impulse {
+                index: 1,
+                delta: 0.1 / 0.011,
+            },
+        )],
+    }]
+}
+
+/// Which solver a run used.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shooting {
+    /// [`SingleShooting`].
+    Single,
+    /// [`MultipleShooting`] (dummies as unknowns).
+    Multiple,
+}
+
+impl Shooting {
+    /// Both.
+    pub const BOTH: [Shooting; 2] = [Shooting::Single, Shooting::Multiple];
+
+    /// A short name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shooting::Single => "single",
+            Shooting::Multiple => "multiple",
+        }
+    }
+}
+
+/// One run of the suite.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// The problem.
+    pub model: &'static str,
+    /// How its bounds are imposed.
+    pub bounding: Bounding,
+    /// The solver.
+    pub shooting: Shooting,
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The record (or why the run could not start).
+    pub trace: Result<Trace, cgmres::Error>,
+    /// The judgement (None when the run could not start).
+    pub verdict: Option<Verdict>,
+}
+
+impl Outcome {
+    /// A file-friendly name: model-scenario-bounding-shooting.
+    pub fn label(&self) -> String {
+        format!(
+            "{}-{}-{}-{}",
+            self.model,
+            self.scenario.name,
+            self.bounding.name(),
+            self.shooting.name()
+        )
+    }
+
+    /// Whether every acceptance criterion holds.
+    pub fn holds(&self) -> bool {
+        self.verdict.as_ref().is_some_and(Verdict::holds)
+    }
+}
+
+fn run_both<O: StressModel>(
+    model: O,
+    settings: Settings,
+    setup: &Setup,
+    scenarios: &[Scenario],
+    out: &mut Vec<Outcome>,
+) {
+    for scenario in scenarios {
+        for shooting in Shooting::BOTH {
+            let trace = match shooting {
+                Shooting::Single => SingleShooting::new(model.clone(), settings)
+                    .and_then(|s| run(s, setup, scenario)),
+                Shooting::Multiple => MultipleShooting::new(model.clone(), settings)
+                    .and_then(|s| run(s, setup, scenario)),
+            };
+            let verdict = trace.as_ref().ok().map(|t| judge(&model, scenario, t));
+            out.push(Outcome {
+                model: O::NAME,
+                bounding: O::BOUNDING,
+                shooting,
+                scenario: scenario.clone(),
+                trace,
+                verdict,
+            });
+        }
+    }
+}
+
+/// The cart-pole's settings: T = 1 s, N = 50, kmax = 10, recovery on.
+pub fn cartpole_settings() -> Settings {
+    Settings {
+        kmax: 10,
+        stages: 50,
+        horizon: Horizon::fixed(1.0),
+        recovery: RECOVERY,
+        ..Settings::default()
+    }
+}
+
+/// The hexacopter's settings: T = 1 s, N = 50, kmax = 5, recovery on.
+pub fn hexacopter_settings() -> Settings {
+    Settings {
+        kmax: 5,
+        stages: 50,
+        horizon: Horizon::fixed(1.0),
+        recovery: RECOVERY,
+        ..Settings::default()
+    }
+}
+
+/// The cart-pole under every bounding, both solvers, every scenario.
+pub fn cartpole_suite(out: &mut Vec<Outcome>) {
+    let setup = Setup {
+        x0: vec![0.0, std::f64::consts::PI, 0.0, 0.0],
+        guess: vec![0.0],
+        plant_substeps: 10,
+        apply_current: false,
+    };
+    let (s, sc) = (cartpole_settings(), cartpole_scenarios());
+    run_both(CartPoleDummy::default(), s, &setup, &sc, out);
+    run_both(CartPoleBarrier::default(), s, &setup, &sc, out);
+    run_both(CartPoleRelaxed::default(), s, &setup, &sc, out);
+    run_both(CartPoleSemiSmooth::default(), s, &setup, &sc, out);
+    run_both(CartPoleSoft::default(), s, &setup, &sc, out);
+}
+
+/// The hexacopter under every bounding, both solvers, every scenario.
+pub fn hexacopter_suite(out: &mut Vec<Outcome>) {
+    let h = HexacopterDummy::default();
+    let mut x0 = vec![0.0; 12];
+    x0[2] = 5.0;
+    let setup = Setup {
+        x0,
+        guess: vec![h.m * h.g / 6.0; 6],
+        plant_substeps: 10,
+        apply_current: false,
+    };
+    let (s, sc) = (hexacopter_settings(), hexacopter_scenarios());
+    run_both(HexacopterDummy::default(), s, &setup, &sc, out);
+    run_both(HexacopterBarrier::default(), s, &setup, &sc, out);
+    run_both(HexacopterRelaxed::default(), s, &setup, &sc, out);
+    run_both(HexacopterSemiSmooth::default(), s, &setup, &sc, out);
+    run_both(HexacopterSoft::default(), s, &setup, &sc, out);
+}
+
+/// The flagship (uncooperative active safety) with its gain bounds as dummy inputs, barriers
+/// and relaxed barriers, both solvers, at the flagship's own settings with recovery on.
+pub fn flagship_suite(out: &mut Vec<Outcome>) {
+    let ctl = crate::haptic::scenario::Controller::default();
+    let settings = Settings {
+        recovery: RECOVERY,
+        ..ctl.settings()
+    };
+    let z = Mode::ActiveSafety.driver_gains();
+    let setup = Setup {
+        x0: vec![0.0, 0.0, 0.0, 0.0, z[0], z[1], z[0], z[1]],
+        guess: vec![0.0, 0.0],
+        plant_substeps: ctl.plant_substeps,
+        apply_current: true,
+    };
+    fn prepare<M: HapticModel>(mut m: M, ctl: &crate::haptic::scenario::Controller) -> M {
+        m.set_mode(Mode::ActiveSafety, Cooperation::Uncooperative);
+        m.set_adaptive(true);
+        m.set_stage_length(ctl.horizon / ctl.stages as f64);
+        m
+    }
+    let sc = flagship_scenarios();
+    run_both(
+        prepare(HapticSlack::new(), &ctl),
+        settings,
+        &setup,
+        &sc,
+        out,
+    );
+    run_both(
+        prepare(HapticBarrier::new(), &ctl),
+        settings,
+        &setup,
+        &sc,
+        out,
+    );
+    run_both(
+        prepare(HapticRelaxed::new(), &ctl),
+        settings,
+        &setup,
+        &sc,
+        out,
+    );
+}
+
+/// The problems of the suite.
+pub const MODELS: [&str; 3] = ["cartpole", "hexacopter", "flagship"];
+
+/// Every run of the suite on the named problems (of [`MODELS`]).
+pub fn suite(models: &[&str]) -> Vec<Outcome> {
+    let mut out = Vec::new();
+    for m in models {
+        match *m {
+            "cartpole" => cartpole_suite(&mut out),
+            "hexacopter" => hexacopter_suite(&mut out),
+            "flagship" => flagship_suite(&mut out),
+            _ => {}
+        }
+    }
+    out
+}
+
+impl Trace {
+    /// Writes the trace as CSV: t, ‖F‖ (empty where the update failed), recovery evaluations,
+    /// the states x0.., the applied inputs u0...
+    pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
+        let mut w = csv::Writer::from_writer(out);
+        let mut header = vec!["t".to_string(), "error".into(), "recovery".into()];
+        header.extend((0..self.nx).map(|i| format!("x{i}")));
+        header.extend((0..self.nu).map(|i| format!("u{i}")));
+        w.write_record(&header)?;
+        for k in 0..self.t.len() {
+            let mut row = vec![
+                self.t[k].to_string(),
+                if self.error[k].is_nan() {
+                    String::new()
+                } else {
+                    self.error[k].to_string()
+                },
+                self.recovery[k].to_string(),
+            ];
+            row.extend(
+                self.x[k * self.nx..(k + 1) * self.nx]
+                    .iter()
+                    .map(f64::to_string),
+            );
+            row.extend(
+                self.u[k * self.nu..(k + 1) * self.nu]
+                    .iter()
+                    .map(f64::to_string),
+            );
+            w.write_record(&row)?;
+        }
+        w.flush()?;
+        Ok(())
+    }
+}

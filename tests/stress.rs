@@ -1,0 +1,88 @@
+//! The stress suite's acceptance criteria: every run keeps the applied (projected) inputs in
+//! their boxes and starts; the runs listed in [`RECOVERING`] meet every criterion (barrier- and
+//! relaxed-bounded states within their bounds, no more than 5 failed updates in a row, the plant
+//! finite to the end, ‖F‖ back within max(2× its level before each event, 1e-3) within 200 ms).
+//! The suite's other runs do not meet them yet (see the summary of `--example stress`); this
+//! test fails if a listed run stops meeting them, or if an unlisted one starts to (list it).
+
+use cgmres_examples::stress::{suite, MODELS};
+
+/// The runs that meet every acceptance criterion.
+const RECOVERING: &[&str] = &[
+    "cartpole-setpoint-dummy-multiple",
+    "cartpole-mismatch+20-dummy-multiple",
+    "cartpole-mismatch-20-dummy-multiple",
+    "cartpole-nonfinite-dummy-single",
+    "cartpole-nonfinite-dummy-multiple",
+    "cartpole-setpoint-barrier-multiple",
+    "cartpole-mismatch+20-barrier-multiple",
+    "cartpole-mismatch-20-barrier-multiple",
+    "cartpole-nonfinite-barrier-single",
+    "cartpole-nonfinite-barrier-multiple",
+    "cartpole-setpoint-relaxed-multiple",
+    "cartpole-impulse-relaxed-multiple",
+    "cartpole-mismatch+20-relaxed-multiple",
+    "cartpole-mismatch-20-relaxed-multiple",
+    "cartpole-nonfinite-relaxed-single",
+    "cartpole-nonfinite-relaxed-multiple",
+    "cartpole-setpoint-semismooth-multiple",
+    "cartpole-impulse-semismooth-multiple",
+    "cartpole-mismatch+20-semismooth-multiple",
+    "cartpole-mismatch-20-semismooth-multiple",
+    "cartpole-nonfinite-semismooth-single",
+    "cartpole-nonfinite-semismooth-multiple",
+    "cartpole-setpoint-soft-multiple",
+    "cartpole-mismatch+20-soft-multiple",
+    "cartpole-mismatch-20-soft-multiple",
+    "cartpole-nonfinite-soft-single",
+    "cartpole-nonfinite-soft-multiple",
+    "hexacopter-nonfinite-dummy-single",
+    "hexacopter-nonfinite-dummy-multiple",
+    "hexacopter-nonfinite-barrier-single",
+    "hexacopter-nonfinite-barrier-multiple",
+    "hexacopter-impulse-relaxed-multiple",
+    "hexacopter-mismatch+20-relaxed-multiple",
+    "hexacopter-mismatch-20-relaxed-multiple",
+    "hexacopter-nonfinite-relaxed-single",
+    "hexacopter-nonfinite-relaxed-multiple",
+    "hexacopter-impulse-semismooth-multiple",
+    "hexacopter-mismatch+20-semismooth-multiple",
+    "hexacopter-nonfinite-semismooth-single",
+    "hexacopter-nonfinite-semismooth-multiple",
+    "hexacopter-impulse-soft-multiple",
+    "hexacopter-mismatch+20-soft-multiple",
+    "hexacopter-nonfinite-soft-single",
+    "hexacopter-nonfinite-soft-multiple",
+];
+
+#[test]
+fn the_stress_suite_meets_its_criteria_where_listed() {
+    let outcomes = suite(&MODELS);
+    assert_eq!(
+        outcomes.len(),
+        2 * 5 * 5 * 2 + 2 * 3,
+        "every model × scenario × method × solver"
+    );
+    let mut newly = Vec::new();
+    for o in &outcomes {
+        let label = o.label();
+        let v = o
+            .verdict
+            .as_ref()
+            .unwrap_or_else(|| panic!("{label} did not start: {:?}", o.trace.as_ref().err()));
+        assert_eq!(
+            v.input_violation, 0.0,
+            "{label}: an applied input left its box"
+        );
+        let listed = RECOVERING.contains(&label.as_str());
+        if listed {
+            assert!(v.holds(), "{label}: {v:?}");
+        } else if v.holds() {
+            newly.push(label);
+        }
+    }
+    assert!(
+        newly.is_empty(),
+        "these runs now meet every criterion, list them: {newly:?}"
+    );
+}
