@@ -12,8 +12,11 @@ use std::process::ExitCode;
 
 use cgmres::sim::{simulate, ClosedLoop, Log};
 use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
+use cgmres_examples::plot::{self, Panel, PALETTE};
 use cgmres_examples::problems::cartpole::CartPole;
-use cgmres_examples::report::{claim, exit_code, print_summary, write, Labelled};
+use cgmres_examples::report::{
+    claim, curve, error_panel, exit_code, level, print_summary, write_csvs, Labelled,
+};
 use clap::Parser;
 
 #[derive(Parser, Debug)]
@@ -82,14 +85,8 @@ fn run(args: &Args) -> Result<bool, String> {
             log: &multiple_log,
         },
     ];
-    write(
-        &args.out,
-        "cartpole",
-        "Cart-pole swing-up: single shooting (T growing to 2 s, kmax 10) and multiple shooting (T = 2 s, kmax 5)",
-        &runs,
-        &["y", "θ", "dy/dt", "dθ/dt"],
-        &["u"],
-    )?;
+    write_csvs(&args.out, &runs)?;
+    figure(&args.out.join("cartpole.png"), &model, &runs)?;
     let mut ok = true;
     for run in &runs {
         print_summary(run);
@@ -105,4 +102,54 @@ fn upright(log: &Log) -> f64 {
         return f64::INFINITY;
     }
     (log.state(log.len() - 1)[1] - PI).abs()
+}
+
+/// Per run: the angle against π, the cart position, the force against its bounds, ‖F‖.
+fn figure(path: &std::path::Path, model: &CartPole, runs: &[Labelled<'_>]) -> Result<(), String> {
+    let t_end = runs
+        .iter()
+        .filter_map(|r| r.log.t.last().copied())
+        .fold(0.0, f64::max);
+    let mut rows: [Vec<Panel>; 4] = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+    for run in runs {
+        let log = run.log;
+        let panel = |caption: String, unit, series| Panel {
+            caption,
+            unit,
+            series,
+            shading: Vec::new(),
+            markers: Vec::new(),
+        };
+        rows[0].push(panel(
+            format!("{}: pole angle", run.label),
+            "rad",
+            vec![
+                level("π (upright)", PI, t_end),
+                curve(log, "θ", PALETTE[1], |k| log.state(k)[1]),
+            ],
+        ));
+        rows[1].push(panel(
+            format!("{}: cart position", run.label),
+            "m",
+            vec![curve(log, "y", PALETTE[1], |k| log.state(k)[0])],
+        ));
+        rows[2].push(panel(
+            format!("{}: force and its bounds", run.label),
+            "N",
+            vec![
+                level("±u_max", model.u_max, t_end),
+                level("", -model.u_max, t_end),
+                curve(log, "u", PALETTE[0], |k| log.input(k)[0]),
+            ],
+        ));
+        rows[3].push(error_panel(run));
+    }
+    plot::figure(
+        path,
+        (1400, 1400),
+        "Cart-pole swing-up: single shooting (T growing to 2 s, kmax 10) and multiple shooting (T = 2 s, kmax 5)",
+        runs.len(),
+        rows.into_iter().flatten().collect(),
+        t_end,
+    )
 }

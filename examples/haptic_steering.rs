@@ -37,7 +37,7 @@ use cgmres_examples::haptic::metrics::{claims, summarize, Claim, Summary};
 use cgmres_examples::haptic::model::HapticBarrier;
 use cgmres_examples::haptic::plot::figure;
 use cgmres_examples::haptic::scenario::{
-    cross_check, driver_alone, run_pair, Bounds, Controller, Run, Scenario,
+    cross_check, driver_alone, run_pair, Bounds, Controller, CrossCheck, Run, Scenario,
 };
 use cgmres_examples::plot::{self, Panel, PALETTE};
 use clap::{Parser, ValueEnum};
@@ -95,8 +95,9 @@ struct Args {
     /// Print only the claims' verdicts and failures.
     #[arg(long)]
     quiet: bool,
-    /// Also solve, every 1.5 s, the Clarabel QP of the linearisation around the current state
-    /// and C/GMRES trajectory, print both first inputs, and overlay the QP's on C/GMRES' in
+    /// Also solve, every 1.5 s, the problem's quadratic model at the current state (its gain
+    /// barriers' quadratic model in the cost) by C/GMRES and by the Clarabel QP, print both first
+    /// inputs, their difference and ‖F‖, and overlay them on the controller's inputs in
     /// `<scenario>-cross-check.png`.
     #[arg(long)]
     cross_check: bool,
@@ -168,7 +169,7 @@ fn run(args: &Args) -> Result<bool, String> {
         write_outputs(args, &scenario, &adaptive, &fixed, k_t, rho)?;
         all_hold &= report(&scenario, &adaptive, &fixed, k_t, rho, args.quiet);
         if args.cross_check && adaptive.failure.is_none() && bounds == Bounds::Barrier {
-            report_cross_check(args, &scenario, &ctl, &adaptive)?;
+            all_hold &= report_cross_check(args, &scenario, &ctl, &adaptive)?;
         }
     }
     if !args.quiet {
@@ -206,16 +207,23 @@ fn write_outputs(
     )
 }
 
-/// Prints the cross-check and writes `<scenario>-cross-check.png`: C/GMRES' first inputs over
-/// the run with the QP's first inputs overlaid.
+/// Prints the cross-check and writes `<scenario>-cross-check.png`: the controller's first inputs
+/// over the run, with C/GMRES and the QP on the same quadratic model at each check time. Returns
+/// whether the two agree to 1e-6 at every check time.
 fn report_cross_check(
     args: &Args,
     scenario: &Scenario,
     ctl: &Controller,
     run: &Run,
-) -> Result<(), String> {
+) -> Result<bool, String> {
     let checks =
         cross_check(HapticBarrier::new(), scenario, ctl, run, 1.5).map_err(|e| e.to_string())?;
+    let at = |f: &dyn Fn(&CrossCheck) -> Option<f64>| -> Vec<(f64, f64)> {
+        checks
+            .iter()
+            .filter_map(|c| f(c).map(|v| (c.t, v)))
+            .collect()
+    };
     let panels = ["Γ_bA (damping rate)", "Γ_kA (stiffness rate)"]
         .into_iter()
         .enumerate()
@@ -223,44 +231,68 @@ fn report_cross_check(
             caption: caption.to_string(),
             unit: "per s",
             series: vec![(
-                "C/GMRES".to_string(),
-                PALETTE[1],
+                "controller (C/GMRES, nonlinear)".to_string(),
+                PALETTE[2],
                 (0..run.t.len()).map(|k| (run.t[k], run.u[k][j])).collect(),
             )],
             shading: Vec::new(),
-            markers: vec![(
-                "Clarabel QP (linearised)".to_string(),
-                PALETTE[0],
-                checks
-                    .iter()
-                    .filter_map(|c| c.qp.as_ref().ok().map(|q| (c.t, q[j])))
-                    .collect(),
-            )],
+            markers: vec![
+                (
+                    "C/GMRES refined to F = 0".to_string(),
+                    PALETTE[1],
+                    at(&|c| Some(c.cgmres[j])),
+                ),
+                (
+                    "Clarabel QP of the same problem".to_string(),
+                    PALETTE[0],
+                    at(&|c| c.qp.as_ref().ok().map(|q| q[j])),
+                ),
+            ],
         })
         .collect();
     plot::figure(
         &args.out.join(format!("{}-cross-check.png", scenario.name)),
         (1500, 900),
         &format!(
-            "{}: first inputs, C/GMRES and the QP cross-check",
+            "{}: first inputs; C/GMRES and the QP of the same problem at each check time",
             scenario.name
         ),
         1,
         panels,
         run.t.last().copied().unwrap_or(1.0),
     )?;
-    println!("  cross-check: first input Γ_A = [Γ_bA, Γ_kA], C/GMRES (nonlinear, barriers) vs Clarabel QP (linearised, hard bounds)");
-    println!("  (the QP keeps the gain bounds hard where C/GMRES has ε·ln barriers; with the input penalty 1e-5, the barrier's pull ε/B_A moves Γ_A by about 0.1 when a gain is near 0)");
-    for c in checks {
-        match c.qp {
-            Ok(q) => println!(
-                "    t = {:5.2} s   C/GMRES [{:+.4e}, {:+.4e}]   QP [{:+.4e}, {:+.4e}]   difference [{:+.2e}, {:+.2e}]",
-                c.t, c.cgmres[0], c.cgmres[1], q[0], q[1], c.cgmres[0] - q[0], c.cgmres[1] - q[1]
-            ),
-            Err(e) => println!("    t = {:5.2} s   C/GMRES [{:+.4e}, {:+.4e}]   QP: {e}", c.t, c.cgmres[0], c.cgmres[1]),
+    let gap = |c: &CrossCheck| {
+        c.qp.as_ref().map_or(f64::INFINITY, |q| {
+            (c.cgmres[0] - q[0]).abs().max((c.cgmres[1] - q[1]).abs())
+        })
+    };
+    if !args.quiet {
+        println!("  cross-check: first input Γ_A = [Γ_bA, Γ_kA] at each check time: the controller's solution refined to");
+        println!("  F = 0 by Newton steps beside the Clarabel QP of the same problem around it (linearised along its");
+        println!("  trajectory, the gain barriers' quadratic model in the cost), their difference, ‖F‖ before and after");
+        println!("  refining; last, the QP with the gain bounds hard instead (a different problem, for reference)");
+        let pair = |v: [f64; 2]| format!("[{:+.6e}, {:+.6e}]", v[0], v[1]);
+        for c in &checks {
+            let qp = c.qp.as_ref().map_or_else(|e| e.clone(), |q| pair(*q));
+            let hard = c.hard_qp.as_ref().map_or_else(|e| e.clone(), |q| pair(*q));
+            println!(
+                "    t = {:5.2} s   C/GMRES {}   QP {qp}   |difference| {:.1e}   ‖F‖ {:.1e} → {:.1e}   hard-bound QP {hard}",
+                c.t,
+                pair(c.cgmres),
+                gap(c),
+                c.controller_error,
+                c.error,
+            );
         }
     }
-    Ok(())
+    let worst = checks.iter().map(gap).fold(0.0, f64::max);
+    Ok(print_claims(&[Claim {
+        text: format!(
+            "cross-check: C/GMRES and the QP on the same problem agree to 1e-6 at all {} check times (largest difference {worst:.1e})",
+            checks.len()
+        ),
+        holds: !checks.is_empty() && worst <= 1e-6,
+    }]))
 }
 
 fn print_claims(claims: &[Claim]) -> bool {

@@ -1,7 +1,8 @@
 //! Hexacopter tracking a time-varying reference (`BENCH_PROBLEMS.md`) by multiple-shooting
 //! C/GMRES: T growing to 1 s, N = 50, kmax = 5, six thrust bounds by dummy inputs. Writes
-//! `hexacopter.csv` and `hexacopter.png`, prints a summary, and exits with 1 unless the position
-//! error stays below 0.5 m after 5 s with every value finite.
+//! `hexacopter.csv` and `hexacopter.png` (each position axis against its reference, the
+//! attitude, the thrusts with their bounds, ‖F‖), prints a summary, and exits with 1 unless the
+//! position error stays below 0.5 m after 5 s with every value finite.
 //!
 //! With weights of 0.01 on roll and pitch and none on yaw, the optimum climbs to the reference
 //! through a double flip: it settles at (φ, θ) ≈ (−π, π), the same attitude as level with yaw
@@ -12,10 +13,14 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use cgmres::sim::Log;
 use cgmres::{Dummies, Horizon, Settings};
+use cgmres_examples::plot::{self, Panel, PALETTE};
 use cgmres_examples::problems::hexacopter::hexacopter;
+use cgmres_examples::problems::hexacopter::Hexacopter;
 use cgmres_examples::report::{
-    claim, exit_code, multiple_shooting_run, print_summary, write, Labelled,
+    claim, curve, error_panel, exit_code, level, multiple_shooting_run, print_summary, write_csvs,
+    Labelled,
 };
 use clap::Parser;
 
@@ -58,16 +63,8 @@ fn run(args: &Args) -> Result<bool, String> {
         label: "hexacopter",
         log: &log,
     };
-    write(
-        &args.out,
-        "hexacopter",
-        "Hexacopter tracking a moving reference: multiple shooting, N = 50, kmax = 5",
-        std::slice::from_ref(&run),
-        &[
-            "X", "Y", "Z", "φ", "θ", "ψ", "dX/dt", "dY/dt", "dZ/dt", "dφ/dt", "dθ/dt", "dψ/dt",
-        ],
-        &["u₀", "u₁", "u₂", "u₃", "u₄", "u₅"],
-    )?;
+    write_csvs(&args.out, std::slice::from_ref(&run))?;
+    figure(&args.out.join("hexacopter.png"), &model, &log)?;
     print_summary(&run);
     let finite = log.failure.is_none()
         && log
@@ -91,4 +88,72 @@ fn run(args: &Args) -> Result<bool, String> {
     );
     println!("wrote {}", args.out.display());
     Ok(ok)
+}
+
+/// The position reference at time t.
+fn reference(t: f64, z_ref: f64) -> [f64; 3] {
+    [
+        (2.0 * t).sin(),
+        1.0 - (2.0 * t).cos(),
+        z_ref + 2.0 * t.sin(),
+    ]
+}
+
+/// Each position axis against its reference, the attitude, the thrusts with their bounds, ‖F‖.
+fn figure(path: &std::path::Path, model: &Hexacopter, log: &Log) -> Result<(), String> {
+    let t_end = log.t.last().copied().unwrap_or(1.0);
+    let mut panels: Vec<Panel> = ["X", "Y", "Z"]
+        .iter()
+        .enumerate()
+        .map(|(i, axis)| Panel {
+            caption: format!("{axis}: position and its reference"),
+            unit: "m",
+            series: vec![
+                curve(
+                    log,
+                    &format!("{axis}_ref"),
+                    cgmres_examples::report::REFERENCE,
+                    |k| reference(log.t[k], model.z_ref)[i],
+                ),
+                curve(log, axis, PALETTE[1], |k| log.state(k)[i]),
+            ],
+            shading: Vec::new(),
+            markers: Vec::new(),
+        })
+        .collect();
+    panels.push(Panel {
+        caption: "attitude".into(),
+        unit: "rad",
+        series: ["φ", "θ", "ψ"]
+            .iter()
+            .enumerate()
+            .map(|(j, name)| curve(log, name, PALETTE[j], |k| log.state(k)[3 + j]))
+            .collect(),
+        shading: Vec::new(),
+        markers: Vec::new(),
+    });
+    let mut thrusts: Vec<_> = (0..6)
+        .map(|j| curve(log, &format!("u{j}"), PALETTE[j], |k| log.input(k)[j]))
+        .collect();
+    thrusts.push(level("bounds", model.u_min, t_end));
+    thrusts.push(level("", model.u_max, t_end));
+    panels.push(Panel {
+        caption: "thrusts and their bounds".into(),
+        unit: "N",
+        series: thrusts,
+        shading: Vec::new(),
+        markers: Vec::new(),
+    });
+    panels.push(error_panel(&Labelled {
+        label: "hexacopter",
+        log,
+    }));
+    plot::figure(
+        path,
+        (1400, 1200),
+        "Hexacopter tracking a moving reference: multiple shooting, N = 50, kmax = 5",
+        2,
+        panels,
+        t_end,
+    )
 }

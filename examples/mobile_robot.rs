@@ -14,7 +14,7 @@ use cgmres::{Dummies, Horizon, Settings};
 use cgmres_examples::plot::plane_figure;
 use cgmres_examples::problems::mobile_robot::MobileRobot;
 use cgmres_examples::report::{
-    claim, exit_code, multiple_shooting_run, print_summary, write, Labelled,
+    claim, exit_code, input_bounds, multiple_shooting_run, print_summary, write, Labelled,
 };
 use clap::Parser;
 
@@ -63,6 +63,7 @@ fn run(args: &Args) -> Result<bool, String> {
         std::slice::from_ref(&run),
         &["x₀", "x₁", "heading"],
         &["v", "ω"],
+        &input_bounds(&model),
     )?;
     let path: Vec<(f64, f64)> = (0..log.len())
         .map(|k| (log.state(k)[0], log.state(k)[1]))

@@ -13,7 +13,7 @@ use std::process::ExitCode;
 use cgmres::Dummies;
 use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
 use cgmres_examples::report::{
-    claim, exit_code, multiple_shooting_run, print_summary, write, Labelled,
+    claim, exit_code, input_bounds, multiple_shooting_run, print_summary, write, Labelled,
 };
 use clap::Parser;
 
@@ -54,6 +54,7 @@ fn run(args: &Args) -> Result<bool, String> {
         std::slice::from_ref(&run),
         &["θ₁", "θ₂", "dθ₁/dt", "dθ₂/dt"],
         &["u"],
+        &input_bounds(&model),
     )?;
     print_summary(&run);
     let off = match (log.failure.is_none(), log.len()) {

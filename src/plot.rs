@@ -118,13 +118,14 @@ fn draw<'a>(
             c.mix(0.15).filled(),
         )))?;
     }
+    // A series named "" is drawn without a legend entry (the second of a pair of bounds).
     for (name, colour, points) in panel.series {
-        chart
-            .draw_series(LineSeries::new(points, colour.stroke_width(2)))?
-            .label(name)
-            .legend(move |(x, y)| {
+        let drawn = chart.draw_series(LineSeries::new(points, colour.stroke_width(2)))?;
+        if !name.is_empty() {
+            drawn.label(name).legend(move |(x, y)| {
                 PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
             });
+        }
     }
     for (name, colour, points) in panel.markers {
         chart

@@ -47,8 +47,61 @@ pub fn print_summary(run: &Labelled<'_>) {
     }
 }
 
+/// The colour of reference lines: bounds, setpoints, references.
+pub const REFERENCE: plotters::style::RGBColor = plotters::style::RGBColor(150, 150, 150);
+
+/// A curve of a log: `value(k)` at row k.
+pub fn curve(
+    log: &Log,
+    name: &str,
+    colour: plotters::style::RGBColor,
+    value: impl Fn(usize) -> f64,
+) -> Series {
+    let pts = (0..log.len()).map(|k| (log.t[k], value(k))).collect();
+    (name.to_string(), colour, pts)
+}
+
+/// A horizontal reference line at `value` over [0, t_end] (a bound, a setpoint).
+pub fn level(name: &str, value: f64, t_end: f64) -> Series {
+    (
+        name.to_string(),
+        REFERENCE,
+        vec![(0.0, value), (t_end, value)],
+    )
+}
+
+/// The finite bounds of a problem's inputs, as `Ocp::input_bounds` gives them.
+pub fn input_bounds<O: cgmres::Ocp>(model: &O) -> Vec<(f64, f64)> {
+    (0..O::NU).map(|k| model.input_bounds(k)).collect()
+}
+
+/// The panel of a run's optimality error, log10 ‖F‖.
+pub fn error_panel<'a>(run: &Labelled<'_>) -> Panel<'a> {
+    let log = run.log;
+    Panel {
+        caption: format!("{}: optimality error", run.label),
+        unit: "log10 ‖F‖",
+        series: vec![curve(log, "log10 ‖F‖", PALETTE[0], |k| {
+            log.error[k].max(1e-16).log10()
+        })],
+        shading: Vec::new(),
+        markers: Vec::new(),
+    }
+}
+
+/// Writes `<label>.csv` for every run into `dir` (created if needed).
+pub fn write_csvs(dir: &Path, runs: &[Labelled<'_>]) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    for run in runs {
+        let path = dir.join(format!("{}.csv", run.label));
+        run.log.save_csv(&path).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 /// Writes `<label>.csv` for every run and `<name>.png`: one column per run, rows for the states
-/// (named `states`), the inputs (`inputs`) and log10 ‖F‖.
+/// (named `states`), the inputs (`inputs`, with their finite `bounds` as grey lines) and
+/// log10 ‖F‖.
 pub fn write(
     dir: &Path,
     name: &str,
@@ -56,12 +109,9 @@ pub fn write(
     runs: &[Labelled<'_>],
     states: &[&str],
     inputs: &[&str],
+    bounds: &[(f64, f64)],
 ) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    for run in runs {
-        let path = dir.join(format!("{}.csv", run.label));
-        run.log.save_csv(&path).map_err(|e| e.to_string())?;
-    }
+    write_csvs(dir, runs)?;
     let t_end = runs
         .iter()
         .filter_map(|r| r.log.t.last().copied())
@@ -86,22 +136,25 @@ pub fn write(
             shading: Vec::new(),
             markers: Vec::new(),
         });
+        let mut input_series = series(log, inputs, &|k, j| log.input(k)[j]);
+        let mut drawn: Vec<f64> = Vec::new();
+        for &(lo, hi) in bounds {
+            for b in [lo, hi].into_iter().filter(|b| b.is_finite()) {
+                if !drawn.contains(&b) {
+                    let name = if drawn.is_empty() { "bounds" } else { "" };
+                    drawn.push(b);
+                    input_series.push(level(name, b, t_end));
+                }
+            }
+        }
         rows[1].push(Panel {
             caption: format!("{}: inputs", run.label),
             unit: "",
-            series: series(log, inputs, &|k, j| log.input(k)[j]),
+            series: input_series,
             shading: Vec::new(),
             markers: Vec::new(),
         });
-        rows[2].push(Panel {
-            caption: format!("{}: optimality error", run.label),
-            unit: "log10 ‖F‖",
-            series: series(log, &["log10 ‖F‖"], &|k, _| {
-                log.error[k].max(1e-16).log10()
-            }),
-            shading: Vec::new(),
-            markers: Vec::new(),
-        });
+        rows[2].push(error_panel(run));
     }
     let panels = rows.into_iter().flatten().collect();
     let cols = runs.len().max(1);

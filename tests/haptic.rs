@@ -177,7 +177,7 @@ fn csv_has_the_trajectory_columns() {
 }
 
 #[test]
-fn cross_check_replays_the_run_exactly_and_solves_each_qp() {
+fn cross_check_replays_the_run_exactly_and_the_qp_of_the_same_problem_agrees() {
     use cgmres_examples::haptic::model::Cooperation;
     use cgmres_examples::haptic::scenario::cross_check;
     let ctl = Controller::default();
@@ -189,9 +189,11 @@ fn cross_check_replays_the_run_exactly_and_solves_each_qp() {
     for c in &checks {
         // The replay sees the same states from the same start: the same inputs, bit for bit.
         let k = run.t.iter().position(|t| *t == c.t).unwrap();
-        assert_eq!(c.cgmres, run.u[k]);
+        assert_eq!(c.controller, run.u[k]);
+        // Refined to F = 0, the solution is the QP's of the same problem.
+        assert!(c.error < 1e-10 && c.controller_error < 1e-5, "{c:?}");
         let qp = c.qp.as_ref().unwrap();
-        assert!(qp.iter().all(|v| v.is_finite()));
+        assert!((0..2).all(|j| (qp[j] - c.cgmres[j]).abs() < 1e-6), "{c:?}");
     }
 }
 

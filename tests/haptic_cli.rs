@@ -29,31 +29,27 @@ fn unwritable_output_folder_is_an_error_not_a_panic() {
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
 
+/// One scenario's files; and in all four modes, at every check time, the controller's solution
+/// refined to F = 0 and the Clarabel QP of the same problem agree to 1e-6 (the example's claim,
+/// which sets its exit code).
 #[test]
-fn one_scenario_writes_its_files_its_cross_check_and_its_claims_hold() {
+fn the_modes_write_their_files_and_their_cross_checks_agree() {
     let dir = std::env::temp_dir().join(format!("haptic-cli-out-{}", std::process::id()));
     let out = Command::new(example())
         .args([
             "--quiet",
             "--scenarios",
-            "active-safety-uncooperative",
+            "autopilot-cooperative,autopilot-uncooperative,active-safety-cooperative,active-safety-uncooperative",
             "--cross-check",
             "--out",
         ])
         .arg(&dir)
         .output()
         .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        stdout.contains("cross-check") && stdout.contains("QP ["),
-        "{stdout}"
-    );
+    assert_eq!(out.status.code(), Some(0), "{stdout}");
+    let agree = "[holds] cross-check: C/GMRES and the QP on the same problem agree to 1e-6 at all 9 check times";
+    assert_eq!(stdout.matches(agree).count(), 4, "{stdout}");
     for f in [
         "active-safety-uncooperative.png",
         "active-safety-uncooperative-adaptive.csv",

@@ -58,7 +58,10 @@ pub struct Core<O: Ocp> {
     /// The start of a growing horizon.
     pub(crate) t0: f64,
     pub(crate) initialized: bool,
-    /// The first inputs projected onto their boxes (see `Solver::projected_input`).
+    /// The first inputs projected onto their boxes (`Solver::projected_input`), then the first
+    /// inputs the last update stepped from, projected (`Solver::current_input`): NU values each,
+    /// in one buffer. (A separate allocation for the second shifted every buffer allocated after
+    /// it and made the flagship's update 15 % slower, F itself 14 %: measured, alignment.)
     pub(crate) projected: Vec<f64>,
 }
 
@@ -79,7 +82,7 @@ impl<O: Ocp> Core<O> {
             udot: vec![0.0; dim],
             t0: 0.0,
             initialized: false,
-            projected: vec![0.0; O::NU],
+            projected: vec![0.0; 2 * O::NU],
         })
     }
 
@@ -134,11 +137,9 @@ impl<O: Ocp> Core<O> {
     /// The first stage's inputs, each projected onto its box `Ocp::input_bounds` (max, then
     /// min: no panic for a NaN or an empty box).
     pub(crate) fn project(&mut self) -> &[f64] {
-        for (k, p) in self.projected.iter_mut().enumerate() {
-            let (lower, upper) = self.ocp.input_bounds(k);
-            *p = self.u[k].max(lower).min(upper);
-        }
-        &self.projected
+        let nu = O::NU;
+        project(&self.ocp, &self.u, &mut self.projected[..nu]);
+        &self.projected[..nu]
     }
 
     /// The states the current inputs produce from (t, x), on the grid at t: one forward pass.
@@ -148,6 +149,17 @@ impl<O: Ocp> Core<O> {
         self.nlp
             .forward(&self.ocp, t, dtau, x, &self.u, &mut Trajectory::Simulated)?;
         Ok(self.nlp.states())
+    }
+
+    /// Keeps U's first inputs, projected, as the current input (see `Solver::current_input`).
+    pub(crate) fn keep_current(&mut self) {
+        let nu = O::NU;
+        project(&self.ocp, &self.u, &mut self.projected[nu..]);
+    }
+
+    /// The current input (see `Solver::current_input`).
+    pub(crate) fn current(&self) -> &[f64] {
+        &self.projected[O::NU..]
     }
 
     /// Replaces U with a finite vector of its length and resets U̇.
@@ -161,7 +173,18 @@ impl<O: Ocp> Core<O> {
         }
         self.u.copy_from_slice(u);
         self.udot.fill(0.0);
+        self.keep_current();
         Ok(())
+    }
+}
+
+/// The first inputs of `u`, each projected onto its box `Ocp::input_bounds` (max, then min: no
+/// panic for a NaN or an empty box), into `out` (NU values).
+#[inline]
+pub(crate) fn project<O: Ocp>(ocp: &O, u: &[f64], out: &mut [f64]) {
+    for (k, p) in out.iter_mut().enumerate() {
+        let (lower, upper) = ocp.input_bounds(k);
+        *p = u[k].max(lower).min(upper);
     }
 }
 

@@ -267,7 +267,7 @@ impl Rows {
 /// The slacks of an inequality's finite bounds: `z − lower` and `upper − z`, `None` for an
 /// infinite one.
 #[inline(always)]
-fn slacks(spec: &Inequality, z: f64) -> [Option<f64>; 2] {
+pub(crate) fn slacks(spec: &Inequality, z: f64) -> [Option<f64>; 2] {
     [
         spec.lower.is_finite().then_some(z - spec.lower),
         spec.upper.is_finite().then_some(spec.upper - z),
@@ -447,6 +447,46 @@ mod tests {
     fn slope_fd(f: impl Fn(f64) -> f64, z: f64) -> f64 {
         let h = 1e-6;
         (f(z + h) - f(z - h)) / (2.0 * h)
+    }
+
+    /// The curvature the QP cross-check models the cost terms with: against central differences
+    /// of the slope, for every cost-term method on both sides of each kink and threshold.
+    #[cfg(feature = "qp")]
+    #[test]
+    fn curvatures_match_finite_differences_of_the_slope() {
+        let specs = [
+            Inequality::new(-1.0, 2.0, Method::Barrier { weight: 0.3 }),
+            Inequality::at_least(0.5, Method::Barrier { weight: 0.3 }),
+            Inequality::new(
+                -1.0,
+                2.0,
+                Method::RelaxedBarrier {
+                    weight: 0.3,
+                    delta: 0.2,
+                },
+            ),
+            Inequality::at_most(
+                0.5,
+                Method::RelaxedBarrier {
+                    weight: 0.3,
+                    delta: 0.2,
+                },
+            ),
+            Inequality::new(-1.0, 2.0, Method::Penalty { weight: 7.0 }),
+        ];
+        for spec in &specs {
+            for z in [-2.0, -0.95, -0.7, 0.0, 0.28, 0.45, 0.6, 1.9, 2.5] {
+                if !inside(spec, z) || cost(spec, z).is_none() {
+                    continue;
+                }
+                let fd = slope_fd(|z| cost_slope(spec, z), z);
+                let exact = crate::qp::cost_curvature(spec, z);
+                assert!(
+                    (fd - exact).abs() <= 1e-6 * (1.0 + exact.abs()),
+                    "{spec:?} at {z}: {exact} vs {fd}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -239,6 +239,7 @@ impl<O: Ocp> Core<O> {
     fn finish(&mut self, u: &[f64], info: InitInfo) -> InitInfo {
         self.u.copy_from_slice(u);
         self.udot.fill(0.0);
+        self.keep_current();
         self.initialized = true;
         info
     }

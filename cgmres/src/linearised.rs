@@ -4,7 +4,9 @@
 // Index loops read like the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+use crate::inequality::{cost, cost_slope, Method};
 use crate::ocp::{Ocp, QuadraticModel};
+use crate::qp::cost_curvature;
 
 /// The linear-quadratic model of `O` around (t̄, x̄, ū) with the signals frozen at w(t̄):
 ///
@@ -13,8 +15,11 @@ use crate::ocp::{Ocp, QuadraticModel};
 /// φ(x) = φ̄ + φ_xᵀδx + ½δxᵀφ_xx δx,   δx = x − x̄, δu = u − ū
 /// ```
 ///
-/// Equality constraints and inequalities are not carried over (NC = NI = 0): compare it with
-/// the QP where no bound is active.
+/// The inequalities imposed as cost terms (log barrier, relaxed barrier, penalty; stage and
+/// terminal) enter L and φ through their quadratic model at the point: for a term b(z(x, u)),
+/// `b + b'·z_vᵀδv + ½b''·(z_vᵀδv)²` with v = (x, u), exact for a z affine in (x, u) (a bound on a
+/// state or an input). Equality constraints, dummy-input and semi-smooth inequalities are not
+/// carried over (NC = NI = 0): compare it with the QP where none of those is active.
 ///
 /// ```
 /// # use cgmres::{Ocp, Linearised, QuadraticModel};
@@ -91,7 +96,68 @@ impl<O: QuadraticModel> Linearised<O> {
         ocp.l_hessians(t, x, u, &w, &mut m.lxx, &mut m.lxu, &mut m.luu);
         ocp.phi_x(t, x, &w, &mut m.phix);
         ocp.phi_xx(t, x, &w, &mut m.phixx);
+        m.add_cost_inequalities(ocp, t, x, u, &w);
         m
+    }
+
+    /// Adds the quadratic models of the cost-term inequalities (see the type's documentation).
+    fn add_cost_inequalities(&mut self, ocp: &O, t: f64, x: &[f64], u: &[f64], w: &[f64]) {
+        let (nx, nu) = (O::NX, O::NU);
+        let mut z = vec![0.0; O::NI];
+        ocp.inequalities(t, x, u, w, &mut z);
+        for (j, &zj) in z.iter().enumerate() {
+            let Some(spec) = ocp.inequality(j) else {
+                continue;
+            };
+            if !matches!(
+                spec.method,
+                Method::Barrier { .. } | Method::RelaxedBarrier { .. } | Method::Penalty { .. }
+            ) {
+                continue;
+            }
+            let mut e = vec![0.0; O::NI];
+            e[j] = 1.0;
+            let (mut gx, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
+            ocp.inequalities_vjp(t, x, u, w, &e, &mut gx, &mut gu);
+            let value = cost(&spec, zj).unwrap_or(f64::NAN);
+            let (slope, curv) = (cost_slope(&spec, zj), cost_curvature(&spec, zj));
+            self.l += value;
+            for a in 0..nx {
+                self.lx[a] += slope * gx[a];
+                for b in 0..nx {
+                    self.lxx[a * nx + b] += curv * gx[a] * gx[b];
+                }
+                for b in 0..nu {
+                    self.lxu[a * nu + b] += curv * gx[a] * gu[b];
+                }
+            }
+            for a in 0..nu {
+                self.lu[a] += slope * gu[a];
+                for b in 0..nu {
+                    self.luu[a * nu + b] += curv * gu[a] * gu[b];
+                }
+            }
+        }
+        let mut zt = vec![0.0; O::NTI];
+        ocp.terminal_inequalities(t, x, w, &mut zt);
+        for (j, &zj) in zt.iter().enumerate() {
+            let Some(spec) = ocp.terminal_inequality(j) else {
+                continue;
+            };
+            let mut e = vec![0.0; O::NTI];
+            e[j] = 1.0;
+            let mut gx = vec![0.0; nx];
+            ocp.terminal_inequalities_vjp(t, x, w, &e, &mut gx);
+            let value = cost(&spec, zj).unwrap_or(f64::NAN);
+            let (slope, curv) = (cost_slope(&spec, zj), cost_curvature(&spec, zj));
+            self.phi += value;
+            for a in 0..nx {
+                self.phix[a] += slope * gx[a];
+                for b in 0..nx {
+                    self.phixx[a * nx + b] += curv * gx[a] * gx[b];
+                }
+            }
+        }
     }
 
     fn dx(&self, x: &[f64], k: usize) -> f64 {

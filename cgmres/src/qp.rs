@@ -25,6 +25,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{check_len, Error, SettingsError};
 use crate::horizon::Horizon;
+use crate::inequality::{cost_slope, Inequality, Method};
 use crate::integrator::Stepper;
 use crate::ocp::QuadraticModel;
 use crate::settings::{Integrator, Settings};
@@ -93,6 +94,19 @@ impl Discretisation {
     }
 }
 
+/// How the QP poses the inequalities C/GMRES imposes by cost terms (log barrier, relaxed
+/// barrier, penalty). Dummy-input and semi-smooth inequalities are hard rows either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CostInequalities {
+    /// As hard linearised bounds, rows of the QP: the problem the barriers approximate.
+    Hard,
+    /// By their quadratic model at the nominal point in the QP's cost, `b + b'·g·δv +
+    /// ½b''·(g·δv)²` with g the row's gradient in v = (x, u) (exact for a z affine in (x, u)):
+    /// the problem C/GMRES solves, so that around a C/GMRES solution with F = 0 the QP's
+    /// solution is that solution.
+    Modelled,
+}
+
 /// One stage of the nominal trajectory: its point, the stage map's Jacobians, and the stage
 /// cost's gradient and Hessian in (x, u).
 struct StageModel {
@@ -144,6 +158,46 @@ impl Triplets {
     fn matrix(self, m: usize, n: usize) -> CscMatrix<f64> {
         CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.vals)
     }
+}
+
+/// d²(cost)/dz², for z inside the domain: the sum of each bound's term's curvature in its slack.
+pub(crate) fn cost_curvature(spec: &Inequality, z: f64) -> f64 {
+    let curvature = |d: f64| match spec.method {
+        Method::Barrier { weight } => weight / (d * d),
+        Method::RelaxedBarrier { weight, delta } => {
+            if d > delta {
+                weight / (d * d)
+            } else {
+                weight / (delta * delta)
+            }
+        }
+        Method::Penalty { weight } if d < 0.0 => weight,
+        _ => 0.0,
+    };
+    crate::inequality::slacks(spec, z)
+        .into_iter()
+        .flatten()
+        .map(curvature)
+        .sum()
+}
+
+/// An inequality's declaration, or the error for a missing one.
+fn declared(
+    spec: Option<crate::inequality::Inequality>,
+    index: usize,
+) -> Result<crate::inequality::Inequality, Error> {
+    spec.ok_or(Error::InvalidInequality {
+        index,
+        reason: "not declared (`Ocp::inequality` returned None)",
+    })
+}
+
+/// Whether C/GMRES imposes the inequality by a term in the cost.
+fn is_cost_term(spec: &crate::inequality::Inequality) -> bool {
+    matches!(
+        spec.method,
+        Method::Barrier { .. } | Method::RelaxedBarrier { .. } | Method::Penalty { .. }
+    )
 }
 
 /// The rows of a vector–Jacobian product's Jacobian, one unit seed each: (∂/∂x, ∂/∂u) of each
@@ -267,7 +321,22 @@ pub fn solve_linearised<O: QuadraticModel>(
     x0: &[f64],
     u_nominal: &[f64],
 ) -> Result<QpSolution, QpError> {
+    solve_linearised_with(ocp, d, t, x0, u_nominal, CostInequalities::Hard)
+}
+
+/// [`solve_linearised`] with the cost-term inequalities posed as `cost` says.
+pub fn solve_linearised_with<O: QuadraticModel>(
+    ocp: &O,
+    d: &Discretisation,
+    t: f64,
+    x0: &[f64],
+    u_nominal: &[f64],
+    cost: CostInequalities,
+) -> Result<QpSolution, QpError> {
     let (nx, nu, nc, ni, nw) = (O::NX, O::NU, O::NC, O::NI, O::NW);
+    let modelled = |spec: &crate::inequality::Inequality| {
+        cost == CostInequalities::Modelled && is_cost_term(spec)
+    };
     let n = d.stages;
     check_len("x0", x0.len(), nx)?;
     check_len("u_nominal", u_nominal.len(), n * nu)?;
@@ -278,7 +347,29 @@ pub fn solve_linearised<O: QuadraticModel>(
     let nvar = (n + 1) * nx + n * nu;
     let xi = |i: usize| i * nx;
     let ui = |i: usize| (n + 1) * nx + i * nu;
-    let (models, xn) = stage_models(ocp, d.integrator, t, dtau, x0, u_nominal)?;
+    let (mut models, xn) = stage_models(ocp, d.integrator, t, dtau, x0, u_nominal)?;
+    if cost == CostInequalities::Modelled && ni > 0 {
+        for m in models.iter_mut() {
+            let (x, u) = (m.x.as_slice(), m.u.as_slice());
+            let mut z = vec![0.0; ni];
+            ocp.inequalities(m.t, x, u, &m.w, &mut z);
+            let (zx, zu) = jacobian_rows(ni, nx, nu, |v, gx, gu| {
+                ocp.inequalities_vjp(m.t, x, u, &m.w, v, gx, gu)
+            });
+            for (j, &zj) in z.iter().enumerate() {
+                let spec = declared(ocp.inequality(j), j)?;
+                if !modelled(&spec) {
+                    continue;
+                }
+                let g = DVector::from_iterator(
+                    nx + nu,
+                    zx.row(j).iter().chain(zu.row(j).iter()).copied(),
+                );
+                m.grad += dtau * cost_slope(&spec, zj) * &g;
+                m.hess += dtau * cost_curvature(&spec, zj) * &g * g.transpose();
+            }
+        }
+    }
     // Cost ½vᵀPv + qᵀv: per stage Δτ·(½δᵀ∇²L δ + ∇Lᵀδ) with δ = (x − x̄, u − ū), so
     // q = Δτ·(∇L − ∇²L·(x̄, ū)); the terminal φ likewise.
     let mut p = Triplets::default();
@@ -303,7 +394,25 @@ pub fn solve_linearised<O: QuadraticModel>(
     let (mut pxx, mut px) = (vec![0.0; nx * nx], vec![0.0; nx]);
     ocp.phi_xx(tn, xn.as_slice(), &w, &mut pxx);
     ocp.phi_x(tn, xn.as_slice(), &w, &mut px);
-    let pxx = DMatrix::from_row_slice(nx, nx, &pxx);
+    let mut pxx = DMatrix::from_row_slice(nx, nx, &pxx);
+    if cost == CostInequalities::Modelled && O::NTI > 0 {
+        let mut z = vec![0.0; O::NTI];
+        ocp.terminal_inequalities(tn, xn.as_slice(), &w, &mut z);
+        let (zx, _) = jacobian_rows(O::NTI, nx, 0, |v, gx, _| {
+            ocp.terminal_inequalities_vjp(tn, xn.as_slice(), &w, v, gx)
+        });
+        for (j, &zj) in z.iter().enumerate() {
+            let spec = declared(ocp.terminal_inequality(j), O::NI + j)?;
+            if !modelled(&spec) {
+                continue;
+            }
+            let g = zx.row(j).transpose();
+            for (k, pk) in px.iter_mut().enumerate() {
+                *pk += cost_slope(&spec, zj) * g[k];
+            }
+            pxx += cost_curvature(&spec, zj) * &g * g.transpose();
+        }
+    }
     p.block(xi(n), xi(n), &pxx, true);
     let g = DVector::from_column_slice(&px) - &pxx * &xn;
     q[xi(n)..xi(n) + nx].copy_from_slice(g.as_slice());
@@ -356,10 +465,10 @@ pub fn solve_linearised<O: QuadraticModel>(
             ocp.inequalities_vjp(m.t, x, u, &m.w, nu_, gx, gu)
         });
         for (j, &zj) in z.iter().enumerate() {
-            let spec = ocp.inequality(j).ok_or(Error::InvalidInequality {
-                index: j,
-                reason: "not declared (`Ocp::inequality` returned None)",
-            })?;
+            let spec = declared(ocp.inequality(j), j)?;
+            if modelled(&spec) {
+                continue;
+            }
             let (gx, gu) = (zx.row(j).transpose(), zu.row(j).transpose());
             let lin = gx.dot(&m.x) + gu.dot(&m.u);
             for (sign, bound) in [(1.0, spec.upper), (-1.0, spec.lower)] {
@@ -372,7 +481,7 @@ pub fn solve_linearised<O: QuadraticModel>(
             }
         }
     }
-    // Terminal inequalities, hard like the others: lower ≤ z̄_T + z_T,x(x_N − x̄_N) ≤ upper.
+    // Terminal inequalities, likewise: lower ≤ z̄_T + z_T,x(x_N − x̄_N) ≤ upper.
     if O::NTI > 0 {
         let mut z = vec![0.0; O::NTI];
         ocp.terminal_inequalities(tn, xn.as_slice(), &w, &mut z);
@@ -380,10 +489,10 @@ pub fn solve_linearised<O: QuadraticModel>(
             ocp.terminal_inequalities_vjp(tn, xn.as_slice(), &w, v, gx)
         });
         for (j, &zj) in z.iter().enumerate() {
-            let spec = ocp.terminal_inequality(j).ok_or(Error::InvalidInequality {
-                index: O::NI + j,
-                reason: "terminal inequality not declared",
-            })?;
+            let spec = declared(ocp.terminal_inequality(j), O::NI + j)?;
+            if modelled(&spec) {
+                continue;
+            }
             let gx = zx.row(j).transpose();
             let lin = gx.dot(&xn);
             for (sign, bound) in [(1.0, spec.upper), (-1.0, spec.lower)] {
@@ -439,10 +548,26 @@ where
     S: Solver,
     S::Problem: QuadraticModel,
 {
+    cross_check_with(solver, t, x, CostInequalities::Hard)
+}
+
+/// [`cross_check`] with the cost-term inequalities posed as `cost` says: with
+/// [`CostInequalities::Modelled`] around a converged solution (refine it first, for example by
+/// [`Solver::refine_dense_newton`]) the QP's solution is that solution.
+pub fn cross_check_with<S>(
+    solver: &S,
+    t: f64,
+    x: &[f64],
+    cost: CostInequalities,
+) -> Result<QpSolution, QpError>
+where
+    S: Solver,
+    S::Problem: QuadraticModel,
+{
     let layout = solver.layout();
     let nominal: Vec<f64> = (0..layout.stages)
         .flat_map(|i| solver.solution()[layout.u(i)].to_vec())
         .collect();
     let d = Discretisation::of(solver.settings(), solver.initial_time());
-    solve_linearised(solver.ocp(), &d, t, x, &nominal)
+    solve_linearised_with(solver.ocp(), &d, t, x, &nominal, cost)
 }

@@ -14,8 +14,9 @@ pub enum Applied {
     /// The first input of the solution the update at t produced (meant for t + Δt): the most
     /// recent one, as AutoGenU applies it.
     Updated,
-    /// The first input of the solution at t, before the update: the input the update's
-    /// prediction ẋ = f(t, x, u) assumed, so the prediction matches the plant.
+    /// [`Solver::current_input`]: the first input of the solution the update at t stepped from
+    /// (after any recovery), projected: the input its prediction ẋ = f(t, x, u) assumed, so the
+    /// prediction matches the plant.
     Current,
     /// [`Updated`](Self::Updated) projected onto the inputs' boxes
     /// ([`Solver::projected_input`]): what an actuator that saturates would receive.
@@ -180,7 +181,6 @@ where
     for k in 0..steps {
         let t = t0 + k as f64 * dt;
         hook(t, &mut x, solver);
-        u.copy_from_slice(solver.input());
         let info = match solver.update(t, &x) {
             Ok(info) => info,
             Err(e) => {
@@ -191,7 +191,7 @@ where
         match config.applied {
             Applied::Updated => u.copy_from_slice(solver.input()),
             Applied::Projected => u.copy_from_slice(solver.projected_input()),
-            Applied::Current => {}
+            Applied::Current => u.copy_from_slice(solver.current_input()),
         }
         log.t.push(t);
         log.x.extend_from_slice(&x);

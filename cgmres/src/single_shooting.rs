@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use crate::continuation::{rhs, ForwardDifference};
-use crate::core::{fraction_to_boundary, state_rate, Core, Times};
+use crate::core::{fraction_to_boundary, project, state_rate, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::Ocp;
@@ -151,7 +151,12 @@ impl<O: Ocp> SingleShooting<O> {
             xdot,
         } = self;
         let Core {
-            ocp, nlp, u, udot, ..
+            ocp,
+            nlp,
+            u,
+            udot,
+            projected,
+            ..
         } = core;
         nlp.residual(ocp, t, dtau, x, u, res)?;
         let error_before = norm(res);
@@ -171,6 +176,8 @@ impl<O: Ocp> SingleShooting<O> {
         } else {
             (0, None)
         };
+        // The input the prediction below assumes.
+        project(ocp, u, &mut projected[O::NU..]);
         state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
         advance(x, xdot, h, x_shift);
         advance(u, udot, h, u_shift);

@@ -142,6 +142,20 @@ pub trait Solver {
         self.core_mut().project()
     }
 
+    /// The first inputs of the solution the last update stepped from (after its recovery), each
+    /// projected onto its box: the input the update's prediction ẋ = f(t, x, u) assumed, the
+    /// optimal input for the measured state. After an initialiser, the first inputs it found.
+    ///
+    /// [`projected_input`](Self::projected_input) is the updated solution's (meant for
+    /// t + Δt, as AutoGenU applies it). Where the optimality error is sensitive to the state
+    /// (single shooting over a long horizon of an unstable plant) the plant receiving this one
+    /// keeps the next measured state where the update predicted it: on the cart-pole after a
+    /// 1 m step, ‖F‖ at the next sample stays at 5e-5 with this input and jumps to 1.2e-2 with
+    /// the updated one.
+    fn current_input(&self) -> &[f64] {
+        self.core().current()
+    }
+
     /// The inputs of stage `i` (`None` past the horizon).
     fn stage_input(&self, i: usize) -> Option<&[f64]> {
         let core = self.core();

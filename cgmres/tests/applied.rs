@@ -96,3 +96,54 @@ fn the_rollout_is_the_current_inputs_simulated() {
     check_rollout(SingleShooting::new(Decay {}, settings).unwrap());
     check_rollout(MultipleShooting::new(Decay {}, settings).unwrap());
 }
+
+/// The current input is the first input the update's prediction assumed: with the plant equal to
+/// that prediction (one Euler step of the model under `current_input()`), the next update starts
+/// from exactly the optimality error the last one predicted (`error_after`), also when recovery
+/// moved the solution first; with the updated input the next error differs. Both solvers.
+fn check_current<S: Solver<Problem = Boxed>>(mut solver: S) {
+    let mut x = [1.0, 0.0];
+    solver
+        .init_dense_newton(0.0, &x, &[0.0, 0.5], &InitSettings::default())
+        .unwrap();
+    let (mut recovered, mut worst) = (0, 0.0f64);
+    for k in 0..200 {
+        if k == 50 {
+            // A setpoint-like jump: the bound moves, ‖F‖ jumps, recovery acts.
+            solver.ocp_mut().a_max = 0.2;
+        }
+        let info = solver.update(k as f64 * 1e-3, &x).unwrap();
+        if info.recovery_evaluations > 0 {
+            recovered += 1;
+        }
+        let u = solver.current_input().to_vec();
+        let mut dx = [0.0; 2];
+        solver.ocp().f(0.0, &x, &u, &[], &mut dx);
+        x = [x[0] + 1e-3 * dx[0], x[1] + 1e-3 * dx[1]];
+        let predicted = info.error_after.unwrap();
+        if k + 1 < 200 {
+            let next = solver.optimality_error((k + 1) as f64 * 1e-3, &x).unwrap();
+            worst = worst.max((next - predicted).abs() / predicted.max(1e-12));
+        }
+        // Projected onto its box, like projected_input.
+        assert!(u[0] >= -1.0 && u[0] <= solver.ocp().a_max, "{u:?}");
+    }
+    assert!(recovered > 0, "the jump did not trigger recovery");
+    assert!(worst < 1e-9, "relative mismatch {worst:e}");
+}
+
+#[test]
+fn the_current_input_is_the_one_the_prediction_assumed() {
+    let settings = Settings {
+        stages: 10,
+        horizon: Horizon::fixed(0.5),
+        recovery: cgmres::Recovery {
+            threshold: 1e-3,
+            evaluations: 30,
+            krylov: 20,
+        },
+        ..Settings::default()
+    };
+    check_current(SingleShooting::new(Boxed { a_max: 0.5 }, settings).unwrap());
+    check_current(MultipleShooting::new(Boxed { a_max: 0.5 }, settings).unwrap());
+}

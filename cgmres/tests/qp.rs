@@ -258,3 +258,73 @@ fn the_dummy_input_solution_approaches_the_qp_as_the_penalty_shrinks() {
     assert!(gaps[0] > gaps[1] && gaps[1] > gaps[2], "gaps {gaps:?}");
     assert!(gaps[2] < 0.1 * gaps[0], "gaps {gaps:?}");
 }
+
+/// The QP with the cost-term inequalities modelled in its cost is the problem C/GMRES solves:
+/// for a nonlinear problem (a pendulum-like ẋ₁ = −sin x₀ + u) with a barrier that matters (on the
+/// input, pressed by the cost) and a penalty on the state, the QP linearised along the converged
+/// C/GMRES solution returns that solution; with the bounds hard it does not (the barrier keeps
+/// C/GMRES off the bound the hard QP sits on).
+#[test]
+fn the_modelled_qp_around_a_converged_solution_is_that_solution() {
+    use cgmres::qp::{cross_check_with, CostInequalities};
+    use cgmres::{Inequality, Method};
+    use cgmres_testkit::dual::{Auto, Model, Scalar};
+    struct Swing;
+    impl Model for Swing {
+        const NX: usize = 2;
+        const NU: usize = 1;
+        const NI: usize = 2;
+        fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+            dx[0] = x[1];
+            dx[1] = -x[0].sin() + u[0];
+        }
+        fn l<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64]) -> S {
+            S::from(5.0) * x[0] * x[0] + x[1] * x[1] + S::from(0.05) * u[0] * u[0]
+        }
+        fn phi<S: Scalar>(&self, _t: f64, x: &[S], _w: &[f64]) -> S {
+            S::from(5.0) * x[0] * x[0] + x[1] * x[1]
+        }
+        fn z<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], z: &mut [S]) {
+            z[0] = u[0];
+            z[1] = x[1];
+        }
+        fn inequality(&self, i: usize) -> Option<Inequality> {
+            Some(if i == 0 {
+                Inequality::new(-1.0, 1.0, Method::Barrier { weight: 1e-2 })
+            } else {
+                Inequality::new(-0.5, 0.5, Method::Penalty { weight: 50.0 })
+            })
+        }
+    }
+    let settings = Settings {
+        stages: 30,
+        horizon: Horizon::fixed(1.5),
+        integrator: cgmres::Integrator::Rk4 { substeps: 1 },
+        ..Settings::default()
+    };
+    let x0 = [1.0, 0.0];
+    let mut solver = SingleShooting::new(Auto(Swing), settings).unwrap();
+    let init = InitSettings {
+        tolerance: 1e-13,
+        max_iterations: 100,
+        ..InitSettings::default()
+    };
+    let info = solver.init_dense_newton(0.0, &x0, &[0.0], &init).unwrap();
+    assert!(info.converged, "{info:?}");
+    let ours: Vec<f64> = (0..30).map(|i| solver.stage_input(i).unwrap()[0]).collect();
+    let gap = |qp: &[f64]| {
+        ours.iter()
+            .zip(qp)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let modelled = cross_check_with(&solver, 0.0, &x0, CostInequalities::Modelled).unwrap();
+    let hard = cross_check_with(&solver, 0.0, &x0, CostInequalities::Hard).unwrap();
+    let (m, h) = (gap(&modelled.u), gap(&hard.u));
+    eprintln!(
+        "max input gap: modelled {m:.1e}, hard {h:.1e}; peak |u| {:.3}",
+        ours.iter().fold(0.0f64, |a, u| a.max(u.abs()))
+    );
+    assert!(m < 1e-7, "modelled {m:e}");
+    assert!(h > 1e-3, "the bounds do not matter here: hard {h:e}");
+}

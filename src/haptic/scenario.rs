@@ -405,20 +405,31 @@ impl Run {
     }
 }
 
-/// The first input of C/GMRES on the nonlinear problem beside the first input of the Clarabel
-/// QP of its linearisation around the current state and C/GMRES trajectory.
+/// At one check time: the controller's first input, that solution refined to F = 0 by Newton
+/// steps, and the Clarabel QP of the same problem around it (the problem linearised along the
+/// refined trajectory, the gain barriers' quadratic model in the cost:
+/// [`cgmres::qp::CostInequalities::Modelled`]), whose solution is then the refined one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CrossCheck {
     /// The time (s).
     pub t: f64,
-    /// C/GMRES's first input Γ_A.
+    /// The controller's first input Γ_A, as the update left it.
+    pub controller: [f64; 2],
+    /// ‖F‖ of the controller's solution there.
+    pub controller_error: f64,
+    /// The first input of that solution refined by dense Newton on the nonlinear problem.
     pub cgmres: [f64; 2],
+    /// ‖F‖ of the refined solution.
+    pub error: f64,
     /// The QP's first input, or why it has none.
     pub qp: Result<[f64; 2], String>,
+    /// The QP of the same linearisation with the gain bounds hard (no barrier): a different
+    /// problem, shown for reference.
+    pub hard_qp: Result<[f64; 2], String>,
 }
 
 /// Replays an adaptive run (the same solver from the same start sees the same states, so it
-/// reproduces the run exactly) and cross-checks it against the QP every `every` seconds.
+/// reproduces the run exactly) and cross-checks it every `every` seconds.
 pub fn cross_check<M: HapticModel>(
     model: M,
     scenario: &Scenario,
@@ -432,15 +443,17 @@ pub fn cross_check<M: HapticModel>(
     ocp.set_adaptive(true);
     ocp.set_period(scenario.period);
     ocp.set_stage_length(ctl.horizon / ctl.stages as f64);
-    let mut solver = SingleShooting::new(ocp, ctl.settings())?;
+    let settings = ctl.settings();
+    let mut solver = SingleShooting::new(ocp, settings)?;
     let init = InitSettings {
-        tolerance: 1e-10,
+        tolerance: 1e-12,
         ..InitSettings::default()
     };
     solver.init_dense_newton(0.0, &run.x[0], &[0.0, 0.0], &init)?;
     let stride = ((every / ctl.sampling_time).round() as usize).max(1);
     let mut current = first;
     let mut out = Vec::new();
+    let first_input = |u: &[f64]| [u[0], u[1]];
     for k in 0..run.t.len() {
         let p = scenario.phase_at(run.t[k]);
         if p != current {
@@ -448,14 +461,30 @@ pub fn cross_check<M: HapticModel>(
             solver.ocp_mut().set_mode(p.mode, p.cooperation);
         }
         if k % stride == 0 && k > 0 {
-            let qp = cgmres::qp::cross_check(&solver, run.t[k], &run.x[k])
-                .map(|s| [s.u[0], s.u[1]])
-                .map_err(|e| e.to_string());
-            let u = solver.input();
+            use cgmres::qp::{cross_check_with, CostInequalities};
+            let (t, x) = (run.t[k], &run.x[k]);
+            let controller_error = solver.optimality_error(t, x)?;
+            let mut refined = solver.clone();
+            let polish = InitSettings {
+                tolerance: 1e-13,
+                max_iterations: 10,
+                ..init
+            };
+            refined.refine_dense_newton(t, x, &polish)?;
+            let error = refined.optimality_error(t, x)?;
+            let qp = |cost| {
+                cross_check_with(&refined, t, x, cost)
+                    .map(|s| first_input(&s.u))
+                    .map_err(|e| e.to_string())
+            };
             out.push(CrossCheck {
-                t: run.t[k],
-                cgmres: [u[0], u[1]],
-                qp,
+                t,
+                controller: first_input(solver.input()),
+                controller_error,
+                cgmres: first_input(refined.input()),
+                error,
+                qp: qp(CostInequalities::Modelled),
+                hard_qp: qp(CostInequalities::Hard),
             });
         }
         solver.update(run.t[k], &run.x[k])?;

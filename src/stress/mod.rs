@@ -203,11 +203,10 @@ where
                 Event::NonFinite => y.fill(f64::NAN),
             }
         }
-        let current = solver.projected_input().to_vec();
         match solver.update(t, &y) {
             Ok(info) => {
                 u.copy_from_slice(if setup.apply_current {
-                    &current
+                    solver.current_input()
                 } else {
                     solver.projected_input()
                 });
