@@ -49,6 +49,8 @@ struct Lowering<'a> {
     cx: &'a Ctxt,
     g: Graph,
     names: HashMap<String, Binding>,
+    /// The fields marked `#[ocp(skip)]`, for a precise error when an expression reads one.
+    skipped: Vec<String>,
 }
 
 /// Lowers every expression (also after check errors, to report the expressions' own errors).
@@ -57,6 +59,7 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
         cx,
         g: Graph::default(),
         names: HashMap::new(),
+        skipped: p.skipped.iter().map(|i| i.to_string()).collect(),
     };
     for (k, f) in p.fields.iter().enumerate() {
         let b = match f.len {
@@ -164,7 +167,7 @@ fn lower_inequality(lw: &mut Lowering, i: &crate::parse::Ineq, z: Option<Id>) ->
 }
 
 fn unsupported(what: &str) -> String {
-    format!("{what}\nhelp: expressions use numbers, names, `+ - * /`, unary `-`, `.sin() .cos() .tan() .exp() .ln() .sqrt() .abs() .tanh() .powi(n) .powf(p) .atan2(x)`, `f64::consts::*` and `t`")
+    format!("{what}\nhelp: expressions use numbers, names, `+ - * /`, unary `-`, `.sin() .cos() .tan() .asin() .acos() .atan() .atan2(x) .sinh() .cosh() .tanh() .exp() .ln() .log10() .sqrt() .abs() .softplus() .hypot(y) .min(y) .max(y) .clamp(lo, hi) .powi(n) .powf(p)`, `f64::consts::*` and `t`")
 }
 
 impl Lowering<'_> {
@@ -193,6 +196,13 @@ impl Lowering<'_> {
                 self.cx.error(
                     ident.span(),
                     format!("`{s}` is an array of {n}\nhelp: index it with a literal, `{s}[0]`"),
+                );
+                None
+            }
+            None if self.skipped.contains(&s) => {
+                self.cx.error(
+                    ident.span(),
+                    format!("`{s}` is marked `#[ocp(skip)]`: not a parameter the model can read\nhelp: read it in the `signal_fn` method and pass what the model needs as a signal"),
                 );
                 None
             }
@@ -277,6 +287,17 @@ impl Lowering<'_> {
                 }
             },
             Expr::Binary(b) => {
+                if matches!(b.op, BinOp::Div(_))
+                    && Self::int_literal(&b.left).is_some()
+                    && Self::int_literal(&b.right).is_some()
+                {
+                    // Every number here is an f64: `1 / 2` would be 0.5, not Rust's 0.
+                    self.cx.error(
+                        b.op.span(),
+                        "a division of two integer literals\nhelp: every number in a model is an f64, so this is a real division (`1 / 2` is 0.5, not 0 as in Rust); write it as `1.0 / 2.0`",
+                    );
+                    return None;
+                }
                 let (l, r) = (self.expr(&b.left), self.expr(&b.right));
                 let (l, r) = (l?, r?);
                 match b.op {
@@ -383,15 +404,29 @@ impl Lowering<'_> {
             };
             return Some(self.g.powi(recv?, k));
         }
+        if arity == 2 {
+            // clamp(lo, hi) = min(max(x, lo), hi).
+            let (lo, hi) = (self.expr(&m.args[0]), self.expr(&m.args[1]));
+            let (x, lo, hi) = (recv?, lo?, hi?);
+            let above = self.max(x, lo);
+            return Some(self.min(above, hi));
+        }
         if arity == 1 {
             let arg = self.expr(&m.args[0]);
             let (a, b) = (recv?, arg?);
-            return Some(if name == "powf" {
-                self.g.powf(a, b)
-            } else {
-                self.g.atan2(a, b)
+            return Some(match name.as_str() {
+                "powf" => self.g.powf(a, b),
+                "hypot" => {
+                    let (a2, b2) = (self.g.powi(a, 2), self.g.powi(b, 2));
+                    let s = self.g.add(&[a2, b2]);
+                    self.g.func(Func::Sqrt, s)
+                }
+                "min" => self.min(a, b),
+                "max" => self.max(a, b),
+                _ => self.g.atan2(a, b),
             });
         }
+        let a = recv?;
         let f = match name.as_str() {
             "sin" => Func::Sin,
             "cos" => Func::Cos,
@@ -400,9 +435,46 @@ impl Lowering<'_> {
             "ln" => Func::Ln,
             "sqrt" => Func::Sqrt,
             "abs" => Func::Abs,
+            "sinh" => Func::Sinh,
+            "cosh" => Func::Cosh,
+            "asin" => Func::Asin,
+            "acos" => Func::Acos,
+            "softplus" => Func::Softplus,
+            "atan" => {
+                let one = self.g.constant(1.0);
+                return Some(self.g.atan2(a, one));
+            }
+            "log10" => {
+                let ln = self.g.func(Func::Ln, a);
+                let c = self.g.constant(std::f64::consts::LOG10_E);
+                return Some(self.g.mul(&[c, ln]));
+            }
             _ => Func::Tanh,
         };
-        Some(self.g.func(f, recv?))
+        Some(self.g.func(f, a))
+    }
+
+    /// min(a, b) = ½(a + b − |a − b|): exact but for rounding; at a = b its derivative is
+    /// one-sided (that of b, as `signum(0) = 1` takes |·|'s right side).
+    fn min(&mut self, a: Id, b: Id) -> Id {
+        let (sum, gap) = self.sum_and_gap(a, b);
+        let d = self.g.sub(sum, gap);
+        let half = self.g.constant(0.5);
+        self.g.mul(&[half, d])
+    }
+
+    /// max(a, b) = ½(a + b + |a − b|); at a = b its derivative is that of a.
+    fn max(&mut self, a: Id, b: Id) -> Id {
+        let (sum, gap) = self.sum_and_gap(a, b);
+        let d = self.g.add(&[sum, gap]);
+        let half = self.g.constant(0.5);
+        self.g.mul(&[half, d])
+    }
+
+    fn sum_and_gap(&mut self, a: Id, b: Id) -> (Id, Id) {
+        let sum = self.g.add(&[a, b]);
+        let diff = self.g.sub(a, b);
+        (sum, self.g.func(Func::Abs, diff))
     }
 
     fn call(&mut self, c: &syn::ExprCall) -> Option<Id> {

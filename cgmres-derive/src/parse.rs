@@ -42,6 +42,8 @@ pub(crate) struct Problem {
     pub(crate) ident: Ident,
     pub(crate) span: Span,
     pub(crate) fields: Vec<Field>,
+    /// Fields marked `#[ocp(skip)]`: not parameters (any type, read by `signal_fn`).
+    pub(crate) skipped: Vec<Ident>,
     pub(crate) states: Vec<Ident>,
     pub(crate) inputs: Vec<Ident>,
     pub(crate) signals: Vec<Ident>,
@@ -197,6 +199,25 @@ impl Parse for Item {
     }
 }
 
+/// Whether a field carries `#[ocp(skip)]` (an error for any other `#[ocp(..)]` on a field).
+fn is_skipped(cx: &Ctxt, f: &syn::Field) -> bool {
+    let mut skip = false;
+    for attr in f.attrs.iter().filter(|a| a.path().is_ident(OCP)) {
+        let parsed = attr.parse_nested_meta(|meta| {
+            if meta.path.is_ident(SKIP) {
+                skip = true;
+                Ok(())
+            } else {
+                Err(meta.error("unknown field attribute\nhelp: a field takes `#[ocp(skip)]` only"))
+            }
+        });
+        if let Err(e) = parsed {
+            cx.syn_error(e);
+        }
+    }
+    skip
+}
+
 fn field_of(cx: &Ctxt, f: &syn::Field) -> Option<Field> {
     let ident = f.ident.clone()?;
     let is_f64 =
@@ -223,7 +244,7 @@ fn field_of(cx: &Ctxt, f: &syn::Field) -> Option<Field> {
             cx.error(
                 other.span(),
                 format!(
-                    "field `{ident}` is not f64\nhelp: parameters are `f64` or `[f64; N]` fields"
+                    "field `{ident}` is not f64\nhelp: parameters are `f64` or `[f64; N]` fields; mark a field the model does not read (for its `signal_fn`) `#[ocp(skip)]`"
                 ),
             );
             return None;
@@ -241,9 +262,21 @@ impl Problem {
                 "`#[derive(Ocp)]` does not support generic structs",
             );
         }
+        let mut skipped = Vec::new();
         let fields = match &input.data {
             Data::Struct(s) => match &s.fields {
-                Fields::Named(n) => n.named.iter().filter_map(|f| field_of(cx, f)).collect(),
+                Fields::Named(n) => n
+                    .named
+                    .iter()
+                    .filter(|f| {
+                        let skip = is_skipped(cx, f);
+                        if skip {
+                            skipped.extend(f.ident.clone());
+                        }
+                        !skip
+                    })
+                    .filter_map(|f| field_of(cx, f))
+                    .collect(),
                 Fields::Unit => Vec::new(),
                 Fields::Unnamed(u) => {
                     cx.error(
@@ -265,6 +298,7 @@ impl Problem {
             ident: input.ident.clone(),
             span: input.ident.span(),
             fields,
+            skipped,
             states: Vec::new(),
             inputs: Vec::new(),
             signals: Vec::new(),

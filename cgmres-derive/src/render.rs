@@ -129,7 +129,7 @@ fn expression(b: &Block, op: &Op) -> TokenStream {
             let (a, e) = (v(a), v(e));
             quote!(#a.powf(#e))
         }
-        Op::Func(f @ (Func::Sin | Func::Cos), a) => {
+        Op::Func(f @ (Func::Sin | Func::Cos | Func::Softplus | Func::Logistic), a) => {
             let a = v(a);
             let m = Ident::new(f.name(), Span::call_site());
             quote!(::cgmres::__private::#m(#a))

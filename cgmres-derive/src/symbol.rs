@@ -20,10 +20,12 @@ pub(crate) const SEMISMOOTH: &str = "semismooth";
 pub(crate) const RELAXED: &str = "relaxed";
 pub(crate) const DELTA: &str = "delta";
 pub(crate) const PENALTY: &str = "penalty";
+/// `#[ocp(skip)]` on a field.
+pub(crate) const SKIP: &str = "skip";
 /// The time, usable in every expression.
 pub(crate) const TIME: &str = "t";
 
-/// The unary methods an expression may call, with their arities after the receiver.
+/// The methods an expression may call, with their arities after the receiver.
 pub(crate) const METHODS: &[(&str, usize)] = &[
     ("sin", 0),
     ("cos", 0),
@@ -33,9 +35,20 @@ pub(crate) const METHODS: &[(&str, usize)] = &[
     ("sqrt", 0),
     ("abs", 0),
     ("tanh", 0),
+    ("sinh", 0),
+    ("cosh", 0),
+    ("asin", 0),
+    ("acos", 0),
+    ("atan", 0),
+    ("log10", 0),
+    ("softplus", 0),
     ("powi", 1),
     ("powf", 1),
     ("atan2", 1),
+    ("hypot", 1),
+    ("min", 1),
+    ("max", 1),
+    ("clamp", 2),
 ];
 
 /// The constants of `f64::consts` (also usable as `std::f64::consts::NAME`).

@@ -95,6 +95,27 @@ fn partials(g: &mut Graph, n: Id) -> Vec<(Id, Id)> {
                     g.sub(one, t2)
                 }
                 Func::Signum => g.constant(0.0),
+                Func::Sinh => g.func(Func::Cosh, a),
+                Func::Cosh => g.func(Func::Sinh, a),
+                Func::Asin | Func::Acos => {
+                    // ±(1 − a²)^(−1/2)
+                    let one = g.constant(1.0);
+                    let a2 = g.powi(a, 2);
+                    let r = g.sub(one, a2);
+                    let s = g.func(Func::Sqrt, r);
+                    let inv = g.powi(s, -1);
+                    if f == Func::Asin {
+                        inv
+                    } else {
+                        g.neg(inv)
+                    }
+                }
+                Func::Softplus => g.func(Func::Logistic, a),
+                Func::Logistic => {
+                    let one = g.constant(1.0);
+                    let c = g.sub(one, n);
+                    g.mul(&[n, c])
+                }
             };
             vec![(a, d)]
         }
@@ -147,7 +168,16 @@ mod tests {
         let t5 = g.mul(&[th, ab]);
         let t6 = g.powf(z, x);
         let t7 = g.func(Func::Tan, y);
-        let e = g.add(&[t1, t2, t3, t4, t5, t6, t7]);
+        // sinh(x)·cosh(y) + asin(x) + acos(x·y) + softplus(y)·logistic(z)
+        let sh = g.func(Func::Sinh, x);
+        let ch = g.func(Func::Cosh, y);
+        let t8 = g.mul(&[sh, ch]);
+        let t9 = g.func(Func::Asin, x);
+        let t10 = g.func(Func::Acos, xy);
+        let sp = g.func(Func::Softplus, y);
+        let lg = g.func(Func::Logistic, z);
+        let t11 = g.mul(&[sp, lg]);
+        let e = g.add(&[t1, t2, t3, t4, t5, t6, t7, t8, t9, t10, t11]);
         let at = [0.4, -0.7, 1.3];
         let grad = gradient(&mut g, e, &[Sym::X(0), Sym::X(1), Sym::X(2), Sym::U(0)]);
         for (k, &d) in grad.iter().enumerate().take(3) {

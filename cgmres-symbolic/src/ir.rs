@@ -40,6 +40,14 @@ pub enum Func {
     Abs,
     Tanh,
     Signum,
+    Sinh,
+    Cosh,
+    Asin,
+    Acos,
+    /// ln(1 + eᵃ), the smooth ramp.
+    Softplus,
+    /// 1/(1 + e⁻ᵃ), the softplus' derivative.
+    Logistic,
 }
 
 impl Func {
@@ -55,6 +63,12 @@ impl Func {
             Func::Abs => a.abs(),
             Func::Tanh => a.tanh(),
             Func::Signum => a.signum(),
+            Func::Sinh => a.sinh(),
+            Func::Cosh => a.cosh(),
+            Func::Asin => a.asin(),
+            Func::Acos => a.acos(),
+            Func::Softplus => softplus(a),
+            Func::Logistic => logistic(a),
         }
     }
 
@@ -70,7 +84,32 @@ impl Func {
             Func::Abs => "abs",
             Func::Tanh => "tanh",
             Func::Signum => "signum",
+            Func::Sinh => "sinh",
+            Func::Cosh => "cosh",
+            Func::Asin => "asin",
+            Func::Acos => "acos",
+            Func::Softplus => "softplus",
+            Func::Logistic => "logistic",
         }
+    }
+}
+
+/// ln(1 + eᵃ) without overflow or cancellation (the same formula as `cgmres::math::softplus`).
+pub fn softplus(a: f64) -> f64 {
+    if a > 0.0 {
+        a + (-a).exp().ln_1p()
+    } else {
+        a.exp().ln_1p()
+    }
+}
+
+/// 1/(1 + e⁻ᵃ) without overflow (the same formula as `cgmres::math::logistic`).
+pub fn logistic(a: f64) -> f64 {
+    if a >= 0.0 {
+        1.0 / (1.0 + (-a).exp())
+    } else {
+        let e = a.exp();
+        e / (1.0 + e)
     }
 }
 

@@ -51,12 +51,26 @@ fn expr() -> impl Strategy<Value = E> {
                     Just(Func::Sqrt),
                     Just(Func::Abs),
                     Just(Func::Tanh),
+                    Just(Func::Sinh),
+                    Just(Func::Cosh),
+                    Just(Func::Asin),
+                    Just(Func::Acos),
+                    Just(Func::Softplus),
+                    Just(Func::Logistic),
                 ]
             )
                 .prop_map(move |(x, f)| E::Func(f, b(x))),
             (inner.clone(), inner).prop_map(move |(y, x)| E::Atan2(b(y), b(x))),
         ]
     })
+}
+
+/// `a/(|a| + 1.5)`, in (−1, 1): the argument given to asin and acos.
+fn unit(g: &mut Graph, a: Id) -> Id {
+    let abs = g.func(Func::Abs, a);
+    let c = g.constant(1.5);
+    let d = g.add(&[abs, c]);
+    g.div(a, d)
 }
 
 /// `|a| + ½`, the positive argument given to ln, sqrt and powf's base.
@@ -103,6 +117,11 @@ fn build(g: &mut Graph, e: &E) -> Id {
         E::Func(f @ (Func::Ln | Func::Sqrt), a) => {
             let a = build(g, a);
             let a = positive(g, a);
+            g.func(*f, a)
+        }
+        E::Func(f @ (Func::Asin | Func::Acos), a) => {
+            let a = build(g, a);
+            let a = unit(g, a);
             g.func(*f, a)
         }
         E::Func(f, a) => {
@@ -156,6 +175,19 @@ fn dual(e: &E, x: &[D; 3]) -> D {
                     let e2 = (D::from(2.0) * a).exp();
                     (e2 - one) / (e2 + one)
                 }
+                Func::Sinh => D::from(0.5) * (a.exp() - (-a).exp()),
+                Func::Cosh => D::from(0.5) * (a.exp() + (-a).exp()),
+                Func::Asin | Func::Acos => {
+                    let b = a / (abs(a) + D::from(1.5));
+                    let asin = (b / (one - b * b).sqrt()).atan();
+                    if *f == Func::Asin {
+                        asin
+                    } else {
+                        D::from(std::f64::consts::FRAC_PI_2) - asin
+                    }
+                }
+                Func::Softplus => (one + a.exp()).ln(),
+                Func::Logistic => one / (one + (-a).exp()),
                 Func::Signum => unreachable!("not generated"),
             }
         }
@@ -220,7 +252,11 @@ fn near_kink(e: &E, p: &[f64; 3]) -> bool {
         E::Neg(a) | E::Powi(a, _) => near_kink(a, p),
         E::Powf(a, b) => v(a).abs() < 1e-6 || near_kink(a, p) || near_kink(b, p),
         E::Func(f, a) => {
-            matches!(f, Func::Abs | Func::Ln | Func::Sqrt) && v(a).abs() < 1e-6 || near_kink(a, p)
+            matches!(
+                f,
+                Func::Abs | Func::Ln | Func::Sqrt | Func::Asin | Func::Acos
+            ) && v(a).abs() < 1e-6
+                || near_kink(a, p)
         }
         E::Atan2(y, x_) => {
             (v(x_) < 0.0 && v(y).abs() < 1e-3) || near_kink(y, p) || near_kink(x_, p)

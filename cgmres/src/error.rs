@@ -107,6 +107,9 @@ pub enum Error {
         /// The Arnoldi iteration at which it happened.
         iteration: usize,
     },
+    /// A sampled reference's data are malformed (see [`Sampled::new`](crate::Sampled::new)).
+    #[error("invalid samples: {0}")]
+    InvalidSamples(&'static str),
     /// A predicted trajectory left the domain of a log barrier.
     #[error("stage {stage} leaves the domain of the barrier on inequality {constraint} (value {value}, bounds [{lower}, {upper}])")]
     BarrierDomain {

@@ -117,8 +117,14 @@
 //! | `terminal_equality(expr)` | Ψ(x(t + T)) = 0 (no inputs) |
 //! | `terminal_inequality(expr, lower = e, upper = e, barrier = ε \| relaxed = ε, delta = δ \| penalty = ρ)` | a bound on x(t + T) by a cost term |
 //!
-//! Expressions use numbers, names, `t`, `+ - * /`, unary `-`, `.sin() .cos() .tan() .exp() .ln()
-//! .sqrt() .abs() .tanh() .powi(n) .powf(p) .atan2(x)` and `f64::consts::*`. The macro forms
+//! Expressions use numbers, names, `t`, `+ - * /`, unary `-`, `.sin() .cos() .tan() .asin() .acos() .atan() .atan2(x) .sinh() .cosh() .tanh() .exp() .ln() .log10()
+//! .sqrt() .abs() .softplus() .hypot(y) .min(y) .max(y) .clamp(lo, hi) .powi(n) .powf(p)` and
+//! `f64::consts::*`. Every number is an `f64`: `1 / 2` would be 0.5, not Rust's 0, so a division of
+//! two integer literals is a compile error asking for `1.0 / 2.0`. `min`, `max`, `clamp` and `abs`
+//! have kinks where their derivative is one-sided (at a tie `max` takes its receiver's, `min` its
+//! argument's); where the solver must cross one smoothly, use `softplus` (ln(1 + eˣ)):
+//! `b + (k * (a - b)).softplus() / k` is a smooth max(a, b) within ln 2/k, and `(x.powi(2) +
+//! eps.powi(2)).sqrt()` a smooth |x|. The macro forms
 //! H = L + λᵀf + μᵀC, differentiates symbolically in reverse mode, simplifies, shares common
 //! subexpressions and emits straight-line code with no allocation; a mistake is a compile error
 //! at the offending token, all of them at once. For the solver's stage loop it also pairs f with
@@ -201,7 +207,7 @@ pub use layout::Layout;
 pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
 pub use ocp::{Ocp, QuadraticModel};
-pub use reference::RateLimited;
+pub use reference::{RateLimited, Sampled};
 pub use settings::{InitSettings, Integrator, Recovery, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
@@ -214,6 +220,6 @@ pub use cgmres_derive::Ocp;
 #[doc(hidden)]
 pub mod __private {
     pub use crate::inequality::{Inequality, Method};
-    pub use crate::math::{cos, sin, sin_cos};
+    pub use crate::math::{cos, logistic, sin, sin_cos, softplus};
     pub use crate::ocp::{Ocp, QuadraticModel};
 }

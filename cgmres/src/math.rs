@@ -27,6 +27,39 @@ pub fn cos(x: f64) -> f64 {
     libm::cos(x)
 }
 
+/// softplus(x) = ln(1 + eˣ), the smooth ramp (→ 0 for x → −∞, → x for x → +∞), without
+/// overflow or cancellation. `#[derive(Ocp)]` writes `x.softplus()` with it; its derivative is
+/// [`logistic`].
+///
+/// ```
+/// assert!((cgmres::math::softplus(0.0) - 2f64.ln()).abs() < 1e-16);
+/// assert_eq!(cgmres::math::softplus(800.0), 800.0);
+/// ```
+#[inline]
+pub fn softplus(x: f64) -> f64 {
+    if x > 0.0 {
+        x + libm::log1p(libm::exp(-x))
+    } else {
+        libm::log1p(libm::exp(x))
+    }
+}
+
+/// logistic(x) = 1/(1 + e⁻ˣ), the derivative of [`softplus`], without overflow.
+///
+/// ```
+/// assert_eq!(cgmres::math::logistic(0.0), 0.5);
+/// assert_eq!(cgmres::math::logistic(-800.0), 0.0);
+/// ```
+#[inline]
+pub fn logistic(x: f64) -> f64 {
+    if x >= 0.0 {
+        1.0 / (1.0 + libm::exp(-x))
+    } else {
+        let e = libm::exp(x);
+        e / (1.0 + e)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     /// The distance in ulps between two finite doubles of the same sign.

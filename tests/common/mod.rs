@@ -13,11 +13,26 @@ pub fn compare<A: QuadraticModel, B: QuadraticModel>(
     t: f64,
     rng: &mut cgmres_testkit::fixtures::Lcg,
 ) {
+    compare_within(a, b, x, u, w, t, rng, 1e-7);
+}
+
+/// [`compare`] to `tol` relative (of 1 + |value|).
+#[allow(clippy::too_many_arguments)]
+pub fn compare_within<A: QuadraticModel, B: QuadraticModel>(
+    a: &A,
+    b: &B,
+    x: &[f64],
+    u: &[f64],
+    w: &[f64],
+    t: f64,
+    rng: &mut cgmres_testkit::fixtures::Lcg,
+    tol: f64,
+) {
     let (nx, nu) = (A::NX, A::NU);
     let close = |p: &[f64], q: &[f64], what: &str| {
         for (i, (x, y)) in p.iter().zip(q).enumerate() {
             assert!(
-                (x - y).abs() <= 1e-7 * (1.0 + y.abs()),
+                (x - y).abs() <= tol * (1.0 + y.abs()),
                 "{what}[{i}]: {x} vs {y}"
             );
         }
