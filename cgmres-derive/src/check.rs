@@ -38,43 +38,51 @@ fn unique_names(cx: &Ctxt, p: &Problem) {
     for f in &p.fields {
         declare(&f.ident, "parameter");
     }
-    for n in &p.states {
-        declare(n, "state");
+    for (n, _) in &p.consts {
+        declare(n, "`const`");
     }
-    for n in &p.inputs {
-        declare(n, "input");
+    for d in &p.states {
+        declare(&d.ident, "state");
     }
-    for n in &p.signals {
-        declare(n, "signal");
+    for d in &p.inputs {
+        declare(&d.ident, "input");
     }
-    for (n, _) in &p.lets {
-        declare(n, "`let` definition");
+    for d in &p.signals {
+        declare(&d.ident, "signal");
+    }
+    for eq in &p.lets {
+        declare(&eq.ident, "`let` definition");
     }
 }
 
-/// `dynamics(..)` has exactly one equation for each state and none for anything else.
+/// `dynamics(..)` names states only, each scalar state without an index and each array state
+/// with one. (That every element has exactly one equation is checked where the indices are
+/// known, in lowering.)
 fn one_equation_per_state(cx: &Ctxt, p: &Problem) {
-    let mut count: HashMap<String, usize> = HashMap::new();
-    for (name, _) in &p.dynamics {
-        let s = name.to_string();
-        if !p.states.iter().any(|x| *x == s) {
+    for eq in &p.dynamics {
+        let s = eq.ident.to_string();
+        let Some(d) = p.states.iter().find(|d| d.ident == s) else {
             cx.error(
-                name.span(),
+                eq.ident.span(),
                 format!("`{s}` is not a state\nhelp: declare it in `states(..)`"),
             );
             continue;
+        };
+        match (&d.len, &eq.index) {
+            (None, Some(ix)) => cx.error(
+                ix.span(),
+                format!("`{s}` is a scalar state\nhelp: write `{s} = ..`"),
+            ),
+            (Some(_), None) => cx.error(
+                eq.ident.span(),
+                format!("`{s}` is an array state\nhelp: write `{s}[i] = .. for i in 0..n`, or one equation per element `{s}[0] = ..`"),
+            ),
+            _ => {}
         }
-        let c = count.entry(s.clone()).or_default();
-        *c += 1;
-        if *c == 2 {
-            cx.error(name.span(), format!("duplicate equation for state `{s}`"));
-        }
-    }
-    for x in &p.states {
-        if !count.contains_key(&x.to_string()) {
+        if let (None, Some(r)) = (&eq.index, &eq.range) {
             cx.error(
-                x.span(),
-                format!("state `{x}` has no equation\nhelp: add `{x} = ..` to `dynamics(..)`"),
+                r.var.span(),
+                "a loop needs an indexed equation, `name[i] = .. for i in lo..hi`",
             );
         }
     }
@@ -100,7 +108,7 @@ fn required_items(cx: &Ctxt, p: &Problem) {
 fn signals_have_a_source(cx: &Ctxt, p: &Problem) {
     match (&p.signals.first(), &p.signal_fn) {
         (Some(first), None) => cx.error(
-            first.span(),
+            first.ident.span(),
             "signals need `signal_fn = method`\nhelp: a method `fn(&self, t: f64, w: &mut [f64])` that writes them",
         ),
         (None, Some(path)) => cx.error(

@@ -38,10 +38,11 @@ pub(crate) struct Model {
     pub(crate) tineq: Vec<IneqIr>,
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 enum Binding {
     Sym(Sym),
-    Array(usize, usize),
+    /// An array (a parameter, state, input, signal or `let`): its elements.
+    Array(Vec<Id>),
     Let(Id),
 }
 
@@ -49,8 +50,245 @@ struct Lowering<'a> {
     cx: &'a Ctxt,
     g: Graph,
     names: HashMap<String, Binding>,
+    /// `const`s and the loop variables in scope: integers for lengths and indices.
+    ints: HashMap<String, i64>,
+    /// The loop variables in scope, innermost last, with their current values.
+    loops: Vec<(String, i64)>,
     /// The fields marked `#[ocp(skip)]`, for a precise error when an expression reads one.
     skipped: Vec<String>,
+}
+
+/// Where a declared state, input or signal sits among the model's.
+#[derive(Clone)]
+struct Slot {
+    name: String,
+    span: proc_macro2::Span,
+    offset: usize,
+    len: usize,
+    array: bool,
+}
+
+impl Slot {
+    /// The name of element k (`p[3]`, or `x` for a scalar).
+    fn element(&self, k: usize) -> String {
+        if self.array {
+            format!("{}[{k}]", self.name)
+        } else {
+            self.name.clone()
+        }
+    }
+}
+
+impl Lowering<'_> {
+    /// Binds each declaration to its symbols, scalars and arrays in order.
+    fn declare(&mut self, decls: &[crate::parse::Decl], sym: fn(usize) -> Sym) -> Vec<Slot> {
+        let mut offset = 0;
+        let mut slots = Vec::new();
+        for d in decls {
+            let (len, array) = match &d.len {
+                None => (1, false),
+                Some(e) => match self.int(e) {
+                    Some(n) if n >= 1 => (n as usize, true),
+                    Some(n) => {
+                        self.cx.error(
+                            e.span(),
+                            format!("an array needs a positive length, not {n}"),
+                        );
+                        continue;
+                    }
+                    None => continue,
+                },
+            };
+            let b = if array {
+                Binding::Array((offset..offset + len).map(|i| self.g.sym(sym(i))).collect())
+            } else {
+                Binding::Sym(sym(offset))
+            };
+            self.names.insert(d.ident.to_string(), b);
+            slots.push(Slot {
+                name: d.ident.to_string(),
+                span: d.ident.span(),
+                offset,
+                len,
+                array,
+            });
+            offset += len;
+        }
+        slots
+    }
+
+    /// A `let`: a scalar `name = e`, or an array `name[i] = e for i in 0..n`.
+    fn define(&mut self, eq: &crate::parse::Equation) {
+        match (&eq.index, &eq.range) {
+            (None, None) => {
+                if let Some(id) = self.expr(&eq.expr) {
+                    self.names.insert(eq.ident.to_string(), Binding::Let(id));
+                }
+            }
+            (Some(Expr::Path(ix)), Some(r)) if ix.path.is_ident(&r.var) => {
+                let (lo, hi) = (self.int(&r.lo), self.int(&r.hi));
+                if lo != Some(0) {
+                    if lo.is_some() {
+                        self.cx.error(
+                            r.lo.span(),
+                            "a `let` array starts at 0: `name[i] = .. for i in 0..n`",
+                        );
+                    }
+                    return;
+                }
+                let Some(hi) = hi else { return };
+                let mut ids = Vec::new();
+                let done = self.each(Some(r), |lw| {
+                    ids.push(lw.expr(&eq.expr)?);
+                    Some(())
+                });
+                if done && ids.len() as i64 == hi {
+                    self.names.insert(eq.ident.to_string(), Binding::Array(ids));
+                }
+            }
+            _ => self.cx.error(
+                eq.ident.span(),
+                "a `let` is `name = ..`, or an array `name[i] = .. for i in 0..n`",
+            ),
+        }
+    }
+
+    /// Runs `body` once (no range) or once per value of the range's variable, bound in `ints`
+    /// (shadowing, then restoring, any outer binding of its name). Returns whether every run
+    /// gave `Some`.
+    fn each(
+        &mut self,
+        range: Option<&crate::parse::Range>,
+        mut body: impl FnMut(&mut Self) -> Option<()>,
+    ) -> bool {
+        let Some(r) = range else {
+            return body(self).is_some();
+        };
+        let (Some(lo), Some(hi)) = (self.int(&r.lo), self.int(&r.hi)) else {
+            return false;
+        };
+        let var = r.var.to_string();
+        let outer = self.ints.get(&var).copied();
+        let mut ok = true;
+        for i in lo..hi {
+            self.ints.insert(var.clone(), i);
+            self.loops.push((var.clone(), i));
+            ok &= body(self).is_some();
+            self.loops.pop();
+        }
+        match outer {
+            Some(v) => self.ints.insert(var, v),
+            None => self.ints.remove(&var),
+        };
+        ok
+    }
+
+    /// The element index `ix` of array `name` of length `len`, checked.
+    fn element(&self, ix: &Expr, name: &syn::Ident, len: usize) -> Option<usize> {
+        let i = self.int(ix)?;
+        if i < 0 || i as usize >= len {
+            let at: Vec<String> = self
+                .loops
+                .iter()
+                .map(|(v, k)| format!("{v} = {k}"))
+                .collect();
+            let note = if at.is_empty() {
+                String::new()
+            } else {
+                format!("\nnote: at {}", at.join(", "))
+            };
+            self.cx.error(
+                ix.span(),
+                format!("index {i} is out of range for `{name}` of length {len}{note}"),
+            );
+            return None;
+        }
+        Some(i as usize)
+    }
+
+    /// An integer expression of literals, `const`s and loop variables (`+ - * / %`, unary
+    /// `-`, parentheses), evaluated at compile time.
+    fn int(&self, e: &Expr) -> Option<i64> {
+        let fail = |span: proc_macro2::Span, msg: &str| {
+            self.cx.error(span, msg);
+            None
+        };
+        match e {
+            Expr::Lit(syn::ExprLit {
+                lit: Lit::Int(i), ..
+            }) => match i.base10_parse::<i64>() {
+                Ok(v) => Some(v),
+                Err(e) => {
+                    self.cx.syn_error(e);
+                    None
+                }
+            },
+            Expr::Path(p) => match p.path.get_ident().map(|i| i.to_string()) {
+                Some(name) => match self.ints.get(&name) {
+                    Some(v) => Some(*v),
+                    None => fail(
+                        e.span(),
+                        &format!("`{name}` is not an integer `const` or loop variable\nhelp: lengths and indices are integer expressions of literals, `const NAME = n` items and loop variables"),
+                    ),
+                },
+                None => fail(e.span(), "expected an integer expression"),
+            },
+            Expr::Paren(p) => self.int(&p.expr),
+            Expr::Group(g) => self.int(&g.expr),
+            Expr::Unary(u) if matches!(u.op, UnOp::Neg(_)) => self.int(&u.expr).map(|v| -v),
+            Expr::Binary(b) => {
+                let (l, r) = (self.int(&b.left), self.int(&b.right));
+                let (l, r) = (l?, r?);
+                let v = match b.op {
+                    BinOp::Add(_) => l.checked_add(r),
+                    BinOp::Sub(_) => l.checked_sub(r),
+                    BinOp::Mul(_) => l.checked_mul(r),
+                    BinOp::Div(_) => l.checked_div(r),
+                    BinOp::Rem(_) => l.checked_rem(r),
+                    _ => return fail(b.op.span(), "integer expressions use `+ - * / %`"),
+                };
+                match v {
+                    Some(v) => Some(v),
+                    None => fail(e.span(), "integer overflow or division by zero"),
+                }
+            }
+            _ => fail(
+                e.span(),
+                "expected an integer expression of literals, `const`s and loop variables",
+            ),
+        }
+    }
+
+    /// `sum(lo..hi, |i| expr)`: the terms for i = lo, …, hi − 1, unrolled (0 for an empty range).
+    fn sum(&mut self, c: &syn::ExprCall) -> Option<Id> {
+        let [range, body] = [&c.args[0], &c.args[1]];
+        let Expr::Closure(cl) = body else {
+            self.cx
+                .error(body.span(), "expected `|i| expr`, the summand of index i");
+            return None;
+        };
+        let var = match cl.inputs.iter().collect::<Vec<_>>().as_slice() {
+            [syn::Pat::Ident(p)] => p.ident.clone(),
+            _ => {
+                self.cx
+                    .error(cl.inputs.span(), "the summand takes one index, `|i| expr`");
+                return None;
+            }
+        };
+        let r = match crate::parse::Range::of(range, var) {
+            Ok(r) => r,
+            Err(e) => {
+                self.cx.syn_error(e);
+                return None;
+            }
+        };
+        let mut terms = Vec::new();
+        let ok = self.each(Some(&r), |lw| {
+            terms.push(lw.expr(&cl.body)?);
+            Some(())
+        });
+        ok.then(|| self.g.add(&terms))
+    }
 }
 
 /// Lowers every expression (also after check errors, to report the expressions' own errors).
@@ -59,33 +297,67 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
         cx,
         g: Graph::default(),
         names: HashMap::new(),
+        ints: HashMap::new(),
+        loops: Vec::new(),
         skipped: p.skipped.iter().map(|i| i.to_string()).collect(),
     };
+    for (n, e) in &p.consts {
+        if let Some(v) = lw.int(e) {
+            lw.ints.insert(n.to_string(), v);
+        }
+    }
     for (k, f) in p.fields.iter().enumerate() {
         let b = match f.len {
             None => Binding::Sym(Sym::Param(k, None)),
-            Some(n) => Binding::Array(k, n),
+            Some(n) => Binding::Array((0..n).map(|i| lw.g.sym(Sym::Param(k, Some(i)))).collect()),
         };
         lw.names.insert(f.ident.to_string(), b);
     }
-    for (i, n) in p.states.iter().enumerate() {
-        lw.names.insert(n.to_string(), Binding::Sym(Sym::X(i)));
+    let states = lw.declare(&p.states, Sym::X);
+    let inputs = lw.declare(&p.inputs, Sym::U);
+    let signals = lw.declare(&p.signals, Sym::W);
+    for eq in &p.lets {
+        lw.define(eq);
     }
-    for (i, n) in p.inputs.iter().enumerate() {
-        lw.names.insert(n.to_string(), Binding::Sym(Sym::U(i)));
+    let nx = states.iter().map(|d| d.len).sum();
+    let mut f: Vec<Option<Id>> = vec![None; nx];
+    // Which elements an equation names (its expression may still fail to lower).
+    let mut named = vec![false; nx];
+    for eq in &p.dynamics {
+        let Some(d) = states.iter().find(|d| eq.ident == d.name) else {
+            continue;
+        };
+        let d = d.clone();
+        lw.each(eq.range.as_ref(), |lw| {
+            let k = match (&eq.index, d.array) {
+                (Some(ix), true) => lw.element(ix, &eq.ident, d.len)?,
+                (None, false) => 0,
+                _ => return None,
+            };
+            let e = lw.expr(&eq.expr);
+            if named[d.offset + k] {
+                lw.cx.error(
+                    eq.ident.span(),
+                    format!("duplicate equation for state `{}`", d.element(k)),
+                );
+            } else {
+                named[d.offset + k] = true;
+                f[d.offset + k] = e;
+            }
+            Some(())
+        });
     }
-    for (i, n) in p.signals.iter().enumerate() {
-        lw.names.insert(n.to_string(), Binding::Sym(Sym::W(i)));
-    }
-    for (n, e) in &p.lets {
-        if let Some(id) = lw.expr(e) {
-            lw.names.insert(n.to_string(), Binding::Let(id));
-        }
-    }
-    let mut f = vec![None; p.states.len()];
-    for (name, e) in &p.dynamics {
-        if let Some(i) = p.states.iter().position(|s| s == name) {
-            f[i] = lw.expr(e);
+    for d in &states {
+        for k in 0..d.len {
+            if !named[d.offset + k] {
+                let name = d.element(k);
+                cx.error(
+                    d.span,
+                    format!(
+                        "state `{name}` has no equation\nhelp: add `{name} = ..` to `dynamics(..)`"
+                    ),
+                );
+            }
         }
     }
     let l = p.stage_cost.as_ref().and_then(|e| lw.expr(e));
@@ -116,25 +388,27 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
         .collect();
     let mut tineq = Vec::new();
     for i in &p.terminal_inequalities {
-        let z = terminal(&mut lw, &i.z);
-        if let Some(q) = lower_inequality(&mut lw, i, z) {
-            tineq.push(q);
-        }
+        lw.each(i.range.as_ref(), |lw| {
+            let z = terminal(lw, &i.z);
+            tineq.push(lower_inequality(lw, i, z)?);
+            Some(())
+        });
     }
     let mut ineq = Vec::new();
     for i in &p.inequalities {
-        let z = lw.expr(&i.z);
-        if let Some(q) = lower_inequality(&mut lw, i, z) {
-            ineq.push(q);
-        }
+        lw.each(i.range.as_ref(), |lw| {
+            let z = lw.expr(&i.z);
+            ineq.push(lower_inequality(lw, i, z)?);
+            Some(())
+        });
     }
     if cx.has_errors() {
         return None;
     }
     Some(Model {
-        nx: p.states.len(),
-        nu: p.inputs.len(),
-        nw: p.signals.len(),
+        nx,
+        nu: inputs.iter().map(|d| d.len).sum(),
+        nw: signals.iter().map(|d| d.len).sum(),
         f: f.into_iter().collect::<Option<Vec<_>>>()?,
         l: l?,
         phi: phi?,
@@ -189,10 +463,14 @@ impl Lowering<'_> {
         if s == TIME {
             return Some(self.g.sym(Sym::T));
         }
-        match self.names.get(&s).copied() {
+        if let Some(&v) = self.ints.get(&s) {
+            return Some(self.g.constant(v as f64));
+        }
+        match self.names.get(&s).cloned() {
             Some(Binding::Sym(sym)) => Some(self.g.sym(sym)),
             Some(Binding::Let(id)) => Some(id),
-            Some(Binding::Array(_, n)) => {
+            Some(Binding::Array(elements)) => {
+                let n = elements.len();
                 self.cx.error(
                     ident.span(),
                     format!("`{s}` is an array of {n}\nhelp: index it with a literal, `{s}[0]`"),
@@ -345,35 +623,24 @@ impl Lowering<'_> {
         let Some(name) = name else {
             self.cx.error(
                 ix.expr.span(),
-                unsupported("only array parameters can be indexed"),
+                unsupported(
+                    "only arrays (parameters, states, inputs, signals, `let`s) can be indexed",
+                ),
             );
             return None;
         };
-        let Some(Binding::Array(field, len)) = self.names.get(&name.to_string()).copied() else {
-            self.cx
-                .error(name.span(), format!("`{name}` is not an array parameter"));
-            return None;
-        };
-        let i = match &*ix.index {
-            Expr::Lit(syn::ExprLit {
-                lit: Lit::Int(i), ..
-            }) => i.base10_parse::<usize>().ok(),
-            _ => None,
-        };
-        match i {
-            Some(i) if i < len => Some(self.g.sym(Sym::Param(field, Some(i)))),
-            Some(i) => {
-                self.cx.error(
-                    ix.index.span(),
-                    format!("index {i} is out of range for `{name}` of length {len}"),
-                );
-                None
-            }
-            None => {
+        let len = match self.names.get(&name.to_string()) {
+            Some(Binding::Array(elements)) => elements.len(),
+            _ => {
                 self.cx
-                    .error(ix.index.span(), "the index must be an integer literal");
-                None
+                    .error(name.span(), format!("`{name}` is not an array"));
+                return None;
             }
+        };
+        let k = self.element(&ix.index, &name, len)?;
+        match self.names.get(&name.to_string()) {
+            Some(Binding::Array(elements)) => Some(elements[k]),
+            _ => None,
         }
     }
 
@@ -478,6 +745,17 @@ impl Lowering<'_> {
     }
 
     fn call(&mut self, c: &syn::ExprCall) -> Option<Id> {
+        let is_sum = matches!(&*c.func, Expr::Path(p) if p.path.is_ident("sum"));
+        if is_sum {
+            if c.args.len() != 2 {
+                self.cx.error(
+                    c.func.span(),
+                    "`sum` takes a range and a summand, `sum(lo..hi, |i| expr)`",
+                );
+                return None;
+            }
+            return self.sum(c);
+        }
         let is_atan2 = matches!(&*c.func, Expr::Path(p) if p.path.segments.last().is_some_and(|s| s.ident == "atan2"));
         if !is_atan2 || c.args.len() != 2 {
             self.cx

@@ -29,6 +29,8 @@ pub(crate) enum MethodKind {
 
 pub(crate) struct Ineq {
     pub(crate) span: Span,
+    /// `inequality(..) for i in lo..hi`: one inequality per i.
+    pub(crate) range: Option<Range>,
     pub(crate) z: Expr,
     pub(crate) lower: Option<Expr>,
     pub(crate) upper: Option<Expr>,
@@ -44,12 +46,14 @@ pub(crate) struct Problem {
     pub(crate) fields: Vec<Field>,
     /// Fields marked `#[ocp(skip)]`: not parameters (any type, read by `signal_fn`).
     pub(crate) skipped: Vec<Ident>,
-    pub(crate) states: Vec<Ident>,
-    pub(crate) inputs: Vec<Ident>,
-    pub(crate) signals: Vec<Ident>,
+    /// `const NAME = n`: integer constants for lengths and indices.
+    pub(crate) consts: Vec<(Ident, Expr)>,
+    pub(crate) states: Vec<Decl>,
+    pub(crate) inputs: Vec<Decl>,
+    pub(crate) signals: Vec<Decl>,
     pub(crate) signal_fn: Option<syn::Path>,
-    pub(crate) lets: Vec<(Ident, Expr)>,
-    pub(crate) dynamics: Vec<(Ident, Expr)>,
+    pub(crate) lets: Vec<Equation>,
+    pub(crate) dynamics: Vec<Equation>,
     pub(crate) stage_cost: Option<Expr>,
     pub(crate) terminal_cost: Option<Expr>,
     pub(crate) equalities: Vec<Expr>,
@@ -63,9 +67,10 @@ pub(crate) struct Problem {
 /// One comma-separated item of an `#[ocp(...)]` attribute.
 #[allow(clippy::large_enum_variant)] // parsed once per attribute item
 enum Item {
-    Names(Ident, Punctuated<Ident, Token![,]>),
+    Names(Ident, Punctuated<Decl, Token![,]>),
     SignalFn(syn::Path),
-    Let(Ident, Expr),
+    Const(Ident, Expr),
+    Let(Equation),
     Dynamics(Punctuated<Equation, Token![,]>),
     Cost(Ident, Expr),
     Equality(Expr),
@@ -74,13 +79,99 @@ enum Item {
     TerminalInequality(Ineq),
 }
 
-struct Equation(Ident, Expr);
+/// A state, input or signal: a scalar `name`, or an array `name[len]` (`len` an integer
+/// expression of literals and `const`s).
+pub(crate) struct Decl {
+    pub(crate) ident: Ident,
+    pub(crate) len: Option<Expr>,
+}
+
+impl Parse for Decl {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        let ident: Ident = input.parse()?;
+        let len = if input.peek(syn::token::Bracket) {
+            let content;
+            syn::bracketed!(content in input);
+            Some(content.parse()?)
+        } else {
+            None
+        };
+        Ok(Decl { ident, len })
+    }
+}
+
+/// `for var in lo..hi`: a compile-time loop, unrolled.
+pub(crate) struct Range {
+    pub(crate) var: Ident,
+    pub(crate) lo: Expr,
+    pub(crate) hi: Expr,
+}
+
+impl Range {
+    /// `for var in lo..hi`, after an equation.
+    fn parse_suffix(input: ParseStream) -> syn::Result<Option<Range>> {
+        if !input.peek(Token![for]) {
+            return Ok(None);
+        }
+        input.parse::<Token![for]>()?;
+        let var: Ident = input.parse()?;
+        input.parse::<Token![in]>()?;
+        let e: Expr = input.parse()?;
+        Range::of(&e, var).map(Some)
+    }
+
+    /// The bounds of a half-open range expression `lo..hi`.
+    pub(crate) fn of(e: &Expr, var: Ident) -> syn::Result<Range> {
+        match e {
+            Expr::Range(r) if matches!(r.limits, syn::RangeLimits::HalfOpen(_)) => {
+                match (&r.start, &r.end) {
+                    (Some(lo), Some(hi)) => Ok(Range {
+                        var,
+                        lo: (**lo).clone(),
+                        hi: (**hi).clone(),
+                    }),
+                    _ => Err(syn::Error::new(
+                        e.span(),
+                        "a loop needs both bounds, `lo..hi`",
+                    )),
+                }
+            }
+            _ => Err(syn::Error::new(
+                e.span(),
+                "expected a half-open range `lo..hi` of integers",
+            )),
+        }
+    }
+}
+
+/// `name = expr`, `name[index] = expr`, or `name[index] = expr for i in lo..hi` (one equation
+/// per i; `let` arrays take `name[i] = .. for i in 0..n`).
+pub(crate) struct Equation {
+    pub(crate) ident: Ident,
+    pub(crate) index: Option<Expr>,
+    pub(crate) expr: Expr,
+    pub(crate) range: Option<Range>,
+}
 
 impl Parse for Equation {
     fn parse(input: ParseStream) -> syn::Result<Self> {
-        let name: Ident = input.parse()?;
+        let ident: Ident = input.parse()?;
+        let index = if input.peek(syn::token::Bracket) {
+            let content;
+            syn::bracketed!(content in input);
+            Some(content.parse()?)
+        } else {
+            None
+        };
         input.parse::<Token![=]>()?;
-        Ok(Equation(name, input.parse()?))
+        let expr = input.parse()?;
+        let range = Range::parse_suffix(input)?;
+        Ok(Equation {
+            ident,
+            index,
+            expr,
+            range,
+        })
     }
 }
 
@@ -99,9 +190,13 @@ impl Parse for Item {
     fn parse(input: ParseStream) -> syn::Result<Self> {
         if input.peek(Token![let]) {
             input.parse::<Token![let]>()?;
+            return Ok(Item::Let(input.parse()?));
+        }
+        if input.peek(Token![const]) {
+            input.parse::<Token![const]>()?;
             let name: Ident = input.parse()?;
             input.parse::<Token![=]>()?;
-            return Ok(Item::Let(name, input.parse()?));
+            return Ok(Item::Const(name, input.parse()?));
         }
         let key: Ident = input.parse()?;
         let k = key.to_string();
@@ -114,7 +209,7 @@ impl Parse for Item {
             STATES | INPUTS | SIGNALS => {
                 let content;
                 syn::parenthesized!(content in input);
-                Ok(Item::Names(key, content.parse_terminated(Ident::parse, Token![,])?))
+                Ok(Item::Names(key, content.parse_terminated(Decl::parse, Token![,])?))
             }
             SIGNAL_FN => {
                 input.parse::<Token![=]>()?;
@@ -144,6 +239,7 @@ impl Parse for Item {
                 let z: Expr = content.parse()?;
                 let mut ineq = Ineq {
                     span: key.span(),
+                    range: None,
                     z,
                     lower: None,
                     upper: None,
@@ -183,6 +279,7 @@ impl Parse for Item {
                         }
                     }
                 }
+                ineq.range = Range::parse_suffix(input)?;
                 Ok(if key == INEQUALITY {
                     Item::Inequality(ineq)
                 } else {
@@ -299,6 +396,7 @@ impl Problem {
             span: input.ident.span(),
             fields,
             skipped,
+            consts: Vec::new(),
             states: Vec::new(),
             inputs: Vec::new(),
             signals: Vec::new(),
@@ -363,10 +461,9 @@ impl Problem {
                 }
                 self.signal_fn = Some(path);
             }
-            Item::Let(name, e) => self.lets.push((name, e)),
-            Item::Dynamics(eqs) => self
-                .dynamics
-                .extend(eqs.into_iter().map(|Equation(n, e)| (n, e))),
+            Item::Const(name, e) => self.consts.push((name, e)),
+            Item::Let(eq) => self.lets.push(eq),
+            Item::Dynamics(eqs) => self.dynamics.extend(eqs),
             Item::Cost(key, e) => {
                 let slot = if key == STAGE_COST {
                     &mut self.stage_cost

@@ -210,7 +210,7 @@ pub trait Model {
 }
 
 /// The largest NX + NU (and NC, NI) [`Auto`] supports.
-pub const MAX: usize = 24;
+pub const MAX: usize = 64;
 
 /// An [`Ocp`] with exact derivatives of a [`Model`] by dual numbers.
 #[derive(Debug, Clone)]

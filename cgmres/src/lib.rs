@@ -107,10 +107,11 @@
 //!
 //! | item | meaning |
 //! |---|---|
-//! | `states(a, b, ..)`, `inputs(..)` | the names of x and u, in order |
+//! | `states(a, b, ..)`, `inputs(..)` | the names of x and u, in order; `p[n]` declares an array of n (see below) |
 //! | `signals(..)`, `signal_fn = method` | exogenous signals w, written by `fn method(&self, t: f64, w: &mut [f64])` |
-//! | `let name = expr` | an intermediate definition later expressions reuse |
-//! | `dynamics(state = expr, ..)` | ẋ, one equation per state |
+//! | `const N = n` | an integer constant for lengths and indices |
+//! | `let name = expr`, `let name[i] = expr for i in 0..n` | an intermediate definition (or an array of them) later expressions reuse |
+//! | `dynamics(state = expr, p[i] = expr for i in lo..hi, ..)` | ẋ, one equation per state (per element of an array) |
 //! | `stage_cost = expr`, `terminal_cost = expr` | L and φ (φ may not use inputs) |
 //! | `equality(expr)` | C = 0 |
 //! | `inequality(expr, lower = e, upper = e, dummy = r \| barrier = ε \| relaxed = ε, delta = δ \| penalty = ρ \| semismooth = ε)` | a bounded quantity and its [`Method`] (`semismooth` takes one bound); bounds and weights may use parameters |
@@ -124,7 +125,18 @@
 //! have kinks where their derivative is one-sided (at a tie `max` takes its receiver's, `min` its
 //! argument's); where the solver must cross one smoothly, use `softplus` (ln(1 + eˣ)):
 //! `b + (k * (a - b)).softplus() / k` is a smooth max(a, b) within ln 2/k, and `(x.powi(2) +
-//! eps.powi(2)).sqrt()` a smooth |x|. The macro forms
+//! eps.powi(2)).sqrt()` a smooth |x|.
+//!
+//! Arrays of states, inputs, signals and `let`s (`states(p[3 * (N - 1)], v[3])`, lengths from
+//! literals and `const`s) are indexed by integer expressions of literals, `const`s and loop
+//! variables (`p[3 * k + 1]`, `+ - * / %`), checked at compile time; `sum(lo..hi, |i| expr)`
+//! sums, and `.. for i in lo..hi` after an equation, a `let` or an `inequality(..)` repeats it;
+//! everything is unrolled into the same straight-line code. A field the model does not read
+//! (any type: a planner's trajectory, a table, a handle for `signal_fn`) is marked
+//! `#[ocp(skip)]`; [`Sampled`] interpolates a reference given as samples. The chain of masses
+//! (`cgmres-examples`' `problems::chain`) is written this way in a few dozen lines.
+//!
+//! The macro forms
 //! H = L + λᵀf + μᵀC, differentiates symbolically in reverse mode, simplifies, shares common
 //! subexpressions and emits straight-line code with no allocation; a mistake is a compile error
 //! at the offending token, all of them at once. For the solver's stage loop it also pairs f with

@@ -2,6 +2,7 @@
 //! [`Model`](cgmres_testkit::dual::Model)s for the dual-number oracle.
 
 pub mod cartpole;
+pub mod chain;
 pub mod hexacopter;
 pub mod mobile_robot;
 pub mod pendubot;
