@@ -15,6 +15,11 @@ fn example(name: &str) -> PathBuf {
 }
 
 fn runs_and_writes(name: &str, files: &[&str]) {
+    runs_and_writes_rows(name, files, 10_001);
+}
+
+/// [`runs_and_writes`] for an example whose first CSV has `rows` lines.
+fn runs_and_writes_rows(name: &str, files: &[&str], rows: usize) {
     let dir = std::env::temp_dir().join(format!("{name}-cli-{}", std::process::id()));
     let out = Command::new(example(name))
         .arg("--out")
@@ -38,11 +43,7 @@ fn runs_and_writes(name: &str, files: &[&str]) {
         assert!(len > 1000, "{} missing or empty", path.display());
     }
     let csv = std::fs::read_to_string(dir.join(files[0])).unwrap();
-    assert_eq!(
-        csv.lines().count(),
-        10_001,
-        "one row per 1 ms sample over 10 s"
-    );
+    assert_eq!(csv.lines().count(), rows, "one row per sample");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -80,11 +81,24 @@ fn mobile_robot() {
     );
 }
 
+/// The chain of 10 masses comes to rest after its push and no mass crosses the wall (the
+/// example's claims), one row per 5 ms sample over 8 s.
+#[test]
+fn chain() {
+    runs_and_writes_rows("chain", &["chain.csv", "chain.png"], 1_601);
+}
+
 #[test]
 fn unwritable_output_folder_is_exit_code_2() {
     let blocker = std::env::temp_dir().join(format!("examples-cli-{}", std::process::id()));
     std::fs::write(&blocker, b"a file, not a folder").unwrap();
-    for name in ["cartpole", "pendubot", "hexacopter", "mobile_robot"] {
+    for name in [
+        "cartpole",
+        "pendubot",
+        "hexacopter",
+        "mobile_robot",
+        "chain",
+    ] {
         let out = Command::new(example(name))
             .args(["--duration", "0.01", "--out"])
             .arg(blocker.join("sub"))

@@ -63,7 +63,7 @@ macro_rules! chain {
             fn default() -> Self {
                 $name {
                     m: 0.03,
-                    d: 1.0,
+                    d: 10.0,
                     l: 0.033,
                     grav: [0.0, 0.0, -9.81],
                     q_v: 1.0,
