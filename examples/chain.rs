@@ -11,9 +11,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use cgmres::sim::{simulate, ClosedLoop, Log};
-use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, Solver};
+use cgmres::{InitSettings, MultipleShooting, Ocp, Solver};
 use cgmres_examples::plot::{self, Panel, PALETTE};
-use cgmres_examples::problems::chain::Chain10;
+use cgmres_examples::problems::chain::{rest_state, settings, Chain10};
 use cgmres_examples::report::{
     claim, curve, error_panel, exit_code, level, print_summary, write_csvs, Labelled,
 };
@@ -39,65 +39,10 @@ fn main() -> ExitCode {
     exit_code(run(&Args::parse()))
 }
 
-/// The chain's settings: Δt = 5 ms, T = 1 s, N = 20, kmax = 10, RK4 stages (the springs' 18
-/// rad/s would make Euler stages of 50 ms unstable).
-pub fn settings() -> Settings {
-    Settings {
-        sampling_time: 5e-3,
-        zeta: 200.0,
-        kmax: 10,
-        stages: 20,
-        horizon: Horizon::fixed(1.0),
-        integrator: cgmres::Integrator::Rk4 { substeps: 1 },
-        ..Settings::default()
-    }
-}
-
-/// The chain hanging at rest with its end at (1, 0, 0): the model's steady state with zero
-/// input, found by Newton on the positions from a straight line.
-fn at_rest(model: &Chain10) -> Vec<f64> {
-    let nx = Chain10::NX;
-    let np = 3 * FREE;
-    let mut x = vec![0.0; nx];
-    for k in 0..FREE {
-        x[3 * k] = (k + 1) as f64 / FREE as f64;
-    }
-    // The accelerations of masses 1..8 as a function of their positions (the end is fixed).
-    let acc = |x: &[f64]| {
-        let mut dx = vec![0.0; nx];
-        model.f(0.0, x, &[0.0; 3], &[], &mut dx);
-        dx[np..].to_vec()
-    };
-    let free = 3 * (FREE - 1);
-    for _ in 0..50 {
-        let r = acc(&x);
-        if r.iter().map(|v| v * v).sum::<f64>().sqrt() < 1e-12 {
-            break;
-        }
-        let mut jac = nalgebra::DMatrix::<f64>::zeros(free, free);
-        for j in 0..free {
-            let mut xp = x.clone();
-            xp[j] += 1e-7;
-            let rp = acc(&xp);
-            for i in 0..free {
-                jac[(i, j)] = (rp[i] - r[i]) / 1e-7;
-            }
-        }
-        let rhs = nalgebra::DVector::from_fn(free, |i, _| -r[i]);
-        let Some(step) = jac.lu().solve(&rhs) else {
-            break;
-        };
-        for j in 0..free {
-            x[j] += step[j];
-        }
-    }
-    x
-}
-
 fn run(args: &Args) -> Result<bool, String> {
     let e = |e: cgmres::Error| e.to_string();
     let model = Chain10::default();
-    let x0 = at_rest(&model);
+    let x0 = rest_state(&model);
 
     let mut solver = MultipleShooting::new(model.clone(), settings()).map_err(e)?;
     let init = solver

@@ -3,7 +3,7 @@
 //! nx = 3(M − 1) positions + 3(M − 2) velocities = 6M − 9. Written with the derive's arrays,
 //! loops and sums, once for M = 3 and once for M = 10.
 
-use cgmres::Ocp;
+use cgmres::{Horizon, Integrator, Ocp, Settings};
 
 macro_rules! chain {
     ($(#[$doc:meta])* $name:ident, $m:literal) => {
@@ -85,3 +85,83 @@ chain!(
     /// The chain of 10 masses (nx = 51).
     Chain10, 10
 );
+chain!(
+    /// The chain of 4 masses (nx = 15).
+    Chain4, 4
+);
+chain!(
+    /// The chain of 5 masses (nx = 21).
+    Chain5, 5
+);
+chain!(
+    /// The chain of 6 masses (nx = 27).
+    Chain6, 6
+);
+chain!(
+    /// The chain of 7 masses (nx = 33).
+    Chain7, 7
+);
+chain!(
+    /// The chain of 8 masses (nx = 39).
+    Chain8, 8
+);
+chain!(
+    /// The chain of 9 masses (nx = 45).
+    Chain9, 9
+);
+
+/// The chain's controller settings: Δt = 5 ms, T = 1 s, N = 20, kmax = 10, RK4 stages (the
+/// springs' 18 rad/s would make 50 ms Euler stages unstable).
+pub fn settings() -> Settings {
+    Settings {
+        sampling_time: 5e-3,
+        zeta: 200.0,
+        kmax: 10,
+        stages: 20,
+        horizon: Horizon::fixed(1.0),
+        integrator: Integrator::Rk4 { substeps: 1 },
+        ..Settings::default()
+    }
+}
+
+/// A chain (any of the types above) hanging at rest with its end at (1, 0, 0): the steady state
+/// with zero input, found by Newton on the positions of the masses between the ends from a
+/// straight line.
+pub fn rest_state<O: Ocp>(model: &O) -> Vec<f64> {
+    let nx = O::NX;
+    let free = (nx + 9) / 6 - 1;
+    let np = 3 * free;
+    let mut x = vec![0.0; nx];
+    for k in 0..free {
+        x[3 * k] = (k + 1) as f64 / free as f64;
+    }
+    let acc = |x: &[f64]| {
+        let mut dx = vec![0.0; nx];
+        model.f(0.0, x, &[0.0; 3], &[], &mut dx);
+        dx[np..].to_vec()
+    };
+    let n = 3 * (free - 1);
+    for _ in 0..50 {
+        let r = acc(&x);
+        if r.iter().map(|v| v * v).sum::<f64>().sqrt() < 1e-12 {
+            break;
+        }
+        let mut jac = nalgebra::DMatrix::<f64>::zeros(n, n);
+        for j in 0..n {
+            let mut xp = x.clone();
+            xp[j] += 1e-7;
+            let rp = acc(&xp);
+            for i in 0..n {
+                jac[(i, j)] = (rp[i] - r[i]) / 1e-7;
+            }
+        }
+        let rhs = nalgebra::DVector::from_fn(n, |i, _| -r[i]);
+        let Some(step) = jac.lu().solve(&rhs) else {
+            break;
+        };
+        for j in 0..n {
+            x[j] += step[j];
+        }
+    }
+    x
+}
