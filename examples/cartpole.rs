@@ -11,9 +11,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use cgmres::sim::{simulate, ClosedLoop, Log};
-use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
+use cgmres::{InitSettings, MultipleShooting, Ocp, SingleShooting, Solver};
 use cgmres_examples::plot::{self, Panel, PALETTE};
-use cgmres_examples::problems::cartpole::CartPole;
+use cgmres_examples::problems::cartpole::{
+    multiple_shooting_settings, single_shooting_settings, CartPole,
+};
 use cgmres_examples::report::{
     claim, curve, error_panel, exit_code, level, print_summary, write_csvs, Labelled,
 };
@@ -46,29 +48,14 @@ fn run(args: &Args) -> Result<bool, String> {
     let init = InitSettings::default();
     let e = |e: cgmres::Error| e.to_string();
 
-    // h = 1e-6 for single shooting: at 1e-8 its badly conditioned F_U makes the outcome depend
-    // on rounding (see tests/cartpole.rs).
-    let single_settings = Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-6,
-        kmax: 10,
-        stages: 100,
-        horizon: Horizon::growing(2.0, 1.0),
-        ..Settings::default()
-    };
+    let single_settings = single_shooting_settings();
     let mut single = SingleShooting::new(model.clone(), single_settings).map_err(e)?;
     single
         .init_zero_horizon(0.0, &x0, &[0.01], &init)
         .map_err(e)?;
     let single_log = simulate(&mut single, plant, 0.0, &x0, &config, |_, _, _| {});
 
-    let multiple_settings = Settings {
-        fd_step: 1e-8,
-        kmax: 5,
-        horizon: Horizon::fixed(2.0),
-        ..single_settings
-    };
+    let multiple_settings = multiple_shooting_settings();
     let mut multiple = MultipleShooting::new(model.clone(), multiple_settings).map_err(e)?;
     multiple
         .init_zero_horizon(0.0, &x0, &[0.01], &init)

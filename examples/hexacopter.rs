@@ -14,10 +14,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use cgmres::sim::Log;
-use cgmres::{Dummies, Horizon, Settings};
+use cgmres::Dummies;
 use cgmres_examples::plot::{self, Panel, PALETTE};
-use cgmres_examples::problems::hexacopter::hexacopter;
-use cgmres_examples::problems::hexacopter::Hexacopter;
+use cgmres_examples::problems::hexacopter::{example_settings, hexacopter};
 use cgmres_examples::report::{
     claim, curve, error_panel, exit_code, level, multiple_shooting_run, print_summary, write_csvs,
     Labelled,
@@ -41,15 +40,7 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<bool, String> {
     let model = hexacopter();
-    let settings = Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-8,
-        kmax: 5,
-        stages: 50,
-        horizon: Horizon::growing(1.0, 1.0),
-        ..Settings::default()
-    };
+    let settings = example_settings();
     let hover = model.m * model.g / 6.0;
     let log = multiple_shooting_run(
         &model,
@@ -100,7 +91,11 @@ fn reference(t: f64, z_ref: f64) -> [f64; 3] {
 }
 
 /// Each position axis against its reference, the attitude, the thrusts with their bounds, ‖F‖.
-fn figure(path: &std::path::Path, model: &Hexacopter, log: &Log) -> Result<(), String> {
+fn figure(
+    path: &std::path::Path,
+    model: &cgmres_examples::problems::hexacopter::Hexacopter,
+    log: &Log,
+) -> Result<(), String> {
     let t_end = log.t.last().copied().unwrap_or(1.0);
     let mut panels: Vec<Panel> = ["X", "Y", "Z"]
         .iter()

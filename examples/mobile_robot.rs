@@ -10,9 +10,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cgmres::{Dummies, Horizon, Settings};
+use cgmres::Dummies;
 use cgmres_examples::plot::plane_figure;
-use cgmres_examples::problems::mobile_robot::MobileRobot;
+use cgmres_examples::problems::mobile_robot::{example_settings, MobileRobot};
 use cgmres_examples::report::{
     claim, exit_code, input_bounds, multiple_shooting_run, print_summary, write, Labelled,
 };
@@ -35,15 +35,7 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<bool, String> {
     let model = MobileRobot::default();
-    let settings = Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-8,
-        kmax: 10,
-        stages: 50,
-        horizon: Horizon::growing(1.5, 1.0),
-        ..Settings::default()
-    };
+    let settings = example_settings();
     let log = multiple_shooting_run(
         &model,
         settings,

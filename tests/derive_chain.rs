@@ -16,7 +16,7 @@ struct Oracle<const N: usize>;
 
 impl<const N: usize> Oracle<N> {
     const M: f64 = 0.03;
-    const D: f64 = 1.0;
+    const D: f64 = 10.0;
     const L: f64 = 0.033;
 }
 

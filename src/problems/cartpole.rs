@@ -1,7 +1,7 @@
 //! Cart-pole swing-up, exactly as the reference C/GMRES benchmark poses it, with the physically
 //! correct θ̇² terms. x = (y, θ, ẏ, θ̇), u = (force); |u| ≤ 15 by a dummy input.
 
-use cgmres::{Inequality, Method, Ocp, QuadraticModel};
+use cgmres::{Horizon, Inequality, Method, Ocp, QuadraticModel, Settings};
 
 use cgmres_testkit::dual::{Model, Scalar};
 
@@ -262,3 +262,29 @@ impl Model for CartPole {
 /// The same cart-pole written as math with `#[derive(Ocp)]` (no hand-written derivative), with
 /// the parameters of [`CartPole::default`].
 pub use cgmres_testkit::fixtures::CartPole as DerivedCartPole;
+
+/// The example's single-shooting settings (the reference C/GMRES benchmark's): Δt = 1 ms,
+/// ζ = 1000, T growing to 2 s, N = 100, kmax = 10, h = 1e-6 (at 1e-8 the badly conditioned F_U
+/// makes the outcome depend on rounding, see tests/cartpole.rs).
+pub fn single_shooting_settings() -> Settings {
+    Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-6,
+        kmax: 10,
+        stages: 100,
+        horizon: Horizon::growing(2.0, 1.0),
+        ..Settings::default()
+    }
+}
+
+/// The example's multiple-shooting settings: T = 2 s fixed, kmax = 5, h = 1e-8, otherwise as
+/// [`single_shooting_settings`].
+pub fn multiple_shooting_settings() -> Settings {
+    Settings {
+        fd_step: 1e-8,
+        kmax: 5,
+        horizon: Horizon::fixed(2.0),
+        ..single_shooting_settings()
+    }
+}

@@ -1,6 +1,6 @@
 //! The hexacopter of BENCH_PROBLEMS.md (nx = 12, nu = 6), written with `#[derive(Ocp)]`.
 
-use cgmres::Ocp;
+use cgmres::{Horizon, Ocp, Settings};
 
 const G: f64 = 9.80665;
 
@@ -87,5 +87,19 @@ pub fn hexacopter() -> Hexacopter {
         r: 0.01,
         u_min: 0.144,
         u_max: 6.0,
+    }
+}
+
+/// The example's settings (those of BENCH_PROBLEMS.md): Δt = 1 ms, ζ = 1000, T growing to 1 s,
+/// N = 50, kmax = 5.
+pub fn example_settings() -> Settings {
+    Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax: 5,
+        stages: 50,
+        horizon: Horizon::growing(1.0, 1.0),
+        ..Settings::default()
     }
 }

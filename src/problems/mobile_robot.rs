@@ -2,7 +2,7 @@
 //! circular obstacles, kept out of them by the semi-smooth Fischer–Burmeister method; written
 //! with `#[derive(Ocp)]`.
 
-use cgmres::Ocp;
+use cgmres::{Horizon, Ocp, Settings};
 
 /// The mobile robot with two obstacles (centre X, Y and radius R each).
 #[derive(Ocp, Debug, Clone)]
@@ -56,5 +56,19 @@ impl MobileRobot {
             .iter()
             .map(|o| ((x[0] - o[0]).powi(2) + (x[1] - o[1]).powi(2)).sqrt() - o[2])
             .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The example's settings (those of BENCH_PROBLEMS.md): Δt = 1 ms, ζ = 1000, T growing to
+/// 1.5 s, N = 50, kmax = 10.
+pub fn example_settings() -> Settings {
+    Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax: 10,
+        stages: 50,
+        horizon: Horizon::growing(1.5, 1.0),
+        ..Settings::default()
     }
 }
