@@ -4,10 +4,8 @@
 mod common;
 
 use cgmres::sim::{simulate, ClosedLoop};
-use cgmres::{
-    Horizon, InitSettings, Integrator, Ocp, QuadraticModel, Settings, SingleShooting, Solver,
-};
-use cgmres_examples::problems::cartpole::CartPole;
+use cgmres::{InitSettings, Ocp, QuadraticModel, Settings, SingleShooting, Solver};
+use cgmres_examples::problems::cartpole::{single_shooting_settings, CartPole};
 use cgmres_testkit::dual::Auto;
 use cgmres_testkit::fixtures::Lcg;
 
@@ -68,16 +66,7 @@ fn hand_written_derivatives_match_duals() {
 /// 3e4. Every h from 1e-7 to 3e-6 gives the same trajectory (and so do kmax 8–12 and ζ 800–1000),
 /// so the test sits in the middle of that range.
 fn reference_settings() -> Settings {
-    Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-6,
-        kmax: 10,
-        stages: 100,
-        horizon: Horizon::growing(2.0, 1.0),
-        integrator: Integrator::Euler,
-        ..Settings::default()
-    }
+    single_shooting_settings()
 }
 
 #[test]

@@ -3,20 +3,12 @@
 mod common;
 
 use cgmres::{Horizon, Settings, Solver};
-use cgmres_examples::problems::hexacopter::hexacopter;
+use cgmres_examples::problems::hexacopter::{example_settings, hexacopter};
 
 #[test]
 fn tracks_the_reference_by_multiple_shooting() {
     let model = hexacopter();
-    let settings = Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-8,
-        kmax: 5,
-        stages: 50,
-        horizon: Horizon::growing(1.0, 1.0),
-        ..Settings::default()
-    };
+    let settings = example_settings();
     let hover = model.m * model.g / 6.0;
     let log = common::multiple_shooting_run(
         &model,
