@@ -125,3 +125,20 @@ fn the_chain_of_three_masses_matches_its_oracle() {
 fn the_chain_of_ten_masses_matches_its_oracle() {
     check::<_, 10>(&Chain10::default());
 }
+
+/// `name: [f64; len]` declares the same array as `name[len]`.
+#[test]
+fn both_array_spellings_declare_the_same_states() {
+    use cgmres::Ocp;
+    #[derive(Ocp)]
+    #[ocp(const N = 2, states(p: [f64; N], v[N]), inputs(u: [f64; 2]))]
+    #[ocp(
+        dynamics(p[i] = v[i] for i in 0..N, v[i] = u[i] - p[i] for i in 0..N),
+        stage_cost = sum(0..N, |i| p[i].powi(2) + u[i].powi(2)),
+    )]
+    struct Pair {}
+    assert_eq!((Pair::NX, Pair::NU), (4, 2));
+    let mut dx = [0.0; 4];
+    Pair {}.f(0.0, &[1.0, 2.0, 3.0, 4.0], &[0.5, 0.25], &[], &mut dx);
+    assert_eq!(dx, [3.0, 4.0, -0.5, -1.75]);
+}

@@ -79,8 +79,8 @@ enum Item {
     TerminalInequality(Ineq),
 }
 
-/// A state, input or signal: a scalar `name`, or an array `name[len]` (`len` an integer
-/// expression of literals and `const`s).
+/// A state, input or signal: a scalar `name`, or an array `name[len]` or `name: [f64; len]`
+/// (`len` an integer expression of literals and `const`s).
 pub(crate) struct Decl {
     pub(crate) ident: Ident,
     pub(crate) len: Option<Expr>,
@@ -93,6 +93,20 @@ impl Parse for Decl {
             let content;
             syn::bracketed!(content in input);
             Some(content.parse()?)
+        } else if input.peek(Token![:]) {
+            // `name: [f64; len]`, the same as `name[len]`.
+            input.parse::<Token![:]>()?;
+            match input.parse::<Type>()? {
+                Type::Array(a) if matches!(&*a.elem, Type::Path(p) if p.path.is_ident("f64")) => {
+                    Some(a.len)
+                }
+                other => {
+                    return Err(syn::Error::new(
+                        other.span(),
+                        "expected `[f64; len]`, or write `name[len]`",
+                    ))
+                }
+            }
         } else {
             None
         };

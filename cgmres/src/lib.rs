@@ -127,7 +127,7 @@
 //! `b + (k * (a - b)).softplus() / k` is a smooth max(a, b) within ln 2/k, and `(x.powi(2) +
 //! eps.powi(2)).sqrt()` a smooth |x|.
 //!
-//! Arrays of states, inputs, signals and `let`s (`states(p[3 * (N - 1)], v[3])`, lengths from
+//! Arrays of states, inputs, signals and `let`s (`states(p[3 * (N - 1)], v: [f64; 3])`, lengths from
 //! literals and `const`s) are indexed by integer expressions of literals, `const`s and loop
 //! variables (`p[3 * k + 1]`, `+ - * / %`), checked at compile time; `sum(lo..hi, |i| expr)`
 //! sums, and `.. for i in lo..hi` after an equation, a `let` or an `inequality(..)` repeats it;
