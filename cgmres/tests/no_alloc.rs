@@ -80,6 +80,38 @@ fn update_allocates_nothing() {
     assert_eq!(count(tracking, fixed, &[0.0, 0.0], &[0.0]), 0);
 }
 
+/// An update whose measured state is outside a barrier's domain runs again with the barriers
+/// relaxed: that path allocates nothing either, in both solvers.
+#[test]
+fn a_relaxed_update_allocates_nothing() {
+    use cgmres::{InitSettings, MultipleShooting, SingleShooting, Solver};
+    let tracking = Tracking {
+        c: 0.5,
+        q: 10.0,
+        w: 2.0,
+    };
+    let settings = Settings {
+        stages: 20,
+        horizon: Horizon::fixed(1.0),
+        ..Settings::default()
+    };
+    fn outside<S: Solver>(mut solver: S) {
+        let init = InitSettings::default();
+        solver
+            .init_dense_newton(0.0, &[0.0, 0.0], &[0.0], &init)
+            .unwrap();
+        solver.update(0.0, &[0.0, 0.0]).unwrap();
+        // v = 2.5 is past the barrier's bound 2.
+        let mut info = None;
+        let n = allocations_in(|| info = Some(solver.update(1e-3, &[0.0, 2.5])));
+        let info = info.unwrap().unwrap();
+        assert!(info.relaxed, "{info:?}");
+        assert_eq!(n, 0);
+    }
+    outside(SingleShooting::new(tracking.clone(), settings).unwrap());
+    outside(MultipleShooting::new(tracking, settings).unwrap());
+}
+
 #[test]
 fn the_counter_sees_allocations() {
     let n = allocations_in(|| drop(std::hint::black_box(vec![1.0f64; 16])));
