@@ -267,7 +267,7 @@ impl Rows {
 /// The slacks of an inequality's finite bounds: `z − lower` and `upper − z`, `None` for an
 /// infinite one.
 #[inline(always)]
-pub(crate) fn slacks(spec: &Inequality, z: f64) -> [Option<f64>; 2] {
+fn slacks(spec: &Inequality, z: f64) -> [Option<f64>; 2] {
     [
         spec.lower.is_finite().then_some(z - spec.lower),
         spec.upper.is_finite().then_some(spec.upper - z),
@@ -330,6 +330,24 @@ pub(crate) fn cost_slope(spec: &Inequality, z: f64) -> f64 {
     };
     let [lo, hi] = slacks(spec, z);
     lo.map_or(0.0, slope) - hi.map_or(0.0, slope)
+}
+
+/// d²(cost)/dz², for z inside the domain: the sum of each bound's term's curvature in its slack.
+#[cfg(feature = "qp")]
+pub(crate) fn cost_curvature(spec: &Inequality, z: f64) -> f64 {
+    let curvature = |d: f64| match spec.method {
+        Method::Barrier { weight } => weight / (d * d),
+        Method::RelaxedBarrier { weight, delta } => {
+            if d > delta {
+                weight / (d * d)
+            } else {
+                weight / (delta * delta)
+            }
+        }
+        Method::Penalty { weight } if d < 0.0 => weight,
+        _ => 0.0,
+    };
+    slacks(spec, z).into_iter().flatten().map(curvature).sum()
 }
 
 /// ψ(z), non-positive exactly on the feasible set: `(z − lo)(z − hi)` for a box, `lo − z` or
@@ -480,7 +498,7 @@ mod tests {
                     continue;
                 }
                 let fd = slope_fd(|z| cost_slope(spec, z), z);
-                let exact = crate::qp::cost_curvature(spec, z);
+                let exact = cost_curvature(spec, z);
                 assert!(
                     (fd - exact).abs() <= 1e-6 * (1.0 + exact.abs()),
                     "{spec:?} at {z}: {exact} vs {fd}"

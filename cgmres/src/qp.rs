@@ -25,7 +25,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{check_len, Error, SettingsError};
 use crate::horizon::Horizon;
-use crate::inequality::{cost_slope, Inequality, Method};
+use crate::inequality::{cost_curvature, cost_slope, Method};
 use crate::integrator::Stepper;
 use crate::ocp::QuadraticModel;
 use crate::settings::{Integrator, Settings};
@@ -158,27 +158,6 @@ impl Triplets {
     fn matrix(self, m: usize, n: usize) -> CscMatrix<f64> {
         CscMatrix::new_from_triplets(m, n, self.rows, self.cols, self.vals)
     }
-}
-
-/// d²(cost)/dz², for z inside the domain: the sum of each bound's term's curvature in its slack.
-pub(crate) fn cost_curvature(spec: &Inequality, z: f64) -> f64 {
-    let curvature = |d: f64| match spec.method {
-        Method::Barrier { weight } => weight / (d * d),
-        Method::RelaxedBarrier { weight, delta } => {
-            if d > delta {
-                weight / (d * d)
-            } else {
-                weight / (delta * delta)
-            }
-        }
-        Method::Penalty { weight } if d < 0.0 => weight,
-        _ => 0.0,
-    };
-    crate::inequality::slacks(spec, z)
-        .into_iter()
-        .flatten()
-        .map(curvature)
-        .sum()
 }
 
 /// An inequality's declaration, or the error for a missing one.

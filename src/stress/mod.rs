@@ -34,17 +34,6 @@ pub enum Event {
     NonFinite,
 }
 
-impl Event {
-    /// A short description.
-    pub fn describe(&self) -> String {
-        match self {
-            Event::Setpoint(p) => format!("setpoint to {p:?}"),
-            Event::Impulse { index, delta } => format!("x[{index}] += {delta}"),
-            Event::NonFinite => "one NaN measurement".into(),
-        }
-    }
-}
-
 /// A closed loop with events.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
