@@ -599,7 +599,7 @@ fn model_functions(c: &mut Criterion) {
         b.iter(|| black_box(black_box(x[1]).sin_cos()))
     });
     group.bench_function("sin_cos_libm", |b| {
-        b.iter(|| black_box(cgmres::__private::sin_cos(black_box(x[1]))))
+        b.iter(|| black_box(cgmres::math::sin_cos(black_box(x[1]))))
     });
     group.finish();
 }

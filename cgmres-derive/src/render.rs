@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use cgmres_symbolic::{Func, Graph, Id, Op, Schedule, Step, Sym, Value};
+use cgmres_symbolic::{Graph, Id, Op, Schedule, Step, Sym, Value};
 use proc_macro2::{Ident, Literal, Span, TokenStream};
 use quote::quote;
 
@@ -84,7 +84,9 @@ pub(crate) fn render(
             }
             Step::SinCos { sin, cos, arg } => {
                 let (s, c, a) = (temp(*sin), temp(*cos), block.value(*arg));
-                lets.extend(quote!(let (#s, #c): (f64, f64) = ::cgmres::__private::sin_cos(#a);));
+                lets.extend(
+                    quote!(let (#s, #c): (f64, f64) = ::cgmres::__private::math::sin_cos(#a);),
+                );
             }
         }
     }
@@ -117,7 +119,7 @@ fn expression(b: &Block, op: &Op) -> TokenStream {
                 3 => quote!((#b * #b * #b)),
                 _ => {
                     let k = Literal::i32_suffixed(*k);
-                    quote!(#b.powi(#k))
+                    quote!(::cgmres::__private::math::powi(#b, #k))
                 }
             }
         }
@@ -127,21 +129,17 @@ fn expression(b: &Block, op: &Op) -> TokenStream {
         }
         Op::Powf(a, e) => {
             let (a, e) = (v(a), v(e));
-            quote!(#a.powf(#e))
+            quote!(::cgmres::__private::math::powf(#a, #e))
         }
-        Op::Func(f @ (Func::Sin | Func::Cos | Func::Softplus | Func::Logistic), a) => {
-            let a = v(a);
-            let m = Ident::new(f.name(), Span::call_site());
-            quote!(::cgmres::__private::#m(#a))
-        }
+        // Every function through `cgmres::math`, which builds with and without `std`.
         Op::Func(f, a) => {
             let a = v(a);
             let m = Ident::new(f.name(), Span::call_site());
-            quote!(#a.#m())
+            quote!(::cgmres::__private::math::#m(#a))
         }
         Op::Atan2(y, x) => {
             let (y, x) = (v(y), v(x));
-            quote!(#y.atan2(#x))
+            quote!(::cgmres::__private::math::atan2(#y, #x))
         }
     }
 }

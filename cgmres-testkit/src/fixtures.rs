@@ -1,7 +1,7 @@
 //! Problems and helpers the tests share: a deterministic generator and a nonlinear problem
 //! with every feature.
 
-use cgmres::{Inequality, Method, Ocp};
+use cgmres::{Inequality, Method};
 
 use crate::dual::{Model, Scalar};
 
@@ -117,60 +117,5 @@ impl Model for Rich {
 }
 
 /// The cart-pole swing-up of the reference C/GMRES benchmark, x = (y, θ, ẏ, θ̇), u = (force),
-/// |u| ≤ 15 by a dummy input, written as math with `#[derive(Ocp)]`.
-#[derive(Ocp, Clone, Debug)]
-#[ocp(states(y, th, dy, dth), inputs(force))]
-#[ocp(
-    let s = th.sin(),
-    let c = th.cos(),
-    let d = m_c + m_p * s * s,
-    dynamics(
-        y = dy,
-        th = dth,
-        dy = (force + m_p * s * (l * dth.powi(2) + g * c)) / d,
-        dth = (-force * c - m_p * l * dth.powi(2) * c * s - (m_c + m_p) * g * s) / (l * d),
-    ),
-    stage_cost = 0.5 * (q[0] * (y - x_ref[0]).powi(2) + q[1] * (th - x_ref[1]).powi(2)
-        + q[2] * (dy - x_ref[2]).powi(2) + q[3] * (dth - x_ref[3]).powi(2)) + 0.5 * r * force.powi(2),
-    terminal_cost = 0.5 * (q_t[0] * (y - x_ref[0]).powi(2) + q_t[1] * (th - x_ref[1]).powi(2)
-        + q_t[2] * (dy - x_ref[2]).powi(2) + q_t[3] * (dth - x_ref[3]).powi(2)),
-    inequality(force, lower = -u_max, upper = u_max, dummy = dummy_weight),
-)]
-// The fields are the parameters named in the benchmark's text.
-#[allow(missing_docs)]
-pub struct CartPole {
-    pub m_c: f64,
-    pub m_p: f64,
-    pub l: f64,
-    pub g: f64,
-    pub q: [f64; 4],
-    pub q_t: [f64; 4],
-    pub r: f64,
-    pub x_ref: [f64; 4],
-    pub u_max: f64,
-    pub dummy_weight: f64,
-}
-
-impl CartPole {
-    /// The reference benchmark's parameters.
-    pub fn new() -> Self {
-        CartPole {
-            m_c: 2.0,
-            m_p: 0.2,
-            l: 0.5,
-            g: 9.80665,
-            q: [2.5, 10.0, 0.01, 0.01],
-            q_t: [2.5, 10.0, 0.01, 0.01],
-            r: 1.0,
-            x_ref: [0.0, std::f64::consts::PI, 0.0, 0.0],
-            u_max: 15.0,
-            dummy_weight: 0.1,
-        }
-    }
-}
-
-impl Default for CartPole {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+/// |u| ≤ 15 by a dummy input, written as math with `#[derive(Ocp)]`: the no-std crate's model.
+pub use cgmres_embedded::CartPole;

@@ -1,11 +1,13 @@
 //! The shooting core both solvers share: the problem, its settings, the NLP, the solution U and
 //! its direction U̇, the start time, and the checks every entry point makes.
 
+use crate::clock::{self, Clock};
 use crate::error::{check_len, Error};
 use crate::layout::Layout;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::settings::Settings;
+use alloc::{vec, vec::Vec};
 
 /// The smallest step fraction an update tries (fraction to the boundary) before it takes none.
 pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
@@ -63,6 +65,8 @@ pub struct Core<O: Ocp> {
     /// in one buffer. (A separate allocation for the second shifted every buffer allocated after
     /// it and made the flagship's update 15 % slower, F itself 14 %: measured, alignment.)
     pub(crate) projected: Vec<f64>,
+    /// Where elapsed times come from.
+    pub(crate) clock: Clock,
 }
 
 impl<O: Ocp> Core<O> {
@@ -83,6 +87,7 @@ impl<O: Ocp> Core<O> {
             t0: 0.0,
             initialized: false,
             projected: vec![0.0; 2 * O::NU],
+            clock: clock::DEFAULT,
         })
     }
 

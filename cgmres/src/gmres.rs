@@ -2,8 +2,10 @@
 //! fixed iteration budget with an optional relative tolerance, and breakdown detection.
 
 use crate::error::Error;
+use crate::math;
 use crate::status::GmresInfo;
 use crate::vector::{axpy, dot, first_non_finite, norm, subtract_dot, subtract_dot_self};
+use alloc::{vec, vec::Vec};
 
 /// A square linear operator y = A·x, known only through its action.
 pub trait LinearOperator {
@@ -132,7 +134,7 @@ impl MatrixFreeGmres {
                     subtract_dot_self(hij, vi, w)
                 };
             }
-            let hnext = hij.sqrt();
+            let hnext = math::sqrt(hij);
             if !hnext.is_finite() || col[..=j].iter().any(|h| !h.is_finite()) {
                 return Err(Error::GmresBreakdown { iteration: j });
             }
@@ -143,7 +145,7 @@ impl MatrixFreeGmres {
                 col[i] = c * hi + s * hi1;
                 col[i + 1] = -s * hi + c * hi1;
             }
-            let r = col[j].hypot(col[j + 1]);
+            let r = math::hypot(col[j], col[j + 1]);
             k = j + 1;
             if r == 0.0 {
                 return Err(Error::GmresBreakdown { iteration: j });

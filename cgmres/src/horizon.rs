@@ -2,6 +2,7 @@
 
 use crate::error::SettingsError;
 use crate::error::{non_negative, positive};
+use crate::math;
 
 /// The horizon length T(t): fixed, or growing from zero as `T_f·(1 − e^(−α(t − t0)))`, where t0 is
 /// the time the solver was initialised at.
@@ -14,6 +15,8 @@ use crate::error::{non_negative, positive};
 /// assert_eq!(Horizon::fixed(0.5).length(3.0, 0.0), 0.5);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Horizon {
     /// T_f: the final (or fixed) length, in seconds (> 0).
     pub final_length: f64,
@@ -38,7 +41,7 @@ impl Horizon {
     /// The length at time `t`, for a solver initialised at `t0`.
     pub fn length(&self, t: f64, t0: f64) -> f64 {
         if self.rate > 0.0 {
-            self.final_length * (1.0 - (-self.rate * (t - t0)).exp()).max(0.0)
+            self.final_length * (1.0 - math::exp(-self.rate * (t - t0))).max(0.0)
         } else {
             self.final_length
         }

@@ -4,11 +4,16 @@
 //! condition on a multiplier; grouped by method into the rows the NLP's stage loop reads
 //! ([`Rows`]).
 
+use alloc::vec::Vec;
+
+use crate::math;
+
 /// How an inequality is imposed.
 ///
 /// The method's kind is fixed when the solver is built (it decides the number of unknowns); its
 /// weight may change between updates.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Method {
     /// Ohtsuka's dummy-input (slack) method: a dummy input `s` and a multiplier `μ` are added per
     /// inequality, with `ψ(z) + s² = 0` as an equality (ψ ≤ 0 is the feasible set, see
@@ -106,6 +111,7 @@ impl Method {
 /// assert!(Inequality::new(-1.0, 1.0, Method::SemiSmooth { weight: 0.01 }).validate().is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Inequality {
     /// The lower bound (may be −∞).
     pub lower: f64,
@@ -285,14 +291,14 @@ pub(crate) fn cost(spec: &Inequality, z: f64) -> Option<f64> {
                 if d.is_nan() || d <= 0.0 {
                     return None;
                 }
-                -weight * d.ln()
+                -weight * math::ln(d)
             }
             Method::RelaxedBarrier { weight, delta } => {
                 if d > delta {
-                    -weight * d.ln()
+                    -weight * math::ln(d)
                 } else {
                     let r = (d - 2.0 * delta) / delta;
-                    weight * (0.5 * (r * r - 1.0) - delta.ln())
+                    weight * (0.5 * (r * r - 1.0) - math::ln(delta))
                 }
             }
             Method::Penalty { weight } => 0.5 * weight * d.min(0.0) * d.min(0.0),
@@ -405,7 +411,7 @@ pub(crate) const S_MIN: f64 = 1e-3;
 /// The consistent dummy input and multiplier for a given z: `s = √max(−ψ, s_min²)` and, from
 /// ∂H/∂s = 2μs − r = 0, `μ = r / (2s)`.
 pub(crate) fn consistent_dummy(spec: &Inequality, z: f64) -> (f64, f64) {
-    let s = (-psi(spec, z)).max(S_MIN * S_MIN).sqrt();
+    let s = math::sqrt((-psi(spec, z)).max(S_MIN * S_MIN));
     (s, spec.method.weight() / (2.0 * s))
 }
 
@@ -446,14 +452,14 @@ impl Slack {
 /// The smoothed Fischer–Burmeister function `ν + g − √(ν² + g² + ε)`.
 #[inline(always)]
 pub(crate) fn fischer_burmeister(nu: f64, g: f64, eps: f64) -> f64 {
-    nu + g - (nu * nu + g * g + eps).sqrt()
+    nu + g - math::sqrt(nu * nu + g * g + eps)
 }
 
 /// The multiplier on the smoothed complementarity curve for slack g: ν = ε/(2g), with g floored
 /// at √ε where the guess violates the constraint.
 pub(crate) fn consistent_multiplier(spec: &Inequality, z: f64) -> f64 {
     let eps = spec.method.weight();
-    let g = slack(spec, z).0.max(eps.sqrt());
+    let g = slack(spec, z).0.max(math::sqrt(eps));
     eps / (2.0 * g)
 }
 

@@ -1,10 +1,11 @@
 //! Initialisers: a consistent initial guess, Newton–GMRES on the full horizon, dense Newton
-//! (forward-difference Jacobian factorised by faer) and the zero-horizon problem.
+//! (forward-difference Jacobian factorised by faer; feature `dense`) and the zero-horizon problem.
 
-use std::time::Instant;
+use alloc::{vec, vec::Vec};
+#[cfg(feature = "dense")]
+use faer::{linalg::solvers::Solve, Mat};
 
-use faer::linalg::solvers::Solve;
-use faer::Mat;
+use crate::clock::{Clock, Stopwatch};
 
 use crate::core::Core;
 use crate::error::{check_len, Error};
@@ -22,6 +23,7 @@ enum Direction {
     /// Matrix-free GMRES on forward-difference products.
     Gmres(MatrixFreeGmres),
     /// A dense forward-difference Jacobian, LU-factorised with full pivoting.
+    #[cfg(feature = "dense")]
     Dense,
 }
 
@@ -90,6 +92,7 @@ fn direction<O: Ocp>(
             };
             gmres.solve(&mut jac, &neg_f, dir, 0.0)?;
         }
+        #[cfg(feature = "dense")]
         Direction::Dense => {
             let mut jac = Mat::<f64>::zeros(n, n);
             let mut col = vec![0.0; n];
@@ -123,8 +126,9 @@ fn newton<O: Ocp>(
     u: &mut [f64],
     how: &mut Direction,
     s: &InitSettings,
+    clock: Clock,
 ) -> Result<InitInfo, Error> {
-    let start = Instant::now();
+    let watch = Stopwatch::start(clock);
     let n = u.len();
     let (mut f, mut dir, mut trial, mut f_trial) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -160,8 +164,23 @@ fn newton<O: Ocp>(
         converged: error <= s.tolerance,
         iterations,
         error,
-        elapsed: start.elapsed(),
+        elapsed: watch.elapsed(),
     })
+}
+
+/// The Newton direction of the one-stage problem (`n` unknowns with the terminal multipliers):
+/// dense LU with the `dense` feature; without it GMRES with as many iterations as unknowns, which
+/// solves the small system exactly in exact arithmetic (and to rounding in practice).
+fn zero_horizon_direction(n: usize) -> Direction {
+    #[cfg(feature = "dense")]
+    {
+        let _ = n;
+        Direction::Dense
+    }
+    #[cfg(not(feature = "dense"))]
+    {
+        Direction::Gmres(MatrixFreeGmres::new(n, n))
+    }
 }
 
 /// Writes a U with every stage's inputs `u_guess`, the equality multipliers zero, and each
@@ -263,7 +282,7 @@ impl<O: Ocp> Core<O> {
             x: x0,
         };
         consistent_guess(&mut fixed, u_guess, &mut u)?;
-        let info = newton(&mut fixed, &mut u, &mut how, s)?;
+        let info = newton(&mut fixed, &mut u, &mut how, s, self.clock)?;
         Ok(self.finish(&u, info))
     }
 
@@ -278,6 +297,7 @@ impl<O: Ocp> Core<O> {
         self.init_full(t0, x0, u_guess, s, how)
     }
 
+    #[cfg(feature = "dense")]
     pub(crate) fn init_dense_newton(
         &mut self,
         t0: f64,
@@ -307,7 +327,8 @@ impl<O: Ocp> Core<O> {
             x: x0,
         };
         consistent_guess(&mut fixed, u_guess, &mut u)?;
-        let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s)?;
+        let mut how = zero_horizon_direction(u.len());
+        let info = newton(&mut fixed, &mut u, &mut how, s, self.clock)?;
         // Every stage takes the one stage's unknowns, the terminal multipliers its own.
         let (stage, terminal) = u.split_at(d);
         let stages = self.nlp.layout.stages;
@@ -318,6 +339,7 @@ impl<O: Ocp> Core<O> {
         Ok(self.finish(&full, info))
     }
 
+    #[cfg(feature = "dense")]
     pub(crate) fn refine_dense_newton(
         &mut self,
         t: f64,
@@ -335,7 +357,7 @@ impl<O: Ocp> Core<O> {
             dtau,
             x,
         };
-        let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s)?;
+        let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s, self.clock)?;
         Ok(self.finish(&u, info))
     }
 

@@ -7,6 +7,7 @@
 
 use crate::ocp::Ocp;
 use crate::settings::Integrator;
+use alloc::{vec, vec::Vec};
 
 /// The prediction's stage maps Φᵢ over a horizon of N stages: one forward step and one adjoint
 /// step per stage, with what each forward step records for its adjoint (RK4's tape, the model's
@@ -152,7 +153,7 @@ impl Stepper {
 
 /// Stage i's slice of RK4's tape: 4 evaluation points of NX values for each of m steps.
 #[inline(always)]
-fn tape_of(i: usize, m: usize, nx: usize) -> std::ops::Range<usize> {
+fn tape_of(i: usize, m: usize, nx: usize) -> core::ops::Range<usize> {
     i * 4 * m * nx..(i + 1) * 4 * m * nx
 }
 

@@ -1,6 +1,7 @@
 //! Where each stage's unknowns sit in the stacked vector U (only stride arithmetic lives here).
 
-use std::ops::Range;
+use alloc::vec::Vec;
+use core::ops::Range;
 
 /// Per stage, U holds `[u (NU) | s (ND) | μ_C (NC) | μ_D (ND) | ν (NF)]`: inputs, dummy inputs,
 /// the equality constraints' multipliers, the dummy constraints' multipliers and the

@@ -50,6 +50,51 @@
 //! barrier's domain, a non-finite residual or direction, and a GMRES breakdown; the solution is
 //! then left as it was. No input makes the library panic, and `update` allocates nothing.
 //!
+//! ## Features
+//! | feature | default | what it adds |
+//! |---|---|---|
+//! | `std` | yes | the default clock ([`Clock`]) and `std::error::Error`; without it the crate is `#![no_std]` with `alloc` |
+//! | `derive` | yes | `#[derive(Ocp)]` (its generated code builds with and without `std`) |
+//! | `dense` | yes | dense Newton (`init_dense_newton`, `refine_dense_newton`) by faer; needs `std` |
+//! | `serde` | no | `Serialize`/`Deserialize` for [`Settings`], [`InitSettings`], [`Recovery`], [`Horizon`], [`Integrator`], [`Method`], [`Inequality`], [`Dummies`], [`UpdateInfo`], [`GmresInfo`], [`InitInfo`] |
+//! | `qp` | no | `Linearised` and the Clarabel QP cross-check (`qp`) |
+//! | `sim` | no | closed-loop simulation with CSV logs (`sim`) |
+//!
+//! Without default features (`default-features = false, features = ["derive"]`) both solvers,
+//! GMRES, the integrators, every inequality method, the Newton–GMRES and zero-horizon
+//! initialisers and derived models build for a target without an operating system; the solver
+//! allocates when it is built and never in `update`. The workspace's `cgmres-embedded` crate is
+//! such a controller (the cart-pole), with its code size and update time in BENCHMARKS.md. The
+//! settings structs read from a file with `serde` take their defaults for missing keys and
+//! reject unknown ones; recovery's default threshold is +∞, which TOML writes as `inf` and JSON
+//! cannot (leave the key out).
+//!
+//! ## With nalgebra
+//! The solver reads and writes `&[f64]`, so nalgebra vectors go in and out without copies: a
+//! vector's `as_slice()` in, a view of the solver's own buffer out.
+//!
+//! ```
+//! use cgmres::{Horizon, InitSettings, Ocp, Settings, SingleShooting, Solver};
+//! use nalgebra::{DMatrixView, SVector, SVectorView};
+//!
+//! #[derive(Ocp)]
+//! #[ocp(states(p, v), inputs(a), dynamics(p = v, v = a),
+//!       stage_cost = 0.5 * (p * p + v * v + 0.1 * a * a))]
+//! struct DoubleIntegrator;
+//!
+//! let settings = Settings { stages: 10, horizon: Horizon::fixed(0.5), ..Settings::default() };
+//! let mut solver = SingleShooting::new(DoubleIntegrator, settings)?;
+//! let x = SVector::<f64, 2>::new(1.0, 0.0);
+//! solver.init_zero_horizon(0.0, x.as_slice(), &[0.0], &InitSettings::default())?;
+//! solver.update(0.0, x.as_slice())?;
+//! let u = SVectorView::<f64, 1>::from_slice(solver.input());
+//! assert!(u[0] < 0.0); // pushes back towards the origin
+//! // The predicted states, one column per stage: stage-major storage is column-major.
+//! let xs = DMatrixView::from_slice(solver.rollout(0.0, x.as_slice())?, 2, 11);
+//! assert_eq!(xs.column(0), x);
+//! # Ok::<(), cgmres::Error>(())
+//! ```
+//!
 //! ## Example
 //! A double integrator driven to the origin:
 //!
@@ -181,8 +226,12 @@
 //! assert!(info.error_before < 1e-6 && solver.input()[0].abs() <= 15.0);
 //! # Ok::<(), cgmres::Error>(())
 //! ```
+#![cfg_attr(not(feature = "std"), no_std)]
 #![warn(missing_docs)]
 
+extern crate alloc;
+
+mod clock;
 mod continuation;
 mod core;
 mod error;
@@ -210,6 +259,7 @@ mod solver;
 mod status;
 mod vector;
 
+pub use clock::Clock;
 pub use error::{Error, SettingsError};
 pub use gmres::{LinearOperator, MatrixFreeGmres};
 pub use horizon::Horizon;
@@ -232,6 +282,6 @@ pub use cgmres_derive::Ocp;
 #[doc(hidden)]
 pub mod __private {
     pub use crate::inequality::{Inequality, Method};
-    pub use crate::math::{cos, logistic, sin, sin_cos, softplus};
+    pub use crate::math;
     pub use crate::ocp::{Ocp, QuadraticModel};
 }

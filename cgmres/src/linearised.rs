@@ -62,7 +62,7 @@ pub struct Linearised<O> {
     phi: f64,
     phix: Vec<f64>,
     phixx: Vec<f64>,
-    _problem: std::marker::PhantomData<fn() -> O>,
+    _problem: core::marker::PhantomData<fn() -> O>,
 }
 
 impl<O: QuadraticModel> Linearised<O> {
@@ -86,7 +86,7 @@ impl<O: QuadraticModel> Linearised<O> {
             phi: ocp.terminal_cost(t, x, &w),
             phix: vec![0.0; nx],
             phixx: vec![0.0; nx * nx],
-            _problem: std::marker::PhantomData,
+            _problem: core::marker::PhantomData,
         };
         ocp.f(t, x, u, &w, &mut m.f);
         ocp.f_x(t, x, u, &w, &mut m.a);

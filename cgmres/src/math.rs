@@ -1,13 +1,125 @@
-//! Sine and cosine for model code: the `libm` crate's, within one ulp of the system library's
-//! and, being Rust, inlined into the solver's stage loops (`sin_cos` 9.5 against 10.9 ns a call
-//! in isolation, `cartpole_model/sin_cos_*` in the benchmarks; switching the generated code to
-//! them made the derived cart-pole's update 7 % faster). `#[derive(Ocp)]` uses them; hand-written
-//! models can too.
+//! Elementary functions for model code and the solver's kernels, the same with and without the
+//! standard library.
+//!
+//! Sine and cosine are the `libm` crate's, within one ulp of the system library's and, being
+//! Rust, inlined into the solver's stage loops (`sin_cos` 9.5 against 10.9 ns a call in
+//! isolation, `cartpole_model/sin_cos_*` in the benchmarks; switching the generated code to them
+//! made the derived cart-pole's update 7 % faster). The others are the standard library's with
+//! the `std` feature and `libm`'s without it (`no_std`). `#[derive(Ocp)]` writes every function
+//! through this module; hand-written models can use it too, and then build either way.
 //!
 //! ```
 //! let (s, c) = cgmres::math::sin_cos(0.5);
 //! assert!((s - 0.5f64.sin()).abs() < 1e-15 && (c - 0.5f64.cos()).abs() < 1e-15);
+//! assert_eq!(cgmres::math::powi(2.0, -3), 0.125);
 //! ```
+
+/// Functions of one argument: the standard library's method with `std`, `libm`'s without.
+macro_rules! unary {
+    ($($(#[$doc:meta])* $name:ident => $libm:ident;)*) => {$(
+        $(#[$doc])*
+        #[inline(always)]
+        pub fn $name(x: f64) -> f64 {
+            #[cfg(feature = "std")]
+            {
+                x.$name()
+            }
+            #[cfg(not(feature = "std"))]
+            {
+                libm::$libm(x)
+            }
+        }
+    )*};
+}
+
+/// Functions of two arguments, likewise.
+macro_rules! binary {
+    ($($(#[$doc:meta])* $name:ident => $libm:ident;)*) => {$(
+        $(#[$doc])*
+        #[inline(always)]
+        pub fn $name(x: f64, y: f64) -> f64 {
+            #[cfg(feature = "std")]
+            {
+                x.$name(y)
+            }
+            #[cfg(not(feature = "std"))]
+            {
+                libm::$libm(x, y)
+            }
+        }
+    )*};
+}
+
+unary! {
+    /// √x.
+    sqrt => sqrt;
+    /// eˣ.
+    exp => exp;
+    /// ln x.
+    ln => log;
+    /// log₁₀ x.
+    log10 => log10;
+    /// tan x.
+    tan => tan;
+    /// asin x.
+    asin => asin;
+    /// acos x.
+    acos => acos;
+    /// atan x.
+    atan => atan;
+    /// sinh x.
+    sinh => sinh;
+    /// cosh x.
+    cosh => cosh;
+    /// tanh x.
+    tanh => tanh;
+}
+
+binary! {
+    /// atan2(x, y): the angle of the point (y, x), as `x.atan2(y)` writes it.
+    atan2 => atan2;
+    /// xʸ.
+    powf => pow;
+    /// √(x² + y²) without overflow.
+    hypot => hypot;
+}
+
+/// |x|.
+#[inline(always)]
+pub fn abs(x: f64) -> f64 {
+    x.abs()
+}
+
+/// The sign of x: 1 for +0 and positive x, −1 for −0 and negative x, NaN for NaN.
+#[inline(always)]
+pub fn signum(x: f64) -> f64 {
+    x.signum()
+}
+
+/// xⁿ for an integer n (by repeated squaring without `std`).
+#[inline(always)]
+pub fn powi(x: f64, n: i32) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.powi(n)
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        let (mut base, mut k, mut r) = (x, n.unsigned_abs(), 1.0);
+        while k > 0 {
+            if k & 1 == 1 {
+                r *= base;
+            }
+            base *= base;
+            k >>= 1;
+        }
+        if n < 0 {
+            1.0 / r
+        } else {
+            r
+        }
+    }
+}
 
 /// sin x and cos x, sharing one argument reduction.
 #[inline(always)]

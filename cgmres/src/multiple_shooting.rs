@@ -28,13 +28,15 @@
 //! GMRES then sees only the inputs, the equality multipliers and the semi-smooth multipliers;
 //! ṡ and μ̇ come from the expansion.
 
-use std::time::Duration;
+use alloc::{vec, vec::Vec};
+use core::time::Duration;
 
 use crate::continuation::rhs;
 use crate::core::{fraction_to_boundary, state_rate, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
+use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::recovery::{recover, recovery_gmres, Work};
@@ -137,6 +139,7 @@ pub struct MultipleShooting<O: Ocp> {
 
 /// How [`MultipleShooting`] treats the dummy inputs and their multipliers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Dummies {
     /// As GMRES unknowns, like single shooting (the default).
     #[default]
@@ -462,7 +465,9 @@ fn pinned_error<O: Ocp>(
     nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, res)?;
     let nx = O::NX;
     let sq = |v: &[f64]| dot(v, v);
-    Ok((sq(res) + sq(&defect_x[nx..]) + sq(&defect_l[nx..])).sqrt())
+    Ok(math::sqrt(
+        sq(res) + sq(&defect_x[nx..]) + sq(&defect_l[nx..]),
+    ))
 }
 
 /// The trajectories of one evaluation along the offset recursions: states and costates,
@@ -745,8 +750,8 @@ impl<O: Ocp> MultipleShooting<O> {
         };
         u.copy_from_slice(u_trial);
         udot.copy_from_slice(delta);
-        std::mem::swap(xs, xs_new);
-        std::mem::swap(ls, ls_new);
+        core::mem::swap(xs, xs_new);
+        core::mem::swap(ls, ls_new);
         Ok(UpdateInfo {
             error_before,
             error_after,

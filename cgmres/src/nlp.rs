@@ -19,6 +19,7 @@ use crate::layout::Layout;
 use crate::ocp::{Ocp, QuadraticModel};
 use crate::settings::Integrator;
 use crate::vector::{first_non_finite, quotient};
+use alloc::{vec, vec::Vec};
 
 /// Signals sampled over one time grid, and the model's time values at its stages (Euler),
 /// cached by (t, Δτ).
@@ -180,14 +181,14 @@ impl Nlp {
         self.unrelax();
         for (i, spec) in self.specs.iter_mut().enumerate() {
             let new = read_inequality(ocp, i)?;
-            if std::mem::discriminant(&new.method) != std::mem::discriminant(&spec.method) {
+            if core::mem::discriminant(&new.method) != core::mem::discriminant(&spec.method) {
                 return Err(Error::MethodChanged(i));
             }
             *spec = new;
         }
         for (i, spec) in self.terminal_specs.iter_mut().enumerate() {
             let new = read_terminal_inequality(ocp, i)?;
-            if std::mem::discriminant(&new.method) != std::mem::discriminant(&spec.method) {
+            if core::mem::discriminant(&new.method) != core::mem::discriminant(&spec.method) {
                 return Err(Error::MethodChanged(O::NI + i));
             }
             *spec = new;
@@ -232,9 +233,9 @@ impl Nlp {
             (xs.len(), ls.len(), dummy_values.len()),
             (self.xs.len(), self.ls.len(), self.dummy_values.len())
         );
-        std::mem::swap(&mut self.xs, xs);
-        std::mem::swap(&mut self.ls, ls);
-        std::mem::swap(&mut self.dummy_values, dummy_values);
+        core::mem::swap(&mut self.xs, xs);
+        core::mem::swap(&mut self.ls, ls);
+        core::mem::swap(&mut self.dummy_values, dummy_values);
     }
 
     /// The dummy inputs and multipliers of the last condensed evaluation, per stage
@@ -581,8 +582,8 @@ impl Nlp {
         {
             *r = relaxed(s);
         }
-        std::mem::swap(&mut self.specs, &mut self.read_specs);
-        std::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
+        core::mem::swap(&mut self.specs, &mut self.read_specs);
+        core::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
         self.relaxed = true;
         true
     }
@@ -590,8 +591,8 @@ impl Nlp {
     /// Undoes [`relax`](Self::relax), if it was in force.
     pub(crate) fn unrelax(&mut self) {
         if self.relaxed {
-            std::mem::swap(&mut self.specs, &mut self.read_specs);
-            std::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
+            core::mem::swap(&mut self.specs, &mut self.read_specs);
+            core::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
             self.relaxed = false;
         }
     }
@@ -614,7 +615,7 @@ impl Nlp {
         u: &[f64],
     ) -> Result<Option<Error>, Error> {
         self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
-        let xs = std::mem::take(&mut self.xs);
+        let xs = core::mem::take(&mut self.xs);
         let found = self.outside(ocp, t, dtau, &xs, u);
         self.xs = xs;
         found

@@ -9,6 +9,8 @@
 //! prediction may leave its domain). Change a field through a [`RateLimited`] value, or write the
 //! change as a signal that ramps, and F stays bounded through it.
 
+use alloc::vec::Vec;
+
 /// A value that follows its target at a bounded rate.
 ///
 /// ```

@@ -8,6 +8,7 @@ use crate::horizon::Horizon;
 /// Both come with their exact discrete adjoint, so the residual the solver drives to zero is the
 /// true gradient of the discretised problem.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum Integrator {
     /// Explicit Euler, `x⁺ = x + Δτ·f(t, x, u)`: Ohtsuka's and AutoGenU's discretisation.
     Euler,
@@ -43,6 +44,8 @@ impl Integrator {
 /// assert!(Settings { stages: 0, ..s }.validate().is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Settings {
     /// Δt: the time between two updates, in seconds (> 0). Default 1e-3.
     pub sampling_time: f64,
@@ -88,6 +91,8 @@ pub struct Settings {
 /// assert!(s.validate().is_ok());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Recovery {
     /// ‖F‖ above which an update recovers first (≥ 0). Default +∞ (never).
     pub threshold: f64,
@@ -156,6 +161,8 @@ impl Settings {
 
 /// Settings of the initialisers (Newton–GMRES, zero-horizon and dense Newton).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct InitSettings {
     /// Stop when ‖F‖ ≤ this (> 0). Default 1e-8.
     pub tolerance: f64,

@@ -1,7 +1,8 @@
 //! The single-shooting C/GMRES solver: the facade that ties the NLP, the continuation operator
 //! and GMRES together.
 
-use std::time::Duration;
+use alloc::{vec, vec::Vec};
+use core::time::Duration;
 
 use crate::continuation::{rhs, ForwardDifference};
 use crate::core::{fraction_to_boundary, project, state_rate, Core, Times};

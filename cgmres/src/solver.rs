@@ -8,7 +8,7 @@ use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
 use crate::status::{InitInfo, UpdateInfo};
 
-use std::time::Instant;
+use crate::clock::{Clock, Stopwatch};
 
 /// A Continuation/GMRES solver: [`SingleShooting`](crate::SingleShooting) or
 /// [`MultipleShooting`](crate::MultipleShooting).
@@ -89,6 +89,26 @@ pub trait Solver {
     /// The problem, to change its parameters between updates.
     fn ocp_mut(&mut self) -> &mut Self::Problem {
         &mut self.core_mut().ocp
+    }
+
+    /// Sets the clock [`UpdateInfo::elapsed`] and [`InitInfo::elapsed`] are read from (see
+    /// [`Clock`]): the application's own time base, for example a cycle counter without `std`,
+    /// where there is no default clock and the elapsed times are zero until one is set.
+    ///
+    /// ```
+    /// use cgmres::{Ocp, Settings, SingleShooting, Solver};
+    /// #[derive(Ocp)]
+    /// #[ocp(states(x), inputs(u), dynamics(x = u), stage_cost = 0.5 * (x * x + u * u))]
+    /// struct Scalar;
+    /// use core::time::Duration;
+    /// let mut solver = SingleShooting::new(Scalar, Settings::default())?;
+    /// solver.set_clock(|| Duration::from_micros(42)); // a clock that stands still
+    /// solver.init_with_solution(0.0, &vec![0.0; solver.solution().len()])?;
+    /// assert_eq!(solver.update(0.0, &[0.0])?.elapsed, Duration::ZERO);
+    /// # Ok::<(), cgmres::Error>(())
+    /// ```
+    fn set_clock(&mut self, clock: Clock) {
+        self.core_mut().clock = clock;
     }
 
     /// The settings (fixed at construction).
@@ -198,7 +218,8 @@ pub trait Solver {
 
     /// Dense Newton on the full horizon: the Jacobian of F by forward differences (one residual
     /// per unknown), factorised by faer. The robust reference for problems small enough to form
-    /// it.
+    /// it. Feature `dense` (on by default).
+    #[cfg(feature = "dense")]
     fn init_dense_newton(
         &mut self,
         t0: f64,
@@ -212,7 +233,9 @@ pub trait Solver {
     }
 
     /// Solves the zero-length-horizon problem at (t0, x0) (one stage, λ = φ_x, exact for a
-    /// horizon that grows from zero) by dense Newton, and copies it to every stage.
+    /// horizon that grows from zero) by Newton, and copies it to every stage. The Newton
+    /// directions are dense LU solves with the `dense` feature and, without it, GMRES with as
+    /// many iterations as the stage has unknowns (exact up to rounding).
     fn init_zero_horizon(
         &mut self,
         t0: f64,
@@ -228,6 +251,8 @@ pub trait Solver {
     /// Dense Newton on the single-shooting residual from the current U (for example after a
     /// parameter change, or to follow a homotopy), at (t, x); the solver takes the result and
     /// U̇ = 0 (multiple shooting simulates its trajectories from it at the next update).
+    /// Feature `dense` (on by default).
+    #[cfg(feature = "dense")]
     fn refine_dense_newton(
         &mut self,
         t: f64,
@@ -259,7 +284,7 @@ pub(crate) fn relaxing<S: Solver>(
     x: &[f64],
     step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
 ) -> Result<UpdateInfo, Error> {
-    let start = Instant::now();
+    let watch = Stopwatch::start(solver.core().clock);
     let out = match step(solver, t, x) {
         Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
             .map(|info| UpdateInfo {
@@ -270,7 +295,7 @@ pub(crate) fn relaxing<S: Solver>(
     };
     solver.core_mut().nlp.unrelax();
     out.map(|info| UpdateInfo {
-        elapsed: start.elapsed(),
+        elapsed: watch.elapsed(),
         ..info
     })
 }

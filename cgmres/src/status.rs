@@ -1,9 +1,11 @@
 //! What an update or an initialisation reports.
 
-use std::time::Duration;
+use core::time::Duration;
 
 /// What GMRES did in one solve.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct GmresInfo {
     /// Arnoldi iterations run.
     pub iterations: usize,
@@ -21,6 +23,8 @@ pub struct GmresInfo {
 /// assert!(info.error_before == 0.0 && info.error_after.is_none());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct UpdateInfo {
     /// ‖F(t, x, U)‖₂, the optimality error of the solution the update started from.
     pub error_before: f64,
@@ -50,6 +54,7 @@ pub struct UpdateInfo {
 
 /// What an initialiser reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct InitInfo {
     /// Whether ‖F‖ reached the tolerance.
     pub converged: bool,

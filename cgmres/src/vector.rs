@@ -1,6 +1,8 @@
 //! Named vector kernels: the dense operations on `&[f64]` that the solvers, GMRES and the
 //! initialisers share. Each states its formula; none allocates.
 
+use crate::math;
+
 /// `a·b`.
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -76,7 +78,7 @@ fn total(acc: &[f64; 8]) -> f64 {
 /// `‖a‖₂`.
 #[inline]
 pub(crate) fn norm(a: &[f64]) -> f64 {
-    dot(a, a).sqrt()
+    math::sqrt(dot(a, a))
 }
 
 /// `y += alpha·x`.

@@ -1,0 +1,134 @@
+//! The `serde` feature: a controller's configuration written to a file and read back equal,
+//! a hand-written settings file read as meant, and the reports round-trip.
+#![cfg(feature = "serde")]
+
+use std::time::Duration;
+
+use cgmres::{
+    Dummies, GmresInfo, Horizon, InitInfo, InitSettings, Integrator, Method, Recovery, Settings,
+    UpdateInfo,
+};
+
+/// A configuration file as an application would keep it.
+#[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Config {
+    solver: Settings,
+    init: InitSettings,
+    dummies: Dummies,
+    bound: Method,
+}
+
+#[test]
+fn settings_round_trip_through_toml() {
+    let config = Config {
+        solver: Settings {
+            sampling_time: 2e-3,
+            zeta: 500.0,
+            kmax: 7,
+            stages: 40,
+            horizon: Horizon::growing(1.5, 2.0),
+            integrator: Integrator::Rk4 { substeps: 3 },
+            measure_error_after: false,
+            recovery: Recovery {
+                threshold: 0.5,
+                evaluations: 30,
+                krylov: 12,
+            },
+            ..Settings::default()
+        },
+        init: InitSettings {
+            tolerance: 1e-10,
+            ..InitSettings::default()
+        },
+        dummies: Dummies::ClosedForm,
+        bound: Method::RelaxedBarrier {
+            weight: 1e-3,
+            delta: 0.05,
+        },
+    };
+    let text = toml::to_string(&config).unwrap();
+    let back: Config = toml::from_str(&text).unwrap();
+    assert_eq!(back, config, "{text}");
+    // The defaults, with recovery's infinite threshold (TOML writes `inf`), survive too.
+    let defaults = Config {
+        solver: Settings::default(),
+        init: InitSettings::default(),
+        dummies: Dummies::default(),
+        bound: Method::Dummy { weight: 0.1 },
+    };
+    let text = toml::to_string(&defaults).unwrap();
+    assert_eq!(toml::from_str::<Config>(&text).unwrap(), defaults, "{text}");
+}
+
+#[test]
+fn a_partial_settings_file_takes_the_defaults_for_the_rest() {
+    // A misspelt key is an error, not a setting silently left at its default.
+    let typo = "[solver]\nstage = 50\n[init]\n";
+    let err = toml::from_str::<Config>(typo).unwrap_err().to_string();
+    assert!(err.contains("stage"), "{err}");
+    let text = r#"
+        dummies = "Unknowns"
+        bound = { Barrier = { weight = 0.01 } }
+
+        [solver]
+        stages = 50
+        integrator = { Rk4 = { substeps = 2 } }
+        horizon = { final_length = 1.0, rate = 0.0 }
+
+        [init]
+        max_iterations = 10
+    "#;
+    let config: Config = toml::from_str(text).unwrap();
+    let expected = Config {
+        solver: Settings {
+            stages: 50,
+            integrator: Integrator::Rk4 { substeps: 2 },
+            horizon: Horizon::fixed(1.0),
+            ..Settings::default()
+        },
+        init: InitSettings {
+            max_iterations: 10,
+            ..InitSettings::default()
+        },
+        dummies: Dummies::Unknowns,
+        bound: Method::Barrier { weight: 0.01 },
+    };
+    assert_eq!(config, expected);
+    assert!(config.solver.validate().is_ok());
+}
+
+#[test]
+fn reports_round_trip_through_json() {
+    let update = UpdateInfo {
+        error_before: 1.25e-3,
+        error_after: Some(3.5e-4),
+        gmres: GmresInfo {
+            iterations: 10,
+            residual: 2e-9,
+            relative_residual: 1e-7,
+        },
+        step: 0.5,
+        recovery_evaluations: 4,
+        error_recovered: Some(0.1),
+        relaxed: true,
+        elapsed: Duration::from_nanos(61_234),
+    };
+    let json = serde_json::to_string(&update).unwrap();
+    assert_eq!(
+        serde_json::from_str::<UpdateInfo>(&json).unwrap(),
+        update,
+        "{json}"
+    );
+    let init = InitInfo {
+        converged: true,
+        iterations: 6,
+        error: 4e-11,
+        elapsed: Duration::from_micros(812),
+    };
+    let json = serde_json::to_string(&init).unwrap();
+    assert_eq!(
+        serde_json::from_str::<InitInfo>(&json).unwrap(),
+        init,
+        "{json}"
+    );
+}
