@@ -18,6 +18,7 @@ cat > "$out/c/run.c" <<'C'
 void *cgmres_cartpole_new(void);
 int cgmres_cartpole_start(void *c, double t, const double *x);
 int cgmres_cartpole_update(void *c, double t, const double *x, double *u);
+unsigned long cgmres_heap_used(void);
 int main(void) {
   double x[4] = {0, 0, 0, 0}, u = 0, umax = 0;
   void *c = cgmres_cartpole_new();
@@ -26,7 +27,7 @@ int main(void) {
     if (cgmres_cartpole_update(c, k * 1e-3, x, &u) != 0) return 2;
     if (fabs(u) > umax) umax = fabs(u);
   }
-  printf("2000 updates, max |u| = %.3f\n", umax);
+  printf("2000 updates, max |u| = %.3f, heap in use %lu bytes\n", umax, cgmres_heap_used());
   return umax > 0.0 && umax <= 15.0 ? 0 : 3;
 }
 C

@@ -15,7 +15,8 @@ use linked_list_allocator::LockedHeap;
 
 use crate::Controller;
 
-/// Bytes of heap: the solver's buffers (about 60 KiB for N = 100) and the initialiser's.
+/// Bytes of heap: the solver's buffers and the initialiser's temporaries (`size.sh` prints what
+/// the controller holds after starting).
 const HEAP_BYTES: usize = 256 * 1024;
 
 #[global_allocator]
@@ -52,6 +53,12 @@ pub extern "C" fn cgmres_cartpole_new() -> *mut Controller {
         Ok(c) => Box::into_raw(Box::new(c)),
         Err(_) => core::ptr::null_mut(),
     }
+}
+
+/// Bytes of the heap in use.
+#[no_mangle]
+pub extern "C" fn cgmres_heap_used() -> usize {
+    ALLOCATOR.lock().used()
 }
 
 /// Starts the controller at time `t` and state `x` (4 values); 0 on success, 1 on an error,
