@@ -100,11 +100,14 @@ pub trait Solver {
     /// #[derive(Ocp)]
     /// #[ocp(states(x), inputs(u), dynamics(x = u), stage_cost = 0.5 * (x * x + u * u))]
     /// struct Scalar;
+    /// use core::sync::atomic::{AtomicU64, Ordering};
     /// use core::time::Duration;
+    /// // A stand-in for a hardware counter: 5 µs pass between two readings.
+    /// static MICROS: AtomicU64 = AtomicU64::new(0);
     /// let mut solver = SingleShooting::new(Scalar, Settings::default())?;
-    /// solver.set_clock(|| Duration::from_micros(42)); // a clock that stands still
+    /// solver.set_clock(|| Duration::from_micros(MICROS.fetch_add(5, Ordering::Relaxed)));
     /// solver.init_with_solution(0.0, &vec![0.0; solver.solution().len()])?;
-    /// assert_eq!(solver.update(0.0, &[0.0])?.elapsed, Duration::ZERO);
+    /// assert_eq!(solver.update(0.0, &[0.0])?.elapsed, Duration::from_micros(5));
     /// # Ok::<(), cgmres::Error>(())
     /// ```
     fn set_clock(&mut self, clock: Clock) {
