@@ -10,12 +10,55 @@
 //!
 //! the Jacobian taken at U + h·U̇₀ rather than at U (the same to O(h·|U̇₀|), below the forward
 //! differences' own error), so an update costs kmax + 2 residual evaluations.
+//!
+//! The same linear model predicts the optimality error after the update for free: with
+//! r = b − A·ΔU̇ the GMRES residual, (F_1 − F)/h + A·ΔU̇ = −ζF − r, so the full step gives
+//!
+//! ```text
+//! F(t + Δt, x + Δt·ẋ, U + Δt·U̇) ≈ F + Δt·(−ζF − r) = (1 − ζΔt)·F − Δt·r
+//! ```
+//!
+//! to first order in Δt ([`estimated_error`]). It leaves out the O(Δt²) curvature of F along the
+//! step and the forward differences' error, which a measured error includes.
 
 use crate::error::Error;
-use crate::gmres::LinearOperator;
+use crate::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::vector::advance;
+
+/// The continuation's linear model of ‖F‖ after a full step, √(‖(1 − ζΔt)·F_r − Δt·r‖² +
+/// (1 − ζΔt)²·rest²): F_r the rows GMRES solved for (`f`, in the order of `r`, their GMRES
+/// residual), `rest()` the norm of the remaining rows of the error the update started from (the
+/// multiple-shooting defects and closed-form rows, which the continuation makes decay exactly at
+/// ζ). `r` is overwritten as scratch. With ζΔt = 1, as by default, it is Δt·‖r‖ and `gmres`'s
+/// Givens estimate gives it without forming r.
+pub(crate) fn estimated_error(
+    zeta: f64,
+    dt: f64,
+    gmres: &MatrixFreeGmres,
+    residual: f64,
+    f: impl Iterator<Item = f64>,
+    rest: impl FnOnce() -> f64,
+    r: &mut [f64],
+) -> f64 {
+    let decay = 1.0 - zeta * dt;
+    if decay.abs() <= 1e-12 {
+        return dt * residual;
+    }
+    gmres.residual(r);
+    let sq: f64 = r
+        .iter()
+        .zip(f)
+        .map(|(ri, fi)| {
+            let e = decay * fi - dt * ri;
+            e * e
+        })
+        .sum();
+    let rest = rest();
+    math::sqrt(sq + decay * decay * rest * rest)
+}
 
 /// `b = −ζF − (F_1 − F)/h`.
 pub(crate) fn rhs(zeta: f64, h: f64, res: &[f64], res_shift: &[f64], b: &mut [f64]) {

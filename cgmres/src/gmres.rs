@@ -47,6 +47,9 @@ pub struct MatrixFreeGmres {
     y: Vec<f64>,
     /// The number of coefficients of the last solve.
     last: usize,
+    /// The norm of the last basis vector stored (1, or its unnormalised length where the solve
+    /// stopped before normalising it).
+    last_norm: f64,
 }
 
 impl MatrixFreeGmres {
@@ -63,6 +66,7 @@ impl MatrixFreeGmres {
             g: vec![0.0; kmax + 1],
             y: vec![0.0; kmax],
             last: 0,
+            last_norm: 1.0,
         }
     }
 
@@ -75,6 +79,58 @@ impl MatrixFreeGmres {
     /// vectors the operator was applied to, in order); empty before a solve or when b = 0.
     pub fn coefficients(&self) -> &[f64] {
         &self.y[..self.last]
+    }
+
+    /// Writes the residual vector `b − A·x` of the last solve into `r` (n values), from the
+    /// Arnoldi data alone: no application of the operator. It is g_k·V_{k+1}·Qᵀ·e_{k+1}, the last
+    /// Givens-rotated right-hand side component carried back through the rotations into the
+    /// Krylov basis; its norm is [`GmresInfo::residual`]. Zero before a solve or when b = 0.
+    ///
+    /// ```
+    /// # use cgmres::{Error, LinearOperator, MatrixFreeGmres};
+    /// # struct Diag;
+    /// # impl LinearOperator for Diag {
+    /// #     fn dim(&self) -> usize { 3 }
+    /// #     fn apply(&mut self, x: &[f64], y: &mut [f64]) -> Result<(), Error> {
+    /// #         for i in 0..3 { y[i] = (i + 1) as f64 * x[i]; }
+    /// #         Ok(())
+    /// #     }
+    /// # }
+    /// let mut gmres = MatrixFreeGmres::new(3, 1);
+    /// let (b, mut x, mut r) = ([1.0, 1.0, 1.0], [0.0; 3], [0.0; 3]);
+    /// gmres.solve(&mut Diag, &b, &mut x, 0.0)?;
+    /// gmres.residual(&mut r);
+    /// for i in 0..3 {
+    ///     assert!((r[i] - (b[i] - (i + 1) as f64 * x[i])).abs() < 1e-14);
+    /// }
+    /// # Ok::<(), Error>(())
+    /// ```
+    pub fn residual(&self, r: &mut [f64]) {
+        let (n, k) = (self.n, self.last);
+        r.fill(0.0);
+        if k == 0 {
+            return;
+        }
+        // e = Q_kᵀ·(0, …, 0, g_k), rotation by rotation from the last, into r as it goes:
+        // only e_i (finished once rotation i is undone) and the carried e_{i+1} are live.
+        let mut carried = self.g[k];
+        for i in (0..k).rev() {
+            let (c, s) = (self.cos[i], self.sin[i]);
+            // (e_i, e_{i+1}) ← (c·0 − s·carried, s·0 + c·carried), e_i's own part being 0.
+            let (ei, ei1) = (-s * carried, c * carried);
+            let scale = if i + 1 == k {
+                if self.last_norm > 0.0 {
+                    1.0 / self.last_norm
+                } else {
+                    0.0
+                }
+            } else {
+                1.0
+            };
+            axpy(ei1 * scale, &self.basis[(i + 1) * n..(i + 2) * n], r);
+            carried = ei;
+        }
+        axpy(carried, &self.basis[..n], r);
     }
 
     /// Solves `A·x = b` from `x = 0` and writes the Krylov solution into `x`.
@@ -158,9 +214,11 @@ impl MatrixFreeGmres {
             self.g[j + 1] = -s * self.g[j];
             self.g[j] *= c;
             residual = self.g[j + 1].abs();
+            self.last_norm = hnext;
             if hnext <= f64::EPSILON * beta || residual <= tolerance * beta {
                 break;
             }
+            self.last_norm = 1.0;
             let inv = 1.0 / hnext;
             w.iter_mut().for_each(|wi| *wi *= inv);
         }
@@ -309,6 +367,37 @@ mod tests {
             assert!(info.residual <= last + 1e-14);
             last = info.residual;
         }
+    }
+
+    #[test]
+    fn residual_vector_is_b_minus_a_x() {
+        let n = 30;
+        let mut seed = 11;
+        let mut a: Vec<f64> = (0..n * n).map(|_| 0.3 * lcg(&mut seed)).collect();
+        for i in 0..n {
+            a[i * n + i] += 2.0 + i as f64 * 0.1;
+        }
+        let b: Vec<f64> = (0..n).map(|_| lcg(&mut seed)).collect();
+        let mut op = Dense { n, a };
+        // Budgets that stop at kmax, a tolerance that stops early (the last basis vector left
+        // unnormalised), and the full space (residual at rounding).
+        for (k, tol) in [(1, 0.0), (4, 0.0), (9, 0.0), (30, 1e-3), (30, 0.0)] {
+            let mut gmres = MatrixFreeGmres::new(n, k);
+            let mut x = vec![0.0; n];
+            let info = gmres.solve(&mut op, &b, &mut x, tol).unwrap();
+            let mut ax = vec![0.0; n];
+            op.apply(&x, &mut ax).unwrap();
+            let mut r = vec![1.0; n];
+            gmres.residual(&mut r);
+            for i in 0..n {
+                let exact = b[i] - ax[i];
+                assert!((r[i] - exact).abs() < 1e-12, "k {k}: {} vs {exact}", r[i]);
+            }
+            assert!((norm(&r) - info.residual).abs() < 1e-12, "k {k}");
+        }
+        let mut r = vec![1.0; n];
+        MatrixFreeGmres::new(n, 3).residual(&mut r);
+        assert!(r.iter().all(|&v| v == 0.0));
     }
 
     #[test]

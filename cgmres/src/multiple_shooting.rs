@@ -31,7 +31,7 @@
 use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
-use crate::continuation::rhs;
+use crate::continuation::{estimated_error, rhs};
 use crate::core::{fraction_to_boundary, state_rate, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
@@ -734,6 +734,17 @@ impl<O: Ocp> MultipleShooting<O> {
                     .outside(ocp, t_next, dtau_next, xs_new, u_trial)?
                     .is_none())
         })?;
+        // The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
+        let start = error_recovered.unwrap_or(error_before);
+        let error_estimate = (step == 1.0).then(|| {
+            let f = kept.iter().map(|&i| res[i]);
+            let rest = || {
+                let solved: f64 = kept.iter().map(|&i| res[i] * res[i]).sum();
+                math::sqrt((start * start - solved).max(0.0))
+            };
+            let info = gmres_info.residual;
+            estimated_error(s.zeta, s.sampling_time, gmres, info, f, rest, b_kept)
+        });
         let error_after = if s.measure_error_after {
             advance(x, xdot, s.sampling_time, x_shift);
             let at = Point {
@@ -755,6 +766,7 @@ impl<O: Ocp> MultipleShooting<O> {
         Ok(UpdateInfo {
             error_before,
             error_after,
+            error_estimate,
             gmres: gmres_info,
             step,
             recovery_evaluations,

@@ -4,7 +4,7 @@
 use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
-use crate::continuation::{rhs, ForwardDifference};
+use crate::continuation::{estimated_error, rhs, ForwardDifference};
 use crate::core::{fraction_to_boundary, project, state_rate, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
@@ -216,6 +216,18 @@ impl<O: Ocp> SingleShooting<O> {
                     .barrier_violation(ocp, t_next, dtau_next, x_shift, u_trial)?
                     .is_none())
         })?;
+        let error_estimate = (step == 1.0).then(|| {
+            let f = res.iter().copied();
+            estimated_error(
+                s.zeta,
+                s.sampling_time,
+                gmres,
+                gmres_info.residual,
+                f,
+                || 0.0,
+                b,
+            )
+        });
         let error_after = if s.measure_error_after {
             nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift)?;
             Some(norm(res_shift))
@@ -227,6 +239,7 @@ impl<O: Ocp> SingleShooting<O> {
         Ok(UpdateInfo {
             error_before,
             error_after,
+            error_estimate,
             gmres: gmres_info,
             step,
             recovery_evaluations,

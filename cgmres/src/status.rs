@@ -31,6 +31,18 @@ pub struct UpdateInfo {
     /// ‖F(t + Δt, x + Δt·ẋ, U⁺)‖₂, the optimality error of the new solution at the predicted next
     /// time and state; `None` unless `Settings::measure_error_after`.
     pub error_after: Option<f64>,
+    /// The optimality error after the update as the continuation's linear model predicts it,
+    /// from what the update already has (F before, the GMRES residual; no evaluation of F):
+    /// ‖(1 − ζΔt)·F − Δt·r‖, r the GMRES residual vector, which is Δt·‖r‖ for ζΔt = 1 (free)
+    /// and costs k vector updates of U's length otherwise. It is first order: it leaves out the
+    /// O(Δt²) curvature of F along the step. With ζΔt < 1 it is within 2× of
+    /// [`error_after`](Self::error_after) at nearly every update of the standard problems'
+    /// closed loops; with ζΔt = 1 the measured error is mostly that curvature and the estimate
+    /// a floor, close in multiple shooting (median ratio 0.7–0.97) and far below in single
+    /// shooting on an unstable plant (`tests/estimate.rs` in the repository has the table).
+    /// `None` where the step was shortened ([`step`](Self::step) < 1), where the model does not
+    /// apply.
+    pub error_estimate: Option<f64>,
     /// The GMRES solve of the continuation equation.
     pub gmres: GmresInfo,
     /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
