@@ -5,7 +5,8 @@
 use cgmres::{Ocp, Solver};
 use cgmres_embedded::{settings, CartPole, Controller};
 
-/// One sample of the plant: the model's dynamics by RK4 in `n` substeps.
+/// One sample of the plant: the model's dynamics by RK4 in `n` substeps. (Not
+/// `cgmres::sim::rk4_step`: the `sim` feature would bring std into the build this test is for.)
 fn plant(model: &CartPole, x: &mut [f64; 4], u: f64, dt: f64, n: usize) {
     let f = |x: &[f64; 4]| {
         let mut d = [0.0; 4];

@@ -112,23 +112,21 @@ impl MatrixFreeGmres {
             return;
         }
         // e = Q_kᵀ·(0, …, 0, g_k), rotation by rotation from the last, into r as it goes:
-        // only e_i (finished once rotation i is undone) and the carried e_{i+1} are live.
-        let mut carried = self.g[k];
-        for i in (0..k).rev() {
+        // undoing rotation i, (e_i, e_{i+1}) ← (−s·carried, c·carried) finishes e_{i+1} and
+        // carries e_i on. The last stored vector is v_k times its length where the solve stopped
+        // before normalising it.
+        let (c, s) = (self.cos[k - 1], self.sin[k - 1]);
+        let tail = if self.last_norm > 0.0 {
+            c * self.g[k] / self.last_norm
+        } else {
+            0.0
+        };
+        axpy(tail, &self.basis[k * n..(k + 1) * n], r);
+        let mut carried = -s * self.g[k];
+        for i in (0..k - 1).rev() {
             let (c, s) = (self.cos[i], self.sin[i]);
-            // (e_i, e_{i+1}) ← (c·0 − s·carried, s·0 + c·carried), e_i's own part being 0.
-            let (ei, ei1) = (-s * carried, c * carried);
-            let scale = if i + 1 == k {
-                if self.last_norm > 0.0 {
-                    1.0 / self.last_norm
-                } else {
-                    0.0
-                }
-            } else {
-                1.0
-            };
-            axpy(ei1 * scale, &self.basis[(i + 1) * n..(i + 2) * n], r);
-            carried = ei;
+            axpy(c * carried, &self.basis[(i + 1) * n..(i + 2) * n], r);
+            carried *= -s;
         }
         axpy(carried, &self.basis[..n], r);
     }
@@ -157,6 +155,7 @@ impl MatrixFreeGmres {
         }
         x.fill(0.0);
         self.last = 0;
+        self.last_norm = 1.0;
         let beta = norm(b);
         if !beta.is_finite() {
             return Err(Error::GmresBreakdown { iteration: 0 });
@@ -214,11 +213,10 @@ impl MatrixFreeGmres {
             self.g[j + 1] = -s * self.g[j];
             self.g[j] *= c;
             residual = self.g[j + 1].abs();
-            self.last_norm = hnext;
             if hnext <= f64::EPSILON * beta || residual <= tolerance * beta {
+                self.last_norm = hnext;
                 break;
             }
-            self.last_norm = 1.0;
             let inv = 1.0 / hnext;
             w.iter_mut().for_each(|wi| *wi *= inv);
         }

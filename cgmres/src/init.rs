@@ -6,7 +6,6 @@ use alloc::{vec, vec::Vec};
 use faer::{linalg::solvers::Solve, Mat};
 
 use crate::clock::{Clock, Stopwatch};
-
 use crate::core::Core;
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};

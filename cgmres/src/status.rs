@@ -35,9 +35,9 @@ pub struct UpdateInfo {
     /// from what the update already has (F before, the GMRES residual; no evaluation of F):
     /// ‖(1 − ζΔt)·F − Δt·r‖, r the GMRES residual vector, which is Δt·‖r‖ for ζΔt = 1 (free)
     /// and costs k vector updates of U's length otherwise. It is first order: it leaves out the
-    /// O(Δt²) curvature of F along the step. With ζΔt < 1 it is within 2× of
-    /// [`error_after`](Self::error_after) at nearly every update of the standard problems'
-    /// closed loops; with ζΔt = 1 the measured error is mostly that curvature and the estimate
+    /// O(Δt²) curvature of F along the step. With ζΔt < 1 it was within 2× of
+    /// [`error_after`](Self::error_after) at 99.8 % or more of the updates of the closed loops
+    /// measured (cart-pole, hexacopter, pendubot); with ζΔt = 1 the measured error is mostly that curvature and the estimate
     /// a floor, close in multiple shooting (median ratio 0.7–0.97) and far below in single
     /// shooting on an unstable plant (`tests/estimate.rs` in the repository has the table).
     /// `None` where the step was shortened ([`step`](Self::step) < 1), where the model does not

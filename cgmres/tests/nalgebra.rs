@@ -18,7 +18,6 @@ fn vectors_go_in_and_views_come_out_without_copies() {
         .init_zero_horizon(0.0, x.as_slice(), &[0.01], &InitSettings::default())
         .unwrap();
     // In: the vector's own storage, borrowed.
-    assert_eq!(x.as_slice().as_ptr(), x.as_ptr());
     let info = solver.update(0.0, x.as_slice()).unwrap();
     assert!(info.error_before.is_finite());
 

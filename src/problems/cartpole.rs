@@ -261,21 +261,14 @@ impl Model for CartPole {
 
 /// The same cart-pole written as math with `#[derive(Ocp)]` (no hand-written derivative), with
 /// the parameters of [`CartPole::default`].
-pub use cgmres_testkit::fixtures::CartPole as DerivedCartPole;
+pub use cgmres_embedded::CartPole as DerivedCartPole;
 
 /// The example's single-shooting settings (the reference C/GMRES benchmark's): Δt = 1 ms,
 /// ζ = 1000, T growing to 2 s, N = 100, kmax = 10, h = 1e-6 (at 1e-8 the badly conditioned F_U
-/// makes the outcome depend on rounding, see tests/cartpole.rs).
+/// makes the outcome depend on rounding, see tests/cartpole.rs); the no-std controller's
+/// (`cgmres_embedded::settings`).
 pub fn single_shooting_settings() -> Settings {
-    Settings {
-        sampling_time: 1e-3,
-        zeta: 1000.0,
-        fd_step: 1e-6,
-        kmax: 10,
-        stages: 100,
-        horizon: Horizon::growing(2.0, 1.0),
-        ..Settings::default()
-    }
+    cgmres_embedded::settings()
 }
 
 /// The example's multiple-shooting settings: T = 2 s fixed, kmax = 5, h = 1e-8, otherwise as
