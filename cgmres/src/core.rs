@@ -5,7 +5,8 @@ use crate::clock::{self, Clock};
 use crate::error::{check_len, Error};
 use crate::layout::Layout;
 use crate::nlp::{Nlp, Trajectory};
-use crate::ocp::Ocp;
+use crate::ocp::{project, Ocp};
+use crate::prediction::Predictor;
 use crate::settings::Settings;
 use alloc::{vec, vec::Vec};
 
@@ -67,6 +68,8 @@ pub struct Core<O: Ocp> {
     pub(crate) projected: Vec<f64>,
     /// Where elapsed times come from.
     pub(crate) clock: Clock,
+    /// The prediction of the next measured state.
+    pub(crate) predictor: Predictor,
 }
 
 impl<O: Ocp> Core<O> {
@@ -88,6 +91,7 @@ impl<O: Ocp> Core<O> {
             initialized: false,
             projected: vec![0.0; 2 * O::NU],
             clock: clock::DEFAULT,
+            predictor: Predictor::new::<O>(settings.prediction),
         })
     }
 
@@ -180,36 +184,5 @@ impl<O: Ocp> Core<O> {
         self.udot.fill(0.0);
         self.keep_current();
         Ok(())
-    }
-}
-
-/// The first inputs of `u`, each projected onto its box `Ocp::input_bounds` (max, then min: no
-/// panic for a NaN or an empty box), into `out` (NU values).
-#[inline]
-pub(crate) fn project<O: Ocp>(ocp: &O, u: &[f64], out: &mut [f64]) {
-    for (k, p) in out.iter_mut().enumerate() {
-        let (lower, upper) = ocp.input_bounds(k);
-        *p = u[k].max(lower).min(upper);
-    }
-}
-
-/// ẋ = f(t, x, u₀, w(t)), the model's rate of the measured state, which must be finite.
-pub(crate) fn state_rate<O: Ocp>(
-    ocp: &O,
-    nlp: &mut Nlp,
-    t: f64,
-    dtau: f64,
-    x: &[f64],
-    u0: &[f64],
-    xdot: &mut [f64],
-) -> Result<(), Error> {
-    let w = nlp.signals_now(ocp, t, dtau)?;
-    ocp.f(t, x, u0, w, xdot);
-    match xdot.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(Error::NonFiniteState {
-            index,
-            value: xdot[index],
-        }),
-        None => Ok(()),
     }
 }

@@ -27,9 +27,15 @@ pub enum SettingsError {
         /// The rejected value.
         value: f64,
     },
-    /// The RK4 integrator needs at least one sub-step per stage.
-    #[error("`integrator`: RK4 needs at least 1 sub-step per stage, got {0}")]
-    Substeps(usize),
+    /// An RK4 integrator (of the stages, or of the prediction over a sample) needs at least one
+    /// sub-step.
+    #[error("`{name}`: RK4 needs at least 1 sub-step, got {value}")]
+    Substeps {
+        /// The field's name.
+        name: &'static str,
+        /// The rejected value.
+        value: usize,
+    },
 }
 
 /// Everything that can go wrong in `cgmres`.

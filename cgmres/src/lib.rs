@@ -247,6 +247,7 @@ pub mod math;
 mod multiple_shooting;
 mod nlp;
 mod ocp;
+mod prediction;
 #[cfg(feature = "qp")]
 pub mod qp;
 mod recovery;
@@ -270,7 +271,7 @@ pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
 pub use ocp::{Ocp, QuadraticModel};
 pub use reference::{RateLimited, Sampled};
-pub use settings::{InitSettings, Integrator, Recovery, Settings};
+pub use settings::{HeldInput, InitSettings, Integrator, Prediction, Recovery, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
 pub use status::{GmresInfo, InitInfo, UpdateInfo};

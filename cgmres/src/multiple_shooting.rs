@@ -32,7 +32,7 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs};
-use crate::core::{fraction_to_boundary, state_rate, Core, Times};
+use crate::core::{fraction_to_boundary, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
@@ -412,6 +412,10 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
 
     /// The stored states x₀..x_N (x₀ the state of the last update; empty before the first
     /// update or [`set_trajectories`](MultipleShooting::set_trajectories)).
+    fn predicted_next_state(&self) -> &[f64] {
+        &self.x_shift
+    }
+
     fn predicted_states(&self) -> &[f64] {
         if self.trajectories {
             &self.xs
@@ -633,9 +637,14 @@ impl<O: Ocp> MultipleShooting<O> {
         } = self;
         let kept: &[usize] = kept;
         let Core {
-            ocp, nlp, u, udot, ..
+            ocp,
+            nlp,
+            u,
+            udot,
+            predictor,
+            ..
         } = core;
-        state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
+        predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
         advance(x, xdot, h, x_shift);
         let (offset_x, offset_l, dummies): (&[f64], &[f64], &[f64]) =
             (defect_x, defect_l, dummy_offsets);
@@ -745,8 +754,8 @@ impl<O: Ocp> MultipleShooting<O> {
             let info = gmres_info.residual;
             estimated_error(s.zeta, s.sampling_time, gmres, info, f, rest, b_kept)
         });
+        advance(x, xdot, s.sampling_time, x_shift);
         let error_after = if s.measure_error_after {
-            advance(x, xdot, s.sampling_time, x_shift);
             let at = Point {
                 t: t_next,
                 dtau: dtau_next,

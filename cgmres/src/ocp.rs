@@ -282,3 +282,13 @@ pub trait QuadraticModel: Ocp {
         luu: &mut [f64],
     );
 }
+
+/// The first inputs of `u`, each projected onto its box `Ocp::input_bounds` (max, then min: no
+/// panic for a NaN or an empty box), into `out` (NU values).
+#[inline]
+pub(crate) fn project<O: Ocp>(ocp: &O, u: &[f64], out: &mut [f64]) {
+    for (k, p) in out.iter_mut().enumerate() {
+        let (lower, upper) = ocp.input_bounds(k);
+        *p = u[k].max(lower).min(upper);
+    }
+}

@@ -29,6 +29,68 @@ impl Integrator {
     }
 }
 
+/// Which input the plant holds over the sample [t, t + Δt) after an update at t, as the
+/// update's prediction of the next measured state assumes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum HeldInput {
+    /// The first input of the solution the update steps from (after any recovery), projected
+    /// onto its box: [`Solver::current_input`](crate::Solver::current_input). Ohtsuka's and
+    /// AutoGenU's prediction ẋ = f(t, x, u(t)).
+    Current,
+    /// The updated solution's first input, projected onto its box: what
+    /// [`Solver::projected_input`](crate::Solver::projected_input) returns after the update (the
+    /// input AutoGenU applies), predicted to first order as u₀ + Δt·u̇₀ from the direction the
+    /// update starts with.
+    Updated,
+}
+
+/// How an update predicts the measured state at the next sample, x(t + Δt): the point its
+/// continuation step aims at (through ẋ, the mean rate over the sample) and where
+/// `error_after` is measured.
+///
+/// The default, explicit Euler with the current input, is the reference implementation's. Its
+/// error, about Δt²/2·ẍ plus Δt²·f_u·u̇ when the plant receives the updated input, is invisible
+/// where the optimality error depends little on the state, but single shooting over the horizon
+/// of an unstable plant amplifies it: on the cart-pole balancing after a 1 m setpoint step
+/// (T = 1 s, N = 50, the plant receiving the updated input), ‖F‖ at the start of each update is
+/// a median 340 times the `error_after` the update before measured at its predicted state with
+/// the default (around 1e-2 against 5e-5), 2.3 times with RK4 and [`HeldInput::Updated`]
+/// (`tests/prediction.rs`). Choose `input` to match what the application applies, and RK4 for
+/// single shooting of an unstable or fast plant. RK4 costs four evaluations of f instead of
+/// one, negligible beside F.
+///
+/// ```
+/// use cgmres::{HeldInput, Integrator, Prediction, Settings};
+/// let s = Settings {
+///     prediction: Prediction {
+///         integrator: Integrator::Rk4 { substeps: 1 },
+///         input: HeldInput::Updated,
+///     },
+///     ..Settings::default()
+/// };
+/// assert!(s.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct Prediction {
+    /// How the model is integrated over the sampling time (RK4's `substeps` per sample).
+    /// Default [`Integrator::Euler`].
+    pub integrator: Integrator,
+    /// The input held over the sample. Default [`HeldInput::Current`].
+    pub input: HeldInput,
+}
+
+impl Default for Prediction {
+    fn default() -> Self {
+        Prediction {
+            integrator: Integrator::Euler,
+            input: HeldInput::Current,
+        }
+    }
+}
+
 /// Settings of the continuation solver.
 ///
 /// ```
@@ -71,6 +133,8 @@ pub struct Settings {
     pub measure_error_after: bool,
     /// Bounded recovery when tracking is lost (off by default).
     pub recovery: Recovery,
+    /// How the next measured state is predicted. Default: Euler with the current input.
+    pub prediction: Prediction,
 }
 
 /// Bounded recovery inside `update`: when the optimality error of the solution an update starts
@@ -126,6 +190,7 @@ impl Default for Settings {
             integrator: Integrator::Euler,
             measure_error_after: true,
             recovery: Recovery::default(),
+            prediction: Prediction::default(),
         }
     }
 }
@@ -153,7 +218,16 @@ impl Settings {
             return Err(SettingsError::Stages(self.stages));
         }
         if let Integrator::Rk4 { substeps: 0 } = self.integrator {
-            return Err(SettingsError::Substeps(0));
+            return Err(SettingsError::Substeps {
+                name: "integrator",
+                value: 0,
+            });
+        }
+        if let Integrator::Rk4 { substeps: 0 } = self.prediction.integrator {
+            return Err(SettingsError::Substeps {
+                name: "prediction.integrator",
+                value: 0,
+            });
         }
         self.horizon.validate()
     }

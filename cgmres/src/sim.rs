@@ -8,15 +8,17 @@ use crate::error::Error;
 use crate::ocp::Ocp;
 use crate::solver::Solver;
 
-/// Which input the plant receives over a sample [t, t + Δt).
+/// Which input the plant receives over a sample [t, t + Δt). Set the solver's
+/// [`Prediction::input`](crate::Prediction) to match ([`HeldInput::Current`](crate::HeldInput)
+/// for `Current`, `Updated` for the others) where the optimality error is sensitive to the state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Applied {
     /// The first input of the solution the update at t produced (meant for t + Δt): the most
     /// recent one, as AutoGenU applies it.
     Updated,
     /// [`Solver::current_input`]: the first input of the solution the update at t stepped from
-    /// (after any recovery), projected: the input its prediction ẋ = f(t, x, u) assumed, so the
-    /// prediction matches the plant.
+    /// (after any recovery), projected: the input the default prediction of the next state
+    /// assumes.
     Current,
     /// [`Updated`](Self::Updated) projected onto the inputs' boxes
     /// ([`Solver::projected_input`]): what an actuator that saturates would receive.

@@ -5,10 +5,10 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs, ForwardDifference};
-use crate::core::{fraction_to_boundary, project, state_rate, Core, Times};
+use crate::core::{fraction_to_boundary, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
-use crate::ocp::Ocp;
+use crate::ocp::{project, Ocp};
 use crate::recovery::{recover, recovery_gmres, Work};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
@@ -108,6 +108,10 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         &mut self.core
     }
 
+    fn predicted_next_state(&self) -> &[f64] {
+        &self.x_shift
+    }
+
     fn predicted_states(&self) -> &[f64] {
         self.core.nlp.states()
     }
@@ -157,6 +161,7 @@ impl<O: Ocp> SingleShooting<O> {
             u,
             udot,
             projected,
+            predictor,
             ..
         } = core;
         nlp.residual(ocp, t, dtau, x, u, res)?;
@@ -179,7 +184,7 @@ impl<O: Ocp> SingleShooting<O> {
         };
         // The input the prediction below assumes.
         project(ocp, u, &mut projected[O::NU..]);
-        state_rate(ocp, nlp, t, dtau, x, &u[..O::NU], xdot)?;
+        predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
         advance(x, xdot, h, x_shift);
         advance(u, udot, h, u_shift);
         nlp.residual(ocp, ts, dtau_s, x_shift, u_shift, res_shift)?;

@@ -63,6 +63,13 @@ pub trait Solver {
     /// use [`rollout`](Self::rollout).
     fn predicted_states(&self) -> &[f64];
 
+    /// The state the last update predicted for the next sample, x(t + Δt) (see
+    /// [`Prediction`](crate::Prediction)): where its new solution is meant to be used and its
+    /// `error_after` measured. Compare it with the next measurement to see how far the model and
+    /// the prediction are from the plant. NX values; meaningful after an update that returned
+    /// `Ok` (zeros before the first).
+    fn predicted_next_state(&self) -> &[f64];
+
     /// The rollout of the current solution: the states x₀..x_N ((N + 1)·NX values,
     /// stage-major) that its inputs produce from the state `x` at time `t`, on the horizon's
     /// grid at t, through the solver's own integrator. One forward pass; allocates nothing.
@@ -166,15 +173,17 @@ pub trait Solver {
     }
 
     /// The first inputs of the solution the last update stepped from (after its recovery), each
-    /// projected onto its box: the input the update's prediction ẋ = f(t, x, u) assumed, the
-    /// optimal input for the measured state. After an initialiser, the first inputs it found.
+    /// projected onto its box: the input the default prediction of the next state assumes
+    /// ([`HeldInput::Current`](crate::HeldInput)), the optimal input for the measured state.
+    /// After an initialiser, the first inputs it found.
     ///
     /// [`projected_input`](Self::projected_input) is the updated solution's (meant for
     /// t + Δt, as AutoGenU applies it). Where the optimality error is sensitive to the state
-    /// (single shooting over a long horizon of an unstable plant) the plant receiving this one
-    /// keeps the next measured state where the update predicted it: on the cart-pole after a
-    /// 1 m step, ‖F‖ at the next sample stays at 5e-5 with this input and jumps to 1.2e-2 with
-    /// the updated one.
+    /// (single shooting over a long horizon of an unstable plant) the prediction must assume the
+    /// input the plant receives: on the cart-pole after a 1 m step, with the default prediction,
+    /// ‖F‖ at the next sample stays at 5e-5 when the plant receives this input and jumps to
+    /// 1.2e-2 with the updated one; to apply the updated one, predict with
+    /// [`HeldInput::Updated`](crate::HeldInput) and RK4 (see [`Prediction`](crate::Prediction)).
     fn current_input(&self) -> &[f64] {
         self.core().current()
     }

@@ -1,7 +1,8 @@
 //! Every rejected input gives its error value, never a panic, and the solver stays usable.
 
 use cgmres::{
-    Error, Horizon, InitSettings, Integrator, Ocp, Settings, SettingsError, SingleShooting, Solver,
+    Error, HeldInput, Horizon, InitSettings, Integrator, Ocp, Prediction, Settings, SettingsError,
+    SingleShooting, Solver,
 };
 use cgmres_testkit::dual::Auto;
 use cgmres_testkit::fixtures::Rich;
@@ -124,7 +125,23 @@ fn each_bad_setting_is_named() {
             integrator: Integrator::Rk4 { substeps: 0 },
             ..base
         }),
-        SettingsError::Substeps(0)
+        SettingsError::Substeps {
+            name: "integrator",
+            value: 0
+        }
+    );
+    assert_eq!(
+        settings_error(Settings {
+            prediction: Prediction {
+                integrator: Integrator::Rk4 { substeps: 0 },
+                input: HeldInput::Updated,
+            },
+            ..base
+        }),
+        SettingsError::Substeps {
+            name: "prediction.integrator",
+            value: 0
+        }
     );
 }
 

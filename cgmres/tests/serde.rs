@@ -5,8 +5,8 @@
 use std::time::Duration;
 
 use cgmres::{
-    Dummies, GmresInfo, Horizon, InitInfo, InitSettings, Integrator, Method, Recovery, Settings,
-    UpdateInfo,
+    Dummies, GmresInfo, HeldInput, Horizon, InitInfo, InitSettings, Integrator, Method, Prediction,
+    Recovery, Settings, UpdateInfo,
 };
 
 /// A configuration file as an application would keep it.
@@ -33,6 +33,10 @@ fn settings_round_trip_through_toml() {
                 threshold: 0.5,
                 evaluations: 30,
                 krylov: 12,
+            },
+            prediction: Prediction {
+                integrator: Integrator::Rk4 { substeps: 2 },
+                input: HeldInput::Updated,
             },
             ..Settings::default()
         },
@@ -74,6 +78,7 @@ fn a_partial_settings_file_takes_the_defaults_for_the_rest() {
         stages = 50
         integrator = { Rk4 = { substeps = 2 } }
         horizon = { final_length = 1.0, rate = 0.0 }
+        prediction = { input = "Updated" }
 
         [init]
         max_iterations = 10
@@ -84,6 +89,10 @@ fn a_partial_settings_file_takes_the_defaults_for_the_rest() {
             stages: 50,
             integrator: Integrator::Rk4 { substeps: 2 },
             horizon: Horizon::fixed(1.0),
+            prediction: Prediction {
+                input: HeldInput::Updated,
+                ..Prediction::default()
+            },
             ..Settings::default()
         },
         init: InitSettings {

@@ -8,7 +8,8 @@ pub mod models;
 
 use cgmres::sim::rk4_step;
 use cgmres::{
-    Horizon, InitSettings, MultipleShooting, Ocp, Recovery, Settings, SingleShooting, Solver,
+    HeldInput, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Prediction, Recovery,
+    Settings, SingleShooting, Solver,
 };
 
 use crate::haptic::model::{
@@ -146,6 +147,20 @@ pub const RECOVERY: Recovery = Recovery {
     evaluations: 50,
     krylov: 40,
 };
+
+/// The prediction of the next state every stress run uses: RK4 over the sample, holding the
+/// input the plant receives (the updated one, projected, unless the setup applies the current
+/// one).
+pub fn prediction(setup: &Setup) -> Prediction {
+    Prediction {
+        integrator: Integrator::Rk4 { substeps: 1 },
+        input: if setup.apply_current {
+            HeldInput::Current
+        } else {
+            HeldInput::Updated
+        },
+    }
+}
 
 /// Runs `scenario` with `solver` (not yet initialised; it is initialised by dense Newton at
 /// (0, x0)) against a plant that starts as a copy of the model.
@@ -486,6 +501,10 @@ fn run_both<O: StressModel>(
     scenarios: &[Scenario],
     out: &mut Vec<Outcome>,
 ) {
+    let settings = Settings {
+        prediction: prediction(setup),
+        ..settings
+    };
     for scenario in scenarios {
         for shooting in Shooting::BOTH {
             let trace = match shooting {

@@ -1,0 +1,141 @@
+//! The prediction of the next measured state: ẋ, the model's mean rate over one sample, from the
+//! measured state and the input the plant is assumed to hold (see [`Prediction`]).
+
+use alloc::{vec, vec::Vec};
+
+use crate::error::Error;
+use crate::nlp::Nlp;
+use crate::ocp::{project, Ocp};
+use crate::settings::{HeldInput, Integrator, Prediction};
+
+/// RK4's nodes: (time as a fraction of the step, weight of the rate, where the next node's
+/// point lies along this rate as a fraction of the step).
+const RK4_NODES: [(f64, f64, f64); 4] = [
+    (0.0, 1.0, 0.5),
+    (0.5, 2.0, 0.5),
+    (0.5, 2.0, 1.0),
+    (1.0, 1.0, 0.0),
+];
+
+/// The predictor's settings and work buffers, allocated once.
+#[derive(Debug, Clone)]
+pub(crate) struct Predictor {
+    prediction: Prediction,
+    /// [`HeldInput::Updated`]: the first inputs shifted by Δt·u̇₀, then projected (NU each;
+    /// empty otherwise).
+    shifted: Vec<f64>,
+    held: Vec<f64>,
+    /// RK4: a sub-step's start, its stage point, a stage's rate, the weighted sum of the rates
+    /// (NX each), the signals (NW); empty for Euler.
+    start: Vec<f64>,
+    point: Vec<f64>,
+    rate: Vec<f64>,
+    sum: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Predictor {
+    pub(crate) fn new<O: Ocp>(prediction: Prediction) -> Self {
+        let (nx, nw) = match prediction.integrator {
+            Integrator::Euler => (0, 0),
+            Integrator::Rk4 { .. } => (O::NX, O::NW),
+        };
+        let nu = match prediction.input {
+            HeldInput::Current => 0,
+            HeldInput::Updated => O::NU,
+        };
+        Predictor {
+            prediction,
+            shifted: vec![0.0; nu],
+            held: vec![0.0; nu],
+            start: vec![0.0; nx],
+            point: vec![0.0; nx],
+            rate: vec![0.0; nx],
+            sum: vec![0.0; nx],
+            w: vec![0.0; nw],
+        }
+    }
+
+    /// Writes into `xdot` the model's mean rate over the sample `dt` from (t, x) under the held
+    /// input, so that x + dt·ẋ is the predicted next state, and checks that it is finite. `u` and
+    /// `udot` are the solution and its direction (their first NU values are read); `dtau` is the
+    /// stage length of the grid at t, whose signals Euler reads.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn rate<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        nlp: &mut Nlp,
+        t: f64,
+        dtau: f64,
+        dt: f64,
+        x: &[f64],
+        u: &[f64],
+        udot: &[f64],
+        xdot: &mut [f64],
+    ) -> Result<(), Error> {
+        let Predictor {
+            prediction,
+            shifted,
+            held,
+            start,
+            point,
+            rate,
+            sum,
+            w,
+        } = self;
+        let held: &[f64] = match prediction.input {
+            HeldInput::Current => &u[..O::NU],
+            HeldInput::Updated => {
+                for ((s, ui), di) in shifted.iter_mut().zip(u).zip(udot) {
+                    *s = ui + dt * di;
+                }
+                project(ocp, shifted, held);
+                held
+            }
+        };
+        match prediction.integrator {
+            Integrator::Euler => {
+                let w = nlp.signals_now(ocp, t, dtau)?;
+                ocp.f(t, x, held, w, xdot);
+            }
+            Integrator::Rk4 { substeps } => {
+                let m = substeps.max(1);
+                let h = dt / m as f64;
+                xdot.fill(0.0);
+                for j in 0..m {
+                    let t0 = t + j as f64 * h;
+                    // The sub-step starts at x + dt·ẋ, ẋ summed over the sub-steps before.
+                    for ((s, xi), d) in start.iter_mut().zip(x).zip(xdot.iter()) {
+                        *s = xi + dt * d;
+                    }
+                    point.copy_from_slice(start);
+                    sum.fill(0.0);
+                    for (c, weight, next) in RK4_NODES {
+                        let tn = t0 + c * h;
+                        ocp.signals(tn, w);
+                        ocp.f(tn, point, held, w, rate);
+                        for (((a, p), s), k) in sum
+                            .iter_mut()
+                            .zip(point.iter_mut())
+                            .zip(start.iter())
+                            .zip(rate.iter())
+                        {
+                            *a += weight * k;
+                            *p = s + next * h * k;
+                        }
+                    }
+                    for (d, a) in xdot.iter_mut().zip(sum.iter()) {
+                        *d += a / (6.0 * m as f64);
+                    }
+                }
+            }
+        }
+        match xdot.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(Error::NonFiniteState {
+                index,
+                value: xdot[index],
+            }),
+            None => Ok(()),
+        }
+    }
+}
