@@ -1,8 +1,8 @@
 //! `update` allocates nothing after construction: counted by a global allocator, for both
-//! solvers, every inequality method, Euler and RK4, signals, time values and the
+//! solvers, every inequality method, Euler and RK4 (stages and prediction), signals, time values and the
 //! fraction-to-the-boundary check.
 
-use cgmres::{Horizon, Integrator, Ocp, Settings};
+use cgmres::{HeldInput, Horizon, Integrator, Ocp, Prediction, Settings};
 use cgmres_testkit::alloc::{allocations_in, update_allocations as count, Counting};
 use cgmres_testkit::dual::Auto;
 use cgmres_testkit::fixtures::{CartPole, Rich};
@@ -35,10 +35,15 @@ fn update_allocates_nothing() {
         ..Settings::default()
     };
     assert_eq!(count(CartPole::new(), euler, &[0.0; 4], &[0.01]), 0);
+    // RK4 on the stages and on the prediction of the next state, which holds the updated input.
     let rk4 = Settings {
         stages: 10,
         horizon: Horizon::fixed(0.5),
         integrator: Integrator::Rk4 { substeps: 2 },
+        prediction: Prediction {
+            integrator: Integrator::Rk4 { substeps: 3 },
+            input: HeldInput::Updated,
+        },
         ..Settings::default()
     };
     assert_eq!(
