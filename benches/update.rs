@@ -10,8 +10,8 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use cgmres::{
-    Dummies, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting,
-    Solver,
+    Dummies, HeldInput, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Prediction,
+    Settings, SingleShooting, Solver,
 };
 use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
 use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario};
@@ -253,6 +253,22 @@ fn updates(c: &mut Criterion) {
     report(
         "cart-pole SS N=100 kmax=10 (derived)",
         &mut derived,
+        &x,
+        100.0,
+    );
+    // The same with the next state predicted by RK4 holding the updated input: four evaluations
+    // of f per update instead of one.
+    let rk4_updated = Settings {
+        prediction: Prediction {
+            integrator: Integrator::Rk4 { substeps: 1 },
+            input: HeldInput::Updated,
+        },
+        ..cartpole_settings(100, 10)
+    };
+    let mut predicted = warmed(DerivedCartPole::new(), rk4_updated, &x, &[0.01], 3000);
+    report(
+        "cart-pole SS N=100 kmax=10 (derived), RK4 prediction of the updated input",
+        &mut predicted,
         &x,
         100.0,
     );

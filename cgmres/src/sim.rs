@@ -6,11 +6,12 @@ use std::path::Path;
 
 use crate::error::Error;
 use crate::ocp::Ocp;
+use crate::settings::{HeldInput, Integrator, Prediction};
 use crate::solver::Solver;
 
-/// Which input the plant receives over a sample [t, t + Δt). Set the solver's
-/// [`Prediction::input`](crate::Prediction) to match ([`HeldInput::Current`](crate::HeldInput)
-/// for `Current`, `Updated` for the others) where the optimality error is sensitive to the state.
+/// Which input the plant receives over a sample [t, t + Δt). Where the optimality error is
+/// sensitive to the state, give the solver the prediction that assumes it
+/// ([`prediction`](Self::prediction)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Applied {
     /// The first input of the solution the update at t produced (meant for t + Δt): the most
@@ -23,6 +24,29 @@ pub enum Applied {
     /// [`Updated`](Self::Updated) projected onto the inputs' boxes
     /// ([`Solver::projected_input`]): what an actuator that saturates would receive.
     Projected,
+}
+
+impl Applied {
+    /// The prediction of the next state that assumes this input: RK4 over the sample holding
+    /// the current input for [`Current`](Self::Current), the updated one otherwise (projected
+    /// onto its box, so for [`Updated`](Self::Updated) exact only inside it).
+    ///
+    /// ```
+    /// use cgmres::sim::Applied;
+    /// use cgmres::{HeldInput, Settings};
+    /// let settings = Settings { prediction: Applied::Projected.prediction(), ..Settings::default() };
+    /// assert_eq!(settings.prediction.input, HeldInput::Updated);
+    /// assert_eq!(Applied::Current.prediction().input, HeldInput::Current);
+    /// ```
+    pub fn prediction(self) -> Prediction {
+        Prediction {
+            integrator: Integrator::Rk4 { substeps: 1 },
+            input: match self {
+                Applied::Current => HeldInput::Current,
+                Applied::Updated | Applied::Projected => HeldInput::Updated,
+            },
+        }
+    }
 }
 
 /// How long to simulate and how finely to integrate the plant.

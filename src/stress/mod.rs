@@ -6,10 +6,10 @@
 
 pub mod models;
 
-use cgmres::sim::rk4_step;
+use cgmres::sim::{rk4_step, Applied};
 use cgmres::{
-    HeldInput, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Prediction, Recovery,
-    Settings, SingleShooting, Solver,
+    Horizon, InitSettings, MultipleShooting, Ocp, Prediction, Recovery, Settings, SingleShooting,
+    Solver,
 };
 
 use crate::haptic::model::{
@@ -152,13 +152,10 @@ pub const RECOVERY: Recovery = Recovery {
 /// input the plant receives (the updated one, projected, unless the setup applies the current
 /// one).
 pub fn prediction(setup: &Setup) -> Prediction {
-    Prediction {
-        integrator: Integrator::Rk4 { substeps: 1 },
-        input: if setup.apply_current {
-            HeldInput::Current
-        } else {
-            HeldInput::Updated
-        },
+    if setup.apply_current {
+        Applied::Current.prediction()
+    } else {
+        Applied::Projected.prediction()
     }
 }
 
