@@ -62,6 +62,7 @@ const RECOVERING: &[&str] = &[
     "hexacopter-mismatch+20-soft-multiple",
     "hexacopter-nonfinite-soft-single",
     "hexacopter-nonfinite-soft-multiple",
+    "flagship-torque-impulse-dummy-multiple",
 ];
 
 #[test]

@@ -12,7 +12,7 @@
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
 use crate::error::Error;
-use crate::inequality::{cost, cost_slope, inside, psi, slack, Role, Rows};
+use crate::inequality::{consistent_dummy, cost, cost_slope, inside, psi, slack, Role, Rows};
 use crate::inequality::{Inequality, Method};
 use crate::integrator::Stepper;
 use crate::layout::Layout;
@@ -619,6 +619,48 @@ impl Nlp {
         let found = self.outside(ocp, t, dtau, &xs, u);
         self.xs = xs;
         found
+    }
+
+    /// Re-seats collapsed dummy inputs: along the rollout of `u` from (t, x0), every dummy input
+    /// below a tenth of its consistent value s = √max(−ψ(z), s_min²) (it has fallen towards zero,
+    /// or through it, while its inequality is inactive: a point where the dummy's rows of F have
+    /// no derivative in the dummy and its multiplier, so Newton cannot leave it) is set to s, its
+    /// multiplier to r/(2s). Returns how many were; allocates nothing.
+    pub(crate) fn reseat_dummies<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &mut [f64],
+    ) -> Result<usize, Error> {
+        if self.layout.nd == 0 {
+            return Ok(0);
+        }
+        self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
+        let slot = self.grid(ocp, t, dtau)?;
+        let (nx, nw) = (O::NX, O::NW);
+        let stride = self.samples * nw;
+        let layout = self.layout;
+        let mut count = 0;
+        for i in 0..layout.stages {
+            let ti = t + i as f64 * dtau;
+            let xi = &self.xs[i * nx..(i + 1) * nx];
+            let w0 = &self.grids[slot].w[i * stride..i * stride + nw];
+            ocp.inequalities(ti, xi, &u[layout.u(i)], w0, &mut self.z);
+            for (j, spec) in self.specs.iter().enumerate() {
+                if let Role::Dummy(k) = self.roles[j] {
+                    let (s, mu) = consistent_dummy(spec, self.z[j]);
+                    let (d, m) = (layout.dummy(i).start + k, layout.mu_d(i).start + k);
+                    if u[d] < 0.1 * s {
+                        u[d] = s;
+                        u[m] = mu;
+                        count += 1;
+                    }
+                }
+            }
+        }
+        Ok(count)
     }
 
     /// The first stage at which the states `xs` ((N + 1)·NX values, slot i for stage i) with

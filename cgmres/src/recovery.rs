@@ -48,6 +48,24 @@ pub(crate) fn recover<O: Ocp>(
     budget: usize,
 ) -> (usize, f64) {
     let mut spent = 0;
+    // Collapsed dummy inputs first (a forward pass and a residual, counted as two): Newton
+    // cannot move them.
+    if budget >= 2 {
+        w.trial.copy_from_slice(u);
+        if let Ok(n) = nlp.reseat_dummies(ocp, t, dtau, x, w.trial) {
+            if n > 0 {
+                spent += 2;
+                if nlp.residual(ocp, t, dtau, x, w.trial, w.b).is_ok() {
+                    let e = norm(w.b);
+                    if e < error {
+                        u.copy_from_slice(w.trial);
+                        res.copy_from_slice(w.b);
+                        error = e;
+                    }
+                }
+            }
+        }
+    }
     while spent + w.gmres.kmax() < budget {
         for (bi, ri) in w.b.iter_mut().zip(res.iter()) {
             *bi = -ri;

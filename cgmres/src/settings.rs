@@ -141,7 +141,11 @@ pub struct Settings {
 /// from exceeds `threshold`, the update first spends at most `evaluations` extra residual
 /// evaluations on damped Newton–GMRES at the measured (t, x): each step `krylov` GMRES products
 /// for the direction, then trial points along it (the full step, halved while ‖F‖ does not
-/// fall), each one evaluation; then it continues as usual from the improved solution. The worst
+/// fall), each one evaluation; then it continues as usual from the improved solution. Before
+/// that, a dummy input that has collapsed below a tenth of its consistent value √(−ψ(z)) on
+/// the rollout (a point Newton cannot leave: the bound's row of F has almost no derivative
+/// there) is set back to it, its multiplier to r/(2s), where that lowers ‖F‖ (a forward pass
+/// and one evaluation, counted as two). The worst
 /// case is fixed: an update costs at most `evaluations` more than without recovery (multiple
 /// shooting, which recovers on the single-shooting residual and then takes its trajectories from
 /// the recovered inputs, three more).

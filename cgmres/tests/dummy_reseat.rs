@@ -1,0 +1,67 @@
+//! Recovery re-seats a collapsed dummy input. With the dummy s of an inactive bound near zero and
+//! its multiplier μ = r/(2s) huge, the bound's row ψ(z) + s² of F is far from zero but has no
+//! derivative in s or μ, so Newton cannot leave the point; recovery first sets such a dummy to
+//! its consistent value √(−ψ) (and μ to r/(2s)) and keeps it where that lowers ‖F‖. Without the
+//! re-seat the same budget leaves ‖F‖ at 8e5 from 7e6 (checked by disabling it); with it, 8e-14.
+
+use cgmres::{InitSettings, Ocp, Recovery, Settings, SingleShooting, Solver};
+use cgmres_testkit::fixtures::CartPole;
+
+const X: [f64; 4] = [0.0, 0.5, 0.0, 0.0];
+
+fn settings(recovery: Recovery) -> Settings {
+    Settings {
+        stages: 20,
+        horizon: cgmres::Horizon::fixed(0.5),
+        recovery,
+        ..Settings::default()
+    }
+}
+
+/// A converged solver whose dummy at `stage` is collapsed to 1e-7 (μ as ∂H/∂s = 0 makes it).
+fn collapsed(recovery: Recovery, stage: usize) -> (SingleShooting<CartPole>, f64) {
+    let mut solver = SingleShooting::new(CartPole::new(), settings(recovery)).unwrap();
+    let init = InitSettings {
+        tolerance: 1e-12,
+        ..InitSettings::default()
+    };
+    solver.init_dense_newton(0.0, &X, &[0.0], &init).unwrap();
+    let layout = solver.layout();
+    let mut u = solver.solution().to_vec();
+    let (d, m) = (layout.dummy(stage).start, layout.mu_d(stage).start);
+    let consistent = u[d];
+    let r = u[m] * 2.0 * u[d];
+    u[d] = 1e-7;
+    u[m] = r / (2.0 * 1e-7);
+    solver.init_with_solution(0.0, &u).unwrap();
+    (solver, consistent)
+}
+
+#[test]
+fn recovery_reseats_a_collapsed_dummy() {
+    const { assert!(CartPole::NI > 0) };
+    let recovery = Recovery {
+        threshold: 1e-6,
+        evaluations: 60,
+        krylov: 25,
+    };
+    let (mut solver, consistent) = collapsed(recovery, 7);
+    assert!(consistent > 1.0, "the bound is inactive: s = {consistent}");
+    let before = solver.optimality_error(0.0, &X).unwrap();
+    assert!(before > 1.0, "‖F‖ = {before}");
+    let info = solver.update(0.0, &X).unwrap();
+    let recovered = info.error_recovered.unwrap();
+    assert!(
+        recovered < 1e-10,
+        "‖F‖ {before:e} → {recovered:e} in {} evaluations",
+        info.recovery_evaluations
+    );
+
+    // The dummy is back at its consistent value, s² = −ψ(z) on the converged trajectory.
+    let layout = solver.layout();
+    let s = solver.solution()[layout.dummy(7).start];
+    assert!(
+        (s - consistent).abs() < 1e-3 * consistent,
+        "{s} against {consistent}"
+    );
+}
