@@ -34,9 +34,10 @@ impl Integrator {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum HeldInput {
-    /// The first input of the solution the update steps from (after any recovery), projected
-    /// onto its box: [`Solver::current_input`](crate::Solver::current_input). Ohtsuka's and
-    /// AutoGenU's prediction ẋ = f(t, x, u(t)).
+    /// The first input of the solution the update steps from (after any recovery), as it is:
+    /// Ohtsuka's and AutoGenU's prediction ẋ = f(t, x, u(t)).
+    /// [`Solver::current_input`](crate::Solver::current_input) is its projection onto the box
+    /// (the same inside it).
     Current,
     /// The updated solution's first input, projected onto its box: what
     /// [`Solver::projected_input`](crate::Solver::projected_input) returns after the update (the
