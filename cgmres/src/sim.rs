@@ -49,6 +49,18 @@ impl Applied {
     }
 }
 
+/// What [`simulate`] does when an update fails.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OnFailure {
+    /// Stop the run: the log ends with the sample before, [`Log::failure`] says where and why.
+    #[default]
+    Stop,
+    /// Hold the input applied last over the sample and go on, as a control loop must: the row's
+    /// error is NaN, [`Log::failure`] keeps the first failure and [`Log::failed_updates`] counts
+    /// them (the solver keeps its last good solution, see [`Error`]).
+    Hold,
+}
+
 /// How long to simulate and how finely to integrate the plant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoop {
@@ -58,6 +70,8 @@ pub struct ClosedLoop {
     pub plant_substeps: usize,
     /// Which input is applied.
     pub applied: Applied,
+    /// What a failed update does to the run. Default [`OnFailure::Stop`].
+    pub on_failure: OnFailure,
 }
 
 impl Default for ClosedLoop {
@@ -66,6 +80,7 @@ impl Default for ClosedLoop {
             duration: 10.0,
             plant_substeps: 10,
             applied: Applied::Updated,
+            on_failure: OnFailure::Stop,
         }
     }
 }
@@ -112,7 +127,7 @@ pub struct Log {
     pub x: Vec<f64>,
     /// Inputs applied from each sample time on, row-major.
     pub u: Vec<f64>,
-    /// ‖F‖ before each update.
+    /// ‖F‖ before each update (NaN where it failed).
     pub error: Vec<f64>,
     /// Wall-clock time of each update, in seconds.
     pub update_time: Vec<f64>,
@@ -120,8 +135,11 @@ pub struct Log {
     pub gmres_iterations: Vec<usize>,
     /// The fraction of each update's step taken (see [`UpdateInfo::step`](crate::UpdateInfo)).
     pub step: Vec<f64>,
-    /// Where and why the run stopped early, if it did.
+    /// The first failed update (where the run stopped, with [`OnFailure::Stop`]) or where the
+    /// plant's state stopped being finite (where it stopped either way), if any.
     pub failure: Option<(f64, Error)>,
+    /// How many updates failed (at most 1 with [`OnFailure::Stop`]).
+    pub failed_updates: usize,
 }
 
 impl Log {
@@ -177,8 +195,8 @@ impl Log {
 /// Before each update `hook(t, x, solver)` may change the plant state (a disturbance), the
 /// problem's parameters through [`Solver::ocp_mut`] (a mode switch, a new setpoint), or the
 /// solver itself (refine or re-initialise it). The run stops early, with the reason in
-/// [`Log::failure`], when an update fails or the plant state stops being finite. The solver
-/// must be initialised.
+/// [`Log::failure`], when the plant state stops being finite, and when an update fails unless
+/// [`ClosedLoop::on_failure`] holds the last input instead. The solver must be initialised.
 pub fn simulate<S, P, H>(
     solver: &mut S,
     mut plant: P,
@@ -203,29 +221,41 @@ where
     };
     let mut x = x0.to_vec();
     let mut work = vec![0.0; 5 * nx];
-    let mut u = vec![0.0; nu];
+    // Held should the first update fail: the initialised solution's first input, projected.
+    let mut u = solver.current_input().to_vec();
     for k in 0..steps {
         let t = t0 + k as f64 * dt;
         hook(t, &mut x, solver);
         let info = match solver.update(t, &x) {
-            Ok(info) => info,
+            Ok(info) => Some(info),
             Err(e) => {
-                log.failure = Some((t, e));
-                break;
+                log.failed_updates += 1;
+                let stop = config.on_failure == OnFailure::Stop;
+                if log.failure.is_none() {
+                    log.failure = Some((t, e));
+                }
+                if stop {
+                    break;
+                }
+                None
             }
         };
-        match config.applied {
-            Applied::Updated => u.copy_from_slice(solver.input()),
-            Applied::Projected => u.copy_from_slice(solver.projected_input()),
-            Applied::Current => u.copy_from_slice(solver.current_input()),
+        if info.is_some() {
+            match config.applied {
+                Applied::Updated => u.copy_from_slice(solver.input()),
+                Applied::Projected => u.copy_from_slice(solver.projected_input()),
+                Applied::Current => u.copy_from_slice(solver.current_input()),
+            }
         }
         log.t.push(t);
         log.x.extend_from_slice(&x);
         log.u.extend_from_slice(&u);
-        log.error.push(info.error_before);
-        log.update_time.push(info.elapsed.as_secs_f64());
-        log.gmres_iterations.push(info.gmres.iterations);
-        log.step.push(info.step);
+        log.error.push(info.map_or(f64::NAN, |i| i.error_before));
+        log.update_time
+            .push(info.map_or(0.0, |i| i.elapsed.as_secs_f64()));
+        log.gmres_iterations
+            .push(info.map_or(0, |i| i.gmres.iterations));
+        log.step.push(info.map_or(0.0, |i| i.step));
         let h = dt / m as f64;
         for j in 0..m {
             rk4_step(&mut plant, t + j as f64 * h, h, &mut x, &u, &mut work);

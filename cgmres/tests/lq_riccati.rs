@@ -257,6 +257,7 @@ fn closed_loop_applies_the_chosen_input() {
             duration: 1e-3,
             plant_substeps: 1,
             applied,
+            ..ClosedLoop::default()
         };
         let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
         manual.update(0.0, &x0).unwrap();

@@ -155,6 +155,7 @@ fn the_simulated_plant_receives_the_projected_input() {
         duration: 3.0,
         plant_substeps: 1,
         applied: Applied::Projected,
+        ..ClosedLoop::default()
     };
     let plant = |_t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
         dx[0] = x[1];

@@ -236,6 +236,7 @@ pub fn run_adaptive<M: HapticModel>(
         duration: scenario.duration,
         plant_substeps: ctl.plant_substeps,
         applied: ctl.applied,
+        ..ClosedLoop::default()
     };
     let log = simulate(&mut solver, dynamics, 0.0, &x0, &config, hook);
     let run = to_run(&log, plant.into_inner(), scenario);
