@@ -592,7 +592,7 @@ impl<O: Ocp> MultipleShooting<O> {
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
         let (recovery_evaluations, error_recovered) = self.recover(t, dtau, x, error_before)?;
-        // The input the prediction below assumes.
+        // The input the update steps from (`current_input`).
         self.core.keep_current();
         let decay = 1.0 - h * s.zeta;
         for d in self.defect_x.iter_mut().chain(self.defect_l.iter_mut()) {

@@ -55,14 +55,7 @@ pub(crate) fn recover<O: Ocp>(
         if let Ok(n) = nlp.reseat_dummies(ocp, t, dtau, x, w.trial) {
             if n > 0 {
                 spent += 2;
-                if nlp.residual(ocp, t, dtau, x, w.trial, w.b).is_ok() {
-                    let e = norm(w.b);
-                    if e < error {
-                        u.copy_from_slice(w.trial);
-                        res.copy_from_slice(w.b);
-                        error = e;
-                    }
-                }
+                take_if_lower(ocp, nlp, (t, dtau, x), w.trial, w.b, u, res, &mut error);
             }
         }
     }
@@ -93,16 +86,9 @@ pub(crate) fn recover<O: Ocp>(
         while spent < budget {
             advance(u, w.d, alpha, w.trial);
             spent += 1;
-            // A trial whose prediction fails (a barrier left, an overflow) is no improvement.
-            if nlp.residual(ocp, t, dtau, x, w.trial, w.b).is_ok() {
-                let e = norm(w.b);
-                if e < error {
-                    u.copy_from_slice(w.trial);
-                    res.copy_from_slice(w.b);
-                    error = e;
-                    improved = true;
-                    break;
-                }
+            if take_if_lower(ocp, nlp, (t, dtau, x), w.trial, w.b, u, res, &mut error) {
+                improved = true;
+                break;
             }
             alpha *= 0.5;
         }
@@ -111,4 +97,31 @@ pub(crate) fn recover<O: Ocp>(
         }
     }
     (spent, error)
+}
+
+/// Evaluates F at `trial` into `b` and, where ‖F‖ is below `error`, takes it: `u` and `res`
+/// become the trial point and its residual. A trial whose evaluation fails (a barrier left, an
+/// overflow) is no improvement.
+#[allow(clippy::too_many_arguments)]
+fn take_if_lower<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    (t, dtau, x): (f64, f64, &[f64]),
+    trial: &[f64],
+    b: &mut [f64],
+    u: &mut [f64],
+    res: &mut [f64],
+    error: &mut f64,
+) -> bool {
+    if nlp.residual(ocp, t, dtau, x, trial, b).is_err() {
+        return false;
+    }
+    let e = norm(b);
+    if e < *error {
+        u.copy_from_slice(trial);
+        res.copy_from_slice(b);
+        *error = e;
+        return true;
+    }
+    false
 }

@@ -56,7 +56,7 @@ pub enum HeldInput {
 /// of an unstable plant amplifies it: on the cart-pole balancing after a 1 m setpoint step
 /// (T = 1 s, N = 50, the plant receiving the updated input), ‖F‖ at the start of each update is
 /// a median 340 times the `error_after` the update before measured at its predicted state with
-/// the default (around 1e-2 against 5e-5), 2.3 times with RK4 and [`HeldInput::Updated`]
+/// the default, 2.3 times with RK4 and [`HeldInput::Updated`]
 /// (`tests/prediction.rs`). Choose `input` to match what the application applies, and RK4 for
 /// single shooting of an unstable or fast plant. RK4 costs four evaluations of f instead of
 /// one, negligible beside F.

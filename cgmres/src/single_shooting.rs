@@ -182,7 +182,7 @@ impl<O: Ocp> SingleShooting<O> {
         } else {
             (0, None)
         };
-        // The input the prediction below assumes.
+        // The input the update steps from (`current_input`).
         project(ocp, u, &mut projected[O::NU..]);
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
         advance(x, xdot, h, x_shift);
