@@ -314,22 +314,24 @@ impl Nlp {
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
+        let (sd, nu) = (self.layout.stage_dim(), self.layout.nu);
         self.xs[..nx].copy_from_slice(x0);
         for i in 0..self.layout.stages {
             let ti = t + i as f64 * dtau;
             let (done, rest) = self.xs.split_at_mut((i + 1) * nx);
             let xi = &done[i * nx..];
             let xn = &mut rest[..nx];
-            let ui = &u[self.layout.u(i)];
+            let ui = &u[i * sd..i * sd + nu];
             let wi = &w[i * stride..(i + 1) * stride];
             let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
             self.stepper.forward(ocp, i, ti, dtau, xi, ui, wi, time, xn);
-            let next = (i + 1) * nx..(i + 2) * nx;
+            // Slices of the fixed length NX, so that these loops unroll.
+            let next = (i + 1) * nx;
             match traj {
                 Trajectory::Simulated => {}
-                Trajectory::Offset { x_offset, .. } => add_offset(xn, &x_offset[next]),
+                Trajectory::Offset { x_offset, .. } => add_offset(xn, &x_offset[next..][..nx]),
                 Trajectory::Pinned { xs, x_defect, .. } => {
-                    pin(xn, &xs[next.clone()], &mut x_defect[next]);
+                    pin(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
                 }
             }
         }
@@ -458,21 +460,34 @@ impl Nlp {
             ocp.terminal_inequalities_vjp(tn, xn, wn, zt_weights, terminal);
         }
         offset_costate(traj, n * nx, terminal);
+        // The closed-form dummies' offsets, if this evaluation solves for them.
+        let closed_offsets = match traj {
+            Trajectory::Offset { dummies, .. } => *dummies,
+            _ => None,
+        };
+        // Each stage's unknowns and rows split once, in U's stage layout; the rows and buffers
+        // the stage loop reads as slices of their fixed lengths, bound once.
+        let (sd, nu, nd, nc) = (layout.stage_dim(), layout.nu, layout.nd, layout.nc);
+        let (costs, dummy_rows, semismooth) =
+            (&rows.costs[..], &rows.dummies[..], &rows.semismooth[..]);
+        let specs = &specs[..];
+        let (z, z_weights, gx) = (&mut z[..O::NI], &mut z_weights[..O::NI], &mut gx[..O::NX]);
         for i in (0..n).rev() {
             let ti = t + i as f64 * dtau;
             let xi = &xs[i * nx..(i + 1) * nx];
-            let ui = &u[layout.u(i)];
+            let (ui, rest) = u[i * sd..(i + 1) * sd].split_at(nu);
+            let (s, rest) = rest.split_at(nd);
+            let (mu_c, rest) = rest.split_at(nc);
+            let (mu_d, nu_ss) = rest.split_at(nd);
             let wi = &w[i * stride..(i + 1) * stride];
             let w0 = &wi[..nw];
-            let mu_c = &u[layout.mu_c(i)];
-            let stage = &mut out[layout.stage(i)];
-            let (f_u, rest) = stage.split_at_mut(layout.nu);
-            let (f_s, rest) = rest.split_at_mut(layout.nd);
-            let (f_c, rest) = rest.split_at_mut(layout.nc);
-            let (f_d, f_f) = rest.split_at_mut(layout.nd);
+            let (f_u, rest) = out[i * sd..(i + 1) * sd].split_at_mut(nu);
+            let (f_s, rest) = rest.split_at_mut(nd);
+            let (f_c, rest) = rest.split_at_mut(nc);
+            let (f_d, f_f) = rest.split_at_mut(nd);
             if O::NI > 0 {
                 ocp.inequalities(ti, xi, ui, w0, z);
-                for &j in &rows.costs {
+                for &j in costs {
                     let spec = &specs[j];
                     if !inside(spec, z[j]) {
                         // Keep going down to report the earliest stage.
@@ -480,26 +495,19 @@ impl Nlp {
                     }
                     z_weights[j] = cost_slope(spec, z[j]);
                 }
-                let s = &u[layout.dummy(i)];
-                let mu_d = &u[layout.mu_d(i)];
-                let closed = match traj {
-                    Trajectory::Offset {
-                        dummies: Some(e), ..
-                    } => {
-                        let at = 2 * layout.nd * i..2 * layout.nd * (i + 1);
-                        Some((&e[at.clone()], &mut dummy_values[at]))
-                    }
-                    _ => None,
-                };
+                let closed = closed_offsets.map(|e| {
+                    let at = 2 * nd * i..2 * nd * (i + 1);
+                    (&e[at.clone()], &mut dummy_values[at])
+                });
                 // Two loops rather than a branch per dummy: measured 2–3 % faster on the
                 // closed-form hexacopter.
                 match closed {
                     // One Newton step from U's (s, μ), linear in z, on the offset rows
                     // `[e_s | e_ψ]`; the values are kept per stage as `[s | μ]`.
                     Some((e, values)) => {
-                        let (e_s, e_psi) = e.split_at(layout.nd);
-                        let (v_s, v_mu) = values.split_at_mut(layout.nd);
-                        for d in rows.dummies.iter() {
+                        let (e_s, e_psi) = e.split_at(nd);
+                        let (v_s, v_mu) = values.split_at_mut(nd);
+                        for d in dummy_rows {
                             let (zj, k) = (z[d.j], d.k);
                             let (sk, mk) = d.closed_form(zj, s[k], mu_d[k], e_s[k], e_psi[k]);
                             (v_s[k], v_mu[k]) = (sk, mk);
@@ -507,14 +515,13 @@ impl Nlp {
                         }
                     }
                     None => {
-                        for d in rows.dummies.iter() {
+                        for d in dummy_rows {
                             let k = d.k;
                             (f_s[k], f_d[k], z_weights[d.j]) = d.terms(z[d.j], s[k], mu_d[k]);
                         }
                     }
                 }
-                let nu_ss = &u[layout.semismooth(i)];
-                for f in rows.semismooth.iter() {
+                for f in semismooth {
                     (f_f[f.k], z_weights[f.j]) = f.terms(z[f.j], nu_ss[f.k]);
                 }
             }
@@ -524,10 +531,10 @@ impl Nlp {
             // Fixed lengths (O::NU, O::NX) keep these tiny fills and the costate loop below free
             // of calls, and let the model's inlined stores reach their loads through registers.
             f_u[..O::NU].fill(0.0);
-            gx[..O::NX].fill(0.0);
+            gx.fill(0.0);
             let (done, later) = ls.split_at_mut((i + 1) * nx);
             let lam_next = &later[..nx];
-            let lam_here = &mut done[i * nx..];
+            let lam_here = &mut done[i * nx..][..nx];
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
             let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
             let base = stepper.adjoint(ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, gx, f_u);
@@ -770,11 +777,13 @@ impl Nlp {
 /// Applies the trajectory's costate offset of slot `at` to the costate just computed there.
 #[inline(always)]
 fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
-    let slot = at..at + lam.len();
+    let n = lam.len();
     match traj {
         Trajectory::Simulated => {}
-        Trajectory::Offset { l_offset, .. } => add_offset(lam, &l_offset[slot]),
-        Trajectory::Pinned { ls, l_defect, .. } => pin(lam, &ls[slot.clone()], &mut l_defect[slot]),
+        Trajectory::Offset { l_offset, .. } => add_offset(lam, &l_offset[at..][..n]),
+        Trajectory::Pinned { ls, l_defect, .. } => {
+            pin(lam, &ls[at..][..n], &mut l_defect[at..][..n])
+        }
     }
 }
 
