@@ -98,6 +98,7 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
             &mut Trajectory::Simulated,
             self.res_base,
             self.h,
+            None,
             y,
         )
     }

@@ -217,8 +217,10 @@ impl DummyRow {
     /// `[e_s | e_ψ]`, linear in z (see `Trajectory::Offset`).
     #[inline(always)]
     pub(crate) fn closed_form(&self, z: f64, s0: f64, m0: f64, e_s: f64, e_psi: f64) -> (f64, f64) {
-        let s = s0 + (e_psi - self.psi.value(z) - s0 * s0) / (2.0 * s0);
-        let mu = m0 + (e_s + self.r - 2.0 * m0 * s) / (2.0 * s0);
+        // One division for both rows (their Jacobian's pivot is 2s₀ in each).
+        let inv = 0.5 / s0;
+        let s = s0 + (e_psi - self.psi.value(z) - s0 * s0) * inv;
+        let mu = m0 + (e_s + self.r - 2.0 * m0 * s) * inv;
         (s, mu)
     }
 }

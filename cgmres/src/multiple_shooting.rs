@@ -553,9 +553,10 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             l_offset: self.offset_l,
             dummies: self.dummies,
         };
-        // Every unknown kept: the quotient goes straight to `out`.
+        // Every unknown kept: the quotient goes straight to `out`; otherwise F goes to `y` and
+        // only the kept rows are formed.
         let all = self.kept.len() == self.u.len();
-        let y = if all { &mut *out } else { &mut *self.y };
+        let kept = (!all).then_some((self.kept, &mut *self.y));
         self.nlp.difference_quotient(
             self.ocp,
             self.t,
@@ -565,11 +566,9 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
             &mut traj,
             self.res_base,
             self.h,
-            y,
+            kept,
+            out,
         )?;
-        if !all {
-            gather(self.kept, self.y, out);
-        }
         self.responses.take(self.applied, self.nlp);
         self.applied += 1;
         Ok(())

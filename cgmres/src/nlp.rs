@@ -18,7 +18,7 @@ use crate::integrator::Stepper;
 use crate::layout::Layout;
 use crate::ocp::{Ocp, QuadraticModel};
 use crate::settings::Integrator;
-use crate::vector::{first_non_finite, quotient};
+use crate::vector::{first_non_finite, gather_quotient, quotient};
 use alloc::{vec, vec::Vec};
 
 /// Signals sampled over one time grid, and the model's time values at its stages (Euler),
@@ -381,6 +381,10 @@ impl Nlp {
     /// `out = (F(U) − base)/h`, F as [`evaluate`](Nlp::evaluate) gives it along `traj`: a
     /// forward-difference product. F is checked for finiteness in the quotient's own pass (the
     /// same error, naming the stage).
+    ///
+    /// With `kept = Some((index, full))`, F goes to `full` and only its rows `index` are formed,
+    /// `out[k]` from row `index[k]` (the condensed operator's product, in one pass); only those
+    /// rows are checked.
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn difference_quotient<O: Ocp>(
         &mut self,
@@ -392,10 +396,20 @@ impl Nlp {
         traj: &mut Trajectory<'_>,
         base: &[f64],
         h: f64,
+        kept: Option<(&[usize], &mut [f64])>,
         out: &mut [f64],
     ) -> Result<(), Error> {
-        self.evaluate_unchecked(ocp, t, dtau, x0, u, traj, out)?;
-        match quotient(out, base, h) {
+        let bad = match kept {
+            None => {
+                self.evaluate_unchecked(ocp, t, dtau, x0, u, traj, out)?;
+                quotient(out, base, h)
+            }
+            Some((index, full)) => {
+                self.evaluate_unchecked(ocp, t, dtau, x0, u, traj, full)?;
+                gather_quotient(index, full, base, h, out)
+            }
+        };
+        match bad {
             Some(p) => Err(self.non_finite(p)),
             None => Ok(()),
         }

@@ -165,6 +165,30 @@ pub(crate) fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
     }
 }
 
+/// `out[k] = (y[index[k]] − base[index[k]])/h`; the position in `y` of a non-finite entry
+/// among those read, if any (checked in the same pass, as in [`quotient`]).
+#[inline]
+pub(crate) fn gather_quotient(
+    index: &[usize],
+    y: &[f64],
+    base: &[f64],
+    h: f64,
+    out: &mut [f64],
+) -> Option<usize> {
+    let inv_h = 1.0 / h;
+    let mut bad = false;
+    for (o, &i) in out.iter_mut().zip(index) {
+        let yi = y[i];
+        bad |= !yi.is_finite();
+        *o = (yi - base[i]) * inv_h;
+    }
+    if bad {
+        index.iter().copied().find(|&i| !y[i].is_finite())
+    } else {
+        None
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,5 +203,19 @@ mod tests {
             let mut y = [2.0, 3.0, bad, 1.0];
             assert_eq!(quotient(&mut y, &[1.0; 4], 0.5), Some(2), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_gathered_quotient_reads_only_its_rows() {
+        let (y, base) = ([2.0, f64::NAN, 5.0, 9.0], [1.0; 4]);
+        let mut out = [0.0; 2];
+        // Row 1 is not read: its NaN does not count.
+        assert_eq!(gather_quotient(&[2, 3], &y, &base, 0.5, &mut out), None);
+        assert_eq!(out, [8.0, 16.0]);
+        let y = [2.0, f64::NAN, f64::INFINITY, 9.0];
+        assert_eq!(
+            gather_quotient(&[0, 2, 3], &y, &base, 0.5, &mut [0.0; 3]),
+            Some(2)
+        );
     }
 }
