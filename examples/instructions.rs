@@ -1,0 +1,176 @@
+//! Runs updates (or residual evaluations) of one standard problem, set up as
+//! `benches/update.rs` sets it up, for counting instructions under callgrind: the count, unlike
+//! a time, does not depend on what else the machine is doing.
+//!
+//! ```text
+//! scripts/count-instructions.sh mobile-robot      # per update, per F, and their ratio
+//! cargo run --release --example instructions -- mobile-robot --updates 1000
+//! ```
+//!
+//! The warm-up (1000 updates, as in the benchmark) is the same with `--updates 0`; the
+//! difference between two runs divided by the count is the cost of one call.
+
+use std::hint::black_box;
+
+use cgmres::{Dummies, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
+use cgmres_examples::problems::cartpole::{self, DerivedCartPole};
+use cgmres_examples::problems::hexacopter::{self, hexacopter};
+use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
+use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
+use clap::{Parser, ValueEnum};
+
+/// The benchmark's cases that this counts.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Case {
+    /// The derived cart-pole, single shooting, N = 100, kmax = 10.
+    CartpoleSs,
+    /// The derived cart-pole, multiple shooting, N = 100, kmax = 5.
+    CartpoleMs,
+    /// The hexacopter, multiple shooting, N = 50, kmax = 6, dummies as unknowns.
+    HexacopterMs,
+    /// The same with closed-form dummies.
+    HexacopterMsClosed,
+    /// The pendubot held upright, multiple shooting, N = 50, kmax = 5.
+    PendubotMs,
+    /// The mobile robot, multiple shooting, N = 50, kmax = 10, closed-form dummies.
+    MobileRobot,
+}
+
+#[derive(Parser)]
+struct Args {
+    case: Case,
+    /// Updates after the warm-up.
+    #[arg(long, default_value_t = 0)]
+    updates: usize,
+    /// Single-shooting residual evaluations at the warmed solution instead (the benchmark's F).
+    #[arg(long, default_value_t = 0)]
+    residuals: usize,
+}
+
+/// After the warm-up: `updates` updates from t0, then `residuals` evaluations of F at the
+/// solution reached.
+fn run<C: Solver + Clone, O: Ocp + Clone>(mut solver: C, ocp: O, x: &[f64], t0: f64, args: &Args) {
+    let settings = *solver.settings();
+    let dt = settings.sampling_time;
+    for k in 0..1000 {
+        solver.update(k as f64 * dt, x).unwrap();
+    }
+    // Held at a fixed state for long, closed-form dummies' bounds become active: the
+    // benchmark restarts from the warmed solver every 500 updates, and so does this.
+    let warmed = solver.clone();
+    for k in 0..args.updates {
+        if k % 500 == 0 {
+            solver = warmed.clone();
+        }
+        black_box(solver.update(t0 + (k % 500) as f64 * dt, x).unwrap());
+    }
+    if args.residuals > 0 {
+        let mut reference = SingleShooting::new(ocp, settings).unwrap();
+        let u = solver.solution().to_vec();
+        let mut f = vec![0.0; u.len()];
+        for _ in 0..args.residuals {
+            reference.evaluate_residual(t0, x, &u, &mut f).unwrap();
+            black_box(&f);
+        }
+    }
+}
+
+fn multiple<O: Ocp + Clone>(
+    ocp: O,
+    s: Settings,
+    dummies: Dummies,
+    x: &[f64],
+    guess: &[f64],
+    t0: f64,
+    args: &Args,
+) {
+    let mut solver = MultipleShooting::new(ocp.clone(), s).unwrap();
+    solver.set_dummies(dummies);
+    solver
+        .init_zero_horizon(0.0, x, guess, &InitSettings::default())
+        .unwrap();
+    run(solver, ocp, x, t0, args);
+}
+
+fn main() {
+    let args = Args::parse();
+    let quiet = |s: Settings| Settings {
+        measure_error_after: false,
+        ..s
+    };
+    let xc = [0.1, 0.5, 0.0, 0.0];
+    let xq = [0.0; 12];
+    let hover = 1.44 * 9.80665 / 6.0;
+    let hex = Settings {
+        kmax: 6,
+        ..quiet(hexacopter::example_settings())
+    };
+    match args.case {
+        Case::CartpoleSs => {
+            let ocp = DerivedCartPole::new();
+            let mut solver =
+                SingleShooting::new(ocp.clone(), quiet(cartpole::single_shooting_settings()))
+                    .unwrap();
+            solver
+                .init_zero_horizon(0.0, &xc, &[0.01], &InitSettings::default())
+                .unwrap();
+            run(solver, ocp, &xc, 3.0, &args);
+        }
+        Case::CartpoleMs => {
+            let s = quiet(cartpole::multiple_shooting_settings());
+            multiple(
+                DerivedCartPole::new(),
+                s,
+                Dummies::Unknowns,
+                &xc,
+                &[0.01],
+                3.0,
+                &args,
+            )
+        }
+        Case::HexacopterMs => multiple(
+            hexacopter(),
+            hex,
+            Dummies::Unknowns,
+            &xq,
+            &[hover; 6],
+            1.0,
+            &args,
+        ),
+        Case::HexacopterMsClosed => multiple(
+            hexacopter(),
+            hex,
+            Dummies::ClosedForm,
+            &xq,
+            &[hover; 6],
+            1.0,
+            &args,
+        ),
+        Case::PendubotMs => {
+            let xp = [std::f64::consts::PI, 0.0, 0.0, 0.0];
+            let s = quiet(swing_up_settings());
+            multiple(
+                Pendubot::default(),
+                s,
+                Dummies::Unknowns,
+                &xp,
+                &[0.01],
+                1.0,
+                &args,
+            )
+        }
+        Case::MobileRobot => {
+            let s = quiet(mobile_robot::example_settings());
+            let x = [0.5, -0.2, -0.5];
+            multiple(
+                MobileRobot::default(),
+                s,
+                Dummies::ClosedForm,
+                &x,
+                &[0.1, 0.1],
+                1.0,
+                &args,
+            )
+        }
+    }
+}
