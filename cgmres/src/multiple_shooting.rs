@@ -578,7 +578,6 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
 impl<O: Ocp> MultipleShooting<O> {
     /// One update with the barriers as they are (see `relaxing`).
     fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        self.core.check_update(t, x)?;
         let s = self.core.settings;
         let h = s.fd_step;
         let Times {
@@ -768,7 +767,10 @@ impl<O: Ocp> MultipleShooting<O> {
             None
         };
         u.copy_from_slice(u_trial);
-        udot.copy_from_slice(delta);
+        // The rate U moved at: the direction times the fraction of it taken.
+        for (ud, d) in udot.iter_mut().zip(delta.iter()) {
+            *ud = step * d;
+        }
         core::mem::swap(xs, xs_new);
         core::mem::swap(ls, ls_new);
         Ok(UpdateInfo {

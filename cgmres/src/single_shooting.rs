@@ -132,7 +132,6 @@ impl<O: Ocp> Solver for SingleShooting<O> {
 impl<O: Ocp> SingleShooting<O> {
     /// One update with the barriers as they are (see `relaxing`).
     fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        self.core.check_update(t, x)?;
         let s = self.core.settings;
         let h = s.fd_step;
         let Times {
@@ -240,7 +239,10 @@ impl<O: Ocp> SingleShooting<O> {
             None
         };
         u.copy_from_slice(u_trial);
-        udot.copy_from_slice(delta);
+        // The rate U moved at: the direction times the fraction of it taken.
+        for (ud, d) in udot.iter_mut().zip(delta.iter()) {
+            *ud = step * d;
+        }
         Ok(UpdateInfo {
             error_before,
             error_after,

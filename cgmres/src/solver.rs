@@ -49,7 +49,10 @@ pub trait Solver {
     /// recovery, where [`Settings::recovery`] asks for one).
     ///
     /// On `Err` the solution is left as it was before the continuation step (a recovery that
-    /// improved it is kept), and the next call may go on. Allocates nothing.
+    /// improved it is kept), and the next call may go on: after bad input (a wrong length, a
+    /// non-finite state or time) nothing has changed; after a failure of the step itself its
+    /// direction U̇ is zero, so that the next update does not start from the direction that
+    /// failed. Allocates nothing.
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error>;
 
     /// The optimality error of the current solution at (t, x): ‖F‖₂ (for multiple shooting,
@@ -136,7 +139,8 @@ pub trait Solver {
         &self.core().u
     }
 
-    /// The continuation direction U̇ of the last update.
+    /// The continuation direction U̇ of the last update: the rate its step moved U at (GMRES'
+    /// direction times [`UpdateInfo::step`]); zero after an update that failed.
     fn direction(&self) -> &[f64] {
         &self.core().udot
     }
@@ -297,6 +301,8 @@ pub(crate) fn relaxing<S: Solver>(
     step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
 ) -> Result<UpdateInfo, Error> {
     let watch = Stopwatch::start(solver.core().clock);
+    // Bad input (dimensions, a non-finite state or time) changes nothing.
+    solver.core_mut().check_update(t, x)?;
     let out = match step(solver, t, x) {
         Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
             .map(|info| UpdateInfo {
@@ -306,6 +312,10 @@ pub(crate) fn relaxing<S: Solver>(
         other => other,
     };
     solver.core_mut().nlp.unrelax();
+    // A direction that failed is no start for the next continuation step: it starts afresh.
+    if out.is_err() {
+        solver.core_mut().udot.fill(0.0);
+    }
     out.map(|info| UpdateInfo {
         elapsed: watch.elapsed(),
         ..info

@@ -48,7 +48,10 @@ pub struct UpdateInfo {
     /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
     /// the predicted next state (multiple shooting: the new stored trajectory) would have left a
     /// barrier's domain (halved until it does not; 0, the solution kept, when no fraction down
-    /// to 1/1024 helps).
+    /// to 1/1024 helps). The direction kept for the next update ([`Solver::direction`]) is the
+    /// rate the solution moved at, this fraction of GMRES' direction.
+    ///
+    /// [`Solver::direction`]: crate::Solver::direction
     pub step: f64,
     /// Residual evaluations spent on recovery before the continuation step (0 unless
     /// `Settings::recovery` is on and ‖F‖ exceeded its threshold).

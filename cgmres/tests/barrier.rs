@@ -37,7 +37,8 @@ impl Model for Push {
 /// 100 updates of `solver` (built with ζ·Δt large enough that each continuation step
 /// overshoots its target) after the pull towards the boundary triples, the plant ẋ = u with the
 /// input the update's prediction assumed; `inside` checks the solver's trajectory after each.
-/// Returns how many updates shortened their step.
+/// Returns how many updates shortened their step. Each update's kept direction is the rate U
+/// moved at, (U_new − U)/Δt, shortened steps included.
 fn pushed<S: Solver<Problem = Auto<Push>>>(
     mut solver: S,
     inside: impl Fn(&mut S, f64, &[f64]) -> bool,
@@ -52,10 +53,24 @@ fn pushed<S: Solver<Problem = Auto<Push>>>(
     let mut shortened = 0;
     for k in 0..100 {
         let u_now = solver.input()[0];
+        let u_before = solver.solution().to_vec();
         let info = solver
             .update(k as f64 * 1e-2, &x)
             .unwrap_or_else(|e| panic!("k = {k}, x = {x:?}: {e}"));
         assert!(info.step > 0.0 && info.step <= 1.0);
+        for ((new, old), d) in solver
+            .solution()
+            .iter()
+            .zip(&u_before)
+            .zip(solver.direction())
+        {
+            let moved = (new - old) / 1e-2;
+            assert!(
+                (moved - d).abs() <= 1e-9 * (1.0 + d.abs()),
+                "k = {k}, step {}: moved at {moved}, direction {d}",
+                info.step
+            );
+        }
         if info.step < 1.0 {
             shortened += 1;
         }

@@ -287,20 +287,26 @@ fn non_finite_parameter_is_named() {
     solver.update(0.0, &x).unwrap();
 }
 
+/// A signal that turns non-finite is found inside the step (not by the input checks): the
+/// solution is kept, and the direction that step was taking is dropped (U̇ = 0) rather than
+/// handed to the next update.
 #[test]
 fn non_finite_signal_is_named_with_its_time() {
     let x = [0.3, -0.2, 0.1];
     let mut solver = ready(Auto(Rich::default()), settings(), &x);
+    solver.update(0.0, &x).unwrap();
+    assert!(solver.direction().iter().any(|d| *d != 0.0));
     solver.ocp_mut().0.nan_signal_after = 0.5;
     let before = solver.solution().to_vec();
-    let err = solver.update(0.0, &x).unwrap_err();
+    let err = solver.update(1e-3, &x).unwrap_err();
     assert!(
         matches!(err, Error::NonFiniteSignal { index: 0, time } if time > 0.5),
         "{err:?}"
     );
     assert_eq!(solver.solution(), &before[..]);
+    assert!(solver.direction().iter().all(|d| *d == 0.0));
     solver.ocp_mut().0.nan_signal_after = f64::INFINITY;
-    solver.update(0.0, &x).unwrap();
+    solver.update(2e-3, &x).unwrap();
 }
 
 /// The optimality error at a state outside a barrier's domain names the stage; an update there
