@@ -4,6 +4,7 @@
 //! finite to the end, ‖F‖ back within max(2× its level before each event, 1e-3) within 200 ms).
 //! The suite's other runs do not meet them yet (see the summary of `--example stress`); this
 //! test fails if a listed run stops meeting them, or if an unlisted one starts to (list it).
+//! Apart from those named in [`FAILING_IN_A_ROW`], no run fails more than 5 updates in a row.
 
 use cgmres_examples::stress::{suite, MODELS};
 
@@ -65,6 +66,17 @@ const RECOVERING: &[&str] = &[
     "flagship-torque-impulse-dummy-multiple",
 ];
 
+/// The runs that still fail more than 5 updates in a row (see the README); every other run,
+/// listed in [`RECOVERING`] or not, fails at most 5 in a row.
+const FAILING_IN_A_ROW: &[&str] = &[
+    "cartpole-impulse-barrier-single",
+    "hexacopter-impulse-semismooth-multiple",
+    "flagship-torque-impulse-dummy-single",
+    "flagship-torque-impulse-barrier-multiple",
+    "flagship-torque-impulse-relaxed-single",
+    "flagship-torque-impulse-relaxed-multiple",
+];
+
 #[test]
 fn the_stress_suite_meets_its_criteria_where_listed() {
     let outcomes = suite(&MODELS);
@@ -84,6 +96,13 @@ fn the_stress_suite_meets_its_criteria_where_listed() {
             v.input_violation, 0.0,
             "{label}: an applied input left its box"
         );
+        if !FAILING_IN_A_ROW.contains(&label.as_str()) {
+            assert!(
+                v.longest_failure <= 5,
+                "{label}: {} failed updates in a row",
+                v.longest_failure
+            );
+        }
         let listed = RECOVERING.contains(&label.as_str());
         if listed {
             assert!(v.holds(), "{label}: {v:?}");
