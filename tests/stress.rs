@@ -55,6 +55,8 @@ const RECOVERING: &[&str] = &[
     "hexacopter-mismatch-20-relaxed-multiple",
     "hexacopter-nonfinite-relaxed-single",
     "hexacopter-nonfinite-relaxed-multiple",
+    "hexacopter-impulse-semismooth-single",
+    "hexacopter-impulse-semismooth-multiple",
     "hexacopter-mismatch+20-semismooth-multiple",
     "hexacopter-nonfinite-semismooth-single",
     "hexacopter-nonfinite-semismooth-multiple",
@@ -69,8 +71,6 @@ const RECOVERING: &[&str] = &[
 /// The runs that still fail more than 5 updates in a row (see the README); every other run,
 /// listed in [`RECOVERING`] or not, fails at most 5 in a row.
 const FAILING_IN_A_ROW: &[&str] = &[
-    "cartpole-impulse-barrier-single",
-    "hexacopter-impulse-semismooth-multiple",
     "flagship-torque-impulse-dummy-single",
     "flagship-torque-impulse-barrier-multiple",
     "flagship-torque-impulse-relaxed-single",

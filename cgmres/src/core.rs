@@ -35,6 +35,33 @@ pub(crate) fn fraction_to_boundary(
     }
 }
 
+/// How many times worse than the error a step started from its error after may be (and above
+/// the recovery threshold) before a recovery budget tries shorter steps (see `Recovery`).
+pub(crate) const WORSE: f64 = 2.0;
+
+/// Shorter steps after a step of fraction `step` left the error after at `full`, more than
+/// [`WORSE`] times `start`: a quarter of the fraction, then a quarter of that, at most
+/// `budget` (≤ 3) times, each `error_at(fraction)` one evaluation (`None` where it fails),
+/// until one is within [`WORSE`]·`start`. Returns the fraction with the lowest error after,
+/// that error, and the evaluations spent; the caller builds that candidate again.
+pub(crate) fn shorter_step(
+    step: f64,
+    full: f64,
+    start: f64,
+    budget: usize,
+    mut error_at: impl FnMut(f64) -> Option<f64>,
+) -> (f64, f64, usize) {
+    let (mut best, mut trial, mut spent) = ((step, full), step, 0);
+    while spent < budget.min(3) && best.1 > WORSE * start {
+        trial *= 0.25;
+        spent += 1;
+        if let Some(e) = error_at(trial).filter(|e| *e < best.1) {
+            best = (trial, e);
+        }
+    }
+    (best.0, best.1, spent)
+}
+
 /// The times and stage lengths an update evaluates at: its own (t, Δτ), the forward-difference
 /// point t + h, and the next sample t + Δt.
 #[derive(Debug, Clone, Copy)]

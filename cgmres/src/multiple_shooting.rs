@@ -32,10 +32,11 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs};
-use crate::core::{fraction_to_boundary, Core, Times};
+use crate::core::{fraction_to_boundary, shorter_step, Core, Times, WORSE};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
+use crate::layout::Layout;
 use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
@@ -575,6 +576,39 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     }
 }
 
+/// An update's candidate for a step of length `dt` along its directions: U + dt·U̇ (dummy inputs
+/// kept at |s| ≥ S_MIN where they are in closed form), X + dt·Ẋ with x₀ the measured state,
+/// Λ + dt·Λ̇.
+struct Candidate<'a> {
+    u: &'a [f64],
+    delta: &'a [f64],
+    xs: &'a [f64],
+    xs_dot: &'a [f64],
+    ls: &'a [f64],
+    ls_dot: &'a [f64],
+    x: &'a [f64],
+    layout: Layout,
+    closed: bool,
+}
+
+impl Candidate<'_> {
+    fn build(&self, dt: f64, u: &mut [f64], xs: &mut [f64], ls: &mut [f64]) {
+        advance(self.u, self.delta, dt, u);
+        // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
+        // (the defect this leaves decays like any other).
+        for i in (0..self.layout.stages).filter(|_| self.closed) {
+            for v in &mut u[self.layout.dummy(i)] {
+                if v.abs() < S_MIN {
+                    *v = S_MIN.copysign(*v);
+                }
+            }
+        }
+        advance(self.xs, self.xs_dot, dt, xs);
+        advance(self.ls, self.ls_dot, dt, ls);
+        xs[..self.x.len()].copy_from_slice(self.x);
+    }
+}
+
 impl<O: Ocp> MultipleShooting<O> {
     /// One update with the barriers as they are (see `relaxing`).
     fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
@@ -721,21 +755,19 @@ impl<O: Ocp> MultipleShooting<O> {
         // the full step, halved (fraction to the boundary) until the stored trajectory with the
         // new inputs stays inside every barrier's domain; when no fraction down to MIN_STEP does,
         // the full step, and the next update decides.
+        let candidate = Candidate {
+            u,
+            delta,
+            xs,
+            xs_dot,
+            ls,
+            ls_dot,
+            x,
+            layout,
+            closed,
+        };
         let step = fraction_to_boundary(|step| {
-            let dt = step * s.sampling_time;
-            advance(u, delta, dt, u_trial);
-            // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
-            // (the defect this leaves decays like any other).
-            for i in (0..layout.stages).filter(|_| closed) {
-                for v in &mut u_trial[layout.dummy(i)] {
-                    if v.abs() < S_MIN {
-                        *v = S_MIN.copysign(*v);
-                    }
-                }
-            }
-            advance(xs, xs_dot, dt, xs_new);
-            advance(ls, ls_dot, dt, ls_new);
-            xs_new[..nx].copy_from_slice(x);
+            candidate.build(step * s.sampling_time, u_trial, xs_new, ls_new);
             Ok(!nlp.has_barriers()
                 || nlp
                     .outside(ocp, t_next, dtau_next, xs_new, u_trial)?
@@ -743,7 +775,7 @@ impl<O: Ocp> MultipleShooting<O> {
         })?;
         // The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
         let start = error_recovered.unwrap_or(error_before);
-        let error_estimate = (step == 1.0).then(|| {
+        let mut error_estimate = (step == 1.0).then(|| {
             let f = kept.iter().map(|&i| res[i]);
             let rest = || {
                 let solved: f64 = kept.iter().map(|&i| res[i] * res[i]).sum();
@@ -753,7 +785,7 @@ impl<O: Ocp> MultipleShooting<O> {
             estimated_error(s.zeta, s.sampling_time, gmres, info, f, rest, b_kept)
         });
         advance(x, xdot, s.sampling_time, x_shift);
-        let error_after = if s.measure_error_after {
+        let mut error_after = if s.measure_error_after {
             let at = Point {
                 t: t_next,
                 dtau: dtau_next,
@@ -766,6 +798,35 @@ impl<O: Ocp> MultipleShooting<O> {
         } else {
             None
         };
+        // A step that made the error worse, with a recovery budget left: shorter ones (not with
+        // log barriers, exact or relaxed: see `Recovery`).
+        let r = s.recovery;
+        let mut step = step;
+        let mut recovery_evaluations = recovery_evaluations;
+        let barriers = nlp.has_barriers() || nlp.is_relaxed();
+        if let Some(full) = error_after
+            .filter(|e| r.evaluations > 0 && *e > WORSE * start && *e > r.threshold && !barriers)
+        {
+            let budget = r.evaluations.saturating_sub(recovery_evaluations);
+            let (fraction, error, spent) = shorter_step(step, full, start, budget, |fraction| {
+                candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
+                let at = Point {
+                    t: t_next,
+                    dtau: dtau_next,
+                    x: x_shift,
+                    u: u_trial,
+                    xs: xs_new,
+                    ls: ls_new,
+                };
+                pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l).ok()
+            });
+            candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
+            if fraction != step {
+                error_estimate = None;
+            }
+            (step, error_after) = (fraction, Some(error));
+            recovery_evaluations += spent;
+        }
         u.copy_from_slice(u_trial);
         // The rate U moved at: the direction times the fraction of it taken.
         for (ud, d) in udot.iter_mut().zip(delta.iter()) {

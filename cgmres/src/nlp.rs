@@ -619,6 +619,11 @@ impl Nlp {
     }
 
     /// Whether the problem has barrier inequalities.
+    /// Whether the barriers are relaxed for this update (see [`relax`](Self::relax)).
+    pub(crate) fn is_relaxed(&self) -> bool {
+        self.relaxed
+    }
+
     pub(crate) fn has_barriers(&self) -> bool {
         self.specs
             .iter()

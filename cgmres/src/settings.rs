@@ -146,10 +146,24 @@ pub struct Settings {
 /// that, a dummy input that has collapsed below a tenth of its consistent value √(−ψ(z)) on
 /// the rollout (a point Newton cannot leave: the bound's row of F has almost no derivative
 /// there) is set back to it, its multiplier to r/(2s), where that lowers ‖F‖ (a forward pass
-/// and one evaluation, counted as two). The worst
-/// case is fixed: an update costs at most `evaluations` more than without recovery (multiple
-/// shooting, which recovers on the single-shooting residual and then takes its trajectories from
-/// the recovered inputs, three more).
+/// and one evaluation, counted as two).
+///
+/// After the continuation step, the same budget (what recovery left of it, at most three)
+/// guards the step itself: where `measure_error_after` is on and the error after exceeds both
+/// `threshold` and twice the error the step started from (a step that undoes what recovery
+/// gained, or overshoots: a GMRES solve far from converged, ζ·Δt well above 1), a quarter of the
+/// step, then a sixteenth and a sixty-fourth, are evaluated until one is within twice that
+/// error, and the lowest is kept ([`UpdateInfo::step`] says which). Multiple shooting with log
+/// barriers (exact or, for that update,
+/// relaxed) does not shorten further than the fraction to the boundary did: measured on the
+/// stress suite's barrier-bounded hexacopter, a shorter step there left its stored trajectory
+/// where later updates failed.
+///
+/// The worst case is fixed: an update costs at most `evaluations` more than without recovery
+/// (multiple shooting, which recovers on the single-shooting residual and then takes its
+/// trajectories from the recovered inputs, three more).
+///
+/// [`UpdateInfo::step`]: crate::UpdateInfo::step
 ///
 /// ```
 /// use cgmres::{Recovery, Settings};

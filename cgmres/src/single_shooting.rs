@@ -5,7 +5,7 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs, ForwardDifference};
-use crate::core::{fraction_to_boundary, Core, Times};
+use crate::core::{fraction_to_boundary, shorter_step, Core, Times, WORSE};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::{project, Ocp};
@@ -211,16 +211,17 @@ impl<O: Ocp> SingleShooting<O> {
         advance(x, xdot, s.sampling_time, x_shift);
         // The new solution's prediction from the predicted next state stays inside every
         // barrier's domain (see `fraction_to_boundary`).
+        let stepped = |fraction: f64, u_trial: &mut [f64]| {
+            advance(u, delta, fraction * s.sampling_time, u_trial);
+        };
         let step = fraction_to_boundary(|step| {
-            for ((ut, ui), d) in u_trial.iter_mut().zip(u.iter()).zip(delta.iter()) {
-                *ut = ui + step * s.sampling_time * d;
-            }
+            stepped(step, u_trial);
             Ok(!nlp.has_barriers()
                 || nlp
                     .barrier_violation(ocp, t_next, dtau_next, x_shift, u_trial)?
                     .is_none())
         })?;
-        let error_estimate = (step == 1.0).then(|| {
+        let mut error_estimate = (step == 1.0).then(|| {
             let f = res.iter().copied();
             estimated_error(
                 s.zeta,
@@ -232,12 +233,32 @@ impl<O: Ocp> SingleShooting<O> {
                 b,
             )
         });
-        let error_after = if s.measure_error_after {
+        let mut error_after = if s.measure_error_after {
             nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift)?;
             Some(norm(res_shift))
         } else {
             None
         };
+        // A step that made the error worse, with a recovery budget left: shorter ones.
+        let start = error_recovered.unwrap_or(error_before);
+        let mut step = step;
+        let mut recovery_evaluations = recovery_evaluations;
+        if let Some(full) =
+            error_after.filter(|e| r.evaluations > 0 && *e > WORSE * start && *e > r.threshold)
+        {
+            let budget = r.evaluations.saturating_sub(recovery_evaluations);
+            let (fraction, error, spent) = shorter_step(step, full, start, budget, |fraction| {
+                stepped(fraction, u_trial);
+                let at = nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift);
+                at.ok().map(|()| norm(res_shift))
+            });
+            stepped(fraction, u_trial);
+            if fraction != step {
+                error_estimate = None;
+            }
+            (step, error_after) = (fraction, Some(error));
+            recovery_evaluations += spent;
+        }
         u.copy_from_slice(u_trial);
         // The rate U moved at: the direction times the fraction of it taken.
         for (ud, d) in udot.iter_mut().zip(delta.iter()) {

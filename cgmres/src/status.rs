@@ -48,13 +48,16 @@ pub struct UpdateInfo {
     /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
     /// the predicted next state (multiple shooting: the new stored trajectory) would have left a
     /// barrier's domain (halved until it does not; 0, the solution kept, when no fraction down
-    /// to 1/1024 helps). The direction kept for the next update ([`Solver::direction`]) is the
+    /// to 1/1024 helps), or where a recovery budget found a shorter step with a lower error
+    /// after (see [`Recovery`](crate::Recovery)). The direction kept for the next update ([`Solver::direction`]) is the
     /// rate the solution moved at, this fraction of GMRES' direction.
     ///
     /// [`Solver::direction`]: crate::Solver::direction
     pub step: f64,
-    /// Residual evaluations spent on recovery before the continuation step (0 unless
-    /// `Settings::recovery` is on and ‖F‖ exceeded its threshold).
+    /// Residual evaluations spent on recovery (0 unless `Settings::recovery` has a budget): before
+    /// the continuation step, where ‖F‖ exceeded its threshold, and after it, on shorter steps
+    /// where the full one left the error after above the threshold and more than twice the
+    /// error before (see [`Recovery`](crate::Recovery)).
     pub recovery_evaluations: usize,
     /// ‖F‖ after recovery, where the update recovered (the continuation then starts from it).
     pub error_recovered: Option<f64>,
