@@ -1,6 +1,6 @@
 //! `update` allocates nothing after construction: counted by a global allocator, for both
 //! solvers, every inequality method, Euler and RK4 (stages and prediction), signals, time values and the
-//! fraction-to-the-boundary check.
+//! fraction-to-the-boundary check and the shortened step of a recovery budget.
 
 use cgmres::{HeldInput, Horizon, Integrator, Ocp, Prediction, Settings};
 use cgmres_testkit::alloc::{allocations_in, update_allocations as count, Counting};
@@ -115,6 +115,48 @@ fn a_relaxed_update_allocates_nothing() {
     }
     outside(SingleShooting::new(tracking.clone(), settings).unwrap());
     outside(MultipleShooting::new(tracking, settings).unwrap());
+}
+
+/// An update that shortens its step for a lower error after (recovery's budget, see
+/// `tests/shorter_step.rs`) allocates nothing, in both solvers.
+#[test]
+fn a_shortened_step_allocates_nothing() {
+    use cgmres::{MultipleShooting, Recovery, SingleShooting, Solver, UpdateInfo};
+    use cgmres_testkit::lq::Lq;
+    let lq = Lq {
+        a: [[0.0, 1.0], [0.0, 0.0]],
+        b: [[0.0], [1.0]],
+        q: [[1.0, 0.0], [0.0, 1.0]],
+        r: [[0.1]],
+        qf: [[1.0, 0.0], [0.0, 1.0]],
+    };
+    let settings = |threshold| Settings {
+        stages: 10,
+        horizon: Horizon::fixed(1.0),
+        zeta: 5000.0,
+        recovery: Recovery {
+            threshold,
+            evaluations: 3,
+            ..Recovery::default()
+        },
+        ..Settings::default()
+    };
+    fn first<S: Solver>(mut solver: S) -> (UpdateInfo, usize) {
+        let zeros = vec![0.0; solver.solution().len()];
+        solver.init_with_solution(0.0, &zeros).unwrap();
+        let mut info = None;
+        let n = allocations_in(|| info = Some(solver.update(0.0, &[1.0, 0.0])));
+        (info.unwrap().unwrap(), n)
+    }
+    let (full, _) = first(SingleShooting::new(lq.clone(), settings(f64::INFINITY)).unwrap());
+    let threshold = 1.5 * full.error_before;
+    for (info, n) in [
+        first(SingleShooting::new(lq.clone(), settings(threshold)).unwrap()),
+        first(MultipleShooting::new(lq, settings(threshold)).unwrap()),
+    ] {
+        assert!(info.step < 1.0 && info.recovery_evaluations > 0, "{info:?}");
+        assert_eq!(n, 0);
+    }
 }
 
 #[test]
