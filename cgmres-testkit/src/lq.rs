@@ -19,6 +19,19 @@ pub struct Lq<const X: usize, const U: usize> {
     pub qf: [[f64; X]; X],
 }
 
+impl Lq<2, 1> {
+    /// The double integrator ṗ = v, v̇ = u with Q = Q_f = I and R = 0.1.
+    pub fn double_integrator() -> Self {
+        Lq {
+            a: [[0.0, 1.0], [0.0, 0.0]],
+            b: [[0.0], [1.0]],
+            q: [[1.0, 0.0], [0.0, 1.0]],
+            r: [[0.1]],
+            qf: [[1.0, 0.0], [0.0, 1.0]],
+        }
+    }
+}
+
 fn mat_vec<const N: usize>(m: &[[f64; N]], v: &[f64], out: &mut [f64]) {
     for (o, row) in out.iter_mut().zip(m) {
         *o += row.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();

@@ -9,13 +9,7 @@ use cgmres_testkit::fixtures::Rich;
 use cgmres_testkit::lq::Lq;
 
 fn lq() -> Lq<2, 1> {
-    Lq {
-        a: [[0.0, 1.0], [0.0, 0.0]],
-        b: [[0.0], [1.0]],
-        q: [[1.0, 0.0], [0.0, 1.0]],
-        r: [[0.1]],
-        qf: [[1.0, 0.0], [0.0, 1.0]],
-    }
+    Lq::double_integrator()
 }
 
 fn settings() -> Settings {

@@ -123,13 +123,7 @@ fn a_relaxed_update_allocates_nothing() {
 fn a_shortened_step_allocates_nothing() {
     use cgmres::{MultipleShooting, Recovery, SingleShooting, Solver, UpdateInfo};
     use cgmres_testkit::lq::Lq;
-    let lq = Lq {
-        a: [[0.0, 1.0], [0.0, 0.0]],
-        b: [[0.0], [1.0]],
-        q: [[1.0, 0.0], [0.0, 1.0]],
-        r: [[0.1]],
-        qf: [[1.0, 0.0], [0.0, 1.0]],
-    };
+    let lq = Lq::double_integrator();
     let settings = |threshold| Settings {
         stages: 10,
         horizon: Horizon::fixed(1.0),
