@@ -56,7 +56,8 @@ fn run<C: Solver + Clone, O: Ocp + Clone>(mut solver: C, ocp: O, x: &[f64], t0: 
         solver.update(k as f64 * dt, x).unwrap();
     }
     // Held at a fixed state for long, closed-form dummies' bounds become active: the
-    // benchmark restarts from the warmed solver every 500 updates, and so does this.
+    // benchmark restarts those cases from the warmed solver every 500 updates; this restarts
+    // every case (a clone per 500 updates, in the count).
     let warmed = solver.clone();
     for k in 0..args.updates {
         if k % 500 == 0 {

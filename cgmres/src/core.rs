@@ -7,7 +7,7 @@ use crate::layout::Layout;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::{project, Ocp};
 use crate::prediction::Predictor;
-use crate::settings::Settings;
+use crate::settings::{Recovery, Settings};
 use alloc::{vec, vec::Vec};
 
 /// The smallest step fraction an update tries (fraction to the boundary) before it takes none.
@@ -35,31 +35,35 @@ pub(crate) fn fraction_to_boundary(
     }
 }
 
-/// How many times worse than the error a step started from its error after may be (and above
-/// the recovery threshold) before a recovery budget tries shorter steps (see `Recovery`).
-pub(crate) const WORSE: f64 = 2.0;
-
-/// Shorter steps after a step of fraction `step` left the error after at `full`, more than
-/// [`WORSE`] times `start`: a quarter of the fraction, then a quarter of that, at most
-/// `budget` (≤ 3) times, each `error_at(fraction)` one evaluation (`None` where it fails),
-/// until one is within [`WORSE`]·`start`. Returns the fraction with the lowest error after,
-/// that error, and the evaluations spent; the caller builds that candidate again.
+/// The recovery budget's guard on the continuation step (see `Recovery`): where `error_after`
+/// (measured) exceeds the threshold and twice `start`, the error the step of fraction `step`
+/// started from, and the budget has evaluations left after the `spent` ones, a quarter of the
+/// fraction, then a quarter of that, at most three times, each `error_at(fraction)` one
+/// evaluation (`None` where it fails), until one is within twice `start`. Returns the fraction
+/// with the lowest error after, that error, and the evaluations spent, or `None` where the step
+/// stands; the caller builds the returned fraction's candidate again.
 pub(crate) fn shorter_step(
     step: f64,
-    full: f64,
+    error_after: Option<f64>,
     start: f64,
-    budget: usize,
+    recovery: &Recovery,
+    spent: usize,
     mut error_at: impl FnMut(f64) -> Option<f64>,
-) -> (f64, f64, usize) {
-    let (mut best, mut trial, mut spent) = ((step, full), step, 0);
-    while spent < budget.min(3) && best.1 > WORSE * start {
+) -> Option<(f64, f64, usize)> {
+    let full = error_after.filter(|e| *e > 2.0 * start && *e > recovery.threshold)?;
+    let budget = recovery.evaluations.saturating_sub(spent).min(3);
+    if budget == 0 {
+        return None;
+    }
+    let (mut best, mut trial, mut used) = ((step, full), step, 0);
+    while used < budget && best.1 > 2.0 * start {
         trial *= 0.25;
-        spent += 1;
+        used += 1;
         if let Some(e) = error_at(trial).filter(|e| *e < best.1) {
             best = (trial, e);
         }
     }
-    (best.0, best.1, spent)
+    Some((best.0, best.1, used))
 }
 
 /// The times and stage lengths an update evaluates at: its own (t, Δτ), the forward-difference

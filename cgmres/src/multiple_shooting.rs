@@ -32,7 +32,7 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs};
-use crate::core::{fraction_to_boundary, shorter_step, Core, Times, WORSE};
+use crate::core::{fraction_to_boundary, shorter_step, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
@@ -804,22 +804,20 @@ impl<O: Ocp> MultipleShooting<O> {
         let mut step = step;
         let mut recovery_evaluations = recovery_evaluations;
         let barriers = nlp.has_barriers() || nlp.is_relaxed();
-        if let Some(full) = error_after
-            .filter(|e| r.evaluations > 0 && *e > WORSE * start && *e > r.threshold && !barriers)
-        {
-            let budget = r.evaluations.saturating_sub(recovery_evaluations);
-            let (fraction, error, spent) = shorter_step(step, full, start, budget, |fraction| {
-                candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
-                let at = Point {
-                    t: t_next,
-                    dtau: dtau_next,
-                    x: x_shift,
-                    u: u_trial,
-                    xs: xs_new,
-                    ls: ls_new,
-                };
-                pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l).ok()
-            });
+        let guarded = if barriers { None } else { error_after };
+        let shorter = shorter_step(step, guarded, start, &r, recovery_evaluations, |fraction| {
+            candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
+            let at = Point {
+                t: t_next,
+                dtau: dtau_next,
+                x: x_shift,
+                u: u_trial,
+                xs: xs_new,
+                ls: ls_new,
+            };
+            pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l).ok()
+        });
+        if let Some((fraction, error, spent)) = shorter {
             candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
             if fraction != step {
                 error_estimate = None;

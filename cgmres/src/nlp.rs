@@ -618,12 +618,12 @@ impl Nlp {
         }
     }
 
-    /// Whether the problem has barrier inequalities.
     /// Whether the barriers are relaxed for this update (see [`relax`](Self::relax)).
     pub(crate) fn is_relaxed(&self) -> bool {
         self.relaxed
     }
 
+    /// Whether the problem has barrier inequalities.
     pub(crate) fn has_barriers(&self) -> bool {
         self.specs
             .iter()

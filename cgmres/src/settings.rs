@@ -154,10 +154,9 @@ pub struct Settings {
 /// gained, or overshoots: a GMRES solve far from converged, ζ·Δt well above 1), a quarter of the
 /// step, then a sixteenth and a sixty-fourth, are evaluated until one is within twice that
 /// error, and the lowest is kept ([`UpdateInfo::step`] says which). Multiple shooting with log
-/// barriers (exact or, for that update,
-/// relaxed) does not shorten further than the fraction to the boundary did: measured on the
-/// stress suite's barrier-bounded hexacopter, a shorter step there left its stored trajectory
-/// where later updates failed.
+/// barriers (exact or, for that update, relaxed) does not shorten further than the fraction to
+/// the boundary did: measured on the stress suite's barrier-bounded hexacopter, a shorter step
+/// there left its stored trajectory where later updates failed.
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery
 /// (multiple shooting, which recovers on the single-shooting residual and then takes its

@@ -5,7 +5,7 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs, ForwardDifference};
-use crate::core::{fraction_to_boundary, shorter_step, Core, Times, WORSE};
+use crate::core::{fraction_to_boundary, shorter_step, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::{project, Ocp};
@@ -243,15 +243,19 @@ impl<O: Ocp> SingleShooting<O> {
         let start = error_recovered.unwrap_or(error_before);
         let mut step = step;
         let mut recovery_evaluations = recovery_evaluations;
-        if let Some(full) =
-            error_after.filter(|e| r.evaluations > 0 && *e > WORSE * start && *e > r.threshold)
-        {
-            let budget = r.evaluations.saturating_sub(recovery_evaluations);
-            let (fraction, error, spent) = shorter_step(step, full, start, budget, |fraction| {
+        let shorter = shorter_step(
+            step,
+            error_after,
+            start,
+            &r,
+            recovery_evaluations,
+            |fraction| {
                 stepped(fraction, u_trial);
                 let at = nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift);
                 at.ok().map(|()| norm(res_shift))
-            });
+            },
+        );
+        if let Some((fraction, error, spent)) = shorter {
             stepped(fraction, u_trial);
             if fraction != step {
                 error_estimate = None;
