@@ -119,8 +119,8 @@ fn write_figure(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Stri
         for (j, o) in runs.iter().enumerate() {
             let Ok(trace) = &o.trace else { continue };
             let pts = (0..trace.t.len())
-                .filter(|&k| !trace.error[k].is_nan())
-                .map(|k| (trace.t[k], trace.error[k].max(1e-16).log10()))
+                .filter(|&k| !trace.delivered[k].is_nan())
+                .map(|k| (trace.t[k], trace.delivered[k].max(1e-16).log10()))
                 .collect();
             let name = format!("{} {}", o.bounding.name(), o.shooting.name());
             series.push((name, PALETTE[j % PALETTE.len()], pts));
@@ -151,7 +151,7 @@ fn write_figure(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Stri
     figure(
         path,
         (2100, 420 * rows.max(1)),
-        "Stress suite: the optimality error through each event (grey: the 200 ms it has to come back)",
+        "Stress suite: the delivered solution's optimality error through each event (grey: the 200 ms it has to come back)",
         3,
         panels,
         t_end,

@@ -48,7 +48,7 @@ pub struct Scenario {
     pub events: Vec<(f64, Event)>,
 }
 
-/// How long after an event ‖F‖ must be back (s).
+/// How long after an event the delivered solution's ‖F‖ must be back (s).
 pub const WINDOW: f64 = 0.2;
 /// How many failed updates in a row a fault may cause.
 pub const MAX_FAILURES: usize = 5;
@@ -66,8 +66,18 @@ pub struct Trace {
     pub x: Vec<f64>,
     /// The applied inputs (projected onto their boxes), `nu` per row.
     pub u: Vec<f64>,
-    /// ‖F‖ at the start of each update; NaN where the update failed.
+    /// ‖F‖ at the start of each update, at the measured state; NaN where the update failed.
+    /// Beside the solver's tracking it holds the plant's departure from the last prediction
+    /// (a plant unlike its model), which in single shooting of an unstable plant the horizon
+    /// amplifies: on the cart-pole ±20 % from its model, 0.3 in single shooting where multiple
+    /// shooting, along the same trajectory to three digits, reads 2e-4.
     pub error: Vec<f64>,
+    /// ‖F‖ of the solution the plant's input came from, at the time and state that solution was
+    /// computed for: the updated solution at the predicted next state (`error_after`) where the
+    /// plant receives the updated input, the solution after recovery at the measured state where
+    /// it receives the current one; NaN where the update failed. The acceptance criteria judge
+    /// this one.
+    pub delivered: Vec<f64>,
     /// Residual evaluations spent on recovery.
     pub recovery: Vec<usize>,
     /// The plant's state stopped being finite at this time.
@@ -96,7 +106,7 @@ pub struct Verdict {
     pub recovery_peak: usize,
 }
 
-/// How ‖F‖ came back after one event.
+/// How the delivered solution's ‖F‖ ([`Trace::delivered`]) came back after one event.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recovered {
     /// When the event happened.
@@ -212,6 +222,11 @@ where
                     solver.projected_input()
                 });
                 trace.error.push(info.error_before);
+                trace.delivered.push(if setup.apply_current {
+                    info.error_recovered.unwrap_or(info.error_before)
+                } else {
+                    info.error_after.unwrap_or(f64::NAN)
+                });
                 trace.recovery.push(info.recovery_evaluations);
             }
             // The application holds its last input.
@@ -220,6 +235,7 @@ where
                     trace.first_error = Some((t, e));
                 }
                 trace.error.push(f64::NAN);
+                trace.delivered.push(f64::NAN);
                 trace.recovery.push(0);
             }
         }
@@ -282,7 +298,7 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
                 .map_or(f64::INFINITY, |(next, _)| *next);
             let before = (0..n)
                 .filter(|&k| trace.t[k] < te - 1e-9 && trace.t[k] >= te - 0.1)
-                .map(|k| trace.error[k])
+                .map(|k| trace.delivered[k])
                 .filter(|e| !e.is_nan())
                 .fold(0.0, f64::max);
             let target = (2.0 * before).max(1e-3);
@@ -291,14 +307,14 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
                 .collect();
             let peak = after
                 .iter()
-                .map(|&k| trace.error[k])
+                .map(|&k| trace.delivered[k])
                 .filter(|e| !e.is_nan())
                 .fold(0.0, f64::max);
             // The last sample above the target (a failed update counts as above).
             let last_above = after
                 .iter()
                 .rev()
-                .find(|&&k| trace.error[k].is_nan() || trace.error[k] > target)
+                .find(|&&k| trace.delivered[k].is_nan() || trace.delivered[k] > target)
                 .copied();
             let back_after = match last_above {
                 None => Some(0.0),
@@ -498,8 +514,11 @@ fn run_both<O: StressModel>(
     scenarios: &[Scenario],
     out: &mut Vec<Outcome>,
 ) {
+    // The delivered solution's error is the error after where the plant receives the updated
+    // input.
     let settings = Settings {
         prediction: prediction(setup),
+        measure_error_after: settings.measure_error_after || !setup.apply_current,
         ..settings
     };
     for scenario in scenarios {
@@ -643,22 +662,25 @@ pub fn suite(models: &[&str]) -> Vec<Outcome> {
 }
 
 impl Trace {
-    /// Writes the trace as CSV: t, ‖F‖ (empty where the update failed), recovery evaluations,
-    /// the states x0.., the applied inputs u0...
+    /// Writes the trace as CSV: t, ‖F‖ at the start of the update and that of the solution
+    /// delivered (each empty where the update failed), recovery evaluations, the states x0..,
+    /// the applied inputs u0...
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
-        let mut header = vec!["t".to_string(), "error".into(), "recovery".into()];
+        let mut header = vec![
+            "t".to_string(),
+            "error".into(),
+            "delivered".into(),
+            "recovery".into(),
+        ];
         header.extend((0..self.nx).map(|i| format!("x{i}")));
         header.extend((0..self.nu).map(|i| format!("u{i}")));
         w.write_record(&header)?;
         for k in 0..self.t.len() {
             let mut row = vec![
                 self.t[k].to_string(),
-                if self.error[k].is_nan() {
-                    String::new()
-                } else {
-                    self.error[k].to_string()
-                },
+                finite_or_empty(self.error[k]),
+                finite_or_empty(self.delivered[k]),
                 self.recovery[k].to_string(),
             ];
             row.extend(
@@ -675,5 +697,13 @@ impl Trace {
         }
         w.flush()?;
         Ok(())
+    }
+}
+
+fn finite_or_empty(v: f64) -> String {
+    if v.is_nan() {
+        String::new()
+    } else {
+        v.to_string()
     }
 }
