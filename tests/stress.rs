@@ -91,7 +91,6 @@ const RECOVERING: &[&str] = &[
 /// The runs that still fail more than 5 updates in a row (see the README); every other run,
 /// listed in [`RECOVERING`] or not, fails at most 5 in a row.
 const FAILING_IN_A_ROW: &[&str] = &[
-    "flagship-torque-impulse-dummy-single",
     "flagship-torque-impulse-barrier-multiple",
     "flagship-torque-impulse-relaxed-single",
     "flagship-torque-impulse-relaxed-multiple",

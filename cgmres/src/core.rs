@@ -14,15 +14,17 @@ use alloc::{vec, vec::Vec};
 pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
 
 /// Fraction to the boundary: `candidate(α)` builds an update's candidate for the step fraction
-/// α and says whether it stays inside every log barrier's domain. α is halved from 1 until it
-/// does; when no fraction down to [`MIN_STEP`] does, the candidate of α = 0 (the solution as it
-/// was) is built and kept, and the next update, at the measured state, decides (relaxing the
-/// barriers if it must, see `solver::relaxing`). Returns the fraction taken.
+/// α and says whether it stays inside every log barrier's domain. α is halved from `start` (at
+/// most 1) until it does; when no fraction down to [`MIN_STEP`] does,
+/// the candidate of α = 0 (the solution as it was) is built and kept, and the next update, at
+/// the measured state, decides (relaxing the barriers if it must, see `solver::relaxing`).
+/// Returns the fraction taken.
 #[inline(always)]
 pub(crate) fn fraction_to_boundary(
+    start: f64,
     mut candidate: impl FnMut(f64) -> Result<bool, Error>,
 ) -> Result<f64, Error> {
-    let mut step = 1.0;
+    let mut step = start;
     loop {
         if candidate(step)? {
             return Ok(step);
@@ -33,6 +35,47 @@ pub(crate) fn fraction_to_boundary(
         }
         step *= 0.5;
     }
+}
+
+/// How much of a dummy input's (or its multiplier's) value one step may take away.
+const KEEP: f64 = 0.995;
+
+/// Keeps the dummy inputs and their multipliers positive along the step `scale·delta` from `u`:
+/// each component of `delta` that would take a positive s or μ of `layout` below
+/// (1 − 0.995) of its value (the interior-point rule) is cut to reach just that; the rest of
+/// the step is left as it is. A dummy input and its multiplier that cross zero (μ = r/(2s) at
+/// a solution) reach the mirror branch, s < 0 and μ < 0: roots of F where the bound attracts
+/// the input instead of holding it (on the cart-pole pushed past upright, the force stayed at
+/// its bound while the pole fell), which Newton does not leave. Returns how many components
+/// were cut; nothing without dummies.
+pub(crate) fn keep_dummies_positive(
+    layout: &Layout,
+    u: &[f64],
+    delta: &mut [f64],
+    scale: f64,
+) -> usize {
+    let mut cut = 0;
+    let (nd, width) = (layout.nd, layout.stage_dim());
+    if nd == 0 {
+        return cut;
+    }
+    let (s0, m0) = (layout.nu, layout.nu + nd + layout.nc);
+    let n = layout.stages * width;
+    let floor = 1.0 - KEEP;
+    for (us, ds) in u[..n]
+        .chunks_exact(width)
+        .zip(delta[..n].chunks_exact_mut(width))
+    {
+        for start in [s0, m0] {
+            for (&v, d) in us[start..start + nd].iter().zip(&mut ds[start..start + nd]) {
+                if v > 0.0 && v + scale * *d < floor * v {
+                    *d = -KEEP * v / scale;
+                    cut += 1;
+                }
+            }
+        }
+    }
+    cut
 }
 
 /// The recovery budget's guard on the continuation step (see `Recovery`): where `error_after`
@@ -215,5 +258,39 @@ impl<O: Ocp> Core<O> {
         self.udot.fill(0.0);
         self.keep_current();
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_through_zero_is_cut_to_keep_dummies_positive() {
+        // One input, one dummy (s, μ), two stages: [u, s, μ] per stage.
+        let layout = Layout {
+            nu: 1,
+            nd: 1,
+            nc: 0,
+            nf: 0,
+            stages: 2,
+            terminal: 0,
+        };
+        let u = [0.5, 0.2, 0.4, -0.5, 1.0, -0.1];
+        // Stage 0: s would reach −0.3 and μ stays positive; stage 1: s stays positive and the
+        // negative μ is not the guard's (recovery re-seats it).
+        let mut delta = [-3.0, -5.0, -1.0, 2.0, -5.0, -1.0];
+        let cut = keep_dummies_positive(&layout, &u, &mut delta, 0.1);
+        assert_eq!(cut, 1);
+        assert!((u[1] + 0.1 * delta[1] - (1.0 - KEEP) * u[1]).abs() < 1e-15);
+        assert_eq!(
+            [delta[0], delta[2], delta[3], delta[4], delta[5]],
+            [-3.0, -1.0, 2.0, -5.0, -1.0]
+        );
+        // Without dummies nothing changes.
+        let none = Layout { nd: 0, ..layout };
+        let mut d = [-1e3; 6];
+        assert_eq!(keep_dummies_positive(&none, &u, &mut d, 1.0), 0);
+        assert_eq!(d, [-1e3; 6]);
     }
 }

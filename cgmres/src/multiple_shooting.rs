@@ -32,7 +32,7 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs};
-use crate::core::{fraction_to_boundary, shorter_step, Core, Times};
+use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
@@ -752,9 +752,11 @@ impl<O: Ocp> MultipleShooting<O> {
             return Err(Error::NonFiniteDirection);
         }
         // The candidate U, X and Λ, committed only if the error after (when measured) succeeds:
-        // the full step, halved (fraction to the boundary) until the stored trajectory with the
-        // new inputs stays inside every barrier's domain; when no fraction down to MIN_STEP does,
-        // the full step, and the next update decides.
+        // the full step (its dummy inputs kept positive, see `keep_dummies_positive`), halved
+        // (fraction to the boundary) until the stored trajectory with the new inputs stays
+        // inside every barrier's domain; when no fraction down to MIN_STEP does, the full
+        // step, and the next update decides.
+        keep_dummies_positive(&layout, u, delta, s.sampling_time);
         let candidate = Candidate {
             u,
             delta,
@@ -766,7 +768,7 @@ impl<O: Ocp> MultipleShooting<O> {
             layout,
             closed,
         };
-        let step = fraction_to_boundary(|step| {
+        let step = fraction_to_boundary(1.0, |step| {
             candidate.build(step * s.sampling_time, u_trial, xs_new, ls_new);
             Ok(!nlp.has_barriers()
                 || nlp

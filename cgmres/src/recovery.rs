@@ -2,6 +2,7 @@
 //! a budget of residual evaluations, for an update whose starting point has lost track.
 
 use crate::continuation::ForwardDifference;
+use crate::core::keep_dummies_positive;
 use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
@@ -82,6 +83,7 @@ pub(crate) fn recover<O: Ocp>(
             }
         }
         let mut improved = false;
+        keep_dummies_positive(&nlp.layout, u, w.d, 1.0);
         let mut alpha = 1.0;
         while spent < budget {
             advance(u, w.d, alpha, w.trial);

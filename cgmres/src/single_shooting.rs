@@ -5,7 +5,7 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs, ForwardDifference};
-use crate::core::{fraction_to_boundary, shorter_step, Core, Times};
+use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::{project, Ocp};
@@ -209,12 +209,14 @@ impl<O: Ocp> SingleShooting<O> {
         }
         // The predicted next state, where the new solution will be used.
         advance(x, xdot, s.sampling_time, x_shift);
-        // The new solution's prediction from the predicted next state stays inside every
-        // barrier's domain (see `fraction_to_boundary`).
+        // The new solution keeps its dummy inputs positive (see `keep_dummies_positive`) and
+        // its prediction from the predicted next state inside every barrier's domain (see
+        // `fraction_to_boundary`).
+        keep_dummies_positive(&nlp.layout, u, delta, s.sampling_time);
         let stepped = |fraction: f64, u_trial: &mut [f64]| {
             advance(u, delta, fraction * s.sampling_time, u_trial);
         };
-        let step = fraction_to_boundary(|step| {
+        let step = fraction_to_boundary(1.0, |step| {
             stepped(step, u_trial);
             Ok(!nlp.has_barriers()
                 || nlp
