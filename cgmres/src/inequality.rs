@@ -19,7 +19,10 @@ pub enum Method {
     /// inequality, with `ψ(z) + s² = 0` as an equality (ψ ≤ 0 is the feasible set, see
     /// [`Inequality`]) and the linear penalty `−weight·s` in the stage cost, which keeps `s` away
     /// from zero. The bound holds where the optimality conditions do (F = 0): while C/GMRES
-    /// tracks a sudden change, the inputs may leave the box by as much as ‖F‖ allows.
+    /// tracks a sudden change, the inputs may leave the box by as much as ‖F‖ allows. Every
+    /// update (and every recovery step) keeps positive `s` and `μ` positive, cutting a step's
+    /// component that would take one below 0.5 % of its value: through zero they reach the
+    /// mirror roots s < 0, μ < 0 of F, where the bound attracts the input instead of holding it.
     Dummy {
         /// The dummy penalty r (> 0).
         weight: f64,
