@@ -768,13 +768,29 @@ impl<O: Ocp> MultipleShooting<O> {
             layout,
             closed,
         };
+        let mut left = None;
         let step = fraction_to_boundary(1.0, |step| {
             candidate.build(step * s.sampling_time, u_trial, xs_new, ls_new);
-            Ok(!nlp.has_barriers()
-                || nlp
-                    .outside(ocp, t_next, dtau_next, xs_new, u_trial)?
-                    .is_none())
+            if !nlp.has_barriers() {
+                return Ok(true);
+            }
+            let outside = nlp.outside(ocp, t_next, dtau_next, xs_new, u_trial)?;
+            let inside = outside.is_none();
+            if left.is_none() {
+                left = outside;
+            }
+            Ok(inside)
         })?;
+        // No fraction keeps the stored trajectory inside: rather than keep the solution as it
+        // was (and the next update, from the same point, the same), the update runs again with
+        // the barriers relaxed (see `solver::relaxing`). Kept, the solution froze: the
+        // barrier-bounded hexacopter after a roll-rate impulse held its hover thrusts while its
+        // roll left the bound.
+        if step == 0.0 {
+            if let Some(e) = left {
+                return Err(e);
+            }
+        }
         // The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
         let start = error_recovered.unwrap_or(error_before);
         let mut error_estimate = (step == 1.0).then(|| {
@@ -801,12 +817,15 @@ impl<O: Ocp> MultipleShooting<O> {
             None
         };
         // A step that made the error worse, with a recovery budget left: shorter ones (not with
-        // log barriers, exact or relaxed: see `Recovery`).
+        // exact log barriers: see `Recovery`).
         let r = s.recovery;
         let mut step = step;
         let mut recovery_evaluations = recovery_evaluations;
-        let barriers = nlp.has_barriers() || nlp.is_relaxed();
-        let guarded = if barriers { None } else { error_after };
+        let guarded = if nlp.has_barriers() && !nlp.is_relaxed() {
+            None
+        } else {
+            error_after
+        };
         let shorter = shorter_step(step, guarded, start, &r, recovery_evaluations, |fraction| {
             candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
             let at = Point {

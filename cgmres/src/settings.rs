@@ -153,16 +153,19 @@ pub struct Settings {
 /// `threshold` and twice the error the step started from (a step that undoes what recovery
 /// gained, or overshoots: a GMRES solve far from converged, ζ·Δt well above 1), a quarter of the
 /// step, then a sixteenth and a sixty-fourth, are evaluated until one is within twice that
-/// error, and the lowest is kept ([`UpdateInfo::step`] says which). Multiple shooting with log
-/// barriers (exact or, for that update, relaxed) does not shorten further than the fraction to
-/// the boundary did: measured on the stress suite's barrier-bounded hexacopter, a shorter step
-/// there left its stored trajectory where later updates failed.
+/// error, and the lowest is kept ([`UpdateInfo::step`] says which). Multiple shooting with exact
+/// log barriers does not shorten further than the fraction to the boundary did: measured on the
+/// stress suite's barrier-bounded hexacopter, a shorter step there left its stored trajectory
+/// where later updates failed. An update that runs again with its barriers relaxed (see
+/// [`UpdateInfo::relaxed`]) is guarded: unguarded, the cart-pole's relaxed force ran from one
+/// bound past the other after a push, and every later update failed.
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery
 /// (multiple shooting, which recovers on the single-shooting residual and then takes its
 /// trajectories from the recovered inputs, three more).
 ///
 /// [`UpdateInfo::step`]: crate::UpdateInfo::step
+/// [`UpdateInfo::relaxed`]: crate::UpdateInfo::relaxed
 ///
 /// ```
 /// use cgmres::{Recovery, Settings};

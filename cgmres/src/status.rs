@@ -47,10 +47,12 @@ pub struct UpdateInfo {
     pub gmres: GmresInfo,
     /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
     /// the predicted next state (multiple shooting: the new stored trajectory) would have left a
-    /// barrier's domain (halved until it does not; 0, the solution kept, when no fraction down
-    /// to 1/1024 helps), or where a recovery budget found a shorter step with a lower error
-    /// after (see [`Recovery`](crate::Recovery)). The direction kept for the next update ([`Solver::direction`]) is the
-    /// rate the solution moved at, this fraction of GMRES' direction.
+    /// barrier's domain (halved until it does not; when no fraction down to 1/1024 helps, 0 in
+    /// single shooting, the solution kept, and in multiple shooting the update runs again with
+    /// the barriers relaxed, see [`relaxed`](Self::relaxed)), or where a recovery budget found a
+    /// shorter step with a lower error after (see [`Recovery`](crate::Recovery)). The direction
+    /// kept for the next update ([`Solver::direction`]) is the rate the solution moved at, this
+    /// fraction of GMRES' direction.
     ///
     /// [`Solver::direction`]: crate::Solver::direction
     pub step: f64,
@@ -62,9 +64,10 @@ pub struct UpdateInfo {
     /// ‖F‖ after recovery, where the update recovered (the continuation then starts from it).
     pub error_recovered: Option<f64>,
     /// Whether the update evaluated its log barriers relaxed: a prediction had left a barrier's
-    /// domain, so the update ran again with each barrier continued below 1 % of its bounds'
-    /// scale by the relaxed barrier's quadratic (defined everywhere). The next update tries the
-    /// exact barriers first.
+    /// domain (in multiple shooting also: no fraction of the step kept the new stored
+    /// trajectory inside it), so the update ran again with each barrier continued below 1 % of
+    /// its bounds' scale by the relaxed barrier's quadratic (defined everywhere). The next
+    /// update tries the exact barriers first.
     pub relaxed: bool,
     /// Wall-clock time of the update.
     pub elapsed: Duration,
