@@ -164,3 +164,80 @@ fn a_state_outside_the_domain_relaxes_the_barrier_for_that_update() {
     disturbed_out_of_the_domain(SingleShooting::new(model(), settings(100.0)).unwrap());
     disturbed_out_of_the_domain(MultipleShooting::new(model(), settings(100.0)).unwrap());
 }
+
+/// ẍ = u, L = ½(x² + v² + u²), x ≤ 1 by a barrier: a double integrator held at the origin.
+struct Wall {
+    eps: f64,
+}
+
+impl Model for Wall {
+    const NX: usize = 2;
+    const NU: usize = 1;
+    const NI: usize = 1;
+    fn f<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64], dx: &mut [S]) {
+        dx[0] = x[1];
+        dx[1] = u[0];
+    }
+    fn l<S: Scalar>(&self, _t: f64, x: &[S], u: &[S], _w: &[f64]) -> S {
+        S::from(0.5) * (x[0] * x[0] + x[1] * x[1] + u[0] * u[0])
+    }
+    fn phi<S: Scalar>(&self, _t: f64, _x: &[S], _w: &[f64]) -> S {
+        S::from(0.0)
+    }
+    fn z<S: Scalar>(&self, _t: f64, x: &[S], _u: &[S], _w: &[f64], z: &mut [S]) {
+        z[0] = x[0];
+    }
+    fn inequality(&self, _i: usize) -> Option<Inequality> {
+        Some(Inequality::at_most(
+            1.0,
+            Method::Barrier { weight: self.eps },
+        ))
+    }
+}
+
+/// A kick towards the wall (v += 3 m/s at 0.1 s) under multiple shooting: its stored trajectory
+/// soon sits where no fraction of the step stays inside the barrier's domain. Keeping the
+/// solution there kept it at every later update from the same trajectory: 111 of the first 300
+/// updates took no step, and the plant reached x = 1.36. Those updates run relaxed instead:
+/// none takes no step, the plant's overshoot stays below 0.1 (x = 1.075), and it is back at
+/// rest within 8 s.
+#[test]
+fn a_multiple_shooting_update_that_no_fraction_keeps_inside_runs_relaxed() {
+    let settings = Settings {
+        stages: 20,
+        horizon: Horizon::fixed(1.0),
+        sampling_time: 1e-2,
+        zeta: 100.0,
+        ..Settings::default()
+    };
+    let mut solver = MultipleShooting::new(Auto(Wall { eps: 1e-2 }), settings).unwrap();
+    let mut x = [0.0, 0.0];
+    solver
+        .init_dense_newton(0.0, &x, &[0.0], &cgmres::InitSettings::default())
+        .unwrap();
+    let (mut top, mut relaxed) = (0.0f64, 0);
+    for k in 0..800 {
+        if k == 10 {
+            x[1] += 3.0;
+        }
+        let info = solver
+            .update(k as f64 * 1e-2, &x)
+            .unwrap_or_else(|e| panic!("k = {k}, x = {x:?}: {e}"));
+        assert!(info.step > 0.0, "k = {k}: no step taken, x = {x:?}");
+        relaxed += usize::from(info.relaxed);
+        // The exact plant for the input held over the sample.
+        let u = solver.input()[0];
+        x[0] += 1e-2 * x[1] + 0.5e-4 * u;
+        x[1] += 1e-2 * u;
+        top = top.max(x[0]);
+    }
+    assert!(
+        relaxed > 0,
+        "no update ran relaxed: the test does not test it"
+    );
+    assert!(top < 1.1, "the plant reached x = {top}");
+    assert!(
+        x[0].abs() < 0.05 && x[1].abs() < 0.05,
+        "back at rest: {x:?}"
+    );
+}
