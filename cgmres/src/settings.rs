@@ -162,7 +162,9 @@ pub struct Settings {
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery
 /// (multiple shooting, which recovers on the single-shooting residual and then takes its
-/// trajectories from the recovered inputs, three more).
+/// trajectories from the recovered inputs, three more). With log barriers, an update that runs
+/// again relaxed ([`UpdateInfo::relaxed`]) runs twice, each time with this budget: there the
+/// worst case is twice that of one update.
 ///
 /// [`UpdateInfo::step`]: crate::UpdateInfo::step
 /// [`UpdateInfo::relaxed`]: crate::UpdateInfo::relaxed
