@@ -68,6 +68,7 @@ fn write_summary(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Str
         "worst_back_after_ms",
         "peak_error",
         "recovery_peak",
+        "resets",
         "holds",
     ])
     .map_err(|e| err(&e))?;
@@ -91,6 +92,7 @@ fn write_summary(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Str
             back.to_string(),
             peak.to_string(),
             v.recovery_peak.to_string(),
+            v.resets.to_string(),
             v.holds().to_string(),
         ])
         .map_err(|e| err(&e))?;

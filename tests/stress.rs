@@ -94,11 +94,7 @@ const RECOVERING: &[&str] = &[
 
 /// The runs that still fail more than 5 updates in a row (see the README); every other run,
 /// listed in [`RECOVERING`] or not, fails at most 5 in a row.
-const FAILING_IN_A_ROW: &[&str] = &[
-    "flagship-torque-impulse-barrier-multiple",
-    "flagship-torque-impulse-relaxed-single",
-    "flagship-torque-impulse-relaxed-multiple",
-];
+const FAILING_IN_A_ROW: &[&str] = &["flagship-torque-impulse-barrier-multiple"];
 
 #[test]
 fn the_stress_suite_meets_its_criteria_where_listed() {

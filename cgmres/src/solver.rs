@@ -252,6 +252,13 @@ pub trait Solver {
     /// horizon that grows from zero) by Newton, and copies it to every stage. The Newton
     /// directions are dense LU solves with the `dense` feature and, without it, GMRES with as
     /// many iterations as the stage has unknowns (exact up to rounding).
+    ///
+    /// Also the one-call reset where an update has lost track beyond what recovery can pull
+    /// back (it failed on a finite measurement, or left ‖F‖ orders of magnitude above
+    /// [`Recovery::threshold`](crate::Recovery)): re-initialise at the measured state and update
+    /// again. On the flagship it costs about a tenth of an update, and after a driver-torque
+    /// impulse with relaxed gain barriers it ends the runs of failed updates that otherwise
+    /// diverged the loop (the stress suite resets above ‖F‖ = 1e3).
     fn init_zero_horizon(
         &mut self,
         t0: f64,

@@ -1,7 +1,8 @@
 //! The stress suite: closed loops that lose tracking on purpose (an unshaped setpoint step, an
 //! impulse on the state, a plant whose parameters are ±20 % from the model's, one non-finite
 //! measurement, a torque impulse on the flagship) under every way of imposing the bounds, in both
-//! solvers, with bounded recovery on. The `stress` example and `tests/stress.rs` run the same
+//! solvers, with bounded recovery on and the application's one-call reset where an update has
+//! lost track for good ([`RESET`]). The `stress` example and `tests/stress.rs` run the same
 //! code; [`Verdict`] says whether a run met the acceptance criteria.
 
 pub mod models;
@@ -53,6 +54,15 @@ pub const WINDOW: f64 = 0.2;
 /// How many failed updates in a row a fault may cause.
 pub const MAX_FAILURES: usize = 5;
 
+/// Where an update fails (on a finite measurement) or leaves ‖F‖ after recovery above this
+/// (a million times the recovery threshold), it has lost track beyond what its budget can pull
+/// back: the application re-initialises the solver by the zero-horizon solution at the measured
+/// state (`Solver::init_zero_horizon`, about a tenth of an update on the flagship) and updates
+/// again, the one-call recovery the README describes. (At 1e3 times the threshold, ‖F‖ = 1, the
+/// reset replaced solutions recovery would have pulled back: 53 runs met the criteria instead
+/// of 79.)
+pub const RESET: f64 = 1e3;
+
 /// One closed loop's record, one row per sample.
 #[derive(Debug, Clone, Default)]
 pub struct Trace {
@@ -80,6 +90,8 @@ pub struct Trace {
     pub delivered: Vec<f64>,
     /// Residual evaluations spent on recovery.
     pub recovery: Vec<usize>,
+    /// Whether the application re-initialised the solver and updated again (see [`RESET`]).
+    pub reset: Vec<bool>,
     /// The plant's state stopped being finite at this time.
     pub diverged: Option<f64>,
     /// The first failed update's time and error.
@@ -104,6 +116,8 @@ pub struct Verdict {
     pub completed: bool,
     /// The largest recovery spend of an update.
     pub recovery_peak: usize,
+    /// How many samples the application re-initialised the solver (see [`RESET`]).
+    pub resets: usize,
 }
 
 /// How the delivered solution's ‖F‖ ([`Trace::delivered`]) came back after one event.
@@ -214,7 +228,17 @@ where
                 Event::NonFinite => y.fill(f64::NAN),
             }
         }
-        match solver.update(t, &y) {
+        let mut outcome = solver.update(t, &y);
+        let lost = match &outcome {
+            Ok(info) => info.error_recovered.unwrap_or(info.error_before) > RESET,
+            Err(_) => y.iter().all(|v| v.is_finite()),
+        };
+        let reset = lost && solver.init_zero_horizon(t, &y, &setup.guess, &init).is_ok();
+        if reset {
+            outcome = solver.update(t, &y);
+        }
+        trace.reset.push(reset);
+        match outcome {
             Ok(info) => {
                 u.copy_from_slice(if setup.apply_current {
                     solver.current_input()
@@ -338,6 +362,7 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
         events,
         completed: trace.diverged.is_none(),
         recovery_peak: trace.recovery.iter().copied().max().unwrap_or(0),
+        resets: trace.reset.iter().filter(|r| **r).count(),
     }
 }
 
@@ -663,8 +688,8 @@ pub fn suite(models: &[&str]) -> Vec<Outcome> {
 
 impl Trace {
     /// Writes the trace as CSV: t, ‖F‖ at the start of the update and that of the solution
-    /// delivered (each empty where the update failed), recovery evaluations, the states x0..,
-    /// the applied inputs u0...
+    /// delivered (each empty where the update failed), recovery evaluations, whether the
+    /// application re-initialised (1) or not (0), the states x0.., the applied inputs u0...
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec![
@@ -672,6 +697,7 @@ impl Trace {
             "error".into(),
             "delivered".into(),
             "recovery".into(),
+            "reset".into(),
         ];
         header.extend((0..self.nx).map(|i| format!("x{i}")));
         header.extend((0..self.nu).map(|i| format!("u{i}")));
@@ -682,6 +708,7 @@ impl Trace {
                 finite_or_empty(self.error[k]),
                 finite_or_empty(self.delivered[k]),
                 self.recovery[k].to_string(),
+                u8::from(self.reset[k]).to_string(),
             ];
             row.extend(
                 self.x[k * self.nx..(k + 1) * self.nx]
