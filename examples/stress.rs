@@ -162,8 +162,8 @@ fn write_figure(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Stri
 
 fn print_table(outcomes: &[Outcome]) {
     println!(
-        "{:<44} {:>9} {:>9} {:>5} {:>5} {:>9} {:>9} {:>9} {:>6}  verdict",
-        "run", "u out", "x out", "fail", "row", "‖F‖ pre", "‖F‖ peak", "back (ms)", "rec"
+        "{:<44} {:>9} {:>9} {:>5} {:>5} {:>9} {:>9} {:>9} {:>6} {:>6}  verdict",
+        "run", "u out", "x out", "fail", "row", "‖F‖ pre", "‖F‖ peak", "back (ms)", "rec", "resets"
     );
     for o in outcomes {
         let Some(v) = &o.verdict else {
@@ -190,7 +190,7 @@ fn print_table(outcomes: &[Outcome]) {
             )
         });
         println!(
-            "{:<44} {:>9.1e} {:>9.1e} {:>5} {:>5} {:>9.1e} {:>9.1e} {:>9.0} {:>6}  {}",
+            "{:<44} {:>9.1e} {:>9.1e} {:>5} {:>5} {:>9.1e} {:>9.1e} {:>9.0} {:>6} {:>6}  {}",
             o.label(),
             v.input_violation,
             v.state_violation,
@@ -200,6 +200,7 @@ fn print_table(outcomes: &[Outcome]) {
             peak,
             back,
             v.recovery_peak,
+            v.resets,
             if v.holds() { "holds" } else { "FAILS" }
         );
         if let Ok(Some((t, e))) = o.trace.as_ref().map(|t| t.first_error.as_ref()) {
