@@ -14,17 +14,16 @@ use alloc::{vec, vec::Vec};
 pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
 
 /// Fraction to the boundary: `candidate(α)` builds an update's candidate for the step fraction
-/// α and says whether it stays inside every log barrier's domain. α is halved from `start` (at
-/// most 1) until it does; when no fraction down to [`MIN_STEP`] does,
-/// the candidate of α = 0 (the solution as it was) is built and kept, and the next update, at
-/// the measured state, decides (relaxing the barriers if it must, see `solver::relaxing`).
-/// Returns the fraction taken.
+/// α and says whether it stays inside every log barrier's domain. α is halved from 1 until it
+/// does; when no fraction down to [`MIN_STEP`] does, the candidate of α = 0 (the solution as it
+/// was) is built and 0 returned: single shooting keeps it, and the next update, at the measured
+/// state, decides (relaxing the barriers if it must, see `solver::relaxing`); multiple shooting
+/// runs the update relaxed at once. Returns the fraction taken.
 #[inline(always)]
 pub(crate) fn fraction_to_boundary(
-    start: f64,
     mut candidate: impl FnMut(f64) -> Result<bool, Error>,
 ) -> Result<f64, Error> {
-    let mut step = start;
+    let mut step = 1.0;
     loop {
         if candidate(step)? {
             return Ok(step);

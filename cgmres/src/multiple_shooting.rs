@@ -754,8 +754,8 @@ impl<O: Ocp> MultipleShooting<O> {
         // The candidate U, X and Λ, committed only if the error after (when measured) succeeds:
         // the full step (its dummy inputs kept positive, see `keep_dummies_positive`), halved
         // (fraction to the boundary) until the stored trajectory with the new inputs stays
-        // inside every barrier's domain; when no fraction down to MIN_STEP does, the full
-        // step, and the next update decides.
+        // inside every barrier's domain; when no fraction down to MIN_STEP does, the update
+        // runs relaxed (below).
         keep_dummies_positive(&layout, u, delta, s.sampling_time);
         let candidate = Candidate {
             u,
@@ -769,7 +769,7 @@ impl<O: Ocp> MultipleShooting<O> {
             closed,
         };
         let mut left = None;
-        let step = fraction_to_boundary(1.0, |step| {
+        let step = fraction_to_boundary(|step| {
             candidate.build(step * s.sampling_time, u_trial, xs_new, ls_new);
             if !nlp.has_barriers() {
                 return Ok(true);

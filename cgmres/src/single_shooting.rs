@@ -216,7 +216,7 @@ impl<O: Ocp> SingleShooting<O> {
         let stepped = |fraction: f64, u_trial: &mut [f64]| {
             advance(u, delta, fraction * s.sampling_time, u_trial);
         };
-        let step = fraction_to_boundary(1.0, |step| {
+        let step = fraction_to_boundary(|step| {
             stepped(step, u_trial);
             Ok(!nlp.has_barriers()
                 || nlp
