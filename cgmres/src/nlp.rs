@@ -12,7 +12,9 @@
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
 use crate::error::Error;
-use crate::inequality::{consistent_dummy, cost, cost_slope, inside, psi, slack, Role, Rows};
+use crate::inequality::{
+    consistent_dummy, cost, cost_slope, inside, psi, slack, Role, Rows, S_MIN,
+};
 use crate::inequality::{Inequality, Method};
 use crate::integrator::Stepper;
 use crate::layout::Layout;
@@ -648,10 +650,11 @@ impl Nlp {
     }
 
     /// Re-seats collapsed dummy inputs: along the rollout of `u` from (t, x0), every dummy input
-    /// below a tenth of its consistent value s = √max(−ψ(z), s_min²) (it has fallen towards zero,
-    /// or through it, while its inequality is inactive: a point where the dummy's rows of F have
-    /// no derivative in the dummy and its multiplier, so Newton cannot leave it) is set to s, its
-    /// multiplier to r/(2s). Returns how many were; allocates nothing.
+    /// of an inactive inequality (−ψ(z) > s_min²) below a tenth of its consistent value
+    /// s = √(−ψ(z)) (it has fallen towards zero, or through it: a point where the dummy's rows of
+    /// F have no derivative in the dummy and its multiplier, so Newton cannot leave it) is set to
+    /// s, its multiplier to r/(2s). A small dummy of an active or violated inequality is where it
+    /// may be and is left. Returns how many were; allocates nothing.
     pub(crate) fn reseat_dummies<O: Ocp>(
         &mut self,
         ocp: &O,
@@ -678,7 +681,7 @@ impl Nlp {
                 if let Role::Dummy(k) = self.roles[j] {
                     let (s, mu) = consistent_dummy(spec, self.z[j]);
                     let (d, m) = (layout.dummy(i).start + k, layout.mu_d(i).start + k);
-                    if u[d] < 0.1 * s {
+                    if u[d] < 0.1 * s && s > S_MIN {
                         u[d] = s;
                         u[m] = mu;
                         count += 1;

@@ -65,3 +65,33 @@ fn recovery_reseats_a_collapsed_dummy() {
         "{s} against {consistent}"
     );
 }
+
+/// Only dummies of inactive bounds are re-seated: a dummy that is small because its bound is
+/// active or violated on the rollout is where it may be (its consistent value is floored at
+/// s_min there, and setting it there, with μ = r/(2·s_min), only moved the multiplier).
+/// With a budget of two evaluations recovery can pay for the re-seat and nothing else, so
+/// `recovery_evaluations` says whether it found a dummy to re-seat.
+#[test]
+fn only_the_dummies_of_inactive_bounds_are_reseated() {
+    let recovery = Recovery {
+        threshold: 1e-6,
+        evaluations: 2,
+        krylov: 25,
+    };
+    // Inactive: re-seated.
+    let (mut solver, _) = collapsed(recovery, 7);
+    let info = solver.update(0.0, &X).unwrap();
+    assert_eq!(info.recovery_evaluations, 2);
+    // Violated: stage 7's force past its bound of 15, its dummy at 1e-7.
+    let (mut solver, _) = collapsed(recovery, 7);
+    let layout = solver.layout();
+    let mut u = solver.solution().to_vec();
+    u[layout.u(7).start] = 20.0;
+    solver.init_with_solution(0.0, &u).unwrap();
+    let info = solver.update(0.0, &X).unwrap();
+    assert!(info.error_before > recovery.threshold);
+    assert_eq!(
+        info.recovery_evaluations, 0,
+        "a dummy of a violated bound was re-seated"
+    );
+}
