@@ -646,6 +646,30 @@ fn initialisation(c: &mut Criterion) {
     group.bench_function("haptic_clarabel_qp", |b| {
         b.iter(|| black_box(cgmres::qp::cross_check(&haptic, 0.0, &xh).unwrap()))
     });
+    // The one-call reset where tracking is lost for good (`init_zero_horizon` at the measured
+    // state), side by side with an update of the same solver (the flagship's settings).
+    let mut updating = haptic.clone();
+    let mut resetting = haptic.clone();
+    let (reset, update) = side_by_side(
+        ctl.sampling_time,
+        0.0,
+        |_| {
+            black_box(
+                resetting
+                    .init_zero_horizon(0.0, &xh, &[0.0, 0.0], &init)
+                    .unwrap(),
+            );
+        },
+        |t| {
+            black_box(updating.update(t, &xh).unwrap());
+        },
+    );
+    println!(
+        "haptic N=10: zero-horizon reset {:.2} µs against an update {:.2} µs, ratio {:.3}",
+        reset * 1e6,
+        update * 1e6,
+        reset / update
+    );
     let mut cart = SingleShooting::new(CartPole::default(), cartpole_settings(100, 10)).unwrap();
     group.bench_function("cartpole_zero_horizon", |b| {
         b.iter(|| {

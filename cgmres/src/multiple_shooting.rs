@@ -803,7 +803,14 @@ impl<O: Ocp> MultipleShooting<O> {
             estimated_error(s.zeta, s.sampling_time, gmres, info, f, rest, b_kept)
         });
         advance(x, xdot, s.sampling_time, x_shift);
-        let mut error_after = if s.measure_error_after {
+        // The shorter steps below are not taken with exact log barriers (see `Recovery`); an
+        // update that runs relaxed has none.
+        let guard = !nlp.has_barriers();
+        // The error after of the candidate built for `fraction` (or of the one built last).
+        let mut error_at = |fraction: Option<f64>| {
+            if let Some(f) = fraction {
+                candidate.build(f * s.sampling_time, u_trial, xs_new, ls_new);
+            }
             let at = Point {
                 t: t_next,
                 dtau: dtau_next,
@@ -812,31 +819,20 @@ impl<O: Ocp> MultipleShooting<O> {
                 xs: xs_new,
                 ls: ls_new,
             };
-            Some(pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l)?)
+            pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l)
+        };
+        let mut error_after = if s.measure_error_after {
+            Some(error_at(None)?)
         } else {
             None
         };
-        // A step that made the error worse, with a recovery budget left: shorter ones (not with
-        // exact log barriers: see `Recovery`).
+        // A step that made the error worse, with a recovery budget left: shorter ones.
         let r = s.recovery;
         let mut step = step;
         let mut recovery_evaluations = recovery_evaluations;
-        let guarded = if nlp.has_barriers() && !nlp.is_relaxed() {
-            None
-        } else {
-            error_after
-        };
-        let shorter = shorter_step(step, guarded, start, &r, recovery_evaluations, |fraction| {
-            candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
-            let at = Point {
-                t: t_next,
-                dtau: dtau_next,
-                x: x_shift,
-                u: u_trial,
-                xs: xs_new,
-                ls: ls_new,
-            };
-            pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l).ok()
+        let guarded = error_after.filter(|_| guard);
+        let shorter = shorter_step(step, guarded, start, &r, recovery_evaluations, |f| {
+            error_at(Some(f)).ok()
         });
         if let Some((fraction, error, spent)) = shorter {
             candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);

@@ -620,12 +620,8 @@ impl Nlp {
         }
     }
 
-    /// Whether the barriers are relaxed for this update (see [`relax`](Self::relax)).
-    pub(crate) fn is_relaxed(&self) -> bool {
-        self.relaxed
-    }
-
-    /// Whether the problem has barrier inequalities.
+    /// Whether the problem has exact barrier inequalities (none while they are relaxed for an
+    /// update, see [`relax`](Self::relax)).
     pub(crate) fn has_barriers(&self) -> bool {
         self.specs
             .iter()

@@ -57,7 +57,7 @@ pub const MAX_FAILURES: usize = 5;
 /// Where an update fails (on a finite measurement) or leaves ‖F‖ after recovery above this
 /// (a million times the recovery threshold), it has lost track beyond what its budget can pull
 /// back: the application re-initialises the solver by the zero-horizon solution at the measured
-/// state (`Solver::init_zero_horizon`, about a tenth of an update on the flagship) and updates
+/// state (`Solver::init_zero_horizon`, 7 % of an update on the flagship) and updates
 /// again, the one-call recovery the README describes. (At 1e3 times the threshold, ‖F‖ = 1, the
 /// reset replaced solutions recovery would have pulled back: 53 runs met the criteria instead
 /// of 79.)
