@@ -7,23 +7,23 @@
 //! ```
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use cgmres::{InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
 
-/// Counts the allocations of the threads that opted in (the test harness runs tests, and
-/// allocates, on other threads at the same time).
+/// Counts the allocations of the threads that opted in, each thread its own count (the test
+/// harness runs tests, and allocates, on other threads at the same time: a shared count would
+/// see another test's allocations).
 pub struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
 thread_local! {
-    static COUNTED: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
 }
 
 fn note() {
-    if COUNTED.with(|c| c.get()) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    if COUNTED.with(Cell::get) {
+        ALLOCATIONS.with(|n| n.set(n.get() + 1));
     }
 }
 
@@ -44,9 +44,9 @@ unsafe impl GlobalAlloc for Counting {
 /// Allocations this thread makes while running `f`.
 pub fn allocations_in(f: impl FnOnce()) -> usize {
     COUNTED.with(|c| c.set(true));
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = ALLOCATIONS.with(Cell::get);
     f();
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = ALLOCATIONS.with(Cell::get);
     COUNTED.with(|c| c.set(false));
     after - before
 }

@@ -158,3 +158,27 @@ fn the_counter_sees_allocations() {
     let n = allocations_in(|| drop(std::hint::black_box(vec![1.0f64; 16])));
     assert_eq!(n, 1);
 }
+
+/// Each thread counts its own allocations: another thread counting (and allocating) inside this
+/// thread's window does not show in this thread's count.
+#[test]
+fn another_threads_counted_allocations_are_not_this_threads() {
+    use std::sync::Barrier;
+    // Both windows are open when the other thread allocates, and both close after it.
+    let (open, allocated) = (Barrier::new(2), Barrier::new(2));
+    std::thread::scope(|scope| {
+        let other = scope.spawn(|| {
+            allocations_in(|| {
+                open.wait();
+                drop(std::hint::black_box(vec![1.0f64; 16]));
+                allocated.wait();
+            })
+        });
+        let here = allocations_in(|| {
+            open.wait();
+            allocated.wait();
+        });
+        assert_eq!(other.join().unwrap(), 1);
+        assert_eq!(here, 0);
+    });
+}
