@@ -120,6 +120,9 @@ pub struct MultipleShooting<O: Ocp> {
     dummy_offsets: Vec<f64>,
     /// Where each value of that per-stage `[s | μ]` order sits in U.
     dummy_slots: Vec<usize>,
+    /// The expansion's work for the closed-form dummies, in that order: their stored values,
+    /// then their rates.
+    dummy_rates: Vec<f64>,
     /// GMRES on the unknowns without the dummies, with its vectors.
     gmres: MatrixFreeGmres,
     /// GMRES on all of U, for the recovery's Newton steps (empty unless recovery is on).
@@ -176,6 +179,7 @@ impl<O: Ocp> MultipleShooting<O> {
             xs_new: vec![0.0; n],
             ls_new: vec![0.0; n],
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
+            dummy_rates: vec![0.0; 4 * layout.nd * layout.stages],
             dummy_slots: (0..layout.stages)
                 .flat_map(|i| layout.dummy(i).chain(layout.mu_d(i)))
                 .collect(),
@@ -609,6 +613,50 @@ impl Candidate<'_> {
     }
 }
 
+/// One trajectory's expansion along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ: the rates
+/// `(T(G(U̇₀)) − T)/h + Σⱼ yⱼ·(T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h` into `rate`, with `stored` = T,
+/// `base` = T(G(U̇₀)) and `response(j)` = T(G(U̇₀ + vⱼ)). Eight values at a time, their sums
+/// held across the responses, so that each rate is stored once (a pass per response stored each
+/// ten times; scattered into U, the closed-form dummies' rates were the update's slowest loop
+/// outside the evaluations and GMRES).
+fn expand<'r>(
+    rate: &mut [f64],
+    stored: &[f64],
+    base: &[f64],
+    response: impl Fn(usize) -> &'r [f64],
+    coefficients: &[f64],
+    h: f64,
+) {
+    const W: usize = 8;
+    let inv_h = 1.0 / h;
+    let whole = rate.len() / W * W;
+    for start in (0..whole).step_by(W) {
+        let at = start..start + W;
+        let rate: &mut [f64; W] = (&mut rate[at.clone()]).try_into().unwrap();
+        let old: &[f64; W] = stored[at.clone()].try_into().unwrap();
+        let b: &[f64; W] = base[at.clone()].try_into().unwrap();
+        let mut acc = [0.0; W];
+        for k in 0..W {
+            acc[k] = (b[k] - old[k]) * inv_h;
+        }
+        for (j, &y) in coefficients.iter().enumerate() {
+            let r: &[f64; W] = response(j)[at.clone()].try_into().unwrap();
+            let c = y * inv_h;
+            for k in 0..W {
+                acc[k] += c * (r[k] - b[k]);
+            }
+        }
+        *rate = acc;
+    }
+    for e in whole..rate.len() {
+        let mut acc = (base[e] - stored[e]) * inv_h;
+        for (j, &y) in coefficients.iter().enumerate() {
+            acc += y * inv_h * (response(j)[e] - base[e]);
+        }
+        rate[e] = acc;
+    }
+}
+
 impl<O: Ocp> MultipleShooting<O> {
     /// One update with the barriers as they are (see `relaxing`).
     fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
@@ -656,6 +704,7 @@ impl<O: Ocp> MultipleShooting<O> {
             defect_l,
             dummy_offsets,
             dummy_slots,
+            dummy_rates,
             gmres,
             b: b_kept,
             delta: delta_kept,
@@ -717,32 +766,41 @@ impl<O: Ocp> MultipleShooting<O> {
         }
         // The expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ,
         // from G(U̇₀) and the responses recorded for each Krylov vector vⱼ.
-        let inv_h = 1.0 / h;
-        let rate = |new: &[f64], old: &[f64], out: &mut [f64]| {
-            for ((o, a), b) in out.iter_mut().zip(new).zip(old) {
-                *o = (a - b) * inv_h;
-            }
-        };
-        rate(&base.x[nx..], &xs[nx..], &mut xs_dot[nx..]);
-        rate(&base.l[nx..], &ls[nx..], &mut ls_dot[nx..]);
+        let coefficients = gmres.coefficients();
+        let (x_rate, x_base) = (&mut xs_dot[nx..], &base.x[nx..]);
+        expand(
+            x_rate,
+            &xs[nx..],
+            x_base,
+            |j| &responses.get(j).x[nx..],
+            coefficients,
+            h,
+        );
+        let (l_rate, l_base) = (&mut ls_dot[nx..], &base.l[nx..]);
+        expand(
+            l_rate,
+            &ls[nx..],
+            l_base,
+            |j| &responses.get(j).l[nx..],
+            coefficients,
+            h,
+        );
         delta.fill(0.0);
         scatter_add(kept, delta_kept, 1.0, delta);
-        let dummy_slots: &[usize] = if closed { dummy_slots } else { &[] };
-        for (&slot, b) in dummy_slots.iter().zip(&base.d) {
-            delta[slot] = (b - u[slot]) * inv_h;
-        }
-        // Each response (T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h, weighted by yⱼ.
-        let response = |out: &mut [f64], new: &[f64], old: &[f64], c: f64| {
-            for ((o, a), b) in out.iter_mut().zip(new).zip(old) {
-                *o += c * (a - b);
-            }
-        };
-        for (j, &y) in gmres.coefficients().iter().enumerate() {
-            let (r, c) = (responses.get(j), y * inv_h);
-            response(&mut xs_dot[nx..], &r.x[nx..], &base.x[nx..], c);
-            response(&mut ls_dot[nx..], &r.l[nx..], &base.l[nx..], c);
-            for ((&slot, a), b) in dummy_slots.iter().zip(&r.d).zip(&base.d) {
-                delta[slot] += c * (a - b);
+        if closed {
+            // The stored values, gathered from U, then their rates, scattered into it.
+            let (stored, rates) = dummy_rates.split_at_mut(dummy_slots.len());
+            gather(dummy_slots, u, stored);
+            expand(
+                rates,
+                stored,
+                &base.d,
+                |j| &responses.get(j).d,
+                coefficients,
+                h,
+            );
+            for (&r, &slot) in rates.iter().zip(dummy_slots.iter()) {
+                delta[slot] = r;
             }
         }
         if [&delta[..], &xs_dot[..], &ls_dot[..]]
