@@ -6,43 +6,20 @@ use crate::math;
 /// `a·b`.
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    // Eight independent partial sums, lanes adjacent in memory: four two-wide chains.
-    let mut acc = [0.0; 8];
-    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        let (x, y): (&[f64; 8], &[f64; 8]) = (x.try_into().unwrap(), y.try_into().unwrap());
-        for k in 0..8 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    total(&acc) + tail
+    // Eight independent partial sums, lanes adjacent in memory (see `lanes`).
+    let whole = a.len() / 8 * 8;
+    let tail: f64 = a[whole..].iter().zip(&b[whole..]).map(|(x, y)| x * y).sum();
+    total(&lanes::dot(&a[..whole], &b[..whole])) + tail
 }
 
 /// `w −= a·v`, then `w·u`, in one pass (the partial sums of [`dot`]).
 #[inline]
 pub(crate) fn subtract_dot(a: f64, v: &[f64], w: &mut [f64], u: &[f64]) -> f64 {
-    let mut acc = [0.0; 8];
-    let mut cw = w.chunks_exact_mut(8);
-    let (mut cv, mut cu) = (v.chunks_exact(8), u.chunks_exact(8));
-    for ((w8, v8), u8) in (&mut cw).zip(&mut cv).zip(&mut cu) {
-        for k in 0..8 {
-            w8[k] -= a * v8[k];
-            acc[k] += w8[k] * u8[k];
-        }
-    }
+    let whole = w.len() / 8 * 8;
+    let (w, w_tail) = w.split_at_mut(whole);
+    let acc = lanes::subtract_dot(a, &v[..whole], w, &u[..whole]);
     let mut tail = 0.0;
-    for ((wi, vi), ui) in cw
-        .into_remainder()
-        .iter_mut()
-        .zip(cv.remainder())
-        .zip(cu.remainder())
-    {
+    for ((wi, vi), ui) in w_tail.iter_mut().zip(&v[whole..]).zip(&u[whole..]) {
         *wi -= a * vi;
         tail += *wi * ui;
     }
@@ -52,21 +29,175 @@ pub(crate) fn subtract_dot(a: f64, v: &[f64], w: &mut [f64], u: &[f64]) -> f64 {
 /// `w −= a·v`, then `w·w`, in one pass.
 #[inline]
 pub(crate) fn subtract_dot_self(a: f64, v: &[f64], w: &mut [f64]) -> f64 {
-    let mut acc = [0.0; 8];
-    let mut cw = w.chunks_exact_mut(8);
-    let mut cv = v.chunks_exact(8);
-    for (w8, v8) in (&mut cw).zip(&mut cv) {
-        for k in 0..8 {
-            w8[k] -= a * v8[k];
-            acc[k] += w8[k] * w8[k];
-        }
-    }
+    let whole = w.len() / 8 * 8;
+    let (w, w_tail) = w.split_at_mut(whole);
+    let acc = lanes::subtract_dot_self(a, &v[..whole], w);
     let mut tail = 0.0;
-    for (wi, vi) in cw.into_remainder().iter_mut().zip(cv.remainder()) {
+    for (wi, vi) in w_tail.iter_mut().zip(&v[whole..]) {
         *wi -= a * vi;
         tail += *wi * *wi;
     }
     total(&acc) + tail
+}
+
+/// The eight partial sums of the dot-product kernels over whole chunks of eight: partial sum k
+/// runs over the elements 8c + k. On x86-64 with `std`, where the CPU has AVX, in four-lane
+/// registers (the baseline has two); each lane does the same multiplications and additions in
+/// the same order (no FMA), so both give the same bits.
+mod lanes {
+    type Acc = [f64; 8];
+
+    /// Σ_c a[8c + k]·b[8c + k].
+    #[inline(always)]
+    pub(super) fn dot(a: &[f64], b: &[f64]) -> Acc {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: this CPU has AVX.
+            return unsafe { avx::dot(a, b) };
+        }
+        portable::dot(a, b)
+    }
+
+    /// `w −= a·v`, then the partial sums of `w·u`.
+    #[inline(always)]
+    pub(super) fn subtract_dot(a: f64, v: &[f64], w: &mut [f64], u: &[f64]) -> Acc {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: this CPU has AVX.
+            return unsafe { avx::subtract_dot(a, v, w, Some(u)) };
+        }
+        portable::subtract_dot(a, v, w, u)
+    }
+
+    /// `w −= a·v`, then the partial sums of `w·w`.
+    #[inline(always)]
+    pub(super) fn subtract_dot_self(a: f64, v: &[f64], w: &mut [f64]) -> Acc {
+        #[cfg(all(feature = "std", target_arch = "x86_64"))]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: this CPU has AVX.
+            return unsafe { avx::subtract_dot(a, v, w, None) };
+        }
+        portable::subtract_dot_self(a, v, w)
+    }
+
+    /// The kernels in portable code (two lanes on baseline x86-64).
+    pub(super) mod portable {
+        use super::Acc;
+
+        #[inline(always)]
+        pub(crate) fn dot(a: &[f64], b: &[f64]) -> Acc {
+            let mut acc = [0.0; 8];
+            for (x, y) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+                for k in 0..8 {
+                    acc[k] += x[k] * y[k];
+                }
+            }
+            acc
+        }
+
+        #[inline(always)]
+        pub(crate) fn subtract_dot(a: f64, v: &[f64], w: &mut [f64], u: &[f64]) -> Acc {
+            let mut acc = [0.0; 8];
+            let chunks = w.chunks_exact_mut(8).zip(v.chunks_exact(8));
+            for ((w8, v8), u8) in chunks.zip(u.chunks_exact(8)) {
+                for k in 0..8 {
+                    w8[k] -= a * v8[k];
+                    acc[k] += w8[k] * u8[k];
+                }
+            }
+            acc
+        }
+
+        #[inline(always)]
+        pub(crate) fn subtract_dot_self(a: f64, v: &[f64], w: &mut [f64]) -> Acc {
+            let mut acc = [0.0; 8];
+            for (w8, v8) in w.chunks_exact_mut(8).zip(v.chunks_exact(8)) {
+                for k in 0..8 {
+                    w8[k] -= a * v8[k];
+                    acc[k] += w8[k] * w8[k];
+                }
+            }
+            acc
+        }
+    }
+
+    /// The same kernels on AVX registers: partial sums 0–3 in one, 4–7 in the other.
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    pub(super) mod avx {
+        use super::Acc;
+        use core::arch::x86_64::{
+            __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd,
+            _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
+        };
+
+        fn spill(lo: __m256d, hi: __m256d) -> Acc {
+            let mut acc = [0.0; 8];
+            // SAFETY: `acc` holds eight values.
+            unsafe {
+                _mm256_storeu_pd(acc.as_mut_ptr(), lo);
+                _mm256_storeu_pd(acc.as_mut_ptr().add(4), hi);
+            }
+            acc
+        }
+
+        /// Safety: the CPU must have AVX.
+        #[target_feature(enable = "avx")]
+        pub(crate) unsafe fn dot(a: &[f64], b: &[f64]) -> Acc {
+            let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+            for (x, y) in a.chunks_exact(8).zip(b.chunks_exact(8)) {
+                // SAFETY: each chunk holds eight values.
+                unsafe {
+                    let (x, y) = (x.as_ptr(), y.as_ptr());
+                    lo = _mm256_add_pd(lo, _mm256_mul_pd(_mm256_loadu_pd(x), _mm256_loadu_pd(y)));
+                    hi = _mm256_add_pd(
+                        hi,
+                        _mm256_mul_pd(_mm256_loadu_pd(x.add(4)), _mm256_loadu_pd(y.add(4))),
+                    );
+                }
+            }
+            spill(lo, hi)
+        }
+
+        /// `w −= a·v`, then the partial sums of `w·u` (of `w·w` without `u`).
+        ///
+        /// Safety: the CPU must have AVX.
+        #[target_feature(enable = "avx")]
+        pub(crate) unsafe fn subtract_dot(
+            a: f64,
+            v: &[f64],
+            w: &mut [f64],
+            u: Option<&[f64]>,
+        ) -> Acc {
+            let av = _mm256_set1_pd(a);
+            let (mut lo, mut hi) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+            let n = w.len() / 8 * 8;
+            assert!(v.len() >= n && u.is_none_or(|u| u.len() >= n));
+            for c in (0..n).step_by(8) {
+                // SAFETY: c + 8 ≤ n ≤ the length of w, v and u.
+                unsafe {
+                    let (wp, vp) = (w.as_mut_ptr().add(c), v.as_ptr().add(c));
+                    let w0 =
+                        _mm256_sub_pd(_mm256_loadu_pd(wp), _mm256_mul_pd(av, _mm256_loadu_pd(vp)));
+                    let w1 = _mm256_sub_pd(
+                        _mm256_loadu_pd(wp.add(4)),
+                        _mm256_mul_pd(av, _mm256_loadu_pd(vp.add(4))),
+                    );
+                    _mm256_storeu_pd(wp, w0);
+                    _mm256_storeu_pd(wp.add(4), w1);
+                    let (u0, u1) = match u {
+                        Some(u) => {
+                            let up = u.as_ptr().add(c);
+                            (_mm256_loadu_pd(up), _mm256_loadu_pd(up.add(4)))
+                        }
+                        None => (w0, w1),
+                    };
+                    lo = _mm256_add_pd(lo, _mm256_mul_pd(w0, u0));
+                    hi = _mm256_add_pd(hi, _mm256_mul_pd(w1, u1));
+                }
+            }
+            spill(lo, hi)
+        }
+    }
 }
 
 /// The sum of eight partial sums, pairwise.
@@ -192,6 +323,69 @@ pub(crate) fn gather_quotient(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Where the CPU has AVX, its kernels give the portable kernels' bits (the dot products of
+    /// GMRES' Gram–Schmidt, whichever path a machine takes).
+    #[test]
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    fn the_avx_kernels_give_the_portable_kernels_bits() {
+        if !std::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for n in [8, 16, 200, 504] {
+            let v: Vec<f64> = (0..n).map(|_| next()).collect();
+            let u: Vec<f64> = (0..n).map(|_| next() * 1e3).collect();
+            let w0: Vec<f64> = (0..n).map(|_| next() * 1e-3).collect();
+            let a = next();
+            // SAFETY: the CPU has AVX (checked above).
+            let fast = unsafe { lanes::avx::dot(&v, &u) };
+            assert_eq!(
+                fast.map(f64::to_bits),
+                lanes::portable::dot(&v, &u).map(f64::to_bits)
+            );
+            let (mut w, mut w_fast) = (w0.clone(), w0.clone());
+            let slow = lanes::portable::subtract_dot(a, &v, &mut w, &u);
+            // SAFETY: as above.
+            let fast = unsafe { lanes::avx::subtract_dot(a, &v, &mut w_fast, Some(&u)) };
+            assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits));
+            assert_eq!(w_fast, w);
+            let (mut w, mut w_fast) = (w0.clone(), w0);
+            let slow = lanes::portable::subtract_dot_self(a, &v, &mut w);
+            // SAFETY: as above.
+            let fast = unsafe { lanes::avx::subtract_dot(a, &v, &mut w_fast, None) };
+            assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits));
+            assert_eq!(w_fast, w);
+        }
+    }
+
+    /// The kernels against their formulas, tails included.
+    #[test]
+    fn the_dot_kernels_compute_their_formulas() {
+        for n in [0, 3, 8, 13, 29] {
+            let v: Vec<f64> = (0..n).map(|i| 0.5 + i as f64).collect();
+            let u: Vec<f64> = (0..n).map(|i| 2.0 - 0.25 * i as f64).collect();
+            let w0: Vec<f64> = (0..n).map(|i| (i * i) as f64).collect();
+            let exact = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+            assert_eq!(dot(&v, &u), exact(&v, &u), "{n}");
+            let after: Vec<f64> = w0.iter().zip(&v).map(|(w, v)| w - 1.5 * v).collect();
+            let mut w = w0.clone();
+            assert_eq!(subtract_dot(1.5, &v, &mut w, &u), exact(&after, &u), "{n}");
+            assert_eq!(w, after);
+            let mut w = w0.clone();
+            assert_eq!(
+                subtract_dot_self(1.5, &v, &mut w),
+                exact(&after, &after),
+                "{n}"
+            );
+        }
+    }
 
     #[test]
     fn a_quotient_finds_the_non_finite_entry_it_was_given() {
