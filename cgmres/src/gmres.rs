@@ -143,6 +143,21 @@ impl MatrixFreeGmres {
         x: &mut [f64],
         tolerance: f64,
     ) -> Result<GmresInfo, Error> {
+        self.solve_within(a, b, x, tolerance, self.kmax, (0, 0.0))
+    }
+
+    /// [`solve`](Self::solve) with `iterations` iterations, then up to `more` beyond them
+    /// while the residual exceeds `above` (all clipped to kmax).
+    pub(crate) fn solve_within<A: LinearOperator + ?Sized>(
+        &mut self,
+        a: &mut A,
+        b: &[f64],
+        x: &mut [f64],
+        tolerance: f64,
+        iterations: usize,
+        (more, above): (usize, f64),
+    ) -> Result<GmresInfo, Error> {
+        let limit = (iterations + more).min(self.kmax);
         let n = self.n;
         for (what, len) in [("b", b.len()), ("x", x.len()), ("operator", a.dim())] {
             if len != n {
@@ -171,7 +186,7 @@ impl MatrixFreeGmres {
         self.g[0] = beta;
         let mut k = 0;
         let mut residual = beta;
-        while k < self.kmax {
+        while k < limit && (k < iterations || residual > above) {
             let j = k;
             let (done, rest) = self.basis.split_at_mut((j + 1) * n);
             let w = &mut rest[..n];

@@ -40,7 +40,7 @@ use crate::layout::Layout;
 use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
-use crate::recovery::{recover, recovery_gmres, Work};
+use crate::recovery::{continuation_more, continuation_reserve, recover, recovery_gmres, Work};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
@@ -158,6 +158,7 @@ impl<O: Ocp> MultipleShooting<O> {
     /// Validates the settings and the problem's inequalities, and allocates every work vector.
     pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
         let core = Core::new(ocp, settings)?;
+        let reserve = continuation_reserve(&settings);
         let n = (settings.stages + 1) * O::NX;
         let layout = core.layout();
         let kept = layout.dim();
@@ -175,7 +176,7 @@ impl<O: Ocp> MultipleShooting<O> {
             dummies: Dummies::Unknowns,
             kept: layout.kept_indices(false),
             base: Record::new(n, nd),
-            responses: Responses::new(settings.kmax.min(kept), n, nd),
+            responses: Responses::new((settings.kmax + reserve).min(kept), n, nd),
             xs_new: vec![0.0; n],
             ls_new: vec![0.0; n],
             dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
@@ -183,7 +184,7 @@ impl<O: Ocp> MultipleShooting<O> {
             dummy_slots: (0..layout.stages)
                 .flat_map(|i| layout.dummy(i).chain(layout.mu_d(i)))
                 .collect(),
-            gmres: MatrixFreeGmres::new(kept, settings.kmax),
+            gmres: MatrixFreeGmres::new(kept, settings.kmax + reserve),
             recovery_gmres: recovery_gmres(kept, &settings),
             b: vec![0.0; kept],
             delta: vec![0.0; kept],
@@ -208,7 +209,8 @@ impl<O: Ocp> MultipleShooting<O> {
         self.dummies = how;
         self.kept = self.core.layout().kept_indices(how == Dummies::ClosedForm);
         let kept = self.kept.len();
-        self.gmres = MatrixFreeGmres::new(kept, self.core.settings.kmax);
+        let settings = &self.core.settings;
+        self.gmres = MatrixFreeGmres::new(kept, settings.kmax + continuation_reserve(settings));
         let (n, nd) = (self.xs.len(), self.core.nlp.dummy_values().len());
         self.responses = Responses::new(self.gmres.kmax(), n, nd);
         for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
@@ -760,7 +762,14 @@ impl<O: Ocp> MultipleShooting<O> {
             responses,
             applied: 0,
         };
-        let gmres_info = gmres.solve(&mut op, b_kept, delta_kept, s.gmres_tolerance)?;
+        // Within what recovery left of the budget, GMRES goes on beyond kmax while its residual
+        // says the error after would exceed half the threshold (see `continuation_more`).
+        let (kmax, tolerance) = (s.kmax, s.gmres_tolerance);
+        let start = error_recovered.unwrap_or(error_before);
+        let more = continuation_more(&s, recovery_evaluations, start);
+        let gmres_info = gmres.solve_within(&mut op, b_kept, delta_kept, tolerance, kmax, more)?;
+        let recovery_evaluations =
+            recovery_evaluations + gmres_info.iterations.saturating_sub(kmax);
         for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
             *d += *ud;
         }
@@ -850,7 +859,6 @@ impl<O: Ocp> MultipleShooting<O> {
             }
         }
         // The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
-        let start = error_recovered.unwrap_or(error_before);
         let mut error_estimate = (step == 1.0).then(|| {
             let f = kept.iter().map(|&i| res[i]);
             let rest = || {

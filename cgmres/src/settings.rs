@@ -148,6 +148,19 @@ pub struct Settings {
 /// there) is set back to it, its multiplier to r/(2s), where that lowers ‖F‖ (a forward pass
 /// and one evaluation, counted as two).
 ///
+/// The continuation step's GMRES may then go on beyond kmax, up to `krylov` iterations in all,
+/// each one evaluation out of what recovery left of the budget, while its residual r says the
+/// error after the step would exceed half the threshold: with ζ·Δt = 1 that error is Δt·‖r‖ to
+/// first order (exactly so on an LQ problem, `tests/extended_continuation.rs`). This runs at
+/// every update whose error (after recovery) is below 1000 times the threshold, whether or not
+/// it recovered; farther out, the first-order model is not what limits the step, and a more exact
+/// step along it overshot (a pushed cart-pole with semi-smooth bounds bang-banged into resets).
+/// A kmax that tracks well in steady state can leave most of a fast transient's F unsolved: the
+/// stress suite's hexacopter (kmax = 5, relative GMRES residual 0.1–0.4 after a push) recovered
+/// F to 1e-4 at every update and stepped back to 4e-3, for 215 ms; extended, it is back below
+/// 1e-3 in 8 ms. Where the residual is small at kmax nothing changes, and without a budget
+/// (the default) GMRES is sized and run as before.
+///
 /// After the continuation step, the same budget (what recovery left of it, at most three)
 /// guards the step itself: where `measure_error_after` is on and the error after exceeds both
 /// `threshold` and twice the error the step started from (a step that undoes what recovery
@@ -160,9 +173,9 @@ pub struct Settings {
 /// [`UpdateInfo::relaxed`]) is guarded: unguarded, the cart-pole's relaxed force ran from one
 /// bound past the other after a push, and every later update failed.
 ///
-/// The worst case is fixed: an update costs at most `evaluations` more than without recovery
-/// (multiple shooting, which recovers on the single-shooting residual and then takes its
-/// trajectories from the recovered inputs, three more). With log barriers, an update that runs
+/// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
+/// the extension included (multiple shooting, which recovers on the single-shooting residual
+/// and then takes its trajectories from the recovered inputs, three more). With log barriers, an update that runs
 /// again relaxed ([`UpdateInfo::relaxed`]) runs twice, each time with this budget: there the
 /// worst case is twice that of one update.
 ///
@@ -185,8 +198,8 @@ pub struct Recovery {
     pub threshold: f64,
     /// The budget of extra residual evaluations per update. Default 0 (off).
     pub evaluations: usize,
-    /// GMRES iterations per Newton direction (≥ 1; clipped to the number of unknowns).
-    /// Default 40.
+    /// GMRES iterations per Newton direction, and the most a continuation step's GMRES may run
+    /// (≥ 1; clipped to the number of unknowns). Default 40.
     pub krylov: usize,
 }
 

@@ -9,7 +9,7 @@ use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Cor
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::{project, Ocp};
-use crate::recovery::{recover, recovery_gmres, Work};
+use crate::recovery::{continuation_more, continuation_reserve, recover, recovery_gmres, Work};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
@@ -55,7 +55,7 @@ impl<O: Ocp> SingleShooting<O> {
         let v = vec![0.0; dim];
         Ok(SingleShooting {
             core,
-            gmres: MatrixFreeGmres::new(dim, settings.kmax),
+            gmres: MatrixFreeGmres::new(dim, settings.kmax + continuation_reserve(&settings)),
             recovery_gmres: recovery_gmres(dim, &settings),
             res: v.clone(),
             u_shift: v.clone(),
@@ -199,7 +199,13 @@ impl<O: Ocp> SingleShooting<O> {
             u_trial,
             h,
         };
-        let gmres_info = gmres.solve(&mut op, b, delta, s.gmres_tolerance)?;
+        // Within what recovery left of the budget, GMRES goes on beyond kmax while its residual
+        // says the error after would exceed half the threshold (see `continuation_more`).
+        let start = error_recovered.unwrap_or(error_before);
+        let more = continuation_more(&s, recovery_evaluations, start);
+        let gmres_info = gmres.solve_within(&mut op, b, delta, s.gmres_tolerance, s.kmax, more)?;
+        let recovery_evaluations =
+            recovery_evaluations + gmres_info.iterations.saturating_sub(s.kmax);
         // Candidate direction and solution, committed only if finite.
         for (d, ud) in delta.iter_mut().zip(udot.iter()) {
             *d += ud;
@@ -242,7 +248,6 @@ impl<O: Ocp> SingleShooting<O> {
             None
         };
         // A step that made the error worse, with a recovery budget left: shorter ones.
-        let start = error_recovered.unwrap_or(error_before);
         let mut step = step;
         let mut recovery_evaluations = recovery_evaluations;
         let shorter = shorter_step(

@@ -43,7 +43,8 @@ pub struct UpdateInfo {
     /// `None` where the step was shortened ([`step`](Self::step) < 1), where the model does not
     /// apply.
     pub error_estimate: Option<f64>,
-    /// The GMRES solve of the continuation equation.
+    /// The GMRES solve of the continuation equation (kmax iterations, or more within a recovery
+    /// budget: see [`Recovery`](crate::Recovery)).
     pub gmres: GmresInfo,
     /// The fraction of the step Δt·U̇ taken: 1, or less where the full step's prediction from
     /// the predicted next state (multiple shooting: the new stored trajectory) would have left a
@@ -57,7 +58,8 @@ pub struct UpdateInfo {
     /// [`Solver::direction`]: crate::Solver::direction
     pub step: f64,
     /// Residual evaluations spent on recovery (0 unless `Settings::recovery` has a budget): before
-    /// the continuation step, where ‖F‖ exceeded its threshold, and after it, on shorter steps
+    /// the continuation step, where ‖F‖ exceeded its threshold; in it, on GMRES iterations
+    /// beyond kmax ([`gmres`](Self::gmres) says how many ran); and after it, on shorter steps
     /// where the full one left the error after above the threshold and more than twice the
     /// error before (see [`Recovery`](crate::Recovery)).
     pub recovery_evaluations: usize,

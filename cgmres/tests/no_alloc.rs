@@ -153,6 +153,42 @@ fn a_shortened_step_allocates_nothing() {
     }
 }
 
+/// An update whose continuation GMRES goes on beyond kmax within the recovery budget (see
+/// `tests/extended_continuation.rs`) allocates nothing, in both solvers.
+#[test]
+fn an_extended_continuation_allocates_nothing() {
+    use cgmres::{MultipleShooting, Recovery, SingleShooting, Solver, UpdateInfo};
+    use cgmres_testkit::lq::Lq;
+    let lq = Lq::double_integrator();
+    let settings = |threshold| Settings {
+        stages: 20,
+        kmax: 2,
+        horizon: Horizon::fixed(1.0),
+        recovery: Recovery {
+            threshold,
+            evaluations: 20,
+            krylov: 40,
+        },
+        ..Settings::default()
+    };
+    fn first<S: Solver>(mut solver: S) -> (UpdateInfo, usize) {
+        let zeros = vec![0.0; solver.solution().len()];
+        solver.init_with_solution(0.0, &zeros).unwrap();
+        let mut info = None;
+        let n = allocations_in(|| info = Some(solver.update(0.0, &[1.0, 0.0])));
+        (info.unwrap().unwrap(), n)
+    }
+    let (plain, _) = first(SingleShooting::new(lq.clone(), settings(f64::INFINITY)).unwrap());
+    let threshold = plain.error_before / 50.0;
+    for (info, n) in [
+        first(SingleShooting::new(lq.clone(), settings(threshold)).unwrap()),
+        first(MultipleShooting::new(lq, settings(threshold)).unwrap()),
+    ] {
+        assert!(info.gmres.iterations > 2, "{info:?}");
+        assert_eq!(n, 0);
+    }
+}
+
 #[test]
 fn the_counter_sees_allocations() {
     let n = allocations_in(|| drop(std::hint::black_box(vec![1.0f64; 16])));

@@ -60,7 +60,7 @@ pub const MAX_FAILURES: usize = 5;
 /// state (`Solver::init_zero_horizon`, 7 % of an update on the flagship) and updates
 /// again, the one-call recovery the README describes. (At 1e3 times the threshold, ‖F‖ = 1, the
 /// reset replaced solutions recovery would have pulled back: 53 runs met the criteria instead
-/// of 79.)
+/// of 79, before the continuation's GMRES could go on beyond kmax.)
 pub const RESET: f64 = 1e3;
 
 /// One closed loop's record, one row per sample.
