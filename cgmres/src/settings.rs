@@ -175,9 +175,13 @@ pub struct Settings {
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
 /// the extension included (multiple shooting, which recovers on the single-shooting residual
-/// and then takes its trajectories from the recovered inputs, three more). With log barriers, an update that runs
-/// again relaxed ([`UpdateInfo::relaxed`]) runs twice, each time with this budget: there the
-/// worst case is twice that of one update.
+/// and then takes its trajectories from the recovered inputs, three more). In time, a GMRES
+/// iteration costs a little more than an evaluation, and more as iterations grow (its
+/// Gram–Schmidt passes over every earlier vector). On the cart-pole (N = 100) an update costs
+/// 1.17, 1.25 and 1.31 times (kmax + 2)·F at kmax = 10, 20 and 30 (BENCHMARKS.md), so an update
+/// extended to 40 iterations costs about a third more than its count of evaluations. With log
+/// barriers, an update that runs again relaxed ([`UpdateInfo::relaxed`]) runs twice, each time
+/// with this budget: there the worst case is twice that of one update.
 ///
 /// [`UpdateInfo::step`]: crate::UpdateInfo::step
 /// [`UpdateInfo::relaxed`]: crate::UpdateInfo::relaxed
