@@ -117,11 +117,20 @@ fn a_relaxed_update_allocates_nothing() {
     outside(MultipleShooting::new(tracking, settings).unwrap());
 }
 
+/// The first update from U = 0 at x = (1, 0), and the allocations it made.
+fn first_update<S: cgmres::Solver>(mut solver: S) -> (cgmres::UpdateInfo, usize) {
+    let zeros = vec![0.0; solver.solution().len()];
+    solver.init_with_solution(0.0, &zeros).unwrap();
+    let mut info = None;
+    let n = allocations_in(|| info = Some(solver.update(0.0, &[1.0, 0.0])));
+    (info.unwrap().unwrap(), n)
+}
+
 /// An update that shortens its step for a lower error after (recovery's budget, see
 /// `tests/shorter_step.rs`) allocates nothing, in both solvers.
 #[test]
 fn a_shortened_step_allocates_nothing() {
-    use cgmres::{MultipleShooting, Recovery, SingleShooting, Solver, UpdateInfo};
+    use cgmres::{MultipleShooting, Recovery, SingleShooting};
     use cgmres_testkit::lq::Lq;
     let lq = Lq::double_integrator();
     let settings = |threshold| Settings {
@@ -135,18 +144,11 @@ fn a_shortened_step_allocates_nothing() {
         },
         ..Settings::default()
     };
-    fn first<S: Solver>(mut solver: S) -> (UpdateInfo, usize) {
-        let zeros = vec![0.0; solver.solution().len()];
-        solver.init_with_solution(0.0, &zeros).unwrap();
-        let mut info = None;
-        let n = allocations_in(|| info = Some(solver.update(0.0, &[1.0, 0.0])));
-        (info.unwrap().unwrap(), n)
-    }
-    let (full, _) = first(SingleShooting::new(lq.clone(), settings(f64::INFINITY)).unwrap());
+    let (full, _) = first_update(SingleShooting::new(lq.clone(), settings(f64::INFINITY)).unwrap());
     let threshold = 1.5 * full.error_before;
     for (info, n) in [
-        first(SingleShooting::new(lq.clone(), settings(threshold)).unwrap()),
-        first(MultipleShooting::new(lq, settings(threshold)).unwrap()),
+        first_update(SingleShooting::new(lq.clone(), settings(threshold)).unwrap()),
+        first_update(MultipleShooting::new(lq, settings(threshold)).unwrap()),
     ] {
         assert!(info.step < 1.0 && info.recovery_evaluations > 0, "{info:?}");
         assert_eq!(n, 0);
@@ -157,7 +159,7 @@ fn a_shortened_step_allocates_nothing() {
 /// `tests/extended_continuation.rs`) allocates nothing, in both solvers.
 #[test]
 fn an_extended_continuation_allocates_nothing() {
-    use cgmres::{MultipleShooting, Recovery, SingleShooting, Solver, UpdateInfo};
+    use cgmres::{MultipleShooting, Recovery, SingleShooting};
     use cgmres_testkit::lq::Lq;
     let lq = Lq::double_integrator();
     let settings = |threshold| Settings {
@@ -171,18 +173,12 @@ fn an_extended_continuation_allocates_nothing() {
         },
         ..Settings::default()
     };
-    fn first<S: Solver>(mut solver: S) -> (UpdateInfo, usize) {
-        let zeros = vec![0.0; solver.solution().len()];
-        solver.init_with_solution(0.0, &zeros).unwrap();
-        let mut info = None;
-        let n = allocations_in(|| info = Some(solver.update(0.0, &[1.0, 0.0])));
-        (info.unwrap().unwrap(), n)
-    }
-    let (plain, _) = first(SingleShooting::new(lq.clone(), settings(f64::INFINITY)).unwrap());
+    let (plain, _) =
+        first_update(SingleShooting::new(lq.clone(), settings(f64::INFINITY)).unwrap());
     let threshold = plain.error_before / 50.0;
     for (info, n) in [
-        first(SingleShooting::new(lq.clone(), settings(threshold)).unwrap()),
-        first(MultipleShooting::new(lq, settings(threshold)).unwrap()),
+        first_update(SingleShooting::new(lq.clone(), settings(threshold)).unwrap()),
+        first_update(MultipleShooting::new(lq, settings(threshold)).unwrap()),
     ] {
         assert!(info.gmres.iterations > 2, "{info:?}");
         assert_eq!(n, 0);
