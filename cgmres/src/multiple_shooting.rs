@@ -40,7 +40,9 @@ use crate::layout::Layout;
 use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
-use crate::recovery::{continuation_more, continuation_reserve, recover, recovery_gmres, Work};
+use crate::recovery::{
+    continuation_more, continuation_reserve, recover, recovery_gmres, Work, ENOUGH,
+};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
@@ -389,7 +391,7 @@ impl<O: Ocp> MultipleShooting<O> {
                     &mut self.res,
                     e,
                     h,
-                    r.evaluations,
+                    (r.evaluations, ENOUGH * r.threshold),
                 )
             }
             Err(_) => return Ok((1, Some(error))),

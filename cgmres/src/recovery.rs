@@ -52,6 +52,11 @@ pub(crate) fn continuation_more(settings: &Settings, spent: usize, start: f64) -
 /// change between 100 and 1000 are dummy-bounded ones at the margin.
 pub(crate) const FAR: f64 = 1e3;
 
+/// Recovery's Newton steps stop once ‖F‖ is at most this fraction of the threshold: further
+/// steps spent evaluations past the goal (on the stress suite, without changing a verdict) that
+/// the continuation's extension and the shorter-step guard can use.
+pub(crate) const ENOUGH: f64 = 0.5;
+
 /// The buffers one recovery uses (each as long as U), lent by the solver.
 pub(crate) struct Work<'a> {
     pub(crate) gmres: &'a mut MatrixFreeGmres,
@@ -66,9 +71,9 @@ pub(crate) struct Work<'a> {
 /// Damped Newton–GMRES on F(U; t, x) = 0 from U within `budget` residual evaluations, `res`
 /// holding F(U) with norm `error` on entry: each step solves F_U·d = −F by GMRES on
 /// forward-difference products (as many evaluations as iterations), then tries U + α·d for
-/// α = 1, ½, ¼, … (one evaluation each) and keeps the first that lowers ‖F‖. It stops when the
-/// budget cannot pay for a direction and one trial, when no trial helps, or at a GMRES breakdown
-/// or a failing evaluation. On exit `u` and `res` hold the best point and its residual. Returns
+/// α = 1, ½, ¼, … (one evaluation each) and keeps the first that lowers ‖F‖. It stops when ‖F‖
+/// is at most `enough`, when the budget cannot pay for a direction and one trial, when no trial
+/// helps, or at a GMRES breakdown or a failing evaluation. On exit `u` and `res` hold the best point and its residual. Returns
 /// the evaluations spent (at most `budget`) and the final ‖F‖. Never fails; allocates nothing.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn recover<O: Ocp>(
@@ -82,7 +87,7 @@ pub(crate) fn recover<O: Ocp>(
     res: &mut [f64],
     mut error: f64,
     h: f64,
-    budget: usize,
+    (budget, enough): (usize, f64),
 ) -> (usize, f64) {
     let mut spent = 0;
     // Collapsed dummy inputs first (a forward pass and a residual, counted as two): Newton
@@ -96,7 +101,7 @@ pub(crate) fn recover<O: Ocp>(
             }
         }
     }
-    while spent + w.gmres.kmax() < budget {
+    while error > enough && spent + w.gmres.kmax() < budget {
         for (bi, ri) in w.b.iter_mut().zip(res.iter()) {
             *bi = -ri;
         }

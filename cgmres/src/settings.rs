@@ -142,7 +142,8 @@ pub struct Settings {
 /// from exceeds `threshold`, the update first spends at most `evaluations` extra residual
 /// evaluations on damped Newton–GMRES at the measured (t, x): each step `krylov` GMRES products
 /// for the direction, then trial points along it (the full step, halved while ‖F‖ does not
-/// fall), each one evaluation; then it continues as usual from the improved solution. Before
+/// fall), each one evaluation, until ‖F‖ is at most half the threshold; then it continues as
+/// usual from the improved solution. Before
 /// that, a dummy input that has collapsed below a tenth of its consistent value √(−ψ(z)) on
 /// the rollout (a point Newton cannot leave: the bound's row of F has almost no derivative
 /// there) is set back to it, its multiplier to r/(2s), where that lowers ‖F‖ (a forward pass

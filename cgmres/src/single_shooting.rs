@@ -9,7 +9,9 @@ use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Cor
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::ocp::{project, Ocp};
-use crate::recovery::{continuation_more, continuation_reserve, recover, recovery_gmres, Work};
+use crate::recovery::{
+    continuation_more, continuation_reserve, recover, recovery_gmres, Work, ENOUGH,
+};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
@@ -175,7 +177,7 @@ impl<O: Ocp> SingleShooting<O> {
                 d: &mut *delta,
                 trial: &mut *u_trial,
             };
-            let budget = r.evaluations;
+            let budget = (r.evaluations, ENOUGH * r.threshold);
             let (spent, e) = recover(ocp, nlp, work, t, dtau, x, u, res, error_before, h, budget);
             (spent, Some(e))
         } else {

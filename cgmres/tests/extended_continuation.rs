@@ -98,3 +98,34 @@ fn multiple_shooting_extends_its_continuation_within_the_budget() {
         3,
     );
 }
+
+/// With fewer unknowns than `krylov`, GMRES is sized for the unknowns: the extension stops
+/// there (the Krylov space is then exact). (Recovery's Newton is affordable here, its `krylov`
+/// clipped to the three unknowns too.)
+#[test]
+fn an_extension_past_the_number_of_unknowns_stops_at_it() {
+    let few = |threshold, evaluations| Settings {
+        stages: 3,
+        ..settings(threshold, evaluations)
+    };
+    for multiple in [false, true] {
+        let solver = |t, e| -> Box<dyn FnMut() -> UpdateInfo> {
+            if multiple {
+                let s = MultipleShooting::new(Lq::double_integrator(), few(t, e)).unwrap();
+                let mut s = Some(s);
+                Box::new(move || first_update(s.take().unwrap()))
+            } else {
+                let s = SingleShooting::new(Lq::double_integrator(), few(t, e)).unwrap();
+                let mut s = Some(s);
+                Box::new(move || first_update(s.take().unwrap()))
+            }
+        };
+        let plain = solver(f64::INFINITY, 0)();
+        let threshold = plain.error_after.unwrap() / 1e4;
+        let extended = solver(threshold, 20)();
+        // Three unknowns: at most three iterations, which solve the system exactly.
+        assert_eq!(extended.gmres.iterations, 3, "{extended:?}");
+        assert!(extended.gmres.relative_residual < 1e-10, "{extended:?}");
+        assert!(extended.error_after.unwrap() < 1e-6 * plain.error_after.unwrap());
+    }
+}
