@@ -684,7 +684,9 @@ fn initialisation(c: &mut Criterion) {
 
 /// The worst case of bounded recovery: threshold 0, so every update spends its budget (22
 /// evaluations: two Newton directions of 10 GMRES products and a trial each), against the same
-/// solver without recovery, interleaved; the ratio the budget predicts is (12 + 22)/12.
+/// solver without recovery, interleaved; the ratio the budget predicts is (12 + 22)/12. Then
+/// the same with the budget spent on the continuation's GMRES beyond kmax instead, where an
+/// iteration costs more than an evaluation as they grow (its Gram–Schmidt).
 fn recovery(c: &mut Criterion) {
     let mut group = c.benchmark_group("recovery");
     let x = [0.1, 0.5, 0.0, 0.0];
@@ -720,6 +722,53 @@ fn recovery(c: &mut Criterion) {
         nom * 1e6,
         rec / nom,
         (evals + spent) as f64 / evals as f64
+    );
+    // The continuation's extension: a budget of 30 with directions of 40 (so Newton never
+    // runs) and a threshold 500 times below the nominal solver's error, so that the first
+    // update from its solution extends GMRES while Δt·‖r‖ > threshold/2, up to 30 iterations
+    // more. Timed on fresh clones (cloned outside the timing), against the first update of
+    // fresh clones of the same solver without recovery.
+    let t0 = 3.5;
+    let steady = plain.update(t0, &x).unwrap().error_before;
+    let extending = Settings {
+        recovery: cgmres::Recovery {
+            threshold: steady / 500.0,
+            evaluations: 30,
+            krylov: 40,
+        },
+        ..nominal
+    };
+    let from = |settings| {
+        let mut solver = SingleShooting::new(DerivedCartPole::new(), settings).unwrap();
+        solver.init_with_solution(t0, plain.solution()).unwrap();
+        solver
+    };
+    let (start, start_nominal) = (from(extending), from(nominal));
+    let iterations = start.clone().update(t0, &x).unwrap().gmres.iterations;
+    // The first update of fresh clones, both sides alike (cold in cache alike).
+    let first_updates = |start: &SingleShooting<DerivedCartPole>, batch| {
+        let mut fresh: Vec<_> = (0..batch).map(|_| start.clone()).collect();
+        let s = Instant::now();
+        for solver in &mut fresh {
+            black_box(solver.update(t0, &x).unwrap());
+        }
+        s.elapsed().as_secs_f64() / batch as f64
+    };
+    let (batches, batch) = if measuring() { (31, 50) } else { (3, 2) };
+    let (mut ext, mut nom) = (Vec::new(), Vec::new());
+    for _ in 0..batches {
+        ext.push(first_updates(&start, batch));
+        nom.push(first_updates(&start_nominal, batch));
+    }
+    let (ext, nom) = (median(ext), median(nom));
+    println!(
+        "cart-pole SS N=100 kmax=10, continuation extended within a budget of 30 ({iterations} \
+         GMRES iterations): median update {:.2} µs against {:.2} µs without, ratio {:.3}, \
+         predicted by the count of evaluations ({iterations} + 2)/{evals} = {:.3}",
+        ext * 1e6,
+        nom * 1e6,
+        ext / nom,
+        (iterations + 2) as f64 / evals as f64
     );
     let mut t = 10.0;
     group.bench_function("cartpole_ss_n100_k10_recovery_worst_case", |b| {

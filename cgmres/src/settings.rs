@@ -179,8 +179,9 @@ pub struct Settings {
 /// and then takes its trajectories from the recovered inputs, three more). In time, a GMRES
 /// iteration costs a little more than an evaluation, and more as iterations grow (its
 /// Gram–Schmidt passes over every earlier vector). On the cart-pole (N = 100) an update costs
-/// 1.17, 1.25 and 1.31 times (kmax + 2)·F at kmax = 10, 20 and 30 (BENCHMARKS.md), so an update
-/// extended to 40 iterations costs about a third more than its count of evaluations. With log
+/// 1.17, 1.25 and 1.31 times (kmax + 2)·F at kmax = 10, 20 and 30, and an update extended from
+/// kmax = 10 to 38 iterations costs 4.3–4.4 times the update without recovery where its count of
+/// evaluations says 3.33 (`cargo bench --bench update -- recovery`; BENCHMARKS.md). With log
 /// barriers, an update that runs again relaxed ([`UpdateInfo::relaxed`]) runs twice, each time
 /// with this budget: there the worst case is twice that of one update.
 ///
