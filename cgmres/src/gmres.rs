@@ -336,6 +336,58 @@ mod tests {
         }
     }
 
+    /// `solve_within` runs its first iterations whatever the residual, then goes on only while
+    /// the residual exceeds `above`, at most `more` iterations, and says so in its info.
+    #[test]
+    fn an_extended_solve_goes_on_while_the_residual_is_above_its_bound() {
+        let n = 30;
+        let mut seed = 11;
+        let mut a: Vec<f64> = (0..n * n).map(|_| lcg(&mut seed)).collect();
+        for i in 0..n {
+            a[i * n + i] += 10.0;
+        }
+        let b: Vec<f64> = (0..n).map(|_| lcg(&mut seed)).collect();
+        let mut op = Dense { n, a };
+        let mut gmres = MatrixFreeGmres::new(n, 20);
+        let mut x = vec![0.0; n];
+        let two = gmres
+            .solve_within(&mut op, &b, &mut x, 0.0, 2, (0, 0.0))
+            .unwrap();
+        assert_eq!(two.iterations, 2);
+        // Already below the bound at two iterations: no more.
+        let above = 2.0 * two.residual;
+        let info = gmres
+            .solve_within(&mut op, &b, &mut x, 0.0, 2, (18, above))
+            .unwrap();
+        assert_eq!(info.iterations, 2);
+        // A bound a thousand times lower: more iterations, stopping at the first below it.
+        let above = 1e-3 * two.residual;
+        let info = gmres
+            .solve_within(&mut op, &b, &mut x, 0.0, 2, (18, above))
+            .unwrap();
+        assert!(info.iterations > 2 && info.iterations < 20, "{info:?}");
+        assert!(info.residual <= above, "{info:?}");
+        let one_less = gmres
+            .solve_within(&mut op, &b, &mut x, 0.0, info.iterations - 1, (0, 0.0))
+            .unwrap();
+        assert!(one_less.residual > above);
+        // The residual it reports is the true one, ‖b − A·x‖.
+        let mut ax = vec![0.0; n];
+        op.apply(&x, &mut ax).unwrap();
+        let r: f64 = b
+            .iter()
+            .zip(&ax)
+            .map(|(bi, y)| (bi - y).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!((r - one_less.residual).abs() < 1e-9 * (1.0 + r));
+        // Capped by `more`.
+        let capped = gmres
+            .solve_within(&mut op, &b, &mut x, 0.0, 2, (3, 0.0))
+            .unwrap();
+        assert_eq!(capped.iterations, 5);
+    }
+
     #[test]
     fn full_krylov_space_solves_a_nonsymmetric_system() {
         let n = 12;

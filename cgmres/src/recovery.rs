@@ -73,8 +73,9 @@ pub(crate) struct Work<'a> {
 /// forward-difference products (as many evaluations as iterations), then tries U + α·d for
 /// α = 1, ½, ¼, … (one evaluation each) and keeps the first that lowers ‖F‖. It stops when ‖F‖
 /// is at most `enough`, when the budget cannot pay for a direction and one trial, when no trial
-/// helps, or at a GMRES breakdown or a failing evaluation. On exit `u` and `res` hold the best point and its residual. Returns
-/// the evaluations spent (at most `budget`) and the final ‖F‖. Never fails; allocates nothing.
+/// helps, or at a GMRES breakdown or a failing evaluation. On exit `u` and `res` hold the best
+/// point and its residual. Returns the evaluations spent (at most `budget`) and the final ‖F‖.
+/// Never fails; allocates nothing.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn recover<O: Ocp>(
     ocp: &O,
