@@ -152,14 +152,14 @@ pub struct Settings {
 /// The continuation step's GMRES may then go on beyond kmax, up to `krylov` iterations in all,
 /// each one evaluation out of what recovery left of the budget, while its residual r says the
 /// error after the step would exceed half the threshold: with ζ·Δt = 1 that error is Δt·‖r‖ to
-/// first order (exactly so on an LQ problem, `tests/extended_continuation.rs`). This runs at
-/// every update whose error (after recovery) is below 1000 times the threshold, whether or not
-/// it recovered; farther out, the first-order model is not what limits the step, and a more exact
+/// first order (on an LQ problem to the forward difference's 1e-4,
+/// `tests/extended_continuation.rs`). This runs at every update whose error (after recovery) is
+/// below 1000 times the threshold, whether or not it recovered; farther out, the first-order model is not what limits the step, and a more exact
 /// step along it overshot (a pushed cart-pole with semi-smooth bounds bang-banged into resets).
-/// A kmax that tracks well in steady state can leave most of a fast transient's F unsolved: the
-/// stress suite's hexacopter (kmax = 5, relative GMRES residual 0.1–0.4 after a push) recovered
-/// F to 1e-4 at every update and stepped back to 4e-3, for 215 ms; extended, it is back below
-/// 1e-3 in 8 ms. Where the residual is small at kmax nothing changes, and without a budget
+/// A kmax that tracks well in steady state can leave a good part of a fast transient's F
+/// unsolved: the stress suite's hexacopter (kmax = 5, relative GMRES residual 0.1–0.4 after a
+/// push) recovered F to 1e-4 at every update and stepped back to 4e-3, and came back after
+/// 215 ms; extended, it is back below 1e-3 after 5 ms. Where the residual is small at kmax nothing changes, and without a budget
 /// (the default) GMRES is sized and run as before.
 ///
 /// After the continuation step, the same budget (what recovery left of it, at most three)

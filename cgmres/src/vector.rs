@@ -130,6 +130,8 @@ mod lanes {
             _mm256_setzero_pd, _mm256_storeu_pd, _mm256_sub_pd,
         };
 
+        /// Inlined into the AVX kernels (it takes AVX registers).
+        #[inline(always)]
         fn spill(lo: __m256d, hi: __m256d) -> Acc {
             let mut acc = [0.0; 8];
             // SAFETY: `acc` holds eight values.

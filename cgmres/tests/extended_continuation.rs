@@ -1,9 +1,10 @@
 //! With a recovery budget, the continuation's GMRES goes on beyond kmax while its residual r
 //! says the error after the step would exceed half the threshold: with ζ·Δt = 1 that error is
-//! Δt·‖r‖ to first order, exactly so on an LQ problem (F is affine in U). Checked on a double
-//! integrator with 20 inputs and kmax = 2: the plain update's error after is Δt·‖r‖; the
-//! extended one stops where Δt·‖r‖ ≤ threshold/2, pays one evaluation per extra iteration out
-//! of its budget, and is not extended far from the solution (above 1000 × the threshold).
+//! Δt·‖r‖ to first order, and on an LQ problem (F affine in U) up to the forward difference's
+//! error. Checked on a double integrator with 20 inputs and kmax = 2: the plain update's error
+//! after is Δt·‖r‖; the extended one stops where Δt·‖r‖ ≤ threshold/2, pays one evaluation per
+//! extra iteration out of its budget, and is not extended far from the solution (above 1000 ×
+//! the threshold).
 
 use cgmres::{Horizon, MultipleShooting, Recovery, Settings, SingleShooting, Solver, UpdateInfo};
 use cgmres_testkit::lq::Lq;
