@@ -686,7 +686,8 @@ fn initialisation(c: &mut Criterion) {
 /// evaluations: two Newton directions of 10 GMRES products and a trial each), against the same
 /// solver without recovery, interleaved; the ratio the budget predicts is (12 + 22)/12. Then
 /// the same with the budget spent on the continuation's GMRES beyond kmax instead, where an
-/// iteration costs more than an evaluation as they grow (its Gram–Schmidt).
+/// iteration costs more than an evaluation as they grow (its Gram–Schmidt): against the count of
+/// evaluations and against the count with GMRES's own growth, both unit costs timed alongside.
 fn recovery(c: &mut Criterion) {
     let mut group = c.benchmark_group("recovery");
     let x = [0.1, 0.5, 0.0, 0.0];
@@ -761,14 +762,28 @@ fn recovery(c: &mut Criterion) {
         nom.push(first_updates(&start_nominal, batch));
     }
     let (ext, nom) = (median(ext), median(nom));
+    // What the configuration predicts: the nominal update, plus an evaluation per iteration
+    // beyond kmax, plus the Krylov basis grown from kmax to that many vectors (Gram–Schmidt
+    // against each earlier vector). Both unit costs measured here, interleaved: F at the
+    // solution, and GMRES itself at each size on an operator that costs next to nothing.
+    let (f_time, gmres_small, gmres_large) = extension_unit_costs(&mut plain, t0, &x, iterations);
+    let predicted =
+        1.0 + ((iterations - nominal.kmax) as f64 * f_time + gmres_large - gmres_small) / nom;
     println!(
         "cart-pole SS N=100 kmax=10, continuation extended within a budget of 30 ({iterations} \
-         GMRES iterations): median update {:.2} µs against {:.2} µs without, ratio {:.3}, \
-         predicted by the count of evaluations ({iterations} + 2)/{evals} = {:.3}",
+         GMRES iterations): median update {:.2} µs against {:.2} µs without, ratio {:.3}; \
+         predicted by the count of evaluations ({iterations} + 2)/{evals} = {:.3}, by the \
+         evaluations and the Krylov basis (F {:.3} µs, GMRES alone {:.2} µs at {} and {:.2} µs \
+         at {iterations} iterations) {:.3}",
         ext * 1e6,
         nom * 1e6,
         ext / nom,
-        (iterations + 2) as f64 / evals as f64
+        (iterations + 2) as f64 / evals as f64,
+        f_time * 1e6,
+        gmres_small * 1e6,
+        nominal.kmax,
+        gmres_large * 1e6,
+        predicted
     );
     let mut t = 10.0;
     group.bench_function("cartpole_ss_n100_k10_recovery_worst_case", |b| {
@@ -778,6 +793,64 @@ fn recovery(c: &mut Criterion) {
         })
     });
     group.finish();
+}
+
+/// A diagonal operator: what GMRES costs beyond the operator's products.
+struct Diagonal(Vec<f64>);
+
+impl cgmres::LinearOperator for Diagonal {
+    fn dim(&self) -> usize {
+        self.0.len()
+    }
+    fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), cgmres::Error> {
+        for ((o, vi), d) in out.iter_mut().zip(v).zip(&self.0) {
+            *o = d * vi;
+        }
+        Ok(())
+    }
+}
+
+/// Medians (seconds) of interleaved batches of one residual evaluation of `solver`'s problem at
+/// its solution, and of GMRES on as many unknowns for the solver's kmax and for `iterations`
+/// iterations, on a diagonal operator (distinct entries, so that no breakdown stops it early).
+/// GMRES is timed as the updates are: the first solve of fresh clones of a workspace, whose
+/// basis is then cold in cache.
+fn extension_unit_costs(
+    solver: &mut SingleShooting<DerivedCartPole>,
+    t: f64,
+    x: &[f64],
+    iterations: usize,
+) -> (f64, f64, f64) {
+    let u = solver.solution().to_vec();
+    let n = u.len();
+    let mut f = vec![0.0; n];
+    let mut op = Diagonal((0..n).map(|i| 1.0 + i as f64 / n as f64).collect());
+    let b: Vec<f64> = (0..n).map(|i| 1.0 + (i % 7) as f64).collect();
+    let small = cgmres::MatrixFreeGmres::new(n, solver.settings().kmax);
+    let large = cgmres::MatrixFreeGmres::new(n, iterations);
+    let mut y = vec![0.0; n];
+    let (batches, batch) = if measuring() { (31, 50) } else { (3, 2) };
+    let mut first_solves = |start: &cgmres::MatrixFreeGmres, expected: usize| {
+        let mut fresh: Vec<_> = (0..batch).map(|_| start.clone()).collect();
+        let s = Instant::now();
+        for gmres in &mut fresh {
+            let info = gmres.solve(&mut op, &b, &mut y, 0.0).unwrap();
+            assert_eq!(info.iterations, expected);
+        }
+        s.elapsed().as_secs_f64() / batch as f64
+    };
+    let (mut tf, mut ts, mut tl) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..batches {
+        let s = Instant::now();
+        for _ in 0..batch {
+            solver.evaluate_residual(t, x, &u, &mut f).unwrap();
+            black_box(&f);
+        }
+        tf.push(s.elapsed().as_secs_f64() / batch as f64);
+        ts.push(first_solves(&small, small.kmax()));
+        tl.push(first_solves(&large, iterations));
+    }
+    (median(tf), median(ts), median(tl))
 }
 
 criterion_group!(

@@ -176,12 +176,18 @@ pub struct Settings {
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
 /// the extension included (multiple shooting, which recovers on the single-shooting residual
-/// and then takes its trajectories from the recovered inputs, three more). In time, a GMRES
-/// iteration costs a little more than an evaluation, and more as iterations grow (its
-/// Gram–Schmidt passes over every earlier vector). On the cart-pole (N = 100) an update costs
-/// 1.17, 1.25 and 1.31 times (kmax + 2)·F at kmax = 10, 20 and 30, and an update extended from
-/// kmax = 10 to 38 iterations costs 4.3–4.4 times the update without recovery where its count of
-/// evaluations says 3.33 (`cargo bench --bench update -- recovery`; BENCHMARKS.md). With log
+/// and then takes its trajectories from the recovered inputs, three more). In time, GMRES's own
+/// work comes on top of its products, and it grows with the square of the iterations (each
+/// Gram–Schmidt pass runs over every earlier vector): the worst-case update is the update
+/// without recovery, plus `evaluations` residual evaluations, plus for each Newton direction of
+/// k iterations the time t_G(k) of GMRES alone, plus for the extension t_G(krylov) − t_G(kmax);
+/// t_G(k) is what [`MatrixFreeGmres::solve`](crate::MatrixFreeGmres::solve) takes for k
+/// iterations on an operator that costs next to nothing, at the problem's number of unknowns.
+/// On the cart-pole (N = 100, kmax = 10) an update extended to 38 iterations costs 4.00–4.05
+/// times the update without recovery; the count of evaluations alone says 3.33, and the count
+/// with the basis's growth (F and t_G timed in the same run, GMRES on cold workspaces as the
+/// updates are) 3.93–4.13. Two Newton directions of 10 iterations cost 2.90 times, where the
+/// count says 2.83 (`cargo bench --bench update -- recovery`; BENCHMARKS.md). With log
 /// barriers, an update that runs again relaxed ([`UpdateInfo::relaxed`]) runs twice, each time
 /// with this budget: there the worst case is twice that of one update.
 ///
