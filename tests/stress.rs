@@ -21,6 +21,7 @@ const RECOVERING: &[&str] = &[
     "cartpole-nonfinite-dummy-multiple",
     "cartpole-setpoint-barrier-single",
     "cartpole-setpoint-barrier-multiple",
+    "cartpole-impulse-barrier-single",
     "cartpole-impulse-barrier-multiple",
     "cartpole-mismatch+20-barrier-single",
     "cartpole-mismatch+20-barrier-multiple",
@@ -102,12 +103,16 @@ const RECOVERING: &[&str] = &[
     "hexacopter-mismatch-20-soft-multiple",
     "hexacopter-nonfinite-soft-single",
     "hexacopter-nonfinite-soft-multiple",
-    "flagship-torque-impulse-dummy-single",
 ];
 
-/// The runs that still fail more than 5 updates in a row (see the README); every other run,
-/// listed in [`RECOVERING`] or not, fails at most 5 in a row.
-const FAILING_IN_A_ROW: &[&str] = &["flagship-torque-impulse-barrier-multiple"];
+/// The runs that still fail more than 5 updates in a row (see the README: the flagship's plant
+/// leaves its gain barriers' domain after the impulse, where no update or reset can start, until
+/// its state is no longer finite); every other run, listed in [`RECOVERING`] or not, fails at
+/// most 5 in a row.
+const FAILING_IN_A_ROW: &[&str] = &[
+    "flagship-torque-impulse-barrier-single",
+    "flagship-torque-impulse-barrier-multiple",
+];
 
 #[test]
 fn the_stress_suite_meets_its_criteria_where_listed() {

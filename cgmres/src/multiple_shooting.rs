@@ -41,7 +41,7 @@ use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovery_gmres, Work, ENOUGH,
+    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH,
 };
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
@@ -380,18 +380,22 @@ impl<O: Ocp> MultipleShooting<O> {
                     trial: &mut self.u_trial,
                 };
                 let e = norm(&self.res);
+                let mut at = At {
+                    t,
+                    dtau,
+                    x,
+                    predict: None,
+                };
                 recover(
                     ocp,
                     nlp,
                     work,
-                    t,
-                    dtau,
-                    x,
+                    &mut at,
                     u,
                     &mut self.res,
                     e,
                     h,
-                    (r.evaluations, ENOUGH * r.threshold),
+                    (r.evaluations, ENOUGH * r.threshold, usize::MAX, 0.0),
                 )
             }
             Err(_) => return Ok((1, Some(error))),
@@ -920,6 +924,7 @@ impl<O: Ocp> MultipleShooting<O> {
         Ok(UpdateInfo {
             error_before,
             error_after,
+            error_stepped: None,
             error_estimate,
             gmres: gmres_info,
             step,

@@ -47,7 +47,7 @@ impl Predictor {
         Predictor {
             prediction,
             shifted: vec![0.0; nu],
-            held: vec![0.0; nu],
+            held: vec![0.0; O::NU],
             start: vec![0.0; nx],
             point: vec![0.0; nx],
             rate: vec![0.0; nx],
@@ -93,49 +93,135 @@ impl Predictor {
                 held
             }
         };
-        match prediction.integrator {
-            Integrator::Euler => {
-                let w = nlp.signals_now(ocp, t, dtau)?;
-                ocp.f(t, x, held, w, xdot);
-            }
-            Integrator::Rk4 { substeps } => {
-                let m = substeps.max(1);
-                let h = dt / m as f64;
-                xdot.fill(0.0);
-                for j in 0..m {
-                    let t0 = t + j as f64 * h;
-                    // The sub-step starts at x + dt·ẋ, ẋ summed over the sub-steps before.
-                    for ((s, xi), d) in start.iter_mut().zip(x).zip(xdot.iter()) {
-                        *s = xi + dt * d;
+        let buffers = (
+            &mut start[..],
+            &mut point[..],
+            &mut rate[..],
+            &mut sum[..],
+            &mut w[..],
+        );
+        integrate(
+            prediction.integrator,
+            ocp,
+            nlp,
+            (t, dtau, dt),
+            x,
+            held,
+            buffers,
+            xdot,
+        )
+    }
+
+    /// [`rate`](Self::rate) with the plant holding `first` (NU values), projected onto the input
+    /// boxes: the state the next sample's solution is used at, for a solution whose first inputs
+    /// are `first` (with [`HeldInput::Updated`]; the corrector re-predicts with it).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn rate_holding<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        nlp: &mut Nlp,
+        t: f64,
+        dtau: f64,
+        dt: f64,
+        x: &[f64],
+        first: &[f64],
+        xdot: &mut [f64],
+    ) -> Result<(), Error> {
+        let Predictor {
+            prediction,
+            held,
+            start,
+            point,
+            rate,
+            sum,
+            w,
+            ..
+        } = self;
+        project(ocp, first, held);
+        let buffers = (
+            &mut start[..],
+            &mut point[..],
+            &mut rate[..],
+            &mut sum[..],
+            &mut w[..],
+        );
+        integrate(
+            prediction.integrator,
+            ocp,
+            nlp,
+            (t, dtau, dt),
+            x,
+            held,
+            buffers,
+            xdot,
+        )
+    }
+}
+
+/// The RK4 work buffers: a sub-step's start, its stage point, a stage's rate, the weighted sum
+/// of the rates, the signals.
+type Buffers<'a> = (
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+);
+
+/// The model's mean rate over `dt` from (t, x) holding `held`, into `xdot`, checked finite.
+#[allow(clippy::too_many_arguments)]
+fn integrate<O: Ocp>(
+    integrator: Integrator,
+    ocp: &O,
+    nlp: &mut Nlp,
+    (t, dtau, dt): (f64, f64, f64),
+    x: &[f64],
+    held: &[f64],
+    (start, point, rate, sum, w): Buffers<'_>,
+    xdot: &mut [f64],
+) -> Result<(), Error> {
+    match integrator {
+        Integrator::Euler => {
+            let w = nlp.signals_now(ocp, t, dtau)?;
+            ocp.f(t, x, held, w, xdot);
+        }
+        Integrator::Rk4 { substeps } => {
+            let m = substeps.max(1);
+            let h = dt / m as f64;
+            xdot.fill(0.0);
+            for j in 0..m {
+                let t0 = t + j as f64 * h;
+                // The sub-step starts at x + dt·ẋ, ẋ summed over the sub-steps before.
+                for ((s, xi), d) in start.iter_mut().zip(x).zip(xdot.iter()) {
+                    *s = xi + dt * d;
+                }
+                point.copy_from_slice(start);
+                sum.fill(0.0);
+                for (c, weight, next) in RK4_NODES {
+                    let tn = t0 + c * h;
+                    ocp.signals(tn, w);
+                    ocp.f(tn, point, held, w, rate);
+                    for (((a, p), s), k) in sum
+                        .iter_mut()
+                        .zip(point.iter_mut())
+                        .zip(start.iter())
+                        .zip(rate.iter())
+                    {
+                        *a += weight * k;
+                        *p = s + next * h * k;
                     }
-                    point.copy_from_slice(start);
-                    sum.fill(0.0);
-                    for (c, weight, next) in RK4_NODES {
-                        let tn = t0 + c * h;
-                        ocp.signals(tn, w);
-                        ocp.f(tn, point, held, w, rate);
-                        for (((a, p), s), k) in sum
-                            .iter_mut()
-                            .zip(point.iter_mut())
-                            .zip(start.iter())
-                            .zip(rate.iter())
-                        {
-                            *a += weight * k;
-                            *p = s + next * h * k;
-                        }
-                    }
-                    for (d, a) in xdot.iter_mut().zip(sum.iter()) {
-                        *d += a / (6.0 * m as f64);
-                    }
+                }
+                for (d, a) in xdot.iter_mut().zip(sum.iter()) {
+                    *d += a / (6.0 * m as f64);
                 }
             }
         }
-        match xdot.iter().position(|v| !v.is_finite()) {
-            Some(index) => Err(Error::NonFiniteState {
-                index,
-                value: xdot[index],
-            }),
-            None => Ok(()),
-        }
+    }
+    match xdot.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(Error::NonFiniteState {
+            index,
+            value: xdot[index],
+        }),
+        None => Ok(()),
     }
 }

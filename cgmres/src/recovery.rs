@@ -3,11 +3,13 @@
 
 use crate::continuation::ForwardDifference;
 use crate::core::keep_dummies_positive;
+use crate::error::Error;
+use crate::gmres::LinearOperator;
 use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
 use crate::settings::Settings;
-use crate::vector::{advance, norm};
+use crate::vector::{advance, norm, quotient};
 
 /// The recovery's GMRES for `dim` unknowns: `krylov` iterations, or none when recovery is off.
 pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres {
@@ -57,6 +59,78 @@ pub(crate) const FAR: f64 = 1e3;
 /// the continuation's extension and the shorter-step guard can use.
 pub(crate) const ENOUGH: f64 = 0.5;
 
+/// Re-predicts the state a residual is taken at from a trial's inputs: `(nlp, u, x)` writes
+/// into `x` the state the plant reaches holding `u`'s first inputs.
+pub(crate) type Predict<'a> = &'a mut dyn FnMut(&mut Nlp, &[f64], &mut [f64]) -> Result<(), Error>;
+
+/// Where recovery takes the residual: at (t, Δτ) and the state `x`, or, with `predict`, at the
+/// state it writes into its buffer from each trial's first inputs (the corrector at the next
+/// sample, where the plant's state depends on the input it is given).
+pub(crate) struct At<'a> {
+    pub(crate) t: f64,
+    pub(crate) dtau: f64,
+    pub(crate) x: &'a [f64],
+    pub(crate) predict: Option<(Predict<'a>, &'a mut [f64])>,
+}
+
+impl At<'_> {
+    /// The state of the last evaluation.
+    fn state(&self) -> &[f64] {
+        match &self.predict {
+            Some((_, x)) => x,
+            None => self.x,
+        }
+    }
+
+    /// F at `u` into `out`.
+    fn residual<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        nlp: &mut Nlp,
+        u: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        let (t, dtau) = (self.t, self.dtau);
+        match &mut self.predict {
+            Some((predict, x)) => {
+                predict(nlp, u, x)?;
+                nlp.residual(ocp, t, dtau, x, u, out)
+            }
+            None => nlp.residual(ocp, t, dtau, self.x, u, out),
+        }
+    }
+}
+
+/// `A·v = (F(U + h·v) − F(U))/h` at a re-predicted point (see [`At`]).
+struct Predicted<'a, 'b, O: Ocp> {
+    ocp: &'a O,
+    nlp: &'a mut Nlp,
+    at: &'a mut At<'b>,
+    u: &'a [f64],
+    res_base: &'a [f64],
+    u_trial: &'a mut [f64],
+    h: f64,
+}
+
+impl<O: Ocp> LinearOperator for Predicted<'_, '_, O> {
+    fn dim(&self) -> usize {
+        self.u.len()
+    }
+
+    fn apply(&mut self, v: &[f64], y: &mut [f64]) -> Result<(), Error> {
+        advance(self.u, v, self.h, self.u_trial);
+        self.at.residual(self.ocp, self.nlp, self.u_trial, y)?;
+        match quotient(y, self.res_base, self.h) {
+            Some(_) => Err(Error::NonFiniteDirection),
+            None => Ok(()),
+        }
+    }
+}
+
+/// A Newton direction's GMRES stops once the linear model's residual is at most this fraction
+/// of the goal ‖F‖ ≤ `enough`.
+pub(crate) const FORCING: f64 = 0.5;
+
 /// The buffers one recovery uses (each as long as U), lent by the solver.
 pub(crate) struct Work<'a> {
     pub(crate) gmres: &'a mut MatrixFreeGmres,
@@ -69,58 +143,79 @@ pub(crate) struct Work<'a> {
 }
 
 /// Damped Newton–GMRES on F(U; t, x) = 0 from U within `budget` residual evaluations, `res`
-/// holding F(U) with norm `error` on entry: each step solves F_U·d = −F by GMRES on
-/// forward-difference products (as many evaluations as iterations), then tries U + α·d for
-/// α = 1, ½, ¼, … (one evaluation each) and keeps the first that lowers ‖F‖. It stops when ‖F‖
-/// is at most `enough`, when the budget cannot pay for a direction and one trial, when no trial
-/// helps, or at a GMRES breakdown or a failing evaluation. On exit `u` and `res` hold the best
-/// point and its residual. Returns the evaluations spent (at most `budget`) and the final ‖F‖.
-/// Never fails; allocates nothing.
+/// holding F(U) with norm `error` on entry, the residual taken where `at` says: each step solves
+/// F_U·d = −F by GMRES on forward-difference products (as many evaluations as iterations: up to
+/// `krylov`, fewer where the budget left pays for fewer and at least `shortest`), then tries
+/// U + α·d for α = 1, ½, ¼, … (one evaluation each) and keeps the first that lowers ‖F‖. It
+/// stops when ‖F‖ is at most `enough`, when the budget cannot pay for a direction and one
+/// trial, when no trial helps, or at a GMRES breakdown or a failing evaluation. On exit `u` and
+/// `res` hold the best point and its residual.
+/// Returns the evaluations spent (at most `budget`) and the final ‖F‖. Never fails; allocates
+/// nothing.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn recover<O: Ocp>(
     ocp: &O,
     nlp: &mut Nlp,
     w: Work<'_>,
-    t: f64,
-    dtau: f64,
-    x: &[f64],
+    at: &mut At<'_>,
     u: &mut [f64],
     res: &mut [f64],
     mut error: f64,
     h: f64,
-    (budget, enough): (usize, f64),
+    (budget, enough, shortest, forcing): (usize, f64, usize, f64),
 ) -> (usize, f64) {
     let mut spent = 0;
     // Collapsed dummy inputs first (a forward pass and a residual, counted as two): Newton
     // cannot move them.
     if budget >= 2 {
         w.trial.copy_from_slice(u);
-        if let Ok(n) = nlp.reseat_dummies(ocp, t, dtau, x, w.trial) {
+        if let Ok(n) = nlp.reseat_dummies(ocp, at.t, at.dtau, at.state(), w.trial) {
             if n > 0 {
                 spent += 2;
-                take_if_lower(ocp, nlp, (t, dtau, x), w.trial, w.b, u, res, &mut error);
+                take_if_lower(ocp, nlp, at, w.trial, w.b, u, res, &mut error);
             }
         }
     }
-    while error > enough && spent + w.gmres.kmax() < budget {
+    let shortest = shortest.clamp(1, w.gmres.kmax());
+    while error > enough && spent + shortest < budget {
+        let iterations = w.gmres.kmax().min(budget - spent - 1);
+        // An inexact Newton step: GMRES stops once the linear model's residual is a `forcing`
+        // fraction of `enough`.
+        let tolerance = forcing * enough / error;
         for (bi, ri) in w.b.iter_mut().zip(res.iter()) {
             *bi = -ri;
         }
-        let mut op = ForwardDifference {
-            ocp,
-            nlp: &mut *nlp,
-            t,
-            dtau,
-            x,
-            u,
-            res_base: res,
-            u_trial: &mut *w.trial,
-            h,
+        let solved = if at.predict.is_some() {
+            let mut op = Predicted {
+                ocp,
+                nlp: &mut *nlp,
+                at: &mut *at,
+                u,
+                res_base: res,
+                u_trial: &mut *w.trial,
+                h,
+            };
+            w.gmres
+                .solve_within(&mut op, w.b, w.d, tolerance, iterations, (0, 0.0))
+        } else {
+            let mut op = ForwardDifference {
+                ocp,
+                nlp: &mut *nlp,
+                t: at.t,
+                dtau: at.dtau,
+                x: at.x,
+                u,
+                res_base: res,
+                u_trial: &mut *w.trial,
+                h,
+            };
+            w.gmres
+                .solve_within(&mut op, w.b, w.d, tolerance, iterations, (0, 0.0))
         };
-        match w.gmres.solve(&mut op, w.b, w.d, 0.0) {
+        match solved {
             Ok(info) => spent += info.iterations,
             Err(_) => {
-                spent += w.gmres.kmax();
+                spent += iterations;
                 break;
             }
         }
@@ -130,7 +225,7 @@ pub(crate) fn recover<O: Ocp>(
         while spent < budget {
             advance(u, w.d, alpha, w.trial);
             spent += 1;
-            if take_if_lower(ocp, nlp, (t, dtau, x), w.trial, w.b, u, res, &mut error) {
+            if take_if_lower(ocp, nlp, at, w.trial, w.b, u, res, &mut error) {
                 improved = true;
                 break;
             }
@@ -150,14 +245,14 @@ pub(crate) fn recover<O: Ocp>(
 fn take_if_lower<O: Ocp>(
     ocp: &O,
     nlp: &mut Nlp,
-    (t, dtau, x): (f64, f64, &[f64]),
+    at: &mut At<'_>,
     trial: &[f64],
     b: &mut [f64],
     u: &mut [f64],
     res: &mut [f64],
     error: &mut f64,
 ) -> bool {
-    if nlp.residual(ocp, t, dtau, x, trial, b).is_err() {
+    if at.residual(ocp, nlp, trial, b).is_err() {
         return false;
     }
     let e = norm(b);

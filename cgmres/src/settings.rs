@@ -140,10 +140,11 @@ pub struct Settings {
 
 /// Bounded recovery inside `update`: when the optimality error of the solution an update starts
 /// from exceeds `threshold`, the update first spends at most `evaluations` extra residual
-/// evaluations on damped Newton–GMRES at the measured (t, x): each step `krylov` GMRES products
-/// for the direction, then trial points along it (the full step, halved while ‖F‖ does not
-/// fall), each one evaluation, until ‖F‖ is at most half the threshold; then it continues as
-/// usual from the improved solution. Before
+/// evaluations on damped Newton–GMRES at the measured (t, x): each step up to `krylov` GMRES
+/// products for the direction (an inexact Newton step: GMRES stops once its linear model of F
+/// is at a quarter of the threshold, so near the goal a few products do), then trial points
+/// along it (the full step, halved while ‖F‖ does not fall), each one evaluation, until ‖F‖ is
+/// at most half the threshold; then it continues as usual from the improved solution. Before
 /// that, a dummy input that has collapsed below a tenth of its consistent value √(−ψ(z)) on
 /// the rollout (a point Newton cannot leave: the bound's row of F has almost no derivative
 /// there) is set back to it, its multiplier to r/(2s), where that lowers ‖F‖ (a forward pass
@@ -174,6 +175,21 @@ pub struct Settings {
 /// [`UpdateInfo::relaxed`]) is guarded: unguarded, the cart-pole's relaxed force ran from one
 /// bound past the other after a push, and every later update failed.
 ///
+/// Single shooting then corrects: where the error after (measured, `measure_error_after`)
+/// still exceeds the threshold, what is left of the budget goes to the same Newton–GMRES at the
+/// predicted next time and state, where the new solution will be used (directions as long as
+/// the budget left pays for, at least one product and a trial), and where the plant holds the
+/// updated input ([`HeldInput::Updated`]) the next state is predicted again from each trial's
+/// first input. [`UpdateInfo::error_stepped`] is then the step's own error after and
+/// [`UpdateInfo::error_after`] the corrected one. The pre-step recovery alone had brought a
+/// pushed cart-pole's F to 1e-7 at the measured state while the step, as the cart's bound came
+/// into the horizon, left 1e-2 at the next; with the inexact Newton at the start leaving budget
+/// and the corrector spending it at the next state, the stress suite's pushed cart-pole with
+/// barriers in single shooting is back in 11 ms (it had not come back), with relaxed barriers
+/// in 2 ms (135 ms before), with dummies in 206 ms (not before). Multiple shooting does not
+/// correct: simulating its trajectories again from the corrected inputs (as recovery at the
+/// start does) cost the pushed cart-pole its return (14 ms before, 1.2 s with it).
+///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
 /// the extension included (multiple shooting, which recovers on the single-shooting residual
 /// and then takes its trajectories from the recovered inputs, three more). In time, GMRES's own
@@ -193,6 +209,8 @@ pub struct Settings {
 ///
 /// [`UpdateInfo::step`]: crate::UpdateInfo::step
 /// [`UpdateInfo::relaxed`]: crate::UpdateInfo::relaxed
+/// [`UpdateInfo::error_stepped`]: crate::UpdateInfo::error_stepped
+/// [`UpdateInfo::error_after`]: crate::UpdateInfo::error_after
 ///
 /// ```
 /// use cgmres::{Recovery, Settings};

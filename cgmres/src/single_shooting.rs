@@ -8,11 +8,12 @@ use crate::continuation::{estimated_error, rhs, ForwardDifference};
 use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
+use crate::nlp::Nlp;
 use crate::ocp::{project, Ocp};
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovery_gmres, Work, ENOUGH,
+    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH, FORCING,
 };
-use crate::settings::Settings;
+use crate::settings::{HeldInput, Settings};
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
 use crate::vector::{advance, first_non_finite, norm};
@@ -168,21 +169,26 @@ impl<O: Ocp> SingleShooting<O> {
         nlp.residual(ocp, t, dtau, x, u, res)?;
         let error_before = norm(res);
         let r = s.recovery;
-        let (recovery_evaluations, error_recovered) = if error_before > r.threshold
-            && r.evaluations > 0
-        {
-            let work = Work {
-                gmres: &mut *recovery_gmres,
-                b: &mut *b,
-                d: &mut *delta,
-                trial: &mut *u_trial,
+        let (recovery_evaluations, error_recovered) =
+            if error_before > r.threshold && r.evaluations > 0 {
+                let work = Work {
+                    gmres: &mut *recovery_gmres,
+                    b: &mut *b,
+                    d: &mut *delta,
+                    trial: &mut *u_trial,
+                };
+                let budget = (r.evaluations, ENOUGH * r.threshold, usize::MAX, FORCING);
+                let mut at = At {
+                    t,
+                    dtau,
+                    x,
+                    predict: None,
+                };
+                let (spent, e) = recover(ocp, nlp, work, &mut at, u, res, error_before, h, budget);
+                (spent, Some(e))
+            } else {
+                (0, None)
             };
-            let budget = (r.evaluations, ENOUGH * r.threshold);
-            let (spent, e) = recover(ocp, nlp, work, t, dtau, x, u, res, error_before, h, budget);
-            (spent, Some(e))
-        } else {
-            (0, None)
-        };
         // The input the update steps from (`current_input`).
         project(ocp, u, &mut projected[O::NU..]);
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
@@ -264,22 +270,98 @@ impl<O: Ocp> SingleShooting<O> {
                 at.ok().map(|()| norm(res_shift))
             },
         );
+        // Whether `res_shift` holds F at the candidate.
+        let mut current = true;
         if let Some((fraction, error, spent)) = shorter {
             stepped(fraction, u_trial);
             if fraction != step {
                 error_estimate = None;
             }
+            current = false;
             (step, error_after) = (fraction, Some(error));
             recovery_evaluations += spent;
         }
-        u.copy_from_slice(u_trial);
         // The rate U moved at: the direction times the fraction of it taken.
         for (ud, d) in udot.iter_mut().zip(delta.iter()) {
             *ud = step * d;
         }
+        // The corrector: an error after still above the threshold gets what is left of the
+        // budget, Newton at the next sample's (t, x), where the new solution will be used.
+        let mut error_stepped = None;
+        if let Some(stepped_error) = error_after.filter(|e| *e > r.threshold) {
+            let left = r.evaluations.saturating_sub(recovery_evaluations);
+            // F at the candidate, where the shorter steps' last evaluation was not of it.
+            let (fresh, left) = if current {
+                (true, left)
+            } else if left > 2 {
+                nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift)?;
+                recovery_evaluations += 1;
+                (true, left - 1)
+            } else {
+                (false, left)
+            };
+            if fresh && left >= 2 {
+                let work = Work {
+                    gmres: &mut *recovery_gmres,
+                    b: &mut *b,
+                    d: &mut *delta,
+                    trial: &mut *u_shift,
+                };
+                let budget = (left, ENOUGH * r.threshold, 1, FORCING);
+                let dt = s.sampling_time;
+                // Where the plant holds the updated input, the state the new solution is used
+                // at moves with its first inputs.
+                let updated = s.prediction.input == HeldInput::Updated;
+                let mut predict = |nlp: &mut Nlp, trial: &[f64], next: &mut [f64]| {
+                    predictor.rate_holding(ocp, nlp, t, dtau, dt, x, &trial[..O::NU], xdot)?;
+                    advance(x, xdot, dt, next);
+                    Ok(())
+                };
+                let mut at = if updated {
+                    At {
+                        t: t_next,
+                        dtau: dtau_next,
+                        x,
+                        predict: Some((&mut predict, &mut *x_shift)),
+                    }
+                } else {
+                    At {
+                        t: t_next,
+                        dtau: dtau_next,
+                        x: &*x_shift,
+                        predict: None,
+                    }
+                };
+                let (spent, corrected) = recover(
+                    ocp,
+                    nlp,
+                    work,
+                    &mut at,
+                    u_trial,
+                    res_shift,
+                    stepped_error,
+                    h,
+                    budget,
+                );
+                recovery_evaluations += spent;
+                if spent > 0 {
+                    error_stepped = Some(stepped_error);
+                    error_estimate = None;
+                    error_after = Some(corrected);
+                    if updated {
+                        // The prediction for the solution kept (trials moved it).
+                        let first = &u_trial[..O::NU];
+                        predictor.rate_holding(ocp, nlp, t, dtau, dt, x, first, xdot)?;
+                        advance(x, xdot, dt, x_shift);
+                    }
+                }
+            }
+        }
+        u.copy_from_slice(u_trial);
         Ok(UpdateInfo {
             error_before,
             error_after,
+            error_stepped,
             error_estimate,
             gmres: gmres_info,
             step,

@@ -31,6 +31,13 @@ pub struct UpdateInfo {
     /// ‖F(t + Δt, x + Δt·ẋ, U⁺)‖₂, the optimality error of the new solution at the predicted next
     /// time and state; `None` unless `Settings::measure_error_after`.
     pub error_after: Option<f64>,
+    /// Where the corrector ran (single shooting with a recovery budget, see
+    /// [`Recovery`](crate::Recovery)), the error after of the continuation step itself, before
+    /// the corrector's Newton steps at the predicted next time and state; [`error_after`] is then
+    /// the corrected solution's. `None` otherwise.
+    ///
+    /// [`error_after`]: Self::error_after
+    pub error_stepped: Option<f64>,
     /// The optimality error after the update as the continuation's linear model predicts it,
     /// from what the update already has (F before, the GMRES residual; no evaluation of F):
     /// ‖(1 − ζΔt)·F − Δt·r‖, r the GMRES residual vector, which is Δt·‖r‖ for ζΔt = 1 (free)
@@ -61,7 +68,8 @@ pub struct UpdateInfo {
     /// the continuation step, where ‖F‖ exceeded its threshold; in it, on GMRES iterations
     /// beyond kmax ([`gmres`](Self::gmres) says how many ran); and after it, on shorter steps
     /// where the full one left the error after above the threshold and more than twice the
-    /// error before (see [`Recovery`](crate::Recovery)).
+    /// error before, and in single shooting on the corrector where the error after is still
+    /// above the threshold (see [`Recovery`](crate::Recovery)).
     pub recovery_evaluations: usize,
     /// ‖F‖ after recovery, where the update recovered (the continuation then starts from it).
     pub error_recovered: Option<f64>,

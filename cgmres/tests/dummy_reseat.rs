@@ -9,11 +9,14 @@ use cgmres_testkit::fixtures::CartPole;
 
 const X: [f64; 4] = [0.0, 0.5, 0.0, 0.0];
 
+/// The error after is not measured, so that the corrector (which spends what recovery leaves on
+/// the error after) does not run: `recovery_evaluations` counts what recovery did at the start.
 fn settings(recovery: Recovery) -> Settings {
     Settings {
         stages: 20,
         horizon: cgmres::Horizon::fixed(0.5),
         recovery,
+        measure_error_after: false,
         ..Settings::default()
     }
 }

@@ -75,10 +75,16 @@ fn check<S: Solver>(solver: impl Fn(f64, usize) -> S, resimulated: usize) {
     );
     assert!(after < 0.2 * plain.error_after.unwrap());
 
-    // Far from the solution (e0 above 1000 × the threshold) GMRES stops at kmax.
+    // Far from the solution (e0 above 1000 × the threshold) GMRES stops at kmax (in single
+    // shooting the corrector may then spend the budget on the error after: see `corrector.rs`).
     let far = first_update(solver(e0 / 2000.0, 20));
     assert_eq!(far.gmres.iterations, 2);
-    assert_eq!(far.recovery_evaluations, resimulated);
+    assert_eq!(
+        far.recovery_evaluations == resimulated,
+        far.error_stepped.is_none(),
+        "{far:?}"
+    );
+    assert!(far.recovery_evaluations <= 20);
     // And with no budget left after recovery, at kmax too.
     let spent = first_update(solver(threshold, resimulated));
     assert_eq!(spent.gmres.iterations, 2);

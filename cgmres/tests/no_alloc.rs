@@ -185,6 +185,36 @@ fn an_extended_continuation_allocates_nothing() {
     }
 }
 
+/// An update whose corrector runs (see `tests/corrector.rs`), re-predicting the next state from
+/// each trial's first input, allocates nothing.
+#[test]
+fn a_corrected_update_allocates_nothing() {
+    use cgmres::{HeldInput, Integrator, Prediction, Recovery, SingleShooting};
+    use cgmres_testkit::lq::Lq;
+    let settings = |threshold| Settings {
+        stages: 20,
+        kmax: 2,
+        horizon: Horizon::fixed(1.0),
+        prediction: Prediction {
+            integrator: Integrator::Rk4 { substeps: 2 },
+            input: HeldInput::Updated,
+        },
+        recovery: Recovery {
+            threshold,
+            evaluations: 20,
+            krylov: 40,
+        },
+        ..Settings::default()
+    };
+    let lq = Lq::double_integrator();
+    let (plain, _) =
+        first_update(SingleShooting::new(lq.clone(), settings(f64::INFINITY)).unwrap());
+    let threshold = plain.error_before / 2000.0;
+    let (info, n) = first_update(SingleShooting::new(lq, settings(threshold)).unwrap());
+    assert!(info.error_stepped.is_some(), "{info:?}");
+    assert_eq!(n, 0);
+}
+
 #[test]
 fn the_counter_sees_allocations() {
     let n = allocations_in(|| drop(std::hint::black_box(vec![1.0f64; 16])));

@@ -111,6 +111,7 @@ fn reports_round_trip_through_json() {
     let update = UpdateInfo {
         error_before: 1.25e-3,
         error_after: Some(3.5e-4),
+        error_stepped: Some(2e-3),
         error_estimate: Some(3.4e-4),
         gmres: GmresInfo {
             iterations: 10,
