@@ -24,9 +24,15 @@ pub(crate) struct Predictor {
     /// [`HeldInput::Updated`]: the first inputs shifted by Δt·u̇₀, then projected (NU each;
     /// empty otherwise).
     shifted: Vec<f64>,
+    /// The input held, projected (NU).
     held: Vec<f64>,
-    /// RK4: a sub-step's start, its stage point, a stage's rate, the weighted sum of the rates
-    /// (NX each), the signals (NW); empty for Euler.
+    work: Rk4Work,
+}
+
+/// RK4's buffers: a sub-step's start, its stage point, a stage's rate, the weighted sum of the
+/// rates (NX each), the signals (NW); empty for Euler.
+#[derive(Debug, Clone)]
+struct Rk4Work {
     start: Vec<f64>,
     point: Vec<f64>,
     rate: Vec<f64>,
@@ -48,11 +54,13 @@ impl Predictor {
             prediction,
             shifted: vec![0.0; nu],
             held: vec![0.0; O::NU],
-            start: vec![0.0; nx],
-            point: vec![0.0; nx],
-            rate: vec![0.0; nx],
-            sum: vec![0.0; nx],
-            w: vec![0.0; nw],
+            work: Rk4Work {
+                start: vec![0.0; nx],
+                point: vec![0.0; nx],
+                rate: vec![0.0; nx],
+                sum: vec![0.0; nx],
+                w: vec![0.0; nw],
+            },
         }
     }
 
@@ -73,43 +81,19 @@ impl Predictor {
         udot: &[f64],
         xdot: &mut [f64],
     ) -> Result<(), Error> {
-        let Predictor {
-            prediction,
-            shifted,
-            held,
-            start,
-            point,
-            rate,
-            sum,
-            w,
-        } = self;
-        let held: &[f64] = match prediction.input {
+        let held: &[f64] = match self.prediction.input {
             HeldInput::Current => &u[..O::NU],
             HeldInput::Updated => {
-                for ((s, ui), di) in shifted.iter_mut().zip(u).zip(udot) {
+                for ((s, ui), di) in self.shifted.iter_mut().zip(u).zip(udot) {
                     *s = ui + dt * di;
                 }
-                project(ocp, shifted, held);
-                held
+                project(ocp, &self.shifted, &mut self.held);
+                &self.held
             }
         };
-        let buffers = (
-            &mut start[..],
-            &mut point[..],
-            &mut rate[..],
-            &mut sum[..],
-            &mut w[..],
-        );
-        integrate(
-            prediction.integrator,
-            ocp,
-            nlp,
-            (t, dtau, dt),
-            x,
-            held,
-            buffers,
-            xdot,
-        )
+        let integrator = self.prediction.integrator;
+        self.work
+            .integrate(integrator, ocp, nlp, (t, dtau, dt), x, held, xdot)
     }
 
     /// [`rate`](Self::rate) with the plant holding `first` (NU values), projected onto the input
@@ -127,101 +111,76 @@ impl Predictor {
         first: &[f64],
         xdot: &mut [f64],
     ) -> Result<(), Error> {
-        let Predictor {
-            prediction,
-            held,
+        project(ocp, first, &mut self.held);
+        let integrator = self.prediction.integrator;
+        self.work
+            .integrate(integrator, ocp, nlp, (t, dtau, dt), x, &self.held, xdot)
+    }
+}
+
+impl Rk4Work {
+    /// The model's mean rate over `dt` from (t, x) holding `held`, into `xdot`, checked finite.
+    #[allow(clippy::too_many_arguments)]
+    fn integrate<O: Ocp>(
+        &mut self,
+        integrator: Integrator,
+        ocp: &O,
+        nlp: &mut Nlp,
+        (t, dtau, dt): (f64, f64, f64),
+        x: &[f64],
+        held: &[f64],
+        xdot: &mut [f64],
+    ) -> Result<(), Error> {
+        let Rk4Work {
             start,
             point,
             rate,
             sum,
             w,
-            ..
         } = self;
-        project(ocp, first, held);
-        let buffers = (
-            &mut start[..],
-            &mut point[..],
-            &mut rate[..],
-            &mut sum[..],
-            &mut w[..],
-        );
-        integrate(
-            prediction.integrator,
-            ocp,
-            nlp,
-            (t, dtau, dt),
-            x,
-            held,
-            buffers,
-            xdot,
-        )
-    }
-}
-
-/// The RK4 work buffers: a sub-step's start, its stage point, a stage's rate, the weighted sum
-/// of the rates, the signals.
-type Buffers<'a> = (
-    &'a mut [f64],
-    &'a mut [f64],
-    &'a mut [f64],
-    &'a mut [f64],
-    &'a mut [f64],
-);
-
-/// The model's mean rate over `dt` from (t, x) holding `held`, into `xdot`, checked finite.
-#[allow(clippy::too_many_arguments)]
-fn integrate<O: Ocp>(
-    integrator: Integrator,
-    ocp: &O,
-    nlp: &mut Nlp,
-    (t, dtau, dt): (f64, f64, f64),
-    x: &[f64],
-    held: &[f64],
-    (start, point, rate, sum, w): Buffers<'_>,
-    xdot: &mut [f64],
-) -> Result<(), Error> {
-    match integrator {
-        Integrator::Euler => {
-            let w = nlp.signals_now(ocp, t, dtau)?;
-            ocp.f(t, x, held, w, xdot);
-        }
-        Integrator::Rk4 { substeps } => {
-            let m = substeps.max(1);
-            let h = dt / m as f64;
-            xdot.fill(0.0);
-            for j in 0..m {
-                let t0 = t + j as f64 * h;
-                // The sub-step starts at x + dt·ẋ, ẋ summed over the sub-steps before.
-                for ((s, xi), d) in start.iter_mut().zip(x).zip(xdot.iter()) {
-                    *s = xi + dt * d;
-                }
-                point.copy_from_slice(start);
-                sum.fill(0.0);
-                for (c, weight, next) in RK4_NODES {
-                    let tn = t0 + c * h;
-                    ocp.signals(tn, w);
-                    ocp.f(tn, point, held, w, rate);
-                    for (((a, p), s), k) in sum
-                        .iter_mut()
-                        .zip(point.iter_mut())
-                        .zip(start.iter())
-                        .zip(rate.iter())
-                    {
-                        *a += weight * k;
-                        *p = s + next * h * k;
+        match integrator {
+            Integrator::Euler => {
+                let w = nlp.signals_now(ocp, t, dtau)?;
+                ocp.f(t, x, held, w, xdot);
+            }
+            Integrator::Rk4 { substeps } => {
+                let m = substeps.max(1);
+                let h = dt / m as f64;
+                xdot.fill(0.0);
+                for j in 0..m {
+                    let t0 = t + j as f64 * h;
+                    // The sub-step starts at x + dt·ẋ, ẋ summed over the sub-steps before.
+                    for ((s, xi), d) in start.iter_mut().zip(x).zip(xdot.iter()) {
+                        *s = xi + dt * d;
                     }
-                }
-                for (d, a) in xdot.iter_mut().zip(sum.iter()) {
-                    *d += a / (6.0 * m as f64);
+                    point.copy_from_slice(start);
+                    sum.fill(0.0);
+                    for (c, weight, next) in RK4_NODES {
+                        let tn = t0 + c * h;
+                        ocp.signals(tn, w);
+                        ocp.f(tn, point, held, w, rate);
+                        for (((a, p), s), k) in sum
+                            .iter_mut()
+                            .zip(point.iter_mut())
+                            .zip(start.iter())
+                            .zip(rate.iter())
+                        {
+                            *a += weight * k;
+                            *p = s + next * h * k;
+                        }
+                    }
+                    for (d, a) in xdot.iter_mut().zip(sum.iter()) {
+                        *d += a / (6.0 * m as f64);
+                    }
                 }
             }
         }
-    }
-    match xdot.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(Error::NonFiniteState {
-            index,
-            value: xdot[index],
-        }),
-        None => Ok(()),
+        match xdot.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(Error::NonFiniteState {
+                index,
+                value: xdot[index],
+            }),
+            None => Ok(()),
+        }
     }
 }
