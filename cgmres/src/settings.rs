@@ -188,7 +188,9 @@ pub struct Settings {
 /// barriers in single shooting is back in 11 ms (it had not come back), with relaxed barriers
 /// in 2 ms (135 ms before), with dummies in 206 ms (not before). Multiple shooting does not
 /// correct: simulating its trajectories again from the corrected inputs (as recovery at the
-/// start does) cost the pushed cart-pole its return (14 ms before, 1.2 s with it).
+/// start does) cost the pushed cart-pole its return (14 ms before, 1.2 s with it), and so did
+/// Newton on its condensed residual with the new trajectories' defects kept (1.1 s), which
+/// within 1000 times the threshold changed no run's return.
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
 /// the extension included (multiple shooting, which recovers on the single-shooting residual

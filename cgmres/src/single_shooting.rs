@@ -294,9 +294,10 @@ impl<O: Ocp> SingleShooting<O> {
             let (fresh, left) = if current {
                 (true, left)
             } else if left > 2 {
-                nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift)?;
+                // (The corrector is optional: a failing evaluation leaves the step as it is.)
+                let at = nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift);
                 recovery_evaluations += 1;
-                (true, left - 1)
+                (at.is_ok(), left - 1)
             } else {
                 (false, left)
             };
