@@ -103,6 +103,15 @@ const RECOVERING: &[&str] = &[
     "hexacopter-mismatch-20-soft-multiple",
     "hexacopter-nonfinite-soft-single",
     "hexacopter-nonfinite-soft-multiple",
+    "cartpole-setpoint-dummy-multiple-closed",
+    "cartpole-mismatch+20-dummy-multiple-closed",
+    "cartpole-mismatch-20-dummy-multiple-closed",
+    "cartpole-nonfinite-dummy-multiple-closed",
+    "hexacopter-waypoints-dummy-multiple-closed",
+    "hexacopter-impulse-dummy-multiple-closed",
+    "hexacopter-mismatch+20-dummy-multiple-closed",
+    "hexacopter-mismatch-20-dummy-multiple-closed",
+    "hexacopter-nonfinite-dummy-multiple-closed",
 ];
 
 /// The runs that still fail more than 5 updates in a row (see the README: the flagship's plant
@@ -119,8 +128,9 @@ fn the_stress_suite_meets_its_criteria_where_listed() {
     let outcomes = suite(&MODELS);
     assert_eq!(
         outcomes.len(),
-        2 * 5 * 5 * 2 + 2 * 3,
-        "every model × scenario × method × solver"
+        2 * 5 * 5 * 2 + 2 * 3 + 5 + 5 + 1,
+        "every model × scenario × method × solver, and the dummy-bounded runs in multiple \
+         shooting with closed-form dummies"
     );
     let mut newly = Vec::new();
     for o in &outcomes {

@@ -9,8 +9,8 @@ pub mod models;
 
 use cgmres::sim::{rk4_step, Applied};
 use cgmres::{
-    Horizon, InitSettings, MultipleShooting, Ocp, Prediction, Recovery, Settings, SingleShooting,
-    Solver,
+    Dummies, Horizon, InitSettings, MultipleShooting, Ocp, Prediction, Recovery, Settings,
+    SingleShooting, Solver,
 };
 
 use crate::haptic::model::{
@@ -480,12 +480,16 @@ pub fn flagship_scenarios() -> Vec<Scenario> {
 pub enum Shooting {
     /// [`SingleShooting`].
     Single,
-    /// [`MultipleShooting`] (dummies as unknowns).
+    /// [`MultipleShooting`] (dummies as unknowns, its default).
     Multiple,
+    /// [`MultipleShooting`] with its dummy inputs in closed form ([`Dummies::ClosedForm`]):
+    /// GMRES sees only the inputs. Run for dummy-bounded problems only (elsewhere it is
+    /// [`Multiple`](Shooting::Multiple)).
+    MultipleClosed,
 }
 
 impl Shooting {
-    /// Both.
+    /// Both solvers, at their defaults.
     pub const BOTH: [Shooting; 2] = [Shooting::Single, Shooting::Multiple];
 
     /// A short name.
@@ -493,6 +497,20 @@ impl Shooting {
         match self {
             Shooting::Single => "single",
             Shooting::Multiple => "multiple",
+            Shooting::MultipleClosed => "multiple-closed",
+        }
+    }
+
+    /// The solvers a problem bounded by `bounding` runs in: both, and with dummy inputs
+    /// multiple shooting with them in closed form too.
+    pub fn for_bounding(bounding: Bounding) -> &'static [Shooting] {
+        match bounding {
+            Bounding::Dummy => &[
+                Shooting::Single,
+                Shooting::Multiple,
+                Shooting::MultipleClosed,
+            ],
+            _ => &Shooting::BOTH,
         }
     }
 }
@@ -547,12 +565,17 @@ fn run_both<O: StressModel>(
         ..settings
     };
     for scenario in scenarios {
-        for shooting in Shooting::BOTH {
+        for &shooting in Shooting::for_bounding(O::BOUNDING) {
             let trace = match shooting {
                 Shooting::Single => SingleShooting::new(model.clone(), settings)
                     .and_then(|s| run(s, setup, scenario)),
                 Shooting::Multiple => MultipleShooting::new(model.clone(), settings)
                     .and_then(|s| run(s, setup, scenario)),
+                Shooting::MultipleClosed => MultipleShooting::new(model.clone(), settings)
+                    .and_then(|mut s| {
+                        s.set_dummies(Dummies::ClosedForm);
+                        run(s, setup, scenario)
+                    }),
             };
             let verdict = trace.as_ref().ok().map(|t| judge(&model, scenario, t));
             out.push(Outcome {
