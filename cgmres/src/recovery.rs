@@ -1,7 +1,6 @@
 //! Bounded recovery: Newton–GMRES steps at a fixed (t, x) on the single-shooting residual, within
 //! a budget of residual evaluations, for an update whose starting point has lost track.
 
-use crate::continuation::ForwardDifference;
 use crate::core::keep_dummies_positive;
 use crate::error::Error;
 use crate::gmres::LinearOperator;
@@ -101,8 +100,10 @@ impl At<'_> {
     }
 }
 
-/// `A·v = (F(U + h·v) − F(U))/h` at a re-predicted point (see [`At`]).
-struct Predicted<'a, 'b, O: Ocp> {
+/// `A·v = (F(U + h·v) − F(U))/h` with F taken where `at` says (the same quotients as the
+/// continuation's [`ForwardDifference`](crate::continuation::ForwardDifference) at a fixed
+/// point).
+struct Difference<'a, 'b, O: Ocp> {
     ocp: &'a O,
     nlp: &'a mut Nlp,
     at: &'a mut At<'b>,
@@ -112,7 +113,7 @@ struct Predicted<'a, 'b, O: Ocp> {
     h: f64,
 }
 
-impl<O: Ocp> LinearOperator for Predicted<'_, '_, O> {
+impl<O: Ocp> LinearOperator for Difference<'_, '_, O> {
     fn dim(&self) -> usize {
         self.u.len()
     }
@@ -185,33 +186,18 @@ pub(crate) fn recover<O: Ocp>(
         for (bi, ri) in w.b.iter_mut().zip(res.iter()) {
             *bi = -ri;
         }
-        let solved = if at.predict.is_some() {
-            let mut op = Predicted {
-                ocp,
-                nlp: &mut *nlp,
-                at: &mut *at,
-                u,
-                res_base: res,
-                u_trial: &mut *w.trial,
-                h,
-            };
-            w.gmres
-                .solve_within(&mut op, w.b, w.d, tolerance, iterations, (0, 0.0))
-        } else {
-            let mut op = ForwardDifference {
-                ocp,
-                nlp: &mut *nlp,
-                t: at.t,
-                dtau: at.dtau,
-                x: at.x,
-                u,
-                res_base: res,
-                u_trial: &mut *w.trial,
-                h,
-            };
-            w.gmres
-                .solve_within(&mut op, w.b, w.d, tolerance, iterations, (0, 0.0))
+        let mut op = Difference {
+            ocp,
+            nlp: &mut *nlp,
+            at: &mut *at,
+            u,
+            res_base: res,
+            u_trial: &mut *w.trial,
+            h,
         };
+        let solved = w
+            .gmres
+            .solve_within(&mut op, w.b, w.d, tolerance, iterations, (0, 0.0));
         match solved {
             Ok(info) => spent += info.iterations,
             Err(_) => {

@@ -141,8 +141,10 @@ pub struct Settings {
 /// Bounded recovery inside `update`: when the optimality error of the solution an update starts
 /// from exceeds `threshold`, the update first spends at most `evaluations` extra residual
 /// evaluations on damped Newton–GMRES at the measured (t, x): each step up to `krylov` GMRES
-/// products for the direction (an inexact Newton step: GMRES stops once its linear model of F
-/// is at a quarter of the threshold, so near the goal a few products do), then trial points
+/// products for the direction (in single shooting an inexact Newton step: GMRES stops once its
+/// linear model of F is at a quarter of the threshold, so near the goal a few products do;
+/// multiple shooting solves each direction in full, which its pushed cart-pole on the stress
+/// suite needed), then trial points
 /// along it (the full step, halved while ‖F‖ does not fall), each one evaluation, until ‖F‖ is
 /// at most half the threshold; then it continues as usual from the improved solution. Before
 /// that, a dummy input that has collapsed below a tenth of its consistent value √(−ψ(z)) on
@@ -187,10 +189,8 @@ pub struct Settings {
 /// and the corrector spending it at the next state, the stress suite's pushed cart-pole with
 /// barriers in single shooting is back in 11 ms (it had not come back), with relaxed barriers
 /// in 2 ms (135 ms before), with dummies in 206 ms (not before). Multiple shooting does not
-/// correct: simulating its trajectories again from the corrected inputs (as recovery at the
-/// start does) cost the pushed cart-pole its return (14 ms before, 1.2 s with it), and so did
-/// Newton on its condensed residual with the new trajectories' defects kept (1.1 s), which
-/// within 1000 times the threshold changed no run's return.
+/// correct: on the same suite a corrector there, with its trajectories simulated again or with
+/// their defects kept, cost its pushed cart-pole the return it makes in 14 ms.
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
 /// the extension included (multiple shooting, which recovers on the single-shooting residual

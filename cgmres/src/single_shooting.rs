@@ -47,6 +47,8 @@ pub struct SingleShooting<O: Ocp> {
     u_trial: Vec<f64>,
     /// x + h·ẋ, then the predicted next state x + Δt·ẋ.
     x_shift: Vec<f64>,
+    /// The step's predicted next state, kept while the corrector's trials move `x_shift`.
+    x_stepped: Vec<f64>,
     xdot: Vec<f64>,
 }
 
@@ -67,6 +69,7 @@ impl<O: Ocp> SingleShooting<O> {
             delta: v.clone(),
             u_trial: v,
             x_shift: vec![0.0; O::NX],
+            x_stepped: vec![0.0; O::NX],
             xdot: vec![0.0; O::NX],
         })
     }
@@ -155,6 +158,7 @@ impl<O: Ocp> SingleShooting<O> {
             delta,
             u_trial,
             x_shift,
+            x_stepped,
             xdot,
         } = self;
         let Core {
@@ -270,14 +274,13 @@ impl<O: Ocp> SingleShooting<O> {
                 at.ok().map(|()| norm(res_shift))
             },
         );
-        // Whether `res_shift` holds F at the candidate.
-        let mut current = true;
+        // Whether `res_shift` holds F at the candidate (the shorter steps evaluated others).
+        let current = shorter.is_none();
         if let Some((fraction, error, spent)) = shorter {
             stepped(fraction, u_trial);
             if fraction != step {
                 error_estimate = None;
             }
-            current = false;
             (step, error_after) = (fraction, Some(error));
             recovery_evaluations += spent;
         }
@@ -318,6 +321,11 @@ impl<O: Ocp> SingleShooting<O> {
                     advance(x, xdot, dt, next);
                     Ok(())
                 };
+                // The prediction the step's error after was measured at, for a corrector that
+                // finds nothing lower (its trials move `x_shift`).
+                if updated {
+                    x_stepped.copy_from_slice(x_shift);
+                }
                 let mut at = if updated {
                     At {
                         t: t_next,
@@ -349,11 +357,15 @@ impl<O: Ocp> SingleShooting<O> {
                     error_stepped = Some(stepped_error);
                     error_estimate = None;
                     error_after = Some(corrected);
-                    if updated {
-                        // The prediction for the solution kept (trials moved it).
+                }
+                if updated {
+                    if corrected < stepped_error {
+                        // The prediction for the corrected solution's first input.
                         let first = &u_trial[..O::NU];
                         predictor.rate_holding(ocp, nlp, t, dtau, dt, x, first, xdot)?;
                         advance(x, xdot, dt, x_shift);
+                    } else {
+                        x_shift.copy_from_slice(x_stepped);
                     }
                 }
             }
