@@ -80,6 +80,8 @@ pub(crate) struct ForwardDifference<'a, O: Ocp> {
     pub(crate) res_base: &'a [f64],
     pub(crate) u_trial: &'a mut [f64],
     pub(crate) h: f64,
+    /// The dummy rows' right preconditioner, if any: A·P⁻¹·v.
+    pub(crate) blocks: Option<&'a mut crate::precondition::DummyBlocks>,
 }
 
 impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
@@ -88,7 +90,11 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
     }
 
     fn apply(&mut self, v: &[f64], y: &mut [f64]) -> Result<(), Error> {
-        advance(self.u, v, self.h, self.u_trial);
+        if let Some(p) = self.blocks.as_deref_mut() {
+            p.step(self.u, v, self.h, self.u_trial);
+        } else {
+            advance(self.u, v, self.h, self.u_trial);
+        }
         self.nlp.difference_quotient(
             self.ocp,
             self.t,

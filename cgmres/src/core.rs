@@ -6,6 +6,7 @@ use crate::error::{check_len, Error};
 use crate::layout::Layout;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::{project, Ocp};
+use crate::precondition::DummyBlocks;
 use crate::prediction::Predictor;
 use crate::settings::{Recovery, Settings};
 use alloc::{vec, vec::Vec};
@@ -143,6 +144,8 @@ pub struct Core<O: Ocp> {
     pub(crate) clock: Clock,
     /// The prediction of the next measured state.
     pub(crate) predictor: Predictor,
+    /// The dummy rows' right preconditioner.
+    pub(crate) blocks: DummyBlocks,
 }
 
 impl<O: Ocp> Core<O> {
@@ -154,6 +157,7 @@ impl<O: Ocp> Core<O> {
         }
         let nlp = Nlp::new(&ocp, settings.stages, settings.integrator)?;
         let dim = nlp.layout.dim();
+        let nlp_layout = nlp.layout;
         Ok(Core {
             ocp,
             settings,
@@ -165,6 +169,7 @@ impl<O: Ocp> Core<O> {
             projected: vec![0.0; 2 * O::NU],
             clock: clock::DEFAULT,
             predictor: Predictor::new::<O>(settings.prediction),
+            blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
         })
     }
 

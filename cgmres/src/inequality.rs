@@ -216,6 +216,12 @@ impl DummyRow {
         )
     }
 
+    /// ψ'(z).
+    #[inline(always)]
+    pub(crate) fn slope(&self, z: f64) -> f64 {
+        self.psi.slope(z)
+    }
+
     /// (s, μ) in closed form: one Newton step from (s₀, μ₀) on the rows offset by
     /// `[e_s | e_ψ]`, linear in z (see `Trajectory::Offset`).
     #[inline(always)]

@@ -40,6 +40,7 @@ use crate::layout::Layout;
 use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
+use crate::precondition::DummyBlocks;
 use crate::recovery::{
     continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH,
 };
@@ -153,11 +154,13 @@ pub enum Dummies {
     /// In closed form from their conditions, linearised at each stage's current (s, μ), with
     /// |s| kept ≥ 1e-3: GMRES sees only the inputs, equality multipliers and semi-smooth
     /// multipliers. As an active bound drives s to 0 the closed form divides by it. Where
-    /// tracking may be lost, this is the setting to use: as unknowns, the dummies' (s, μ) rows,
-    /// whose scale spreads as a bound nears activity, keep GMRES (and recovery's Newton) from
-    /// converging. On the stress suite (`examples/stress.rs`) the hexacopter with dummy bounds
-    /// comes back from a waypoint step in 162 ms and from a roll-rate push in 9 ms this way,
-    /// against 309 and 92 ms as unknowns, and every hexacopter run passes.
+    /// tracking may be lost, this or unknowns with
+    /// [`Settings::precondition_dummies`](crate::Settings::precondition_dummies) is the setting
+    /// to use: as plain unknowns, the dummies' (s, μ) rows, whose scale spreads as a bound nears
+    /// activity, keep GMRES from converging. On the stress suite (`examples/stress.rs`) the
+    /// hexacopter with dummy bounds comes back from a waypoint step in 162 ms and from a
+    /// roll-rate push in 9 ms this way, against 309 and 92 ms as plain unknowns (159 and 11 ms
+    /// preconditioned).
     ClosedForm,
 }
 
@@ -557,6 +560,8 @@ struct Condensed<'a, O: Ocp> {
     kept: &'a [usize],
     responses: &'a mut Responses,
     applied: usize,
+    /// The dummy rows' right preconditioner, where the dummies are unknowns.
+    blocks: Option<&'a mut DummyBlocks>,
 }
 
 impl<O: Ocp> LinearOperator for Condensed<'_, O> {
@@ -565,7 +570,11 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     }
 
     fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        step_kept(self.kept, self.u, v, self.h, self.u_trial);
+        if let Some(p) = self.blocks.as_deref_mut() {
+            p.step(self.u, v, self.h, self.u_trial);
+        } else {
+            step_kept(self.kept, self.u, v, self.h, self.u_trial);
+        }
         let mut traj = Trajectory::Offset {
             x_offset: self.offset_x,
             l_offset: self.offset_l,
@@ -736,6 +745,7 @@ impl<O: Ocp> MultipleShooting<O> {
             u,
             udot,
             predictor,
+            blocks,
             ..
         } = core;
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
@@ -755,6 +765,8 @@ impl<O: Ocp> MultipleShooting<O> {
         base.take(nlp);
         rhs(s.zeta, h, res, res_shift, b);
         gather(kept, b, b_kept);
+        // GMRES on A·P⁻¹ where the dummy rows are preconditioned unknowns (see `precondition`).
+        let precondition = !closed && blocks.factor(ocp, nlp, ts, dtau_s, u_shift);
         let mut op = Condensed {
             ocp,
             nlp,
@@ -772,6 +784,7 @@ impl<O: Ocp> MultipleShooting<O> {
             kept,
             responses,
             applied: 0,
+            blocks: precondition.then_some(&mut *blocks),
         };
         // Within what recovery left of the budget, GMRES goes on beyond kmax while its residual
         // says the error after would exceed half the threshold (see `continuation_more`).
@@ -781,6 +794,10 @@ impl<O: Ocp> MultipleShooting<O> {
         let gmres_info = gmres.solve_within(&mut op, b_kept, delta_kept, tolerance, kmax, more)?;
         let recovery_evaluations =
             recovery_evaluations + gmres_info.iterations.saturating_sub(kmax);
+        if precondition {
+            // The step is P⁻¹ times GMRES' solution (the expansion's responses are of P⁻¹·vⱼ).
+            blocks.apply_inverse(delta_kept);
+        }
         for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
             *d += *ud;
         }

@@ -240,6 +240,55 @@ impl Nlp {
         core::mem::swap(&mut self.dummy_values, dummy_values);
     }
 
+    /// For each stage i and dummy row k, ψ'(z)·∂z/∂u (NU values) of its inequality at the states
+    /// of the last forward pass and the inputs in `u`, into `out` (stage-major, then row). The
+    /// right preconditioner's coupling of a dummy to the inputs (see `precondition`); allocates
+    /// nothing.
+    pub(crate) fn dummy_slopes<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        u: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        let layout = self.layout;
+        let (nu, nd) = (layout.nu, layout.nd);
+        if nd == 0 {
+            return Ok(());
+        }
+        let slot = self.grid(ocp, t, dtau)?;
+        let (nx, nw) = (O::NX, O::NW);
+        let stride = self.samples * nw;
+        let Nlp {
+            xs,
+            grids,
+            rows,
+            z,
+            z_weights,
+            gx,
+            ..
+        } = self;
+        let z_weights = &mut z_weights[..O::NI];
+        z_weights.fill(0.0);
+        for i in 0..layout.stages {
+            let ti = t + i as f64 * dtau;
+            let xi = &xs[i * nx..(i + 1) * nx];
+            let ui = &u[layout.u(i)];
+            let w0 = &grids[slot].w[i * stride..i * stride + nw];
+            ocp.inequalities(ti, xi, ui, w0, &mut z[..O::NI]);
+            let stage = &mut out[i * nd * nu..(i + 1) * nd * nu];
+            for d in &rows.dummies {
+                let c = &mut stage[d.k * nu..(d.k + 1) * nu];
+                c.fill(0.0);
+                z_weights[d.j] = d.slope(z[d.j]);
+                ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, c);
+                z_weights[d.j] = 0.0;
+            }
+        }
+        Ok(())
+    }
+
     /// The dummy inputs and multipliers of the last condensed evaluation, per stage
     /// `[s (ND) | μ (ND)]`.
     pub(crate) fn dummy_values(&self) -> &[f64] {

@@ -136,6 +136,29 @@ pub struct Settings {
     pub recovery: Recovery,
     /// How the next measured state is predicted. Default: Euler with the current input.
     pub prediction: Prediction,
+    /// Whether the continuation's GMRES is right-preconditioned on the dummy inputs' rows.
+    /// Default false.
+    ///
+    /// Each stage's block of inputs, dummy inputs s and multipliers μ is solved as the
+    /// closed-form dummies eliminate it, read at the update's base point: GMRES then solves
+    /// A·P⁻¹·w = b and the step is P⁻¹·w, with the same residual. Near an active bound
+    /// (s → 0, μ = r/(2s)) a dummy's rows spread A's spectrum like r/s, a different value at
+    /// every stage, and unpreconditioned GMRES needs an iteration for each: on the stress suite
+    /// (`examples/stress.rs`, recovery on) its relative residual stayed near 1 after a step
+    /// or a push. With the preconditioner every hexacopter run with dummy bounds comes back
+    /// within 180 ms in both solvers (five of eight did not within 200 ms), and the flagship's
+    /// after a driver-torque impulse in 0.6 s (1.7 s in single shooting). Where a push drives an
+    /// unstable plant into its input bound, the then exact solve takes the large steps a
+    /// truncated one had damped: the pushed cart-pole with dummies comes back in 1.5 s in single
+    /// shooting (206 ms without) and not at all in multiple shooting (1.2 s).
+    ///
+    /// Its cost per update: per stage, a vector–Jacobian product of the inequalities for each
+    /// dummy and an NU × NU Cholesky factorisation; per GMRES iteration, one pass over U.
+    /// Nothing without dummy inputs, nor in multiple shooting with
+    /// [`Dummies::ClosedForm`](crate::Dummies::ClosedForm), which has no dummy unknowns.
+    /// Recovery's Newton directions are not preconditioned: solved exactly on the dummies'
+    /// rows they were so long that no trial along them lowered ‖F‖.
+    pub precondition_dummies: bool,
 }
 
 /// Bounded recovery inside `update`: when the optimality error of the solution an update starts
@@ -259,6 +282,7 @@ impl Default for Settings {
             measure_error_after: true,
             recovery: Recovery::default(),
             prediction: Prediction::default(),
+            precondition_dummies: false,
         }
     }
 }

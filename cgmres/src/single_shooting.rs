@@ -168,6 +168,7 @@ impl<O: Ocp> SingleShooting<O> {
             udot,
             projected,
             predictor,
+            blocks,
             ..
         } = core;
         nlp.residual(ocp, t, dtau, x, u, res)?;
@@ -200,6 +201,8 @@ impl<O: Ocp> SingleShooting<O> {
         advance(u, udot, h, u_shift);
         nlp.residual(ocp, ts, dtau_s, x_shift, u_shift, res_shift)?;
         rhs(s.zeta, h, res, res_shift, b);
+        // GMRES on A·P⁻¹ where the dummy rows are preconditioned (see `precondition`).
+        let precondition = blocks.factor(ocp, nlp, ts, dtau_s, u_shift);
         let mut op = ForwardDifference {
             ocp,
             nlp,
@@ -210,6 +213,7 @@ impl<O: Ocp> SingleShooting<O> {
             res_base: res_shift,
             u_trial,
             h,
+            blocks: precondition.then_some(&mut *blocks),
         };
         // Within what recovery left of the budget, GMRES goes on beyond kmax while its residual
         // says the error after would exceed half the threshold (see `continuation_more`).
@@ -218,6 +222,10 @@ impl<O: Ocp> SingleShooting<O> {
         let gmres_info = gmres.solve_within(&mut op, b, delta, s.gmres_tolerance, s.kmax, more)?;
         let recovery_evaluations =
             recovery_evaluations + gmres_info.iterations.saturating_sub(s.kmax);
+        if precondition {
+            // The step is P⁻¹ times GMRES' solution.
+            blocks.apply_inverse(delta);
+        }
         // Candidate direction and solution, committed only if finite.
         for (d, ud) in delta.iter_mut().zip(udot.iter()) {
             *d += ud;

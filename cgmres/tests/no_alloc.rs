@@ -1,6 +1,7 @@
 //! `update` allocates nothing after construction: counted by a global allocator, for both
 //! solvers, every inequality method, Euler and RK4 (stages and prediction), signals, time values and the
-//! fraction-to-the-boundary check and the shortened step of a recovery budget.
+//! fraction-to-the-boundary check, the shortened step of a recovery budget and the dummy rows'
+//! preconditioner.
 
 use cgmres::{HeldInput, Horizon, Integrator, Ocp, Prediction, Settings};
 use cgmres_testkit::alloc::{allocations_in, update_allocations as count, Counting};
@@ -82,7 +83,18 @@ fn update_allocates_nothing() {
         horizon: Horizon::fixed(1.0),
         ..Settings::default()
     };
-    assert_eq!(count(tracking, fixed, &[0.0, 0.0], &[0.0]), 0);
+    assert_eq!(count(tracking.clone(), fixed, &[0.0, 0.0], &[0.0]), 0);
+    // The dummy rows preconditioned, with recovery on at every update.
+    let preconditioned = Settings {
+        precondition_dummies: true,
+        recovery: cgmres::Recovery {
+            threshold: 0.0,
+            evaluations: 25,
+            krylov: 10,
+        },
+        ..fixed
+    };
+    assert_eq!(count(tracking, preconditioned, &[0.0, 0.0], &[0.0]), 0);
 }
 
 /// An update whose measured state is outside a barrier's domain runs again with the barriers

@@ -1,7 +1,7 @@
 //! The stress suite: closed loops that lose tracking on purpose (an unshaped setpoint step, an
 //! impulse on the state, a plant whose parameters are ±20 % from the model's, one non-finite
 //! measurement, a torque impulse on the flagship) under every way of imposing the bounds, in both
-//! solvers, with bounded recovery on and the application's one-call reset where an update has
+//! solvers, with bounded recovery on, dummy inputs preconditioned, and the application's one-call reset where an update has
 //! lost track for good ([`RESET`]). The `stress` example and `tests/stress.rs` run the same
 //! code; [`Verdict`] says whether a run met the acceptance criteria.
 
@@ -558,10 +558,11 @@ fn run_both<O: StressModel>(
     out: &mut Vec<Outcome>,
 ) {
     // The delivered solution's error is the error after where the plant receives the updated
-    // input.
+    // input; dummy inputs as unknowns are preconditioned (`Settings::precondition_dummies`).
     let settings = Settings {
         prediction: prediction(setup),
         measure_error_after: settings.measure_error_after || !setup.apply_current,
+        precondition_dummies: true,
         ..settings
     };
     for scenario in scenarios {
