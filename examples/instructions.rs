@@ -45,6 +45,9 @@ struct Args {
     /// Single-shooting residual evaluations at the warmed solution instead (the benchmark's F).
     #[arg(long, default_value_t = 0)]
     residuals: usize,
+    /// With `Settings::precondition_dummies` on.
+    #[arg(long)]
+    precondition: bool,
 }
 
 /// After the warm-up: `updates` updates from t0, then `residuals` evaluations of F at the
@@ -97,6 +100,7 @@ fn main() {
     let args = Args::parse();
     let quiet = |s: Settings| Settings {
         measure_error_after: false,
+        precondition_dummies: args.precondition,
         ..s
     };
     let xc = [0.1, 0.5, 0.0, 0.0];

@@ -159,7 +159,7 @@ pub enum Dummies {
     /// to use: as plain unknowns, the dummies' (s, μ) rows, whose scale spreads as a bound nears
     /// activity, keep GMRES from converging. On the stress suite (`examples/stress.rs`) the
     /// hexacopter with dummy bounds comes back from a waypoint step in 162 ms and from a
-    /// roll-rate push in 9 ms this way, against 309 and 92 ms as plain unknowns (159 and 11 ms
+    /// roll-rate push in 9 ms this way, against 309 and 92 ms as plain unknowns (158 and 10 ms
     /// preconditioned).
     ClosedForm,
 }

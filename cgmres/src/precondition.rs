@@ -17,9 +17,16 @@
 //!
 //! with the identity elsewhere and a = [`INPUT_SCALE`] standing for the inputs' own curvature.
 //! Solving it eliminates (s, μ) as the closed-form dummies do: the inputs see
-//! M = a·I + Σ_k μ_k/(2s_k²)·c_k·c_kᵀ, factored once per solve (NU × NU per stage). Near
-//! activity every eigenvalue of the preconditioned block tends to 1, whatever a is; away from
-//! it the inputs' are their curvature over a. Read at a base point, allocated at construction.
+//! M = a·I + Σ_k μ_k/(2s_k²)·c_k·c_kᵀ, factored once per solve (NU × NU per stage; diagonal
+//! where every c has at most one non-zero entry). Near activity every eigenvalue of the
+//! preconditioned block tends to 1, whatever a is; away from it the inputs' are their curvature
+//! over a. On the stress suite a = 0.1, 1 and 10 gave the same verdicts. Read at a base point,
+//! allocated at construction.
+//!
+//! Only the continuation's GMRES is preconditioned. The pair's own block alone (c ignored)
+//! turns the spread into complex pairs of eigenvalues of size √(μ/(2s²))·|c|, which was worse on
+//! input bounds; and recovery's Newton directions, solved this exactly, were too long for any
+//! trial along them to lower ‖F‖ (the truncated, unpreconditioned solve had damped them).
 
 use alloc::{vec, vec::Vec};
 
@@ -31,15 +38,32 @@ use crate::ocp::Ocp;
 /// a: the inputs' curvature the preconditioner assumes.
 pub(crate) const INPUT_SCALE: f64 = 1.0;
 
-/// P⁻¹ for a base point: the slopes c, the pairs (s, μ), the factors of M.
+/// One dummy row's part of P at the base point.
+#[derive(Debug, Clone, Copy, Default)]
+struct Pair {
+    /// 1/(2s), s kept at |s| ≥ S_MIN.
+    inv2s: f64,
+    /// μ⁺.
+    mu: f64,
+    /// Where c has a single non-zero entry (the common case, a bound on one input), its input
+    /// and value; `NONE` where c is zero (a bound on the state).
+    input: usize,
+    c: f64,
+}
+
+const NONE: usize = usize::MAX;
+
+/// P⁻¹ for a base point: per stage and dummy row its pair and slope c; M diagonal where every c
+/// has at most one non-zero entry, else its Cholesky factor.
 #[derive(Debug, Clone)]
 pub(crate) struct DummyBlocks {
     layout: Layout,
     /// Per stage and dummy row, c (NU values).
     slopes: Vec<f64>,
-    /// Per stage, `[s (ND) | μ⁺ (ND)]`, s kept at |s| ≥ S_MIN.
-    pairs: Vec<f64>,
-    /// Per stage, the Cholesky factor of M (NU × NU, lower, row-major).
+    pairs: Vec<Pair>,
+    /// Whether M is diagonal at every stage (then `factors` holds its inverse diagonal, NU per
+    /// stage); otherwise its Cholesky factor per stage (NU × NU, lower, row-major).
+    diagonal: bool,
     factors: Vec<f64>,
     /// A copy of the vector P⁻¹ is applied to.
     scratch: Vec<f64>,
@@ -59,7 +83,12 @@ impl DummyBlocks {
         DummyBlocks {
             layout,
             slopes: sized(n * nd * nu),
-            pairs: sized(n * 2 * nd),
+            pairs: if on {
+                vec![Pair::default(); n * nd]
+            } else {
+                Vec::new()
+            },
+            diagonal: true,
             factors: sized(n * nu * nu),
             scratch: sized(layout.dim()),
         }
@@ -93,25 +122,58 @@ impl DummyBlocks {
     fn factor_slopes(&mut self, u: &[f64]) {
         let l = self.layout;
         let (nu, nd) = (l.nu, l.nd);
+        self.diagonal = true;
         for i in 0..l.stages {
-            let pair = &mut self.pairs[i * 2 * nd..(i + 1) * 2 * nd];
-            let (s, mu) = pair.split_at_mut(nd);
-            for (k, (&sv, &mv)) in u[l.dummy(i)].iter().zip(&u[l.mu_d(i)]).enumerate() {
-                s[k] = if sv.abs() < S_MIN {
-                    S_MIN.copysign(sv)
+            let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
+            let pairs = &mut self.pairs[i * nd..(i + 1) * nd];
+            let (s, mu) = (&u[l.dummy(i)], &u[l.mu_d(i)]);
+            for (k, p) in pairs.iter_mut().enumerate() {
+                let sk = if s[k].abs() < S_MIN {
+                    S_MIN.copysign(s[k])
                 } else {
-                    sv
+                    s[k]
                 };
-                mu[k] = mv.max(0.0);
+                let c = &slopes[k * nu..(k + 1) * nu];
+                let mut nonzero = c.iter().enumerate().filter(|(_, v)| **v != 0.0);
+                let (input, value) = match (nonzero.next(), nonzero.next()) {
+                    (None, _) => (NONE, 0.0),
+                    (Some((j, &v)), None) => (j, v),
+                    _ => {
+                        self.diagonal = false;
+                        (NONE, 0.0)
+                    }
+                };
+                *p = Pair {
+                    inv2s: 0.5 / sk,
+                    mu: mu[k].max(0.0),
+                    input,
+                    c: value,
+                };
             }
+        }
+        for i in 0..l.stages {
+            let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
+            let pairs = &self.pairs[i * nd..(i + 1) * nd];
             let m = &mut self.factors[i * nu * nu..(i + 1) * nu * nu];
+            // μ/(2s²) = 2μ·(1/(2s))², the weight of c·cᵀ in M.
+            let weight = |p: &Pair| 2.0 * p.mu * p.inv2s * p.inv2s;
+            if self.diagonal {
+                let m = &mut m[..nu];
+                m.fill(INPUT_SCALE);
+                for p in pairs.iter().filter(|p| p.input != NONE) {
+                    m[p.input] += weight(p) * p.c * p.c;
+                }
+                for v in m.iter_mut() {
+                    *v = 1.0 / *v;
+                }
+                continue;
+            }
             m.fill(0.0);
             for r in 0..nu {
                 m[r * nu + r] = INPUT_SCALE;
             }
-            let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
-            for k in 0..nd {
-                let w = mu[k] / (2.0 * s[k] * s[k]);
+            for (k, p) in pairs.iter().enumerate() {
+                let w = weight(p);
                 let c = &slopes[k * nu..(k + 1) * nu];
                 for r in 0..nu {
                     for q in 0..=r {
@@ -129,35 +191,53 @@ impl DummyBlocks {
             return;
         }
         let l = self.layout;
-        let (nu, nd) = (l.nu, l.nd);
+        let (nu, nd, sd) = (l.nu, l.nd, l.stage_dim());
+        // Offsets in a stage of the dummy inputs and of their multipliers.
+        let (os, om) = (nu, nu + nd + l.nc);
         for i in 0..l.stages {
-            let pair = &self.pairs[i * 2 * nd..(i + 1) * 2 * nd];
-            let (s, mu) = pair.split_at(nd);
-            let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
-            let (ds0, dm0) = (l.dummy(i).start, l.mu_d(i).start);
-            let u_at = l.u(i);
-            // The inputs: M·du = w_u − Σ c·(p/(2s) − μ·q/(2s²)).
-            for k in 0..nd {
-                let (p, q) = (v[ds0 + k], v[dm0 + k]);
-                let coef = p / (2.0 * s[k]) - mu[k] * q / (2.0 * s[k] * s[k]);
-                let c = &slopes[k * nu..(k + 1) * nu];
-                for (vu, ci) in v[u_at.clone()].iter_mut().zip(c) {
-                    *vu -= coef * ci;
+            let stage = &mut v[i * sd..(i + 1) * sd];
+            let pairs = &self.pairs[i * nd..(i + 1) * nd];
+            let m = &self.factors[i * nu * nu..(i + 1) * nu * nu];
+            // The inputs: M·du = w_u − Σ c·(p/(2s) − μ·q/(2s²)), (p, q) a pair's entries.
+            if self.diagonal {
+                for (k, pair) in pairs.iter().enumerate() {
+                    if pair.input != NONE {
+                        let (p, q) = (stage[os + k], stage[om + k]);
+                        let coef = pair.inv2s * (p - 2.0 * pair.mu * q * pair.inv2s);
+                        stage[pair.input] -= pair.c * coef;
+                    }
                 }
+                for (du, inv) in stage[..nu].iter_mut().zip(&m[..nu]) {
+                    *du *= inv;
+                }
+            } else {
+                let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
+                for (k, pair) in pairs.iter().enumerate() {
+                    let (p, q) = (stage[os + k], stage[om + k]);
+                    let coef = pair.inv2s * (p - 2.0 * pair.mu * q * pair.inv2s);
+                    let c = &slopes[k * nu..(k + 1) * nu];
+                    for (du, ci) in stage[..nu].iter_mut().zip(c) {
+                        *du -= coef * ci;
+                    }
+                }
+                solve(m, nu, &mut stage[..nu]);
             }
-            solve(
-                &self.factors[i * nu * nu..(i + 1) * nu * nu],
-                nu,
-                &mut v[u_at.clone()],
-            );
             // Then each pair: 2s·ds = q − cᵀ·du, 2μ·ds + 2s·dμ = p.
-            for k in 0..nd {
-                let c = &slopes[k * nu..(k + 1) * nu];
-                let cdu: f64 = c.iter().zip(&v[u_at.clone()]).map(|(a, b)| a * b).sum();
-                let (p, q) = (v[ds0 + k], v[dm0 + k]);
-                let ds = (q - cdu) / (2.0 * s[k]);
-                v[ds0 + k] = ds;
-                v[dm0 + k] = (p - 2.0 * mu[k] * ds) / (2.0 * s[k]);
+            for (k, pair) in pairs.iter().enumerate() {
+                let cdu = if self.diagonal {
+                    if pair.input != NONE {
+                        pair.c * stage[pair.input]
+                    } else {
+                        0.0
+                    }
+                } else {
+                    let c = &self.slopes[(i * nd + k) * nu..(i * nd + k + 1) * nu];
+                    c.iter().zip(&stage[..nu]).map(|(a, b)| a * b).sum()
+                };
+                let (p, q) = (stage[os + k], stage[om + k]);
+                let ds = (q - cdu) * pair.inv2s;
+                stage[os + k] = ds;
+                stage[om + k] = (p - 2.0 * pair.mu * ds) * pair.inv2s;
             }
         }
     }
@@ -221,14 +301,14 @@ fn solve(l: &[f64], n: usize, b: &mut [f64]) {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_inverse_inverts_the_stage_blocks() {
+    /// P·(P⁻¹·w) = w, P from its definition, for slopes made by `slope(stage, row, input)`.
+    fn inverts(slope: impl Fn(usize, usize, usize, f64) -> f64, diagonal: bool) {
         let l = Layout {
             nu: 3,
             nd: 2,
             nc: 1,
             nf: 1,
-            stages: 2,
+            stages: 3,
             terminal: 0,
         };
         let mut seed = 7u64;
@@ -238,18 +318,22 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
         };
+        let (nu, nd) = (l.nu, l.nd);
         let mut p = DummyBlocks::new(l, true);
         let u: Vec<f64> = (0..l.dim()).map(|_| 1.0 + rand()).collect();
-        for c in p.slopes.iter_mut() {
-            *c = 3.0 * rand();
+        for i in 0..l.stages {
+            for k in 0..nd {
+                for j in 0..nu {
+                    p.slopes[(i * nd + k) * nu + j] = slope(i, k, j, 3.0 * rand());
+                }
+            }
         }
         p.factor_slopes(&u);
+        assert_eq!(p.diagonal, diagonal);
         let w: Vec<f64> = (0..l.dim()).map(|_| rand()).collect();
         let mut v = w.clone();
         p.apply_inverse(&mut v);
-        // P·v, from P's definition.
         let mut pv = v.clone();
-        let (nu, nd) = (l.nu, l.nd);
         for i in 0..l.stages {
             let c = |k: usize| &p.slopes[(i * nd + k) * nu..(i * nd + k + 1) * nu];
             for r in 0..nu {
@@ -270,5 +354,26 @@ mod tests {
         for (a, b) in pv.iter().zip(&w) {
             assert!((a - b).abs() < 1e-12, "{a} {b}");
         }
+    }
+
+    #[test]
+    fn the_inverse_inverts_the_stage_blocks() {
+        // Dense slopes (a bound on a combination of inputs).
+        inverts(|_, _, _, r| r, false);
+        // A bound on one input (row k on input k, two rows on input 0 at stage 1) or on the
+        // state (row 1 at stage 2): M diagonal.
+        let single = |i: usize, k: usize, j: usize, r: f64| {
+            let on = match (i, k) {
+                (1, _) => 0,
+                (2, 1) => usize::MAX,
+                _ => k,
+            };
+            if j == on {
+                r
+            } else {
+                0.0
+            }
+        };
+        inverts(single, true);
     }
 }

@@ -147,17 +147,26 @@ pub struct Settings {
     /// (`examples/stress.rs`, recovery on) its relative residual stayed near 1 after a step
     /// or a push. With the preconditioner every hexacopter run with dummy bounds comes back
     /// within 180 ms in both solvers (five of eight did not within 200 ms), and the flagship's
-    /// after a driver-torque impulse in 0.6 s (1.7 s in single shooting). Where a push drives an
+    /// after a driver-torque impulse in 0.7 s (1.7 s in single shooting). Where a push drives an
     /// unstable plant into its input bound, the then exact solve takes the large steps a
-    /// truncated one had damped: the pushed cart-pole with dummies comes back in 1.5 s in single
-    /// shooting (206 ms without) and not at all in multiple shooting (1.2 s).
+    /// truncated one had damped: the pushed cart-pole with dummies does not come back in either
+    /// solver (206 ms and 1.2 s without).
+    ///
+    /// Far from the solution the same exactness can overshoot: the cart-pole benchmark's setup
+    /// (a growing horizon, restarted at t = 3 s from the solution at 1 s, recovery off) fails
+    /// with a non-finite residual preconditioned and not without. Turn it on with recovery
+    /// ([`Settings::recovery`]), whose guard shortens a step that makes the error worse.
     ///
     /// Its cost per update: per stage, a vector–Jacobian product of the inequalities for each
-    /// dummy and an NU × NU Cholesky factorisation; per GMRES iteration, one pass over U.
+    /// dummy and M's factorisation (diagonal where each bound is on one input or on the state,
+    /// an NU × NU Cholesky otherwise); per GMRES iteration, one pass over U. In instructions
+    /// per update (`scripts/count-instructions.sh`), +32 % on the hexacopter in multiple
+    /// shooting (eight dummies a stage, kmax = 6) and +28 % on the cart-pole (two, kmax = 5).
     /// Nothing without dummy inputs, nor in multiple shooting with
     /// [`Dummies::ClosedForm`](crate::Dummies::ClosedForm), which has no dummy unknowns.
     /// Recovery's Newton directions are not preconditioned: solved exactly on the dummies'
-    /// rows they were so long that no trial along them lowered ‖F‖.
+    /// rows they were so long that no trial along them lowered ‖F‖ (the hexacopter's waypoint
+    /// run did not come back).
     pub precondition_dummies: bool,
 }
 
