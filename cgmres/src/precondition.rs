@@ -45,13 +45,11 @@ struct Pair {
     inv2s: f64,
     /// μ⁺.
     mu: f64,
-    /// Where c has a single non-zero entry (the common case, a bound on one input), its input
-    /// and value; `NONE` where c is zero (a bound on the state).
+    /// Where c has at most one non-zero entry (the common case: a bound on one input, or on the
+    /// state where c is zero), that input and the entry.
     input: usize,
     c: f64,
 }
-
-const NONE: usize = usize::MAX;
 
 /// P⁻¹ for a base point: per stage and dummy row its pair and slope c; M diagonal where every c
 /// has at most one non-zero entry, else its Cholesky factor.
@@ -74,7 +72,7 @@ impl DummyBlocks {
     /// or without dummy rows, the identity, which allocates nothing.
     pub(crate) fn new(layout: Layout, on: bool) -> Self {
         let (n, nu, nd) = (layout.stages, layout.nu, layout.nd);
-        let on = on && nd > 0;
+        let on = on && nd > 0 && nu > 0;
         let layout = Layout {
             nd: if on { nd } else { 0 },
             ..layout
@@ -136,11 +134,11 @@ impl DummyBlocks {
                 let c = &slopes[k * nu..(k + 1) * nu];
                 let mut nonzero = c.iter().enumerate().filter(|(_, v)| **v != 0.0);
                 let (input, value) = match (nonzero.next(), nonzero.next()) {
-                    (None, _) => (NONE, 0.0),
+                    (None, _) => (0, 0.0),
                     (Some((j, &v)), None) => (j, v),
                     _ => {
                         self.diagonal = false;
-                        (NONE, 0.0)
+                        (0, 0.0)
                     }
                 };
                 *p = Pair {
@@ -160,7 +158,7 @@ impl DummyBlocks {
             if self.diagonal {
                 let m = &mut m[..nu];
                 m.fill(INPUT_SCALE);
-                for p in pairs.iter().filter(|p| p.input != NONE) {
+                for p in pairs {
                     m[p.input] += weight(p) * p.c * p.c;
                 }
                 for v in m.iter_mut() {
@@ -191,53 +189,41 @@ impl DummyBlocks {
             return;
         }
         let l = self.layout;
-        let (nu, nd, sd) = (l.nu, l.nd, l.stage_dim());
-        // Offsets in a stage of the dummy inputs and of their multipliers.
-        let (os, om) = (nu, nu + nd + l.nc);
+        let (nu, nd, nc, sd) = (l.nu, l.nd, l.nc, l.stage_dim());
         for i in 0..l.stages {
-            let stage = &mut v[i * sd..(i + 1) * sd];
+            // A stage's inputs, dummy inputs and dummy multipliers.
+            let (du, rest) = v[i * sd..(i + 1) * sd].split_at_mut(nu);
+            let (ds, rest) = rest.split_at_mut(nd);
+            let dm = &mut rest[nc..nc + nd];
             let pairs = &self.pairs[i * nd..(i + 1) * nd];
             let m = &self.factors[i * nu * nu..(i + 1) * nu * nu];
-            // The inputs: M·du = w_u − Σ c·(p/(2s) − μ·q/(2s²)), (p, q) a pair's entries.
             if self.diagonal {
-                for (k, pair) in pairs.iter().enumerate() {
-                    if pair.input != NONE {
-                        let (p, q) = (stage[os + k], stage[om + k]);
-                        let coef = pair.inv2s * (p - 2.0 * pair.mu * q * pair.inv2s);
-                        stage[pair.input] -= pair.c * coef;
-                    }
-                }
-                for (du, inv) in stage[..nu].iter_mut().zip(&m[..nu]) {
-                    *du *= inv;
-                }
-            } else {
-                let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
-                for (k, pair) in pairs.iter().enumerate() {
-                    let (p, q) = (stage[os + k], stage[om + k]);
-                    let coef = pair.inv2s * (p - 2.0 * pair.mu * q * pair.inv2s);
-                    let c = &slopes[k * nu..(k + 1) * nu];
-                    for (du, ci) in stage[..nu].iter_mut().zip(c) {
-                        *du -= coef * ci;
-                    }
-                }
-                solve(m, nu, &mut stage[..nu]);
+                inverse_diagonal(pairs, &m[..nu], du, ds, dm);
+                continue;
             }
+            // The inputs: M·du = w_u − Σ c·(p/(2s) − μ·q/(2s²)), (p, q) a pair's entries.
+            let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
+            for ((pair, c), (&p, &q)) in pairs
+                .iter()
+                .zip(slopes.chunks_exact(nu))
+                .zip(ds.iter().zip(dm.iter()))
+            {
+                let coef = pair.inv2s * (p - 2.0 * pair.mu * q * pair.inv2s);
+                for (d, ci) in du.iter_mut().zip(c) {
+                    *d -= coef * ci;
+                }
+            }
+            solve(m, nu, du);
             // Then each pair: 2s·ds = q − cᵀ·du, 2μ·ds + 2s·dμ = p.
-            for (k, pair) in pairs.iter().enumerate() {
-                let cdu = if self.diagonal {
-                    if pair.input != NONE {
-                        pair.c * stage[pair.input]
-                    } else {
-                        0.0
-                    }
-                } else {
-                    let c = &self.slopes[(i * nd + k) * nu..(i * nd + k + 1) * nu];
-                    c.iter().zip(&stage[..nu]).map(|(a, b)| a * b).sum()
-                };
-                let (p, q) = (stage[os + k], stage[om + k]);
-                let ds = (q - cdu) * pair.inv2s;
-                stage[os + k] = ds;
-                stage[om + k] = (p - 2.0 * pair.mu * ds) * pair.inv2s;
+            for ((pair, c), (p, q)) in pairs
+                .iter()
+                .zip(slopes.chunks_exact(nu))
+                .zip(ds.iter_mut().zip(dm.iter_mut()))
+            {
+                let cdu: f64 = c.iter().zip(du.iter()).map(|(a, b)| a * b).sum();
+                let s_step = (*q - cdu) * pair.inv2s;
+                *q = (*p - 2.0 * pair.mu * s_step) * pair.inv2s;
+                *p = s_step;
             }
         }
     }
@@ -256,6 +242,23 @@ impl DummyBlocks {
             *o = ui + h * di;
         }
         self.scratch = scratch;
+    }
+}
+
+/// A stage's P⁻¹ where M is diagonal (`inv` its inverse): `du` the inputs' entries, `ds` and `dm`
+/// the dummy inputs' and multipliers' (p and q on entry, the step on exit).
+#[inline]
+fn inverse_diagonal(pairs: &[Pair], inv: &[f64], du: &mut [f64], ds: &mut [f64], dm: &mut [f64]) {
+    for (pair, (&p, &q)) in pairs.iter().zip(ds.iter().zip(dm.iter())) {
+        du[pair.input] -= pair.c * pair.inv2s * (p - 2.0 * pair.mu * q * pair.inv2s);
+    }
+    for (d, m) in du.iter_mut().zip(inv) {
+        *d *= m;
+    }
+    for (pair, (p, q)) in pairs.iter().zip(ds.iter_mut().zip(dm.iter_mut())) {
+        let s_step = (*q - pair.c * du[pair.input]) * pair.inv2s;
+        *q = (*p - 2.0 * pair.mu * s_step) * pair.inv2s;
+        *p = s_step;
     }
 }
 

@@ -160,8 +160,8 @@ pub struct Settings {
     /// Its cost per update: per stage, a vector–Jacobian product of the inequalities for each
     /// dummy and M's factorisation (diagonal where each bound is on one input or on the state,
     /// an NU × NU Cholesky otherwise); per GMRES iteration, one pass over U. In instructions
-    /// per update (`scripts/count-instructions.sh`), +32 % on the hexacopter in multiple
-    /// shooting (eight dummies a stage, kmax = 6) and +28 % on the cart-pole (two, kmax = 5).
+    /// per update (`scripts/count-instructions.sh`), +24 % on the hexacopter in multiple
+    /// shooting (eight dummies a stage, kmax = 6) and +22 % on the cart-pole (two, kmax = 5).
     /// Nothing without dummy inputs, nor in multiple shooting with
     /// [`Dummies::ClosedForm`](crate::Dummies::ClosedForm), which has no dummy unknowns.
     /// Recovery's Newton directions are not preconditioned: solved exactly on the dummies'

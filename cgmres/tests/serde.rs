@@ -38,6 +38,7 @@ fn settings_round_trip_through_toml() {
                 integrator: Integrator::Rk4 { substeps: 2 },
                 input: HeldInput::Updated,
             },
+            precondition_dummies: true,
             ..Settings::default()
         },
         init: InitSettings {
