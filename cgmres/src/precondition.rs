@@ -10,7 +10,7 @@
 //!
 //! ```text
 //!       u            s          μ
-//! [ a·I          0          Σ c ]   input rows
+//! [ a·I          0          c   ]   input rows
 //! [ 0            2μ         2s  ]   2μs − r
 //! [ cᵀ           2s         0   ]   ψ(z) + s²
 //! ```
