@@ -1,6 +1,7 @@
 //! The dummy rows' right preconditioner (`Settings::precondition_dummies`): GMRES on A·P⁻¹
 //! reaches a far smaller residual in the same iterations where a dummy bound is active, and the
-//! preconditioned updates converge to the solution dense Newton finds, in both solvers.
+//! preconditioned updates converge to the solution dense Newton finds, in both solvers; without
+//! dummy unknowns the setting changes nothing.
 
 use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
 
@@ -110,4 +111,48 @@ fn preconditioned_updates_converge_to_the_dense_newton_solution() {
         assert!(error < 1e-8, "{name}: ‖F‖ = {error:e}");
         assert!(gap < 1e-7, "{name}: gap {gap:e}");
     }
+}
+
+/// The same double integrator with a barrier instead: no dummy rows.
+#[derive(Ocp, Clone)]
+#[ocp(states(p, v), inputs(a))]
+#[ocp(
+    dynamics(p = v, v = a),
+    stage_cost = 5.0 * p.powi(2) + v.powi(2) + 0.05 * a.powi(2),
+    terminal_cost = 5.0 * p.powi(2) + v.powi(2),
+    inequality(a, lower = -1.5, upper = 1.5, barrier = 0.01),
+)]
+struct Barrier {}
+
+/// The solutions after 50 updates from (1, 0) against a plant.
+fn trajectory<S: Solver>(mut solver: S) -> Vec<f64> {
+    let mut x = [1.0, 0.0];
+    solver.init_dense_newton(0.0, &x, &[0.0], &init()).unwrap();
+    let mut out = Vec::new();
+    for k in 0..50 {
+        solver.update(k as f64 * 1e-3, &x).unwrap();
+        let a = solver.projected_input()[0];
+        x = [x[0] + 1e-3 * x[1], x[1] + 1e-3 * a];
+        out.extend_from_slice(solver.solution());
+    }
+    out
+}
+
+#[test]
+fn without_dummy_unknowns_the_setting_changes_nothing() {
+    // No dummy rows: both solvers give the same bits either way.
+    let ss = |on| trajectory(SingleShooting::new(Barrier {}, settings(on)).unwrap());
+    assert_eq!(ss(false), ss(true));
+    let ms = |on| trajectory(MultipleShooting::new(Barrier {}, settings(on)).unwrap());
+    assert_eq!(ms(false), ms(true));
+    // Closed-form dummies: GMRES sees no dummy unknowns.
+    let closed = |on| {
+        let mut s = MultipleShooting::new(Bounded {}, settings(on)).unwrap();
+        s.set_dummies(cgmres::Dummies::ClosedForm);
+        trajectory(s)
+    };
+    assert_eq!(closed(false), closed(true));
+    // Dummies as unknowns: it does change the updates.
+    let unknowns = |on| trajectory(SingleShooting::new(Bounded {}, settings(on)).unwrap());
+    assert_ne!(unknowns(false), unknowns(true));
 }
