@@ -5,17 +5,32 @@
 
 use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
 
-/// A double integrator driven hard from (1, 0) with |a| ≤ 1, so that the bound is active over
-/// the first part of the horizon.
-#[derive(Ocp, Clone)]
-#[ocp(states(p, v), inputs(a))]
-#[ocp(
-    dynamics(p = v, v = a),
-    stage_cost = 5.0 * p.powi(2) + v.powi(2) + 0.05 * a.powi(2),
-    terminal_cost = 5.0 * p.powi(2) + v.powi(2),
+/// A double integrator driven hard from (1, 0), its input bounded as given.
+macro_rules! double_integrator {
+    ($(#[$doc:meta])* $name:ident, $($bound:tt)*) => {
+        $(#[$doc])*
+        #[derive(Ocp, Clone)]
+        #[ocp(states(p, v), inputs(a))]
+        #[ocp(
+            dynamics(p = v, v = a),
+            stage_cost = 5.0 * p.powi(2) + v.powi(2) + 0.05 * a.powi(2),
+            terminal_cost = 5.0 * p.powi(2) + v.powi(2),
+            $($bound)*
+        )]
+        struct $name {}
+    };
+}
+
+double_integrator!(
+    /// |a| ≤ 1 by a dummy input: the bound is active over the first part of the horizon.
+    Bounded,
     inequality(a, lower = -1.0, upper = 1.0, dummy = 0.01),
-)]
-struct Bounded {}
+);
+double_integrator!(
+    /// A barrier instead: no dummy rows.
+    Barrier,
+    inequality(a, lower = -1.5, upper = 1.5, barrier = 0.01),
+);
 
 fn settings(precondition_dummies: bool) -> Settings {
     Settings {
@@ -112,17 +127,6 @@ fn preconditioned_updates_converge_to_the_dense_newton_solution() {
         assert!(gap < 1e-7, "{name}: gap {gap:e}");
     }
 }
-
-/// The same double integrator with a barrier instead: no dummy rows.
-#[derive(Ocp, Clone)]
-#[ocp(states(p, v), inputs(a))]
-#[ocp(
-    dynamics(p = v, v = a),
-    stage_cost = 5.0 * p.powi(2) + v.powi(2) + 0.05 * a.powi(2),
-    terminal_cost = 5.0 * p.powi(2) + v.powi(2),
-    inequality(a, lower = -1.5, upper = 1.5, barrier = 0.01),
-)]
-struct Barrier {}
 
 /// The solutions after 50 updates from (1, 0) against a plant.
 fn trajectory<S: Solver>(mut solver: S) -> Vec<f64> {
