@@ -144,8 +144,9 @@ pub struct Settings {
     /// A·P⁻¹·w = b and the step is P⁻¹·w, with the same residual. Near an active bound
     /// (s → 0, μ = r/(2s)) a dummy's rows spread A's spectrum like r/s, a different value at
     /// every stage, and unpreconditioned GMRES needs an iteration for each: on the stress suite
-    /// (`examples/stress.rs`, recovery on) its relative residual stayed near 1 after a step
-    /// or a push. With the preconditioner every hexacopter run with dummy bounds comes back
+    /// (`examples/stress.rs`, recovery on) 40 products of recovery's Newton lowered the
+    /// hexacopter's ‖F‖ after a waypoint step from 4.9e-2 to 4.7e-2. With the preconditioner
+    /// every hexacopter run with dummy bounds comes back
     /// within 180 ms in both solvers (five of eight did not within 200 ms), and the flagship's
     /// after a driver-torque impulse in 0.7 s (1.7 s in single shooting). Where a push drives an
     /// unstable plant into its input bound, the then exact solve takes the large steps a
