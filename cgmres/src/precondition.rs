@@ -34,6 +34,7 @@ use crate::inequality::S_MIN;
 use crate::layout::Layout;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
+use crate::vector::advance;
 
 /// a: the inputs' curvature the preconditioner assumes.
 pub(crate) const INPUT_SCALE: f64 = 1.0;
@@ -228,19 +229,14 @@ impl DummyBlocks {
         }
     }
 
-    /// `out = u + h·P⁻¹·v`.
+    /// `out = u + h·P⁻¹·v`, while P is in force (after a [`factor`](Self::factor) that
+    /// returned true).
     pub(crate) fn step(&mut self, u: &[f64], v: &[f64], h: f64, out: &mut [f64]) {
+        debug_assert!(!self.is_identity());
         let mut scratch = core::mem::take(&mut self.scratch);
-        let d: &[f64] = if self.is_identity() {
-            v
-        } else {
-            scratch.copy_from_slice(v);
-            self.apply_inverse(&mut scratch);
-            &scratch
-        };
-        for ((o, ui), di) in out.iter_mut().zip(u).zip(d) {
-            *o = ui + h * di;
-        }
+        scratch.copy_from_slice(v);
+        self.apply_inverse(&mut scratch);
+        advance(u, &scratch, h, out);
         self.scratch = scratch;
     }
 }
