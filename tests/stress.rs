@@ -117,16 +117,17 @@ const RECOVERING: &[&str] = &[
     "hexacopter-mismatch+20-dummy-multiple-closed",
     "hexacopter-mismatch-20-dummy-multiple-closed",
     "hexacopter-nonfinite-dummy-multiple-closed",
-];
-
-/// The runs that still fail more than 5 updates in a row (see the README: the flagship's plant
-/// leaves its gain barriers' domain after the impulse, where no update or reset can start, until
-/// its state is no longer finite); every other run, listed in [`RECOVERING`] or not, fails at
-/// most 5 in a row.
-const FAILING_IN_A_ROW: &[&str] = &[
     "flagship-torque-impulse-barrier-single",
     "flagship-torque-impulse-barrier-multiple",
+    "flagship-torque-impulse-relaxed-single",
+    "flagship-torque-impulse-relaxed-multiple",
 ];
+
+/// The runs that still fail more than 5 updates in a row; every other run, listed in
+/// [`RECOVERING`] or not, fails at most 5 in a row. (None since the applied input is filtered,
+/// `Solver::safe_input`: before, the flagship's plant left its gain barriers' domain after the
+/// impulse, where no update or reset could start.)
+const FAILING_IN_A_ROW: &[&str] = &[];
 
 #[test]
 fn the_stress_suite_meets_its_criteria_where_listed() {

@@ -8,7 +8,9 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::{project, Ocp};
 use crate::precondition::DummyBlocks;
 use crate::prediction::Predictor;
+use crate::safety::SafetyFilter;
 use crate::settings::{Recovery, Settings};
+use crate::status::Safety;
 use alloc::{vec, vec::Vec};
 
 /// The smallest step fraction an update tries (fraction to the boundary) before it takes none.
@@ -146,6 +148,8 @@ pub struct Core<O: Ocp> {
     pub(crate) predictor: Predictor,
     /// The dummy rows' right preconditioner.
     pub(crate) blocks: DummyBlocks,
+    /// The safety filter's buffers (see `Solver::safe_input`).
+    pub(crate) filter: SafetyFilter,
 }
 
 impl<O: Ocp> Core<O> {
@@ -170,6 +174,7 @@ impl<O: Ocp> Core<O> {
             clock: clock::DEFAULT,
             predictor: Predictor::new::<O>(settings.prediction),
             blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
+            filter: SafetyFilter::new::<O>(),
         })
     }
 
@@ -227,6 +232,14 @@ impl<O: Ocp> Core<O> {
         let nu = O::NU;
         project(&self.ocp, &self.u, &mut self.projected[..nu]);
         &self.projected[..nu]
+    }
+
+    /// `u` filtered for the plant at (t, x) (see `Solver::safe_input`).
+    pub(crate) fn safe_input(&mut self, t: f64, x: &[f64], u: &mut [f64]) -> Result<Safety, Error> {
+        self.check_point(t, x)?;
+        let times = (t, self.stage_length(t), self.settings.sampling_time);
+        self.filter
+            .apply(&self.ocp, &mut self.nlp, &mut self.predictor, times, x, u)
     }
 
     /// The states the current inputs produce from (t, x), on the grid at t: one forward pass.

@@ -56,7 +56,7 @@
 //! | `std` | yes | the default clock ([`Clock`]) and `std::error::Error`; without it the crate is `#![no_std]` with `alloc` |
 //! | `derive` | yes | `#[derive(Ocp)]` (its generated code builds with and without `std`) |
 //! | `dense` | yes | dense Newton (`init_dense_newton`, `refine_dense_newton`) by faer; needs `std` |
-//! | `serde` | no | `Serialize`/`Deserialize` for [`Settings`], [`InitSettings`], [`Recovery`], [`Horizon`], [`Integrator`], [`Method`], [`Inequality`], [`Dummies`], [`UpdateInfo`], [`GmresInfo`], [`InitInfo`] |
+//! | `serde` | no | `Serialize`/`Deserialize` for [`Settings`], [`InitSettings`], [`Recovery`], [`Horizon`], [`Integrator`], [`Method`], [`Inequality`], [`Dummies`], [`UpdateInfo`], [`GmresInfo`], [`InitInfo`], [`Safety`] |
 //! | `qp` | no | `Linearised` and the Clarabel QP cross-check (`qp`) |
 //! | `sim` | no | closed-loop simulation with CSV logs (`sim`) |
 //!
@@ -253,6 +253,7 @@ mod prediction;
 pub mod qp;
 mod recovery;
 mod reference;
+mod safety;
 mod settings;
 #[cfg(feature = "sim")]
 pub mod sim;
@@ -275,7 +276,7 @@ pub use reference::{RateLimited, Sampled};
 pub use settings::{HeldInput, InitSettings, Integrator, Prediction, Recovery, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
-pub use status::{GmresInfo, InitInfo, UpdateInfo};
+pub use status::{GmresInfo, InitInfo, Safety, UpdateInfo};
 
 #[cfg(feature = "derive")]
 pub use cgmres_derive::Ocp;

@@ -6,7 +6,7 @@ use crate::error::Error;
 use crate::layout::Layout;
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
-use crate::status::{InitInfo, UpdateInfo};
+use crate::status::{InitInfo, Safety, UpdateInfo};
 
 use crate::clock::{Clock, Stopwatch};
 
@@ -190,6 +190,51 @@ pub trait Solver {
     /// [`HeldInput::Updated`](crate::HeldInput) and RK4 (see [`Prediction`](crate::Prediction)).
     fn current_input(&self) -> &[f64] {
         self.core().current()
+    }
+
+    /// Filters `u`, the input the plant is about to hold over the next sample from the measured
+    /// state `x` at `t` (for example [`projected_input`](Self::projected_input) or
+    /// [`current_input`](Self::current_input)), in place: a safety filter for the bounds the
+    /// problem holds hard (every [`Method`](crate::Method) but the exterior penalty).
+    ///
+    /// The input is projected onto its box. Then the model's prediction over one sample (the
+    /// solver's [`Prediction`](crate::Prediction) integrator, holding `u`) is checked against
+    /// every bound whose slack is positive at (t, x) and u; where one would not be, `u` moves as
+    /// little as it can (Gauss–Newton on the prediction's slacks, at most
+    /// [`Safety::predictions`] = 1 + 3·(NU + 1) predictions) to where each such slack keeps
+    /// 0.5 % of its value at (t, x), inside the input's box. Bounds already broken at (t, x)
+    /// are left to the solution.
+    ///
+    /// Why: the solution keeps its prediction inside a bound only as far as it is optimal and
+    /// converged. While the solver tracks a sudden change, or while an update runs with its
+    /// barriers relaxed ([`UpdateInfo::relaxed`](crate::UpdateInfo::relaxed)), its first input
+    /// can drive a state past a bound within one sample. On the flagship after a driver-torque
+    /// impulse, the relaxed update's gain rates took the automation's damping and stiffness
+    /// negative and the plant diverged; with this filter on the applied input, its gain bounds
+    /// held in every solver and method. The filter looks one sample ahead only: a bound the
+    /// input reaches through an integrator chain (a position bound under a force) it can only
+    /// push against, not keep (`inside` is then false), and it does not change the solution U.
+    ///
+    /// ```
+    /// use cgmres::{Ocp, Settings, SingleShooting, Solver};
+    ///
+    /// #[derive(Ocp)]
+    /// #[ocp(states(x), inputs(u), dynamics(x = u), stage_cost = u.powi(2),
+    ///       inequality(x, upper = 1.0, barrier = 1e-3))]
+    /// struct Capped {}
+    ///
+    /// let settings = Settings { sampling_time: 0.01, stages: 2, ..Settings::default() };
+    /// let mut solver = SingleShooting::new(Capped {}, settings)?;
+    /// // At x = 0.99, u = 5 would reach 1.04 within the sample.
+    /// let mut u = [5.0];
+    /// let safety = solver.safe_input(0.0, &[0.99], &mut u)?;
+    /// assert!(safety.moved && safety.inside);
+    /// // x + Δt·u keeps 0.5 % of the slack 0.01.
+    /// assert!((u[0] - 0.995).abs() < 1e-6);
+    /// # Ok::<(), cgmres::Error>(())
+    /// ```
+    fn safe_input(&mut self, t: f64, x: &[f64], u: &mut [f64]) -> Result<Safety, Error> {
+        self.core_mut().safe_input(t, x, u)
     }
 
     /// The inputs of stage `i` (`None` past the horizon).

@@ -103,3 +103,18 @@ impl InitInfo {
         self.converged
     }
 }
+
+/// What [`Solver::safe_input`](crate::Solver::safe_input) did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Safety {
+    /// Whether the input was moved (beyond its projection onto the box).
+    pub moved: bool,
+    /// Whether the prediction from the returned input keeps every hard bound that holds at the
+    /// measured state (false where no input within reach of the filter does: a bound the input
+    /// cannot affect within one sample, or a box too small).
+    pub inside: bool,
+    /// Predictions over one sample the filter ran (1 where the input was inside already; at
+    /// most 1 + 3·(NU + 1): three Gauss–Newton rounds).
+    pub predictions: usize,
+}

@@ -1,7 +1,7 @@
 //! `update` allocates nothing after construction: counted by a global allocator, for both
 //! solvers, every inequality method, Euler and RK4 (stages and prediction), signals, time values and the
 //! fraction-to-the-boundary check, the shortened step of a recovery budget and the dummy rows'
-//! preconditioner.
+//! preconditioner; nor does the safety filter on the applied input.
 
 use cgmres::{HeldInput, Horizon, Integrator, Ocp, Prediction, Settings};
 use cgmres_testkit::alloc::{allocations_in, update_allocations as count, Counting};
@@ -127,6 +127,37 @@ fn a_relaxed_update_allocates_nothing() {
     }
     outside(SingleShooting::new(tracking.clone(), settings).unwrap());
     outside(MultipleShooting::new(tracking, settings).unwrap());
+}
+
+/// The safety filter allocates nothing, where it moves the input (Euler and RK4 predictions).
+#[test]
+fn the_safety_filter_allocates_nothing() {
+    use cgmres::{SingleShooting, Solver};
+    let tracking = Tracking {
+        c: 0.5,
+        q: 10.0,
+        w: 2.0,
+    };
+    for integrator in [Integrator::Euler, Integrator::Rk4 { substeps: 2 }] {
+        let settings = Settings {
+            sampling_time: 0.01,
+            stages: 20,
+            horizon: Horizon::fixed(1.0),
+            prediction: Prediction {
+                integrator,
+                input: HeldInput::Current,
+            },
+            ..Settings::default()
+        };
+        let mut solver = SingleShooting::new(tracking.clone(), settings).unwrap();
+        // v = 1.99 with a = 5 would pass the barrier's bound 2 within the sample.
+        let mut u = [5.0];
+        let mut out = None;
+        let n = allocations_in(|| out = Some(solver.safe_input(0.0, &[0.0, 1.99], &mut u)));
+        let safety = out.unwrap().unwrap();
+        assert!(safety.moved && safety.inside, "{safety:?}");
+        assert_eq!(n, 0);
+    }
 }
 
 /// The first update from U = 0 at x = (1, 0), and the allocations it made.

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use cgmres::{
     Dummies, GmresInfo, HeldInput, Horizon, InitInfo, InitSettings, Integrator, Method, Prediction,
-    Recovery, Settings, UpdateInfo,
+    Recovery, Safety, Settings, UpdateInfo,
 };
 
 /// A configuration file as an application would keep it.
@@ -141,6 +141,17 @@ fn reports_round_trip_through_json() {
     assert_eq!(
         serde_json::from_str::<InitInfo>(&json).unwrap(),
         init,
+        "{json}"
+    );
+    let safety = Safety {
+        moved: true,
+        inside: false,
+        predictions: 7,
+    };
+    let json = serde_json::to_string(&safety).unwrap();
+    assert_eq!(
+        serde_json::from_str::<Safety>(&json).unwrap(),
+        safety,
         "{json}"
     );
 }

@@ -1,7 +1,8 @@
 //! The stress suite: closed loops that lose tracking on purpose (an unshaped setpoint step, an
 //! impulse on the state, a plant whose parameters are ±20 % from the model's, one non-finite
 //! measurement, a torque impulse on the flagship) under every way of imposing the bounds, in both
-//! solvers, with bounded recovery on, dummy inputs preconditioned, and the application's one-call reset where an update has
+//! solvers, with bounded recovery on, dummy inputs preconditioned, the applied input through the
+//! safety filter (`Solver::safe_input`), and the application's one-call reset where an update has
 //! lost track for good ([`RESET`]). The `stress` example and `tests/stress.rs` run the same
 //! code; [`Verdict`] says whether a run met the acceptance criteria.
 
@@ -74,7 +75,8 @@ pub struct Trace {
     pub t: Vec<f64>,
     /// The plant's states, `nx` per row.
     pub x: Vec<f64>,
-    /// The applied inputs (projected onto their boxes), `nu` per row.
+    /// The applied inputs (projected onto their boxes, then through the safety filter), `nu` per
+    /// row.
     pub u: Vec<f64>,
     /// ‖F‖ at the start of each update, at the measured state; NaN where the update failed.
     /// Beside the solver's tracking it holds the plant's departure from the last prediction
@@ -245,6 +247,8 @@ where
                 } else {
                     solver.projected_input()
                 });
+                // The safety filter: the prediction from it keeps the hard bounds.
+                solver.safe_input(t, &y, &mut u)?;
                 trace.error.push(info.error_before);
                 trace.delivered.push(if setup.apply_current {
                     info.error_recovered.unwrap_or(info.error_before)

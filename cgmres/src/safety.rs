@@ -1,0 +1,337 @@
+//! The safety filter on the input the plant is about to receive: where the model's prediction
+//! over one sample from the measured state would take a hard inequality past one of its bounds,
+//! the input is moved, as little as it can be, to where the prediction stays inside (see
+//! [`Solver::safe_input`](crate::Solver::safe_input)).
+//!
+//! Hard here means every method but the exterior penalty, which is for constraints the plant may
+//! have to break. The move is Gauss–Newton on the prediction's slacks: their Jacobian in the
+//! input by forward differences (one prediction per input), then the least-norm move that
+//! keeps every linearised slack at its target and the input in its box (Hildreth's dual
+//! coordinate ascent, exact for that small QP), at most [`ROUNDS`] times.
+
+use alloc::{vec, vec::Vec};
+
+use crate::error::{check_len, Error};
+use crate::inequality::Method;
+use crate::math;
+use crate::nlp::Nlp;
+use crate::ocp::{project, Ocp};
+use crate::prediction::Predictor;
+use crate::status::Safety;
+
+/// Gauss–Newton rounds the filter takes at most.
+const ROUNDS: usize = 3;
+
+/// What remains of a bound's slack at the measured state that a moved input aims to keep at the
+/// next one: the interior-point rule's 0.5 % (see `core::keep_dummies_positive`).
+const TARGET: f64 = 0.005;
+
+/// Sweeps of Hildreth's method per round (each a pass over the rows; it stops earlier once no
+/// multiplier moves).
+const SWEEPS: usize = 200;
+
+/// One prediction's probe: the model's rate and next state (NX), the signals (NW) and the
+/// inequalities there (NI).
+#[derive(Debug, Clone)]
+struct Probe {
+    xdot: Vec<f64>,
+    next: Vec<f64>,
+    w: Vec<f64>,
+    z: Vec<f64>,
+}
+
+/// The bounds the filter keeps: per bound of each inequality (two rows per inequality, lower
+/// then upper), its slack at the measured state, `sign·(z − bound)` with `sign` and `bound`
+/// stored, or NaN where the bound is infinite, the method soft or the slack not positive (such
+/// bounds are left to the solution).
+#[derive(Debug, Clone)]
+struct Rows {
+    d0: Vec<f64>,
+    bound: Vec<f64>,
+    sign: Vec<f64>,
+}
+
+impl Probe {
+    /// Predicts from (t, x) holding `u` over `dt` and writes each kept bound's slack there into
+    /// `d1` (NaN elsewhere). Returns the violation `Σ max(0, TARGET·d0 − d1)` and whether every
+    /// kept slack is positive; a prediction that fails counts as infinitely violating.
+    #[allow(clippy::too_many_arguments)]
+    fn slacks<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        nlp: &mut Nlp,
+        predictor: &mut Predictor,
+        (t, dtau, dt): (f64, f64, f64),
+        x: &[f64],
+        u: &[f64],
+        rows: &Rows,
+        d1: &mut [f64],
+    ) -> (f64, bool) {
+        if predictor
+            .rate_holding(ocp, nlp, t, dtau, dt, x, u, &mut self.xdot)
+            .is_err()
+        {
+            d1.fill(f64::NAN);
+            return (f64::INFINITY, false);
+        }
+        for ((n, xi), v) in self.next.iter_mut().zip(x).zip(&self.xdot) {
+            *n = xi + dt * v;
+        }
+        ocp.signals(t + dt, &mut self.w);
+        ocp.inequalities(t + dt, &self.next, u, &self.w, &mut self.z);
+        let (mut violation, mut inside) = (0.0, true);
+        for (b, d) in d1.iter_mut().enumerate() {
+            let d0 = rows.d0[b];
+            if d0.is_nan() {
+                *d = f64::NAN;
+                continue;
+            }
+            *d = rows.sign[b] * (self.z[b / 2] - rows.bound[b]);
+            if d.is_nan() {
+                return (f64::INFINITY, false);
+            }
+            inside &= *d > 0.0;
+            violation += (TARGET * d0 - *d).max(0.0);
+        }
+        (violation, inside)
+    }
+}
+
+/// The filter's buffers, allocated once (see [`Probe`], [`Rows`]): the slacks at a trial input
+/// and at its perturbation (a row each per bound), the Jacobian of the slacks in the input
+/// (NU per bound), the multipliers of Hildreth's method (the bounds', then the input box's
+/// 2·NU), the move, the trial input and the best one so far (NU each).
+#[derive(Debug, Clone)]
+pub(crate) struct SafetyFilter {
+    probe: Probe,
+    rows: Rows,
+    d1: Vec<f64>,
+    perturbed: Vec<f64>,
+    jac: Vec<f64>,
+    lambda: Vec<f64>,
+    delta: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl SafetyFilter {
+    pub(crate) fn new<O: Ocp>() -> Self {
+        let rows = 2 * O::NI;
+        SafetyFilter {
+            probe: Probe {
+                xdot: vec![0.0; O::NX],
+                next: vec![0.0; O::NX],
+                w: vec![0.0; O::NW],
+                z: vec![0.0; O::NI],
+            },
+            rows: Rows {
+                d0: vec![0.0; rows],
+                bound: vec![0.0; rows],
+                sign: vec![0.0; rows],
+            },
+            d1: vec![0.0; rows],
+            perturbed: vec![0.0; rows],
+            jac: vec![0.0; rows * O::NU],
+            lambda: vec![0.0; rows + 2 * O::NU],
+            delta: vec![0.0; O::NU],
+            trial: vec![0.0; O::NU],
+        }
+    }
+
+    /// Filters `u` (NU values, the input the plant is about to hold over `dt` from the measured
+    /// (t, x)) in place: projects it onto its box, then moves it where the prediction would
+    /// leave a hard bound. The caller checks t and x and refreshes the inequalities.
+    pub(crate) fn apply<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        nlp: &mut Nlp,
+        predictor: &mut Predictor,
+        times: (f64, f64, f64),
+        x: &[f64],
+        u: &mut [f64],
+    ) -> Result<Safety, Error> {
+        check_len("input", u.len(), O::NU)?;
+        if let Some(index) = u.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFiniteInput {
+                index,
+                value: u[index],
+            });
+        }
+        self.trial.copy_from_slice(u);
+        project(ocp, &self.trial, u);
+        let t = times.0;
+        // The bounds that hold at the measured state.
+        let probe = &mut self.probe;
+        ocp.signals(t, &mut probe.w);
+        ocp.inequalities(t, x, u, &probe.w, &mut probe.z);
+        let mut any = false;
+        for (i, spec) in nlp.specs().iter().enumerate() {
+            let hard = !matches!(spec.method, Method::Penalty { .. });
+            for (b, sign, bound) in [(2 * i, 1.0, spec.lower), (2 * i + 1, -1.0, spec.upper)] {
+                let d = sign * (probe.z[i] - bound);
+                let kept = hard && bound.is_finite() && d > 0.0;
+                self.rows.d0[b] = if kept { d } else { f64::NAN };
+                self.rows.sign[b] = sign;
+                self.rows.bound[b] = bound;
+                any |= kept;
+            }
+        }
+        let mut out = Safety {
+            moved: false,
+            inside: true,
+            predictions: 0,
+        };
+        if !any {
+            return Ok(out);
+        }
+        let (mut best, inside) =
+            probe.slacks(ocp, nlp, predictor, times, x, u, &self.rows, &mut self.d1);
+        out.predictions = 1;
+        if inside {
+            return Ok(out);
+        }
+        out.inside = false;
+        // Gauss–Newton from the projected input; the least violating trial is kept, the
+        // projected input itself included.
+        let nu = O::NU;
+        let rows = self.rows.d0.len();
+        self.trial.copy_from_slice(u);
+        for _ in 0..ROUNDS {
+            // The Jacobian at the trial, whose slacks `d1` holds, by forward differences.
+            for k in 0..nu {
+                let base = self.trial[k];
+                let (lo, hi) = ocp.input_bounds(k);
+                let mut h = 1e-7 * base.abs().max(1.0);
+                if base + h > hi {
+                    h = -h;
+                }
+                self.trial[k] = base + h;
+                let ok = base + h >= lo && base + h <= hi;
+                if ok {
+                    self.probe.slacks(
+                        ocp,
+                        nlp,
+                        predictor,
+                        times,
+                        x,
+                        &self.trial,
+                        &self.rows,
+                        &mut self.perturbed,
+                    );
+                    out.predictions += 1;
+                }
+                self.trial[k] = base;
+                for b in 0..rows {
+                    let slope = (self.perturbed[b] - self.d1[b]) / h;
+                    self.jac[b * nu + k] = if ok && slope.is_finite() { slope } else { 0.0 };
+                }
+            }
+            // The least-norm move to the linearised targets within the box.
+            for (b, r) in self.perturbed.iter_mut().enumerate() {
+                *r = TARGET * self.rows.d0[b] - self.d1[b];
+            }
+            hildreth(
+                ocp,
+                &self.jac,
+                &self.perturbed,
+                &self.trial,
+                &mut self.lambda,
+                &mut self.delta,
+            );
+            for (v, d) in self.trial.iter_mut().zip(&self.delta) {
+                *v += d;
+            }
+            self.delta.copy_from_slice(&self.trial);
+            project(ocp, &self.delta, &mut self.trial);
+            let (violation, inside) = self.probe.slacks(
+                ocp,
+                nlp,
+                predictor,
+                times,
+                x,
+                &self.trial,
+                &self.rows,
+                &mut self.d1,
+            );
+            out.predictions += 1;
+            if violation < best || inside {
+                best = violation;
+                u.copy_from_slice(&self.trial);
+                out.moved = true;
+            }
+            if inside {
+                out.inside = true;
+                break;
+            }
+            if !violation.is_finite() {
+                break;
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Hildreth's method for the move δ of least norm with `jac`·δ ≥ `r` on the rows where `r` is
+/// not NaN (NU values a row) and the input `u + δ` inside its box: dual coordinate ascent, one
+/// multiplier per row (`lambda`: the rows', then per input its lower and upper box bound's).
+/// Rows with no slope (a bound the input cannot reach within a sample) are left out. Where the
+/// rows cannot all hold, the multipliers grow and δ is whatever the sweeps reached (the box
+/// bounds it, and the caller keeps a trial only if it violates less).
+fn hildreth<O: Ocp>(
+    ocp: &O,
+    jac: &[f64],
+    r: &[f64],
+    u: &[f64],
+    lambda: &mut [f64],
+    delta: &mut [f64],
+) {
+    let nu = O::NU;
+    let rows = r.len();
+    lambda.fill(0.0);
+    delta.fill(0.0);
+    for _ in 0..SWEEPS {
+        let mut moved = 0.0f64;
+        for b in 0..rows {
+            if r[b].is_nan() {
+                continue;
+            }
+            let a = &jac[b * nu..(b + 1) * nu];
+            let norm2: f64 = a.iter().map(|v| v * v).sum();
+            if norm2.is_nan() || norm2 <= 1e-300 {
+                continue;
+            }
+            let g: f64 = a.iter().zip(delta.iter()).map(|(p, q)| p * q).sum();
+            let next = (lambda[b] + (r[b] - g) / norm2).max(0.0);
+            let change = next - lambda[b];
+            if change != 0.0 {
+                for (d, p) in delta.iter_mut().zip(a) {
+                    *d += change * p;
+                }
+                lambda[b] = next;
+                moved = moved.max(change.abs() * math::sqrt(norm2));
+            }
+        }
+        for k in 0..nu {
+            let (lo, hi) = ocp.input_bounds(k);
+            for (slot, sign, room) in [
+                (rows + 2 * k, 1.0, lo - u[k]),
+                (rows + 2 * k + 1, -1.0, u[k] - hi),
+            ] {
+                if !room.is_finite() {
+                    continue;
+                }
+                // sign·δ_k ≥ room.
+                let next = (lambda[slot] + room - sign * delta[k]).max(0.0);
+                let change = next - lambda[slot];
+                if change != 0.0 {
+                    delta[k] += sign * change;
+                    lambda[slot] = next;
+                    moved = moved.max(change.abs());
+                }
+            }
+        }
+        let scale = delta.iter().fold(1.0f64, |m, d| m.max(d.abs()));
+        if moved <= 1e-14 * scale {
+            break;
+        }
+    }
+}
