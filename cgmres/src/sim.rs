@@ -72,6 +72,11 @@ pub struct ClosedLoop {
     pub applied: Applied,
     /// What a failed update does to the run. Default [`OnFailure::Stop`].
     pub on_failure: OnFailure,
+    /// Whether the applied input goes through the safety filter ([`Solver::safe_input`]) at
+    /// the measured state: projected onto its box, and moved where the one-sample prediction
+    /// would take a hard bound past its bound ([`Log::moved_inputs`] counts those samples).
+    /// Default false (the input as [`applied`](Self::applied) says).
+    pub safety_filter: bool,
 }
 
 impl Default for ClosedLoop {
@@ -81,6 +86,7 @@ impl Default for ClosedLoop {
             plant_substeps: 10,
             applied: Applied::Updated,
             on_failure: OnFailure::Stop,
+            safety_filter: false,
         }
     }
 }
@@ -140,6 +146,8 @@ pub struct Log {
     pub failure: Option<(f64, Error)>,
     /// How many updates failed (at most 1 with [`OnFailure::Stop`]).
     pub failed_updates: usize,
+    /// How many samples the safety filter moved the applied input ([`ClosedLoop::safety_filter`]).
+    pub moved_inputs: usize,
 }
 
 impl Log {
@@ -245,6 +253,10 @@ where
                 Applied::Updated => u.copy_from_slice(solver.input()),
                 Applied::Projected => u.copy_from_slice(solver.projected_input()),
                 Applied::Current => u.copy_from_slice(solver.current_input()),
+            }
+            // (An error is impossible here: the update accepted t and x.)
+            if config.safety_filter && solver.safe_input(t, &x, &mut u).is_ok_and(|s| s.moved) {
+                log.moved_inputs += 1;
             }
         }
         log.t.push(t);

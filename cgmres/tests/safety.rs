@@ -177,3 +177,40 @@ fn bad_arguments_are_errors_and_change_nothing() {
     // And the filter works afterwards.
     assert!(solver.safe_input(0.0, &[0.1], &mut u).unwrap().moved);
 }
+
+#[test]
+fn a_closed_loop_with_the_filter_keeps_the_plant_inside() {
+    use cgmres::sim::{simulate, Applied, ClosedLoop, OnFailure};
+    // A solution whose first rate, −50, empties the gain within a sample: the update tracks it
+    // from there (its prediction leaves the barrier's domain, so it runs relaxed) and the plant
+    // receives the current input.
+    let run = |safety_filter: bool| {
+        let settings = settings(Integrator::Rk4 { substeps: 2 });
+        let mut solver = SingleShooting::new(Gain {}, settings).unwrap();
+        solver.init_with_solution(0.0, &[-50.0; 5]).unwrap();
+        let config = ClosedLoop {
+            duration: 0.05,
+            plant_substeps: 10,
+            applied: Applied::Current,
+            on_failure: OnFailure::Hold,
+            safety_filter,
+        };
+        let plant = |_: f64, x: &[f64], u: &[f64], dx: &mut [f64]| dx[0] = -x[0] + u[0];
+        simulate(&mut solver, plant, 0.0, &[0.1], &config, |_, _, _| {})
+    };
+    let unfiltered = run(false);
+    assert!(
+        unfiltered.x.iter().any(|k| *k < 0.0) || unfiltered.failed_updates > 0,
+        "the setup must drive the unfiltered gain out: {:?}",
+        unfiltered.x
+    );
+    let filtered = run(true);
+    assert!(filtered.moved_inputs >= 1, "{}", filtered.moved_inputs);
+    assert_eq!(filtered.failed_updates, 0);
+    assert_eq!(filtered.x.len(), 5);
+    assert!(
+        filtered.x.iter().all(|k| *k > 0.0 && *k < 2.0),
+        "{:?}",
+        filtered.x
+    );
+}

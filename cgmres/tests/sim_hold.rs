@@ -30,6 +30,7 @@ fn run(on_failure: OnFailure) -> cgmres::sim::Log {
         plant_substeps: 4,
         applied: Applied::Projected,
         on_failure,
+        safety_filter: false,
     };
     let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
     // Balancing upright, slightly off; one sample with a NaN parameter (the update at FAULT
