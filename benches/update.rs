@@ -670,6 +670,41 @@ fn initialisation(c: &mut Criterion) {
         update * 1e6,
         reset / update
     );
+    // The safety filter on the applied input (`safe_input`), side by side with the same update:
+    // where the input is inside (one prediction) and where it moves (gain rates of −500 at
+    // B_A = 0.5, K_A = 1 would empty both gains within the sample: one Gauss–Newton round, as
+    // the gains are linear in their rates, so 1 + (NU + 1) = 4 predictions).
+    let mut filtering = haptic.clone();
+    for (name, rate) in [("inside", 0.0), ("moving", -500.0)] {
+        let (filter, update) = side_by_side(
+            ctl.sampling_time,
+            0.0,
+            |_| {
+                let mut u = [rate, rate];
+                black_box(filtering.safe_input(0.0, &xh, &mut u).unwrap());
+            },
+            |t| {
+                black_box(updating.update(t, &xh).unwrap());
+            },
+        );
+        let mut u = [rate, rate];
+        let safety = filtering.safe_input(0.0, &xh, &mut u).unwrap();
+        println!(
+            "haptic N=10: safety filter {name} ({} predictions, moved: {}) {:.3} µs against an \
+             update {:.2} µs, ratio {:.4}",
+            safety.predictions,
+            safety.moved,
+            filter * 1e6,
+            update * 1e6,
+            filter / update
+        );
+    }
+    group.bench_function("haptic_safe_input_moving", |b| {
+        b.iter(|| {
+            let mut u = [-500.0, -500.0];
+            black_box(filtering.safe_input(0.0, &xh, &mut u).unwrap())
+        })
+    });
     let mut cart = SingleShooting::new(CartPole::default(), cartpole_settings(100, 10)).unwrap();
     group.bench_function("cartpole_zero_horizon", |b| {
         b.iter(|| {
