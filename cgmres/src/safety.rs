@@ -51,24 +51,31 @@ struct Rows {
     sign: Vec<f64>,
 }
 
+/// What a prediction needs: the problem, the NLP (Euler's signals), the predictor, (t, Δτ, Δt)
+/// and the measured state.
+struct At<'a, O> {
+    ocp: &'a O,
+    nlp: &'a mut Nlp,
+    predictor: &'a mut Predictor,
+    times: (f64, f64, f64),
+    x: &'a [f64],
+}
+
 impl Probe {
     /// Predicts from (t, x) holding `u` over `dt` and writes each kept bound's slack there into
     /// `d1` (NaN elsewhere). Returns the violation `Σ max(0, TARGET·d0 − d1)` and whether every
     /// kept slack is positive; a prediction that fails counts as infinitely violating.
-    #[allow(clippy::too_many_arguments)]
     fn slacks<O: Ocp>(
         &mut self,
-        ocp: &O,
-        nlp: &mut Nlp,
-        predictor: &mut Predictor,
-        (t, dtau, dt): (f64, f64, f64),
-        x: &[f64],
+        at: &mut At<'_, O>,
         u: &[f64],
         rows: &Rows,
         d1: &mut [f64],
     ) -> (f64, bool) {
-        if predictor
-            .rate_holding(ocp, nlp, t, dtau, dt, x, u, &mut self.xdot)
+        let (ocp, x, (t, dtau, dt)) = (at.ocp, at.x, at.times);
+        if at
+            .predictor
+            .rate_holding(ocp, at.nlp, t, dtau, dt, x, u, &mut self.xdot)
             .is_err()
         {
             d1.fill(f64::NAN);
@@ -183,8 +190,14 @@ impl SafetyFilter {
         if !any {
             return Ok(out);
         }
-        let (mut best, inside) =
-            probe.slacks(ocp, nlp, predictor, times, x, u, &self.rows, &mut self.d1);
+        let mut at = At {
+            ocp,
+            nlp,
+            predictor,
+            times,
+            x,
+        };
+        let (mut best, inside) = probe.slacks(&mut at, u, &self.rows, &mut self.d1);
         out.predictions = 1;
         if inside {
             return Ok(out);
@@ -207,16 +220,8 @@ impl SafetyFilter {
                 self.trial[k] = base + h;
                 let ok = base + h >= lo && base + h <= hi;
                 if ok {
-                    self.probe.slacks(
-                        ocp,
-                        nlp,
-                        predictor,
-                        times,
-                        x,
-                        &self.trial,
-                        &self.rows,
-                        &mut self.perturbed,
-                    );
+                    let probe = &mut self.probe;
+                    probe.slacks(&mut at, &self.trial, &self.rows, &mut self.perturbed);
                     out.predictions += 1;
                 }
                 self.trial[k] = base;
@@ -242,16 +247,8 @@ impl SafetyFilter {
             }
             self.delta.copy_from_slice(&self.trial);
             project(ocp, &self.delta, &mut self.trial);
-            let (violation, inside) = self.probe.slacks(
-                ocp,
-                nlp,
-                predictor,
-                times,
-                x,
-                &self.trial,
-                &self.rows,
-                &mut self.d1,
-            );
+            let probe = &mut self.probe;
+            let (violation, inside) = probe.slacks(&mut at, &self.trial, &self.rows, &mut self.d1);
             out.predictions += 1;
             if violation < best || inside {
                 best = violation;
