@@ -69,6 +69,7 @@ fn write_summary(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Str
         "peak_error",
         "recovery_peak",
         "resets",
+        "filter_moves",
         "holds",
     ])
     .map_err(|e| err(&e))?;
@@ -93,6 +94,7 @@ fn write_summary(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Str
             peak.to_string(),
             v.recovery_peak.to_string(),
             v.resets.to_string(),
+            v.moves.to_string(),
             v.holds().to_string(),
         ])
         .map_err(|e| err(&e))?;
@@ -162,8 +164,18 @@ fn write_figure(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Stri
 
 fn print_table(outcomes: &[Outcome]) {
     println!(
-        "{:<44} {:>9} {:>9} {:>5} {:>5} {:>9} {:>9} {:>9} {:>6} {:>6}  verdict",
-        "run", "u out", "x out", "fail", "row", "‖F‖ pre", "‖F‖ peak", "back (ms)", "rec", "resets"
+        "{:<44} {:>9} {:>9} {:>5} {:>5} {:>9} {:>9} {:>9} {:>6} {:>6} {:>6}  verdict",
+        "run",
+        "u out",
+        "x out",
+        "fail",
+        "row",
+        "‖F‖ pre",
+        "‖F‖ peak",
+        "back (ms)",
+        "rec",
+        "resets",
+        "moved"
     );
     for o in outcomes {
         let Some(v) = &o.verdict else {
@@ -190,7 +202,7 @@ fn print_table(outcomes: &[Outcome]) {
             )
         });
         println!(
-            "{:<44} {:>9.1e} {:>9.1e} {:>5} {:>5} {:>9.1e} {:>9.1e} {:>9.0} {:>6} {:>6}  {}",
+            "{:<44} {:>9.1e} {:>9.1e} {:>5} {:>5} {:>9.1e} {:>9.1e} {:>9.0} {:>6} {:>6} {:>6}  {}",
             o.label(),
             v.input_violation,
             v.state_violation,
@@ -201,6 +213,7 @@ fn print_table(outcomes: &[Outcome]) {
             back,
             v.recovery_peak,
             v.resets,
+            v.moves,
             if v.holds() { "holds" } else { "FAILS" }
         );
         if let Ok(Some((t, e))) = o.trace.as_ref().map(|t| t.first_error.as_ref()) {

@@ -94,6 +94,8 @@ pub struct Trace {
     pub recovery: Vec<usize>,
     /// Whether the application re-initialised the solver and updated again (see [`RESET`]).
     pub reset: Vec<bool>,
+    /// Whether the safety filter moved the applied input (`Solver::safe_input`).
+    pub moved: Vec<bool>,
     /// The plant's state stopped being finite at this time.
     pub diverged: Option<f64>,
     /// The first failed update's time and error.
@@ -120,6 +122,8 @@ pub struct Verdict {
     pub recovery_peak: usize,
     /// How many samples the application re-initialised the solver (see [`RESET`]).
     pub resets: usize,
+    /// How many samples the safety filter moved the applied input.
+    pub moves: usize,
 }
 
 /// How the delivered solution's ‖F‖ ([`Trace::delivered`]) came back after one event.
@@ -248,7 +252,7 @@ where
                     solver.projected_input()
                 });
                 // The safety filter: the prediction from it keeps the hard bounds.
-                solver.safe_input(t, &y, &mut u)?;
+                trace.moved.push(solver.safe_input(t, &y, &mut u)?.moved);
                 trace.error.push(info.error_before);
                 trace.delivered.push(if setup.apply_current {
                     info.error_recovered.unwrap_or(info.error_before)
@@ -259,6 +263,7 @@ where
             }
             // The application holds its last input.
             Err(e) => {
+                trace.moved.push(false);
                 if trace.first_error.is_none() {
                     trace.first_error = Some((t, e));
                 }
@@ -367,6 +372,7 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
         completed: trace.diverged.is_none(),
         recovery_peak: trace.recovery.iter().copied().max().unwrap_or(0),
         resets: trace.reset.iter().filter(|r| **r).count(),
+        moves: trace.moved.iter().filter(|m| **m).count(),
     }
 }
 
@@ -717,7 +723,8 @@ pub fn suite(models: &[&str]) -> Vec<Outcome> {
 impl Trace {
     /// Writes the trace as CSV: t, ‖F‖ at the start of the update and that of the solution
     /// delivered (each empty where the update failed), recovery evaluations, whether the
-    /// application re-initialised (1) or not (0), the states x0.., the applied inputs u0...
+    /// application re-initialised (1) or not (0), whether the safety filter moved the input (1)
+    /// or not (0), the states x0.., the applied inputs u0...
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec![
@@ -726,6 +733,7 @@ impl Trace {
             "delivered".into(),
             "recovery".into(),
             "reset".into(),
+            "moved".into(),
         ];
         header.extend((0..self.nx).map(|i| format!("x{i}")));
         header.extend((0..self.nu).map(|i| format!("u{i}")));
@@ -737,6 +745,7 @@ impl Trace {
                 finite_or_empty(self.delivered[k]),
                 self.recovery[k].to_string(),
                 u8::from(self.reset[k]).to_string(),
+                u8::from(self.moved[k]).to_string(),
             ];
             row.extend(
                 self.x[k * self.nx..(k + 1) * self.nx]
