@@ -1,5 +1,5 @@
-//! The stress suite's acceptance criteria: every run keeps the applied (projected) inputs in
-//! their boxes and starts; the runs listed in [`RECOVERING`] meet every criterion (barrier- and
+//! The stress suite's acceptance criteria: every run keeps the applied inputs (projected, then
+//! through the safety filter) in their boxes and starts; the runs listed in [`RECOVERING`] meet every criterion (barrier- and
 //! relaxed-bounded states within their bounds, no more than 5 failed updates in a row, the plant
 //! finite to the end, the delivered solution's ‖F‖ back within max(2× its level before each
 //! event, 1e-3) within 200 ms).
