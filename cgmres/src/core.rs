@@ -10,7 +10,7 @@ use crate::precondition::DummyBlocks;
 use crate::prediction::Predictor;
 use crate::safety::SafetyFilter;
 use crate::settings::{Recovery, Settings};
-use crate::status::Safety;
+use crate::status::SafetyInfo;
 use alloc::{vec, vec::Vec};
 
 /// The smallest step fraction an update tries (fraction to the boundary) before it takes none.
@@ -235,7 +235,12 @@ impl<O: Ocp> Core<O> {
     }
 
     /// `u` filtered for the plant at (t, x) (see `Solver::safe_input`).
-    pub(crate) fn safe_input(&mut self, t: f64, x: &[f64], u: &mut [f64]) -> Result<Safety, Error> {
+    pub(crate) fn safe_input(
+        &mut self,
+        t: f64,
+        x: &[f64],
+        u: &mut [f64],
+    ) -> Result<SafetyInfo, Error> {
         self.check_point(t, x)?;
         let times = (t, self.stage_length(t), self.settings.sampling_time);
         self.filter

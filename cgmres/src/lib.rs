@@ -56,7 +56,7 @@
 //! | `std` | yes | the default clock ([`Clock`]) and `std::error::Error`; without it the crate is `#![no_std]` with `alloc` |
 //! | `derive` | yes | `#[derive(Ocp)]` (its generated code builds with and without `std`) |
 //! | `dense` | yes | dense Newton (`init_dense_newton`, `refine_dense_newton`) by faer; needs `std` |
-//! | `serde` | no | `Serialize`/`Deserialize` for [`Settings`], [`InitSettings`], [`Recovery`], [`Horizon`], [`Integrator`], [`Method`], [`Inequality`], [`Dummies`], [`UpdateInfo`], [`GmresInfo`], [`InitInfo`], [`Safety`] |
+//! | `serde` | no | `Serialize`/`Deserialize` for [`Settings`], [`InitSettings`], [`Recovery`], [`Horizon`], [`Integrator`], [`Method`], [`Inequality`], [`Dummies`], [`UpdateInfo`], [`GmresInfo`], [`InitInfo`], [`SafetyInfo`] |
 //! | `qp` | no | `Linearised` and the Clarabel QP cross-check (`qp`) |
 //! | `sim` | no | closed-loop simulation with CSV logs (`sim`) |
 //!
@@ -276,7 +276,7 @@ pub use reference::{RateLimited, Sampled};
 pub use settings::{HeldInput, InitSettings, Integrator, Prediction, Recovery, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
-pub use status::{GmresInfo, InitInfo, Safety, UpdateInfo};
+pub use status::{GmresInfo, InitInfo, SafetyInfo, UpdateInfo};
 
 #[cfg(feature = "derive")]
 pub use cgmres_derive::Ocp;

@@ -17,7 +17,7 @@ use crate::math;
 use crate::nlp::Nlp;
 use crate::ocp::{project, Ocp};
 use crate::prediction::Predictor;
-use crate::status::Safety;
+use crate::status::SafetyInfo;
 
 /// Gauss–Newton rounds the filter takes at most.
 const ROUNDS: usize = 3;
@@ -155,7 +155,7 @@ impl SafetyFilter {
         times: (f64, f64, f64),
         x: &[f64],
         u: &mut [f64],
-    ) -> Result<Safety, Error> {
+    ) -> Result<SafetyInfo, Error> {
         check_len("input", u.len(), O::NU)?;
         if let Some(index) = u.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteInput {
@@ -182,7 +182,7 @@ impl SafetyFilter {
                 any |= kept;
             }
         }
-        let mut out = Safety {
+        let mut out = SafetyInfo {
             moved: false,
             inside: true,
             predictions: 0,

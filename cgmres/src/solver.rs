@@ -6,7 +6,7 @@ use crate::error::Error;
 use crate::layout::Layout;
 use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
-use crate::status::{InitInfo, Safety, UpdateInfo};
+use crate::status::{InitInfo, SafetyInfo, UpdateInfo};
 
 use crate::clock::{Clock, Stopwatch};
 
@@ -201,7 +201,7 @@ pub trait Solver {
     /// solver's [`Prediction`](crate::Prediction) integrator, holding `u`) is checked against
     /// every bound whose slack is positive at (t, x) and u; where one would not be, `u` moves as
     /// little as it can (Gauss–Newton on the prediction's slacks, at most
-    /// [`Safety::predictions`] = 1 + 3·(NU + 1) predictions) to where each such slack keeps
+    /// [`SafetyInfo::predictions`] = 1 + 3·(NU + 1) predictions) to where each such slack keeps
     /// 0.5 % of its value at (t, x), inside the input's box. Bounds already broken at (t, x)
     /// are left to the solution.
     ///
@@ -233,7 +233,7 @@ pub trait Solver {
     /// assert!((u[0] - 0.995).abs() < 1e-6);
     /// # Ok::<(), cgmres::Error>(())
     /// ```
-    fn safe_input(&mut self, t: f64, x: &[f64], u: &mut [f64]) -> Result<Safety, Error> {
+    fn safe_input(&mut self, t: f64, x: &[f64], u: &mut [f64]) -> Result<SafetyInfo, Error> {
         self.core_mut().safe_input(t, x, u)
     }
 

@@ -107,7 +107,7 @@ impl InitInfo {
 /// What [`Solver::safe_input`](crate::Solver::safe_input) did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct Safety {
+pub struct SafetyInfo {
     /// Whether the input was moved (beyond its projection onto the box).
     pub moved: bool,
     /// Whether the prediction from the returned input keeps every hard bound that holds at the

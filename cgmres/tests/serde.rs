@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use cgmres::{
     Dummies, GmresInfo, HeldInput, Horizon, InitInfo, InitSettings, Integrator, Method, Prediction,
-    Recovery, Safety, Settings, UpdateInfo,
+    Recovery, SafetyInfo, Settings, UpdateInfo,
 };
 
 /// A configuration file as an application would keep it.
@@ -143,14 +143,14 @@ fn reports_round_trip_through_json() {
         init,
         "{json}"
     );
-    let safety = Safety {
+    let safety = SafetyInfo {
         moved: true,
         inside: false,
         predictions: 7,
     };
     let json = serde_json::to_string(&safety).unwrap();
     assert_eq!(
-        serde_json::from_str::<Safety>(&json).unwrap(),
+        serde_json::from_str::<SafetyInfo>(&json).unwrap(),
         safety,
         "{json}"
     );
