@@ -72,10 +72,11 @@ pub struct ClosedLoop {
     pub applied: Applied,
     /// What a failed update does to the run. Default [`OnFailure::Stop`].
     pub on_failure: OnFailure,
-    /// Whether the applied input goes through the safety filter ([`Solver::safe_input`]) at
-    /// the measured state: projected onto its box, and moved where the one-sample prediction
-    /// would take a hard bound past its bound ([`Log::moved_inputs`] counts those samples).
-    /// Default false (the input as [`applied`](Self::applied) says).
+    /// Whether the applied input (updated, or held after a failed update) goes through the
+    /// safety filter ([`Solver::safe_input`]) at the measured state: projected onto its box, and
+    /// moved where the one-sample prediction would take a hard bound past its bound
+    /// ([`Log::moved_inputs`] counts those samples). Default false (the input as
+    /// [`applied`](Self::applied) says).
     pub safety_filter: bool,
 }
 
@@ -254,10 +255,11 @@ where
                 Applied::Projected => u.copy_from_slice(solver.projected_input()),
                 Applied::Current => u.copy_from_slice(solver.current_input()),
             }
-            // (An error is impossible here: the update accepted t and x.)
-            if config.safety_filter && solver.safe_input(t, &x, &mut u).is_ok_and(|s| s.moved) {
-                log.moved_inputs += 1;
-            }
+        }
+        // The input updated, or the one held after a failed update (a state the filter cannot
+        // read, or a parameter that is not finite, leaves it as it is).
+        if config.safety_filter && solver.safe_input(t, &x, &mut u).is_ok_and(|s| s.moved) {
+            log.moved_inputs += 1;
         }
         log.t.push(t);
         log.x.extend_from_slice(&x);

@@ -251,8 +251,6 @@ where
                 } else {
                     solver.projected_input()
                 });
-                // The safety filter: the prediction from it keeps the hard bounds.
-                trace.moved.push(solver.safe_input(t, &y, &mut u)?.moved);
                 trace.error.push(info.error_before);
                 trace.delivered.push(if setup.apply_current {
                     info.error_recovered.unwrap_or(info.error_before)
@@ -263,7 +261,6 @@ where
             }
             // The application holds its last input.
             Err(e) => {
-                trace.moved.push(false);
                 if trace.first_error.is_none() {
                     trace.first_error = Some((t, e));
                 }
@@ -272,6 +269,12 @@ where
                 trace.recovery.push(0);
             }
         }
+        // The safety filter, on the updated input or the one held after a failure: the
+        // prediction from it keeps the hard bounds (a NaN measurement leaves it as it is). The
+        // update is not needed: the filter reads only the model and the measured state.
+        trace
+            .moved
+            .push(solver.safe_input(t, &y, &mut u).is_ok_and(|s| s.moved));
         trace.t.push(t);
         trace.x.extend_from_slice(&x);
         trace.u.extend_from_slice(&u);
