@@ -284,7 +284,7 @@ impl Rows {
 /// The slacks of an inequality's finite bounds: `z − lower` and `upper − z`, `None` for an
 /// infinite one.
 #[inline(always)]
-fn slacks(spec: &Inequality, z: f64) -> [Option<f64>; 2] {
+pub(crate) fn slacks(spec: &Inequality, z: f64) -> [Option<f64>; 2] {
     [
         spec.lower.is_finite().then_some(z - spec.lower),
         spec.upper.is_finite().then_some(spec.upper - z),

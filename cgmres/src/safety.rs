@@ -12,12 +12,13 @@
 use alloc::{vec, vec::Vec};
 
 use crate::error::{check_len, Error};
-use crate::inequality::Method;
+use crate::inequality::{slacks, Inequality, Method};
 use crate::math;
 use crate::nlp::Nlp;
 use crate::ocp::{project, Ocp};
 use crate::prediction::Predictor;
 use crate::status::SafetyInfo;
+use crate::vector::{advance, axpy, dot, first_non_finite};
 
 /// Gauss–Newton rounds the filter takes at most.
 const ROUNDS: usize = 3;
@@ -40,15 +41,14 @@ struct Probe {
     z: Vec<f64>,
 }
 
-/// The bounds the filter keeps: per bound of each inequality (two rows per inequality, lower
-/// then upper), its slack at the measured state, `sign·(z − bound)` with `sign` and `bound`
-/// stored, or NaN where the bound is infinite, the method soft or the slack not positive (such
-/// bounds are left to the solution).
+/// The bounds the filter keeps: the inequalities as the update read them (NI), and per bound of
+/// each (two rows per inequality, lower then upper) its slack at the measured state, or NaN
+/// where the bound is infinite, the method soft or the slack not positive (such bounds are left
+/// to the solution).
 #[derive(Debug, Clone)]
 struct Rows {
+    specs: Vec<Inequality>,
     d0: Vec<f64>,
-    bound: Vec<f64>,
-    sign: Vec<f64>,
 }
 
 /// What a prediction needs: the problem, the NLP (Euler's signals), the predictor, (t, Δτ, Δt)
@@ -81,24 +81,27 @@ impl Probe {
             d1.fill(f64::NAN);
             return (f64::INFINITY, false);
         }
-        for ((n, xi), v) in self.next.iter_mut().zip(x).zip(&self.xdot) {
-            *n = xi + dt * v;
-        }
+        advance(x, &self.xdot, dt, &mut self.next);
         ocp.signals(t + dt, &mut self.w);
         ocp.inequalities(t + dt, &self.next, u, &self.w, &mut self.z);
         let (mut violation, mut inside) = (0.0, true);
-        for (b, d) in d1.iter_mut().enumerate() {
-            let d0 = rows.d0[b];
-            if d0.is_nan() {
-                *d = f64::NAN;
-                continue;
+        for (i, spec) in rows.specs.iter().enumerate() {
+            for (side, slack) in slacks(spec, self.z[i]).into_iter().enumerate() {
+                let (b, d0) = (2 * i + side, rows.d0[2 * i + side]);
+                // A kept bound is finite, so it has a slack.
+                d1[b] = match slack {
+                    Some(d) if !d0.is_nan() => d,
+                    _ => f64::NAN,
+                };
+                if d0.is_nan() {
+                    continue;
+                }
+                if d1[b].is_nan() {
+                    return (f64::INFINITY, false);
+                }
+                inside &= d1[b] > 0.0;
+                violation += (TARGET * d0 - d1[b]).max(0.0);
             }
-            *d = rows.sign[b] * (self.z[b / 2] - rows.bound[b]);
-            if d.is_nan() {
-                return (f64::INFINITY, false);
-            }
-            inside &= *d > 0.0;
-            violation += (TARGET * d0 - *d).max(0.0);
         }
         (violation, inside)
     }
@@ -131,9 +134,8 @@ impl SafetyFilter {
                 z: vec![0.0; O::NI],
             },
             rows: Rows {
+                specs: Vec::with_capacity(O::NI),
                 d0: vec![0.0; rows],
-                bound: vec![0.0; rows],
-                sign: vec![0.0; rows],
             },
             d1: vec![0.0; rows],
             perturbed: vec![0.0; rows],
@@ -157,7 +159,7 @@ impl SafetyFilter {
         u: &mut [f64],
     ) -> Result<SafetyInfo, Error> {
         check_len("input", u.len(), O::NU)?;
-        if let Some(index) = u.iter().position(|v| !v.is_finite()) {
+        if let Some(index) = first_non_finite(u) {
             return Err(Error::NonFiniteInput {
                 index,
                 value: u[index],
@@ -171,15 +173,15 @@ impl SafetyFilter {
         ocp.signals(t, &mut probe.w);
         ocp.inequalities(t, x, u, &probe.w, &mut probe.z);
         let mut any = false;
-        for (i, spec) in nlp.specs().iter().enumerate() {
+        // (Within the capacity allocated for NI: no allocation.)
+        self.rows.specs.clear();
+        self.rows.specs.extend_from_slice(nlp.specs());
+        for (i, spec) in self.rows.specs.iter().enumerate() {
             let hard = !matches!(spec.method, Method::Penalty { .. });
-            for (b, sign, bound) in [(2 * i, 1.0, spec.lower), (2 * i + 1, -1.0, spec.upper)] {
-                let d = sign * (probe.z[i] - bound);
-                let kept = hard && bound.is_finite() && d > 0.0;
-                self.rows.d0[b] = if kept { d } else { f64::NAN };
-                self.rows.sign[b] = sign;
-                self.rows.bound[b] = bound;
-                any |= kept;
+            for (side, slack) in slacks(spec, probe.z[i]).into_iter().enumerate() {
+                let kept = slack.filter(|d| hard && *d > 0.0);
+                self.rows.d0[2 * i + side] = kept.unwrap_or(f64::NAN);
+                any |= kept.is_some();
             }
         }
         let mut out = SafetyInfo {
@@ -292,17 +294,14 @@ fn hildreth<O: Ocp>(
                 continue;
             }
             let a = &jac[b * nu..(b + 1) * nu];
-            let norm2: f64 = a.iter().map(|v| v * v).sum();
+            let norm2 = dot(a, a);
             if norm2.is_nan() || norm2 <= 1e-300 {
                 continue;
             }
-            let g: f64 = a.iter().zip(delta.iter()).map(|(p, q)| p * q).sum();
-            let next = (lambda[b] + (r[b] - g) / norm2).max(0.0);
+            let next = (lambda[b] + (r[b] - dot(a, delta)) / norm2).max(0.0);
             let change = next - lambda[b];
             if change != 0.0 {
-                for (d, p) in delta.iter_mut().zip(a) {
-                    *d += change * p;
-                }
+                axpy(change, a, delta);
                 lambda[b] = next;
                 moved = moved.max(change.abs() * math::sqrt(norm2));
             }

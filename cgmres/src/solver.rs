@@ -210,8 +210,9 @@ pub trait Solver {
     /// barriers relaxed ([`UpdateInfo::relaxed`](crate::UpdateInfo::relaxed)), its first input
     /// can drive a state past a bound within one sample. On the flagship after a driver-torque
     /// impulse, the relaxed update's gain rates took the automation's damping and stiffness
-    /// negative and the plant diverged; with this filter on the applied input, its gain bounds
-    /// held in every solver and method. The filter looks one sample ahead only: a bound the
+    /// negative and the plant diverged; with this filter on the applied input, its barrier- and
+    /// relaxed-barrier-bounded gains held their bounds in both solvers (the stress suite,
+    /// `examples/stress.rs`). The filter looks one sample ahead only: a bound the
     /// input reaches through an integrator chain (a position bound under a force) it can only
     /// push against, not keep (`inside` is then false), and it does not change the solution U.
     ///

@@ -96,6 +96,9 @@ pub struct Trace {
     pub reset: Vec<bool>,
     /// Whether the safety filter moved the applied input (`Solver::safe_input`).
     pub moved: Vec<bool>,
+    /// Whether the update ran with its barriers relaxed (`UpdateInfo::relaxed`; false where it
+    /// failed).
+    pub relaxed: Vec<bool>,
     /// The plant's state stopped being finite at this time.
     pub diverged: Option<f64>,
     /// The first failed update's time and error.
@@ -258,6 +261,7 @@ where
                     info.error_after.unwrap_or(f64::NAN)
                 });
                 trace.recovery.push(info.recovery_evaluations);
+                trace.relaxed.push(info.relaxed);
             }
             // The application holds its last input.
             Err(e) => {
@@ -267,6 +271,7 @@ where
                 trace.error.push(f64::NAN);
                 trace.delivered.push(f64::NAN);
                 trace.recovery.push(0);
+                trace.relaxed.push(false);
             }
         }
         // The safety filter, on the updated input or the one held after a failure: the
@@ -727,7 +732,8 @@ impl Trace {
     /// Writes the trace as CSV: t, ‖F‖ at the start of the update and that of the solution
     /// delivered (each empty where the update failed), recovery evaluations, whether the
     /// application re-initialised (1) or not (0), whether the safety filter moved the input (1)
-    /// or not (0), the states x0.., the applied inputs u0...
+    /// or not (0), whether the update ran relaxed (1) or not (0), the states x0.., the applied
+    /// inputs u0...
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec![
@@ -737,6 +743,7 @@ impl Trace {
             "recovery".into(),
             "reset".into(),
             "moved".into(),
+            "relaxed".into(),
         ];
         header.extend((0..self.nx).map(|i| format!("x{i}")));
         header.extend((0..self.nu).map(|i| format!("u{i}")));
@@ -749,6 +756,7 @@ impl Trace {
                 self.recovery[k].to_string(),
                 u8::from(self.reset[k]).to_string(),
                 u8::from(self.moved[k]).to_string(),
+                u8::from(self.relaxed[k]).to_string(),
             ];
             row.extend(
                 self.x[k * self.nx..(k + 1) * self.nx]
