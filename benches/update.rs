@@ -733,6 +733,7 @@ fn recovery(c: &mut Criterion) {
             threshold: 0.0,
             evaluations: budget,
             krylov: 10,
+            follow_path: true,
         },
         ..nominal
     };
@@ -771,6 +772,7 @@ fn recovery(c: &mut Criterion) {
             threshold: steady / 500.0,
             evaluations: 30,
             krylov: 40,
+            follow_path: true,
         },
         ..nominal
     };

@@ -121,6 +121,10 @@ const RECOVERING: &[&str] = &[
     "flagship-torque-impulse-barrier-multiple",
     "flagship-torque-impulse-relaxed-single",
     "flagship-torque-impulse-relaxed-multiple",
+    "cartpole-impulse-dummy-single",
+    "cartpole-impulse-dummy-multiple",
+    "cartpole-impulse-dummy-multiple-closed",
+    "cartpole-impulse-soft-single",
 ];
 
 /// The runs that still fail more than 5 updates in a row; every other run, listed in

@@ -6,6 +6,7 @@ use crate::error::{check_len, Error};
 use crate::layout::Layout;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::{project, Ocp};
+use crate::path::StatePath;
 use crate::precondition::DummyBlocks;
 use crate::prediction::Predictor;
 use crate::safety::SafetyFilter;
@@ -150,6 +151,8 @@ pub struct Core<O: Ocp> {
     pub(crate) blocks: DummyBlocks,
     /// The safety filter's buffers (see `Solver::safe_input`).
     pub(crate) filter: SafetyFilter,
+    /// The state the solution was made for, and recovery's path from it (see `path`).
+    pub(crate) path: StatePath,
 }
 
 impl<O: Ocp> Core<O> {
@@ -175,6 +178,7 @@ impl<O: Ocp> Core<O> {
             predictor: Predictor::new::<O>(settings.prediction),
             blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
             filter: SafetyFilter::new::<O>(),
+            path: StatePath::new(O::NX, dim),
         })
     }
 
@@ -279,6 +283,7 @@ impl<O: Ocp> Core<O> {
         self.u.copy_from_slice(u);
         self.udot.fill(0.0);
         self.keep_current();
+        self.path.forget();
         Ok(())
     }
 }

@@ -254,8 +254,9 @@ impl<O: Ocp> Core<O> {
         Ok(())
     }
 
-    fn finish(&mut self, u: &[f64], info: InitInfo) -> InitInfo {
+    fn finish(&mut self, x: &[f64], u: &[f64], info: InitInfo) -> InitInfo {
         self.u.copy_from_slice(u);
+        self.path.anchor_at(x);
         self.udot.fill(0.0);
         self.keep_current();
         self.initialized = true;
@@ -282,7 +283,7 @@ impl<O: Ocp> Core<O> {
         };
         consistent_guess(&mut fixed, u_guess, &mut u)?;
         let info = newton(&mut fixed, &mut u, &mut how, s, self.clock)?;
-        Ok(self.finish(&u, info))
+        Ok(self.finish(x0, &u, info))
     }
 
     pub(crate) fn init_newton_gmres(
@@ -335,7 +336,7 @@ impl<O: Ocp> Core<O> {
             .flat_map(|_| stage.iter().copied())
             .chain(terminal.iter().copied())
             .collect();
-        Ok(self.finish(&full, info))
+        Ok(self.finish(x0, &full, info))
     }
 
     #[cfg(feature = "dense")]
@@ -357,7 +358,7 @@ impl<O: Ocp> Core<O> {
             x,
         };
         let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s, self.clock)?;
-        Ok(self.finish(&u, info))
+        Ok(self.finish(x, &u, info))
     }
 
     pub(crate) fn init_with_solution(&mut self, t0: f64, u: &[f64]) -> Result<(), Error> {

@@ -247,6 +247,7 @@ pub mod math;
 mod multiple_shooting;
 mod nlp;
 mod ocp;
+mod path;
 mod precondition;
 mod prediction;
 #[cfg(feature = "qp")]

@@ -42,7 +42,7 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH,
+    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH, FOLLOWS,
 };
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
@@ -329,11 +329,18 @@ impl<O: Ocp> MultipleShooting<O> {
             return Ok(());
         }
         let c = &mut self.core;
-        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, &mut self.res)?;
-        self.xs.copy_from_slice(c.nlp.states());
-        self.ls.copy_from_slice(c.nlp.costates());
-        self.xs_dot.fill(0.0);
-        self.ls_dot.fill(0.0);
+        let rates = (&mut self.xs_dot[..], &mut self.ls_dot[..]);
+        let (xs, ls) = (&mut self.xs[..], &mut self.ls[..]);
+        simulate(
+            &c.ocp,
+            &mut c.nlp,
+            (t, dtau, x),
+            &c.u,
+            &mut self.res,
+            xs,
+            ls,
+            rates,
+        )?;
         self.trajectories = true;
         Ok(())
     }
@@ -364,22 +371,30 @@ impl<O: Ocp> MultipleShooting<O> {
     /// The bounded recovery of `Settings::recovery`, where the pinned error `error` exceeds its
     /// threshold: Newton–GMRES on the single-shooting residual from U (one evaluation for F,
     /// then the budget), and X, Λ simulated from the result (one evaluation), their defects zero
-    /// and F_U pinned again (one more). Returns the evaluations spent and ‖F‖ after.
+    /// and F_U pinned again (one more). Where it follows the state path (see `path`), all of
+    /// that at the path's point, one evaluation of the budget kept for a retreat. Returns the
+    /// evaluations spent, ‖F‖ after, and the fraction of the path the point lies at.
     fn recover(
         &mut self,
         t: f64,
         dtau: f64,
         x: &[f64],
         error: f64,
-    ) -> Result<(usize, Option<f64>), Error> {
+    ) -> Result<(usize, Option<f64>, Option<f64>), Error> {
         let r = self.core.settings.recovery;
         if !(error > r.threshold && r.evaluations > 0) {
-            return Ok((0, None));
+            self.core.path.begin(x, &self.core.u, false);
+            return Ok((0, None, None));
         }
         let h = self.core.settings.fd_step;
-        let Core { ocp, nlp, u, .. } = &mut self.core;
+        let Core {
+            ocp, nlp, u, path, ..
+        } = &mut self.core;
+        let mut fraction = path.begin(x, u, r.follow_path && r.evaluations >= FOLLOWS);
+        let goal = ENOUGH * r.threshold;
+        let at_x = if fraction.is_some() { path.point() } else { x };
         // A residual that fails here leaves everything as it was: nothing to recover from.
-        let (spent, _) = match nlp.residual(ocp, t, dtau, x, u, &mut self.res) {
+        let spent = match nlp.residual(ocp, t, dtau, at_x, u, &mut self.res) {
             Ok(()) => {
                 let work = Work {
                     gmres: &mut self.recovery_gmres,
@@ -387,31 +402,55 @@ impl<O: Ocp> MultipleShooting<O> {
                     d: &mut self.delta_full,
                     trial: &mut self.u_trial,
                 };
-                let e = norm(&self.res);
+                let start = norm(&self.res);
                 let mut at = At {
                     t,
                     dtau,
-                    x,
+                    x: at_x,
                     predict: None,
                 };
-                recover(
-                    ocp,
-                    nlp,
-                    work,
-                    &mut at,
-                    u,
-                    &mut self.res,
-                    e,
-                    h,
-                    (r.evaluations, ENOUGH * r.threshold, usize::MAX, 0.0),
-                )
+                let budget = (r.evaluations, goal, usize::MAX, 0.0);
+                let (spent, e) =
+                    recover(ocp, nlp, work, &mut at, u, &mut self.res, start, h, budget);
+                // A retreat's F is the simulation's below.
+                if fraction.is_some() {
+                    fraction = path.judge(x, start, e, goal, u).or(fraction);
+                }
+                spent
             }
-            Err(_) => return Ok((1, Some(error))),
+            Err(_) if fraction.is_none() => return Ok((1, Some(error), None)),
+            Err(e) => return Err(e),
         };
-        self.trajectories = false;
-        self.ensure_trajectories(t, dtau, x)?;
-        let after = self.pinned(t, dtau, x)?;
-        Ok((spent + 3, Some(after)))
+        // X and Λ simulated at the point (or x), and F_U pinned there.
+        let Self {
+            core,
+            res,
+            xs,
+            ls,
+            xs_dot,
+            ls_dot,
+            defect_x,
+            defect_l,
+            trajectories,
+            ..
+        } = self;
+        let Core {
+            ocp, nlp, u, path, ..
+        } = core;
+        let x: &[f64] = if fraction.is_some() { path.point() } else { x };
+        *trajectories = false;
+        simulate(ocp, nlp, (t, dtau, x), u, res, xs, ls, (xs_dot, ls_dot))?;
+        *trajectories = true;
+        let at = Point {
+            t,
+            dtau,
+            x,
+            u,
+            xs,
+            ls,
+        };
+        let after = pinned_error(ocp, nlp, &at, res, defect_x, defect_l)?;
+        Ok((spent + 3, Some(after), fraction))
     }
 }
 
@@ -435,6 +474,10 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     /// update or [`set_trajectories`](MultipleShooting::set_trajectories)).
     fn predicted_next_state(&self) -> &[f64] {
         &self.x_shift
+    }
+
+    fn anchor_prediction(&mut self) {
+        self.core.path.anchor_at(&self.x_shift);
     }
 
     fn predicted_states(&self) -> &[f64] {
@@ -679,6 +722,27 @@ fn expand<'r>(
     }
 }
 
+/// Simulates X and Λ from U at `(t, Δτ, x)` into `xs`, `ls` (one residual evaluation, into
+/// `res`), their rates zero.
+#[allow(clippy::too_many_arguments)]
+fn simulate<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    (t, dtau, x): (f64, f64, &[f64]),
+    u: &[f64],
+    res: &mut [f64],
+    xs: &mut [f64],
+    ls: &mut [f64],
+    (xs_dot, ls_dot): (&mut [f64], &mut [f64]),
+) -> Result<(), Error> {
+    nlp.residual(ocp, t, dtau, x, u, res)?;
+    xs.copy_from_slice(nlp.states());
+    ls.copy_from_slice(nlp.costates());
+    xs_dot.fill(0.0);
+    ls_dot.fill(0.0);
+    Ok(())
+}
+
 impl<O: Ocp> MultipleShooting<O> {
     /// One update with the barriers as they are (see `relaxing`).
     fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
@@ -693,7 +757,8 @@ impl<O: Ocp> MultipleShooting<O> {
         } = self.core.times(t);
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
-        let (recovery_evaluations, error_recovered) = self.recover(t, dtau, x, error_before)?;
+        let (recovery_evaluations, error_recovered, fraction) =
+            self.recover(t, dtau, x, error_before)?;
         // The input the update steps from (`current_input`).
         self.core.keep_current();
         let decay = 1.0 - h * s.zeta;
@@ -746,8 +811,11 @@ impl<O: Ocp> MultipleShooting<O> {
             udot,
             predictor,
             blocks,
+            path,
             ..
         } = core;
+        // The rest of the update works at the path's point where recovery followed it.
+        let x: &[f64] = if fraction.is_some() { path.point() } else { x };
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
         advance(x, xdot, h, x_shift);
         let (offset_x, offset_l, dummies): (&[f64], &[f64], &[f64]) =
@@ -952,6 +1020,7 @@ impl<O: Ocp> MultipleShooting<O> {
             step,
             recovery_evaluations,
             error_recovered,
+            state_fraction: fraction,
             relaxed: false,
             // Measured by `relaxing`.
             elapsed: Duration::ZERO,

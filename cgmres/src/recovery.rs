@@ -53,6 +53,10 @@ pub(crate) fn continuation_more(settings: &Settings, spent: usize, start: f64) -
 /// change between 100 and 1000 are dummy-bounded ones at the margin.
 pub(crate) const FAR: f64 = 1e3;
 
+/// The smallest budget with which recovery follows the state path (see `path`): the point's
+/// evaluation, one Newton trial and a retreat's evaluation.
+pub(crate) const FOLLOWS: usize = 3;
+
 /// Recovery's Newton steps stop once ‖F‖ is at most this fraction of the threshold: further
 /// steps spent evaluations past the goal (on the stress suite, without changing a verdict) that
 /// the continuation's extension and the shorter-step guard can use.

@@ -250,7 +250,7 @@ pub struct Settings {
 /// ```
 /// use cgmres::{Recovery, Settings};
 /// let s = Settings {
-///     recovery: Recovery { threshold: 1.0, evaluations: 50, krylov: 40 },
+///     recovery: Recovery { threshold: 1.0, evaluations: 50, krylov: 40, follow_path: true },
 ///     ..Settings::default()
 /// };
 /// assert!(s.validate().is_ok());
@@ -266,6 +266,14 @@ pub struct Recovery {
     /// GMRES iterations per Newton direction, and the most a continuation step's GMRES may run
     /// (≥ 1; clipped to the number of unknowns). Default 40.
     pub krylov: usize,
+    /// Whether recovery may follow the state path (with a budget of at least 3): where Newton
+    /// at the measured state does not halve ‖F‖, the update works at a point between the state
+    /// its solution was made for and the measured one, and goes further at each update that
+    /// succeeds (see [`UpdateInfo::state_fraction`]). One evaluation of the budget is kept for
+    /// the retreat in single shooting. Default true.
+    ///
+    /// [`UpdateInfo::state_fraction`]: crate::UpdateInfo::state_fraction
+    pub follow_path: bool,
 }
 
 impl Default for Recovery {
@@ -274,6 +282,7 @@ impl Default for Recovery {
             threshold: f64::INFINITY,
             evaluations: 0,
             krylov: 40,
+            follow_path: true,
         }
     }
 }

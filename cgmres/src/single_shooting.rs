@@ -11,7 +11,8 @@ use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::{project, Ocp};
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH, FORCING,
+    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH, FOLLOWS,
+    FORCING,
 };
 use crate::settings::{HeldInput, Settings};
 use crate::solver::{relaxing, Solver};
@@ -118,6 +119,10 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         &self.x_shift
     }
 
+    fn anchor_prediction(&mut self) {
+        self.core.path.anchor_at(&self.x_shift);
+    }
+
     fn predicted_states(&self) -> &[f64] {
         self.core.nlp.states()
     }
@@ -169,31 +174,53 @@ impl<O: Ocp> SingleShooting<O> {
             projected,
             predictor,
             blocks,
+            path,
             ..
         } = core;
         nlp.residual(ocp, t, dtau, x, u, res)?;
         let error_before = norm(res);
         let r = s.recovery;
-        let (recovery_evaluations, error_recovered) =
-            if error_before > r.threshold && r.evaluations > 0 {
-                let work = Work {
-                    gmres: &mut *recovery_gmres,
-                    b: &mut *b,
-                    d: &mut *delta,
-                    trial: &mut *u_trial,
-                };
-                let budget = (r.evaluations, ENOUGH * r.threshold, usize::MAX, FORCING);
-                let mut at = At {
-                    t,
-                    dtau,
-                    x,
-                    predict: None,
-                };
-                let (spent, e) = recover(ocp, nlp, work, &mut at, u, res, error_before, h, budget);
-                (spent, Some(e))
-            } else {
-                (0, None)
+        let recovers = error_before > r.threshold && r.evaluations > 0;
+        // Where recovery follows the path from the state the solution was made for (see
+        // `path`), the point it works at, and the fraction of the way that lies at.
+        let mut fraction = path.begin(x, u, recovers && r.follow_path && r.evaluations >= FOLLOWS);
+        let goal = ENOUGH * r.threshold;
+        let (recovery_evaluations, error_recovered) = if recovers {
+            let (mut spent, mut start) = (0, error_before);
+            if fraction.is_some_and(|f| f < 1.0) {
+                nlp.residual(ocp, t, dtau, path.point(), u, res)?;
+                (spent, start) = (1, norm(res));
+            }
+            // One evaluation kept for a retreat.
+            let kept = usize::from(fraction.is_some());
+            let work = Work {
+                gmres: &mut *recovery_gmres,
+                b: &mut *b,
+                d: &mut *delta,
+                trial: &mut *u_trial,
             };
+            let budget = (r.evaluations - spent - kept, goal, usize::MAX, FORCING);
+            let mut at = At {
+                t,
+                dtau,
+                x: if fraction.is_some() { path.point() } else { x },
+                predict: None,
+            };
+            let (n, mut e) = recover(ocp, nlp, work, &mut at, u, res, start, h, budget);
+            spent += n;
+            if fraction.is_some() {
+                if let Some(f) = path.judge(x, start, e, goal, u) {
+                    nlp.residual(ocp, t, dtau, path.point(), u, res)?;
+                    (fraction, e) = (Some(f), norm(res));
+                    spent += 1;
+                }
+            }
+            (spent, Some(e))
+        } else {
+            (0, None)
+        };
+        // The rest of the update works at the point.
+        let x: &[f64] = if fraction.is_some() { path.point() } else { x };
         // The input the update steps from (`current_input`).
         project(ocp, u, &mut projected[O::NU..]);
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
@@ -388,6 +415,7 @@ impl<O: Ocp> SingleShooting<O> {
             step,
             recovery_evaluations,
             error_recovered,
+            state_fraction: fraction,
             relaxed: false,
             // Measured by `relaxing`.
             elapsed: Duration::ZERO,

@@ -91,6 +91,11 @@ pub trait Solver {
     #[doc(hidden)]
     fn solution_replaced(&mut self) {}
 
+    /// Called after an update that returned `Ok`: its new solution is made for the predicted
+    /// next state (the anchor of recovery's state path).
+    #[doc(hidden)]
+    fn anchor_prediction(&mut self) {}
+
     /// The problem.
     fn ocp(&self) -> &Self::Problem {
         &self.core().ocp
@@ -368,6 +373,8 @@ pub(crate) fn relaxing<S: Solver>(
     // A direction that failed is no start for the next continuation step: it starts afresh.
     if out.is_err() {
         solver.core_mut().udot.fill(0.0);
+    } else {
+        solver.anchor_prediction();
     }
     out.map(|info| UpdateInfo {
         elapsed: watch.elapsed(),

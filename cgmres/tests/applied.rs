@@ -141,6 +141,7 @@ fn the_current_input_is_the_one_the_prediction_assumed() {
             threshold: 1e-3,
             evaluations: 30,
             krylov: 20,
+            follow_path: true,
         },
         ..Settings::default()
     };

@@ -32,6 +32,7 @@ fn settings(threshold: f64, evaluations: usize, input: HeldInput) -> Settings {
             threshold,
             evaluations,
             krylov: 40,
+            follow_path: true,
         },
         ..Settings::default()
     }

@@ -47,6 +47,7 @@ fn recovery_reseats_a_collapsed_dummy() {
         threshold: 1e-6,
         evaluations: 60,
         krylov: 25,
+        follow_path: true,
     };
     let (mut solver, consistent) = collapsed(recovery, 7);
     assert!(consistent > 1.0, "the bound is inactive: s = {consistent}");
@@ -80,6 +81,7 @@ fn only_the_dummies_of_inactive_bounds_are_reseated() {
         threshold: 1e-6,
         evaluations: 2,
         krylov: 25,
+        follow_path: true,
     };
     // Inactive: re-seated.
     let (mut solver, _) = collapsed(recovery, 7);

@@ -28,6 +28,8 @@ fn settings() -> Settings {
             threshold: 1e-3,
             evaluations: 50,
             krylov: 40,
+            // The guard under test: without the state path the push saturates the force.
+            follow_path: false,
         },
         ..Settings::default()
     }

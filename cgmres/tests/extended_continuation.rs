@@ -25,6 +25,7 @@ fn settings(threshold: f64, evaluations: usize) -> Settings {
             threshold,
             evaluations,
             krylov: 40,
+            follow_path: true,
         },
         ..Settings::default()
     }

@@ -59,6 +59,7 @@ fn update_allocates_nothing() {
             threshold: 0.0,
             evaluations: 25,
             krylov: 10,
+            follow_path: true,
         },
         ..Settings::default()
     };
@@ -91,6 +92,7 @@ fn update_allocates_nothing() {
             threshold: 0.0,
             evaluations: 25,
             krylov: 10,
+            follow_path: true,
         },
         ..fixed
     };
@@ -213,6 +215,7 @@ fn an_extended_continuation_allocates_nothing() {
             threshold,
             evaluations: 20,
             krylov: 40,
+            follow_path: true,
         },
         ..Settings::default()
     };
@@ -246,6 +249,7 @@ fn a_corrected_update_allocates_nothing() {
             threshold,
             evaluations: 20,
             krylov: 40,
+            follow_path: true,
         },
         ..Settings::default()
     };

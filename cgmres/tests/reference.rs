@@ -100,6 +100,7 @@ fn bounded_recovery_pulls_a_stepped_setpoint_back() {
             threshold: 1e-2,
             evaluations: 50,
             krylov: 40,
+            follow_path: true,
         },
         ..plain
     };

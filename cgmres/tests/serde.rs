@@ -33,6 +33,7 @@ fn settings_round_trip_through_toml() {
                 threshold: 0.5,
                 evaluations: 30,
                 krylov: 12,
+                follow_path: true,
             },
             prediction: Prediction {
                 integrator: Integrator::Rk4 { substeps: 2 },
@@ -122,6 +123,7 @@ fn reports_round_trip_through_json() {
         step: 0.5,
         recovery_evaluations: 4,
         error_recovered: Some(0.1),
+        state_fraction: Some(0.25),
         relaxed: true,
         elapsed: Duration::from_nanos(61_234),
     };

@@ -179,6 +179,7 @@ pub const RECOVERY: Recovery = Recovery {
     threshold: 1e-3,
     evaluations: 50,
     krylov: 40,
+    follow_path: true,
 };
 
 /// The prediction of the next state every stress run uses: RK4 over the sample, holding the

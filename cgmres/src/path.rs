@@ -1,0 +1,164 @@
+//! The state path of recovery: from the state the solution was made for to the measured one.
+//!
+//! A solution tracks the state it was made for: the last update's prediction of the next state
+//! (or the initialiser's). A disturbance, a fault or a mismatched plant can put the measured state
+//! far from it, and Newton from that solution at the measured state can then stall or run to a
+//! wrong root (the pushed cart-pole with dummy-input bounds: ‖F‖ 236 → 232 within a budget of 50
+//! evaluations, and dense Newton to ‖F‖ = 188 in 48 iterations, with the force at the wrong
+//! bound). Along the straight path x(s) = anchor + s·(x − anchor) the solution moves smoothly
+//! (there, from s = 0 to 1 in thirds, each Newton in five iterations). So where the update
+//! recovers and Newton at the point it tried does not at least halve ‖F‖, the point retreats
+//! toward the anchor (a quarter of the way it tried), from the solution as it was; where it
+//! succeeds the next update tries twice as far. The update then works at that point: the plan
+//! is made for a state between the one it could follow and the measured one, and a few updates
+//! later for the measured one.
+
+use alloc::{vec, vec::Vec};
+
+/// Where a recovering update has halved ‖F‖ at its point (or reached the recovery's goal), the
+/// point is kept; otherwise it retreats.
+pub(crate) const PROGRESS: f64 = 0.5;
+
+/// How far a failed point retreats: to this fraction of the way it tried.
+const RETREAT: f64 = 0.25;
+
+/// The shortest fraction of the way a point tries (then it stays there).
+const SHORTEST: f64 = 1.0 / 64.0;
+
+/// The path's state, kept between updates.
+#[derive(Debug, Clone)]
+pub(crate) struct StatePath {
+    /// The state the solution was made for.
+    anchor: Vec<f64>,
+    /// Whether `anchor` holds it (false after a solution set from outside).
+    anchored: bool,
+    /// The fraction of the way to the measured state the next recovering update tries.
+    reach: f64,
+    /// The point this update works at.
+    point: Vec<f64>,
+    /// U before the update's recovery at a point, for a retreat.
+    saved: Vec<f64>,
+}
+
+impl StatePath {
+    /// A path for `nx` states and `dim` unknowns, not yet anchored.
+    pub(crate) fn new(nx: usize, dim: usize) -> Self {
+        StatePath {
+            anchor: vec![0.0; nx],
+            anchored: false,
+            reach: 1.0,
+            point: vec![0.0; nx],
+            saved: vec![0.0; dim],
+        }
+    }
+
+    /// The solution is now made for `x`.
+    pub(crate) fn anchor_at(&mut self, x: &[f64]) {
+        self.anchor.copy_from_slice(x);
+        self.anchored = x.iter().all(|v| v.is_finite());
+    }
+
+    /// The solution was set from outside: no state is known for it.
+    pub(crate) fn forget(&mut self) {
+        self.anchored = false;
+        self.reach = 1.0;
+    }
+
+    /// Starts an update at the measured state `x` with solution `u`: where it `recovers` and the
+    /// path is known and not empty, keeps `u` for a retreat, sets the point, and returns the
+    /// fraction of the way it lies at (1: the measured state itself). `None` where the update
+    /// works at `x` as it is. An update that does not recover tries the whole way next time.
+    pub(crate) fn begin(&mut self, x: &[f64], u: &[f64], recovers: bool) -> Option<f64> {
+        if !recovers {
+            self.reach = 1.0;
+            return None;
+        }
+        if !self.anchored || self.anchor == x {
+            return None;
+        }
+        self.saved.copy_from_slice(u);
+        self.place(x);
+        Some(self.reach)
+    }
+
+    /// The point at `reach` of the way to `x` (exactly `x` for the whole way).
+    fn place(&mut self, x: &[f64]) {
+        let s = self.reach;
+        for ((p, a), xi) in self.point.iter_mut().zip(&self.anchor).zip(x) {
+            *p = if s >= 1.0 { *xi } else { a + s * (xi - a) };
+        }
+    }
+
+    /// Judges the recovery at the point: ‖F‖ went from `start` to `end`, the recovery's goal
+    /// being `goal`. Kept: the next update tries twice as far (returns `None`). Failed: `u`
+    /// is restored, the point retreats, and the fraction it now lies at is returned (the caller
+    /// evaluates F there).
+    pub(crate) fn judge(
+        &mut self,
+        x: &[f64],
+        start: f64,
+        end: f64,
+        goal: f64,
+        u: &mut [f64],
+    ) -> Option<f64> {
+        if end <= goal || end <= PROGRESS * start {
+            self.reach = (2.0 * self.reach).min(1.0);
+            return None;
+        }
+        if self.reach <= SHORTEST {
+            // As near the anchor as it goes: keep what Newton found there.
+            return None;
+        }
+        u.copy_from_slice(&self.saved);
+        self.reach = (RETREAT * self.reach).max(SHORTEST);
+        self.place(x);
+        Some(self.reach)
+    }
+
+    /// The point the update works at.
+    pub(crate) fn point(&self) -> &[f64] {
+        &self.point
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_point_retreats_and_a_kept_one_goes_further() {
+        let mut path = StatePath::new(2, 3);
+        let x = [4.0, -8.0];
+        let mut u = [1.0, 2.0, 3.0];
+        // Not anchored, or not recovering: the measured state as it is.
+        assert_eq!(path.begin(&x, &u, true), None);
+        path.anchor_at(&[0.0, 0.0]);
+        assert_eq!(path.begin(&x, &u, false), None);
+        assert_eq!(path.begin(&[0.0, 0.0], &u, true), None);
+        // The whole way first, then a quarter of it after a failure, from U as it was.
+        assert_eq!(path.begin(&x, &u, true), Some(1.0));
+        assert_eq!(path.point(), &x);
+        u[0] = 9.0;
+        assert_eq!(path.judge(&x, 10.0, 6.0, 1e-3, &mut u), Some(0.25));
+        assert_eq!(u, [1.0, 2.0, 3.0]);
+        assert_eq!(path.point(), &[1.0, -2.0]);
+        // Halved: kept, and the next update tries twice as far.
+        assert_eq!(path.judge(&x, 10.0, 5.0, 1e-3, &mut u), None);
+        assert_eq!(path.begin(&x, &u, true), Some(0.5));
+        assert_eq!(path.point(), &[2.0, -4.0]);
+        // Down to the shortest, where the point stays.
+        for _ in 0..4 {
+            path.judge(&x, 1.0, 1.0, 1e-3, &mut u);
+        }
+        assert_eq!(path.begin(&x, &u, true), Some(SHORTEST));
+        assert_eq!(path.judge(&x, 1.0, 1.0, 1e-3, &mut u), None);
+        // An update that does not recover resets the reach; a solution from outside, the anchor.
+        path.begin(&x, &u, false);
+        assert_eq!(path.begin(&x, &u, true), Some(1.0));
+        path.forget();
+        assert_eq!(path.begin(&x, &u, true), None);
+        // A non-finite anchor is none.
+        path.anchor_at(&[f64::NAN, 0.0]);
+        assert_eq!(path.begin(&x, &u, true), None);
+    }
+}
