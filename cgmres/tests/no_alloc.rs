@@ -1,7 +1,8 @@
 //! `update` allocates nothing after construction: counted by a global allocator, for both
 //! solvers, every inequality method, Euler and RK4 (stages and prediction), signals, time values and the
 //! fraction-to-the-boundary check, the shortened step of a recovery budget and the dummy rows'
-//! preconditioner; nor does the safety filter on the applied input.
+//! preconditioner, and recovery along the state path; nor does the safety filter on the applied
+//! input.
 
 use cgmres::{HeldInput, Horizon, Integrator, Ocp, Prediction, Settings};
 use cgmres_testkit::alloc::{allocations_in, update_allocations as count, Counting};
@@ -260,6 +261,43 @@ fn a_corrected_update_allocates_nothing() {
     let (info, n) = first_update(SingleShooting::new(lq, settings(threshold)).unwrap());
     assert!(info.error_stepped.is_some(), "{info:?}");
     assert_eq!(n, 0);
+}
+
+/// An update that follows the state path (recovery at the pushed state does not halve ‖F‖, so
+/// U is restored and the update works a quarter of the way there, see `tests/state_path.rs`)
+/// allocates nothing, in both solvers: the pushed cart-pole with a dummy-input force bound.
+#[test]
+fn an_update_along_the_state_path_allocates_nothing() {
+    use cgmres::{InitSettings, MultipleShooting, Recovery, SingleShooting, Solver};
+    fn pushed<S: Solver>(mut solver: S) {
+        let upright = [0.0, std::f64::consts::PI, 0.0, 0.0];
+        let init = InitSettings {
+            tolerance: 1e-10,
+            ..InitSettings::default()
+        };
+        solver.init_dense_newton(0.0, &upright, &[0.0], &init).unwrap();
+        solver.update(0.0, &upright).unwrap();
+        let mut x = upright;
+        x[3] += 1.0;
+        let mut info = None;
+        let n = allocations_in(|| info = Some(solver.update(1e-3, &x)));
+        let info = info.unwrap().unwrap();
+        assert!(info.state_fraction.is_some_and(|f| f < 1.0), "{info:?}");
+        assert_eq!(n, 0);
+    }
+    let settings = Settings {
+        stages: 50,
+        horizon: Horizon::fixed(1.0),
+        recovery: Recovery {
+            threshold: 1e-3,
+            evaluations: 50,
+            krylov: 40,
+            follow_path: true,
+        },
+        ..Settings::default()
+    };
+    pushed(SingleShooting::new(CartPole::new(), settings).unwrap());
+    pushed(MultipleShooting::new(CartPole::new(), settings).unwrap());
 }
 
 #[test]
