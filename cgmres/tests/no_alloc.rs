@@ -275,7 +275,9 @@ fn an_update_along_the_state_path_allocates_nothing() {
             tolerance: 1e-10,
             ..InitSettings::default()
         };
-        solver.init_dense_newton(0.0, &upright, &[0.0], &init).unwrap();
+        solver
+            .init_dense_newton(0.0, &upright, &[0.0], &init)
+            .unwrap();
         solver.update(0.0, &upright).unwrap();
         let mut x = upright;
         x[3] += 1.0;

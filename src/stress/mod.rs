@@ -99,6 +99,11 @@ pub struct Trace {
     /// Whether the update ran with its barriers relaxed (`UpdateInfo::relaxed`; false where it
     /// failed).
     pub relaxed: Vec<bool>,
+    /// The fraction of the way to the measured state the update worked at
+    /// (`UpdateInfo::state_fraction`; 1 where it did not follow the state path or failed).
+    /// Where it is below 1 the delivered solution is for a state short of the measured one: the
+    /// acceptance criteria count such a sample as not back, whatever its ‖F‖.
+    pub fraction: Vec<f64>,
     /// The plant's state stopped being finite at this time.
     pub diverged: Option<f64>,
     /// The first failed update's time and error.
@@ -263,6 +268,7 @@ where
                 });
                 trace.recovery.push(info.recovery_evaluations);
                 trace.relaxed.push(info.relaxed);
+                trace.fraction.push(info.state_fraction.unwrap_or(1.0));
             }
             // The application holds its last input.
             Err(e) => {
@@ -273,6 +279,7 @@ where
                 trace.delivered.push(f64::NAN);
                 trace.recovery.push(0);
                 trace.relaxed.push(false);
+                trace.fraction.push(1.0);
             }
         }
         // The safety filter, on the updated input or the one held after a failure: the
@@ -352,11 +359,15 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
                 .map(|&k| trace.delivered[k])
                 .filter(|e| !e.is_nan())
                 .fold(0.0, f64::max);
-            // The last sample above the target (a failed update counts as above).
+            // The last sample above the target (a failed update counts as above, and so does one
+            // whose solution is for a state short of the measured one).
             let last_above = after
                 .iter()
                 .rev()
-                .find(|&&k| trace.delivered[k].is_nan() || trace.delivered[k] > target)
+                .find(|&&k| {
+                    let e = trace.delivered[k];
+                    e.is_nan() || e > target || trace.fraction[k] < 1.0
+                })
                 .copied();
             let back_after = match last_above {
                 None => Some(0.0),
@@ -733,8 +744,8 @@ impl Trace {
     /// Writes the trace as CSV: t, ‖F‖ at the start of the update and that of the solution
     /// delivered (each empty where the update failed), recovery evaluations, whether the
     /// application re-initialised (1) or not (0), whether the safety filter moved the input (1)
-    /// or not (0), whether the update ran relaxed (1) or not (0), the states x0.., the applied
-    /// inputs u0...
+    /// or not (0), whether the update ran relaxed (1) or not (0), the fraction of the way to the
+    /// measured state it worked at, the states x0.., the applied inputs u0...
     pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec![
@@ -745,6 +756,7 @@ impl Trace {
             "reset".into(),
             "moved".into(),
             "relaxed".into(),
+            "fraction".into(),
         ];
         header.extend((0..self.nx).map(|i| format!("x{i}")));
         header.extend((0..self.nu).map(|i| format!("u{i}")));
@@ -758,6 +770,7 @@ impl Trace {
                 u8::from(self.reset[k]).to_string(),
                 u8::from(self.moved[k]).to_string(),
                 u8::from(self.relaxed[k]).to_string(),
+                self.fraction[k].to_string(),
             ];
             row.extend(
                 self.x[k * self.nx..(k + 1) * self.nx]
