@@ -42,7 +42,7 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH, FOLLOWS,
+    continuation_more, continuation_reserve, recover_along, recovery_gmres, Work, ENOUGH,
 };
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
@@ -390,37 +390,31 @@ impl<O: Ocp> MultipleShooting<O> {
         let Core {
             ocp, nlp, u, path, ..
         } = &mut self.core;
-        let mut fraction = path.begin(x, u, r.follow_path && r.evaluations >= FOLLOWS);
-        let goal = ENOUGH * r.threshold;
-        let at_x = if fraction.is_some() { path.point() } else { x };
         // A residual that fails here leaves everything as it was: nothing to recover from.
-        let spent = match nlp.residual(ocp, t, dtau, at_x, u, &mut self.res) {
-            Ok(()) => {
-                let work = Work {
-                    gmres: &mut self.recovery_gmres,
-                    b: &mut self.b_full,
-                    d: &mut self.delta_full,
-                    trial: &mut self.u_trial,
-                };
-                let start = norm(&self.res);
-                let mut at = At {
-                    t,
-                    dtau,
-                    x: at_x,
-                    predict: None,
-                };
-                let budget = (r.evaluations, goal, usize::MAX, 0.0);
-                let (spent, e) =
-                    recover(ocp, nlp, work, &mut at, u, &mut self.res, start, h, budget);
-                // A retreat's F is the simulation's below.
-                if fraction.is_some() {
-                    fraction = path.judge(x, start, e, goal, u).or(fraction);
-                }
-                spent
-            }
-            Err(_) if fraction.is_none() => return Ok((1, Some(error), None)),
-            Err(e) => return Err(e),
+        if nlp.residual(ocp, t, dtau, x, u, &mut self.res).is_err() {
+            path.begin(x, u, false);
+            return Ok((1, Some(error), None));
+        }
+        let work = Work {
+            gmres: &mut self.recovery_gmres,
+            b: &mut self.b_full,
+            d: &mut self.delta_full,
+            trial: &mut self.u_trial,
         };
+        let start = norm(&self.res);
+        let budget = (r.evaluations, ENOUGH * r.threshold, 0.0);
+        let (spent, _, fraction) = recover_along(
+            ocp,
+            nlp,
+            work,
+            path,
+            (t, dtau),
+            x,
+            (u, &mut self.res, start),
+            h,
+            budget,
+            r.follow_path,
+        )?;
         // X and Λ simulated at the point (or x), and F_U pinned there.
         let Self {
             core,

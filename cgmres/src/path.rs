@@ -9,7 +9,11 @@
 //! (there, from s = 0 to 1 in thirds, each Newton in five iterations). So where the update
 //! recovers and Newton at the point it tried does not at least halve ‖F‖, the point retreats
 //! toward the anchor (a quarter of the way it tried), from the solution as it was; where it
-//! succeeds the next update tries twice as far. The update then works at that point: the plan
+//! succeeds the next update tries twice as far. At the measured state itself it retreats only
+//! where the solution was at most half as far from optimal at the anchor: after a changed
+//! parameter (a setpoint step) it is as far there, the state's jump is not what Newton could
+//! not cross, and Newton's progress at the measured state is kept (on the stress suite, the
+//! hexacopter's waypoints then follow no path). The update then works at that point: the plan
 //! is made for a state between the one it could follow and the measured one, and a few updates
 //! later for the measured one.
 
@@ -90,16 +94,19 @@ impl StatePath {
     }
 
     /// Judges the recovery at the point: ‖F‖ went from `start` to `end`, the recovery's goal
-    /// being `goal`. Kept: the next update tries twice as far (returns `None`). Failed: `u`
-    /// is restored, the point retreats, and the fraction it now lies at is returned (the caller
-    /// evaluates F there).
+    /// being `goal`. Kept: the next update tries twice as far (returns `None`). Failed at the
+    /// measured state itself: `at_anchor(anchor, u)` gives ‖F‖ at the anchor for U as it was
+    /// (one evaluation); unless that is at most half of `start`, the state's jump is not what
+    /// Newton could not cross (a changed parameter, a solution that had lost track before), and
+    /// Newton's progress at the measured state is kept (`None`). Otherwise, or failed at a point
+    /// short of it: `u` is restored, the point retreats, and the fraction it now lies at is
+    /// returned (the caller evaluates F there).
     pub(crate) fn judge(
         &mut self,
         x: &[f64],
-        start: f64,
-        end: f64,
-        goal: f64,
+        (start, end, goal): (f64, f64, f64),
         u: &mut [f64],
+        at_anchor: impl FnOnce(&[f64], &[f64]) -> Option<f64>,
     ) -> Option<f64> {
         if end <= goal || end <= PROGRESS * start {
             self.reach = (2.0 * self.reach).min(1.0);
@@ -107,6 +114,11 @@ impl StatePath {
         }
         if self.reach <= SHORTEST {
             // As near the anchor as it goes: keep what Newton found there.
+            return None;
+        }
+        if self.reach >= 1.0
+            && !at_anchor(&self.anchor, &self.saved).is_some_and(|e| e <= PROGRESS * start)
+        {
             return None;
         }
         u.copy_from_slice(&self.saved);
@@ -130,28 +142,39 @@ mod tests {
         let mut path = StatePath::new(2, 3);
         let x = [4.0, -8.0];
         let mut u = [1.0, 2.0, 3.0];
+        // ‖F‖ at the anchor for U as it was: small (a jump of the state) or not (a changed
+        // parameter).
+        let near = |_: &[f64], _: &[f64]| Some(0.0);
+        let far = |_: &[f64], _: &[f64]| Some(6.0);
         // Not anchored, or not recovering: the measured state as it is.
         assert_eq!(path.begin(&x, &u, true), None);
         path.anchor_at(&[0.0, 0.0]);
         assert_eq!(path.begin(&x, &u, false), None);
         assert_eq!(path.begin(&[0.0, 0.0], &u, true), None);
-        // The whole way first, then a quarter of it after a failure, from U as it was.
+        // The whole way first; where U was no nearer optimal at the anchor, Newton's progress
+        // at the measured state is kept.
         assert_eq!(path.begin(&x, &u, true), Some(1.0));
         assert_eq!(path.point(), &x);
         u[0] = 9.0;
-        assert_eq!(path.judge(&x, 10.0, 6.0, 1e-3, &mut u), Some(0.25));
+        assert_eq!(path.judge(&x, (10.0, 6.0, 1e-3), &mut u, far), None);
+        assert_eq!(u[0], 9.0);
+        // Where it was, a quarter of the way after a failure, from U as it was.
+        u[0] = 1.0;
+        assert_eq!(path.begin(&x, &u, true), Some(1.0));
+        u[0] = 9.0;
+        assert_eq!(path.judge(&x, (10.0, 6.0, 1e-3), &mut u, near), Some(0.25));
         assert_eq!(u, [1.0, 2.0, 3.0]);
         assert_eq!(path.point(), &[1.0, -2.0]);
         // Halved: kept, and the next update tries twice as far.
-        assert_eq!(path.judge(&x, 10.0, 5.0, 1e-3, &mut u), None);
+        assert_eq!(path.judge(&x, (10.0, 5.0, 1e-3), &mut u, near), None);
         assert_eq!(path.begin(&x, &u, true), Some(0.5));
         assert_eq!(path.point(), &[2.0, -4.0]);
         // Down to the shortest, where the point stays.
         for _ in 0..4 {
-            path.judge(&x, 1.0, 1.0, 1e-3, &mut u);
+            path.judge(&x, (1.0, 1.0, 1e-3), &mut u, near);
         }
         assert_eq!(path.begin(&x, &u, true), Some(SHORTEST));
-        assert_eq!(path.judge(&x, 1.0, 1.0, 1e-3, &mut u), None);
+        assert_eq!(path.judge(&x, (1.0, 1.0, 1e-3), &mut u, near), None);
         // An update that does not recover resets the reach; a solution from outside, the anchor.
         path.begin(&x, &u, false);
         assert_eq!(path.begin(&x, &u, true), Some(1.0));

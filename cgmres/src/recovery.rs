@@ -7,6 +7,7 @@ use crate::gmres::LinearOperator;
 use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
+use crate::path::StatePath;
 use crate::settings::Settings;
 use crate::vector::{advance, norm, quotient};
 
@@ -226,6 +227,87 @@ pub(crate) fn recover<O: Ocp>(
         }
     }
     (spent, error)
+}
+
+/// Recovery at the time and stage length `(t, Δτ)` from U = `u`, whose F at the measured state
+/// `x` is in `res` with norm `error`: within `evaluations`, Newton–GMRES at `x`, or where
+/// `follow` (and the budget is at least [`FOLLOWS`]) along the state path (see `path`): at the
+/// path's point (one evaluation for F there, where it is short of `x`), two evaluations kept.
+/// Where Newton there does not halve ‖F‖ (at the measured state: and U was at most half as far
+/// from optimal at the anchor, one evaluation), U is restored and the point retreats (one
+/// evaluation for F at the new point). Returns the evaluations spent, ‖F‖ after, and where it followed the
+/// path the fraction of the way its point lies at; `u` and `res` then hold the solution and F
+/// at that point. Fails only where F at a point of the path fails (U is then as it was).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn recover_along<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    w: Work<'_>,
+    path: &mut StatePath,
+    (t, dtau): (f64, f64),
+    x: &[f64],
+    (u, res, error): (&mut [f64], &mut [f64], f64),
+    h: f64,
+    (evaluations, enough, forcing): (usize, f64, f64),
+    follow: bool,
+) -> Result<(usize, f64, Option<f64>), Error> {
+    let Work { gmres, b, d, trial } = w;
+    // Newton–GMRES at `at` within `budget`.
+    let mut newton =
+        |nlp: &mut Nlp, b: &mut [f64], at: &[f64], u: &mut [f64], res: &mut [f64], e, budget| {
+            let work = Work {
+                gmres: &mut *gmres,
+                b,
+                d: &mut *d,
+                trial: &mut *trial,
+            };
+            let mut at = At {
+                t,
+                dtau,
+                x: at,
+                predict: None,
+            };
+            recover(
+                ocp,
+                nlp,
+                work,
+                &mut at,
+                u,
+                res,
+                e,
+                h,
+                (budget, enough, usize::MAX, forcing),
+            )
+        };
+    let Some(reach) = path.begin(x, u, follow && evaluations >= FOLLOWS) else {
+        let (spent, e) = newton(nlp, b, x, u, res, error, evaluations);
+        return Ok((spent, e, None));
+    };
+    let (mut spent, mut start) = (0, error);
+    if reach < 1.0 {
+        nlp.residual(ocp, t, dtau, path.point(), u, res)?;
+        (spent, start) = (1, norm(res));
+    }
+    // Kept: an evaluation for F at a retreat's point, and at the measured state one for F at
+    // the anchor.
+    let kept = if reach < 1.0 { 1 } else { 2 };
+    let budget = evaluations - spent - kept;
+    let (n, mut e) = newton(nlp, b, path.point(), u, res, start, budget);
+    spent += n;
+    let mut fraction = Some(reach);
+    let mut anchor_evaluations = 0;
+    let mut at_anchor = |anchor: &[f64], saved: &[f64]| {
+        anchor_evaluations += 1;
+        let at = nlp.residual(ocp, t, dtau, anchor, saved, b);
+        at.ok().map(|()| norm(b))
+    };
+    let retreat = path.judge(x, (start, e, enough), u, &mut at_anchor);
+    spent += anchor_evaluations;
+    if let Some(f) = retreat {
+        nlp.residual(ocp, t, dtau, path.point(), u, res)?;
+        (spent, e, fraction) = (spent + 1, norm(res), Some(f));
+    }
+    Ok((spent, e, fraction))
 }
 
 /// Evaluates F at `trial` into `b` and, where ‖F‖ is below `error`, takes it: `u` and `res`

@@ -267,10 +267,11 @@ pub struct Recovery {
     /// (≥ 1; clipped to the number of unknowns). Default 40.
     pub krylov: usize,
     /// Whether recovery may follow the state path (with a budget of at least 3): where Newton
-    /// at the measured state does not halve ‖F‖, the update works at a point between the state
-    /// its solution was made for and the measured one, and goes further at each update that
-    /// succeeds (see [`UpdateInfo::state_fraction`]). One evaluation of the budget is kept for
-    /// the retreat in single shooting. Default true.
+    /// at the measured state does not halve ‖F‖ and the solution was at most half as far from
+    /// optimal at the state it was made for, the update works at a point between that state and
+    /// the measured one, and goes further at each update that succeeds (see
+    /// [`UpdateInfo::state_fraction`]). Two evaluations of the budget are kept for that (F at
+    /// the state the solution was made for, and at the point). Default true.
     ///
     /// [`UpdateInfo::state_fraction`]: crate::UpdateInfo::state_fraction
     pub follow_path: bool,

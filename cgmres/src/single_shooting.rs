@@ -11,8 +11,8 @@ use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::{project, Ocp};
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH, FOLLOWS,
-    FORCING,
+    continuation_more, continuation_reserve, recover, recover_along, recovery_gmres, At, Work,
+    ENOUGH, FORCING,
 };
 use crate::settings::{HeldInput, Settings};
 use crate::solver::{relaxing, Solver};
@@ -181,43 +181,30 @@ impl<O: Ocp> SingleShooting<O> {
         let error_before = norm(res);
         let r = s.recovery;
         let recovers = error_before > r.threshold && r.evaluations > 0;
-        // Where recovery follows the path from the state the solution was made for (see
-        // `path`), the point it works at, and the fraction of the way that lies at.
-        let mut fraction = path.begin(x, u, recovers && r.follow_path && r.evaluations >= FOLLOWS);
-        let goal = ENOUGH * r.threshold;
-        let (recovery_evaluations, error_recovered) = if recovers {
-            let (mut spent, mut start) = (0, error_before);
-            if fraction.is_some_and(|f| f < 1.0) {
-                nlp.residual(ocp, t, dtau, path.point(), u, res)?;
-                (spent, start) = (1, norm(res));
-            }
-            // One evaluation kept for a retreat.
-            let kept = usize::from(fraction.is_some());
+        let (recovery_evaluations, error_recovered, fraction) = if recovers {
             let work = Work {
                 gmres: &mut *recovery_gmres,
                 b: &mut *b,
                 d: &mut *delta,
                 trial: &mut *u_trial,
             };
-            let budget = (r.evaluations - spent - kept, goal, usize::MAX, FORCING);
-            let mut at = At {
-                t,
-                dtau,
-                x: if fraction.is_some() { path.point() } else { x },
-                predict: None,
-            };
-            let (n, mut e) = recover(ocp, nlp, work, &mut at, u, res, start, h, budget);
-            spent += n;
-            if fraction.is_some() {
-                if let Some(f) = path.judge(x, start, e, goal, u) {
-                    nlp.residual(ocp, t, dtau, path.point(), u, res)?;
-                    (fraction, e) = (Some(f), norm(res));
-                    spent += 1;
-                }
-            }
-            (spent, Some(e))
+            let budget = (r.evaluations, ENOUGH * r.threshold, FORCING);
+            let (spent, e, fraction) = recover_along(
+                ocp,
+                nlp,
+                work,
+                path,
+                (t, dtau),
+                x,
+                (u, res, error_before),
+                h,
+                budget,
+                r.follow_path,
+            )?;
+            (spent, Some(e), fraction)
         } else {
-            (0, None)
+            path.begin(x, u, false);
+            (0, None, None)
         };
         // The rest of the update works at the point.
         let x: &[f64] = if fraction.is_some() { path.point() } else { x };

@@ -78,9 +78,10 @@ pub struct UpdateInfo {
     /// solution made for a known state, the last update's prediction or the initialiser's, and
     /// a measured state away from it): the fraction s of the way from that state x₀ to the
     /// measured x at which the update worked, at x₀ + s·(x − x₀). 1 where recovery at x itself
-    /// at least halved ‖F‖ (or reached its goal); where it did not, U is restored and the point
-    /// retreats to a quarter of the way (down to 1/64), and each update that halves ‖F‖ at its
-    /// point tries twice as far the next time. The new solution and its prediction are then for
+    /// at least halved ‖F‖ (or reached its goal), or where U was no nearer optimal at x₀ (a
+    /// changed parameter, not the state's jump, is then what Newton could not cross); otherwise
+    /// U is restored and the point retreats to a quarter of the way (down to 1/64), and each
+    /// update that halves ‖F‖ at its point tries twice as far the next time. The new solution and its prediction are then for
     /// that point: the plan follows a state the solution could not reach at once (the pushed
     /// cart-pole with dummy-input bounds, where Newton at the measured state stalled with the
     /// force at the wrong bound) over a few updates. `None` where the update did not follow the
