@@ -728,12 +728,16 @@ fn recovery(c: &mut Criterion) {
     let x = [0.1, 0.5, 0.0, 0.0];
     let nominal = cartpole_settings(100, 10);
     let budget = 22;
+    // Without the state path: at the measured state its judgement ends the Newton steps once
+    // they stop helping (here at rounding level, after one direction: 11 of the 22 spent,
+    // ratio 1.99 against the count's 1.92), which is not the worst case; its own evaluations
+    // are inside the same budget.
     let recovering = Settings {
         recovery: cgmres::Recovery {
             threshold: 0.0,
             evaluations: budget,
             krylov: 10,
-            follow_path: true,
+            follow_path: false,
         },
         ..nominal
     };
