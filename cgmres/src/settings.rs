@@ -220,10 +220,22 @@ pub struct Settings {
 /// pushed cart-pole's F to 1e-7 at the measured state while the step, as the cart's bound came
 /// into the horizon, left 1e-2 at the next; with the inexact Newton at the start leaving budget
 /// and the corrector spending it at the next state, the stress suite's pushed cart-pole with
-/// barriers in single shooting is back in 11 ms (it had not come back), with relaxed barriers
-/// in 2 ms (135 ms before), with dummies in 206 ms (not before). Multiple shooting does not
+/// barriers in single shooting was back in 11 ms (it had not come back), with relaxed barriers
+/// in 2 ms (135 ms before), with dummies in 206 ms (not before; that was without the dummy rows'
+/// preconditioner, and with it, as the suite runs, only the state path below brought it back).
+/// Multiple shooting does not
 /// correct: on the same suite a corrector there, with its trajectories simulated again or with
 /// their defects kept, cost its pushed cart-pole the return it makes in 14 ms.
+///
+/// Far from the solution, recovery can follow the state path ([`follow_path`](Self::follow_path),
+/// on by default): where Newton at the measured state does not halve ‖F‖ and the solution was
+/// at most half as far from optimal at the state it was made for, U is restored and the update
+/// works at a point between the two, going further at each update that succeeds
+/// ([`UpdateInfo::state_fraction`] says where). On the stress suite it brought back the pushed
+/// cart-pole with dummy bounds (154 ms, both solvers; recovery at the pushed state stalled with
+/// the force at the wrong bound) and with soft bounds in single shooting (44 ms, 1.05 s before);
+/// the barrier run in single shooting, whose recovery at the pushed state had halved ‖F‖ by
+/// chance, now takes 123 ms.
 ///
 /// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
 /// the extension included (multiple shooting, which recovers on the single-shooting residual
@@ -246,6 +258,7 @@ pub struct Settings {
 /// [`UpdateInfo::relaxed`]: crate::UpdateInfo::relaxed
 /// [`UpdateInfo::error_stepped`]: crate::UpdateInfo::error_stepped
 /// [`UpdateInfo::error_after`]: crate::UpdateInfo::error_after
+/// [`UpdateInfo::state_fraction`]: crate::UpdateInfo::state_fraction
 ///
 /// ```
 /// use cgmres::{Recovery, Settings};
