@@ -54,9 +54,10 @@ pub(crate) fn continuation_more(settings: &Settings, spent: usize, start: f64) -
 /// change between 100 and 1000 are dummy-bounded ones at the margin.
 pub(crate) const FAR: f64 = 1e3;
 
-/// The smallest budget with which recovery follows the state path (see `path`): the point's
-/// evaluation, one Newton trial and a retreat's evaluation.
-pub(crate) const FOLLOWS: usize = 3;
+/// The smallest budget with which recovery follows the state path (see `path`): the two
+/// evaluations it keeps (F at the anchor or at the point, and at a retreat's point) and one for
+/// Newton.
+const FOLLOWS: usize = 3;
 
 /// Recovery's Newton steps stop once ‖F‖ is at most this fraction of the threshold: further
 /// steps spent evaluations past the goal (on the stress suite, without changing a verdict) that
@@ -235,9 +236,10 @@ pub(crate) fn recover<O: Ocp>(
 /// path's point (one evaluation for F there, where it is short of `x`), two evaluations kept.
 /// Where Newton there does not halve ‖F‖ (at the measured state: and U was at most half as far
 /// from optimal at the anchor, one evaluation), U is restored and the point retreats (one
-/// evaluation for F at the new point). Returns the evaluations spent, ‖F‖ after, and where it followed the
-/// path the fraction of the way its point lies at; `u` and `res` then hold the solution and F
-/// at that point. Fails only where F at a point of the path fails (U is then as it was).
+/// evaluation for F at the new point). Returns the evaluations spent, ‖F‖ after, and where it
+/// followed the path the fraction of the way its point lies at; `u` and `res` then hold the
+/// solution and F at that point. Fails only where F at a point of the path fails (U is then as
+/// it was).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn recover_along<O: Ocp>(
     ocp: &O,
