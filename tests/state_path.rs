@@ -1,18 +1,20 @@
 //! Recovery along the state path (`Recovery::follow_path`, `UpdateInfo::state_fraction`).
 //!
-//! The stress suite's cart-pole with dummy-input bounds (|u| ≤ 15, |y| ≤ 1.8), single shooting
-//! with the suite's settings (T = 1 s, N = 50, kmax = 10, a recovery budget of 50): upright at rest, then pushed (θ̇ += 1 rad/s). At the push, ‖F‖ at the
-//! measured state is about 240. Newton from the solution there is checked first, as the
-//! independent reference: dense Newton (LU on the finite-difference Jacobian, halved steps)
-//! does not converge at the pushed state, while dense Newton along the straight path from the
-//! pre-push state in tenths converges at each point, to a force of about −9.4 N (the cart moves
-//! under the pole). Then the closed loop: with the path, the updates follow it within a few
-//! samples, reach the same branch, and catch the pole; without it, recovery at the pushed state
-//! stalls with the force on the wrong side.
+//! The stress suite's cart-pole with dummy-input bounds (|u| ≤ 15, |y| ≤ 1.8), with the suite's
+//! settings (T = 1 s, N = 50, kmax = 10, a recovery budget of 50): upright at rest, then pushed
+//! (θ̇ += 1 rad/s). At the push, ‖F‖ at the measured state is about 240. Newton from the
+//! solution there is checked first, as the independent reference: dense Newton (LU on the
+//! finite-difference Jacobian, halved steps) does not converge at the pushed state, while dense
+//! Newton along the straight path from the pre-push state in tenths converges at each point, to
+//! a force of about −9.4 N (the cart moves under the pole). Then the closed loop in single
+//! shooting: with the path, the updates follow it within a few samples, reach the same branch,
+//! and catch the pole; without it, recovery at the pushed state stalls with the force on the
+//! wrong side. Multiple shooting follows the path as well.
 
 use cgmres::sim::rk4_step;
 use cgmres::{
-    HeldInput, InitSettings, Integrator, Ocp, Prediction, Settings, SingleShooting, Solver,
+    HeldInput, InitSettings, Integrator, MultipleShooting, Ocp, Prediction, Settings,
+    SingleShooting, Solver,
 };
 use cgmres_examples::stress::{cartpole_settings, models::CartPoleDummy as CartPole, RECOVERY};
 use std::f64::consts::PI;
@@ -36,7 +38,10 @@ const UPRIGHT: [f64; 4] = [0.0, PI, 0.0, 0.0];
 const PUSH: f64 = 0.5;
 
 fn started(follow_path: bool) -> SingleShooting<CartPole> {
-    let mut solver = SingleShooting::new(CartPole::default(), settings(follow_path)).unwrap();
+    ready(SingleShooting::new(CartPole::default(), settings(follow_path)).unwrap())
+}
+
+fn ready<S: Solver<Problem = CartPole>>(mut solver: S) -> S {
     let init = InitSettings {
         tolerance: 1e-10,
         ..InitSettings::default()
@@ -67,7 +72,7 @@ struct Loop {
     recovered: f64,
 }
 
-fn closed_loop(mut solver: SingleShooting<CartPole>) -> Loop {
+fn closed_loop<S: Solver<Problem = CartPole>>(mut solver: S) -> Loop {
     let plant = CartPole::default();
     let dt = solver.settings().sampling_time;
     let (mut x, mut work, mut w) = (UPRIGHT.to_vec(), vec![0.0; 20], vec![0.0; CartPole::NW]);
@@ -163,4 +168,18 @@ fn the_path_catches_the_pushed_pole_on_the_branch_newton_alone_misses() {
     assert!(without.short == 0);
     assert!(without.first_force > 0.0, "{}", without.first_force);
     assert!(without.recovered > 100.0, "{}", without.recovered);
+}
+
+#[test]
+fn multiple_shooting_follows_the_path_too() {
+    let ms = MultipleShooting::new(CartPole::default(), settings(true)).unwrap();
+    let with = closed_loop(ready(ms));
+    assert!(with.short >= 1 && with.short <= 30, "{}", with.short);
+    assert!(with.first_force < 0.0, "{}", with.first_force);
+    let x = &with.x;
+    assert!(
+        (x[1] - PI).abs() < 0.05 && x[3].abs() < 0.1 && with.error < 1e-3,
+        "x = {x:?}, ‖F‖ = {}",
+        with.error
+    );
 }
