@@ -24,7 +24,7 @@ use alloc::{vec, vec::Vec};
 /// criterion with these constants; with PROGRESS = 0.3, 111; with RETREAT = 0.5, 106: the
 /// pushed cart-pole's Newton from the anchor's solution fails at half the way, as dense Newton
 /// does in halves and not in thirds.)
-pub(crate) const PROGRESS: f64 = 0.5;
+const PROGRESS: f64 = 0.5;
 
 /// How far a failed point retreats: to this fraction of the way it tried.
 const RETREAT: f64 = 0.25;
