@@ -149,21 +149,11 @@ fn dense_newton_needs_the_path_to_reach_the_pushed_solution() {
 #[test]
 fn the_path_catches_the_pushed_pole_on_the_branch_newton_alone_misses() {
     let with = closed_loop(started(true));
-    // The updates worked short of the measured state for a few samples after the push, and on
-    // the branch the dense path reaches: the first force pushes the cart under the pole.
-    assert!(with.short >= 1 && with.short <= 30, "{}", with.short);
+    followed_and_caught(&with);
     assert!(with.last_short < PUSH + 0.05, "{}", with.last_short);
-    assert!(with.first_force < 0.0, "{}", with.first_force);
-    // Caught: upright, nearly at rest, tracking.
-    let x = &with.x;
-    assert!(
-        (x[1] - PI).abs() < 0.05 && x[3].abs() < 0.1 && with.error < 1e-3,
-        "x = {x:?}, ‖F‖ = {}",
-        with.error
-    );
-    // Without the path, Newton at the pushed state stalls (‖F‖ about 190 of 240) with the force
-    // on the wrong side: a state an application would take for lost (the stress suite's rule
-    // re-initialises above ‖F‖ = 1 after recovery, and its pole then fell).
+    // Without the path, Newton at the pushed state stalls (‖F‖ above 100, of about 240) with
+    // the force on the wrong side: a state an application would take for lost (the stress
+    // suite's rule re-initialises above ‖F‖ = 1 after recovery, and its pole then fell).
     let without = closed_loop(started(false));
     assert!(without.short == 0);
     assert!(without.first_force > 0.0, "{}", without.first_force);
@@ -173,13 +163,19 @@ fn the_path_catches_the_pushed_pole_on_the_branch_newton_alone_misses() {
 #[test]
 fn multiple_shooting_follows_the_path_too() {
     let ms = MultipleShooting::new(CartPole::default(), settings(true)).unwrap();
-    let with = closed_loop(ready(ms));
-    assert!(with.short >= 1 && with.short <= 30, "{}", with.short);
-    assert!(with.first_force < 0.0, "{}", with.first_force);
-    let x = &with.x;
+    followed_and_caught(&closed_loop(ready(ms)));
+}
+
+/// The updates worked short of the measured state for a few samples after the push, on the
+/// branch the dense path reaches (the first force pushes the cart under the pole), and the pole
+/// is caught: upright, nearly at rest, tracking.
+fn followed_and_caught(run: &Loop) {
+    assert!(run.short >= 1 && run.short <= 30, "{}", run.short);
+    assert!(run.first_force < 0.0, "{}", run.first_force);
+    let x = &run.x;
     assert!(
-        (x[1] - PI).abs() < 0.05 && x[3].abs() < 0.1 && with.error < 1e-3,
+        (x[1] - PI).abs() < 0.05 && x[3].abs() < 0.1 && run.error < 1e-3,
         "x = {x:?}, ‖F‖ = {}",
-        with.error
+        run.error
     );
 }

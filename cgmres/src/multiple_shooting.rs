@@ -371,9 +371,10 @@ impl<O: Ocp> MultipleShooting<O> {
     /// The bounded recovery of `Settings::recovery`, where the pinned error `error` exceeds its
     /// threshold: Newton–GMRES on the single-shooting residual from U (one evaluation for F,
     /// then the budget), and X, Λ simulated from the result (one evaluation), their defects zero
-    /// and F_U pinned again (one more). Where it follows the state path (see `path`), all of
-    /// that at the path's point, one evaluation of the budget kept for a retreat. Returns the
-    /// evaluations spent, ‖F‖ after, and the fraction of the path the point lies at.
+    /// and F_U pinned again (one more). Where it follows the state path (see
+    /// `recovery::recover_along`), the trajectories are simulated and F_U pinned at the path's
+    /// point. Returns the evaluations spent, ‖F‖ after, and the fraction of the path the point
+    /// lies at.
     fn recover(
         &mut self,
         t: f64,
@@ -383,7 +384,7 @@ impl<O: Ocp> MultipleShooting<O> {
     ) -> Result<(usize, Option<f64>, Option<f64>), Error> {
         let r = self.core.settings.recovery;
         if !(error > r.threshold && r.evaluations > 0) {
-            self.core.path.begin(x, &self.core.u, false);
+            self.core.path.idle();
             return Ok((0, None, None));
         }
         let h = self.core.settings.fd_step;
@@ -392,7 +393,7 @@ impl<O: Ocp> MultipleShooting<O> {
         } = &mut self.core;
         // A residual that fails here leaves everything as it was: nothing to recover from.
         if nlp.residual(ocp, t, dtau, x, u, &mut self.res).is_err() {
-            path.begin(x, u, false);
+            path.idle();
             return Ok((1, Some(error), None));
         }
         let work = Work {
@@ -431,7 +432,7 @@ impl<O: Ocp> MultipleShooting<O> {
         let Core {
             ocp, nlp, u, path, ..
         } = core;
-        let x: &[f64] = if fraction.is_some() { path.point() } else { x };
+        let x = path.state(fraction, x);
         *trajectories = false;
         simulate(ocp, nlp, (t, dtau, x), u, res, xs, ls, (xs_dot, ls_dot))?;
         *trajectories = true;
@@ -809,7 +810,7 @@ impl<O: Ocp> MultipleShooting<O> {
             ..
         } = core;
         // The rest of the update works at the path's point where recovery followed it.
-        let x: &[f64] = if fraction.is_some() { path.point() } else { x };
+        let x = path.state(fraction, x);
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
         advance(x, xdot, h, x_shift);
         let (offset_x, offset_l, dummies): (&[f64], &[f64], &[f64]) =

@@ -12,8 +12,9 @@
 //! succeeds the next update tries twice as far. At the measured state itself it retreats only
 //! where the solution was at most half as far from optimal at the anchor: after a changed
 //! parameter (a setpoint step) it is as far there, the state's jump is not what Newton could
-//! not cross, and Newton's progress at the measured state is kept (on the stress suite, the
-//! hexacopter's waypoints then follow no path). The update then works at that point: the plan
+//! not cross, and Newton's progress at the measured state is kept (on the stress suite, of the
+//! setpoint and waypoint runs only the semi-smooth hexacopter in single shooting then follows a
+//! path, for 25 samples). The update then works at that point: the plan
 //! is made for a state between the one it could follow and the measured one, and a few updates
 //! later for the measured one.
 
@@ -77,7 +78,7 @@ impl StatePath {
     /// works at `x` as it is. An update that does not recover tries the whole way next time.
     pub(crate) fn begin(&mut self, x: &[f64], u: &[f64], recovers: bool) -> Option<f64> {
         if !recovers {
-            self.reach = 1.0;
+            self.idle();
             return None;
         }
         if !self.anchored || self.anchor == x {
@@ -86,6 +87,21 @@ impl StatePath {
         self.saved.copy_from_slice(u);
         self.place(x);
         Some(self.reach)
+    }
+
+    /// An update that does not recover: the next one that does tries the whole way.
+    pub(crate) fn idle(&mut self) {
+        self.reach = 1.0;
+    }
+
+    /// Where an update works: the path's point where recovery followed the path (`fraction`
+    /// from [`begin`](Self::begin) or [`judge`](Self::judge)), the measured state `x` otherwise.
+    pub(crate) fn state<'a>(&'a self, fraction: Option<f64>, x: &'a [f64]) -> &'a [f64] {
+        if fraction.is_some() {
+            &self.point
+        } else {
+            x
+        }
     }
 
     /// The point at `reach` of the way to `x` (exactly `x` for the whole way).

@@ -203,11 +203,11 @@ impl<O: Ocp> SingleShooting<O> {
             )?;
             (spent, Some(e), fraction)
         } else {
-            path.begin(x, u, false);
+            path.idle();
             (0, None, None)
         };
-        // The rest of the update works at the point.
-        let x: &[f64] = if fraction.is_some() { path.point() } else { x };
+        // The rest of the update works at the path's point where recovery followed it.
+        let x = path.state(fraction, x);
         // The input the update steps from (`current_input`).
         project(ocp, u, &mut projected[O::NU..]);
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
