@@ -256,7 +256,7 @@ impl<O: Ocp> Core<O> {
 
     fn finish(&mut self, x: &[f64], u: &[f64], info: InitInfo) -> InitInfo {
         self.u.copy_from_slice(u);
-        self.path.anchor_at(x);
+        self.path.restart(x);
         self.udot.fill(0.0);
         self.keep_current();
         self.initialized = true;

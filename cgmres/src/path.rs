@@ -66,6 +66,13 @@ impl StatePath {
         self.anchored = x.iter().all(|v| v.is_finite());
     }
 
+    /// The solution was just made for `x` by an initialiser: the path starts afresh there, the
+    /// next recovering update trying the whole way.
+    pub(crate) fn restart(&mut self, x: &[f64]) {
+        self.anchor_at(x);
+        self.reach = 1.0;
+    }
+
     /// The solution was set from outside: no state is known for it.
     pub(crate) fn forget(&mut self) {
         self.anchored = false;
@@ -194,6 +201,14 @@ mod tests {
         }
         assert_eq!(path.begin(&x, &u, true), Some(SHORTEST));
         assert_eq!(path.judge(&x, (1.0, 1.0, 1e-3), &mut u, near), None);
+        // An initialiser's solution starts the path afresh: anchored where it was made, the
+        // whole way next.
+        path.restart(&[0.0, 0.0]);
+        assert_eq!(path.begin(&x, &u, true), Some(1.0));
+        assert_eq!(path.point(), &x);
+        for _ in 0..4 {
+            path.judge(&x, (1.0, 1.0, 1e-3), &mut u, near);
+        }
         // An update that does not recover resets the reach; a solution from outside, the anchor.
         path.begin(&x, &u, false);
         assert_eq!(path.begin(&x, &u, true), Some(1.0));
