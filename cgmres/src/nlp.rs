@@ -23,6 +23,9 @@ use crate::settings::Integrator;
 use crate::vector::{first_non_finite, gather_quotient, quotient};
 use alloc::{vec, vec::Vec};
 
+/// Up to this many states, the stage loop sums H_x in a local array (see `evaluate_unchecked`).
+const CHAIN: usize = 16;
+
 /// Signals sampled over one time grid, and the model's time values at its stages (Euler),
 /// cached by (t, Δτ).
 #[derive(Debug, Clone)]
@@ -536,7 +539,13 @@ impl Nlp {
         let (costs, dummy_rows, semismooth) =
             (&rows.costs[..], &rows.dummies[..], &rows.semismooth[..]);
         let specs = &specs[..];
-        let (z, z_weights, gx) = (&mut z[..O::NI], &mut z_weights[..O::NI], &mut gx[..O::NX]);
+        let (z, z_weights) = (&mut z[..O::NI], &mut z_weights[..O::NI]);
+        // Up to CHAIN states, H_x is summed in a local array (in registers once the model is
+        // inlined) rather than in `gx` through memory: on the costate recursion's critical path,
+        // each of its terms was a store and a load per stage.
+        let local = O::NX <= CHAIN;
+        let mut gx_local = [0.0; CHAIN];
+        let gx_heap = &mut gx[..O::NX];
         for i in (0..n).rev() {
             let ti = t + i as f64 * dtau;
             let xi = &xs[i * nx..(i + 1) * nx];
@@ -596,6 +605,11 @@ impl Nlp {
             // Fixed lengths (O::NU, O::NX) keep these tiny fills and the costate loop below free
             // of calls, and let the model's inlined stores reach their loads through registers.
             f_u[..O::NU].fill(0.0);
+            let gx: &mut [f64] = if local {
+                &mut gx_local[..O::NX]
+            } else {
+                &mut *gx_heap
+            };
             gx.fill(0.0);
             let (done, later) = ls.split_at_mut((i + 1) * nx);
             let lam_next = &later[..nx];
