@@ -125,6 +125,8 @@ const RECOVERING: &[&str] = &[
     "cartpole-impulse-dummy-multiple",
     "cartpole-impulse-dummy-multiple-closed",
     "cartpole-impulse-soft-single",
+    "flagship-torque-impulse-dummy-single",
+    "flagship-torque-impulse-dummy-multiple-closed",
 ];
 
 /// The runs that still fail more than 5 updates in a row; every other run, listed in

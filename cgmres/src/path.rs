@@ -21,10 +21,10 @@
 use alloc::{vec, vec::Vec};
 
 /// Where a recovering update has halved ‖F‖ at its point (or reached the recovery's goal), the
-/// point is kept; otherwise it retreats. (On the stress suite, 114 of 117 runs meet every
-/// criterion with these constants; with PROGRESS = 0.3, 111; with RETREAT = 0.5, 106: the
-/// pushed cart-pole's Newton from the anchor's solution fails at half the way, as dense Newton
-/// does in halves and not in thirds.)
+/// point is kept; otherwise it retreats. (On the stress suite with a budget of 50 evaluations
+/// for every problem, 114 of 117 runs meet every criterion with these constants; with
+/// PROGRESS = 0.3, 111; with RETREAT = 0.5, 106: the pushed cart-pole's Newton from the
+/// anchor's solution fails at half the way, as dense Newton does in halves and not in thirds.)
 const PROGRESS: f64 = 0.5;
 
 /// How far a failed point retreats: to this fraction of the way it tried.

@@ -178,13 +178,25 @@ pub struct Setup {
     pub apply_current: bool,
 }
 
-/// The bounded recovery every stress run uses: above ‖F‖ = 1e-3, at most 50 residual
-/// evaluations per update, 40 GMRES iterations per Newton direction.
+/// The bounded recovery of the cart-pole's and hexacopter's stress runs: above ‖F‖ = 1e-3, at
+/// most 50 residual evaluations per update, 40 GMRES iterations per Newton direction. With their
+/// 1 ms sample and N = 50 (F about 2.2 and 3.5 µs), the budget is about 11 % and 17 % of the
+/// sample.
 pub const RECOVERY: Recovery = Recovery {
     threshold: 1e-3,
     evaluations: 50,
     krylov: 40,
     follow_path: true,
+};
+
+/// The flagship's: [`RECOVERY`] with a budget of the same share of its sample. Its sample is
+/// 10 ms and its F (N = 10, RK4 with two sub-steps) about 4.9 µs, so 300 evaluations are about
+/// 15 % of the sample, where 50 were 2.5 %. (With 50, the dummy-bounded runs came back in
+/// 0.53–0.55 s; with 100, single shooting in 0.13 s and multiple shooting in 0.41 s; with 300,
+/// in 0.13 and 0.11 s.)
+pub const FLAGSHIP_RECOVERY: Recovery = Recovery {
+    evaluations: 300,
+    ..RECOVERY
 };
 
 /// The prediction of the next state every stress run uses: RK4 over the sample, holding the
@@ -683,7 +695,7 @@ pub fn hexacopter_suite(out: &mut Vec<Outcome>) {
 pub fn flagship_suite(out: &mut Vec<Outcome>) {
     let ctl = crate::haptic::scenario::Controller::default();
     let settings = Settings {
-        recovery: RECOVERY,
+        recovery: FLAGSHIP_RECOVERY,
         ..ctl.settings()
     };
     let z = Mode::ActiveSafety.driver_gains();
