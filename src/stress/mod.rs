@@ -189,13 +189,17 @@ pub const RECOVERY: Recovery = Recovery {
     follow_path: true,
 };
 
-/// The flagship's: [`RECOVERY`] with a budget of the same share of its sample. Its sample is
-/// 10 ms and its F (N = 10, RK4 with two sub-steps) about 4.9 µs, so 300 evaluations are about
-/// 15 % of the sample, where 50 were 2.5 %. (With 50, the dummy-bounded runs came back in
-/// 0.53–0.55 s; with 100, single shooting in 0.13 s and multiple shooting in 0.41 s; with 300,
-/// in 0.13 and 0.11 s.)
+/// The flagship's: [`RECOVERY`] with a budget of the same share of its sample, and Newton
+/// directions solved in full. Its sample is 10 ms and its F (N = 10, RK4 with two sub-steps)
+/// about 4.9 µs, so 300 evaluations are about 15 % of the sample, where 50 were 2.5 %; with its
+/// gain bounds as dummy inputs it has 60 unknowns (10 stages of two gain rates, two dummy
+/// inputs and two multipliers), so 60 GMRES iterations solve a direction exactly. (With 50
+/// evaluations and 40 iterations, the dummy-bounded runs came back in 0.53–0.55 s; with 300
+/// and 40, single shooting and closed-form dummies in 90 and 100 ms, dummies as unknowns in
+/// multiple shooting in 260 ms; with 300 and 60, all three in 80–90 ms.)
 pub const FLAGSHIP_RECOVERY: Recovery = Recovery {
     evaluations: 300,
+    krylov: 60,
     ..RECOVERY
 };
 
