@@ -1,7 +1,8 @@
 //! The state path of recovery: from the state the solution was made for to the measured one.
 //!
 //! A solution tracks the state it was made for: the last update's prediction of the next state
-//! (or the initialiser's). A disturbance, a fault or a mismatched plant can put the measured state
+//! (or the initialiser's state, or, after an update that failed past its recovery, the state
+//! recovery worked at). A disturbance, a fault or a mismatched plant can put the measured state
 //! far from it, and Newton from that solution at the measured state can then stall or run to a
 //! wrong root (the pushed cart-pole with dummy-input bounds: ‖F‖ 236 → 232 within a budget of 50
 //! evaluations, and dense Newton to ‖F‖ = 188 in 48 iterations, with the force at the wrong
@@ -71,6 +72,20 @@ impl StatePath {
     pub(crate) fn restart(&mut self, x: &[f64]) {
         self.anchor_at(x);
         self.reach = 1.0;
+    }
+
+    /// Recovery has made the solution for the state it worked at: the path's point where it
+    /// followed the path (`fraction`), the measured state `x` otherwise. Until an update's
+    /// prediction moves it on, the anchor is that state (an update that fails after its
+    /// recovery, or runs again relaxed, leaves the solution made for it, not for the anchor
+    /// before).
+    pub(crate) fn settle(&mut self, fraction: Option<f64>, x: &[f64]) {
+        if fraction.is_some() {
+            self.anchor.copy_from_slice(&self.point);
+            self.anchored = self.anchor.iter().all(|v| v.is_finite());
+        } else {
+            self.anchor_at(x);
+        }
     }
 
     /// The solution was set from outside: no state is known for it.
@@ -201,6 +216,17 @@ mod tests {
         }
         assert_eq!(path.begin(&x, &u, true), Some(SHORTEST));
         assert_eq!(path.judge(&x, (1.0, 1.0, 1e-3), &mut u, near), None);
+        // Settled where recovery worked (a quarter of the way, a failed update after it): the
+        // next path starts there.
+        path.restart(&[0.0, 0.0]);
+        assert_eq!(path.begin(&x, &u, true), Some(1.0));
+        assert_eq!(path.judge(&x, (10.0, 6.0, 1e-3), &mut u, near), Some(0.25));
+        path.judge(&x, (10.0, 5.0, 1e-3), &mut u, near);
+        path.settle(Some(0.25), &x);
+        assert_eq!(path.begin(&[5.0, -10.0], &u, true), Some(0.5));
+        assert_eq!(path.point(), &[3.0, -6.0]);
+        path.settle(None, &x);
+        assert_eq!(path.begin(&x, &u, true), None);
         // An initialiser's solution starts the path afresh: anchored where it was made, the
         // whole way next.
         path.restart(&[0.0, 0.0]);

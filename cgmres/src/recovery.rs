@@ -283,6 +283,7 @@ pub(crate) fn recover_along<O: Ocp>(
         };
     let Some(reach) = path.begin(x, u, follow && evaluations >= FOLLOWS) else {
         let (spent, e) = newton(nlp, b, x, u, res, error, evaluations);
+        path.settle(None, x);
         return Ok((spent, e, None));
     };
     let (mut spent, mut start) = (0, error);
@@ -305,9 +306,13 @@ pub(crate) fn recover_along<O: Ocp>(
     };
     let retreat = path.judge(x, (start, e, enough), u, &mut at_anchor);
     spent += anchor_evaluations;
-    if let Some(f) = retreat {
-        nlp.residual(ocp, t, dtau, path.point(), u, res)?;
-        (spent, e, fraction) = (spent + 1, norm(res), Some(f));
+    match retreat {
+        // U is the anchor's solution again: the anchor stays.
+        Some(f) => {
+            nlp.residual(ocp, t, dtau, path.point(), u, res)?;
+            (spent, e, fraction) = (spent + 1, norm(res), Some(f));
+        }
+        None => path.settle(fraction, x),
     }
     Ok((spent, e, fraction))
 }
