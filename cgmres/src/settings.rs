@@ -148,10 +148,12 @@ pub struct Settings {
     /// hexacopter's ‖F‖ after a waypoint step from 4.9e-2 to 4.7e-2. With the preconditioner
     /// every hexacopter run with dummy bounds comes back
     /// within 180 ms in both solvers (five of eight did not within 200 ms), and the flagship's
-    /// after a driver-torque impulse in 0.7 s (1.7 s in single shooting). Where a push drives an
-    /// unstable plant into its input bound, the then exact solve takes the large steps a
-    /// truncated one had damped: the pushed cart-pole with dummies does not come back in either
-    /// solver (206 ms and 1.2 s without).
+    /// after a driver-torque impulse in 0.7 s (1.7 s in single shooting; with recovery's state
+    /// path and a budget sized to its sample, see [`Recovery`], in 80–90 ms). Where a push
+    /// drives an unstable plant into its input bound, the then exact solve takes the large steps
+    /// a truncated one had damped: the pushed cart-pole with dummies did not come back in either
+    /// solver (206 ms and 1.2 s without) until recovery followed the state path (154 ms in
+    /// both).
     ///
     /// Far from the solution the same exactness can overshoot: the cart-pole benchmark's setup
     /// (a growing horizon, restarted at t = 3 s from the solution at 1 s, recovery off) fails
