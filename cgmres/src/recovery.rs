@@ -238,8 +238,9 @@ pub(crate) fn recover<O: Ocp>(
 /// from optimal at the anchor, one evaluation), U is restored and the point retreats (one
 /// evaluation for F at the new point). Returns the evaluations spent, ‖F‖ after, and where it
 /// followed the path the fraction of the way its point lies at; `u` and `res` then hold the
-/// solution and F at that point. Fails only where F at a point of the path fails (U is then as
-/// it was).
+/// solution and F at that point, and the path's anchor is that point (or `x`), where U is now
+/// made for, unless the point retreated (U is then the anchor's again). Fails only where F at a
+/// point of the path fails (U is then as it was).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn recover_along<O: Ocp>(
     ocp: &O,
