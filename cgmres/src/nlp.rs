@@ -24,7 +24,7 @@ use crate::vector::{first_non_finite, gather_quotient, quotient};
 use alloc::{vec, vec::Vec};
 
 /// Up to this many states, the stage loop sums H_x in a local array (see `evaluate_unchecked`).
-const CHAIN: usize = 16;
+const LOCAL_GX: usize = 16;
 
 /// Signals sampled over one time grid, and the model's time values at its stages (Euler),
 /// cached by (t, Δτ).
@@ -540,11 +540,11 @@ impl Nlp {
             (&rows.costs[..], &rows.dummies[..], &rows.semismooth[..]);
         let specs = &specs[..];
         let (z, z_weights) = (&mut z[..O::NI], &mut z_weights[..O::NI]);
-        // Up to CHAIN states, H_x is summed in a local array (in registers once the model is
+        // Up to LOCAL_GX states, H_x is summed in a local array (in registers once the model is
         // inlined) rather than in `gx` through memory: on the costate recursion's critical path,
         // each of its terms was a store and a load per stage.
-        let local = O::NX <= CHAIN;
-        let mut gx_local = [0.0; CHAIN];
+        let local = O::NX <= LOCAL_GX;
+        let mut gx_local = [0.0; LOCAL_GX];
         let gx_heap = &mut gx[..O::NX];
         for i in (0..n).rev() {
             let ti = t + i as f64 * dtau;

@@ -80,12 +80,13 @@ impl StatePath {
     /// recovery, or runs again relaxed, leaves the solution made for it, not for the anchor
     /// before).
     pub(crate) fn settle(&mut self, fraction: Option<f64>, x: &[f64]) {
-        if fraction.is_some() {
-            self.anchor.copy_from_slice(&self.point);
-            self.anchored = self.anchor.iter().all(|v| v.is_finite());
+        let at = if fraction.is_some() {
+            &self.point[..]
         } else {
-            self.anchor_at(x);
-        }
+            x
+        };
+        self.anchor.copy_from_slice(at);
+        self.anchored = self.anchor.iter().all(|v| v.is_finite());
     }
 
     /// The solution was set from outside: no state is known for it.

@@ -240,10 +240,10 @@ pub struct Settings {
 /// chance, now takes 123 ms.
 ///
 /// Size `evaluations` to the share of the sample the loop can spend on it, and `krylov` to the
-/// unknowns where they are few. The stress suite spends about 11–17 % of each problem's sample:
+/// unknowns where they are few. The stress suite spends about 9–23 % of each problem's sample:
 /// 50 evaluations for the cart-pole and hexacopter (1 ms samples), 300 for the flagship (10 ms,
-/// F 4.9 µs), whose dummy-bounded torque impulse with 50 (2.5 % of its sample) came back in
-/// 0.53–0.55 s, after the impulse every continuation step taking ‖F‖ back to 1e-2–1 for
+/// F about 4.6 µs), whose dummy-bounded torque impulse with 50 (2.3 % of its sample) came back
+/// in 0.53–0.55 s, after the impulse every continuation step taking ‖F‖ back to 1e-2–1 for
 /// recovery to solve again; with 300, in 90–260 ms, and with `krylov` = 60, its 60 unknowns, so
 /// that each direction is solved in full, in 80–90 ms.
 ///

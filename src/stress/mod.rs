@@ -180,8 +180,8 @@ pub struct Setup {
 
 /// The bounded recovery of the cart-pole's and hexacopter's stress runs: above ‖F‖ = 1e-3, at
 /// most 50 residual evaluations per update, 40 GMRES iterations per Newton direction. With their
-/// 1 ms sample and N = 50 (F about 2.2 and 3.5 µs), the budget is about 11 % and 17 % of the
-/// sample.
+/// 1 ms sample and N = 50 (F about 1.8 and 4.5 µs, `cargo bench --bench update` on 2026-12-20),
+/// the budget is about 9 % and 23 % of the sample.
 pub const RECOVERY: Recovery = Recovery {
     threshold: 1e-3,
     evaluations: 50,
@@ -191,7 +191,7 @@ pub const RECOVERY: Recovery = Recovery {
 
 /// The flagship's: [`RECOVERY`] with a budget of the same share of its sample, and Newton
 /// directions solved in full. Its sample is 10 ms and its F (N = 10, RK4 with two sub-steps)
-/// about 4.9 µs, so 300 evaluations are about 15 % of the sample, where 50 were 2.5 %; with its
+/// about 4.6 µs, so 300 evaluations are about 14 % of the sample, where 50 were 2.3 %; with its
 /// gain bounds as dummy inputs it has 60 unknowns (10 stages of two gain rates, two dummy
 /// inputs and two multipliers), so 60 GMRES iterations solve a direction exactly. (With 50
 /// evaluations and 40 iterations, the dummy-bounded runs came back in 0.53–0.55 s; with 300
