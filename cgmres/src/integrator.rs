@@ -49,7 +49,8 @@ impl Stepper {
         }
     }
 
-    /// `x_next = Φᵢ(x, u)` over the stage [t, t + Δτ], recording what the adjoint step needs.
+    /// `x_next = Φᵢ(x, u) + offset` over the stage [t, t + Δτ] (the offset NX values, or none),
+    /// recording what the adjoint step needs.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn forward<O: Ocp>(
@@ -62,16 +63,22 @@ impl Stepper {
         u: &[f64],
         w: &[f64],
         time: &[f64],
+        offset: Option<&[f64]>,
         x_next: &mut [f64],
     ) {
         match self.integrator {
             Integrator::Euler => {
                 let cache = &mut self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
-                euler_step(ocp, t, dtau, x, u, w, time, x_next, cache)
+                euler_step(ocp, t, dtau, x, u, w, time, offset, x_next, cache)
             }
             Integrator::Rk4 { substeps: m } => {
                 let tape = &mut self.tape[tape_of(i, m, O::NX)];
-                rk4_stage(ocp, t, dtau, m, x, u, w, tape, &mut self.sc, x_next)
+                rk4_stage(ocp, t, dtau, m, x, u, w, tape, &mut self.sc, x_next);
+                if let Some(d) = offset {
+                    for (a, d) in x_next.iter_mut().zip(d) {
+                        *a += d;
+                    }
+                }
             }
         }
     }
@@ -193,13 +200,26 @@ fn euler_step<O: Ocp>(
     u: &[f64],
     w: &[f64],
     time: &[f64],
+    offset: Option<&[f64]>,
     x_next: &mut [f64],
     cache: &mut [f64],
 ) {
     ocp.f_cached(t, x, u, w, time, x_next, cache);
-    // Fixed-length, so that the model's stores just above stay in registers.
-    for j in 0..O::NX {
-        x_next[j] = x[j] + dt * x_next[j];
+    // Fixed-length, so that the model's stores just above stay in registers; the offset in the
+    // same pass, so that x_next is stored once (it is the next stage's x, on the recursion's
+    // critical path).
+    match offset {
+        None => {
+            for j in 0..O::NX {
+                x_next[j] = x[j] + dt * x_next[j];
+            }
+        }
+        Some(d) => {
+            let d = &d[..O::NX];
+            for j in 0..O::NX {
+                x_next[j] = x[j] + dt * x_next[j] + d[j];
+            }
+        }
     }
 }
 

@@ -365,11 +365,38 @@ impl Nlp {
         traj: &mut Trajectory<'_>,
     ) -> Result<(), Error> {
         let slot = self.grid(ocp, t, dtau)?;
+        self.xs[..O::NX].copy_from_slice(x0);
+        // One loop per kind of trajectory, so that none tests the kind at every stage.
+        match traj {
+            Trajectory::Simulated => self.forward_stages(ocp, t, dtau, u, slot, None, None),
+            Trajectory::Offset { x_offset, .. } => {
+                self.forward_stages(ocp, t, dtau, u, slot, Some(x_offset), None)
+            }
+            Trajectory::Pinned { xs, x_defect, .. } => {
+                self.forward_stages(ocp, t, dtau, u, slot, None, Some((xs, x_defect)))
+            }
+        }
+        Ok(())
+    }
+
+    /// The forward recursion's stages from `xs[..NX]`, with the trajectory's state offsets, or
+    /// pinned to stored states (writing their defects).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn forward_stages<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        u: &[f64],
+        slot: usize,
+        offsets: Option<&[f64]>,
+        mut pinned: Option<(&[f64], &mut [f64])>,
+    ) {
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
         let (sd, nu) = (self.layout.stage_dim(), self.layout.nu);
-        self.xs[..nx].copy_from_slice(x0);
         for i in 0..self.layout.stages {
             let ti = t + i as f64 * dtau;
             let (done, rest) = self.xs.split_at_mut((i + 1) * nx);
@@ -378,18 +405,15 @@ impl Nlp {
             let ui = &u[i * sd..i * sd + nu];
             let wi = &w[i * stride..(i + 1) * stride];
             let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
-            self.stepper.forward(ocp, i, ti, dtau, xi, ui, wi, time, xn);
             // Slices of the fixed length NX, so that these loops unroll.
             let next = (i + 1) * nx;
-            match traj {
-                Trajectory::Simulated => {}
-                Trajectory::Offset { x_offset, .. } => add_offset(xn, &x_offset[next..][..nx]),
-                Trajectory::Pinned { xs, x_defect, .. } => {
-                    pin(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
-                }
+            let offset = offsets.map(|d| &d[next..][..nx]);
+            self.stepper
+                .forward(ocp, i, ti, dtau, xi, ui, wi, time, offset, xn);
+            if let Some((xs, x_defect)) = &mut pinned {
+                pin(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
             }
         }
-        Ok(())
     }
 
     /// F(U; t, x0) into `out`, single shooting.
@@ -621,10 +645,19 @@ impl Nlp {
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, f_u);
             }
             if i > 0 {
-                for j in 0..O::NX {
-                    lam_here[j] = base[j] + dtau * gx[j];
+                // An offset in the same pass, so that λᵢ (the next stage's λᵢ₊₁, on the
+                // recursion's critical path) is stored once.
+                if let Trajectory::Offset { l_offset, .. } = traj {
+                    let d = &l_offset[i * nx..][..O::NX];
+                    for j in 0..O::NX {
+                        lam_here[j] = base[j] + dtau * gx[j] + d[j];
+                    }
+                } else {
+                    for j in 0..O::NX {
+                        lam_here[j] = base[j] + dtau * gx[j];
+                    }
+                    offset_costate(traj, i * nx, lam_here);
                 }
-                offset_costate(traj, i * nx, lam_here);
             }
         }
         match outside {
