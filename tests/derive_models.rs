@@ -242,6 +242,54 @@ fn operation_counts_are_reported() {
     }
 }
 
+/// The counts of dummy and semi-smooth inequalities a derived model declares for the stage loop
+/// (`Ocp::STAGE_METHODS`) against the methods its `inequality` gives.
+fn stage_methods<O: Ocp>(ocp: &O) -> (Option<(usize, usize)>, (usize, usize)) {
+    let count = |is: fn(&Method) -> bool| {
+        (0..O::NI)
+            .filter(|&i| is(&ocp.inequality(i).unwrap().method))
+            .count()
+    };
+    (
+        O::STAGE_METHODS,
+        (count(Method::is_dummy), count(Method::is_semismooth)),
+    )
+}
+
+#[test]
+fn stage_methods_are_declared() {
+    let robot = MobileRobot {
+        obstacles: [1.0, 0.25, 0.5, 2.0, -0.25, 0.5],
+    };
+    let fb_robot = cgmres_examples::problems::mobile_robot::MobileRobot::default();
+    let pendulum = Pendulum {
+        g: G,
+        l: 0.7,
+        m: 1.3,
+        b: 0.1,
+        q: [1.0, 0.1],
+        r: 0.01,
+    };
+    for (model, (declared, counted), expected) in [
+        ("pendulum", stage_methods(&pendulum), (0, 0)),
+        ("hexacopter", stage_methods(&hexacopter()), (6, 0)),
+        ("mobile robot, barriers", stage_methods(&robot), (2, 0)),
+        (
+            "mobile robot, semi-smooth",
+            stage_methods(&fb_robot),
+            (2, 2),
+        ),
+        (
+            "haptic",
+            stage_methods(&cgmres_examples::haptic::model::HapticBarrier::new()),
+            (0, 0),
+        ),
+    ] {
+        assert_eq!(counted, expected, "{model}: the fixture changed");
+        assert_eq!(declared, Some(counted), "{model}");
+    }
+}
+
 /// The haptic steering model, written generically with the same parameters as
 /// `HapticBarrier::new()` in active safety, uncooperative.
 struct HapticOracle(cgmres_examples::haptic::model::HapticBarrier);

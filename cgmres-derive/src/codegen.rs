@@ -172,6 +172,8 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
     let count_names = plan.methods.iter().map(|m| m.name);
     let count_values = plan.methods.iter().map(|m| m.schedule.ops);
     let arms = declarations(p, plan, &plan.bounds);
+    let count = |k: MethodKind| plan.bounds.iter().filter(|b| b.method == k).count();
+    let (ndummy, nsemi) = (count(MethodKind::Dummy), count(MethodKind::SemiSmooth));
     let terminal_arms = declarations(p, plan, &plan.terminal_bounds);
     // Each input's box: the intersection of its inequalities' bounds, each in its own block
     // (their schedules' temporaries would collide).
@@ -232,6 +234,8 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
                 const NW: usize = #nw;
                 const NCACHE: usize = #ncache;
                 const NTIME: usize = #ntime;
+                const STAGE_METHODS: ::core::option::Option<(usize, usize)> =
+                    ::core::option::Option::Some((#ndummy, #nsemi));
                 const NTC: usize = #ntc;
                 const NTI: usize = #nti;
                 #[inline]

@@ -191,7 +191,9 @@ pub(crate) enum Role {
 pub(crate) struct Rows {
     /// The cost-term inequalities, by index.
     pub(crate) costs: Vec<usize>,
+    /// The dummy-input inequalities, in the order of their unknowns (row k is the k-th dummy).
     pub(crate) dummies: Vec<DummyRow>,
+    /// The semi-smooth inequalities, likewise in the order of their multipliers.
     pub(crate) semismooth: Vec<SemiSmoothRow>,
 }
 
@@ -234,11 +236,10 @@ impl DummyRow {
     }
 }
 
-/// Inequality `j`, the `k`-th semi-smooth one, of smoothing `eps`.
+/// Inequality `j`, of smoothing `eps` (the k-th semi-smooth one is `Rows::semismooth[k]`).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SemiSmoothRow {
     pub(crate) j: usize,
-    pub(crate) k: usize,
     slack: Slack,
     eps: f64,
 }
@@ -270,12 +271,14 @@ impl Rows {
                     psi: Psi::of(spec),
                     r: weight,
                 }),
-                Role::SemiSmooth(k) => self.semismooth.push(SemiSmoothRow {
-                    j,
-                    k,
-                    slack: Slack::of(spec),
-                    eps: weight,
-                }),
+                Role::SemiSmooth(k) => {
+                    debug_assert_eq!(k, self.semismooth.len());
+                    self.semismooth.push(SemiSmoothRow {
+                        j,
+                        slack: Slack::of(spec),
+                        eps: weight,
+                    })
+                }
             }
         }
     }

@@ -131,6 +131,13 @@ impl Nlp {
             });
             specs.push(spec);
         }
+        if O::STAGE_METHODS.is_some_and(|counts| counts != (nd, nf)) {
+            return Err(Error::InvalidInequality {
+                index: 0,
+                reason: "the numbers of dummy and semi-smooth inequalities the model declares \
+                         (`Ocp::STAGE_METHODS`) differ from its inequalities' methods",
+            });
+        }
         let layout = Layout {
             nu: O::NU,
             nd,
@@ -396,7 +403,8 @@ impl Nlp {
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
-        let (sd, nu) = (self.layout.stage_dim(), self.layout.nu);
+        let (nd, nf) = O::STAGE_METHODS.unwrap_or((self.layout.nd, self.layout.nf));
+        let (sd, nu) = (O::NU + 2 * nd + O::NC + nf, O::NU);
         for i in 0..self.layout.stages {
             let ti = t + i as f64 * dtau;
             let (done, rest) = self.xs.split_at_mut((i + 1) * nx);
@@ -559,9 +567,12 @@ impl Nlp {
         };
         // Each stage's unknowns and rows split once, in U's stage layout; the rows and buffers
         // the stage loop reads as slices of their fixed lengths, bound once.
-        let (sd, nu, nd, nc) = (layout.stage_dim(), layout.nu, layout.nd, layout.nc);
+        // The stage layout's sizes, constants where the model fixes its methods' numbers.
+        let (nd, nf) = O::STAGE_METHODS.unwrap_or((layout.nd, layout.nf));
+        let (nu, nc) = (O::NU, O::NC);
+        let sd = nu + 2 * nd + nc + nf;
         let (costs, dummy_rows, semismooth) =
-            (&rows.costs[..], &rows.dummies[..], &rows.semismooth[..]);
+            (&rows.costs[..], &rows.dummies[..nd], &rows.semismooth[..nf]);
         let specs = &specs[..];
         let (z, z_weights) = (&mut z[..O::NI], &mut z_weights[..O::NI]);
         // Up to LOCAL_GX states, H_x is summed in a local array (in registers once the model is
@@ -605,22 +616,21 @@ impl Nlp {
                     Some((e, values)) => {
                         let (e_s, e_psi) = e.split_at(nd);
                         let (v_s, v_mu) = values.split_at_mut(nd);
-                        for d in dummy_rows {
-                            let (zj, k) = (z[d.j], d.k);
+                        for (k, d) in dummy_rows.iter().enumerate() {
+                            let zj = z[d.j];
                             let (sk, mk) = d.closed_form(zj, s[k], mu_d[k], e_s[k], e_psi[k]);
                             (v_s[k], v_mu[k]) = (sk, mk);
                             (f_s[k], f_d[k], z_weights[d.j]) = d.terms(zj, sk, mk);
                         }
                     }
                     None => {
-                        for d in dummy_rows {
-                            let k = d.k;
+                        for (k, d) in dummy_rows.iter().enumerate() {
                             (f_s[k], f_d[k], z_weights[d.j]) = d.terms(z[d.j], s[k], mu_d[k]);
                         }
                     }
                 }
-                for f in semismooth {
-                    (f_f[f.k], z_weights[f.j]) = f.terms(z[f.j], nu_ss[f.k]);
+                for (k, f) in semismooth.iter().enumerate() {
+                    (f_f[k], z_weights[f.j]) = f.terms(z[f.j], nu_ss[k]);
                 }
             }
             if O::NC > 0 {

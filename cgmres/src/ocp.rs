@@ -27,7 +27,7 @@ use crate::inequality::Inequality;
 ///   gradient can be accumulated from its parts without temporaries).
 /// - Evaluators do not fail: non-finite results are caught by the solver.
 ///
-/// The hidden items (`NCACHE`, `NTIME`, `time_values`, `f_cached`, `h_grad_cached`,
+/// The hidden items (`NCACHE`, `NTIME`, `STAGE_METHODS`, `time_values`, `f_cached`, `h_grad_cached`,
 /// `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
 /// are right for a hand-written model.
 pub trait Ocp {
@@ -190,6 +190,13 @@ pub trait Ocp {
     /// (0: none).
     #[doc(hidden)]
     const NTIME: usize = 0;
+
+    /// The numbers of stage inequalities imposed by the dummy-input and by the semi-smooth
+    /// method, where the model fixes the methods at compile time (the derive does), or `None`.
+    /// With them the stage loop knows each stage's layout as constants. A solver checks them
+    /// against [`inequality`](Ocp::inequality) when it is built.
+    #[doc(hidden)]
+    const STAGE_METHODS: Option<(usize, usize)> = None;
 
     /// The arithmetic operations of each generated method (a call of a special function counts
     /// one); empty for hand-written models.

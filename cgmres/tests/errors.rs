@@ -483,3 +483,91 @@ fn multiple_shooting_rejects_bad_input_and_recovers() {
     assert_eq!(keep(&solver), before);
     solver.update(2e-3, &x).unwrap();
 }
+
+/// ẋ = u with L = ½(x² + u²), a dummy box |u| ≤ 1 and a semi-smooth bound x ≥ −1; `DECLARE`
+/// selects the stage-loop hook `STAGE_METHODS`: 0 none, 1 the true counts (1, 1), 2 wrong ones.
+struct Bounded<const DECLARE: u8>;
+
+impl<const DECLARE: u8> Ocp for Bounded<DECLARE> {
+    const NX: usize = 1;
+    const NU: usize = 1;
+    const NI: usize = 2;
+    const STAGE_METHODS: Option<(usize, usize)> = match DECLARE {
+        0 => None,
+        1 => Some((1, 1)),
+        _ => Some((0, 1)),
+    };
+    fn f(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], dx: &mut [f64]) {
+        dx[0] = u[0];
+    }
+    fn l_grad(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], lx: &mut [f64], lu: &mut [f64]) {
+        lx[0] += x[0];
+        lu[0] += u[0];
+    }
+    fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
+        out[0] += x[0];
+    }
+    fn f_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        v: &[f64],
+        _out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        out_u[0] += v[0];
+    }
+    fn inequality(&self, i: usize) -> Option<cgmres::Inequality> {
+        use cgmres::{Inequality, Method};
+        match i {
+            0 => Some(Inequality::new(-1.0, 1.0, Method::Dummy { weight: 0.1 })),
+            1 => Some(Inequality::at_least(
+                -1.0,
+                Method::SemiSmooth { weight: 0.01 },
+            )),
+            _ => None,
+        }
+    }
+    fn inequalities(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], z: &mut [f64]) {
+        z[0] = u[0];
+        z[1] = x[0];
+    }
+    fn inequalities_vjp(
+        &self,
+        _t: f64,
+        _x: &[f64],
+        _u: &[f64],
+        _w: &[f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        out_u[0] += v[0];
+        out_x[0] += v[1];
+    }
+}
+
+/// A model's declared numbers of dummy and semi-smooth inequalities (the stage loop's constant
+/// layout) must match its methods; declared or not, the residual is the same to the bit.
+#[test]
+fn declared_stage_methods_are_checked_and_change_nothing() {
+    assert!(matches!(
+        SingleShooting::new(Bounded::<2>, settings()),
+        Err(Error::InvalidInequality { index: 0, .. })
+    ));
+    let mut plain = SingleShooting::new(Bounded::<0>, settings()).unwrap();
+    let mut declared = SingleShooting::new(Bounded::<1>, settings()).unwrap();
+    let layout = plain.layout();
+    assert_eq!((layout.nd, layout.nf), (1, 1));
+    // An arbitrary point: inputs, dummies and multipliers all away from their roots.
+    let u: Vec<f64> = (0..layout.dim())
+        .map(|k| 0.3 + 0.1 * ((k * 7) % 5) as f64)
+        .collect();
+    let (mut a, mut b) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+    plain.evaluate_residual(0.0, &[0.4], &u, &mut a).unwrap();
+    declared.evaluate_residual(0.0, &[0.4], &u, &mut b).unwrap();
+    assert!(a.iter().all(|v| v.is_finite() && *v != 0.0), "{a:?}");
+    assert_eq!(a, b);
+}
