@@ -675,10 +675,11 @@ impl Candidate<'_> {
 
 /// One trajectory's expansion along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ: the rates
 /// `(T(G(U̇₀)) − T)/h + Σⱼ yⱼ·(T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h` into `rate`, with `stored` = T,
-/// `base` = T(G(U̇₀)) and `response(j)` = T(G(U̇₀ + vⱼ)). Eight values at a time, their sums
+/// `base` = T(G(U̇₀)) and `response(j)` = T(G(U̇₀ + vⱼ)). Sixteen values at a time, their sums
 /// held across the responses, so that each rate is stored once (a pass per response stored each
 /// ten times; scattered into U, the closed-form dummies' rates were the update's slowest loop
-/// outside the evaluations and GMRES).
+/// outside the evaluations and GMRES). Sixteen rather than eight halves the fetches of each
+/// response's slice (0.8 % of the mobile robot's update in instructions); thirty-two spills.
 fn expand<'r>(
     rate: &mut [f64],
     stored: &[f64],
@@ -687,7 +688,7 @@ fn expand<'r>(
     coefficients: &[f64],
     h: f64,
 ) {
-    const W: usize = 8;
+    const W: usize = 16;
     let inv_h = 1.0 / h;
     let whole = rate.len() / W * W;
     for start in (0..whole).step_by(W) {

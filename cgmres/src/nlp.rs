@@ -405,22 +405,32 @@ impl Nlp {
         let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
         let (nd, nf) = O::STAGE_METHODS.unwrap_or((self.layout.nd, self.layout.nf));
         let (sd, nu) = (O::NU + 2 * nd + O::NC + nf, O::NU);
-        for i in 0..self.layout.stages {
+        let Nlp {
+            xs,
+            stepper,
+            layout,
+            ..
+        } = self;
+        // xᵢ and xᵢ₊₁ as consecutive chunks: no index arithmetic or checks on the recursion.
+        let mut states = xs[..(layout.stages + 1) * nx].chunks_exact_mut(nx.max(1));
+        let Some(mut xi) = states.next() else {
+            return;
+        };
+        debug_assert!(u.len() >= layout.stages * sd);
+        let inputs = u.chunks_exact(sd.max(1));
+        for (i, (xn, ui)) in states.zip(inputs).enumerate() {
             let ti = t + i as f64 * dtau;
-            let (done, rest) = self.xs.split_at_mut((i + 1) * nx);
-            let xi = &done[i * nx..];
-            let xn = &mut rest[..nx];
-            let ui = &u[i * sd..i * sd + nu];
+            let ui = &ui[..nu];
             let wi = &w[i * stride..(i + 1) * stride];
             let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
             // Slices of the fixed length NX, so that these loops unroll.
             let next = (i + 1) * nx;
             let offset = offsets.map(|d| &d[next..][..nx]);
-            self.stepper
-                .forward(ocp, i, ti, dtau, xi, ui, wi, time, offset, xn);
+            stepper.forward(ocp, i, ti, dtau, xi, ui, wi, time, offset, xn);
             if let Some((xs, x_defect)) = &mut pinned {
                 pin(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
             }
+            xi = xn;
         }
     }
 
