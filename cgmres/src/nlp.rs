@@ -479,8 +479,8 @@ impl Nlp {
     /// same error, naming the stage).
     ///
     /// With `kept = Some((index, full))`, F goes to `full` and only its rows `index` are formed,
-    /// `out[k]` from row `index[k]` (the condensed operator's product, in one pass); only those
-    /// rows are checked.
+    /// `out[k]` from row `index[k]` (the condensed operator's product); only those rows are
+    /// checked, by their quotients (so a quotient that overflows is the same error).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn difference_quotient<O: Ocp>(
         &mut self,

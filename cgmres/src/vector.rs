@@ -298,8 +298,9 @@ pub(crate) fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
     }
 }
 
-/// `out[k] = (y[index[k]] − base[index[k]])/h`; the position in `y` of a non-finite entry
-/// among those read, if any (checked in the same pass, as in [`quotient`]).
+/// `out[k] = (y[index[k]] − base[index[k]])/h`, `base` finite; the position in `y` of the first
+/// row read whose quotient is not finite (a non-finite entry, or a quotient that overflows), if
+/// any.
 #[inline]
 pub(crate) fn gather_quotient(
     index: &[usize],
@@ -309,17 +310,14 @@ pub(crate) fn gather_quotient(
     out: &mut [f64],
 ) -> Option<usize> {
     let inv_h = 1.0 / h;
-    let mut bad = false;
+    // Of `y`'s length, so that one check covers both reads.
+    let base = &base[..y.len()];
     for (o, &i) in out.iter_mut().zip(index) {
-        let yi = y[i];
-        bad |= !yi.is_finite();
-        *o = (yi - base[i]) * inv_h;
+        *o = (y[i] - base[i]) * inv_h;
     }
-    if bad {
-        index.iter().copied().find(|&i| !y[i].is_finite())
-    } else {
-        None
-    }
+    // A non-finite entry read gives a non-finite quotient (`base` is finite): the check runs
+    // over the quotients, in a pass that vectorises, rather than at every gathered entry.
+    first_non_finite(out).map(|k| index[k])
 }
 
 #[cfg(test)]
@@ -412,6 +410,12 @@ mod tests {
         assert_eq!(
             gather_quotient(&[0, 2, 3], &y, &base, 0.5, &mut [0.0; 3]),
             Some(2)
+        );
+        // Finite entries whose quotient overflows count too.
+        let (y, base) = ([0.0, f64::MAX], [0.0, -f64::MAX]);
+        assert_eq!(
+            gather_quotient(&[0, 1], &y, &base, 0.5, &mut [0.0; 2]),
+            Some(1)
         );
     }
 }
