@@ -3,6 +3,8 @@
 use alloc::vec::Vec;
 use core::ops::Range;
 
+use crate::vector::KeptRows;
+
 /// Per stage, U holds `[u (NU) | s (ND) | μ_C (NC) | μ_D (ND) | ν (NF)]`: inputs, dummy inputs,
 /// the equality constraints' multipliers, the dummy constraints' multipliers and the
 /// semi-smooth inequalities' multipliers. F has the same layout:
@@ -25,6 +27,7 @@ pub struct Layout {
 
 impl Layout {
     /// Unknowns per stage.
+    #[inline(always)]
     pub fn stage_dim(&self) -> usize {
         self.nu + 2 * self.nd + self.nc + self.nf
     }
@@ -81,7 +84,19 @@ impl Layout {
 /// The unknowns GMRES sees: all of them, or, with the dummy inputs and their multipliers
 /// condensed out (`condensed`), `[u | μ_C | ν]` per stage.
 impl Layout {
+    /// The kept rows, with their blocks per stage (constants where this layout's sizes are).
+    #[inline(always)]
+    pub(crate) fn kept_rows<'a>(&self, index: &'a [usize], condensed: bool) -> KeptRows<'a> {
+        KeptRows {
+            index,
+            blocks: self.kept_blocks(condensed),
+            stride: self.stage_dim(),
+            stages: self.stages,
+        }
+    }
+
     /// The kept blocks of a stage: (offset in the stage, length).
+    #[inline(always)]
     fn kept_blocks(&self, condensed: bool) -> [(usize, usize); 3] {
         if condensed {
             [
@@ -111,7 +126,7 @@ impl Layout {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vector::{gather, scatter_add, step_kept};
+    use crate::vector::{gather, gather_quotient_blocks, scatter_add, step_blocks, step_kept};
 
     #[test]
     fn ranges_tile_each_stage() {
@@ -157,5 +172,46 @@ mod tests {
         assert_eq!(stepped, expected);
         step_kept(&l.kept_indices(false), &full, &full, 0.5, &mut stepped);
         assert_eq!(stepped, full.iter().map(|f| 1.5 * f).collect::<Vec<_>>());
+    }
+
+    /// The block kernels of the condensed product give, row for row and bit for bit, what the
+    /// index kernels give, terminal rows included.
+    #[test]
+    fn the_block_kernels_match_the_index_kernels() {
+        let l = Layout {
+            nu: 2,
+            nd: 1,
+            nc: 3,
+            nf: 2,
+            stages: 4,
+            terminal: 2,
+        };
+        let index = l.kept_indices(true);
+        let rows = l.kept_rows(&index, true);
+        let y: Vec<f64> = (0..l.dim()).map(|v| (v as f64 * 0.37).sin()).collect();
+        let base: Vec<f64> = (0..l.dim()).map(|v| (v as f64 * 0.11).cos()).collect();
+        let h = 1e-3;
+        let mut by_blocks = vec![0.0; index.len()];
+        assert_eq!(
+            gather_quotient_blocks(rows, &y, &base, h, &mut by_blocks),
+            None
+        );
+        let by_index: Vec<f64> = index
+            .iter()
+            .map(|&i| (y[i] - base[i]) * (1.0 / h))
+            .collect();
+        assert_eq!(by_blocks, by_index);
+        let kept: Vec<f64> = (0..index.len()).map(|k| k as f64 - 3.5).collect();
+        let (mut a, mut b) = (vec![0.0; l.dim()], vec![0.0; l.dim()]);
+        step_blocks(rows, &base, &kept, 0.25, &mut a);
+        step_kept(&index, &base, &kept, 0.25, &mut b);
+        assert_eq!(a, b);
+        // The first non-finite quotient names its row in U's layout: a terminal row here.
+        let mut bad = y.clone();
+        bad[l.dim() - 1] = f64::NAN;
+        assert_eq!(
+            gather_quotient_blocks(rows, &bad, &base, h, &mut by_blocks),
+            Some(l.dim() - 1)
+        );
     }
 }

@@ -47,7 +47,9 @@ use crate::recovery::{
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
-use crate::vector::{advance, dot, first_non_finite, gather, norm, scatter_add, step_kept};
+use crate::vector::{
+    advance, dot, first_non_finite, gather, norm, scatter_add, step_blocks, step_kept,
+};
 
 /// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
 ///
@@ -608,10 +610,16 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     }
 
     fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        // Every unknown kept, or the closed-form dummies' rows condensed out: the kept rows by
+        // their blocks, constants where the model fixes its stage layout.
+        let all = self.kept.len() == self.u.len();
+        let rows = self.nlp.stage_layout::<O>().kept_rows(self.kept, true);
         if let Some(p) = self.blocks.as_deref_mut() {
             p.step(self.u, v, self.h, self.u_trial);
-        } else {
+        } else if all {
             step_kept(self.kept, self.u, v, self.h, self.u_trial);
+        } else {
+            step_blocks(rows, self.u, v, self.h, self.u_trial);
         }
         let mut traj = Trajectory::Offset {
             x_offset: self.offset_x,
@@ -620,7 +628,6 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
         };
         // Every unknown kept: the quotient goes straight to `out`; otherwise F goes to `y` and
         // only the kept rows are formed.
-        let all = self.kept.len() == self.u.len();
         let kept = (!all).then_some((self.kept, &mut *self.y));
         self.nlp.difference_quotient(
             self.ocp,

@@ -20,7 +20,7 @@ use crate::integrator::Stepper;
 use crate::layout::Layout;
 use crate::ocp::{Ocp, QuadraticModel};
 use crate::settings::Integrator;
-use crate::vector::{first_non_finite, gather_quotient, quotient};
+use crate::vector::{first_non_finite, gather_quotient_blocks, quotient};
 use alloc::{vec, vec::Vec};
 
 /// Up to this many states, the stage loop sums H_x in a local array (see `evaluate_unchecked`).
@@ -215,6 +215,20 @@ impl Nlp {
         Ok(())
     }
 
+    /// The layout with the stage sizes as constants where the model fixes them (NU, NC, and
+    /// the methods' numbers of `Ocp::STAGE_METHODS`), so that loops over stages unroll.
+    #[inline(always)]
+    pub(crate) fn stage_layout<O: Ocp>(&self) -> Layout {
+        let (nd, nf) = O::STAGE_METHODS.unwrap_or((self.layout.nd, self.layout.nf));
+        Layout {
+            nu: O::NU,
+            nc: O::NC,
+            nd,
+            nf,
+            ..self.layout
+        }
+    }
+
     pub(crate) fn specs(&self) -> &[Inequality] {
         &self.specs
     }
@@ -403,8 +417,7 @@ impl Nlp {
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
-        let (nd, nf) = O::STAGE_METHODS.unwrap_or((self.layout.nd, self.layout.nf));
-        let (sd, nu) = (O::NU + 2 * nd + O::NC + nf, O::NU);
+        let (sd, nu) = (self.stage_layout::<O>().stage_dim(), O::NU);
         let Nlp {
             xs,
             stepper,
@@ -479,8 +492,9 @@ impl Nlp {
     /// same error, naming the stage).
     ///
     /// With `kept = Some((index, full))`, F goes to `full` and only its rows `index` are formed,
-    /// `out[k]` from row `index[k]` (the condensed operator's product); only those rows are
-    /// checked, by their quotients (so a quotient that overflows is the same error).
+    /// `out[k]` from row `index[k]`: the condensed operator's product, whose rows are the stage
+    /// layout's condensed blocks (copied whole). Only those rows are checked, by their quotients
+    /// (so a quotient that overflows is the same error).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn difference_quotient<O: Ocp>(
         &mut self,
@@ -502,7 +516,8 @@ impl Nlp {
             }
             Some((index, full)) => {
                 self.evaluate_unchecked(ocp, t, dtau, x0, u, traj, full)?;
-                gather_quotient(index, full, base, h, out)
+                let rows = self.stage_layout::<O>().kept_rows(index, true);
+                gather_quotient_blocks(rows, full, base, h, out)
             }
         };
         match bad {
@@ -528,6 +543,8 @@ impl Nlp {
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let n = self.layout.stages;
+        // The stage layout's sizes, constants where the model fixes its methods' numbers.
+        let stage = self.stage_layout::<O>();
         let Nlp {
             layout,
             stepper,
@@ -577,10 +594,7 @@ impl Nlp {
         };
         // Each stage's unknowns and rows split once, in U's stage layout; the rows and buffers
         // the stage loop reads as slices of their fixed lengths, bound once.
-        // The stage layout's sizes, constants where the model fixes its methods' numbers.
-        let (nd, nf) = O::STAGE_METHODS.unwrap_or((layout.nd, layout.nf));
-        let (nu, nc) = (O::NU, O::NC);
-        let sd = nu + 2 * nd + nc + nf;
+        let (nu, nd, nc, nf, sd) = (stage.nu, stage.nd, stage.nc, stage.nf, stage.stage_dim());
         let (costs, dummy_rows, semismooth) =
             (&rows.costs[..], &rows.dummies[..nd], &rows.semismooth[..nf]);
         let specs = &specs[..];

@@ -298,26 +298,96 @@ pub(crate) fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
     }
 }
 
-/// `out[k] = (y[index[k]] − base[index[k]])/h`, `base` finite; the position in `y` of the first
-/// row read whose quotient is not finite (a non-finite entry, or a quotient that overflows), if
-/// any.
-#[inline]
-pub(crate) fn gather_quotient(
-    index: &[usize],
+/// The rows GMRES keeps of a vector in U's layout: per stage of `stride` values the `blocks`
+/// (offset in the stage, length), then every value after the `stages` stages; `index` lists the
+/// same rows one by one. Kernels given the blocks as constants (the stage layout of a model that
+/// fixes its methods, see `Ocp::STAGE_METHODS`) copy each block whole.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct KeptRows<'a> {
+    pub(crate) index: &'a [usize],
+    pub(crate) blocks: [(usize, usize); 3],
+    pub(crate) stride: usize,
+    pub(crate) stages: usize,
+}
+
+impl KeptRows<'_> {
+    /// The kept rows of a stage.
+    #[inline(always)]
+    fn per_stage(&self) -> usize {
+        self.blocks.iter().map(|b| b.1).sum()
+    }
+}
+
+/// [`gather_quotient`] by the blocks of `kept`: `out` = (y − base)/h on the kept rows, in their
+/// order; the position in `y` of the first row whose quotient is not finite, if any.
+#[inline(always)]
+pub(crate) fn gather_quotient_blocks(
+    kept: KeptRows<'_>,
     y: &[f64],
     base: &[f64],
     h: f64,
     out: &mut [f64],
 ) -> Option<usize> {
     let inv_h = 1.0 / h;
-    // Of `y`'s length, so that one check covers both reads.
-    let base = &base[..y.len()];
-    for (o, &i) in out.iter_mut().zip(index) {
-        *o = (y[i] - base[i]) * inv_h;
+    let (stride, width) = (kept.stride, kept.per_stage());
+    debug_assert_eq!(kept.index.len(), out.len());
+    debug_assert_eq!(
+        out.len() - kept.stages * width,
+        y.len() - kept.stages * stride
+    );
+    let (ys, y_tail) = y.split_at(kept.stages * stride);
+    let (bs, b_tail) = base.split_at(kept.stages * stride);
+    let (os, o_tail) = out.split_at_mut(kept.stages * width);
+    let stages = ys
+        .chunks_exact(stride.max(1))
+        .zip(bs.chunks_exact(stride.max(1)))
+        .zip(os.chunks_exact_mut(width.max(1)));
+    for ((ys, bs), os) in stages {
+        let mut at = 0;
+        for &(start, len) in &kept.blocks {
+            let (yb, bb) = (&ys[start..start + len], &bs[start..start + len]);
+            for ((o, y), b) in os[at..at + len].iter_mut().zip(yb).zip(bb) {
+                *o = (y - b) * inv_h;
+            }
+            at += len;
+        }
     }
-    // A non-finite entry read gives a non-finite quotient (`base` is finite): the check runs
-    // over the quotients, in a pass that vectorises, rather than at every gathered entry.
-    first_non_finite(out).map(|k| index[k])
+    for ((o, y), b) in o_tail.iter_mut().zip(y_tail).zip(b_tail) {
+        *o = (y - b) * inv_h;
+    }
+    first_non_finite(out).map(|k| kept.index[k])
+}
+
+/// [`step_kept`] by the blocks of `kept`: `out = base`, then `scale·kept_values` added to the
+/// kept rows.
+#[inline(always)]
+pub(crate) fn step_blocks(
+    kept: KeptRows<'_>,
+    base: &[f64],
+    kept_values: &[f64],
+    scale: f64,
+    out: &mut [f64],
+) {
+    out.copy_from_slice(base);
+    let (stride, width) = (kept.stride, kept.per_stage());
+    debug_assert_eq!(kept.index.len(), kept_values.len());
+    let (os, o_tail) = out.split_at_mut(kept.stages * stride);
+    let (ks, k_tail) = kept_values.split_at(kept.stages * width);
+    let stages = os
+        .chunks_exact_mut(stride.max(1))
+        .zip(ks.chunks_exact(width.max(1)));
+    for (os, ks) in stages {
+        let mut at = 0;
+        for &(start, len) in &kept.blocks {
+            for (o, k) in os[start..start + len].iter_mut().zip(&ks[at..at + len]) {
+                *o += scale * k;
+            }
+            at += len;
+        }
+    }
+    for (o, k) in o_tail.iter_mut().zip(k_tail) {
+        *o += scale * k;
+    }
 }
 
 #[cfg(test)]
@@ -399,22 +469,35 @@ mod tests {
         }
     }
 
+    /// One stage of four rows, keeping `blocks`.
+    fn one_stage<'a>(index: &'a [usize], blocks: [(usize, usize); 3]) -> KeptRows<'a> {
+        KeptRows {
+            index,
+            blocks,
+            stride: 4,
+            stages: 1,
+        }
+    }
+
     #[test]
     fn a_gathered_quotient_reads_only_its_rows() {
         let (y, base) = ([2.0, f64::NAN, 5.0, 9.0], [1.0; 4]);
         let mut out = [0.0; 2];
         // Row 1 is not read: its NaN does not count.
-        assert_eq!(gather_quotient(&[2, 3], &y, &base, 0.5, &mut out), None);
+        let rows = one_stage(&[2, 3], [(2, 2), (0, 0), (0, 0)]);
+        assert_eq!(gather_quotient_blocks(rows, &y, &base, 0.5, &mut out), None);
         assert_eq!(out, [8.0, 16.0]);
         let y = [2.0, f64::NAN, f64::INFINITY, 9.0];
+        let rows = one_stage(&[0, 2, 3], [(0, 1), (2, 2), (0, 0)]);
         assert_eq!(
-            gather_quotient(&[0, 2, 3], &y, &base, 0.5, &mut [0.0; 3]),
+            gather_quotient_blocks(rows, &y, &base, 0.5, &mut [0.0; 3]),
             Some(2)
         );
         // Finite entries whose quotient overflows count too.
-        let (y, base) = ([0.0, f64::MAX], [0.0, -f64::MAX]);
+        let (y, base) = ([0.0, f64::MAX, 0.0, 0.0], [0.0, -f64::MAX, 0.0, 0.0]);
+        let rows = one_stage(&[0, 1], [(0, 2), (0, 0), (0, 0)]);
         assert_eq!(
-            gather_quotient(&[0, 1], &y, &base, 0.5, &mut [0.0; 2]),
+            gather_quotient_blocks(rows, &y, &base, 0.5, &mut [0.0; 2]),
             Some(1)
         );
     }
