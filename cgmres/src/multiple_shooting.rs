@@ -48,7 +48,7 @@ use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
 use crate::vector::{
-    advance, dot, first_non_finite, gather, norm, scatter_add, step_blocks, step_kept,
+    advance, dot, expand, first_non_finite, gather, norm, scatter_add, step_blocks, step_kept,
 };
 
 /// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
@@ -677,51 +677,6 @@ impl Candidate<'_> {
         advance(self.xs, self.xs_dot, dt, xs);
         advance(self.ls, self.ls_dot, dt, ls);
         xs[..self.x.len()].copy_from_slice(self.x);
-    }
-}
-
-/// One trajectory's expansion along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ: the rates
-/// `(T(G(U̇₀)) − T)/h + Σⱼ yⱼ·(T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h` into `rate`, with `stored` = T,
-/// `base` = T(G(U̇₀)) and `response(j)` = T(G(U̇₀ + vⱼ)). Sixteen values at a time, their sums
-/// held across the responses, so that each rate is stored once (a pass per response stored each
-/// ten times; scattered into U, the closed-form dummies' rates were the update's slowest loop
-/// outside the evaluations and GMRES). Sixteen rather than eight halves the fetches of each
-/// response's slice (0.8 % of the mobile robot's update in instructions); thirty-two spills.
-fn expand<'r>(
-    rate: &mut [f64],
-    stored: &[f64],
-    base: &[f64],
-    response: impl Fn(usize) -> &'r [f64],
-    coefficients: &[f64],
-    h: f64,
-) {
-    const W: usize = 16;
-    let inv_h = 1.0 / h;
-    let whole = rate.len() / W * W;
-    for start in (0..whole).step_by(W) {
-        let at = start..start + W;
-        let rate: &mut [f64; W] = (&mut rate[at.clone()]).try_into().unwrap();
-        let old: &[f64; W] = stored[at.clone()].try_into().unwrap();
-        let b: &[f64; W] = base[at.clone()].try_into().unwrap();
-        let mut acc = [0.0; W];
-        for k in 0..W {
-            acc[k] = (b[k] - old[k]) * inv_h;
-        }
-        for (j, &y) in coefficients.iter().enumerate() {
-            let r: &[f64; W] = response(j)[at.clone()].try_into().unwrap();
-            let c = y * inv_h;
-            for k in 0..W {
-                acc[k] += c * (r[k] - b[k]);
-            }
-        }
-        *rate = acc;
-    }
-    for e in whole..rate.len() {
-        let mut acc = (base[e] - stored[e]) * inv_h;
-        for (j, &y) in coefficients.iter().enumerate() {
-            acc += y * inv_h * (response(j)[e] - base[e]);
-        }
-        rate[e] = acc;
     }
 }
 

@@ -298,6 +298,84 @@ pub(crate) fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
     }
 }
 
+/// One trajectory's expansion along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ: the rates
+/// `(T(G(U̇₀)) − T)/h + Σⱼ yⱼ·(T(G(U̇₀ + vⱼ)) − T(G(U̇₀)))/h` into `rate`, with `stored` = T,
+/// `base` = T(G(U̇₀)) and `response(j)` = T(G(U̇₀ + vⱼ)). Sixteen values at a time, their sums
+/// held across the responses, so that each rate is stored once (a pass per response stored each
+/// ten times; scattered into U, the closed-form dummies' rates were the update's slowest loop
+/// outside the evaluations and GMRES). Sixteen rather than eight halves the fetches of each
+/// response's slice (0.8 % of the mobile robot's update in instructions); thirty-two spills.
+/// Where the CPU has AVX, in four-lane registers (the same operations on each value, so the
+/// same bits).
+pub(crate) fn expand<'r>(
+    rate: &mut [f64],
+    stored: &[f64],
+    base: &[f64],
+    response: impl Fn(usize) -> &'r [f64],
+    coefficients: &[f64],
+    h: f64,
+) {
+    #[cfg(all(feature = "std", target_arch = "x86_64"))]
+    if std::is_x86_feature_detected!("avx") {
+        // SAFETY: this CPU has AVX.
+        return unsafe { expand_avx(rate, stored, base, response, coefficients, h) };
+    }
+    expand_lanes(rate, stored, base, response, coefficients, h)
+}
+
+/// [`expand`] compiled for AVX. Safety: the CPU must have AVX.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+#[target_feature(enable = "avx")]
+unsafe fn expand_avx<'r>(
+    rate: &mut [f64],
+    stored: &[f64],
+    base: &[f64],
+    response: impl Fn(usize) -> &'r [f64],
+    coefficients: &[f64],
+    h: f64,
+) {
+    expand_lanes(rate, stored, base, response, coefficients, h)
+}
+
+#[inline(always)]
+fn expand_lanes<'r>(
+    rate: &mut [f64],
+    stored: &[f64],
+    base: &[f64],
+    response: impl Fn(usize) -> &'r [f64],
+    coefficients: &[f64],
+    h: f64,
+) {
+    const W: usize = 16;
+    let inv_h = 1.0 / h;
+    let whole = rate.len() / W * W;
+    for start in (0..whole).step_by(W) {
+        let at = start..start + W;
+        let rate: &mut [f64; W] = (&mut rate[at.clone()]).try_into().unwrap();
+        let old: &[f64; W] = stored[at.clone()].try_into().unwrap();
+        let b: &[f64; W] = base[at.clone()].try_into().unwrap();
+        let mut acc = [0.0; W];
+        for k in 0..W {
+            acc[k] = (b[k] - old[k]) * inv_h;
+        }
+        for (j, &y) in coefficients.iter().enumerate() {
+            let r: &[f64; W] = response(j)[at.clone()].try_into().unwrap();
+            let c = y * inv_h;
+            for k in 0..W {
+                acc[k] += c * (r[k] - b[k]);
+            }
+        }
+        *rate = acc;
+    }
+    for e in whole..rate.len() {
+        let mut acc = (base[e] - stored[e]) * inv_h;
+        for (j, &y) in coefficients.iter().enumerate() {
+            acc += y * inv_h * (response(j)[e] - base[e]);
+        }
+        rate[e] = acc;
+    }
+}
+
 /// The rows GMRES keeps of a vector in U's layout: per stage of `stride` values the `blocks`
 /// (offset in the stage, length), then every value after the `stages` stages; `index` lists the
 /// same rows one by one. Kernels given the blocks as constants (the stage layout of a model that
@@ -432,6 +510,27 @@ mod tests {
             let fast = unsafe { lanes::avx::subtract_dot(a, &v, &mut w_fast, None) };
             assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits));
             assert_eq!(w_fast, w);
+            // The expansion, over three responses (n − 3 rates: a tail past the sixteens).
+            let m = n - 3;
+            let responses = [&v[..m], &u[..m], &w[..m]];
+            let (y, stored) = ([0.3, -1.2, 2.5], &u[3..]);
+            let (mut slow, mut fast) = (vec![0.0; m], vec![0.0; m]);
+            expand_lanes(&mut slow, stored, &v[3..], |j| responses[j], &y, 1e-8);
+            // SAFETY: as above.
+            unsafe { expand_avx(&mut fast, stored, &v[3..], |j| responses[j], &y, 1e-8) };
+            assert_eq!(fast, slow);
+            let direct: Vec<f64> = (0..m)
+                .map(|e| {
+                    let mut acc = (v[3 + e] - stored[e]) * 1e8;
+                    for (j, r) in responses.iter().enumerate() {
+                        acc += y[j] * 1e8 * (r[e] - v[3 + e]);
+                    }
+                    acc
+                })
+                .collect();
+            for (a, b) in slow.iter().zip(&direct) {
+                assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} {b}");
+            }
         }
     }
 
