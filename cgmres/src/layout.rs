@@ -128,16 +128,21 @@ mod tests {
     use super::*;
     use crate::vector::{gather, gather_quotient_blocks, scatter_add, step_blocks, step_kept};
 
-    #[test]
-    fn ranges_tile_each_stage() {
-        let l = Layout {
+    /// Four stages with every kind of unknown, and `terminal` terminal multipliers.
+    fn every_kind(terminal: usize) -> Layout {
+        Layout {
             nu: 2,
             nd: 1,
             nc: 3,
             nf: 2,
             stages: 4,
-            terminal: 0,
-        };
+            terminal,
+        }
+    }
+
+    #[test]
+    fn ranges_tile_each_stage() {
+        let l = every_kind(0);
         assert_eq!(l.stage_dim(), 9);
         assert_eq!(l.dim(), 36);
         for i in 0..4 {
@@ -178,14 +183,7 @@ mod tests {
     /// index kernels give, terminal rows included.
     #[test]
     fn the_block_kernels_match_the_index_kernels() {
-        let l = Layout {
-            nu: 2,
-            nd: 1,
-            nc: 3,
-            nf: 2,
-            stages: 4,
-            terminal: 2,
-        };
+        let l = every_kind(2);
         let index = l.kept_indices(true);
         let rows = l.kept_rows(&index, true);
         let y: Vec<f64> = (0..l.dim()).map(|v| (v as f64 * 0.37).sin()).collect();
