@@ -47,16 +47,21 @@ impl Model for PendulumModel {
     }
 }
 
-#[test]
-fn pendulum() {
-    let derived = Pendulum {
+/// The derived pendulum with the oracle's parameters.
+fn derived_pendulum() -> Pendulum {
+    Pendulum {
         g: G,
         l: 0.7,
         m: 1.3,
         b: 0.1,
         q: [2.0, 0.5],
         r: 0.3,
-    };
+    }
+}
+
+#[test]
+fn pendulum() {
+    let derived = derived_pendulum();
     let oracle = Auto(PendulumModel);
     let mut rng = Lcg(1);
     for _ in 0..200 {
@@ -201,11 +206,16 @@ impl Model for RobotModel {
     }
 }
 
+/// The derived mobile robot with barrier obstacles, at the benchmark's obstacles.
+fn barrier_robot() -> MobileRobot {
+    MobileRobot {
+        obstacles: [1.0, 0.25, 0.5, 2.0, -0.25, 0.5],
+    }
+}
+
 #[test]
 fn mobile_robot_matches() {
-    let derived = MobileRobot {
-        obstacles: [1.0, 0.25, 0.5, 2.0, -0.25, 0.5],
-    };
+    let derived = barrier_robot();
     let oracle = Auto(RobotModel);
     let mut rng = Lcg(3);
     for _ in 0..200 {
@@ -258,20 +268,10 @@ fn stage_methods<O: Ocp>(ocp: &O) -> (Option<(usize, usize)>, (usize, usize)) {
 
 #[test]
 fn stage_methods_are_declared() {
-    let robot = MobileRobot {
-        obstacles: [1.0, 0.25, 0.5, 2.0, -0.25, 0.5],
-    };
+    let robot = barrier_robot();
     let fb_robot = cgmres_examples::problems::mobile_robot::MobileRobot::default();
-    let pendulum = Pendulum {
-        g: G,
-        l: 0.7,
-        m: 1.3,
-        b: 0.1,
-        q: [1.0, 0.1],
-        r: 0.01,
-    };
     for (model, (declared, counted), expected) in [
-        ("pendulum", stage_methods(&pendulum), (0, 0)),
+        ("pendulum", stage_methods(&derived_pendulum()), (0, 0)),
         ("hexacopter", stage_methods(&hexacopter()), (6, 0)),
         ("mobile robot, barriers", stage_methods(&robot), (2, 0)),
         (

@@ -197,11 +197,10 @@ pub(crate) struct Rows {
     pub(crate) semismooth: Vec<SemiSmoothRow>,
 }
 
-/// Inequality `j`, the `k`-th with a dummy input, of weight `r`.
+/// Inequality `j`, with a dummy input, of weight `r` (the k-th dummy is `Rows::dummies[k]`).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct DummyRow {
     pub(crate) j: usize,
-    pub(crate) k: usize,
     psi: Psi,
     r: f64,
 }
@@ -265,12 +264,14 @@ impl Rows {
             let weight = spec.method.weight();
             match *role {
                 Role::Cost => self.costs.push(j),
-                Role::Dummy(k) => self.dummies.push(DummyRow {
-                    j,
-                    k,
-                    psi: Psi::of(spec),
-                    r: weight,
-                }),
+                Role::Dummy(k) => {
+                    debug_assert_eq!(k, self.dummies.len());
+                    self.dummies.push(DummyRow {
+                        j,
+                        psi: Psi::of(spec),
+                        r: weight,
+                    })
+                }
                 Role::SemiSmooth(k) => {
                     debug_assert_eq!(k, self.semismooth.len());
                     self.semismooth.push(SemiSmoothRow {

@@ -610,15 +610,15 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     }
 
     fn apply(&mut self, v: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        // Every unknown kept, or the closed-form dummies' rows condensed out: the kept rows by
-        // their blocks, constants where the model fixes its stage layout.
+        // Every unknown kept, or the closed-form dummies' rows condensed out: then the kept
+        // rows by their blocks, constants where the model fixes its stage layout.
         let all = self.kept.len() == self.u.len();
-        let rows = self.nlp.stage_layout::<O>().kept_rows(self.kept, true);
         if let Some(p) = self.blocks.as_deref_mut() {
             p.step(self.u, v, self.h, self.u_trial);
         } else if all {
             step_kept(self.kept, self.u, v, self.h, self.u_trial);
         } else {
+            let rows = self.nlp.stage_layout::<O>().kept_rows(self.kept, true);
             step_blocks(rows, self.u, v, self.h, self.u_trial);
         }
         let mut traj = Trajectory::Offset {

@@ -302,8 +302,8 @@ impl Nlp {
             let w0 = &grids[slot].w[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, ui, w0, &mut z[..O::NI]);
             let stage = &mut out[i * nd * nu..(i + 1) * nd * nu];
-            for d in &rows.dummies {
-                let c = &mut stage[d.k * nu..(d.k + 1) * nu];
+            // One chunk of NU per dummy (none without inputs: nothing to couple).
+            for (d, c) in rows.dummies.iter().zip(stage.chunks_exact_mut(nu.max(1))) {
                 c.fill(0.0);
                 z_weights[d.j] = d.slope(z[d.j]);
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, c);

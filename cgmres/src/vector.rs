@@ -396,8 +396,9 @@ impl KeptRows<'_> {
     }
 }
 
-/// [`gather_quotient`] by the blocks of `kept`: `out` = (y − base)/h on the kept rows, in their
-/// order; the position in `y` of the first row whose quotient is not finite, if any.
+/// `out[k] = (y[i] − base[i])/h` for the k-th kept row i, by the blocks of `kept`, `base` finite;
+/// the position in `y` of the first kept row whose quotient is not finite (a non-finite entry,
+/// or a quotient that overflows), if any. The check is a pass over `out` that vectorises.
 #[inline(always)]
 pub(crate) fn gather_quotient_blocks(
     kept: KeptRows<'_>,
