@@ -4,7 +4,9 @@
 use crate::error::Error;
 use crate::math;
 use crate::status::GmresInfo;
-use crate::vector::{axpy, dot, first_non_finite, norm, subtract_dot, subtract_dot_self};
+use crate::vector::{
+    axpy, combine, dot, first_non_finite, norm, scale, subtract_dot, subtract_dot_self,
+};
 use alloc::{vec, vec::Vec};
 
 /// A square linear operator y = A·x, known only through its action.
@@ -232,8 +234,7 @@ impl MatrixFreeGmres {
                 self.last_norm = hnext;
                 break;
             }
-            let inv = 1.0 / hnext;
-            w.iter_mut().for_each(|wi| *wi *= inv);
+            scale(1.0 / hnext, w);
         }
         // Back substitution on the k × k upper triangle.
         for i in (0..k).rev() {
@@ -248,9 +249,7 @@ impl MatrixFreeGmres {
             self.y[i] = acc / d;
         }
         self.last = k;
-        for (yi, vi) in self.y[..k].iter().zip(self.basis.chunks_exact(n)) {
-            axpy(*yi, vi, x);
-        }
+        combine(&self.y[..k], &self.basis, x);
         if first_non_finite(x).is_some() {
             return Err(Error::GmresBreakdown { iteration: k });
         }

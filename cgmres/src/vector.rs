@@ -208,6 +208,34 @@ fn total(acc: &[f64; 8]) -> f64 {
     ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]))
 }
 
+/// A kernel written once in portable Rust, compiled twice: for the baseline and, run where the
+/// CPU has it, for AVX: the same operations in the same order on wider registers (no FMA), so
+/// the same bits either way. `avx_kernel! { DOCS fn name / portable(args) BODY }` defines
+/// `name` (dispatching) and `portable` (the baseline, for tests).
+macro_rules! avx_kernel {
+    ($(#[$doc:meta])* $vis:vis fn $name:ident / $portable:ident $(<$lt:lifetime>)?
+        ($($arg:ident : $ty:ty),* $(,)?) $body:block) => {
+        $(#[$doc])*
+        #[inline]
+        $vis fn $name $(<$lt>)? ($($arg: $ty),*) {
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            if std::is_x86_feature_detected!("avx") {
+                /// Safety: the CPU must have AVX.
+                #[target_feature(enable = "avx")]
+                unsafe fn avx $(<$lt>)? ($($arg: $ty),*) {
+                    $portable($($arg),*)
+                }
+                // SAFETY: this CPU has AVX.
+                return unsafe { avx($($arg),*) };
+            }
+            $portable($($arg),*)
+        }
+
+        #[inline(always)]
+        fn $portable $(<$lt>)? ($($arg: $ty),*) $body
+    };
+}
+
 /// `‖a‖₂`.
 #[inline]
 pub(crate) fn norm(a: &[f64]) -> f64 {
@@ -219,6 +247,43 @@ pub(crate) fn norm(a: &[f64]) -> f64 {
 pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
     for (yi, xi) in y.iter_mut().zip(x) {
         *yi += alpha * xi;
+    }
+}
+
+avx_kernel! {
+    /// `y *= alpha`.
+    pub(crate) fn scale / scale_portable(alpha: f64, y: &mut [f64]) {
+        y.iter_mut().for_each(|yi| *yi *= alpha)
+    }
+}
+
+avx_kernel! {
+    /// `x = Σⱼ y[j]·vⱼ` for the first `y.len()` vectors of `n = x.len()` values laid end to end
+    /// in `basis`: the sums taken in the order of j from zero, sixteen values at a time held
+    /// across the vectors, so that each value of `x` is stored once (the same bits as `x = 0`
+    /// then an [`axpy`] per vector).
+    pub(crate) fn combine / combine_portable(y: &[f64], basis: &[f64], x: &mut [f64]) {
+        const W: usize = 16;
+        let n = x.len();
+        let whole = n / W * W;
+        let vectors = || basis.chunks_exact(n.max(1)).zip(y);
+        for start in (0..whole).step_by(W) {
+            let mut acc = [0.0; W];
+            for (v, &yj) in vectors() {
+                let v: &[f64; W] = v[start..start + W].try_into().unwrap();
+                for k in 0..W {
+                    acc[k] += yj * v[k];
+                }
+            }
+            x[start..start + W].copy_from_slice(&acc);
+        }
+        for e in whole..n {
+            let mut acc = 0.0;
+            for (v, &yj) in vectors() {
+                acc += yj * v[e];
+            }
+            x[e] = acc;
+        }
     }
 }
 
@@ -305,8 +370,8 @@ pub(crate) fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
 /// ten times; scattered into U, the closed-form dummies' rates were the update's slowest loop
 /// outside the evaluations and GMRES). Sixteen rather than eight halves the fetches of each
 /// response's slice (0.8 % of the mobile robot's update in instructions); thirty-two spills.
-/// Where the CPU has AVX, in four-lane registers (the same operations on each value, so the
-/// same bits).
+/// Up to [`HOISTED`] responses, their slices are fetched once rather than at every sixteen
+/// values.
 pub(crate) fn expand<'r>(
     rate: &mut [f64],
     stored: &[f64],
@@ -315,64 +380,79 @@ pub(crate) fn expand<'r>(
     coefficients: &[f64],
     h: f64,
 ) {
-    #[cfg(all(feature = "std", target_arch = "x86_64"))]
-    if std::is_x86_feature_detected!("avx") {
-        // SAFETY: this CPU has AVX.
-        return unsafe { expand_avx(rate, stored, base, response, coefficients, h) };
-    }
-    expand_lanes(rate, stored, base, response, coefficients, h)
-}
-
-/// [`expand`] compiled for AVX. Safety: the CPU must have AVX.
-#[cfg(all(feature = "std", target_arch = "x86_64"))]
-#[target_feature(enable = "avx")]
-unsafe fn expand_avx<'r>(
-    rate: &mut [f64],
-    stored: &[f64],
-    base: &[f64],
-    response: impl Fn(usize) -> &'r [f64],
-    coefficients: &[f64],
-    h: f64,
-) {
-    expand_lanes(rate, stored, base, response, coefficients, h)
-}
-
-#[inline(always)]
-fn expand_lanes<'r>(
-    rate: &mut [f64],
-    stored: &[f64],
-    base: &[f64],
-    response: impl Fn(usize) -> &'r [f64],
-    coefficients: &[f64],
-    h: f64,
-) {
-    const W: usize = 16;
-    let inv_h = 1.0 / h;
-    let whole = rate.len() / W * W;
-    for start in (0..whole).step_by(W) {
-        let at = start..start + W;
-        let rate: &mut [f64; W] = (&mut rate[at.clone()]).try_into().unwrap();
-        let old: &[f64; W] = stored[at.clone()].try_into().unwrap();
-        let b: &[f64; W] = base[at.clone()].try_into().unwrap();
-        let mut acc = [0.0; W];
-        for k in 0..W {
-            acc[k] = (b[k] - old[k]) * inv_h;
+    let m = coefficients.len();
+    if m <= HOISTED {
+        let mut slices: [&[f64]; HOISTED] = [&[]; HOISTED];
+        for (j, s) in slices[..m].iter_mut().enumerate() {
+            *s = response(j);
         }
-        for (j, &y) in coefficients.iter().enumerate() {
-            let r: &[f64; W] = response(j)[at.clone()].try_into().unwrap();
-            let c = y * inv_h;
+        expand_kernel(rate, stored, base, &slices[..m], coefficients, h);
+    } else {
+        let slices = |j| response(j);
+        expand_kernel(rate, stored, base, &slices, coefficients, h);
+    }
+}
+
+/// The responses whose slices [`expand`] fetches once (kmax up to this, beyond the usual).
+const HOISTED: usize = 32;
+
+/// The responses of [`expand`]: its slices, or where there are more, a function giving them.
+trait Responses<'r> {
+    fn response(&self, j: usize) -> &'r [f64];
+}
+
+impl<'r> Responses<'r> for [&'r [f64]] {
+    #[inline(always)]
+    fn response(&self, j: usize) -> &'r [f64] {
+        self[j]
+    }
+}
+
+impl<'r, F: Fn(usize) -> &'r [f64]> Responses<'r> for F {
+    #[inline(always)]
+    fn response(&self, j: usize) -> &'r [f64] {
+        self(j)
+    }
+}
+
+avx_kernel! {
+    /// [`expand`] on the responses `responses`, on AVX where the CPU has it.
+    fn expand_kernel / expand_portable<'r>(
+        rate: &mut [f64],
+        stored: &[f64],
+        base: &[f64],
+        responses: &(impl Responses<'r> + ?Sized),
+        coefficients: &[f64],
+        h: f64,
+    ) {
+        const W: usize = 16;
+        let inv_h = 1.0 / h;
+        let whole = rate.len() / W * W;
+        for start in (0..whole).step_by(W) {
+            let at = start..start + W;
+            let rate: &mut [f64; W] = (&mut rate[at.clone()]).try_into().unwrap();
+            let old: &[f64; W] = stored[at.clone()].try_into().unwrap();
+            let b: &[f64; W] = base[at.clone()].try_into().unwrap();
+            let mut acc = [0.0; W];
             for k in 0..W {
-                acc[k] += c * (r[k] - b[k]);
+                acc[k] = (b[k] - old[k]) * inv_h;
             }
+            for (j, &y) in coefficients.iter().enumerate() {
+                let r: &[f64; W] = responses.response(j)[at.clone()].try_into().unwrap();
+                let c = y * inv_h;
+                for k in 0..W {
+                    acc[k] += c * (r[k] - b[k]);
+                }
+            }
+            *rate = acc;
         }
-        *rate = acc;
-    }
-    for e in whole..rate.len() {
-        let mut acc = (base[e] - stored[e]) * inv_h;
-        for (j, &y) in coefficients.iter().enumerate() {
-            acc += y * inv_h * (response(j)[e] - base[e]);
+        for e in whole..rate.len() {
+            let mut acc = (base[e] - stored[e]) * inv_h;
+            for (j, &y) in coefficients.iter().enumerate() {
+                acc += y * inv_h * (responses.response(j)[e] - base[e]);
+            }
+            rate[e] = acc;
         }
-        rate[e] = acc;
     }
 }
 
@@ -505,7 +585,7 @@ mod tests {
             let fast = unsafe { lanes::avx::subtract_dot(a, &v, &mut w_fast, Some(&u)) };
             assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits));
             assert_eq!(w_fast, w);
-            let (mut w, mut w_fast) = (w0.clone(), w0);
+            let (mut w, mut w_fast) = (w0.clone(), w0.clone());
             let slow = lanes::portable::subtract_dot_self(a, &v, &mut w);
             // SAFETY: as above.
             let fast = unsafe { lanes::avx::subtract_dot(a, &v, &mut w_fast, None) };
@@ -516,9 +596,8 @@ mod tests {
             let responses = [&v[..m], &u[..m], &w[..m]];
             let (y, stored) = ([0.3, -1.2, 2.5], &u[3..]);
             let (mut slow, mut fast) = (vec![0.0; m], vec![0.0; m]);
-            expand_lanes(&mut slow, stored, &v[3..], |j| responses[j], &y, 1e-8);
-            // SAFETY: as above.
-            unsafe { expand_avx(&mut fast, stored, &v[3..], |j| responses[j], &y, 1e-8) };
+            expand_portable(&mut slow, stored, &v[3..], &responses[..], &y, 1e-8);
+            expand(&mut fast, stored, &v[3..], |j| responses[j], &y, 1e-8);
             assert_eq!(fast, slow);
             let direct: Vec<f64> = (0..m)
                 .map(|e| {
@@ -532,6 +611,30 @@ mod tests {
             for (a, b) in slow.iter().zip(&direct) {
                 assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0), "{a} {b}");
             }
+            // The combination of three vectors, and a scaling: the bits of an axpy per vector
+            // from zero, and of the loop, on either path.
+            let basis: Vec<f64> = [&v[..m], &u[..m], &w0[..m]].concat();
+            let mut by_axpy = vec![0.0; m];
+            for (vj, &yj) in basis.chunks_exact(m).zip(&y) {
+                axpy(yj, vj, &mut by_axpy);
+            }
+            let (mut slow, mut fast) = (vec![1.0; m], vec![1.0; m]);
+            combine_portable(&y, &basis, &mut slow);
+            combine(&y, &basis, &mut fast);
+            assert_eq!(
+                slow.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                by_axpy.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+            assert_eq!(
+                fast.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                by_axpy.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+            let (mut slow, mut fast) = (u.clone(), u.clone());
+            scale_portable(a, &mut slow);
+            scale(a, &mut fast);
+            let by_loop: Vec<f64> = u.iter().map(|x| x * a).collect();
+            assert_eq!(slow, by_loop);
+            assert_eq!(fast, by_loop);
         }
     }
 
