@@ -48,7 +48,8 @@ use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
 use crate::vector::{
-    advance, dot, expand, first_non_finite, gather, norm, scatter_add, step_blocks, step_kept,
+    advance, dot, expand, first_non_finite, gather, norm, scale, scatter_add, step_blocks,
+    step_kept,
 };
 
 /// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
@@ -720,9 +721,8 @@ impl<O: Ocp> MultipleShooting<O> {
         // The input the update steps from (`current_input`).
         self.core.keep_current();
         let decay = 1.0 - h * s.zeta;
-        for d in self.defect_x.iter_mut().chain(self.defect_l.iter_mut()) {
-            *d *= decay;
-        }
+        scale(decay, &mut self.defect_x);
+        scale(decay, &mut self.defect_l);
         let nx = O::NX;
         let layout = self.core.layout();
         let closed = self.dummies == Dummies::ClosedForm;

@@ -214,15 +214,15 @@ fn total(acc: &[f64; 8]) -> f64 {
 /// `name` (dispatching) and `portable` (the baseline, for tests).
 macro_rules! avx_kernel {
     ($(#[$doc:meta])* $vis:vis fn $name:ident / $portable:ident $(<$lt:lifetime>)?
-        ($($arg:ident : $ty:ty),* $(,)?) $body:block) => {
+        ($($arg:ident : $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
         $(#[$doc])*
         #[inline]
-        $vis fn $name $(<$lt>)? ($($arg: $ty),*) {
+        $vis fn $name $(<$lt>)? ($($arg: $ty),*) $(-> $ret)? {
             #[cfg(all(feature = "std", target_arch = "x86_64"))]
             if std::is_x86_feature_detected!("avx") {
                 /// Safety: the CPU must have AVX.
                 #[target_feature(enable = "avx")]
-                unsafe fn avx $(<$lt>)? ($($arg: $ty),*) {
+                unsafe fn avx $(<$lt>)? ($($arg: $ty),*) $(-> $ret)? {
                     $portable($($arg),*)
                 }
                 // SAFETY: this CPU has AVX.
@@ -232,7 +232,7 @@ macro_rules! avx_kernel {
         }
 
         #[inline(always)]
-        fn $portable $(<$lt>)? ($($arg: $ty),*) $body
+        fn $portable $(<$lt>)? ($($arg: $ty),*) $(-> $ret)? $body
     };
 }
 
@@ -242,11 +242,12 @@ pub(crate) fn norm(a: &[f64]) -> f64 {
     math::sqrt(dot(a, a))
 }
 
-/// `y += alpha·x`.
-#[inline]
-pub(crate) fn axpy(alpha: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += alpha * xi;
+avx_kernel! {
+    /// `y += alpha·x`.
+    pub(crate) fn axpy / axpy_portable(alpha: f64, x: &[f64], y: &mut [f64]) {
+        for (yi, xi) in y.iter_mut().zip(x) {
+            *yi += alpha * xi;
+        }
     }
 }
 
@@ -287,11 +288,12 @@ avx_kernel! {
     }
 }
 
-/// `out = x + dt·xdot`.
-#[inline]
-pub(crate) fn advance(x: &[f64], xdot: &[f64], dt: f64, out: &mut [f64]) {
-    for ((o, xi), di) in out.iter_mut().zip(x).zip(xdot) {
-        *o = xi + dt * di;
+avx_kernel! {
+    /// `out = x + dt·xdot`.
+    pub(crate) fn advance / advance_portable(x: &[f64], xdot: &[f64], dt: f64, out: &mut [f64]) {
+        for ((o, xi), di) in out.iter_mut().zip(x).zip(xdot) {
+            *o = xi + dt * di;
+        }
     }
 }
 
@@ -338,10 +340,17 @@ pub(crate) fn step_kept(index: &[usize], base: &[f64], kept: &[f64], scale: f64,
 /// vectorises); only a failing vector is searched.
 #[inline]
 pub(crate) fn first_non_finite(v: &[f64]) -> Option<usize> {
-    if v.iter().fold(false, |bad, x| bad | !x.is_finite()) {
+    if any_non_finite(v) {
         v.iter().position(|x| !x.is_finite())
     } else {
         None
+    }
+}
+
+avx_kernel! {
+    /// Whether a value of `v` is not finite, branch-free.
+    fn any_non_finite / any_non_finite_portable(v: &[f64]) -> bool {
+        v.iter().fold(false, |bad, x| bad | !x.is_finite())
     }
 }
 
@@ -350,16 +359,23 @@ pub(crate) fn first_non_finite(v: &[f64]) -> Option<usize> {
 /// entry stays non-finite in the quotient).
 #[inline]
 pub(crate) fn quotient(y: &mut [f64], base: &[f64], h: f64) -> Option<usize> {
-    let inv_h = 1.0 / h;
-    let mut bad = false;
-    for (yi, fi) in y.iter_mut().zip(base) {
-        bad |= !yi.is_finite();
-        *yi = (*yi - fi) * inv_h;
-    }
-    if bad {
+    if quotient_kernel(y, base, h) {
         first_non_finite(y)
     } else {
         None
+    }
+}
+
+avx_kernel! {
+    /// [`quotient`]'s pass: whether a value of the original `y` was not finite.
+    fn quotient_kernel / quotient_portable(y: &mut [f64], base: &[f64], h: f64) -> bool {
+        let inv_h = 1.0 / h;
+        let mut bad = false;
+        for (yi, fi) in y.iter_mut().zip(base) {
+            bad |= !yi.is_finite();
+            *yi = (*yi - fi) * inv_h;
+        }
+        bad
     }
 }
 
@@ -635,6 +651,26 @@ mod tests {
             let by_loop: Vec<f64> = u.iter().map(|x| x * a).collect();
             assert_eq!(slow, by_loop);
             assert_eq!(fast, by_loop);
+            let (mut slow, mut fast) = (u.clone(), u.clone());
+            axpy_portable(a, &v, &mut slow);
+            axpy(a, &v, &mut fast);
+            assert_eq!(fast, slow);
+            advance_portable(&u, &v, a, &mut slow);
+            advance(&u, &v, a, &mut fast);
+            assert_eq!(fast, slow);
+            let (mut slow, mut fast) = (u.clone(), u.clone());
+            assert!(!quotient_portable(&mut slow, &v, 1e-8));
+            assert!(!quotient_kernel(&mut fast, &v, 1e-8));
+            assert_eq!(fast, slow);
+            for bad in [f64::NAN, f64::INFINITY] {
+                let mut w = u.clone();
+                w[n / 2] = bad;
+                assert!(any_non_finite(&w) && any_non_finite_portable(&w));
+                assert_eq!(first_non_finite(&w), Some(n / 2));
+                assert!(quotient_kernel(&mut w.clone(), &v, 1e-8));
+                assert_eq!(quotient(&mut w, &v, 1e-8), Some(n / 2));
+            }
+            assert!(!any_non_finite(&u) && !any_non_finite_portable(&u));
         }
     }
 
