@@ -26,7 +26,7 @@ use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
-use crate::vector::advance;
+use crate::vector::{advance, avx_kernel};
 
 /// The continuation's linear model of ‖F‖ after a full step, √(‖(1 − ζΔt)·F_r − Δt·r‖² +
 /// (1 − ζΔt)²·rest²): F_r the rows GMRES solved for (`f`, in the order of `r`, their GMRES
@@ -60,11 +60,13 @@ pub(crate) fn estimated_error(
     math::sqrt(sq + decay * decay * rest * rest)
 }
 
-/// `b = −ζF − (F_1 − F)/h`.
-pub(crate) fn rhs(zeta: f64, h: f64, res: &[f64], res_shift: &[f64], b: &mut [f64]) {
-    let inv_h = 1.0 / h;
-    for ((bi, fi), f1i) in b.iter_mut().zip(res).zip(res_shift) {
-        *bi = -zeta * fi - (f1i - fi) * inv_h;
+avx_kernel! {
+    /// `b = −ζF − (F_1 − F)/h`.
+    pub(crate) fn rhs / rhs_portable(zeta: f64, h: f64, res: &[f64], res_shift: &[f64], b: &mut [f64]) {
+        let inv_h = 1.0 / h;
+        for ((bi, fi), f1i) in b.iter_mut().zip(res).zip(res_shift) {
+            *bi = -zeta * fi - (f1i - fi) * inv_h;
+        }
     }
 }
 
@@ -107,5 +109,29 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
             None,
             y,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The right-hand side against its formula, on either path (AVX where the CPU has it).
+    #[test]
+    fn the_right_hand_side_is_its_formula() {
+        let n = 37;
+        let res: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+        let shift: Vec<f64> = res.iter().map(|f| f + 1e-9 * (f * 3.0).cos()).collect();
+        let (zeta, h) = (1000.0, 1e-8);
+        let exact: Vec<f64> = res
+            .iter()
+            .zip(&shift)
+            .map(|(f, f1)| -zeta * f - (f1 - f) * (1.0 / h))
+            .collect();
+        let (mut b, mut b_portable) = (vec![0.0; n], vec![0.0; n]);
+        rhs(zeta, h, &res, &shift, &mut b);
+        rhs_portable(zeta, h, &res, &shift, &mut b_portable);
+        assert_eq!(b, exact);
+        assert_eq!(b_portable, exact);
     }
 }

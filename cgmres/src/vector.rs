@@ -236,6 +236,8 @@ macro_rules! avx_kernel {
     };
 }
 
+pub(crate) use avx_kernel;
+
 /// `‖a‖₂`.
 #[inline]
 pub(crate) fn norm(a: &[f64]) -> f64 {
@@ -313,10 +315,7 @@ pub(crate) fn gather(index: &[usize], full: &[f64], kept: &mut [f64]) {
 #[inline]
 pub(crate) fn scatter_add(index: &[usize], kept: &[f64], scale: f64, full: &mut [f64]) {
     if index.len() == full.len() {
-        for (f, k) in full.iter_mut().zip(kept) {
-            *f += scale * k;
-        }
-        return;
+        return axpy(scale, kept, full);
     }
     for (k, &i) in kept.iter().zip(index) {
         full[i] += scale * k;
@@ -327,10 +326,7 @@ pub(crate) fn scatter_add(index: &[usize], kept: &[f64], scale: f64, full: &mut 
 #[inline]
 pub(crate) fn step_kept(index: &[usize], base: &[f64], kept: &[f64], scale: f64, out: &mut [f64]) {
     if index.len() == base.len() {
-        for ((o, b), k) in out.iter_mut().zip(base).zip(kept) {
-            *o = b + scale * k;
-        }
-        return;
+        return advance(base, kept, scale, out);
     }
     out.copy_from_slice(base);
     scatter_add(index, kept, scale, out);
