@@ -344,9 +344,22 @@ pub(crate) fn first_non_finite(v: &[f64]) -> Option<usize> {
 }
 
 avx_kernel! {
-    /// Whether a value of `v` is not finite, branch-free.
+    /// Whether a value of `v` is not finite, branch-free: 0·x is ±0 for a finite x and NaN
+    /// otherwise, and a NaN stays in the sums it enters (eight of them, so that the additions
+    /// are independent and vectorise).
     fn any_non_finite / any_non_finite_portable(v: &[f64]) -> bool {
-        v.iter().fold(false, |bad, x| bad | !x.is_finite())
+        let mut acc = [0.0; 8];
+        let chunks = v.chunks_exact(8);
+        let tail = chunks.remainder();
+        for c in chunks {
+            for k in 0..8 {
+                acc[k] += 0.0 * c[k];
+            }
+        }
+        for (a, x) in acc.iter_mut().zip(tail) {
+            *a += 0.0 * x;
+        }
+        acc.iter().any(|a| a.is_nan())
     }
 }
 
@@ -679,6 +692,17 @@ mod tests {
             let w0: Vec<f64> = (0..n).map(|i| (i * i) as f64).collect();
             let exact = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
             assert_eq!(dot(&v, &u), exact(&v, &u), "{n}");
+            // A non-finite value anywhere, in the chunks of eight or the tail, is found; huge
+            // finite values are not taken for one.
+            assert_eq!(first_non_finite(&[f64::MAX; 13]), None);
+            for p in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut x = v.clone();
+                    x[p] = bad;
+                    assert!(any_non_finite(&x) && any_non_finite_portable(&x), "{n} {p}");
+                    assert_eq!(first_non_finite(&x), Some(p));
+                }
+            }
             let after: Vec<f64> = w0.iter().zip(&v).map(|(w, v)| w - 1.5 * v).collect();
             let mut w = w0.clone();
             assert_eq!(subtract_dot(1.5, &v, &mut w, &u), exact(&after, &u), "{n}");
