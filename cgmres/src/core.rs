@@ -50,7 +50,9 @@ const KEEP: f64 = 0.995;
 /// a solution) reach the mirror branch, s < 0 and μ < 0: roots of F where the bound attracts
 /// the input instead of holding it (on the cart-pole pushed past upright, the force stayed at
 /// its bound while the pole fell), which Newton does not leave. Returns how many components
-/// were cut; nothing without dummies.
+/// were cut; nothing without dummies. Inlined, so that a layout with the model's constants
+/// (`Nlp::stage_layout`) unrolls the stage loop.
+#[inline(always)]
 pub(crate) fn keep_dummies_positive(
     layout: &Layout,
     u: &[f64],

@@ -877,7 +877,7 @@ impl<O: Ocp> MultipleShooting<O> {
         // (fraction to the boundary) until the stored trajectory with the new inputs stays
         // inside every barrier's domain; when no fraction down to MIN_STEP does, the update
         // runs relaxed (below).
-        keep_dummies_positive(&layout, u, delta, s.sampling_time);
+        keep_dummies_positive(&nlp.stage_layout::<O>(), u, delta, s.sampling_time);
         let candidate = Candidate {
             u,
             delta,

@@ -252,7 +252,7 @@ impl<O: Ocp> SingleShooting<O> {
         // The new solution keeps its dummy inputs positive (see `keep_dummies_positive`) and
         // its prediction from the predicted next state inside every barrier's domain (see
         // `fraction_to_boundary`).
-        keep_dummies_positive(&nlp.layout, u, delta, s.sampling_time);
+        keep_dummies_positive(&nlp.stage_layout::<O>(), u, delta, s.sampling_time);
         let stepped = |fraction: f64, u_trial: &mut [f64]| {
             advance(u, delta, fraction * s.sampling_time, u_trial);
         };

@@ -395,8 +395,8 @@ avx_kernel! {
 /// ten times; scattered into U, the closed-form dummies' rates were the update's slowest loop
 /// outside the evaluations and GMRES). Sixteen rather than eight halves the fetches of each
 /// response's slice (0.8 % of the mobile robot's update in instructions); thirty-two spills.
-/// Up to [`HOISTED`] responses, their slices are fetched once rather than at every sixteen
-/// values.
+/// The responses' slices are fetched once, up to [`HOISTED`] at a time (more are taken in
+/// passes that carry the sums through `rate`: the same additions in the same order).
 pub(crate) fn expand<'r>(
     rate: &mut [f64],
     stored: &[f64],
@@ -405,50 +405,33 @@ pub(crate) fn expand<'r>(
     coefficients: &[f64],
     h: f64,
 ) {
-    let m = coefficients.len();
-    if m <= HOISTED {
-        let mut slices: [&[f64]; HOISTED] = [&[]; HOISTED];
-        for (j, s) in slices[..m].iter_mut().enumerate() {
-            *s = response(j);
+    let mut slices: [&[f64]; HOISTED] = [&[]; HOISTED];
+    for (pass, ys) in coefficients.chunks(HOISTED).enumerate() {
+        for (k, s) in slices[..ys.len()].iter_mut().enumerate() {
+            *s = response(pass * HOISTED + k);
         }
-        expand_kernel(rate, stored, base, &slices[..m], coefficients, h);
-    } else {
-        let slices = |j| response(j);
-        expand_kernel(rate, stored, base, &slices, coefficients, h);
+        expand_kernel(rate, stored, base, &slices[..ys.len()], ys, h, pass == 0);
+    }
+    if coefficients.is_empty() {
+        expand_kernel(rate, stored, base, &[], &[], h, true);
     }
 }
 
-/// The responses whose slices [`expand`] fetches once (kmax up to this, beyond the usual).
+/// The responses whose slices [`expand`] fetches in one pass (kmax up to this, beyond the
+/// usual, in one).
 const HOISTED: usize = 32;
 
-/// The responses of [`expand`]: its slices, or where there are more, a function giving them.
-trait Responses<'r> {
-    fn response(&self, j: usize) -> &'r [f64];
-}
-
-impl<'r> Responses<'r> for [&'r [f64]] {
-    #[inline(always)]
-    fn response(&self, j: usize) -> &'r [f64] {
-        self[j]
-    }
-}
-
-impl<'r, F: Fn(usize) -> &'r [f64]> Responses<'r> for F {
-    #[inline(always)]
-    fn response(&self, j: usize) -> &'r [f64] {
-        self(j)
-    }
-}
-
 avx_kernel! {
-    /// [`expand`] on the responses `responses`, on AVX where the CPU has it.
-    fn expand_kernel / expand_portable<'r>(
+    /// [`expand`] on the `responses` of the `coefficients`, from the stored rate's finite
+    /// difference where `first`, else from the sums carried in `rate`.
+    fn expand_kernel / expand_portable(
         rate: &mut [f64],
         stored: &[f64],
         base: &[f64],
-        responses: &(impl Responses<'r> + ?Sized),
+        responses: &[&[f64]],
         coefficients: &[f64],
         h: f64,
+        first: bool,
     ) {
         const W: usize = 16;
         let inv_h = 1.0 / h;
@@ -458,12 +441,14 @@ avx_kernel! {
             let rate: &mut [f64; W] = (&mut rate[at.clone()]).try_into().unwrap();
             let old: &[f64; W] = stored[at.clone()].try_into().unwrap();
             let b: &[f64; W] = base[at.clone()].try_into().unwrap();
-            let mut acc = [0.0; W];
-            for k in 0..W {
-                acc[k] = (b[k] - old[k]) * inv_h;
+            let mut acc = *rate;
+            if first {
+                for k in 0..W {
+                    acc[k] = (b[k] - old[k]) * inv_h;
+                }
             }
-            for (j, &y) in coefficients.iter().enumerate() {
-                let r: &[f64; W] = responses.response(j)[at.clone()].try_into().unwrap();
+            for (r, &y) in responses.iter().zip(coefficients) {
+                let r: &[f64; W] = r[at.clone()].try_into().unwrap();
                 let c = y * inv_h;
                 for k in 0..W {
                     acc[k] += c * (r[k] - b[k]);
@@ -472,9 +457,13 @@ avx_kernel! {
             *rate = acc;
         }
         for e in whole..rate.len() {
-            let mut acc = (base[e] - stored[e]) * inv_h;
-            for (j, &y) in coefficients.iter().enumerate() {
-                acc += y * inv_h * (responses.response(j)[e] - base[e]);
+            let mut acc = if first {
+                (base[e] - stored[e]) * inv_h
+            } else {
+                rate[e]
+            };
+            for (r, &y) in responses.iter().zip(coefficients) {
+                acc += y * inv_h * (r[e] - base[e]);
             }
             rate[e] = acc;
         }
@@ -621,7 +610,7 @@ mod tests {
             let responses = [&v[..m], &u[..m], &w[..m]];
             let (y, stored) = ([0.3, -1.2, 2.5], &u[3..]);
             let (mut slow, mut fast) = (vec![0.0; m], vec![0.0; m]);
-            expand_portable(&mut slow, stored, &v[3..], &responses[..], &y, 1e-8);
+            expand_portable(&mut slow, stored, &v[3..], &responses[..], &y, 1e-8, true);
             expand(&mut fast, stored, &v[3..], |j| responses[j], &y, 1e-8);
             assert_eq!(fast, slow);
             let direct: Vec<f64> = (0..m)
@@ -680,6 +669,36 @@ mod tests {
                 assert_eq!(quotient(&mut w, &v, 1e-8), Some(n / 2));
             }
             assert!(!any_non_finite(&u) && !any_non_finite_portable(&u));
+        }
+    }
+
+    /// The expansion over more responses than one pass takes: the bits of its formula summed in
+    /// the order of the responses, blocks and tail.
+    #[test]
+    fn the_expansion_in_passes_is_its_formula() {
+        let (n, m) = (37, HOISTED + 9);
+        let value = |j: usize, e: usize| ((j * 31 + e * 7) as f64 * 0.37).sin();
+        let responses: Vec<Vec<f64>> = (0..m)
+            .map(|j| (0..n).map(|e| value(j, e)).collect())
+            .collect();
+        let base: Vec<f64> = (0..n).map(|e| value(m, e)).collect();
+        let stored: Vec<f64> = (0..n).map(|e| value(m + 1, e)).collect();
+        let y: Vec<f64> = (0..m).map(|j| 1e-3 * value(m + 2, j)).collect();
+        let h = 1e-8;
+        let mut rate = vec![0.0; n];
+        expand(&mut rate, &stored, &base, |j| &responses[j], &y, h);
+        let inv_h = 1.0 / h;
+        for e in 0..n {
+            let mut acc = (base[e] - stored[e]) * inv_h;
+            for (r, &yj) in responses.iter().zip(&y) {
+                acc += yj * inv_h * (r[e] - base[e]);
+            }
+            assert_eq!(rate[e].to_bits(), acc.to_bits(), "{e}");
+        }
+        // No responses: the stored rate's finite difference alone.
+        expand(&mut rate, &stored, &base, |j| &responses[j], &[], h);
+        for e in 0..n {
+            assert_eq!(rate[e], (base[e] - stored[e]) * inv_h);
         }
     }
 
