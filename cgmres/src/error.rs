@@ -1,4 +1,4 @@
-//! Error types: one enum per domain, wrapped by [`Error`].
+//! Error types: one enum per domain, wrapped by [`Error`](enum@Error).
 
 use thiserror::Error;
 

@@ -131,9 +131,9 @@ impl Nlp {
             });
             specs.push(spec);
         }
-        if O::STAGE_METHODS.is_some_and(|counts| counts != (nd, nf)) {
+        if let Some(declared) = O::STAGE_METHODS.filter(|&counts| counts != (nd, nf)) {
             return Err(Error::InvalidInequality {
-                index: 0,
+                index: stage_methods_mismatch(&roles, declared),
                 reason: "the numbers of dummy and semi-smooth inequalities the model declares \
                          (`Ocp::STAGE_METHODS`) differ from its inequalities' methods",
             });
@@ -950,6 +950,20 @@ fn pin(v: &mut [f64], stored: &[f64], defect: &mut [f64]) {
         *d = s - *a;
         *a = *s;
     }
+}
+
+/// The inequality to name where the methods differ from the declared numbers of dummy and
+/// semi-smooth ones: the first beyond a declared number, else the first of another method (one
+/// that the declaration counts as a dummy or semi-smooth), else the last.
+fn stage_methods_mismatch(roles: &[Role], (nd, nf): (usize, usize)) -> usize {
+    let beyond = roles.iter().position(|r| match *r {
+        Role::Dummy(k) => k >= nd,
+        Role::SemiSmooth(k) => k >= nf,
+        Role::Cost => false,
+    });
+    beyond
+        .or_else(|| roles.iter().position(|r| *r == Role::Cost))
+        .unwrap_or(roles.len().saturating_sub(1))
 }
 
 fn domain_error(spec: &Inequality, stage: usize, constraint: usize, value: f64) -> Error {

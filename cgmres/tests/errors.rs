@@ -1,8 +1,8 @@
 //! Every rejected input gives its error value, never a panic, and the solver stays usable.
 
 use cgmres::{
-    Error, HeldInput, Horizon, InitSettings, Integrator, Ocp, Prediction, Settings, SettingsError,
-    SingleShooting, Solver,
+    Error, HeldInput, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Prediction,
+    Settings, SettingsError, SingleShooting, Solver,
 };
 use cgmres_testkit::dual::Auto;
 use cgmres_testkit::fixtures::Rich;
@@ -495,7 +495,9 @@ impl<const DECLARE: u8> Ocp for Bounded<DECLARE> {
     const STAGE_METHODS: Option<(usize, usize)> = match DECLARE {
         0 => None,
         1 => Some((1, 1)),
-        _ => Some((0, 1)),
+        2 => Some((0, 1)),
+        3 => Some((1, 0)),
+        _ => Some((2, 1)),
     };
     fn f(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], dx: &mut [f64]) {
         dx[0] = u[0];
@@ -553,9 +555,19 @@ impl<const DECLARE: u8> Ocp for Bounded<DECLARE> {
 /// layout) must match its methods; declared or not, the residual is the same to the bit.
 #[test]
 fn declared_stage_methods_are_checked_and_change_nothing() {
+    // The error names the first inequality beyond a declared number (the dummy 0 where none is
+    // declared, the semi-smooth 1 likewise), else the last.
     assert!(matches!(
         SingleShooting::new(Bounded::<2>, settings()),
         Err(Error::InvalidInequality { index: 0, .. })
+    ));
+    assert!(matches!(
+        SingleShooting::new(Bounded::<3>, settings()),
+        Err(Error::InvalidInequality { index: 1, .. })
+    ));
+    assert!(matches!(
+        MultipleShooting::new(Bounded::<4>, settings()),
+        Err(Error::InvalidInequality { index: 1, .. })
     ));
     let mut plain = SingleShooting::new(Bounded::<0>, settings()).unwrap();
     let mut declared = SingleShooting::new(Bounded::<1>, settings()).unwrap();
