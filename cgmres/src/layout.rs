@@ -126,7 +126,10 @@ impl Layout {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vector::{gather, gather_quotient_blocks, scatter_add, step_blocks, step_kept};
+    use crate::vector::{
+        gather, gather_blocks, gather_quotient_blocks, scatter_add, scatter_add_blocks,
+        step_blocks, step_kept,
+    };
 
     /// Four stages with every kind of unknown, and `terminal` terminal multipliers.
     fn every_kind(terminal: usize) -> Layout {
@@ -203,6 +206,13 @@ mod tests {
         let (mut a, mut b) = (vec![0.0; l.dim()], vec![0.0; l.dim()]);
         step_blocks(rows, &base, &kept, 0.25, &mut a);
         step_kept(&index, &base, &kept, 0.25, &mut b);
+        assert_eq!(a, b);
+        scatter_add_blocks(rows, &kept, -0.5, &mut a);
+        scatter_add(&index, &kept, -0.5, &mut b);
+        assert_eq!(a, b);
+        let (mut a, mut b) = (vec![1.0; index.len()], vec![2.0; index.len()]);
+        gather_blocks(rows, &y, &mut a);
+        gather(&index, &y, &mut b);
         assert_eq!(a, b);
         // The first non-finite quotient names its row in U's layout: a terminal row here.
         let mut bad = y.clone();

@@ -48,8 +48,8 @@ use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::UpdateInfo;
 use crate::vector::{
-    advance, dot, expand, first_non_finite, gather, norm, scale, scatter_add, step_blocks,
-    step_kept,
+    advance, dot, expand, first_non_finite, gather, gather_blocks, norm, scale, scatter_add,
+    scatter_add_blocks, step_blocks, step_kept,
 };
 
 /// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
@@ -784,13 +784,27 @@ impl<O: Ocp> MultipleShooting<O> {
             l_offset: offset_l,
             dummies,
         };
+        // With the closed-form dummies condensed out, the kept rows by their blocks (constants
+        // where the model fixes its stage layout); otherwise every row is kept.
+        let rows = closed.then(|| nlp.stage_layout::<O>().kept_rows(kept, true));
         // G(U̇₀): the operator's base point, and the right-hand side.
-        gather(kept, udot, udot0);
-        step_kept(kept, u, udot0, h, u_shift);
+        match rows {
+            Some(rows) => {
+                gather_blocks(rows, udot, udot0);
+                step_blocks(rows, u, udot0, h, u_shift);
+            }
+            None => {
+                gather(kept, udot, udot0);
+                step_kept(kept, u, udot0, h, u_shift);
+            }
+        }
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, res_shift)?;
         base.take(nlp);
         rhs(s.zeta, h, res, res_shift, b);
-        gather(kept, b, b_kept);
+        match rows {
+            Some(rows) => gather_blocks(rows, b, b_kept),
+            None => gather(kept, b, b_kept),
+        }
         // GMRES on A·P⁻¹ where the dummy rows are preconditioned unknowns (see `precondition`).
         let precondition = !closed && blocks.factor(ocp, nlp, ts, dtau_s, u_shift);
         let mut op = Condensed {
@@ -849,7 +863,10 @@ impl<O: Ocp> MultipleShooting<O> {
             h,
         );
         delta.fill(0.0);
-        scatter_add(kept, delta_kept, 1.0, delta);
+        match rows {
+            Some(rows) => scatter_add_blocks(rows, delta_kept, 1.0, delta),
+            None => scatter_add(kept, delta_kept, 1.0, delta),
+        }
         if closed {
             // The stored values, gathered from U, then their rates, scattered into it.
             let (stored, rates) = dummy_rates.split_at_mut(dummy_slots.len());

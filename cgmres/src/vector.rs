@@ -531,6 +531,56 @@ pub(crate) fn gather_quotient_blocks(
     first_non_finite(out).map(|k| kept.index[k])
 }
 
+/// [`gather`] by the blocks of `kept`: `out[k] = full[i]` for the k-th kept row i.
+#[inline(always)]
+pub(crate) fn gather_blocks(kept: KeptRows<'_>, full: &[f64], out: &mut [f64]) {
+    let (stride, width) = (kept.stride, kept.per_stage());
+    debug_assert_eq!(kept.index.len(), out.len());
+    let (fs, f_tail) = full.split_at(kept.stages * stride);
+    let (os, o_tail) = out.split_at_mut(kept.stages * width);
+    let stages = fs
+        .chunks_exact(stride.max(1))
+        .zip(os.chunks_exact_mut(width.max(1)));
+    for (fs, os) in stages {
+        let mut at = 0;
+        for &(start, len) in &kept.blocks {
+            os[at..at + len].copy_from_slice(&fs[start..start + len]);
+            at += len;
+        }
+    }
+    o_tail.copy_from_slice(f_tail);
+}
+
+/// [`scatter_add`] by the blocks of `kept`: `full[i] += scale·kept_values[k]` for the k-th kept
+/// row i.
+#[inline(always)]
+pub(crate) fn scatter_add_blocks(
+    kept: KeptRows<'_>,
+    kept_values: &[f64],
+    scale: f64,
+    full: &mut [f64],
+) {
+    let (stride, width) = (kept.stride, kept.per_stage());
+    debug_assert_eq!(kept.index.len(), kept_values.len());
+    let (fs, f_tail) = full.split_at_mut(kept.stages * stride);
+    let (ks, k_tail) = kept_values.split_at(kept.stages * width);
+    let stages = fs
+        .chunks_exact_mut(stride.max(1))
+        .zip(ks.chunks_exact(width.max(1)));
+    for (fs, ks) in stages {
+        let mut at = 0;
+        for &(start, len) in &kept.blocks {
+            for (f, k) in fs[start..start + len].iter_mut().zip(&ks[at..at + len]) {
+                *f += scale * k;
+            }
+            at += len;
+        }
+    }
+    for (f, k) in f_tail.iter_mut().zip(k_tail) {
+        *f += scale * k;
+    }
+}
+
 /// [`step_kept`] by the blocks of `kept`: `out = base`, then `scale·kept_values` added to the
 /// kept rows.
 #[inline(always)]
