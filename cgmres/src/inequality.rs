@@ -213,7 +213,7 @@ impl DummyRow {
         (
             2.0 * mu * s - self.r,
             self.psi.value(z) + s * s,
-            mu * self.psi.slope(z),
+            self.weight(z, mu),
         )
     }
 
@@ -221,6 +221,12 @@ impl DummyRow {
     #[inline(always)]
     pub(crate) fn slope(&self, z: f64) -> f64 {
         self.psi.slope(z)
+    }
+
+    /// μ·ψ'(z), the third of [`terms`](Self::terms) alone.
+    #[inline(always)]
+    pub(crate) fn weight(&self, z: f64, mu: f64) -> f64 {
+        mu * self.psi.slope(z)
     }
 
     /// (s, μ) in closed form: one Newton step from (s₀, μ₀) on the rows offset by

@@ -636,7 +636,9 @@ impl Nlp {
                 // closed-form hexacopter.
                 match closed {
                     // One Newton step from U's (s, μ), linear in z, on the offset rows
-                    // `[e_s | e_ψ]`; the values are kept per stage as `[s | μ]`.
+                    // `[e_s | e_ψ]`; the values are kept per stage as `[s | μ]`. Their own rows
+                    // are solved, not formed (no caller reads them: the condensed product keeps
+                    // the other rows): written as zero.
                     Some((e, values)) => {
                         let (e_s, e_psi) = e.split_at(nd);
                         let (v_s, v_mu) = values.split_at_mut(nd);
@@ -644,7 +646,7 @@ impl Nlp {
                             let zj = z[d.j];
                             let (sk, mk) = d.closed_form(zj, s[k], mu_d[k], e_s[k], e_psi[k]);
                             (v_s[k], v_mu[k]) = (sk, mk);
-                            (f_s[k], f_d[k], z_weights[d.j]) = d.terms(zj, sk, mk);
+                            (f_s[k], f_d[k], z_weights[d.j]) = (0.0, 0.0, d.weight(zj, mk));
                         }
                     }
                     None => {
