@@ -605,16 +605,28 @@ impl Nlp {
         let local = O::NX <= LOCAL_GX;
         let mut gx_local = [0.0; LOCAL_GX];
         let gx_heap = &mut gx[..O::NX];
-        for i in (0..n).rev() {
+        // The stages' states, inputs, rows and costate slots as chunks, last stage first: no
+        // index arithmetic or checks per stage. λᵢ₊₁ is the slot the previous stage wrote (at
+        // first the terminal one); stage 0's slot is not written.
+        let (lam_slots, lam_terminal) = ls[..(n + 1) * nx].split_at_mut(n * nx);
+        let mut lam_next: &[f64] = lam_terminal;
+        let stages = xs[..n * nx]
+            .chunks_exact(nx.max(1))
+            .zip(u[..n * sd].chunks_exact(sd.max(1)))
+            .zip(out[..n * sd].chunks_exact_mut(sd.max(1)))
+            .zip(lam_slots.chunks_exact_mut(nx.max(1)))
+            .enumerate()
+            .rev();
+        for (i, (((xi, ui), fi), lam_here)) in stages {
             let ti = t + i as f64 * dtau;
-            let xi = &xs[i * nx..(i + 1) * nx];
-            let (ui, rest) = u[i * sd..(i + 1) * sd].split_at(nu);
+            let (xi, lam_here) = (&xi[..O::NX], &mut lam_here[..O::NX]);
+            let (ui, rest) = ui.split_at(nu);
             let (s, rest) = rest.split_at(nd);
             let (mu_c, rest) = rest.split_at(nc);
             let (mu_d, nu_ss) = rest.split_at(nd);
             let wi = &w[i * stride..(i + 1) * stride];
             let w0 = &wi[..nw];
-            let (f_u, rest) = out[i * sd..(i + 1) * sd].split_at_mut(nu);
+            let (f_u, rest) = fi.split_at_mut(nu);
             let (f_s, rest) = rest.split_at_mut(nd);
             let (f_c, rest) = rest.split_at_mut(nc);
             let (f_d, f_f) = rest.split_at_mut(nd);
@@ -671,9 +683,6 @@ impl Nlp {
                 &mut *gx_heap
             };
             gx.fill(0.0);
-            let (done, later) = ls.split_at_mut((i + 1) * nx);
-            let lam_next = &later[..nx];
-            let lam_here = &mut done[i * nx..][..nx];
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
             let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
             let base = stepper.adjoint(ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, gx, f_u);
@@ -695,6 +704,7 @@ impl Nlp {
                     offset_costate(traj, i * nx, lam_here);
                 }
             }
+            lam_next = lam_here;
         }
         match outside {
             Some(e) => Err(e),
