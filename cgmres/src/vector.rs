@@ -592,25 +592,7 @@ pub(crate) fn step_blocks(
     out: &mut [f64],
 ) {
     out.copy_from_slice(base);
-    let (stride, width) = (kept.stride, kept.per_stage());
-    debug_assert_eq!(kept.index.len(), kept_values.len());
-    let (os, o_tail) = out.split_at_mut(kept.stages * stride);
-    let (ks, k_tail) = kept_values.split_at(kept.stages * width);
-    let stages = os
-        .chunks_exact_mut(stride.max(1))
-        .zip(ks.chunks_exact(width.max(1)));
-    for (os, ks) in stages {
-        let mut at = 0;
-        for &(start, len) in &kept.blocks {
-            for (o, k) in os[start..start + len].iter_mut().zip(&ks[at..at + len]) {
-                *o += scale * k;
-            }
-            at += len;
-        }
-    }
-    for (o, k) in o_tail.iter_mut().zip(k_tail) {
-        *o += scale * k;
-    }
+    scatter_add_blocks(kept, kept_values, scale, out);
 }
 
 #[cfg(test)]
