@@ -41,6 +41,11 @@ impl Stepper {
         }
     }
 
+    /// Whether the stage map is explicit Euler (the stage loops are compiled for it apart).
+    pub(crate) fn is_euler(&self) -> bool {
+        self.integrator == Integrator::Euler
+    }
+
     /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4 (at the half-steps).
     pub(crate) fn samples(&self) -> usize {
         match self.integrator {
@@ -50,10 +55,11 @@ impl Stepper {
     }
 
     /// `x_next = Φᵢ(x, u) + offset` over the stage [t, t + Δτ] (the offset NX values, or none),
-    /// recording what the adjoint step needs.
+    /// recording what the adjoint step needs. `EULER` says the caller knows the integrator is
+    /// Euler ([`is_euler`](Self::is_euler)): the choice then folds away in its stage loop.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn forward<O: Ocp>(
+    pub(crate) fn forward<O: Ocp, const EULER: bool>(
         &mut self,
         ocp: &O,
         i: usize,
@@ -66,7 +72,12 @@ impl Stepper {
         offset: Option<&[f64]>,
         x_next: &mut [f64],
     ) {
-        match self.integrator {
+        let integrator = if EULER {
+            Integrator::Euler
+        } else {
+            self.integrator
+        };
+        match integrator {
             Integrator::Euler => {
                 let cache = &mut self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
                 euler_step(ocp, t, dtau, x, u, w, time, offset, x_next, cache)
@@ -87,10 +98,10 @@ impl Stepper {
     /// cost and equality terms: adds to `gx` and `gu` the gradients in x and u of
     /// L + μᵀC (Euler: of H = L + λᵀf + μᵀC, λ = `lam_next`), and returns the part of the
     /// costate recursion λᵢ = base + Δτ·gx that comes from the step itself (Euler: λᵢ₊₁; RK4:
-    /// Φ_xᵀλᵢ₊₁, its Φ_uᵀλᵢ₊₁/Δτ added to `gu`).
+    /// Φ_xᵀλᵢ₊₁, its Φ_uᵀλᵢ₊₁/Δτ added to `gu`). `EULER` as for [`forward`](Self::forward).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(crate) fn adjoint<'a, O: Ocp>(
+    pub(crate) fn adjoint<'a, O: Ocp, const EULER: bool>(
         &'a mut self,
         ocp: &O,
         i: usize,
@@ -106,7 +117,12 @@ impl Stepper {
         gu: &mut [f64],
     ) -> &'a [f64] {
         let w0 = &w[..O::NW];
-        match self.integrator {
+        let integrator = if EULER {
+            Integrator::Euler
+        } else {
+            self.integrator
+        };
+        match integrator {
             Integrator::Euler => {
                 let cache = &self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
                 ocp.h_grad_cached(t, x, u, w0, time, lam_next, mu, cache, gx, gu);

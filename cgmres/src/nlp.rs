@@ -387,24 +387,47 @@ impl Nlp {
     ) -> Result<(), Error> {
         let slot = self.grid(ocp, t, dtau)?;
         self.xs[..O::NX].copy_from_slice(x0);
-        // One loop per kind of trajectory, so that none tests the kind at every stage.
-        match traj {
-            Trajectory::Simulated => self.forward_stages(ocp, t, dtau, u, slot, None, None),
-            Trajectory::Offset { x_offset, .. } => {
-                self.forward_stages(ocp, t, dtau, u, slot, Some(x_offset), None)
-            }
-            Trajectory::Pinned { xs, x_defect, .. } => {
-                self.forward_stages(ocp, t, dtau, u, slot, None, Some((xs, x_defect)))
-            }
+        // One loop per kind of integrator and of trajectory, so that none tests either at
+        // every stage.
+        if self.stepper.is_euler() {
+            self.forward_kinds::<O, true>(ocp, t, dtau, u, slot, traj);
+        } else {
+            self.forward_kinds::<O, false>(ocp, t, dtau, u, slot, traj);
         }
         Ok(())
+    }
+
+    /// [`forward_stages`](Nlp::forward_stages), one loop per kind of trajectory.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn forward_kinds<O: Ocp, const EULER: bool>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        u: &[f64],
+        slot: usize,
+        traj: &mut Trajectory<'_>,
+    ) {
+        match traj {
+            Trajectory::Simulated => {
+                self.forward_stages::<O, EULER>(ocp, t, dtau, u, slot, None, None)
+            }
+            Trajectory::Offset { x_offset, .. } => {
+                self.forward_stages::<O, EULER>(ocp, t, dtau, u, slot, Some(x_offset), None)
+            }
+            Trajectory::Pinned { xs, x_defect, .. } => {
+                let pinned = Some((&**xs, &mut **x_defect));
+                self.forward_stages::<O, EULER>(ocp, t, dtau, u, slot, None, pinned)
+            }
+        }
     }
 
     /// The forward recursion's stages from `xs[..NX]`, with the trajectory's state offsets, or
     /// pinned to stored states (writing their defects).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    fn forward_stages<O: Ocp>(
+    fn forward_stages<O: Ocp, const EULER: bool>(
         &mut self,
         ocp: &O,
         t: f64,
@@ -439,7 +462,7 @@ impl Nlp {
             // Slices of the fixed length NX, so that these loops unroll.
             let next = (i + 1) * nx;
             let offset = offsets.map(|d| &d[next..][..nx]);
-            stepper.forward(ocp, i, ti, dtau, xi, ui, wi, time, offset, xn);
+            stepper.forward::<O, EULER>(ocp, i, ti, dtau, xi, ui, wi, time, offset, xn);
             if let Some((xs, x_defect)) = &mut pinned {
                 pin(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
             }
@@ -529,6 +552,29 @@ impl Nlp {
     /// [`evaluate`](Nlp::evaluate) without its check that `out` is finite.
     #[allow(clippy::too_many_arguments)]
     fn evaluate_unchecked<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        x0: &[f64],
+        u: &[f64],
+        traj: &mut Trajectory<'_>,
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        // The stage loop compiled for Euler apart, so that it does not test the integrator at
+        // every stage.
+        if self.stepper.is_euler() {
+            self.evaluate_stages::<O, true>(ocp, t, dtau, x0, u, traj, out)
+        } else {
+            self.evaluate_stages::<O, false>(ocp, t, dtau, x0, u, traj, out)
+        }
+    }
+
+    /// [`evaluate_unchecked`](Nlp::evaluate_unchecked) with the integrator known to be Euler
+    /// (`EULER`) or read at each stage.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn evaluate_stages<O: Ocp, const EULER: bool>(
         &mut self,
         ocp: &O,
         t: f64,
@@ -685,7 +731,8 @@ impl Nlp {
             gx.fill(0.0);
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
             let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
-            let base = stepper.adjoint(ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, gx, f_u);
+            let base = stepper
+                .adjoint::<O, EULER>(ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, gx, f_u);
             if O::NI > 0 {
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, f_u);
             }

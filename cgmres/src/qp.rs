@@ -234,7 +234,7 @@ fn stage_models<O: QuadraticModel>(
         }
         ocp.time_values(ti, &w[..nw], &mut time);
         let u = &u_nominal[i * nu..(i + 1) * nu];
-        stepper.forward(ocp, 0, ti, dtau, &x, u, &w, &time, None, &mut x_next);
+        stepper.forward::<O, false>(ocp, 0, ti, dtau, &x, u, &w, &time, None, &mut x_next);
         let (mut a, mut b) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nu));
         let (mut lam, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
         for r in 0..nx {
