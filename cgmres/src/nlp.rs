@@ -584,8 +584,10 @@ impl Nlp {
         traj: &mut Trajectory<'_>,
         out: &mut [f64],
     ) -> Result<(), Error> {
-        self.forward(ocp, t, dtau, x0, u, traj)?;
+        // The forward recursion, already dispatched on the integrator.
         let slot = self.grid(ocp, t, dtau)?;
+        self.xs[..O::NX].copy_from_slice(x0);
+        self.forward_kinds::<O, EULER>(ocp, t, dtau, u, slot, traj);
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let n = self.layout.stages;
