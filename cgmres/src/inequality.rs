@@ -386,32 +386,29 @@ pub(crate) fn psi(spec: &Inequality, z: f64) -> f64 {
 /// ψ in one branch-free form for the three kinds of bound, `ψ(z) = (z − p)·(q·z − r)`:
 /// p = lo, q = 1, r = hi for a box; p = lo, q = 0, r = 1 for a lower bound (lo − z); p = hi,
 /// q = 0, r = −1 for an upper one (z − hi). Each is exact: the stage loops read it without
-/// asking which bounds are finite.
+/// asking which bounds are finite. Its slope ψ'(z) = 2q·z − (q·p + r) is kept as `a·z + b`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Psi {
     p: f64,
     q: f64,
     r: f64,
+    a: f64,
+    b: f64,
 }
 
 impl Psi {
     pub(crate) fn of(spec: &Inequality) -> Self {
-        match (spec.lower.is_finite(), spec.upper.is_finite()) {
-            (true, true) => Psi {
-                p: spec.lower,
-                q: 1.0,
-                r: spec.upper,
-            },
-            (true, false) => Psi {
-                p: spec.lower,
-                q: 0.0,
-                r: 1.0,
-            },
-            _ => Psi {
-                p: spec.upper,
-                q: 0.0,
-                r: -1.0,
-            },
+        let (p, q, r) = match (spec.lower.is_finite(), spec.upper.is_finite()) {
+            (true, true) => (spec.lower, 1.0, spec.upper),
+            (true, false) => (spec.lower, 0.0, 1.0),
+            _ => (spec.upper, 0.0, -1.0),
+        };
+        Psi {
+            p,
+            q,
+            r,
+            a: 2.0 * q,
+            b: -(q * p + r),
         }
     }
 
@@ -422,7 +419,7 @@ impl Psi {
 
     #[inline(always)]
     pub(crate) fn slope(self, z: f64) -> f64 {
-        2.0 * self.q * z - self.q * self.p - self.r
+        self.a * z + self.b
     }
 }
 
