@@ -78,5 +78,11 @@ fn changed_bounds_and_weights_reach_the_residual() {
     *solver.ocp_mut() = changed;
     let after = residual(&mut solver);
     assert_eq!(after, residual(&mut fresh));
-    assert!(before.iter().zip(&after).filter(|(a, b)| a != b).count() > dim / 2);
+    // Each stage's rows are [H_u (2) | 2μs − r (2) | ψ(z) + s² (2) | Fischer–Burmeister (2)]:
+    // the last four read the bounds, the smoothing and the first obstacle's radius, and so
+    // change at every stage. (H_u reads ψ'(z) = 2z, the same for any symmetric box.)
+    assert_eq!(dim % 8, 0);
+    for (i, (b, a)) in before.chunks_exact(8).zip(after.chunks_exact(8)).enumerate() {
+        assert!(b[4..].iter().zip(&a[4..]).all(|(b, a)| b != a), "stage {i}: {b:?} {a:?}");
+    }
 }
