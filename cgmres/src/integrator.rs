@@ -10,8 +10,9 @@ use crate::settings::Integrator;
 use alloc::{vec, vec::Vec};
 
 /// The prediction's stage maps Φᵢ over a horizon of N stages: one forward step and one adjoint
-/// step per stage, with what each forward step records for its adjoint (RK4's tape, the model's
-/// cache), allocated once.
+/// step per stage, with what RK4's forward step records for its adjoint (its tape), allocated
+/// once. An Euler step records the model's cache instead, in the block of NCACHE values the
+/// caller passes (so that the stage loops walk the stages' blocks as chunks).
 ///
 /// The signals of stage i are given as its samples (`samples()` of them, NW values each), and
 /// for Euler the model's time values at tᵢ.
@@ -20,8 +21,6 @@ pub(crate) struct Stepper {
     integrator: Integrator,
     /// RK4's evaluation points, 4·m·NX values a stage.
     tape: Vec<f64>,
-    /// The model's cache (Euler), NCACHE values a stage.
-    cache: Vec<f64>,
     lam: Vec<f64>,
     sc: StageScratch,
 }
@@ -35,7 +34,6 @@ impl Stepper {
         Stepper {
             integrator,
             tape: vec![0.0; tape],
-            cache: vec![0.0; stages * O::NCACHE],
             lam: vec![0.0; O::NX],
             sc: StageScratch::new(O::NX, O::NU),
         }
@@ -55,7 +53,7 @@ impl Stepper {
     }
 
     /// `x_next = Φᵢ(x, u) + offset` over the stage [t, t + Δτ] (the offset NX values, or none),
-    /// recording what the adjoint step needs. `EULER` says the caller knows the integrator is
+    /// recording what the adjoint step needs (Euler: in `cache`, stage i's block). `EULER` says the caller knows the integrator is
     /// Euler ([`is_euler`](Self::is_euler)): the choice then folds away in its stage loop.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
@@ -70,6 +68,7 @@ impl Stepper {
         w: &[f64],
         time: &[f64],
         offset: Option<&[f64]>,
+        cache: &mut [f64],
         x_next: &mut [f64],
     ) {
         let integrator = if EULER {
@@ -78,10 +77,18 @@ impl Stepper {
             self.integrator
         };
         match integrator {
-            Integrator::Euler => {
-                let cache = &mut self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
-                euler_step(ocp, t, dtau, x, u, w, time, offset, x_next, cache)
-            }
+            Integrator::Euler => euler_step(
+                ocp,
+                t,
+                dtau,
+                x,
+                u,
+                w,
+                time,
+                offset,
+                x_next,
+                &mut cache[..O::NCACHE],
+            ),
             Integrator::Rk4 { substeps: m } => {
                 let tape = &mut self.tape[tape_of(i, m, O::NX)];
                 rk4_stage(ocp, t, dtau, m, x, u, w, tape, &mut self.sc, x_next);
@@ -113,6 +120,7 @@ impl Stepper {
         time: &[f64],
         lam_next: &'a [f64],
         mu: &[f64],
+        cache: &[f64],
         gx: &mut [f64],
         gu: &mut [f64],
     ) -> &'a [f64] {
@@ -124,7 +132,7 @@ impl Stepper {
         };
         match integrator {
             Integrator::Euler => {
-                let cache = &self.cache[i * O::NCACHE..(i + 1) * O::NCACHE];
+                let cache = &cache[..O::NCACHE];
                 ocp.h_grad_cached(t, x, u, w0, time, lam_next, mu, cache, gx, gu);
                 lam_next
             }

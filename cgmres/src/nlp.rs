@@ -34,7 +34,7 @@ struct SignalGrid {
     dtau: f64,
     valid: bool,
     w: Vec<f64>,
-    /// NTIME values per stage.
+    /// NTIME values per stage, in blocks of `max(NTIME, 1)` (as `Nlp::caches`).
     time: Vec<f64>,
 }
 
@@ -75,6 +75,9 @@ pub(crate) struct Nlp {
     integrator: Integrator,
     /// The stage maps and their adjoints.
     stepper: Stepper,
+    /// The model's caches of the Euler steps, `max(NCACHE, 1)` values a stage (at least one,
+    /// so that the stage loops walk them as chunks), the first NCACHE of each used.
+    caches: Vec<f64>,
     /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4.
     samples: usize,
     /// How each inequality enters.
@@ -156,7 +159,7 @@ impl Nlp {
             dtau: f64::NAN,
             valid: false,
             w: vec![0.0; (stages * samples + 1) * O::NW],
-            time: vec![0.0; stages * O::NTIME],
+            time: vec![0.0; stages * O::NTIME.max(1)],
         };
         let mut rows = Rows::default();
         rows.read(&specs, &roles);
@@ -164,6 +167,7 @@ impl Nlp {
             layout,
             integrator,
             stepper,
+            caches: vec![0.0; stages * O::NCACHE.max(1)],
             samples,
             rows,
             roles,
@@ -353,9 +357,9 @@ impl Nlp {
         // Only the cached pair, which Euler steps use, reads the time values.
         if O::NTIME > 0 && self.integrator == Integrator::Euler {
             let stride = self.samples * nw;
-            for (i, time) in g.time.chunks_exact_mut(O::NTIME).enumerate() {
+            for (i, time) in g.time.chunks_exact_mut(O::NTIME.max(1)).enumerate() {
                 let ti = t + i as f64 * dtau;
-                ocp.time_values(ti, &g.w[i * stride..i * stride + nw], time);
+                ocp.time_values(ti, &g.w[i * stride..i * stride + nw], &mut time[..O::NTIME]);
             }
         }
         g.t = t;
@@ -444,6 +448,7 @@ impl Nlp {
         let Nlp {
             xs,
             stepper,
+            caches,
             layout,
             ..
         } = self;
@@ -454,15 +459,20 @@ impl Nlp {
         };
         debug_assert!(u.len() >= layout.stages * sd);
         let inputs = u.chunks_exact(sd.max(1));
-        for (i, (xn, ui)) in states.zip(inputs).enumerate() {
+        // The time values and caches in blocks of at least one value a stage, so that these
+        // chunks never end the walk.
+        let times = time.chunks_exact(O::NTIME.max(1));
+        let caches = caches.chunks_exact_mut(O::NCACHE.max(1));
+        let stages = states.zip(inputs).zip(times).zip(caches).enumerate();
+        for (i, (((xn, ui), time), cache)) in stages {
             let ti = t + i as f64 * dtau;
             let ui = &ui[..nu];
             let wi = &w[i * stride..(i + 1) * stride];
-            let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
+            let time = &time[..O::NTIME];
             // Slices of the fixed length NX, so that these loops unroll.
             let next = (i + 1) * nx;
             let offset = offsets.map(|d| &d[next..][..nx]);
-            stepper.forward::<O, EULER>(ocp, i, ti, dtau, xi, ui, wi, time, offset, xn);
+            stepper.forward::<O, EULER>(ocp, i, ti, dtau, xi, ui, wi, time, offset, cache, xn);
             if let Some((xs, x_defect)) = &mut pinned {
                 pin(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
             }
@@ -596,6 +606,7 @@ impl Nlp {
         let Nlp {
             layout,
             stepper,
+            caches,
             rows,
             specs,
             grids,
@@ -663,9 +674,11 @@ impl Nlp {
             .zip(u[..n * sd].chunks_exact(sd.max(1)))
             .zip(out[..n * sd].chunks_exact_mut(sd.max(1)))
             .zip(lam_slots.chunks_exact_mut(nx.max(1)))
+            .zip(time[..n * O::NTIME.max(1)].chunks_exact(O::NTIME.max(1)))
+            .zip(caches[..n * O::NCACHE.max(1)].chunks_exact(O::NCACHE.max(1)))
             .enumerate()
             .rev();
-        for (i, (((xi, ui), fi), lam_here)) in stages {
+        for (i, (((((xi, ui), fi), lam_here), time), cache)) in stages {
             let ti = t + i as f64 * dtau;
             let (xi, lam_here) = (&xi[..O::NX], &mut lam_here[..O::NX]);
             let (ui, rest) = ui.split_at(nu);
@@ -732,9 +745,10 @@ impl Nlp {
             };
             gx.fill(0.0);
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
-            let time = &time[i * O::NTIME..(i + 1) * O::NTIME];
-            let base = stepper
-                .adjoint::<O, EULER>(ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, gx, f_u);
+            let time = &time[..O::NTIME];
+            let base = stepper.adjoint::<O, EULER>(
+                ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, cache, gx, f_u,
+            );
             if O::NI > 0 {
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, f_u);
             }

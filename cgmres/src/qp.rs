@@ -223,6 +223,7 @@ fn stage_models<O: QuadraticModel>(
     let samples = stepper.samples();
     let mut w = vec![0.0; samples * nw];
     let mut time = vec![0.0; O::NTIME];
+    let mut cache = vec![0.0; O::NCACHE];
     let mut x = x0.to_vec();
     let mut x_next = vec![0.0; nx];
     let (mut lxx, mut lxu, mut luu) = (vec![0.0; nx * nx], vec![0.0; nx * nu], vec![0.0; nu * nu]);
@@ -234,7 +235,19 @@ fn stage_models<O: QuadraticModel>(
         }
         ocp.time_values(ti, &w[..nw], &mut time);
         let u = &u_nominal[i * nu..(i + 1) * nu];
-        stepper.forward::<O, false>(ocp, 0, ti, dtau, &x, u, &w, &time, None, &mut x_next);
+        stepper.forward::<O, false>(
+            ocp,
+            0,
+            ti,
+            dtau,
+            &x,
+            u,
+            &w,
+            &time,
+            None,
+            &mut cache,
+            &mut x_next,
+        );
         let (mut a, mut b) = (DMatrix::zeros(nx, nx), DMatrix::zeros(nx, nu));
         let (mut lam, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
         for r in 0..nx {
