@@ -82,7 +82,14 @@ fn changed_bounds_and_weights_reach_the_residual() {
     // the last four read the bounds, the smoothing and the first obstacle's radius, and so
     // change at every stage. (H_u reads ψ'(z) = 2z, the same for any symmetric box.)
     assert_eq!(dim % 8, 0);
-    for (i, (b, a)) in before.chunks_exact(8).zip(after.chunks_exact(8)).enumerate() {
-        assert!(b[4..].iter().zip(&a[4..]).all(|(b, a)| b != a), "stage {i}: {b:?} {a:?}");
+    for (i, (b, a)) in before
+        .chunks_exact(8)
+        .zip(after.chunks_exact(8))
+        .enumerate()
+    {
+        assert!(
+            b[4..].iter().zip(&a[4..]).all(|(b, a)| b != a),
+            "stage {i}: {b:?} {a:?}"
+        );
     }
 }
