@@ -53,8 +53,9 @@ impl Stepper {
     }
 
     /// `x_next = Φᵢ(x, u) + offset` over the stage [t, t + Δτ] (the offset NX values, or none),
-    /// recording what the adjoint step needs (Euler: in `cache`, stage i's block). `EULER` says the caller knows the integrator is
-    /// Euler ([`is_euler`](Self::is_euler)): the choice then folds away in its stage loop.
+    /// recording what the adjoint step needs (Euler: in `cache`, stage i's block). `EULER` says
+    /// the caller knows the integrator is Euler ([`is_euler`](Self::is_euler)): the choice then
+    /// folds away in its stage loop.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn forward<O: Ocp, const EULER: bool>(

@@ -126,8 +126,9 @@ pub fn powi(x: f64, n: i32) -> f64 {
 
 /// sin x and cos x, sharing one argument reduction.
 ///
-/// For |x| ≤ π/4 (no reduction needed) both come from one inlined polynomial pair, within
-/// 0.77 ulp of the exact values; beyond it they are `libm`'s (within 0.75 ulp).
+/// For |x| ≤ π/4 (no reduction needed) both come from one inlined polynomial pair; beyond it
+/// they are `libm`'s. Tested within one ulp of the system library (measured: within 0.77 ulp
+/// of the exact values up to π/4, see the module's documentation).
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if abs(x) <= core::f64::consts::FRAC_PI_4 {
@@ -158,10 +159,10 @@ pub fn cos(x: f64) -> f64 {
 }
 
 /// (sin y, cos y) for |y| ≤ π/4: Taylor polynomials through y¹⁷ and y¹⁶ (the first terms
-/// left out are below 10⁻¹⁷ there), evaluated in Estrin's scheme. The sine and cosine are on
-/// the recursions' critical paths (the next state depends on them), so the short dependency
-/// chain matters more than the few extra multiplications. cos y = 1 − y²/2 + …, with the
-/// rounding error of 1 − y²/2 carried into the sum.
+/// left out are below 10⁻¹⁷ there), evaluated in Estrin's scheme: its shorter dependency
+/// chain made the mobile robot's update faster where Horner's, with fewer instructions, did not
+/// (BENCHMARKS.md, 2026-12-23 evening). cos y = 1 − y²/2 + …, with the rounding error of
+/// 1 − y²/2 carried into the sum.
 #[inline(always)]
 fn sin_cos_small(y: f64) -> (f64, f64) {
     // Below 2⁻²⁷, sin y rounds to y and cos y to 1; this also keeps sin(−0) = −0.

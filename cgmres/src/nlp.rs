@@ -357,9 +357,9 @@ impl Nlp {
         // Only the cached pair, which Euler steps use, reads the time values.
         if O::NTIME > 0 && self.integrator == Integrator::Euler {
             let stride = self.samples * nw;
-            for (i, time) in g.time.chunks_exact_mut(O::NTIME.max(1)).enumerate() {
+            for (i, time) in g.time.chunks_exact_mut(O::NTIME).enumerate() {
                 let ti = t + i as f64 * dtau;
-                ocp.time_values(ti, &g.w[i * stride..i * stride + nw], &mut time[..O::NTIME]);
+                ocp.time_values(ti, &g.w[i * stride..i * stride + nw], time);
             }
         }
         g.t = t;
@@ -389,19 +389,19 @@ impl Nlp {
         u: &[f64],
         traj: &mut Trajectory<'_>,
     ) -> Result<(), Error> {
-        let slot = self.grid(ocp, t, dtau)?;
-        self.xs[..O::NX].copy_from_slice(x0);
         // One loop per kind of integrator and of trajectory, so that none tests either at
         // every stage.
         if self.stepper.is_euler() {
-            self.forward_kinds::<O, true>(ocp, t, dtau, u, slot, traj);
+            self.forward_kinds::<O, true>(ocp, t, dtau, x0, u, traj)?;
         } else {
-            self.forward_kinds::<O, false>(ocp, t, dtau, u, slot, traj);
+            self.forward_kinds::<O, false>(ocp, t, dtau, x0, u, traj)?;
         }
         Ok(())
     }
 
-    /// [`forward_stages`](Nlp::forward_stages), one loop per kind of trajectory.
+    /// [`forward`](Nlp::forward) with the integrator known to be Euler (`EULER`) or read at
+    /// each stage: [`forward_stages`](Nlp::forward_stages), one loop per kind of trajectory.
+    /// Returns the signal grid's slot.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn forward_kinds<O: Ocp, const EULER: bool>(
@@ -409,10 +409,12 @@ impl Nlp {
         ocp: &O,
         t: f64,
         dtau: f64,
+        x0: &[f64],
         u: &[f64],
-        slot: usize,
         traj: &mut Trajectory<'_>,
-    ) {
+    ) -> Result<usize, Error> {
+        let slot = self.grid(ocp, t, dtau)?;
+        self.xs[..O::NX].copy_from_slice(x0);
         match traj {
             Trajectory::Simulated => {
                 self.forward_stages::<O, EULER>(ocp, t, dtau, u, slot, None, None)
@@ -425,6 +427,7 @@ impl Nlp {
                 self.forward_stages::<O, EULER>(ocp, t, dtau, u, slot, None, pinned)
             }
         }
+        Ok(slot)
     }
 
     /// The forward recursion's stages from `xs[..NX]`, with the trajectory's state offsets, or
@@ -595,9 +598,7 @@ impl Nlp {
         out: &mut [f64],
     ) -> Result<(), Error> {
         // The forward recursion, already dispatched on the integrator.
-        let slot = self.grid(ocp, t, dtau)?;
-        self.xs[..O::NX].copy_from_slice(x0);
-        self.forward_kinds::<O, EULER>(ocp, t, dtau, u, slot, traj);
+        let slot = self.forward_kinds::<O, EULER>(ocp, t, dtau, x0, u, traj)?;
         let (nx, nw) = (O::NX, O::NW);
         let stride = self.samples * nw;
         let n = self.layout.stages;
