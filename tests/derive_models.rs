@@ -252,17 +252,20 @@ fn operation_counts_are_reported() {
     }
 }
 
-/// The counts of dummy and semi-smooth inequalities a derived model declares for the stage loop
-/// (`Ocp::STAGE_METHODS`) against the methods its `inequality` gives.
-fn stage_methods<O: Ocp>(ocp: &O) -> (Option<(usize, usize)>, (usize, usize)) {
-    let count = |is: fn(&Method) -> bool| {
+/// The stage inequalities a derived model declares for each kind of method (the stage loop's
+/// constant indices, `Ocp::STAGE_METHODS`), and the ones its `inequality` gives, by index.
+fn stage_methods<O: Ocp>(ocp: &O) -> (Option<[Vec<usize>; 3]>, [Vec<usize>; 3]) {
+    let of = |is: fn(&Method) -> bool| {
         (0..O::NI)
             .filter(|&i| is(&ocp.inequality(i).unwrap().method))
-            .count()
+            .collect::<Vec<_>>()
     };
+    let declared =
+        O::STAGE_METHODS.map(|m| [m.costs, m.dummies, m.semismooth].map(|list| list.to_vec()));
+    let cost = |m: &Method| !m.is_dummy() && !m.is_semismooth();
     (
-        O::STAGE_METHODS,
-        (count(Method::is_dummy), count(Method::is_semismooth)),
+        declared,
+        [of(cost), of(Method::is_dummy), of(Method::is_semismooth)],
     )
 }
 
@@ -270,23 +273,40 @@ fn stage_methods<O: Ocp>(ocp: &O) -> (Option<(usize, usize)>, (usize, usize)) {
 fn stage_methods_are_declared() {
     let robot = barrier_robot();
     let fb_robot = cgmres_examples::problems::mobile_robot::MobileRobot::default();
-    for (model, (declared, counted), expected) in [
-        ("pendulum", stage_methods(&derived_pendulum()), (0, 0)),
-        ("hexacopter", stage_methods(&hexacopter()), (6, 0)),
-        ("mobile robot, barriers", stage_methods(&robot), (2, 0)),
+    let none: [usize; 0] = [];
+    for (model, (declared, read), expected) in [
+        (
+            "pendulum",
+            stage_methods(&derived_pendulum()),
+            [&none[..], &[], &[]],
+        ),
+        (
+            "hexacopter",
+            stage_methods(&hexacopter()),
+            [&[], &[0, 1, 2, 3, 4, 5], &[]],
+        ),
+        (
+            "mobile robot, barriers",
+            stage_methods(&robot),
+            [&[0, 1], &[2, 3], &[]],
+        ),
         (
             "mobile robot, semi-smooth",
             stage_methods(&fb_robot),
-            (2, 2),
+            [&[], &[2, 3], &[0, 1]],
         ),
         (
             "haptic",
             stage_methods(&cgmres_examples::haptic::model::HapticBarrier::new()),
-            (0, 0),
+            [&[0, 1], &[], &[]],
         ),
     ] {
-        assert_eq!(counted, expected, "{model}: the fixture changed");
-        assert_eq!(declared, Some(counted), "{model}");
+        assert_eq!(
+            read,
+            expected.map(|l| l.to_vec()),
+            "{model}: the fixture changed"
+        );
+        assert_eq!(declared, Some(read), "{model}");
     }
 }
 

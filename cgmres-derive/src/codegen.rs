@@ -172,8 +172,16 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
     let count_names = plan.methods.iter().map(|m| m.name);
     let count_values = plan.methods.iter().map(|m| m.schedule.ops);
     let arms = declarations(p, plan, &plan.bounds);
-    let count = |k: MethodKind| plan.bounds.iter().filter(|b| b.method == k).count();
-    let (ndummy, nsemi) = (count(MethodKind::Dummy), count(MethodKind::SemiSmooth));
+    // Each method's stage inequalities by index, in order (the stage loop's constant indices).
+    let indices = |of: fn(MethodKind) -> bool| {
+        let at = plan.bounds.iter().enumerate();
+        let at = at.filter(move |(_, b)| of(b.method));
+        at.map(|(i, _)| Literal::usize_unsuffixed(i))
+            .collect::<Vec<_>>()
+    };
+    let dummies = indices(|k| k == MethodKind::Dummy);
+    let semismooth = indices(|k| k == MethodKind::SemiSmooth);
+    let costs = indices(|k| !matches!(k, MethodKind::Dummy | MethodKind::SemiSmooth));
     let terminal_arms = declarations(p, plan, &plan.terminal_bounds);
     // Each input's box: the intersection of its inequalities' bounds, each in its own block
     // (their schedules' temporaries would collide).
@@ -234,8 +242,12 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
                 const NW: usize = #nw;
                 const NCACHE: usize = #ncache;
                 const NTIME: usize = #ntime;
-                const STAGE_METHODS: ::core::option::Option<(usize, usize)> =
-                    ::core::option::Option::Some((#ndummy, #nsemi));
+                const STAGE_METHODS: ::core::option::Option<::cgmres::__private::StageMethods> =
+                    ::core::option::Option::Some(::cgmres::__private::StageMethods {
+                        costs: &[#(#costs),*],
+                        dummies: &[#(#dummies),*],
+                        semismooth: &[#(#semismooth),*],
+                    });
                 const NTC: usize = #ntc;
                 const NTI: usize = #nti;
                 #[inline]

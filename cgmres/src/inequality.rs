@@ -174,6 +174,43 @@ impl Inequality {
     }
 }
 
+/// The stage inequalities each kind of method imposes, by index (ascending), where the model
+/// fixes its methods at compile time: the derive's declaration (`Ocp::STAGE_METHODS`), with
+/// which the stage loop's indices into z are constants. A solver checks it against
+/// [`Ocp::inequality`](crate::Ocp::inequality) when it is built.
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StageMethods {
+    /// The cost-term inequalities (barrier, relaxed barrier, penalty).
+    pub costs: &'static [usize],
+    /// The dummy-input inequalities, in the order of their unknowns.
+    pub dummies: &'static [usize],
+    /// The semi-smooth inequalities, in the order of their multipliers.
+    pub semismooth: &'static [usize],
+}
+
+impl StageMethods {
+    /// The role inequality `j` has here, or `None` if it is in no list.
+    pub(crate) fn role(&self, j: usize) -> Option<Role> {
+        let at = |list: &[usize]| list.iter().position(|&i| i == j);
+        match (at(self.costs), at(self.dummies), at(self.semismooth)) {
+            (Some(_), None, None) => Some(Role::Cost),
+            (None, Some(k), None) => Some(Role::Dummy(k)),
+            (None, None, Some(k)) => Some(Role::SemiSmooth(k)),
+            _ => None,
+        }
+    }
+
+    /// The first inequality of `roles` whose role differs from this declaration's, else the
+    /// last one if the declaration lists more than `roles` has; `None` where they agree.
+    pub(crate) fn mismatch(&self, roles: &[Role]) -> Option<usize> {
+        let listed = self.costs.len() + self.dummies.len() + self.semismooth.len();
+        (0..roles.len())
+            .find(|&j| self.role(j) != Some(roles[j]))
+            .or((listed != roles.len()).then(|| roles.len().saturating_sub(1)))
+    }
+}
+
 /// How one inequality enters the residual, with its index among its method's unknowns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Role {
@@ -186,21 +223,25 @@ pub(crate) enum Role {
 }
 
 /// The inequalities as the stage loop reads them: grouped by method, each with its bounds in a
-/// branch-free form (read again at every refresh).
+/// branch-free form (read again at every refresh), and the indices of each group's inequalities
+/// ([`indices`](Rows::indices)).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Rows {
-    /// The cost-term inequalities, by index.
-    pub(crate) costs: Vec<usize>,
-    /// The dummy-input inequalities, in the order of their unknowns (row k is the k-th dummy).
+    /// The indices of the cost-term inequalities.
+    cost_index: Vec<usize>,
+    /// The indices of the dummy-input inequalities, in the order of their unknowns.
+    dummy_index: Vec<usize>,
+    /// The indices of the semi-smooth inequalities, in the order of their multipliers.
+    semismooth_index: Vec<usize>,
+    /// The dummy-input inequalities' rows (row k is the k-th dummy's).
     pub(crate) dummies: Vec<DummyRow>,
-    /// The semi-smooth inequalities, likewise in the order of their multipliers.
+    /// The semi-smooth inequalities' rows, likewise.
     pub(crate) semismooth: Vec<SemiSmoothRow>,
 }
 
-/// Inequality `j`, with a dummy input, of weight `r` (the k-th dummy is `Rows::dummies[k]`).
+/// A dummy-input inequality's rows, of weight `r` (the k-th dummy's is `Rows::dummies[k]`).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct DummyRow {
-    pub(crate) j: usize,
     psi: Psi,
     r: f64,
 }
@@ -241,10 +282,10 @@ impl DummyRow {
     }
 }
 
-/// Inequality `j`, of smoothing `eps` (the k-th semi-smooth one is `Rows::semismooth[k]`).
+/// A semi-smooth inequality's row, of smoothing `eps` (the k-th one's is
+/// `Rows::semismooth[k]`).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SemiSmoothRow {
-    pub(crate) j: usize,
     slack: Slack,
     eps: f64,
 }
@@ -263,30 +304,44 @@ impl Rows {
     /// Reads the bounds and weights, in place: after the first reading the rows have their
     /// capacity, so a refresh allocates nothing.
     pub(crate) fn read(&mut self, specs: &[Inequality], roles: &[Role]) {
-        self.costs.clear();
+        self.cost_index.clear();
+        self.dummy_index.clear();
+        self.semismooth_index.clear();
         self.dummies.clear();
         self.semismooth.clear();
         for (j, (spec, role)) in specs.iter().zip(roles).enumerate() {
             let weight = spec.method.weight();
             match *role {
-                Role::Cost => self.costs.push(j),
+                Role::Cost => self.cost_index.push(j),
                 Role::Dummy(k) => {
                     debug_assert_eq!(k, self.dummies.len());
+                    self.dummy_index.push(j);
                     self.dummies.push(DummyRow {
-                        j,
                         psi: Psi::of(spec),
                         r: weight,
                     })
                 }
                 Role::SemiSmooth(k) => {
                     debug_assert_eq!(k, self.semismooth.len());
+                    self.semismooth_index.push(j);
                     self.semismooth.push(SemiSmoothRow {
-                        j,
                         slack: Slack::of(spec),
                         eps: weight,
                     })
                 }
             }
+        }
+    }
+
+    /// The indices of the cost-term, the dummy-input and the semi-smooth inequalities: the
+    /// model's declared constants where it declares them (`declared`, its
+    /// `Ocp::STAGE_METHODS`, checked equal to these when the solver was built), so that the
+    /// stage loop's indices into z fold and z can live in registers; else the ones read.
+    #[inline(always)]
+    pub(crate) fn indices(&self, declared: Option<StageMethods>) -> (&[usize], &[usize], &[usize]) {
+        match declared {
+            Some(m) => (m.costs, m.dummies, m.semismooth),
+            None => (&self.cost_index, &self.dummy_index, &self.semismooth_index),
         }
     }
 }

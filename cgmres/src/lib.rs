@@ -285,7 +285,7 @@ pub use cgmres_derive::Ocp;
 /// Paths the derive's expansion uses; not part of the API.
 #[doc(hidden)]
 pub mod __private {
-    pub use crate::inequality::{Inequality, Method};
+    pub use crate::inequality::{Inequality, Method, StageMethods};
     pub use crate::math;
     pub use crate::ocp::{Ocp, QuadraticModel};
 }

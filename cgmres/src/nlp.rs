@@ -26,6 +26,9 @@ use alloc::{vec, vec::Vec};
 /// Up to this many states, the stage loop sums H_x in a local array (see `evaluate_unchecked`).
 const LOCAL_GX: usize = 16;
 
+/// Up to this many stage inequalities, the stage loop keeps z and its weights in local arrays.
+const LOCAL_Z: usize = 16;
+
 /// Signals sampled over one time grid, and the model's time values at its stages (Euler),
 /// cached by (t, Δτ).
 #[derive(Debug, Clone)]
@@ -134,10 +137,10 @@ impl Nlp {
             });
             specs.push(spec);
         }
-        if let Some(declared) = O::STAGE_METHODS.filter(|&counts| counts != (nd, nf)) {
+        if let Some(index) = O::STAGE_METHODS.and_then(|m| m.mismatch(&roles)) {
             return Err(Error::InvalidInequality {
-                index: stage_methods_mismatch(&roles, declared),
-                reason: "the numbers of dummy and semi-smooth inequalities the model declares \
+                index,
+                reason: "the methods the model declares for its stage inequalities \
                          (`Ocp::STAGE_METHODS`) differ from its inequalities' methods",
             });
         }
@@ -223,7 +226,9 @@ impl Nlp {
     /// the methods' numbers of `Ocp::STAGE_METHODS`), so that loops over stages unroll.
     #[inline(always)]
     pub(crate) fn stage_layout<O: Ocp>(&self) -> Layout {
-        let (nd, nf) = O::STAGE_METHODS.unwrap_or((self.layout.nd, self.layout.nf));
+        let (nd, nf) = O::STAGE_METHODS.map_or((self.layout.nd, self.layout.nf), |m| {
+            (m.dummies.len(), m.semismooth.len())
+        });
         Layout {
             nu: O::NU,
             nc: O::NC,
@@ -299,6 +304,7 @@ impl Nlp {
         } = self;
         let z_weights = &mut z_weights[..O::NI];
         z_weights.fill(0.0);
+        let dummy_index = rows.indices(O::STAGE_METHODS).1;
         for i in 0..layout.stages {
             let ti = t + i as f64 * dtau;
             let xi = &xs[i * nx..(i + 1) * nx];
@@ -307,11 +313,12 @@ impl Nlp {
             ocp.inequalities(ti, xi, ui, w0, &mut z[..O::NI]);
             let stage = &mut out[i * nd * nu..(i + 1) * nd * nu];
             // One chunk of NU per dummy (none without inputs: nothing to couple).
-            for (d, c) in rows.dummies.iter().zip(stage.chunks_exact_mut(nu.max(1))) {
+            let chunks = stage.chunks_exact_mut(nu.max(1));
+            for ((d, &j), c) in rows.dummies.iter().zip(dummy_index).zip(chunks) {
                 c.fill(0.0);
-                z_weights[d.j] = d.slope(z[d.j]);
+                z_weights[j] = d.slope(z[j]);
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, c);
-                z_weights[d.j] = 0.0;
+                z_weights[j] = 0.0;
             }
         }
         Ok(())
@@ -324,7 +331,9 @@ impl Nlp {
     }
 
     /// Samples the signals on the grid (t, Δτ), and the time values at its stages, unless
-    /// cached; returns the grid's slot.
+    /// cached; returns the grid's slot. The cached case, every evaluation's but the first of
+    /// an update, inline; the sampling not.
+    #[inline(always)]
     fn grid<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<usize, Error> {
         if O::NW == 0 && O::NTIME == 0 {
             return Ok(0);
@@ -334,6 +343,12 @@ impl Nlp {
                 return Ok(slot);
             }
         }
+        self.sample_grid(ocp, t, dtau)
+    }
+
+    /// The grid (t, Δτ) sampled into the slot not used last; returns the slot.
+    #[inline(never)]
+    fn sample_grid<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<usize, Error> {
         let slot = self.next_grid;
         self.next_grid = 1 - slot;
         let g = &mut self.grids[slot];
@@ -655,16 +670,20 @@ impl Nlp {
         // Each stage's unknowns and rows split once, in U's stage layout; the rows and buffers
         // the stage loop reads as slices of their fixed lengths, bound once.
         let (nu, nd, nc, nf, sd) = (stage.nu, stage.nd, stage.nc, stage.nf, stage.stage_dim());
-        let (costs, dummy_rows, semismooth) =
-            (&rows.costs[..], &rows.dummies[..nd], &rows.semismooth[..nf]);
+        let (dummy_rows, semismooth) = (&rows.dummies[..nd], &rows.semismooth[..nf]);
+        let (costs, dummy_index, semismooth_index) = rows.indices(O::STAGE_METHODS);
+        let (dummy_index, semismooth_index) = (&dummy_index[..nd], &semismooth_index[..nf]);
         let specs = &specs[..];
-        let (z, z_weights) = (&mut z[..O::NI], &mut z_weights[..O::NI]);
+        // Up to LOCAL_Z inequalities, z and its weights in local arrays: with the indices into
+        // them constants (a model that declares its methods), in registers once the model is
+        // inlined, rather than stored and loaded at each stage.
+        let (mut z_local, mut z_weights_local) = ([0.0; LOCAL_Z], [0.0; LOCAL_Z]);
+        let z = local_or(&mut z_local, z, O::NI);
+        let z_weights = local_or(&mut z_weights_local, z_weights, O::NI);
         // Up to LOCAL_GX states, H_x is summed in a local array (in registers once the model is
         // inlined) rather than in `gx` through memory: on the costate recursion's critical path,
         // each of its terms was a store and a load per stage.
-        let local = O::NX <= LOCAL_GX;
         let mut gx_local = [0.0; LOCAL_GX];
-        let gx_heap = &mut gx[..O::NX];
         // The stages' states, inputs, rows and costate slots as chunks, last stage first: no
         // index arithmetic or checks per stage. λᵢ₊₁ is the slot the previous stage wrote (at
         // first the terminal one); stage 0's slot is not written.
@@ -716,21 +735,20 @@ impl Nlp {
                     Some((e, values)) => {
                         let (e_s, e_psi) = e.split_at(nd);
                         let (v_s, v_mu) = values.split_at_mut(nd);
-                        for (k, d) in dummy_rows.iter().enumerate() {
-                            let zj = z[d.j];
-                            let (sk, mk) = d.closed_form(zj, s[k], mu_d[k], e_s[k], e_psi[k]);
+                        for (k, (d, &j)) in dummy_rows.iter().zip(dummy_index).enumerate() {
+                            let (sk, mk) = d.closed_form(z[j], s[k], mu_d[k], e_s[k], e_psi[k]);
                             (v_s[k], v_mu[k]) = (sk, mk);
-                            (f_s[k], f_d[k], z_weights[d.j]) = (0.0, 0.0, d.weight(zj, mk));
+                            (f_s[k], f_d[k], z_weights[j]) = (0.0, 0.0, d.weight(z[j], mk));
                         }
                     }
                     None => {
-                        for (k, d) in dummy_rows.iter().enumerate() {
-                            (f_s[k], f_d[k], z_weights[d.j]) = d.terms(z[d.j], s[k], mu_d[k]);
+                        for (k, (d, &j)) in dummy_rows.iter().zip(dummy_index).enumerate() {
+                            (f_s[k], f_d[k], z_weights[j]) = d.terms(z[j], s[k], mu_d[k]);
                         }
                     }
                 }
-                for (k, f) in semismooth.iter().enumerate() {
-                    (f_f[k], z_weights[f.j]) = f.terms(z[f.j], nu_ss[k]);
+                for (k, (f, &j)) in semismooth.iter().zip(semismooth_index).enumerate() {
+                    (f_f[k], z_weights[j]) = f.terms(z[j], nu_ss[k]);
                 }
             }
             if O::NC > 0 {
@@ -739,11 +757,7 @@ impl Nlp {
             // Fixed lengths (O::NU, O::NX) keep these tiny fills and the costate loop below free
             // of calls, and let the model's inlined stores reach their loads through registers.
             f_u[..O::NU].fill(0.0);
-            let gx: &mut [f64] = if local {
-                &mut gx_local[..O::NX]
-            } else {
-                &mut *gx_heap
-            };
+            let gx = local_or(&mut gx_local, gx, O::NX);
             gx.fill(0.0);
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
             let time = &time[..O::NTIME];
@@ -1028,18 +1042,19 @@ fn pin(v: &mut [f64], stored: &[f64], defect: &mut [f64]) {
     }
 }
 
-/// The inequality to name where the methods differ from the declared numbers of dummy and
-/// semi-smooth ones: the first beyond a declared number, else the first of another method (one
-/// that the declaration counts as a dummy or semi-smooth), else the last.
-fn stage_methods_mismatch(roles: &[Role], (nd, nf): (usize, usize)) -> usize {
-    let beyond = roles.iter().position(|r| match *r {
-        Role::Dummy(k) => k >= nd,
-        Role::SemiSmooth(k) => k >= nf,
-        Role::Cost => false,
-    });
-    beyond
-        .or_else(|| roles.iter().position(|r| *r == Role::Cost))
-        .unwrap_or(roles.len().saturating_sub(1))
+/// `local[..n]` where n values fit in it (the stage loop's buffers in registers once the model
+/// is inlined), else the workspace's `heap[..n]`.
+#[inline(always)]
+fn local_or<'a, const L: usize>(
+    local: &'a mut [f64; L],
+    heap: &'a mut [f64],
+    n: usize,
+) -> &'a mut [f64] {
+    if n <= L {
+        &mut local[..n]
+    } else {
+        &mut heap[..n]
+    }
 }
 
 fn domain_error(spec: &Inequality, stage: usize, constraint: usize, value: f64) -> Error {

@@ -1,6 +1,6 @@
 //! The problem contract: what an optimal control problem provides to the solver.
 
-use crate::inequality::Inequality;
+use crate::inequality::{Inequality, StageMethods};
 
 /// An optimal control problem, as C/GMRES evaluates it:
 ///
@@ -191,12 +191,12 @@ pub trait Ocp {
     #[doc(hidden)]
     const NTIME: usize = 0;
 
-    /// The numbers of stage inequalities imposed by the dummy-input and by the semi-smooth
-    /// method, where the model fixes the methods at compile time (the derive does), or `None`.
-    /// With them the stage loop knows each stage's layout as constants. A solver checks them
-    /// against [`inequality`](Ocp::inequality) when it is built.
+    /// The stage inequalities each kind of method imposes, by index, where the model fixes the
+    /// methods at compile time (the derive does), or `None`. With them the stage loop knows each
+    /// stage's layout and its indices into z as constants. A solver checks them against
+    /// [`inequality`](Ocp::inequality) when it is built.
     #[doc(hidden)]
-    const STAGE_METHODS: Option<(usize, usize)> = None;
+    const STAGE_METHODS: Option<StageMethods> = None;
 
     /// The arithmetic operations of each generated method (a call of a special function counts
     /// one); empty for hand-written models.

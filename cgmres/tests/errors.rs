@@ -1,5 +1,6 @@
 //! Every rejected input gives its error value, never a panic, and the solver stays usable.
 
+use cgmres::__private::StageMethods;
 use cgmres::{
     Error, HeldInput, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Prediction,
     Settings, SettingsError, SingleShooting, Solver,
@@ -484,20 +485,35 @@ fn multiple_shooting_rejects_bad_input_and_recovers() {
     solver.update(2e-3, &x).unwrap();
 }
 
+/// A declaration of the stage inequalities' methods.
+const fn declare(
+    costs: &'static [usize],
+    dummies: &'static [usize],
+    semismooth: &'static [usize],
+) -> Option<StageMethods> {
+    Some(StageMethods {
+        costs,
+        dummies,
+        semismooth,
+    })
+}
+
 /// ẋ = u with L = ½(x² + u²), a dummy box |u| ≤ 1 and a semi-smooth bound x ≥ −1; `DECLARE`
-/// selects the stage-loop hook `STAGE_METHODS`: 0 none, 1 the true counts (1, 1), 2 wrong ones.
+/// selects the stage-loop hook `STAGE_METHODS`: 0 none, 1 the true methods (the dummy 0, the
+/// semi-smooth 1), 2 and up wrong ones.
 struct Bounded<const DECLARE: u8>;
 
 impl<const DECLARE: u8> Ocp for Bounded<DECLARE> {
     const NX: usize = 1;
     const NU: usize = 1;
     const NI: usize = 2;
-    const STAGE_METHODS: Option<(usize, usize)> = match DECLARE {
+    const STAGE_METHODS: Option<StageMethods> = match DECLARE {
         0 => None,
-        1 => Some((1, 1)),
-        2 => Some((0, 1)),
-        3 => Some((1, 0)),
-        _ => Some((2, 1)),
+        1 => declare(&[], &[0], &[1]),
+        2 => declare(&[], &[], &[1]),
+        3 => declare(&[], &[0], &[]),
+        4 => declare(&[], &[1], &[0]),
+        _ => declare(&[2], &[0], &[1]),
     };
     fn f(&self, _t: f64, _x: &[f64], u: &[f64], _w: &[f64], dx: &mut [f64]) {
         dx[0] = u[0];
@@ -551,24 +567,29 @@ impl<const DECLARE: u8> Ocp for Bounded<DECLARE> {
     }
 }
 
-/// A model's declared numbers of dummy and semi-smooth inequalities (the stage loop's constant
-/// layout) must match its methods; declared or not, the residual is the same to the bit.
+/// A model's declared methods of its stage inequalities (the stage loop's constant layout and
+/// indices) must match its methods; declared or not, the residual is the same to the bit.
 #[test]
 fn declared_stage_methods_are_checked_and_change_nothing() {
-    // The error names the first inequality beyond a declared number (the dummy 0 where none is
-    // declared, the semi-smooth 1 likewise), else the last.
-    assert!(matches!(
-        SingleShooting::new(Bounded::<2>, settings()),
-        Err(Error::InvalidInequality { index: 0, .. })
-    ));
-    assert!(matches!(
-        SingleShooting::new(Bounded::<3>, settings()),
-        Err(Error::InvalidInequality { index: 1, .. })
-    ));
-    assert!(matches!(
-        MultipleShooting::new(Bounded::<4>, settings()),
-        Err(Error::InvalidInequality { index: 1, .. })
-    ));
+    // The error names the first inequality whose declared method differs, else (a declaration
+    // of more inequalities than the model has) the last.
+    for (solver, expected) in [
+        (SingleShooting::new(Bounded::<2>, settings()).map(|_| ()), 0),
+        (SingleShooting::new(Bounded::<3>, settings()).map(|_| ()), 1),
+        (
+            MultipleShooting::new(Bounded::<4>, settings()).map(|_| ()),
+            0,
+        ),
+        (
+            MultipleShooting::new(Bounded::<5>, settings()).map(|_| ()),
+            1,
+        ),
+    ] {
+        assert!(
+            matches!(solver, Err(Error::InvalidInequality { index, .. }) if index == expected),
+            "{solver:?}, expected inequality {expected}"
+        );
+    }
     let mut plain = SingleShooting::new(Bounded::<0>, settings()).unwrap();
     let mut declared = SingleShooting::new(Bounded::<1>, settings()).unwrap();
     let layout = plain.layout();
