@@ -1,15 +1,17 @@
 //! Tail latency: each standard problem's own closed loop (its example's settings, the model as
 //! the plant), 10,000 updates at 1 ms timed one by one: median, 99th percentile and maximum; and
 //! how much of the tail is the machine: the same number of busy-waits of the median's length,
-//! timed the same way. (`cargo test --benches` runs each loop for 20 updates.)
+//! timed the same way. Then the reference C++ implementation's own four loops at its settings,
+//! with the mean it reports, for `scripts/reference-side-by-side.py`. (`cargo test --benches`
+//! runs each loop for 20 updates.)
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use cgmres::sim::{simulate, ClosedLoop, Log};
-use cgmres::{Dummies, InitSettings, Ocp, SingleShooting, Solver};
+use cgmres::{Dummies, Horizon, InitSettings, Ocp, Settings, SingleShooting, Solver};
 use cgmres_examples::problems::cartpole::{
-    multiple_shooting_settings, single_shooting_settings, CartPole,
+    multiple_shooting_settings, single_shooting_settings, CartPole, DerivedCartPole,
 };
 use cgmres_examples::problems::hexacopter::{self, hexacopter};
 use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
@@ -47,9 +49,10 @@ fn spin(n: usize, length: Duration) -> (f64, f64, f64) {
 
 fn row(name: &str, log: &Log) {
     let (med, p99, max) = update_times(log);
+    let mean = log.update_time.iter().sum::<f64>() * 1e6 / log.len().max(1) as f64;
     let (smed, sp99, smax) = spin(log.len().max(1), Duration::from_secs_f64(med * 1e-6));
     println!(
-        "{name:<34} {:6} updates: median {med:7.1} µs, p99 {p99:7.1} ({:.2}×), max {max:8.1} ({:.1}×); spin of the median: p99 {:.2}×, max {:.1}×",
+        "{name:<38} {:6} updates: median {med:7.1} µs, mean {mean:7.1}, p99 {p99:7.1} ({:.2}×), max {max:8.1} ({:.1}×); spin of the median: p99 {:.2}×, max {:.1}×",
         log.len(),
         p99 / med,
         max / med,
@@ -75,7 +78,7 @@ fn main() {
         "cart-pole, single shooting",
         &simulate(&mut single, plant, 0.0, &x0, &config, |_, _, _| {}),
     );
-    let ms = |log: Result<Log, String>| log.unwrap_or_else(|e| panic!("{e}"));
+    let ms = stopped;
     row(
         "cart-pole, multiple shooting",
         &ms(multiple_shooting_run(
@@ -121,4 +124,70 @@ fn main() {
             duration(),
         )),
     );
+    // The reference C++ implementation's own loops (BENCH_PROBLEMS.md, and its shipped
+    // programs' settings): ζ = 1000, no error measured after the update, the dummies in closed
+    // form (the reference condenses them too), x0 = 0 and 10 s; the mean is its own figure.
+    println!("the reference implementation's loops (its settings; mean as it reports)");
+    reference_loop(
+        "cart-pole MS",
+        &DerivedCartPole::default(),
+        (5, 100, Horizon::fixed(2.0)),
+        Dummies::ClosedForm,
+        (&[0.0; 4], &[0.01]),
+    );
+    reference_loop(
+        "hexacopter MS",
+        &hex,
+        (6, 50, Horizon::growing(1.0, 1.0)),
+        Dummies::ClosedForm,
+        (&[0.0; 12], &[hex.m * hex.g / 6.0; 6]),
+    );
+    // The pendubot's dummies as unknowns: in closed form at ζ = 1000 its residual stops being
+    // finite within 10 updates (the swing-up example runs at ζ = 300, see `swing_up_settings`).
+    reference_loop(
+        "pendubot MS",
+        &Pendubot::default(),
+        (5, 50, Horizon::fixed(1.0)),
+        Dummies::Unknowns,
+        (&[0.0; 4], &[0.01]),
+    );
+    reference_loop(
+        "mobile robot MS",
+        &MobileRobot::default(),
+        (10, 50, Horizon::fixed(1.5)),
+        Dummies::ClosedForm,
+        (&[0.0; 3], &[0.1, 0.1]),
+    );
+}
+
+/// One of the reference implementation's loops, multiple shooting at its settings (kmax, N and
+/// the horizon given; ζ = 1000, h = 1e-8, no error measured after the update) from (x0, guess).
+fn reference_loop<O: Ocp + Clone>(
+    name: &str,
+    model: &O,
+    (kmax, stages, horizon): (usize, usize, Horizon),
+    dummies: Dummies,
+    (x0, guess): (&[f64], &[f64]),
+) {
+    let settings = Settings {
+        sampling_time: 1e-3,
+        zeta: 1000.0,
+        fd_step: 1e-8,
+        kmax,
+        stages,
+        horizon,
+        measure_error_after: false,
+        ..Settings::default()
+    };
+    let log = multiple_shooting_run(model, settings, dummies, x0, guess, duration());
+    row(&format!("{name}, the reference's loop"), &stopped(log));
+}
+
+/// The log of a run that started, saying where it stopped if it did.
+fn stopped(log: Result<Log, String>) -> Log {
+    let log = log.unwrap_or_else(|e| panic!("{e}"));
+    if let Some((t, e)) = &log.failure {
+        println!("(stopped at t = {t}: {e})");
+    }
+    log
 }
