@@ -142,8 +142,10 @@ fn main() {
         Dummies::ClosedForm,
         (&[0.0; 12], &[hex.m * hex.g / 6.0; 6]),
     );
-    // The pendubot's dummies as unknowns: in closed form at ζ = 1000 its residual stops being
-    // finite within 10 updates (the swing-up example runs at ζ = 300, see `swing_up_settings`).
+    // The pendubot's dummies as unknowns: at ζ = 1000 from this start the continuation itself
+    // diverges within 10 updates, which the closed form follows (so do the unknowns with GMRES
+    // solved out); the truncated GMRES of unknowns at kmax = 5 does not (BENCHMARKS.md,
+    // 2026-12-24). The swing-up example runs at ζ = 300 (`swing_up_settings`).
     reference_loop(
         "pendubot MS",
         &Pendubot::default(),
