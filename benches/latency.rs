@@ -78,10 +78,9 @@ fn main() {
         "cart-pole, single shooting",
         &simulate(&mut single, plant, 0.0, &x0, &config, |_, _, _| {}),
     );
-    let ms = stopped;
     row(
         "cart-pole, multiple shooting",
-        &ms(multiple_shooting_run(
+        &stopped(multiple_shooting_run(
             &cart,
             multiple_shooting_settings(),
             Dummies::Unknowns,
@@ -93,7 +92,7 @@ fn main() {
     let hex = hexacopter();
     row(
         "hexacopter, multiple shooting",
-        &ms(multiple_shooting_run(
+        &stopped(multiple_shooting_run(
             &hex,
             hexacopter::example_settings(),
             Dummies::Unknowns,
@@ -104,7 +103,7 @@ fn main() {
     );
     row(
         "pendubot, multiple shooting",
-        &ms(multiple_shooting_run(
+        &stopped(multiple_shooting_run(
             &Pendubot::default(),
             swing_up_settings(),
             Dummies::Unknowns,
@@ -115,7 +114,7 @@ fn main() {
     );
     row(
         "mobile robot, multiple shooting",
-        &ms(multiple_shooting_run(
+        &stopped(multiple_shooting_run(
             &MobileRobot::default(),
             mobile_robot::example_settings(),
             Dummies::ClosedForm,
@@ -145,7 +144,8 @@ fn main() {
     // The pendubot's dummies as unknowns: at ζ = 1000 from this start the continuation itself
     // diverges within 10 updates, which the closed form follows (so do the unknowns with GMRES
     // solved out); the truncated GMRES of unknowns at kmax = 5 does not (BENCHMARKS.md,
-    // 2026-12-24). The swing-up example runs at ζ = 300 (`swing_up_settings`).
+    // 2026-12-24). The swing-up example runs at ζ = 300 (`swing_up_settings`). The reference's
+    // pendubot model has other dynamics than this one: its row compares settings and sizes.
     reference_loop(
         "pendubot MS",
         &Pendubot::default(),
