@@ -18,6 +18,9 @@ fn closed_loop(prediction: Prediction) -> Vec<(f64, f64)> {
     let settings = Settings {
         prediction,
         measure_error_after: true,
+        // The setpoint jumps: the ratios compare each update's start with the error after the
+        // one before at the same parameters.
+        follow_parameters: false,
         ..cartpole_settings()
     };
     let mut solver = SingleShooting::new(CartPoleDummy::default(), settings).unwrap();

@@ -229,6 +229,28 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
             Some(_) => quote!(if self.#name.iter().any(|v| !v.is_finite()) { return ::core::option::Option::Some(#lit); }),
         }
     });
+    // The continuous parameters, scalars and array elements in field order.
+    let np: usize = p.fields.iter().map(|f| f.len.unwrap_or(1)).sum();
+    let mut offset = 0usize;
+    let (mut reads, mut writes) = (Vec::new(), Vec::new());
+    for f in &p.fields {
+        let name = &f.ident;
+        let at = Literal::usize_unsuffixed(offset);
+        match f.len {
+            None => {
+                reads.push(quote!(p[#at] = self.#name;));
+                writes.push(quote!(self.#name = p[#at];));
+                offset += 1;
+            }
+            Some(n) => {
+                let end = Literal::usize_unsuffixed(offset + n);
+                reads.push(quote!(p[#at..#end].copy_from_slice(&self.#name);));
+                writes.push(quote!(self.#name.copy_from_slice(&p[#at..#end]);));
+                offset += n;
+            }
+        }
+    }
+    let np = Literal::usize_unsuffixed(np);
     let ident = &p.ident;
     quote! {
         const _: () = {
@@ -257,6 +279,11 @@ pub(crate) fn emit(p: &Problem, plan: &Plan) -> TokenStream {
                     #(#checks)*
                     ::core::option::Option::None
                 }
+                const NP: usize = #np;
+                #[inline]
+                fn parameters(&self, p: &mut [f64]) { #(#reads)* }
+                #[inline]
+                fn set_parameters(&mut self, p: &[f64]) { #(#writes)* }
                 #[inline]
                 fn operation_counts() -> &'static [(&'static str, usize)] {
                     &[#((#count_names, #count_values)),*]

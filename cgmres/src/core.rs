@@ -6,7 +6,7 @@ use crate::error::{check_len, Error};
 use crate::layout::Layout;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::{project, Ocp};
-use crate::path::StatePath;
+use crate::path::{ParameterPath, StatePath};
 use crate::precondition::DummyBlocks;
 use crate::prediction::Predictor;
 use crate::safety::SafetyFilter;
@@ -155,6 +155,9 @@ pub struct Core<O: Ocp> {
     pub(crate) filter: SafetyFilter,
     /// The state the solution was made for, and recovery's path from it (see `path`).
     pub(crate) path: StatePath,
+    /// The parameters the solution was made for, and the path to the application's (see
+    /// `path::ParameterPath`).
+    pub(crate) params: ParameterPath,
 }
 
 impl<O: Ocp> Core<O> {
@@ -181,6 +184,7 @@ impl<O: Ocp> Core<O> {
             blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
             filter: SafetyFilter::new::<O>(),
             path: StatePath::new(O::NX, dim),
+            params: ParameterPath::new(O::NP),
         })
     }
 
@@ -286,7 +290,49 @@ impl<O: Ocp> Core<O> {
         self.udot.fill(0.0);
         self.keep_current();
         self.path.forget();
+        self.params.forget();
         Ok(())
+    }
+
+    /// The solution was just made for the problem's parameters as they are (an initialiser).
+    pub(crate) fn made_for_parameters(&mut self) {
+        let Core { params, ocp, .. } = self;
+        params.restart(|p| ocp.parameters(p));
+    }
+
+    /// Whether this update follows a changed parameter ([`Settings::follow_parameters`]): the
+    /// application's differ from those the solution was made for.
+    pub(crate) fn parameters_changed(&mut self) -> bool {
+        if !self.settings.follow_parameters || O::NP == 0 {
+            return false;
+        }
+        let Core { params, ocp, .. } = self;
+        params.read(|p| ocp.parameters(p))
+    }
+
+    /// Places the update on the parameter path given ‖F‖ at the application's parameters, and
+    /// sets the problem's parameters to the point where it lies short of them. Returns the
+    /// fraction of the remaining way.
+    pub(crate) fn place_parameters(&mut self, error: f64) -> Result<f64, Error> {
+        let s = self.params.place(error);
+        if s < 1.0 {
+            self.ocp.set_parameters(self.params.point());
+            if let Err(e) = self.nlp.refresh(&self.ocp) {
+                self.restore_parameters(s);
+                return Err(e);
+            }
+        }
+        Ok(s)
+    }
+
+    /// Puts the application's parameters back after an update that worked at the fraction `s`
+    /// of the parameter path.
+    pub(crate) fn restore_parameters(&mut self, s: f64) {
+        if s < 1.0 {
+            self.ocp.set_parameters(self.params.target());
+            // (The application's parameters were valid when the update began.)
+            let _ = self.nlp.refresh(&self.ocp);
+        }
     }
 }
 

@@ -145,6 +145,19 @@ pub enum Error {
     /// A dense Newton step met a singular Jacobian.
     #[error("the Jacobian of the optimality residual is singular")]
     SingularJacobian,
+    /// An initialiser was asked to meet terminal equality constraints over a horizon of zero
+    /// length (the zero-horizon initialiser, or a growing horizon at the time it starts from):
+    /// there Ψ(x(t + T)) = Ψ(x₀), which no input can change, so the optimality conditions have
+    /// no solution and their Jacobian is singular. Initialise where the horizon has a length
+    /// (`init_newton_gmres` or `init_dense_newton` with a fixed horizon), or state the terminal
+    /// condition as a terminal cost or a `terminal_inequality` with a penalty while the horizon
+    /// grows.
+    #[error(
+        "terminal equality constraints cannot be met over a horizon of zero length ({0}): \
+         initialise over a fixed horizon by init_newton_gmres or init_dense_newton, or write the \
+         terminal condition as a terminal cost or a penalised terminal_inequality"
+    )]
+    TerminalEqualityWithoutHorizon(&'static str),
     /// `update` was called before an initialiser.
     #[error("the solver has not been initialised (call an `init_*` method first)")]
     NotInitialized,

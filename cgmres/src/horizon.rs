@@ -16,12 +16,20 @@ use crate::math;
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Horizon {
-    /// T_f: the final (or fixed) length, in seconds (> 0).
+    /// T_f: the final (or fixed) length, in seconds (> 0). Default 1.
     pub final_length: f64,
-    /// α: the growth rate, in 1/s (≥ 0; 0 means a fixed horizon).
+    /// α: the growth rate, in 1/s (≥ 0; 0 means a fixed horizon). Default 0.
     pub rate: f64,
+}
+
+/// A fixed horizon of 1 s; in a configuration file a `horizon` table with one key takes the
+/// other from here.
+impl Default for Horizon {
+    fn default() -> Self {
+        Horizon::fixed(1.0)
+    }
 }
 
 impl Horizon {

@@ -244,6 +244,12 @@ impl<O: Ocp> Core<O> {
         s.validate()?;
         self.t0 = t0;
         self.check_point(t0, x0)?;
+        let length = self.stage_length(t0);
+        if O::NTC > 0 && (length.is_nan() || length <= 0.0) {
+            return Err(Error::TerminalEqualityWithoutHorizon(
+                "a growing horizon at the initial time",
+            ));
+        }
         check_len("u_guess", u_guess.len(), O::NU)?;
         if let Some(index) = u_guess.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteInput {
@@ -257,6 +263,7 @@ impl<O: Ocp> Core<O> {
     fn finish(&mut self, x: &[f64], u: &[f64], info: InitInfo) -> InitInfo {
         self.u.copy_from_slice(u);
         self.path.restart(x);
+        self.made_for_parameters();
         self.udot.fill(0.0);
         self.keep_current();
         self.initialized = true;
@@ -316,6 +323,11 @@ impl<O: Ocp> Core<O> {
         s: &InitSettings,
     ) -> Result<InitInfo, Error> {
         self.start(t0, x0, u_guess, s)?;
+        if O::NTC > 0 {
+            return Err(Error::TerminalEqualityWithoutHorizon(
+                "the zero-horizon initialiser",
+            ));
+        }
         let mut one = Nlp::new(&self.ocp, 1, self.settings.integrator)?;
         let d = one.layout.stage_dim();
         let mut u = vec![0.0; one.layout.dim()];

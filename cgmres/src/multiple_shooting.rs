@@ -996,6 +996,7 @@ impl<O: Ocp> MultipleShooting<O> {
             recovery_evaluations,
             error_recovered,
             state_fraction: fraction,
+            parameter_fraction: None,
             relaxed: false,
             // Measured by `relaxing`.
             elapsed: Duration::ZERO,

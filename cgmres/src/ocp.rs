@@ -55,6 +55,22 @@ pub trait Ocp {
         None
     }
 
+    /// Number of continuous parameters: the values an application may change between updates
+    /// (a setpoint, a weight, a bound) that [`parameters`](Self::parameters) reads and
+    /// [`set_parameters`](Self::set_parameters) writes. The derive counts every `f64` field and
+    /// every element of an `[f64; N]` field the model reads; 0 by default (a hand-written model
+    /// that declares none is never followed along a parameter path, see
+    /// [`Settings::follow_parameters`](crate::Settings::follow_parameters)).
+    const NP: usize = 0;
+
+    /// Writes the `NP` parameters into `p`, in a fixed order.
+    fn parameters(&self, _p: &mut [f64]) {}
+
+    /// Sets the `NP` parameters from `p`, in the order [`parameters`](Self::parameters) writes
+    /// them. The solver sets intermediate values while it follows a changed parameter, and puts
+    /// the application's back before `update` returns.
+    fn set_parameters(&mut self, _p: &[f64]) {}
+
     /// Writes ẋ = f(t, x, u, w).
     fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], xdot: &mut [f64]);
 

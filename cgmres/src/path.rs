@@ -175,9 +175,219 @@ impl StatePath {
     }
 }
 
+/// At a path's start, the first step may raise ‖F‖ to this many times the error the solution
+/// tracked with before the change (a change within that is taken at once).
+const FIRST_LEVEL: f64 = 8.0;
+
+/// The contraction a parameter step aims at: ‖F‖ after the step a tenth of ‖F‖ before it.
+const CONTRACTION: f64 = 0.1;
+
+/// The most a parameter step's level grows from one update to the next (doubling: the
+/// continuation's contraction is not linear in ‖F‖ far out; measured on a planar quadrotor
+/// after a 2 m setpoint step, ρ = 0.007 at ‖F‖ = 3, 0.06 at 29 and 1.4 at 97).
+const GROWTH: f64 = 2.0;
+
+/// The most a parameter step's level shrinks from one update to the next.
+const SHRINK: f64 = 0.25;
+
+/// The shortest fraction of the remaining way a parameter step takes (so that every path
+/// ends).
+const SHORTEST_STEP: f64 = 1.0 / 256.0;
+
+/// The parameter path: a changed parameter (a setpoint, a weight, a bound set through
+/// `ocp_mut` between updates) followed from the values the solution was made for to the
+/// application's, over as many updates as the continuation needs to keep tracking.
+///
+/// A parameter that jumps makes F jump with it, and the continuation step, one Newton-like step
+/// on a linear model of F, is then taken far from where that model holds: a planar quadrotor
+/// whose setpoint moved 2 m at once saw ‖F‖ go from 1e-7 to 8e2 and was lost. Along the straight
+/// path p(s) = p₀ + s·(p − p₀) the optimal solution moves continuously, as a rate-limited setpoint
+/// would move it. Each update works at a point of the path where ‖F‖ is about a level L: F is
+/// close to linear in the parameters and the solution's own error at p₀ about the last error
+/// after e, so the fraction of the remaining way is (L − e)/‖F(p)‖, ‖F(p)‖ taken at the
+/// application's values (one evaluation); where e alone exceeds L the path all but pauses (1/256
+/// of the way) while the continuation catches up. After the step the level moves with the
+/// contraction ρ = error after / error before the step achieved: a step with ρ ≤ 0.1 raises it to
+/// the error before times 0.1/ρ (at most twice that error), one with a larger ρ lowers it by
+/// that factor (at most to a quarter), so that steps grow while the continuation contracts F
+/// well and shrink where it does not. A path starts at L = 8 times the error the solution
+/// tracked with before the change, and a change within that level is taken at once.
+#[derive(Debug, Clone)]
+pub(crate) struct ParameterPath {
+    /// The parameters the solution was made for.
+    made: Vec<f64>,
+    /// The application's parameters, read at the start of the update.
+    target: Vec<f64>,
+    /// The parameters this update works at.
+    point: Vec<f64>,
+    /// Whether `made` holds them (false before an initialiser, or after a solution set from
+    /// outside).
+    known: bool,
+    /// Whether a path is under way (the last update worked short of the target).
+    active: bool,
+    /// The ‖F‖ a step may start from.
+    level: f64,
+    /// The error after of the last update (the error the solution tracks with).
+    tracking: f64,
+}
+
+impl ParameterPath {
+    /// A path for `np` parameters, not yet known.
+    pub(crate) fn new(np: usize) -> Self {
+        ParameterPath {
+            made: vec![0.0; np],
+            target: vec![0.0; np],
+            point: vec![0.0; np],
+            known: false,
+            active: false,
+            level: 0.0,
+            tracking: 0.0,
+        }
+    }
+
+    /// The solution was just made for the parameters `p` (an initialiser).
+    pub(crate) fn restart(&mut self, p: impl FnOnce(&mut [f64])) {
+        p(&mut self.made);
+        self.known = self.made.iter().all(|v| v.is_finite());
+        self.active = false;
+        self.tracking = 0.0;
+    }
+
+    /// The solution was set from outside: the next update takes the parameters as they are.
+    pub(crate) fn forget(&mut self) {
+        self.known = false;
+        self.active = false;
+    }
+
+    /// Reads the application's parameters (`p` writes them) at the start of an update. Returns
+    /// whether they differ from those the solution was made for (and are known): the update
+    /// then follows the path ([`place`](Self::place)).
+    pub(crate) fn read(&mut self, p: impl FnOnce(&mut [f64])) -> bool {
+        p(&mut self.target);
+        if !self.known {
+            self.made.copy_from_slice(&self.target);
+            self.known = true;
+            self.active = false;
+            return false;
+        }
+        if self.made == self.target {
+            self.active = false;
+            return false;
+        }
+        true
+    }
+
+    /// Places the update's point on the path, given ‖F‖ at the application's parameters
+    /// (`error`, NaN or infinite where F could not be evaluated there), and returns the
+    /// fraction of the remaining way it lies at (1: the application's parameters).
+    pub(crate) fn place(&mut self, error: f64) -> f64 {
+        if !self.active {
+            self.level = FIRST_LEVEL * self.tracking;
+            self.active = true;
+        }
+        let room = self.level - self.tracking;
+        let s = if error <= self.level {
+            1.0
+        } else if error.is_finite() && room > 0.0 {
+            (room / error).clamp(SHORTEST_STEP, 1.0)
+        } else {
+            SHORTEST_STEP
+        };
+        for ((p, m), t) in self.point.iter_mut().zip(&self.made).zip(&self.target) {
+            *p = if s >= 1.0 { *t } else { m + s * (t - m) };
+        }
+        s
+    }
+
+    /// The point the update works at.
+    pub(crate) fn point(&self) -> &[f64] {
+        &self.point
+    }
+
+    /// The application's parameters.
+    pub(crate) fn target(&self) -> &[f64] {
+        &self.target
+    }
+
+    /// An update succeeded with errors `before` and `after` its step (`after` `None` where not
+    /// measured). Where it followed the path, the solution is now made for its point, and the
+    /// level moves with the contraction ρ = after/before (see [`ParameterPath`]).
+    pub(crate) fn done(&mut self, followed: bool, before: f64, after: Option<f64>) {
+        let after = after.unwrap_or(before);
+        if followed {
+            self.made.copy_from_slice(&self.point);
+            let rho = if before > 0.0 { after / before } else { 0.0 };
+            // A step that contracted enough took `before` in its stride: the next may go
+            // further. One that did not lowers the level (not `before`, which may hold the
+            // solution's own error from a step that failed before).
+            self.level = if rho <= CONTRACTION {
+                before * (CONTRACTION / rho).min(GROWTH)
+            } else if rho.is_nan() {
+                self.level * SHRINK
+            } else {
+                before.min(self.level) * (CONTRACTION / rho).max(SHRINK)
+            };
+            self.active = self.made != self.target;
+        }
+        if after.is_finite() {
+            self.tracking = after;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_changed_parameter_is_followed_in_steps_that_grow_while_they_contract() {
+        let mut path = ParameterPath::new(2);
+        // Unknown: the first update takes the parameters as they are.
+        assert!(!path.read(|p| p.copy_from_slice(&[1.0, 0.0])));
+        assert!(!path.read(|p| p.copy_from_slice(&[1.0, 0.0])));
+        path.done(false, 1e-3, Some(1e-3));
+        // A change within 8 times the tracking error is taken at once.
+        assert!(path.read(|p| p.copy_from_slice(&[1.0, 1.0])));
+        assert_eq!(path.place(5e-3), 1.0);
+        assert_eq!(path.point(), &[1.0, 1.0]);
+        path.done(true, 5e-3, Some(1e-4));
+        assert!(!path.read(|p| p.copy_from_slice(&[1.0, 1.0])));
+        path.done(false, 1e-4, Some(1e-4));
+        // A larger one: the fraction where ‖F‖ would be 8 times the tracking error (less the
+        // solution's own error), ‖F‖ being linear in the parameters.
+        assert!(path.read(|p| p.copy_from_slice(&[3.0, 1.0])));
+        let s = path.place(0.1);
+        assert!((s - 7e-4 / 0.1).abs() < 1e-15);
+        assert!((path.point()[0] - (1.0 + 2.0 * s)).abs() < 1e-15);
+        assert_eq!(path.target(), &[3.0, 1.0]);
+        // It contracted a hundredfold: the level doubles (from ‖F‖ before the step).
+        path.done(true, 8e-4, Some(8e-6));
+        assert!(path.read(|p| p.copy_from_slice(&[3.0, 1.0])));
+        let (made, s) = (path.point()[0], path.place(0.1));
+        assert!((s - (1.6e-3 - 8e-6) / 0.1).abs() < 1e-12);
+        assert!((path.point()[0] - (made + s * (3.0 - made))).abs() < 1e-15);
+        // It made F worse: the level falls to a quarter, and with the solution's own error
+        // above it the path all but pauses.
+        path.done(true, 1.6e-3, Some(3e-3));
+        assert!(path.read(|p| p.copy_from_slice(&[3.0, 1.0])));
+        assert_eq!(path.place(0.1), SHORTEST_STEP);
+        // A non-finite error at the target: the shortest step.
+        path.done(true, 1e-3, Some(1e-6));
+        assert!(path.read(|p| p.copy_from_slice(&[3.0, 1.0])));
+        assert_eq!(path.place(f64::NAN), SHORTEST_STEP);
+        // Within the level: the rest of the way at once, and the path ends there.
+        path.done(true, 1e-3, Some(1e-6));
+        assert!(path.read(|p| p.copy_from_slice(&[3.0, 1.0])));
+        assert_eq!(path.place(1e-3), 1.0);
+        path.done(true, 1e-3, Some(1e-6));
+        assert!(!path.read(|p| p.copy_from_slice(&[3.0, 1.0])));
+        // A solution set from outside: the parameters as they are.
+        path.forget();
+        assert!(!path.read(|p| p.copy_from_slice(&[5.0, 5.0])));
+        // An initialiser's: made for them.
+        path.restart(|p| p.copy_from_slice(&[0.0, 0.0]));
+        assert!(path.read(|p| p.copy_from_slice(&[5.0, 5.0])));
+    }
 
     #[test]
     fn a_failed_point_retreats_and_a_kept_one_goes_further() {

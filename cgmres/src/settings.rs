@@ -171,6 +171,19 @@ pub struct Settings {
     /// rows they were so long that no trial along them lowered ‖F‖ (the hexacopter's waypoint
     /// run did not come back).
     pub precondition_dummies: bool,
+    /// Whether a changed parameter ([`Ocp::parameters`](crate::Ocp::parameters): a setpoint, a
+    /// weight or a bound set through `ocp_mut` between updates) is followed as a path from the
+    /// values the solution was made for, over as many updates as the continuation needs to keep
+    /// tracking, rather than jumped to. Default true.
+    ///
+    /// Each update then works at a point p₀ + s·(p − p₀) where ‖F‖ is about a level that grows
+    /// while the continuation contracts F well and shrinks where it does not
+    /// ([`UpdateInfo::parameter_fraction`](crate::UpdateInfo::parameter_fraction) says where);
+    /// a small change is taken at once. It costs one residual evaluation at each update whose
+    /// parameters differ from the solution's, nothing otherwise. Turn it off where a parameter
+    /// must take effect at the next sample whatever the optimality error (and shape the change
+    /// yourself, for example with [`RateLimited`](crate::RateLimited)).
+    pub follow_parameters: bool,
 }
 
 /// Bounded recovery inside `update`: when the optimality error of the solution an update starts
@@ -282,7 +295,9 @@ pub struct Settings {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Recovery {
-    /// ‖F‖ above which an update recovers first (≥ 0). Default +∞ (never).
+    /// ‖F‖ above which an update recovers first (≥ 0). Default +∞ (never); in a configuration
+    /// file +∞ is `null` (JSON has no infinity), and `null` reads back as +∞.
+    #[cfg_attr(feature = "serde", serde(with = "infinite_as_null"))]
     pub threshold: f64,
     /// The budget of extra residual evaluations per update. Default 0 (off).
     pub evaluations: usize,
@@ -320,12 +335,13 @@ impl Default for Settings {
             kmax: 10,
             gmres_tolerance: 0.0,
             stages: 50,
-            horizon: Horizon::fixed(1.0),
+            horizon: Horizon::default(),
             integrator: Integrator::Euler,
             measure_error_after: true,
             recovery: Recovery::default(),
             prediction: Prediction::default(),
             precondition_dummies: false,
+            follow_parameters: true,
         }
     }
 }
@@ -410,5 +426,24 @@ impl InitSettings {
             });
         }
         Ok(())
+    }
+}
+
+/// `f64::INFINITY` written as `null` and read back from it (JSON has no infinity: serde_json
+/// writes a non-finite number as `null`, which would not read back as a number).
+#[cfg(feature = "serde")]
+mod infinite_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub(super) fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if *v == f64::INFINITY {
+            s.serialize_none()
+        } else {
+            s.serialize_some(v)
+        }
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
     }
 }

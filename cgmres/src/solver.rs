@@ -361,6 +361,14 @@ pub(crate) fn relaxing<S: Solver>(
     let watch = Stopwatch::start(solver.core().clock);
     // Bad input (dimensions, a non-finite state or time) changes nothing.
     solver.core_mut().check_update(t, x)?;
+    // A changed parameter is followed as a path: the update works at a point of it where ‖F‖ is
+    // about the path's level (see `path::ParameterPath`).
+    let parameters = if solver.core_mut().parameters_changed() {
+        let error = solver.optimality_error(t, x).unwrap_or(f64::INFINITY);
+        Some(solver.core_mut().place_parameters(error)?)
+    } else {
+        None
+    };
     let out = match step(solver, t, x) {
         Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
             .map(|info| UpdateInfo {
@@ -369,15 +377,24 @@ pub(crate) fn relaxing<S: Solver>(
             }),
         other => other,
     };
-    solver.core_mut().nlp.unrelax();
+    let core = solver.core_mut();
+    core.nlp.unrelax();
+    if let Some(s) = parameters {
+        core.restore_parameters(s);
+    }
     // A direction that failed is no start for the next continuation step: it starts afresh.
-    if out.is_err() {
-        solver.core_mut().udot.fill(0.0);
-    } else {
-        solver.anchor_prediction();
+    match &out {
+        Err(_) => core.udot.fill(0.0),
+        Ok(info) => {
+            let before = info.error_recovered.unwrap_or(info.error_before);
+            let after = info.error_after.or(info.error_estimate);
+            core.params.done(parameters.is_some(), before, after);
+            solver.anchor_prediction();
+        }
     }
     out.map(|info| UpdateInfo {
         elapsed: watch.elapsed(),
+        parameter_fraction: parameters,
         ..info
     })
 }

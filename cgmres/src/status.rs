@@ -87,6 +87,13 @@ pub struct UpdateInfo {
     /// force at the wrong bound) over a few updates. `None` where the update did not follow the
     /// path.
     pub state_fraction: Option<f64>,
+    /// Where the update followed a changed parameter (see
+    /// [`Settings::follow_parameters`](crate::Settings::follow_parameters)): the fraction s of
+    /// the remaining way from the parameters the solution was made for, p₀, to the
+    /// application's, p, at which it worked, p₀ + s·(p − p₀). 1 where it reached p. The
+    /// errors of this update (before, after, estimated) are then those at that point. `None`
+    /// where the parameters were those of the solution.
+    pub parameter_fraction: Option<f64>,
     /// Whether the update evaluated its log barriers relaxed: a prediction had left a barrier's
     /// domain (in multiple shooting also: no fraction of the step kept the new stored
     /// trajectory inside it), so the update ran again with each barrier continued below 1 % of

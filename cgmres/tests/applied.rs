@@ -143,6 +143,9 @@ fn the_current_input_is_the_one_the_prediction_assumed() {
             krylov: 20,
             follow_path: true,
         },
+        // The bound jumps (its path would measure each error after at a point of it, not at
+        // the bound the next update starts from).
+        follow_parameters: false,
         ..Settings::default()
     };
     check_current(SingleShooting::new(Boxed { a_max: 0.5 }, settings).unwrap());

@@ -331,3 +331,37 @@ fn another_threads_counted_allocations_are_not_this_threads() {
         assert_eq!(here, 0);
     });
 }
+
+/// An update that follows a changed parameter (`Settings::follow_parameters`) allocates
+/// nothing, in both solvers.
+#[test]
+fn an_update_along_the_parameter_path_allocates_nothing() {
+    use cgmres::{InitSettings, MultipleShooting, SingleShooting, Solver};
+    fn changed<S: Solver<Problem = Tracking>>(mut solver: S) {
+        let x = [0.0, 0.0];
+        solver
+            .init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())
+            .unwrap();
+        for k in 0..20 {
+            solver.update(k as f64 * 1e-3, &x).unwrap();
+        }
+        solver.ocp_mut().q = 1e3;
+        let mut info = None;
+        let n = allocations_in(|| info = Some(solver.update(0.02, &x)));
+        let info = info.unwrap().unwrap();
+        assert!(info.parameter_fraction.is_some_and(|s| s < 1.0), "{info:?}");
+        assert_eq!(n, 0);
+    }
+    let tracking = Tracking {
+        c: 0.5,
+        q: 10.0,
+        w: 2.0,
+    };
+    let settings = Settings {
+        stages: 20,
+        horizon: Horizon::fixed(1.0),
+        ..Settings::default()
+    };
+    changed(SingleShooting::new(tracking.clone(), settings).unwrap());
+    changed(MultipleShooting::new(tracking, settings).unwrap());
+}

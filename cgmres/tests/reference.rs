@@ -1,6 +1,7 @@
-//! A setpoint changed at run time: stepped, F jumps and the dummy-bounded input leaves its box
-//! for a while; moved through a `RateLimited` value, F stays near its tracking level and the
-//! input inside its box.
+//! A setpoint changed at run time: jumped to (`Settings::follow_parameters` off), F jumps and
+//! the dummy-bounded input leaves its box for a while; moved through a `RateLimited` value, or
+//! followed as a path by the solver (the default), F stays near its tracking level and the input
+//! inside its box.
 
 use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, RateLimited, Settings, Solver};
 
@@ -19,10 +20,11 @@ struct Tracker {
 
 /// Runs 4 s at Δt = 1 ms with the setpoint stepped from 0 to 1 at t = 1 s (through `shaping`,
 /// if given); returns the largest ‖F‖ before and after the step, and the largest |input| after.
-fn run(shaping: Option<RateLimited>) -> (f64, f64, f64) {
+fn run(shaping: Option<RateLimited>, follow_parameters: bool) -> (f64, f64, f64) {
     let settings = Settings {
         stages: 40,
         horizon: Horizon::fixed(1.0),
+        follow_parameters,
         ..Settings::default()
     };
     let (before, after, input, _, p) = run_with(
@@ -71,18 +73,23 @@ fn run_with<S: Solver<Problem = Tracker>>(
 
 #[test]
 fn a_rate_limited_setpoint_keeps_the_optimality_error_bounded() {
-    let (before, stepped, stepped_input) = run(None);
-    let (_, shaped, shaped_input) = run(Some(RateLimited::new(0.0, 0.5)));
+    let (before, stepped, stepped_input) = run(None, false);
+    let (_, shaped, shaped_input) = run(Some(RateLimited::new(0.0, 0.5)), false);
+    let (_, followed, followed_input) = run(None, true);
     eprintln!(
         "‖F‖ before {before:.1e}; after a step {stepped:.1e} (|u| up to {stepped_input:.3}), \
-         rate-limited {shaped:.1e} (|u| up to {shaped_input:.3})"
+         rate-limited {shaped:.1e} (|u| up to {shaped_input:.3}), followed as a path \
+         {followed:.1e} (|u| up to {followed_input:.3})"
     );
     assert!(stepped > 100.0 * shaped, "{stepped} vs {shaped}");
     assert!(shaped < 1e-1, "{shaped}");
     assert!(shaped_input <= 1.0 + 1e-3, "{shaped_input}");
+    // The parameter path keeps ‖F‖ as low as the rate limit does, without one.
+    assert!(stepped > 100.0 * followed, "{stepped} vs {followed}");
+    assert!(followed_input <= 1.0 + 1e-2, "{followed_input}");
 }
 
-/// With recovery on, the stepped setpoint is pulled back within a few updates: 200 ms after the
+/// With recovery on, the setpoint jumped to (the parameter path off) is pulled back within a few updates: 200 ms after the
 /// step ‖F‖ is back below the threshold, a hundredth of what the continuation alone leaves, and
 /// the plant settles at the new setpoint (at kmax = 5 it does not without recovery), for both
 /// solvers; no update spends more than its budget.
@@ -93,6 +100,7 @@ fn bounded_recovery_pulls_a_stepped_setpoint_back() {
         stages: 40,
         horizon: Horizon::fixed(1.0),
         kmax: 5,
+        follow_parameters: false,
         ..Settings::default()
     };
     let recovering = Settings {

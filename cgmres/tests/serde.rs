@@ -124,6 +124,7 @@ fn reports_round_trip_through_json() {
         recovery_evaluations: 4,
         error_recovered: Some(0.1),
         state_fraction: Some(0.25),
+        parameter_fraction: Some(0.125),
         relaxed: true,
         elapsed: Duration::from_nanos(61_234),
     };
@@ -156,4 +157,34 @@ fn reports_round_trip_through_json() {
         safety,
         "{json}"
     );
+}
+
+#[test]
+fn default_settings_round_trip_through_json() {
+    // JSON has no infinity: recovery's threshold +∞ is written as null and read back as +∞.
+    let json = serde_json::to_string(&Settings::default()).unwrap();
+    assert!(json.contains("\"threshold\":null"), "{json}");
+    let back: Settings = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, Settings::default());
+    assert_eq!(back.recovery.threshold, f64::INFINITY);
+    // A finite threshold stays a number.
+    let s = Settings {
+        recovery: Recovery {
+            threshold: 1e-3,
+            ..Recovery::default()
+        },
+        ..Settings::default()
+    };
+    let json = serde_json::to_string(&s).unwrap();
+    assert_eq!(serde_json::from_str::<Settings>(&json).unwrap(), s);
+}
+
+#[test]
+fn a_horizon_table_with_one_key_takes_the_other_from_the_default() {
+    let s: Settings = toml::from_str("horizon = { rate = 2.0 }").unwrap();
+    assert_eq!(s.horizon, Horizon::growing(1.0, 2.0));
+    let s: Settings = toml::from_str("horizon = { final_length = 0.5 }").unwrap();
+    assert_eq!(s.horizon, Horizon::fixed(0.5));
+    let s: Settings = serde_json::from_str(r#"{"horizon": {"rate": 3.0}}"#).unwrap();
+    assert_eq!(s.horizon, Horizon::growing(1.0, 3.0));
 }

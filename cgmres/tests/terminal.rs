@@ -290,3 +290,34 @@ fn derived_terminal_constraints_match_the_hand_written_ones() {
         assert!((ja - jb).abs() < 1e-12, "{ja} vs {jb}");
     }
 }
+
+#[test]
+fn a_terminal_equality_over_a_zero_horizon_is_refused_with_what_to_do() {
+    let init = InitSettings::default();
+    let x0 = [0.0, 0.0];
+    // The zero-horizon initialiser.
+    let mut single = SingleShooting::new(park(), settings()).unwrap();
+    let e = single
+        .init_zero_horizon(0.0, &x0, &[0.0], &init)
+        .unwrap_err();
+    assert_eq!(
+        e,
+        Error::TerminalEqualityWithoutHorizon("the zero-horizon initialiser")
+    );
+    assert!(e.to_string().contains("init_newton_gmres"), "{e}");
+    // A growing horizon, at the time it starts from, with either Newton initialiser.
+    let growing = Settings {
+        horizon: Horizon::growing(2.0, 1.0),
+        ..settings()
+    };
+    let mut single = SingleShooting::new(park(), growing).unwrap();
+    let why = Error::TerminalEqualityWithoutHorizon("a growing horizon at the initial time");
+    assert_eq!(
+        single.init_dense_newton(0.0, &x0, &[0.0], &init),
+        Err(why.clone())
+    );
+    assert_eq!(single.init_newton_gmres(0.0, &x0, &[0.0], &init), Err(why));
+    // Over the fixed horizon it initialises.
+    let mut single = SingleShooting::new(park(), settings()).unwrap();
+    assert!(single.init_dense_newton(0.0, &x0, &[0.0], &init).is_ok());
+}

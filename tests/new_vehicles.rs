@@ -1,0 +1,193 @@
+//! Vehicles written as a new user writes them (the derive, `Settings` with only the sampling
+//! time, stages, horizon and kmax set, everything else default), their setpoints changed at run
+//! time by plain assignment between updates: each keeps its plant, its attitude never flips,
+//! and it settles at the new setpoint. The same loops with the parameter path turned off
+//! (`Settings::follow_parameters`) lose the vehicle: the path is what keeps it.
+
+use cgmres::sim::{simulate, Applied, ClosedLoop, OnFailure};
+use cgmres::{Horizon, InitSettings, Ocp, Settings, SingleShooting, Solver};
+
+/// A planar quadrotor: position (px, pz), attitude th, two thrusts in [0, u_max] bounded by the
+/// relaxed log barrier.
+#[derive(Ocp, Clone, Debug)]
+#[ocp(states(px, pz, th, vx, vz, w), inputs(u1, u2))]
+#[ocp(
+    dynamics(
+        px = vx,
+        pz = vz,
+        th = w,
+        vx = -(u1 + u2) * th.sin() / m,
+        vz = (u1 + u2) * th.cos() / m - g,
+        w = l * (u1 - u2) / inertia,
+    ),
+    stage_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
+        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2))
+        + 0.5 * r * ((u1 - 0.5 * m * g).powi(2) + (u2 - 0.5 * m * g).powi(2)),
+    terminal_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
+        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2)),
+    inequality(u1, lower = 0.0, upper = u_max, relaxed = 0.01, delta = 0.1),
+    inequality(u2, lower = 0.0, upper = u_max, relaxed = 0.01, delta = 0.1),
+)]
+struct PlanarQuad {
+    m: f64,
+    g: f64,
+    l: f64,
+    inertia: f64,
+    q_p: f64,
+    q_th: f64,
+    q_v: f64,
+    q_w: f64,
+    r: f64,
+    x_ref: f64,
+    z_ref: f64,
+    u_max: f64,
+}
+
+impl Default for PlanarQuad {
+    fn default() -> Self {
+        PlanarQuad {
+            m: 1.0,
+            g: 9.81,
+            l: 0.25,
+            inertia: 0.01,
+            q_p: 10.0,
+            q_th: 1.0,
+            q_v: 1.0,
+            q_w: 0.1,
+            r: 0.1,
+            x_ref: 0.0,
+            z_ref: 1.0,
+            u_max: 8.0,
+        }
+    }
+}
+
+/// What a closed loop of [`fly`] did.
+struct Flight {
+    failed: usize,
+    /// The largest |θ| (rad).
+    tilt: f64,
+    /// The distance from the last setpoint at the end (m).
+    miss: f64,
+    /// Whether the applied thrusts stayed in [0, u_max].
+    inside: bool,
+    /// Whether the plant's state stayed finite to the end.
+    completed: bool,
+}
+
+/// 8 s from hover at (0, 1): the setpoint moves to (2, 2) at 1 s and to (−1, 1) at 4 s.
+fn fly(settings: Settings) -> Flight {
+    let quad = PlanarQuad::default();
+    let x0 = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+    let mut solver = SingleShooting::new(quad.clone(), settings).unwrap();
+    let hover = 0.5 * quad.m * quad.g;
+    solver
+        .init_zero_horizon(0.0, &x0, &[hover, hover], &InitSettings::default())
+        .unwrap();
+    let plant = move |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| quad.f(t, x, u, &[], dx);
+    let config = ClosedLoop {
+        duration: 8.0,
+        applied: Applied::Projected,
+        on_failure: OnFailure::Hold,
+        ..ClosedLoop::default()
+    };
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |t, _, s| {
+        if (t - 1.0).abs() < 5e-4 {
+            (s.ocp_mut().x_ref, s.ocp_mut().z_ref) = (2.0, 2.0);
+        }
+        if (t - 4.0).abs() < 5e-4 {
+            (s.ocp_mut().x_ref, s.ocp_mut().z_ref) = (-1.0, 1.0);
+        }
+    });
+    let tilt = (0..log.len())
+        .map(|k| log.state(k)[2].abs())
+        .fold(0.0, f64::max);
+    let inside = (0..log.len()).all(|k| log.input(k).iter().all(|u| (0.0..=8.0).contains(u)));
+    let last = log.state(log.len() - 1);
+    Flight {
+        failed: log.failed_updates,
+        tilt,
+        miss: (last[0] + 1.0).hypot(last[1] - 1.0),
+        inside,
+        completed: log.failure.is_none() && log.len() == 8000,
+    }
+}
+
+fn new_user_settings() -> Settings {
+    Settings {
+        sampling_time: 1e-3,
+        stages: 50,
+        horizon: Horizon::growing(1.0, 1.0),
+        kmax: 10,
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn a_planar_quadrotor_with_default_settings_follows_setpoint_steps_without_flipping() {
+    let flight = fly(new_user_settings());
+    assert!(flight.completed);
+    assert_eq!(flight.failed, 0);
+    assert!(flight.inside);
+    // No flip: the attitude stays within ±π/2 (it reaches about 1.45 rad on the way).
+    assert!(
+        flight.tilt < 0.5 * std::f64::consts::PI,
+        "tilt {}",
+        flight.tilt
+    );
+    assert!(flight.miss < 1e-2, "miss {}", flight.miss);
+}
+
+#[test]
+fn the_same_quadrotor_jumping_to_its_setpoints_is_lost() {
+    let flight = fly(Settings {
+        follow_parameters: false,
+        ..new_user_settings()
+    });
+    // Without the path the first step sends ‖F‖ from 1e-7 to 8e2 and on: the vehicle tumbles
+    // and falls.
+    assert!(
+        flight.tilt > std::f64::consts::PI || flight.miss > 1.0,
+        "tilt {} miss {}",
+        flight.tilt,
+        flight.miss
+    );
+}
+
+#[test]
+fn the_application_reads_its_own_parameters_while_the_solver_follows_them() {
+    let quad = PlanarQuad::default();
+    let x0 = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
+    let mut solver = SingleShooting::new(quad.clone(), new_user_settings()).unwrap();
+    let mut p = vec![0.0; PlanarQuad::NP];
+    quad.parameters(&mut p);
+    assert_eq!(p.len(), 12);
+    assert_eq!((p[9], p[10], p[11]), (0.0, 1.0, 8.0));
+    let hover = 0.5 * quad.m * quad.g;
+    solver
+        .init_zero_horizon(0.0, &x0, &[hover, hover], &InitSettings::default())
+        .unwrap();
+    // Hovering while the horizon grows (to 95 % of its length).
+    for k in 0..3000 {
+        let info = solver.update(k as f64 * 1e-3, &x0).unwrap();
+        assert_eq!(info.parameter_fraction, None);
+    }
+    solver.ocp_mut().x_ref = 2.0;
+    let info = solver.update(3.0, &x0).unwrap();
+    let s = info.parameter_fraction.unwrap();
+    assert!(s > 0.0 && s < 0.1, "{s}");
+    // The update worked short of the new setpoint, and gave the application's value back.
+    assert_eq!(solver.ocp().x_ref, 2.0);
+    // Its error before is that at its point, far below the error at the new setpoint.
+    let at_target = solver.optimality_error(3.0 + 1e-3, &x0).unwrap();
+    assert!(
+        info.error_before < 0.1 * at_target,
+        "{} {at_target}",
+        info.error_before
+    );
+    // set_parameters writes what parameters reads.
+    let mut q = PlanarQuad::default();
+    p[9] = -3.0;
+    q.set_parameters(&p);
+    assert_eq!(q.x_ref, -3.0);
+}
