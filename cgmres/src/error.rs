@@ -145,6 +145,39 @@ pub enum Error {
     /// A dense Newton step met a singular Jacobian.
     #[error("the Jacobian of the optimality residual is singular")]
     SingularJacobian,
+    /// The stage discretisation is unstable for the model at the initial state: over the
+    /// final horizon, the integrator's stage map (stages of `stage_length` seconds) amplifies f's
+    /// linearisation by e^`growth`, more than ten times the e^`model` of the model's own flow
+    /// (explicit Euler over stages too long for the model's fastest modes: every undamped
+    /// oscillation grows by √(1 + (ωτ)²) a stage). The residual would be that of a divergent
+    /// rollout. `rk4_substeps` is the fewest RK4 sub-steps (of 1, 2, 4, … 64) that are stable
+    /// there; more stages or a shorter horizon also help.
+    #[error(
+        "{integrator} ({substeps} step(s) a stage) over stages of {stage_length:.3e} s amplifies the model's linearisation \
+         at the initial state by e^{growth:.1} over the horizon, where the model itself does by \
+         e^{model:.1}: the rollout diverges. {advice}",
+        advice = match rk4_substeps {
+            Some(n) => alloc::format!(
+                "Set `integrator: Integrator::Rk4 {{ substeps: {n} }}` (stable here), or use \
+                 more stages or a shorter horizon"
+            ),
+            None => "Use more stages or a shorter horizon".into(),
+        }
+    )]
+    UnstableDiscretisation {
+        /// The integrator of `Settings::integrator`: "Euler" or "Rk4".
+        integrator: &'static str,
+        /// Its steps per stage.
+        substeps: usize,
+        /// The final horizon's stage length T/N, in seconds.
+        stage_length: f64,
+        /// ln of the growth of the discretised rollout over the horizon.
+        growth: f64,
+        /// ln of the growth of the model's own flow over the horizon.
+        model: f64,
+        /// The fewest RK4 sub-steps that are stable, if any of 1 to 64.
+        rk4_substeps: Option<usize>,
+    },
     /// An initialiser was asked to meet terminal equality constraints over a horizon of zero
     /// length (the zero-horizon initialiser, or a growing horizon at the time it starts from):
     /// there Ψ(x(t + T)) = Ψ(x₀), which no input can change, so the optimality conditions have

@@ -7,6 +7,7 @@ use faer::{linalg::solvers::Solve, Mat};
 
 use crate::clock::{Clock, Stopwatch};
 use crate::core::Core;
+use crate::discretisation;
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::Role;
@@ -257,7 +258,32 @@ impl<O: Ocp> Core<O> {
                 value: u_guess[index],
             });
         }
-        Ok(())
+        self.check_discretisation(t0, x0, u_guess)
+    }
+
+    /// Refuses a stage discretisation that is unstable for the model at (t0, x0, u) over the
+    /// final horizon (see `discretisation`).
+    fn check_discretisation(&self, t0: f64, x0: &[f64], u: &[f64]) -> Result<(), Error> {
+        let s = &self.settings;
+        let tau = s.horizon.final_length / s.stages as f64;
+        let at = (t0, x0, u);
+        let Some(g) = discretisation::growth(&self.ocp, at, (s.integrator, tau, s.stages)) else {
+            return Ok(());
+        };
+        if !g.unstable() {
+            return Ok(());
+        }
+        Err(Error::UnstableDiscretisation {
+            integrator: match s.integrator {
+                crate::settings::Integrator::Euler => "Euler",
+                crate::settings::Integrator::Rk4 { .. } => "Rk4",
+            },
+            substeps: s.integrator.substeps(),
+            stage_length: tau,
+            growth: g.discretised,
+            model: g.model,
+            rk4_substeps: discretisation::stable_rk4(&self.ocp, at, (tau, s.stages)),
+        })
     }
 
     fn finish(&mut self, x: &[f64], u: &[f64], info: InitInfo) -> InitInfo {

@@ -234,6 +234,7 @@ extern crate alloc;
 mod clock;
 mod continuation;
 mod core;
+mod discretisation;
 mod error;
 mod gmres;
 mod horizon;

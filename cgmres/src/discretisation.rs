@@ -1,0 +1,207 @@
+//! Whether the stage discretisation is stable for the model: checked where an initialiser
+//! starts, with the Jacobian of f at the initial state and input.
+//!
+//! Explicit Euler over a stage of length τ maps a mode of f's Jacobian with eigenvalue λ by
+//! 1 + τλ, which exceeds 1 in modulus for every undamped oscillation and for any mode with
+//! |τλ| large: a chain of masses with ~20 rad/s modes over 30 ms stages grows by 1.17 a stage,
+//! 2e3 over 50 stages, where the model itself neither grows nor decays, and the residual the
+//! solver drives to zero is then that of a divergent rollout (on such a chain ‖F‖ reached 4e9
+//! and every update from 0.22 s on failed). The check compares the growth over the whole horizon
+//! of the solver's stage map with that of the model's own flow (RK4 over steps short against
+//! the Jacobian's norm), both as ‖M^N‖ in the Frobenius norm by repeated squaring: NX + 1
+//! evaluations of f and O(NX³·log N) arithmetic, once per initialisation.
+
+use alloc::{vec, vec::Vec};
+
+use crate::math;
+use crate::ocp::Ocp;
+use crate::settings::Integrator;
+
+/// How many times more than the model's own flow the stage discretisation may amplify a mode
+/// over the horizon (and at least how much in all) before an initialiser refuses it.
+pub(crate) const MARGIN: f64 = 10.0;
+
+/// The reference flow's RK4 step is at most this over the Jacobian's Frobenius norm.
+const REFERENCE_STEP: f64 = 0.25;
+
+/// The growth over the horizon, as natural logarithms of ‖M^N‖_F.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Growth {
+    /// Of the solver's stage map.
+    pub(crate) discretised: f64,
+    /// Of the model's own flow.
+    pub(crate) model: f64,
+}
+
+impl Growth {
+    /// Whether the discretisation amplifies beyond [`MARGIN`] times the model.
+    pub(crate) fn unstable(&self) -> bool {
+        let margin = math::ln(MARGIN);
+        self.discretised > self.model + margin && self.discretised > margin
+    }
+}
+
+/// Dense n×n work, row-major.
+struct Square {
+    n: usize,
+    a: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl Square {
+    /// `out = x·y`.
+    fn product(&mut self, x: &[f64], y: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        for i in 0..n {
+            let row = &mut out[i * n..(i + 1) * n];
+            row.fill(0.0);
+            for k in 0..n {
+                let xik = x[i * n + k];
+                if xik != 0.0 {
+                    for (o, ykj) in row.iter_mut().zip(&y[k * n..(k + 1) * n]) {
+                        *o += xik * ykj;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The RK4 map over one step h: I + hA + (hA)²/2 + (hA)³/6 + (hA)⁴/24, by Horner.
+    fn rk4_map(&mut self, h: f64, out: &mut [f64]) {
+        let n = self.n;
+        let mut acc = vec![0.0; n * n];
+        // acc = I + hA/4; then acc = I + (hA/3)·acc; I + (hA/2)·acc; I + hA·acc.
+        for (j, c) in [4.0, 3.0, 2.0, 1.0].into_iter().enumerate() {
+            if j == 0 {
+                for (o, a) in acc.iter_mut().zip(&self.a) {
+                    *o = h / c * a;
+                }
+            } else {
+                let ha: Vec<f64> = self.a.iter().map(|a| h / c * a).collect();
+                let mut next = vec![0.0; n * n];
+                self.product(&ha, &acc, &mut next);
+                acc = next;
+            }
+            for i in 0..n {
+                acc[i * n + i] += 1.0;
+            }
+        }
+        out.copy_from_slice(&acc);
+    }
+
+    /// ln‖m^p‖_F by repeated squaring, renormalised at every product.
+    fn log_power(&mut self, m: &[f64], mut p: usize) -> f64 {
+        let n = self.n;
+        let mut result = vec![0.0; n * n];
+        for i in 0..n {
+            result[i * n + i] = 1.0;
+        }
+        let (mut log_result, mut base, mut log_base) = (0.0, m.to_vec(), 0.0);
+        normalise(&mut base, &mut log_base);
+        while p > 0 {
+            if p & 1 == 1 {
+                self.tmp.resize(n * n, 0.0);
+                let mut tmp = core::mem::take(&mut self.tmp);
+                self.product(&result, &base, &mut tmp);
+                core::mem::swap(&mut result, &mut tmp);
+                self.tmp = tmp;
+                log_result += log_base;
+                normalise(&mut result, &mut log_result);
+            }
+            p >>= 1;
+            if p > 0 {
+                let mut tmp = core::mem::take(&mut self.tmp);
+                tmp.resize(n * n, 0.0);
+                self.product(&base, &base, &mut tmp);
+                core::mem::swap(&mut base, &mut tmp);
+                self.tmp = tmp;
+                log_base *= 2.0;
+                normalise(&mut base, &mut log_base);
+            }
+        }
+        log_result + math::ln(frobenius(&result))
+    }
+}
+
+fn frobenius(m: &[f64]) -> f64 {
+    math::sqrt(m.iter().map(|v| v * v).sum())
+}
+
+/// Divides `m` by its norm and adds the norm's logarithm to `log` (a zero matrix stays).
+fn normalise(m: &mut [f64], log: &mut f64) {
+    let norm = frobenius(m);
+    if norm > 0.0 && norm.is_finite() {
+        for v in m.iter_mut() {
+            *v /= norm;
+        }
+        *log += math::ln(norm);
+    }
+}
+
+/// The growth over `stages` stages of length `tau` of `integrator`'s stage map and of the
+/// model's flow, linearised at (t, x, u); `None` where f's Jacobian there is not finite.
+pub(crate) fn growth<O: Ocp>(
+    ocp: &O,
+    (t, x, u): (f64, &[f64], &[f64]),
+    (integrator, tau, stages): (Integrator, f64, usize),
+) -> Option<Growth> {
+    let n = O::NX;
+    let mut w = vec![0.0; O::NW];
+    ocp.signals(t, &mut w);
+    let (mut f0, mut f1, mut xt) = (vec![0.0; n], vec![0.0; n], x.to_vec());
+    ocp.f(t, x, u, &w, &mut f0);
+    // f's Jacobian by forward differences, row-major.
+    let mut a = vec![0.0; n * n];
+    for j in 0..n {
+        let h = 1e-7 * x[j].abs().max(1.0);
+        xt[j] = x[j] + h;
+        f1.fill(0.0);
+        ocp.f(t, &xt, u, &w, &mut f1);
+        xt[j] = x[j];
+        for i in 0..n {
+            a[i * n + j] = (f1[i] - f0[i]) / h;
+        }
+    }
+    if a.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let norm = frobenius(&a);
+    let mut sq = Square {
+        n,
+        a,
+        tmp: Vec::new(),
+    };
+    let mut map = vec![0.0; n * n];
+    let discretised = match integrator {
+        Integrator::Euler => {
+            for (m, a) in map.iter_mut().zip(&sq.a) {
+                *m = tau * a;
+            }
+            for i in 0..n {
+                map[i * n + i] += 1.0;
+            }
+            sq.log_power(&map, stages)
+        }
+        Integrator::Rk4 { substeps } => {
+            sq.rk4_map(tau / substeps as f64, &mut map);
+            sq.log_power(&map, stages.saturating_mul(substeps))
+        }
+    };
+    // (The cast truncates; one more step rounds up. At most 2^20 steps a stage.)
+    let fine = ((tau * norm / REFERENCE_STEP) as usize).clamp(0, 1 << 20) + 1;
+    sq.rk4_map(tau / fine as f64, &mut map);
+    let model = sq.log_power(&map, stages.saturating_mul(fine));
+    Some(Growth { discretised, model })
+}
+
+/// The fewest RK4 sub-steps (of 1, 2, 4, … 64) whose stage map is stable by [`Growth`]'s
+/// measure, if any.
+pub(crate) fn stable_rk4<O: Ocp>(
+    ocp: &O,
+    at: (f64, &[f64], &[f64]),
+    (tau, stages): (f64, usize),
+) -> Option<usize> {
+    (0..7).map(|k| 1usize << k).find(|&substeps| {
+        growth(ocp, at, (Integrator::Rk4 { substeps }, tau, stages)).is_some_and(|g| !g.unstable())
+    })
+}
