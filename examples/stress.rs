@@ -21,6 +21,10 @@ struct Args {
     /// The problems to run.
     #[arg(long, value_delimiter = ',', default_values_t = stress::MODELS.map(String::from))]
     models: Vec<String>,
+    /// Run with only each problem's sampling time, stages, horizon and kmax set (everything
+    /// else default), as a new user starts.
+    #[arg(long)]
+    defaults: bool,
 }
 
 fn main() -> ExitCode {
@@ -29,7 +33,12 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<bool, String> {
     let models: Vec<&str> = args.models.iter().map(String::as_str).collect();
-    let outcomes = stress::suite(&models);
+    let tuning = if args.defaults {
+        stress::Tuning::Defaults
+    } else {
+        stress::Tuning::Tuned
+    };
+    let outcomes = stress::suite_with(&models, tuning);
     print_table(&outcomes);
     let runs = args.out.join("runs");
     std::fs::create_dir_all(&runs).map_err(|e| format!("{}: {e}", runs.display()))?;

@@ -5,7 +5,7 @@
 //! (`Settings::follow_parameters`) lose the vehicle: the path is what keeps it.
 
 use cgmres::sim::{simulate, Applied, ClosedLoop, OnFailure};
-use cgmres::{Horizon, InitSettings, Ocp, Settings, SingleShooting, Solver};
+use cgmres::{Horizon, InitSettings, Ocp, Recovery, Settings, SingleShooting, Solver};
 
 /// A planar quadrotor: position (px, pz), attitude th, two thrusts in [0, u_max] bounded by the
 /// relaxed log barrier.
@@ -62,6 +62,85 @@ impl Default for PlanarQuad {
     }
 }
 
+/// The same quadrotor with its thrust bounds as semi-smooth Fischer–Burmeister multipliers,
+/// one per bound.
+#[derive(Ocp, Clone, Debug)]
+#[ocp(states(px, pz, th, vx, vz, w), inputs(u1, u2))]
+#[ocp(
+    dynamics(
+        px = vx,
+        pz = vz,
+        th = w,
+        vx = -(u1 + u2) * th.sin() / m,
+        vz = (u1 + u2) * th.cos() / m - g,
+        w = l * (u1 - u2) / inertia,
+    ),
+    stage_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
+        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2))
+        + 0.5 * r * ((u1 - 0.5 * m * g).powi(2) + (u2 - 0.5 * m * g).powi(2)),
+    terminal_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
+        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2)),
+    inequality(u1, lower = 0.0, semismooth = 1e-3),
+    inequality(u1, upper = u_max, semismooth = 1e-3),
+    inequality(u2, lower = 0.0, semismooth = 1e-3),
+    inequality(u2, upper = u_max, semismooth = 1e-3),
+)]
+struct SemiSmoothQuad {
+    m: f64,
+    g: f64,
+    l: f64,
+    inertia: f64,
+    q_p: f64,
+    q_th: f64,
+    q_v: f64,
+    q_w: f64,
+    r: f64,
+    x_ref: f64,
+    z_ref: f64,
+    u_max: f64,
+}
+
+impl Default for SemiSmoothQuad {
+    fn default() -> Self {
+        let p = PlanarQuad::default();
+        let mut q = SemiSmoothQuad {
+            m: 0.0,
+            g: 0.0,
+            l: 0.0,
+            inertia: 0.0,
+            q_p: 0.0,
+            q_th: 0.0,
+            q_v: 0.0,
+            q_w: 0.0,
+            r: 0.0,
+            x_ref: 0.0,
+            z_ref: 0.0,
+            u_max: 0.0,
+        };
+        let mut values = vec![0.0; PlanarQuad::NP];
+        p.parameters(&mut values);
+        q.set_parameters(&values);
+        q
+    }
+}
+
+/// A vehicle of these tests: a setpoint to move.
+trait Vehicle: Ocp + Clone + Default + 'static {
+    fn set_target(&mut self, x: f64, z: f64);
+}
+
+impl Vehicle for PlanarQuad {
+    fn set_target(&mut self, x: f64, z: f64) {
+        (self.x_ref, self.z_ref) = (x, z);
+    }
+}
+
+impl Vehicle for SemiSmoothQuad {
+    fn set_target(&mut self, x: f64, z: f64) {
+        (self.x_ref, self.z_ref) = (x, z);
+    }
+}
+
 /// What a closed loop of [`fly`] did.
 struct Flight {
     failed: usize,
@@ -75,12 +154,20 @@ struct Flight {
     completed: bool,
 }
 
-/// 8 s from hover at (0, 1): the setpoint moves to (2, 2) at 1 s and to (−1, 1) at 4 s.
-fn fly(settings: Settings) -> Flight {
-    let quad = PlanarQuad::default();
+/// 8 s from hover at (0, 1): the setpoint moves to (2, 2) at 1 s and to (−1, 1) at 4 s; at 6 s
+/// a push turns the attitude rate by `push` rad/s.
+fn fly<V: Vehicle>(settings: Settings) -> Flight {
+    fly_pushed::<V>(settings, PUSH)
+}
+
+/// The push on the attitude rate at 6 s (rad/s) the defaults are asked to absorb.
+const PUSH: f64 = 1.0;
+
+fn fly_pushed<V: Vehicle>(settings: Settings, push: f64) -> Flight {
+    let quad = V::default();
     let x0 = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
     let mut solver = SingleShooting::new(quad.clone(), settings).unwrap();
-    let hover = 0.5 * quad.m * quad.g;
+    let hover = 0.5 * 9.81;
     solver
         .init_zero_horizon(0.0, &x0, &[hover, hover], &InitSettings::default())
         .unwrap();
@@ -91,12 +178,15 @@ fn fly(settings: Settings) -> Flight {
         on_failure: OnFailure::Hold,
         ..ClosedLoop::default()
     };
-    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |t, _, s| {
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |t, x, s| {
         if (t - 1.0).abs() < 5e-4 {
-            (s.ocp_mut().x_ref, s.ocp_mut().z_ref) = (2.0, 2.0);
+            s.ocp_mut().set_target(2.0, 2.0);
         }
         if (t - 4.0).abs() < 5e-4 {
-            (s.ocp_mut().x_ref, s.ocp_mut().z_ref) = (-1.0, 1.0);
+            s.ocp_mut().set_target(-1.0, 1.0);
+        }
+        if (t - 6.0).abs() < 5e-4 {
+            x[5] += push;
         }
     });
     let tilt = (0..log.len())
@@ -123,13 +213,11 @@ fn new_user_settings() -> Settings {
     }
 }
 
-#[test]
-fn a_planar_quadrotor_with_default_settings_follows_setpoint_steps_without_flipping() {
-    let flight = fly(new_user_settings());
+fn keeps_its_attitude(flight: &Flight) {
     assert!(flight.completed);
     assert_eq!(flight.failed, 0);
     assert!(flight.inside);
-    // No flip: the attitude stays within ±π/2 (it reaches about 1.45 rad on the way).
+    // No flip: the attitude stays within ±π/2.
     assert!(
         flight.tilt < 0.5 * std::f64::consts::PI,
         "tilt {}",
@@ -139,13 +227,60 @@ fn a_planar_quadrotor_with_default_settings_follows_setpoint_steps_without_flipp
 }
 
 #[test]
+fn a_planar_quadrotor_with_default_settings_follows_setpoint_steps_without_flipping() {
+    keeps_its_attitude(&fly::<PlanarQuad>(new_user_settings()));
+}
+
+#[test]
+fn with_semi_smooth_thrust_bounds_too() {
+    keeps_its_attitude(&fly::<SemiSmoothQuad>(new_user_settings()));
+}
+
+/// A push of 3 rad/s on the attitude rate loses both vehicles without recovery (measured: the
+/// relaxed-barrier one spins to 66 rad, the semi-smooth one to 6.5 rad); bounded recovery
+/// (above ‖F‖ = 1e-3, 50 evaluations, 40 GMRES iterations per direction) brings both back
+/// without a flip (|θ| ≤ 0.87 rad on the whole flight).
+#[test]
+fn recovery_brings_back_a_push_that_loses_both_vehicles_without_it() {
+    let on = Settings {
+        recovery: Recovery {
+            threshold: 1e-3,
+            evaluations: 50,
+            krylov: 40,
+            follow_path: true,
+        },
+        ..new_user_settings()
+    };
+    let off = new_user_settings();
+    for (with, without) in [
+        (
+            fly_pushed::<PlanarQuad>(on, 3.0),
+            fly_pushed::<PlanarQuad>(off, 3.0),
+        ),
+        (
+            fly_pushed::<SemiSmoothQuad>(on, 3.0),
+            fly_pushed::<SemiSmoothQuad>(off, 3.0),
+        ),
+    ] {
+        keeps_its_attitude(&with);
+        assert!(
+            without.tilt > std::f64::consts::PI && without.miss > 1.0,
+            "tilt {} miss {}",
+            without.tilt,
+            without.miss
+        );
+    }
+}
+
+#[test]
 fn the_same_quadrotor_jumping_to_its_setpoints_is_lost() {
-    let flight = fly(Settings {
+    let flight = fly::<PlanarQuad>(Settings {
         follow_parameters: false,
+        recovery: Recovery::OFF,
         ..new_user_settings()
     });
-    // Without the path the first step sends ‖F‖ from 1e-7 to 8e2 and on: the vehicle tumbles
-    // and falls.
+    // Without the path (and without recovery) the first step sends ‖F‖ from 1e-7 to 8e2 and
+    // on: the vehicle tumbles and falls.
     assert!(
         flight.tilt > std::f64::consts::PI || flight.miss > 1.0,
         "tilt {} miss {}",

@@ -132,7 +132,7 @@ pub struct Settings {
     /// Whether `update` also evaluates ‖F‖ for the new solution at the predicted next time and
     /// state (one more residual evaluation). Default true.
     pub measure_error_after: bool,
-    /// Bounded recovery when tracking is lost (off by default).
+    /// Bounded recovery when tracking is lost. Default off ([`Recovery::OFF`]).
     pub recovery: Recovery,
     /// How the next measured state is predicted. Default: Euler with the current input.
     pub prediction: Prediction,
@@ -317,13 +317,19 @@ pub struct Recovery {
 
 impl Default for Recovery {
     fn default() -> Self {
-        Recovery {
-            threshold: f64::INFINITY,
-            evaluations: 0,
-            krylov: 40,
-            follow_path: true,
-        }
+        Recovery::OFF
     }
+}
+
+impl Recovery {
+    /// No recovery (the default): every update is the plain continuation step, its cost fixed
+    /// at kmax + 2 evaluations of F (one more with `measure_error_after`).
+    pub const OFF: Recovery = Recovery {
+        threshold: f64::INFINITY,
+        evaluations: 0,
+        krylov: 40,
+        follow_path: true,
+    };
 }
 
 impl Default for Settings {

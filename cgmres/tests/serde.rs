@@ -161,11 +161,19 @@ fn reports_round_trip_through_json() {
 
 #[test]
 fn default_settings_round_trip_through_json() {
-    // JSON has no infinity: recovery's threshold +∞ is written as null and read back as +∞.
     let json = serde_json::to_string(&Settings::default()).unwrap();
-    assert!(json.contains("\"threshold\":null"), "{json}");
     let back: Settings = serde_json::from_str(&json).unwrap();
     assert_eq!(back, Settings::default());
+    // JSON has no infinity: recovery off, its threshold +∞, is written as null and read back
+    // as +∞.
+    let off = Settings {
+        recovery: Recovery::OFF,
+        ..Settings::default()
+    };
+    let json = serde_json::to_string(&off).unwrap();
+    assert!(json.contains("\"threshold\":null"), "{json}");
+    let back: Settings = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, off);
     assert_eq!(back.recovery.threshold, f64::INFINITY);
     // A finite threshold stays a number.
     let s = Settings {

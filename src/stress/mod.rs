@@ -596,21 +596,54 @@ impl Outcome {
     }
 }
 
+/// How the suite's runs are configured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tuning {
+    /// Each problem's settings as tuned for it: recovery with a budget sized to its sample,
+    /// dummy inputs preconditioned, the prediction of the input the plant receives.
+    Tuned,
+    /// Only each problem's sampling time, stages, horizon and kmax set, everything else
+    /// `Settings::default()`, as a new user starts; the plant receives the input the default
+    /// prediction assumes.
+    Defaults,
+}
+
 fn run_both<O: StressModel>(
     model: O,
     settings: Settings,
     setup: &Setup,
     scenarios: &[Scenario],
-    out: &mut Vec<Outcome>,
+    (tuning, out): (Tuning, &mut Vec<Outcome>),
 ) {
-    // The delivered solution's error is the error after where the plant receives the updated
-    // input; dummy inputs as unknowns are preconditioned (`Settings::precondition_dummies`).
-    let settings = Settings {
-        prediction: prediction(setup),
-        measure_error_after: settings.measure_error_after || !setup.apply_current,
-        precondition_dummies: true,
-        ..settings
+    let (settings, setup) = match tuning {
+        // The delivered solution's error is the error after where the plant receives the
+        // updated input; dummy inputs as unknowns are preconditioned
+        // (`Settings::precondition_dummies`).
+        Tuning::Tuned => (
+            Settings {
+                prediction: prediction(setup),
+                measure_error_after: settings.measure_error_after || !setup.apply_current,
+                precondition_dummies: true,
+                ..settings
+            },
+            setup.clone(),
+        ),
+        Tuning::Defaults => {
+            let defaults = Settings {
+                sampling_time: settings.sampling_time,
+                stages: settings.stages,
+                horizon: settings.horizon,
+                kmax: settings.kmax,
+                ..Settings::default()
+            };
+            let setup = Setup {
+                apply_current: defaults.prediction.input == cgmres::HeldInput::Current,
+                ..setup.clone()
+            };
+            (defaults, setup)
+        }
     };
+    let setup = &setup;
     for scenario in scenarios {
         for &shooting in Shooting::for_bounding(O::BOUNDING) {
             let trace = match shooting {
@@ -660,7 +693,7 @@ pub fn hexacopter_settings() -> Settings {
 }
 
 /// The cart-pole under every bounding, both solvers, every scenario.
-pub fn cartpole_suite(out: &mut Vec<Outcome>) {
+pub fn cartpole_suite(tuning: Tuning, out: &mut Vec<Outcome>) {
     let setup = Setup {
         x0: vec![0.0, std::f64::consts::PI, 0.0, 0.0],
         guess: vec![0.0],
@@ -668,15 +701,15 @@ pub fn cartpole_suite(out: &mut Vec<Outcome>) {
         apply_current: false,
     };
     let (s, sc) = (cartpole_settings(), cartpole_scenarios());
-    run_both(CartPoleDummy::default(), s, &setup, &sc, out);
-    run_both(CartPoleBarrier::default(), s, &setup, &sc, out);
-    run_both(CartPoleRelaxed::default(), s, &setup, &sc, out);
-    run_both(CartPoleSemiSmooth::default(), s, &setup, &sc, out);
-    run_both(CartPoleSoft::default(), s, &setup, &sc, out);
+    run_both(CartPoleDummy::default(), s, &setup, &sc, (tuning, out));
+    run_both(CartPoleBarrier::default(), s, &setup, &sc, (tuning, out));
+    run_both(CartPoleRelaxed::default(), s, &setup, &sc, (tuning, out));
+    run_both(CartPoleSemiSmooth::default(), s, &setup, &sc, (tuning, out));
+    run_both(CartPoleSoft::default(), s, &setup, &sc, (tuning, out));
 }
 
 /// The hexacopter under every bounding, both solvers, every scenario.
-pub fn hexacopter_suite(out: &mut Vec<Outcome>) {
+pub fn hexacopter_suite(tuning: Tuning, out: &mut Vec<Outcome>) {
     let h = HexacopterDummy::default();
     let mut x0 = vec![0.0; 12];
     x0[2] = 5.0;
@@ -687,16 +720,22 @@ pub fn hexacopter_suite(out: &mut Vec<Outcome>) {
         apply_current: false,
     };
     let (s, sc) = (hexacopter_settings(), hexacopter_scenarios());
-    run_both(HexacopterDummy::default(), s, &setup, &sc, out);
-    run_both(HexacopterBarrier::default(), s, &setup, &sc, out);
-    run_both(HexacopterRelaxed::default(), s, &setup, &sc, out);
-    run_both(HexacopterSemiSmooth::default(), s, &setup, &sc, out);
-    run_both(HexacopterSoft::default(), s, &setup, &sc, out);
+    run_both(HexacopterDummy::default(), s, &setup, &sc, (tuning, out));
+    run_both(HexacopterBarrier::default(), s, &setup, &sc, (tuning, out));
+    run_both(HexacopterRelaxed::default(), s, &setup, &sc, (tuning, out));
+    run_both(
+        HexacopterSemiSmooth::default(),
+        s,
+        &setup,
+        &sc,
+        (tuning, out),
+    );
+    run_both(HexacopterSoft::default(), s, &setup, &sc, (tuning, out));
 }
 
 /// The flagship (uncooperative active safety) with its gain bounds as dummy inputs, barriers
 /// and relaxed barriers, both solvers, at the flagship's own settings with recovery on.
-pub fn flagship_suite(out: &mut Vec<Outcome>) {
+pub fn flagship_suite(tuning: Tuning, out: &mut Vec<Outcome>) {
     let ctl = crate::haptic::scenario::Controller::default();
     let settings = Settings {
         recovery: FLAGSHIP_RECOVERY,
@@ -721,35 +760,40 @@ pub fn flagship_suite(out: &mut Vec<Outcome>) {
         settings,
         &setup,
         &sc,
-        out,
+        (tuning, out),
     );
     run_both(
         prepare(HapticBarrier::new(), &ctl),
         settings,
         &setup,
         &sc,
-        out,
+        (tuning, out),
     );
     run_both(
         prepare(HapticRelaxed::new(), &ctl),
         settings,
         &setup,
         &sc,
-        out,
+        (tuning, out),
     );
 }
 
 /// The problems of the suite.
 pub const MODELS: [&str; 3] = ["cartpole", "hexacopter", "flagship"];
 
-/// Every run of the suite on the named problems (of [`MODELS`]).
+/// Every run of the suite on the named problems (of [`MODELS`]), as tuned.
 pub fn suite(models: &[&str]) -> Vec<Outcome> {
+    suite_with(models, Tuning::Tuned)
+}
+
+/// Every run of the suite on the named problems (of [`MODELS`]), configured by `tuning`.
+pub fn suite_with(models: &[&str], tuning: Tuning) -> Vec<Outcome> {
     let mut out = Vec::new();
     for m in models {
         match *m {
-            "cartpole" => cartpole_suite(&mut out),
-            "hexacopter" => hexacopter_suite(&mut out),
-            "flagship" => flagship_suite(&mut out),
+            "cartpole" => cartpole_suite(tuning, &mut out),
+            "hexacopter" => hexacopter_suite(tuning, &mut out),
+            "flagship" => flagship_suite(tuning, &mut out),
             _ => {}
         }
     }
