@@ -130,13 +130,18 @@ fn closed_loop_log_writes_csv() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],
-        "t,x0,x1,x2,x3,u0,error,update_us,gmres_iterations"
+        "t,x0,x1,x2,x3,u0,error,update_us,gmres_iterations,solution_u0,error_after,error_estimate"
     );
     assert_eq!(lines.len(), 51);
     let row: Vec<f64> = lines[10].split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(row[0], log.t[9]);
     assert_eq!(&row[1..5], log.state(9));
     assert_eq!(row[5], log.input(9)[0]);
+    assert_eq!(row[9], log.solution_u[9]);
+    assert_eq!(row[10], log.error_after[9]);
+    // (NaN where the estimate does not apply: it prints as NaN and parses back.)
+    let estimate = log.error_estimate[9];
+    assert!(row[11] == estimate || (row[11].is_nan() && estimate.is_nan()));
     // An unwritable path is an error value.
     assert!(log.save_csv("/nonexistent-dir/log.csv").is_err());
 }

@@ -4,7 +4,7 @@
 //! and it settles at the new setpoint. The same loops with the parameter path turned off
 //! (`Settings::follow_parameters`) lose the vehicle: the path is what keeps it.
 
-use cgmres::sim::{simulate, Applied, ClosedLoop, OnFailure};
+use cgmres::sim::{simulate, ClosedLoop, OnFailure};
 use cgmres::{Horizon, InitSettings, Ocp, Recovery, Settings, SingleShooting, Solver};
 
 /// A planar quadrotor: position (px, pz), attitude th, two thrusts in [0, u_max] bounded by the
@@ -174,7 +174,6 @@ fn fly_pushed<V: Vehicle>(settings: Settings, push: f64) -> Flight {
     let plant = move |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| quad.f(t, x, u, &[], dx);
     let config = ClosedLoop {
         duration: 8.0,
-        applied: Applied::Projected,
         on_failure: OnFailure::Hold,
         ..ClosedLoop::default()
     };

@@ -57,8 +57,9 @@ pub enum HeldInput {
 /// (T = 1 s, N = 50, the plant receiving the updated input), ‖F‖ at the start of each update is
 /// a median 340 times the `error_after` the update before measured at its predicted state with
 /// the default, 2.3 times with RK4 and [`HeldInput::Updated`]
-/// (`tests/prediction.rs`). Choose `input` to match what the application applies, and RK4 for
-/// single shooting of an unstable or fast plant. RK4 costs four evaluations of f instead of
+/// (`tests/prediction.rs`). `input` also decides what the plant should receive:
+/// [`Solver::applied_input`](crate::Solver::applied_input) returns that input, and
+/// `sim::simulate` applies it. Choose RK4 for single shooting of an unstable or fast plant. RK4 costs four evaluations of f instead of
 /// one, negligible beside F.
 ///
 /// ```
@@ -81,6 +82,17 @@ pub struct Prediction {
     pub integrator: Integrator,
     /// The input held over the sample. Default [`HeldInput::Current`].
     pub input: HeldInput,
+}
+
+impl Prediction {
+    /// RK4 over the sample (one step), holding `input`: the exact prediction of a plant that
+    /// holds that input, as [`Solver::applied_input`](crate::Solver::applied_input) gives it.
+    pub fn holding(input: HeldInput) -> Self {
+        Prediction {
+            integrator: Integrator::Rk4 { substeps: 1 },
+            input,
+        }
+    }
 }
 
 impl Default for Prediction {

@@ -6,48 +6,7 @@ use std::path::Path;
 
 use crate::error::Error;
 use crate::ocp::Ocp;
-use crate::settings::{HeldInput, Integrator, Prediction};
 use crate::solver::Solver;
-
-/// Which input the plant receives over a sample [t, t + Δt). Where the optimality error is
-/// sensitive to the state, give the solver the prediction that assumes it
-/// ([`prediction`](Self::prediction)).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Applied {
-    /// The first input of the solution the update at t produced (meant for t + Δt): the most
-    /// recent one, as AutoGenU applies it.
-    Updated,
-    /// [`Solver::current_input`]: the first input of the solution the update at t stepped from
-    /// (after any recovery), projected: the input the default prediction of the next state
-    /// assumes.
-    Current,
-    /// [`Updated`](Self::Updated) projected onto the inputs' boxes
-    /// ([`Solver::projected_input`]): what an actuator that saturates would receive.
-    Projected,
-}
-
-impl Applied {
-    /// The prediction of the next state that assumes this input: RK4 over the sample holding
-    /// the current input for [`Current`](Self::Current), the updated one otherwise (projected
-    /// onto its box, so for [`Updated`](Self::Updated) exact only inside it).
-    ///
-    /// ```
-    /// use cgmres::sim::Applied;
-    /// use cgmres::{HeldInput, Settings};
-    /// let settings = Settings { prediction: Applied::Projected.prediction(), ..Settings::default() };
-    /// assert_eq!(settings.prediction.input, HeldInput::Updated);
-    /// assert_eq!(Applied::Current.prediction().input, HeldInput::Current);
-    /// ```
-    pub fn prediction(self) -> Prediction {
-        Prediction {
-            integrator: Integrator::Rk4 { substeps: 1 },
-            input: match self {
-                Applied::Current => HeldInput::Current,
-                Applied::Updated | Applied::Projected => HeldInput::Updated,
-            },
-        }
-    }
-}
 
 /// What [`simulate`] does when an update fails.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -68,15 +27,12 @@ pub struct ClosedLoop {
     pub duration: f64,
     /// RK4 steps of the plant per controller sample (≥ 1).
     pub plant_substeps: usize,
-    /// Which input is applied.
-    pub applied: Applied,
     /// What a failed update does to the run. Default [`OnFailure::Stop`].
     pub on_failure: OnFailure,
-    /// Whether the applied input (updated, or held after a failed update) goes through the
-    /// safety filter ([`Solver::safe_input`]) at the measured state: projected onto its box, and
-    /// moved where the one-sample prediction would take a hard bound past its bound
-    /// ([`Log::moved_inputs`] counts those samples). Default false (the input as
-    /// [`applied`](Self::applied) says).
+    /// Whether the applied input ([`Solver::applied_input`], or the one held after a failed
+    /// update) goes through the safety filter ([`Solver::safe_input`]) at the measured state:
+    /// projected onto its box, and moved where the one-sample prediction would take a hard
+    /// bound past its bound ([`Log::moved_inputs`] counts those samples). Default false.
     pub safety_filter: bool,
 }
 
@@ -85,7 +41,6 @@ impl Default for ClosedLoop {
         ClosedLoop {
             duration: 10.0,
             plant_substeps: 10,
-            applied: Applied::Updated,
             on_failure: OnFailure::Stop,
             safety_filter: false,
         }
@@ -134,8 +89,18 @@ pub struct Log {
     pub x: Vec<f64>,
     /// Inputs applied from each sample time on, row-major.
     pub u: Vec<f64>,
+    /// The updated solution's own first inputs ([`Solver::input`], unprojected; NaN where the
+    /// update failed), row-major: beside [`u`](Self::u), how far the solution left its box.
+    pub solution_u: Vec<f64>,
     /// ‖F‖ before each update (NaN where it failed).
     pub error: Vec<f64>,
+    /// ‖F‖ after each update at its predicted next state
+    /// ([`UpdateInfo::error_after`](crate::UpdateInfo::error_after); NaN where not measured or
+    /// failed).
+    pub error_after: Vec<f64>,
+    /// The continuation's estimate of it
+    /// ([`UpdateInfo::error_estimate`](crate::UpdateInfo::error_estimate); NaN where none).
+    pub error_estimate: Vec<f64>,
     /// Wall-clock time of each update, in seconds.
     pub update_time: Vec<f64>,
     /// GMRES iterations of each update.
@@ -172,13 +137,16 @@ impl Log {
         &self.u[k * self.nu..(k + 1) * self.nu]
     }
 
-    /// Writes the log as CSV: `t, x0.., u0.., error, update_us, gmres_iterations`.
+    /// Writes the log as CSV: `t, x0.., u0.., error, update_us, gmres_iterations,
+    /// solution_u0.., error_after, error_estimate`.
     pub fn write_csv<W: Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec!["t".to_string()];
         header.extend((0..self.nx).map(|i| format!("x{i}")));
         header.extend((0..self.nu).map(|i| format!("u{i}")));
         header.extend(["error", "update_us", "gmres_iterations"].map(String::from));
+        header.extend((0..self.nu).map(|i| format!("solution_u{i}")));
+        header.extend(["error_after", "error_estimate"].map(String::from));
         w.write_record(&header)?;
         for k in 0..self.len() {
             let mut row = vec![self.t[k].to_string()];
@@ -187,6 +155,10 @@ impl Log {
             row.push(self.error[k].to_string());
             row.push((self.update_time[k] * 1e6).to_string());
             row.push(self.gmres_iterations[k].to_string());
+            let raw = &self.solution_u[k * self.nu..(k + 1) * self.nu];
+            row.extend(raw.iter().map(f64::to_string));
+            row.push(self.error_after[k].to_string());
+            row.push(self.error_estimate[k].to_string());
             w.write_record(&row)?;
         }
         Ok(w.flush()?)
@@ -199,25 +171,52 @@ impl Log {
     }
 }
 
+/// Runs `solver` in closed loop with `plant` (`dx = plant(t, x, u)`) from (t0, x0), the
+/// solver measuring the plant's state exactly; see [`simulate_measured`].
+pub fn simulate<S, P, H>(
+    solver: &mut S,
+    plant: P,
+    t0: f64,
+    x0: &[f64],
+    config: &ClosedLoop,
+    hook: H,
+) -> Log
+where
+    S: Solver,
+    P: FnMut(f64, &[f64], &[f64], &mut [f64]),
+    H: FnMut(f64, &mut [f64], &mut S),
+{
+    simulate_measured(solver, plant, t0, x0, config, hook, |_, x, y| {
+        y.copy_from_slice(x)
+    })
+}
+
 /// Runs `solver` in closed loop with `plant` (`dx = plant(t, x, u)`) from (t0, x0).
 ///
 /// Before each update `hook(t, x, solver)` may change the plant state (a disturbance), the
 /// problem's parameters through [`Solver::ocp_mut`] (a mode switch, a new setpoint), or the
-/// solver itself (refine or re-initialise it). The run stops early, with the reason in
-/// [`Log::failure`], when the plant state stops being finite, and when an update fails unless
-/// [`ClosedLoop::on_failure`] holds the last input instead. The solver must be initialised.
-pub fn simulate<S, P, H>(
+/// solver itself (refine or re-initialise it). Then `measure(t, x, y)` writes the measurement
+/// `y` the solver is updated with from the plant's state `x` (noise, a delay, a NaN sample):
+/// the plant's own state is not changed by it. The plant receives
+/// [`Solver::applied_input`], the input the solver's prediction assumes (the last one applied
+/// where the update failed), through the safety filter if [`ClosedLoop::safety_filter`]. The
+/// run stops early, with the reason in [`Log::failure`], when the plant state stops being
+/// finite, and when an update fails unless [`ClosedLoop::on_failure`] holds the last input
+/// instead. The solver must be initialised.
+pub fn simulate_measured<S, P, H, M>(
     solver: &mut S,
     mut plant: P,
     t0: f64,
     x0: &[f64],
     config: &ClosedLoop,
     mut hook: H,
+    mut measure: M,
 ) -> Log
 where
     S: Solver,
     P: FnMut(f64, &[f64], &[f64], &mut [f64]),
     H: FnMut(f64, &mut [f64], &mut S),
+    M: FnMut(f64, &[f64], &mut [f64]),
 {
     let (nx, nu) = (S::Problem::NX, S::Problem::NU);
     let dt = solver.settings().sampling_time;
@@ -229,13 +228,15 @@ where
         ..Log::default()
     };
     let mut x = x0.to_vec();
+    let mut y = x0.to_vec();
     let mut work = vec![0.0; 5 * nx];
     // Held should the first update fail: the initialised solution's first input, projected.
     let mut u = solver.current_input().to_vec();
     for k in 0..steps {
         let t = t0 + k as f64 * dt;
         hook(t, &mut x, solver);
-        let info = match solver.update(t, &x) {
+        measure(t, &x, &mut y);
+        let info = match solver.update(t, &y) {
             Ok(info) => Some(info),
             Err(e) => {
                 log.failed_updates += 1;
@@ -250,21 +251,24 @@ where
             }
         };
         if info.is_some() {
-            match config.applied {
-                Applied::Updated => u.copy_from_slice(solver.input()),
-                Applied::Projected => u.copy_from_slice(solver.projected_input()),
-                Applied::Current => u.copy_from_slice(solver.current_input()),
-            }
+            u.copy_from_slice(solver.applied_input());
+            log.solution_u.extend_from_slice(solver.input());
+        } else {
+            log.solution_u.extend(core::iter::repeat_n(f64::NAN, nu));
         }
         // The input updated, or the one held after a failed update (a state the filter cannot
         // read, or a parameter that is not finite, leaves it as it is).
-        if config.safety_filter && solver.safe_input(t, &x, &mut u).is_ok_and(|s| s.moved) {
+        if config.safety_filter && solver.safe_input(t, &y, &mut u).is_ok_and(|s| s.moved) {
             log.moved_inputs += 1;
         }
         log.t.push(t);
         log.x.extend_from_slice(&x);
         log.u.extend_from_slice(&u);
         log.error.push(info.map_or(f64::NAN, |i| i.error_before));
+        log.error_after
+            .push(info.and_then(|i| i.error_after).unwrap_or(f64::NAN));
+        log.error_estimate
+            .push(info.and_then(|i| i.error_estimate).unwrap_or(f64::NAN));
         log.update_time
             .push(info.map_or(0.0, |i| i.elapsed.as_secs_f64()));
         log.gmres_iterations

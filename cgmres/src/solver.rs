@@ -197,6 +197,39 @@ pub trait Solver {
         self.core().current()
     }
 
+    /// The input the plant should hold over the next sample: the one the update's prediction of
+    /// the next state assumed ([`Prediction::input`](crate::Prediction::input)), so that the
+    /// plant goes where the new solution is made for. [`current_input`](Self::current_input) with
+    /// [`HeldInput::Current`](crate::HeldInput::Current) (the default),
+    /// [`projected_input`](Self::projected_input) with
+    /// [`HeldInput::Updated`](crate::HeldInput::Updated). One setting, the prediction's input,
+    /// decides both what is predicted and what is applied; `sim::simulate` applies this.
+    ///
+    /// ```
+    /// use cgmres::{HeldInput, Ocp, Prediction, Settings, SingleShooting, Solver};
+    ///
+    /// #[derive(Ocp)]
+    /// #[ocp(states(x), inputs(u), dynamics(x = u), stage_cost = u.powi(2),
+    ///       inequality(u, lower = -1.0, upper = 1.0, dummy = 0.1))]
+    /// struct Bounded {}
+    ///
+    /// let updated = Settings {
+    ///     stages: 2,
+    ///     prediction: Prediction::holding(HeldInput::Updated),
+    ///     ..Settings::default()
+    /// };
+    /// let mut solver = SingleShooting::new(Bounded {}, updated)?;
+    /// solver.init_with_solution(0.0, &[1.2, 0.1, 1.0, 0.5, 0.1, 1.0])?;
+    /// assert_eq!(solver.applied_input(), &[1.0]);
+    /// # Ok::<(), cgmres::Error>(())
+    /// ```
+    fn applied_input(&mut self) -> &[f64] {
+        match self.settings().prediction.input {
+            crate::settings::HeldInput::Current => self.current_input(),
+            crate::settings::HeldInput::Updated => self.projected_input(),
+        }
+    }
+
     /// Filters `u`, the input the plant is about to hold over the next sample from the measured
     /// state `x` at `t` (for example [`projected_input`](Self::projected_input) or
     /// [`current_input`](Self::current_input)), in place: a safety filter for the bounds the

@@ -235,13 +235,18 @@ fn continuation_tracks_riccati_in_closed_loop() {
 }
 
 #[test]
-fn closed_loop_applies_the_chosen_input() {
-    use cgmres::sim::{simulate, Applied, ClosedLoop};
+fn closed_loop_applies_the_input_the_prediction_assumes() {
+    use cgmres::sim::{simulate, ClosedLoop};
+    use cgmres::{HeldInput, Prediction};
     let p = unstable();
-    let run = |applied: Applied| {
+    let run = |input: HeldInput| {
         let settings = Settings {
             stages: 20,
             horizon: Horizon::fixed(1.0),
+            prediction: Prediction {
+                input,
+                ..Prediction::default()
+            },
             ..Settings::default()
         };
         let mut solver = SingleShooting::new(p.clone(), settings).unwrap();
@@ -256,16 +261,18 @@ fn closed_loop_applies_the_chosen_input() {
         let config = ClosedLoop {
             duration: 1e-3,
             plant_substeps: 1,
-            applied,
             ..ClosedLoop::default()
         };
         let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
         manual.update(0.0, &x0).unwrap();
-        (log.u[0], initial, manual.input()[0])
+        (log.u[0], initial, manual.input()[0], log.solution_u[0])
     };
-    let (applied, before, _) = run(Applied::Current);
+    // The current input (the default): the solution the update stepped from.
+    let (applied, before, after, solution) = run(HeldInput::Current);
     assert_eq!(applied, before);
-    let (applied, before, after) = run(Applied::Updated);
+    assert_eq!(solution, after);
+    // The updated one (no box here, so projected is the same).
+    let (applied, before, after, _) = run(HeldInput::Updated);
     assert_eq!(applied, after);
     assert_ne!(after, before);
 }

@@ -150,10 +150,15 @@ fn bounded_recovery_pulls_a_stepped_setpoint_back() {
 /// its box, even through an unshaped step (where the solution's own input reaches 8.2).
 #[test]
 fn the_simulated_plant_receives_the_projected_input() {
-    use cgmres::sim::{simulate, Applied, ClosedLoop};
+    use cgmres::sim::{simulate, ClosedLoop};
+    use cgmres::{HeldInput, Prediction};
+    // The plant receives the updated input, projected (the input the prediction assumes); the
+    // setpoint is jumped to.
     let settings = Settings {
         stages: 40,
         horizon: Horizon::fixed(1.0),
+        prediction: Prediction::holding(HeldInput::Updated),
+        follow_parameters: false,
         ..Settings::default()
     };
     let mut solver = MultipleShooting::new(Tracker { p_ref: 0.0 }, settings).unwrap();
@@ -163,7 +168,6 @@ fn the_simulated_plant_receives_the_projected_input() {
     let config = ClosedLoop {
         duration: 3.0,
         plant_substeps: 1,
-        applied: Applied::Projected,
         ..ClosedLoop::default()
     };
     let plant = |_t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {

@@ -180,7 +180,7 @@ fn bad_arguments_are_errors_and_change_nothing() {
 
 #[test]
 fn a_closed_loop_with_the_filter_keeps_the_plant_inside() {
-    use cgmres::sim::{simulate, Applied, ClosedLoop, OnFailure};
+    use cgmres::sim::{simulate, ClosedLoop, OnFailure};
     // A solution whose first rate, −50, empties the gain within a sample: the update tracks it
     // from there (its prediction leaves the barrier's domain, so it runs relaxed) and the plant
     // receives the current input.
@@ -191,7 +191,6 @@ fn a_closed_loop_with_the_filter_keeps_the_plant_inside() {
         let config = ClosedLoop {
             duration: 0.05,
             plant_substeps: 10,
-            applied: Applied::Current,
             on_failure: OnFailure::Hold,
             safety_filter,
         };

@@ -1,8 +1,10 @@
 //! `sim::simulate` with a failing update: `OnFailure::Stop` ends the run there, `OnFailure::Hold`
 //! holds the last input over that sample and goes on, and the loop recovers.
 
-use cgmres::sim::{simulate, Applied, ClosedLoop, OnFailure};
-use cgmres::{Error, Horizon, InitSettings, Ocp, Settings, SingleShooting, Solver};
+use cgmres::sim::{simulate, ClosedLoop, OnFailure};
+use cgmres::{
+    Error, HeldInput, Horizon, InitSettings, Ocp, Prediction, Settings, SingleShooting, Solver,
+};
 use cgmres_testkit::fixtures::CartPole;
 
 const UPRIGHT: [f64; 4] = [0.0, std::f64::consts::PI, 0.0, 0.0];
@@ -12,7 +14,7 @@ fn run(on_failure: OnFailure) -> cgmres::sim::Log {
     let settings = Settings {
         stages: 30,
         horizon: Horizon::fixed(1.0),
-        prediction: Applied::Projected.prediction(),
+        prediction: Prediction::holding(HeldInput::Updated),
         ..Settings::default()
     };
     let model = CartPole::new();
@@ -28,7 +30,6 @@ fn run(on_failure: OnFailure) -> cgmres::sim::Log {
     let config = ClosedLoop {
         duration: 0.5,
         plant_substeps: 4,
-        applied: Applied::Projected,
         on_failure,
         safety_filter: false,
     };
@@ -73,6 +74,72 @@ fn hold_holds_the_last_input_and_goes_on() {
         late <= 2.0 * before,
         "‖F‖ {before:e} before the fault, {late:e} after"
     );
+    let last = log.state(log.len() - 1);
+    assert!(
+        (last[1] - UPRIGHT[1]).abs() < 0.2,
+        "still upright: {last:?}"
+    );
+}
+
+/// A NaN measurement, given through the measurement hook, fails that sample's update and
+/// leaves the plant as it was: the input is held, the next update succeeds from the true
+/// state, and the loop stays on track. The solution's own first input is logged beside the
+/// applied one, and the errors after and estimated beside the error before.
+#[test]
+fn a_nan_measurement_does_not_corrupt_the_plant() {
+    use cgmres::sim::simulate_measured;
+    let settings = Settings {
+        stages: 30,
+        horizon: Horizon::fixed(1.0),
+        prediction: Prediction::holding(HeldInput::Updated),
+        ..Settings::default()
+    };
+    let model = CartPole::new();
+    let mut solver = SingleShooting::new(model.clone(), settings).unwrap();
+    let x0 = [0.1, UPRIGHT[1] + 0.05, 0.0, 0.0];
+    solver
+        .init_dense_newton(0.0, &x0, &[0.0], &InitSettings::default())
+        .unwrap();
+    let config = ClosedLoop {
+        duration: 0.5,
+        plant_substeps: 4,
+        on_failure: OnFailure::Hold,
+        safety_filter: false,
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate_measured(
+        &mut solver,
+        plant,
+        0.0,
+        &x0,
+        &config,
+        |_, _, _| {},
+        |t, x, y| {
+            y.copy_from_slice(x);
+            if (t - FAULT).abs() < 1e-9 {
+                y[2] = f64::NAN;
+            }
+        },
+    );
+    assert_eq!(log.len(), 500);
+    assert_eq!(log.failed_updates, 1);
+    assert!(matches!(
+        log.failure,
+        Some((_, Error::NonFiniteState { index: 2, .. }))
+    ));
+    let k = 200;
+    assert!(log.error[k].is_nan() && log.error_after[k].is_nan());
+    assert!(log.solution_u[k].is_nan());
+    assert_eq!(log.input(k), log.input(k - 1), "the input held");
+    // The plant's state stayed finite and its own.
+    assert!(log.x.iter().all(|v| v.is_finite()));
+    assert!(log.error[k + 1].is_finite());
+    // Beside the applied (projected) input, the solution's own, and the errors after.
+    for j in [k - 1, k + 1] {
+        assert!(log.error_after[j].is_finite());
+        let (lo, hi) = model.input_bounds(0);
+        assert_eq!(log.u[j], log.solution_u[j].clamp(lo, hi));
+    }
     let last = log.state(log.len() - 1);
     assert!(
         (last[1] - UPRIGHT[1]).abs() < 0.2,

@@ -3,7 +3,7 @@
 
 use std::cell::RefCell;
 
-use cgmres::sim::{rk4_step, simulate, Applied, ClosedLoop, Log};
+use cgmres::sim::{rk4_step, simulate, ClosedLoop, Log};
 use cgmres::{Error, Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting, Solver};
 
 use super::model::{Cooperation, HapticModel, Mode};
@@ -108,10 +108,9 @@ pub struct Controller {
     pub integrator: Integrator,
     /// The sampling time T_s (s).
     pub sampling_time: f64,
-    /// RK4 steps of the plant per sample (1 ms steps).
+    /// RK4 steps of the plant per sample (1 ms steps). The plant receives the input the
+    /// default prediction assumes, the current one (`Solver::applied_input`).
     pub plant_substeps: usize,
-    /// Which input the plant receives.
-    pub applied: Applied,
 }
 
 impl Default for Controller {
@@ -123,7 +122,6 @@ impl Default for Controller {
             integrator: Integrator::Rk4 { substeps: 2 },
             sampling_time: 0.01,
             plant_substeps: 10,
-            applied: Applied::Current,
         }
     }
 }
@@ -235,7 +233,6 @@ pub fn run_adaptive<M: HapticModel>(
     let config = ClosedLoop {
         duration: scenario.duration,
         plant_substeps: ctl.plant_substeps,
-        applied: ctl.applied,
         ..ClosedLoop::default()
     };
     let log = simulate(&mut solver, dynamics, 0.0, &x0, &config, hook);

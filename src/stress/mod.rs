@@ -8,10 +8,10 @@
 
 pub mod models;
 
-use cgmres::sim::{rk4_step, Applied};
+use cgmres::sim::rk4_step;
 use cgmres::{
-    Dummies, Horizon, InitSettings, MultipleShooting, Ocp, Prediction, Recovery, Settings,
-    SingleShooting, Solver,
+    Dummies, HeldInput, Horizon, InitSettings, MultipleShooting, Ocp, Prediction, Recovery,
+    Settings, SingleShooting, Solver,
 };
 
 use crate::haptic::model::{
@@ -174,7 +174,8 @@ pub struct Setup {
     /// RK4 steps of the plant per sample.
     pub plant_substeps: usize,
     /// Whether the plant receives the input the update started from (the flagship's
-    /// convention) rather than the one it produced.
+    /// convention) rather than the one it produced: the tuned runs' prediction assumes it, and
+    /// the plant receives what the prediction assumes (`Solver::applied_input`).
     pub apply_current: bool,
 }
 
@@ -207,11 +208,11 @@ pub const FLAGSHIP_RECOVERY: Recovery = Recovery {
 /// input the plant receives (the updated one, projected, unless the setup applies the current
 /// one).
 pub fn prediction(setup: &Setup) -> Prediction {
-    if setup.apply_current {
-        Applied::Current.prediction()
+    Prediction::holding(if setup.apply_current {
+        HeldInput::Current
     } else {
-        Applied::Projected.prediction()
-    }
+        HeldInput::Updated
+    })
 }
 
 /// Runs `scenario` with `solver` (not yet initialised; it is initialised by dense Newton at
@@ -237,6 +238,8 @@ where
         nu,
         ..Trace::default()
     };
+    // The plant receives the input the solver's prediction assumes (`Solver::applied_input`).
+    let current = solver.settings().prediction.input == HeldInput::Current;
     let mut x = setup.x0.clone();
     let mut y = vec![0.0; nx];
     let mut u = solver.projected_input().to_vec();
@@ -271,13 +274,9 @@ where
         trace.reset.push(reset);
         match outcome {
             Ok(info) => {
-                u.copy_from_slice(if setup.apply_current {
-                    solver.current_input()
-                } else {
-                    solver.projected_input()
-                });
+                u.copy_from_slice(solver.applied_input());
                 trace.error.push(info.error_before);
-                trace.delivered.push(if setup.apply_current {
+                trace.delivered.push(if current {
                     info.error_recovered.unwrap_or(info.error_before)
                 } else {
                     info.error_after.unwrap_or(f64::NAN)
@@ -603,8 +602,8 @@ pub enum Tuning {
     /// dummy inputs preconditioned, the prediction of the input the plant receives.
     Tuned,
     /// Only each problem's sampling time, stages, horizon and kmax set, everything else
-    /// `Settings::default()`, as a new user starts; the plant receives the input the default
-    /// prediction assumes.
+    /// `Settings::default()`, as a new user starts (the plant receives the input the default
+    /// prediction assumes, as in every run).
     Defaults,
 }
 
@@ -636,11 +635,7 @@ fn run_both<O: StressModel>(
                 kmax: settings.kmax,
                 ..Settings::default()
             };
-            let setup = Setup {
-                apply_current: defaults.prediction.input == cgmres::HeldInput::Current,
-                ..setup.clone()
-            };
-            (defaults, setup)
+            (defaults, setup.clone())
         }
     };
     let setup = &setup;
