@@ -8,7 +8,6 @@ use cgmres_examples::problems::cartpole::{
     multiple_shooting_settings, single_shooting_settings, CartPole,
 };
 use cgmres_examples::problems::hexacopter::{self, hexacopter};
-use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
 use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
 
 /// (measured, estimated) error after each of `steps` updates of a closed loop with the model as
@@ -91,49 +90,37 @@ fn ms<O: Ocp>(
 }
 
 /// Agreement (median, 90th percentile and largest of estimate / measured; the share of
-/// updates within a factor of two) measured on this machine, 3000 updates each:
+/// updates within a factor of two) measured on this machine, 3000 updates each, where the
+/// estimate is given (ζΔt at least 0.05 from 1):
 ///
 /// | loop | ζΔt | median | p90 | max | within 2× |
 /// |---|---|---|---|---|---|
-/// | cart-pole SS | 1 | 0.001 | 0.067 | 0.358 | 0 % |
-/// | cart-pole MS | 1 | 0.70 | 0.99 | 1.07 | 63 % |
 /// | cart-pole MS | 0.5 | 0.77 | 0.96 | 1.03 | 99.8 % |
-/// | hexacopter SS | 1 | 0.42 | 0.88 | 0.99 | 36 % |
 /// | hexacopter SS | 0.5 | 0.98 | 1.34 | 1.66 | 99.8 % |
-/// | hexacopter MS | 1 | 0.92 | 0.99 | 1.04 | 91 % |
 /// | pendubot MS | 0.3 | 0.97 | 1.00 | 1.06 | 100 % |
-/// | mobile robot MS | 1 | 0.81 | 1.00 | 1.05 | 58 % |
 ///
-/// With ζΔt = 1 (the default) the first-order model predicts only Δt·‖r‖, and the measured error
-/// is mostly the O(Δt²) curvature the model leaves out: there the estimate is a floor, close in
-/// multiple shooting and far below in single shooting on the unstable cart-pole (whose F is
-/// extremely sensitive to the state). With ζΔt < 1 the (1 − ζΔt)·F term dominates and the
-/// estimate is within 2× of the measured error at nearly every update. The assertions keep a
-/// margin on each of these numbers.
+/// With ζΔt = 1 (the default) the first-order model predicts only Δt·‖r‖ and the measured error
+/// is mostly the O(Δt²) curvature the model leaves out (on the cart-pole in single shooting the
+/// ratio's median was 0.001, and none of 3000 updates was within 2×): there the estimate is not
+/// given. With ζΔt < 1 the (1 − ζΔt)·F term dominates and the estimate is within 2× of the
+/// measured error at nearly every update. The assertions keep a margin on each of these numbers.
 #[test]
 fn estimate_tracks_the_measured_error_along_closed_loops() {
+    // ζΔt = 1: no estimate, in either solver.
     let mut ss =
         SingleShooting::new(CartPole::default(), measured(single_shooting_settings())).unwrap();
     ss.init_zero_horizon(0.0, &[0.0; 4], &[0.01], &InitSettings::default())
         .unwrap();
-    let (_, _, max, _) = agreement("cart-pole SS", &pairs(&mut ss, &[0.0; 4], 3000));
-    assert!(max < 1.0, "the estimate is a floor here: max ratio {max}");
-
-    let (med, _, max, _) = agreement(
-        "cart-pole MS",
-        &pairs(
-            &mut ms(
-                CartPole::default(),
-                multiple_shooting_settings(),
-                Dummies::Unknowns,
-                &[0.0; 4],
-                &[0.01],
-            ),
-            &[0.0; 4],
-            3000,
-        ),
+    assert!(pairs(&mut ss, &[0.0; 4], 300).is_empty());
+    let mut cart_ms = ms(
+        CartPole::default(),
+        multiple_shooting_settings(),
+        Dummies::Unknowns,
+        &[0.0; 4],
+        &[0.01],
     );
-    assert!(med > 0.6 && max < 1.2, "median {med}, max {max}");
+    assert!(pairs(&mut cart_ms, &[0.0; 4], 300).is_empty());
+
     let half = Settings {
         zeta: 500.0,
         ..multiple_shooting_settings()
@@ -159,39 +146,18 @@ fn estimate_tracks_the_measured_error_along_closed_loops() {
 
     let hex = hexacopter();
     let g = [hex.m * hex.g / 6.0; 6];
-    for (zeta, name) in [
-        (1000.0, "hexacopter SS"),
-        (500.0, "hexacopter SS, zeta dt 0.5"),
-    ] {
-        let s = Settings {
-            zeta,
-            ..hexacopter::example_settings()
-        };
-        let mut h = SingleShooting::new(hex.clone(), measured(s)).unwrap();
-        h.init_zero_horizon(0.0, &[0.0; 12], &g, &InitSettings::default())
-            .unwrap();
-        let (med, _, max, within) = agreement(name, &pairs(&mut h, &[0.0; 12], 3000));
-        if zeta == 1000.0 {
-            assert!(med > 0.3 && max < 1.2, "median {med}, max {max}");
-        } else {
-            assert!(within > 0.99, "within {within}");
-        }
-    }
-    let (med, _, max, _) = agreement(
-        "hexacopter MS",
-        &pairs(
-            &mut ms(
-                hex,
-                hexacopter::example_settings(),
-                Dummies::Unknowns,
-                &[0.0; 12],
-                &g,
-            ),
-            &[0.0; 12],
-            3000,
-        ),
+    let s = Settings {
+        zeta: 500.0,
+        ..hexacopter::example_settings()
+    };
+    let mut h = SingleShooting::new(hex.clone(), measured(s)).unwrap();
+    h.init_zero_horizon(0.0, &[0.0; 12], &g, &InitSettings::default())
+        .unwrap();
+    let (_, _, _, within) = agreement(
+        "hexacopter SS, zeta dt 0.5",
+        &pairs(&mut h, &[0.0; 12], 3000),
     );
-    assert!(med > 0.8 && max < 1.2, "median {med}, max {max}");
+    assert!(within > 0.99, "within {within}");
     let (med, _, _, within) = agreement(
         "pendubot MS",
         &pairs(
@@ -207,13 +173,4 @@ fn estimate_tracks_the_measured_error_along_closed_loops() {
         ),
     );
     assert!(med > 0.9 && within > 0.99, "median {med}, within {within}");
-    let robot = ms(
-        MobileRobot::default(),
-        mobile_robot::example_settings(),
-        Dummies::ClosedForm,
-        &[0.0; 3],
-        &[0.1, 0.1],
-    );
-    let (med, _, max, _) = agreement("mobile robot MS", &pairs(&mut { robot }, &[0.0; 3], 3000));
-    assert!(med > 0.7 && max < 1.2, "median {med}, max {max}");
 }

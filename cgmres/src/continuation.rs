@@ -28,24 +28,29 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::vector::{advance, avx_kernel};
 
+/// Within this of ζΔt = 1 the linear model's estimate is not given: its (1 − ζΔt)·F term
+/// vanishes and what is left, Δt·‖r‖, leaves out the O(Δt²) curvature that is then most of the
+/// error after (on the cart-pole in single shooting the estimate read 7e-20 where the measured
+/// error was 3.7; `tests/estimate.rs`).
+pub(crate) const ESTIMATE_BAND: f64 = 0.05;
+
 /// The continuation's linear model of ‖F‖ after a full step, √(‖(1 − ζΔt)·F_r − Δt·r‖² +
 /// (1 − ζΔt)²·rest²): F_r the rows GMRES solved for (`f`, in the order of `r`, their GMRES
 /// residual), `rest()` the norm of the remaining rows of the error the update started from (the
 /// multiple-shooting defects and closed-form rows, which the continuation makes decay exactly at
-/// ζ). `r` is overwritten as scratch. With ζΔt = 1, as by default, it is Δt·‖r‖ and `gmres`'s
-/// Givens estimate gives it without forming r.
+/// ζ). `r` is overwritten as scratch. `None` within [`ESTIMATE_BAND`] of ζΔt = 1, where the
+/// model is only a floor.
 pub(crate) fn estimated_error(
     zeta: f64,
     dt: f64,
     gmres: &MatrixFreeGmres,
-    residual: f64,
     f: impl Iterator<Item = f64>,
     rest: impl FnOnce() -> f64,
     r: &mut [f64],
-) -> f64 {
+) -> Option<f64> {
     let decay = 1.0 - zeta * dt;
-    if decay.abs() <= 1e-12 {
-        return dt * residual;
+    if decay.abs() <= ESTIMATE_BAND {
+        return None;
     }
     gmres.residual(r);
     let sq: f64 = r
@@ -57,7 +62,7 @@ pub(crate) fn estimated_error(
         })
         .sum();
     let rest = rest();
-    math::sqrt(sq + decay * decay * rest * rest)
+    Some(math::sqrt(sq + decay * decay * rest * rest))
 }
 
 avx_kernel! {

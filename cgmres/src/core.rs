@@ -184,7 +184,7 @@ impl<O: Ocp> Core<O> {
             blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
             filter: SafetyFilter::new::<O>(),
             path: StatePath::new(O::NX, dim),
-            params: ParameterPath::new(O::NP),
+            params: ParameterPath::new(O::NP, O::NX),
         })
     }
 
@@ -255,6 +255,17 @@ impl<O: Ocp> Core<O> {
         let times = (t, self.stage_length(t), self.settings.sampling_time);
         self.filter
             .apply(&self.ocp, &mut self.nlp, &mut self.predictor, times, x, u)
+    }
+
+    /// ‖F(U; t, x)‖ of the current inputs (see `Solver::stationarity`). F goes to a vector of
+    /// its own, allocated here: a buffer beside the solver's would move the hot path's heap
+    /// layout for a diagnostic.
+    pub(crate) fn stationarity(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
+        self.check_point(t, x)?;
+        let dtau = self.stage_length(t);
+        let mut f = vec![0.0; self.u.len()];
+        self.nlp.residual(&self.ocp, t, dtau, x, &self.u, &mut f)?;
+        Ok(crate::vector::norm(&f))
     }
 
     /// The states the current inputs produce from (t, x), on the grid at t: one forward pass.

@@ -930,15 +930,16 @@ impl<O: Ocp> MultipleShooting<O> {
             }
         }
         // The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
-        let mut error_estimate = (step == 1.0).then(|| {
+        let mut error_estimate = if step == 1.0 {
             let f = kept.iter().map(|&i| res[i]);
             let rest = || {
                 let solved: f64 = kept.iter().map(|&i| res[i] * res[i]).sum();
                 math::sqrt((start * start - solved).max(0.0))
             };
-            let info = gmres_info.residual;
-            estimated_error(s.zeta, s.sampling_time, gmres, info, f, rest, b_kept)
-        });
+            estimated_error(s.zeta, s.sampling_time, gmres, f, rest, b_kept)
+        } else {
+            None
+        };
         advance(x, xdot, s.sampling_time, x_shift);
         // The shorter steps below are not taken with exact log barriers (see `Recovery`); an
         // update that runs relaxed has none.

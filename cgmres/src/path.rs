@@ -229,12 +229,16 @@ pub(crate) struct ParameterPath {
     level: f64,
     /// The error after of the last update (the error the solution tracks with).
     tracking: f64,
+    /// The update's predicted next state, where the path measures the error after of an
+    /// update that did not (`Settings::measure_error_after` off).
+    pub(crate) next: Vec<f64>,
 }
 
 impl ParameterPath {
-    /// A path for `np` parameters, not yet known.
-    pub(crate) fn new(np: usize) -> Self {
+    /// A path for `np` parameters of a model of `nx` states, not yet known.
+    pub(crate) fn new(np: usize, nx: usize) -> Self {
         ParameterPath {
+            next: vec![0.0; nx],
             made: vec![0.0; np],
             target: vec![0.0; np],
             point: vec![0.0; np],
@@ -341,7 +345,7 @@ mod tests {
 
     #[test]
     fn a_changed_parameter_is_followed_in_steps_that_grow_while_they_contract() {
-        let mut path = ParameterPath::new(2);
+        let mut path = ParameterPath::new(2, 1);
         // Unknown: the first update takes the parameters as they are.
         assert!(!path.read(|p| p.copy_from_slice(&[1.0, 0.0])));
         assert!(!path.read(|p| p.copy_from_slice(&[1.0, 0.0])));

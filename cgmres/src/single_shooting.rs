@@ -263,18 +263,12 @@ impl<O: Ocp> SingleShooting<O> {
                     .barrier_violation(ocp, t_next, dtau_next, x_shift, u_trial)?
                     .is_none())
         })?;
-        let mut error_estimate = (step == 1.0).then(|| {
+        let mut error_estimate = if step == 1.0 {
             let f = res.iter().copied();
-            estimated_error(
-                s.zeta,
-                s.sampling_time,
-                gmres,
-                gmres_info.residual,
-                f,
-                || 0.0,
-                b,
-            )
-        });
+            estimated_error(s.zeta, s.sampling_time, gmres, f, || 0.0, b)
+        } else {
+            None
+        };
         let mut error_after = if s.measure_error_after {
             nlp.residual(ocp, t_next, dtau_next, x_shift, u_trial, res_shift)?;
             Some(norm(res_shift))

@@ -56,8 +56,42 @@ pub trait Solver {
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error>;
 
     /// The optimality error of the current solution at (t, x): ‖F‖₂ (for multiple shooting,
-    /// with the trajectories' defects).
+    /// with the trajectories' defects), the residual the solver drives to zero and its updates
+    /// report. The two solvers' differ: multiple shooting's takes F_U along its stored
+    /// trajectories and adds their defects, so the same inputs read differently in each; compare
+    /// solvers by [`stationarity`](Self::stationarity).
     fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error>;
+
+    /// ‖F(U; t, x)‖₂ of the current inputs U with the states simulated from the measured x (the
+    /// gradient of the problem condensed onto the inputs, single shooting's residual): one
+    /// measure of optimality for both solvers, the same number for the same U. One residual
+    /// evaluation and one vector of U's length allocated; a diagnostic, not part of `update`.
+    ///
+    /// ```
+    /// use cgmres::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
+    ///
+    /// #[derive(Ocp)]
+    /// #[ocp(states(p, v), inputs(u), dynamics(p = v, v = u),
+    ///       stage_cost = 0.5 * (p.powi(2) + v.powi(2) + u.powi(2)))]
+    /// struct Cart {}
+    ///
+    /// let s = Settings { stages: 10, horizon: Horizon::fixed(1.0), ..Settings::default() };
+    /// let (mut ms, mut ss) = (MultipleShooting::new(Cart {}, s)?, SingleShooting::new(Cart {}, s)?);
+    /// let mut x = [1.0, 0.0];
+    /// ms.init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())?;
+    /// for k in 0..20 {
+    ///     ms.update(k as f64 * 1e-3, &x)?;
+    ///     x[1] += 1e-3 * (ms.input()[0] + 0.5); // a plant unlike the model
+    /// }
+    /// ss.init_with_solution(0.0, ms.solution())?;
+    /// let (a, b) = (ms.stationarity(0.02, &x)?, ss.stationarity(0.02, &x)?);
+    /// assert!((a - b).abs() <= 1e-12 * b.max(1e-300));
+    /// assert_eq!(b, ss.optimality_error(0.02, &x)?);
+    /// # Ok::<(), cgmres::Error>(())
+    /// ```
+    fn stationarity(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
+        self.core_mut().stationarity(t, x)
+    }
 
     /// The states x₀..x_N the solver holds, (N + 1)·NX values, stage-major: for single
     /// shooting those of its last residual evaluation (after an update, that may be a GMRES
@@ -410,6 +444,22 @@ pub(crate) fn relaxing<S: Solver>(
             }),
         other => other,
     };
+    // The path judges its step by the error after; where the update neither measured nor
+    // estimated it, it is measured here, at the point's parameters (one evaluation).
+    let unmeasured = match &out {
+        Ok(info) => info.error_after.is_none() && info.error_estimate.is_none(),
+        Err(_) => false,
+    };
+    let measured = if parameters.is_some() && unmeasured {
+        let t_next = t + solver.settings().sampling_time;
+        let mut next = core::mem::take(&mut solver.core_mut().params.next);
+        next.copy_from_slice(solver.predicted_next_state());
+        let e = solver.optimality_error(t_next, &next).ok();
+        solver.core_mut().params.next = next;
+        e
+    } else {
+        None
+    };
     let core = solver.core_mut();
     core.nlp.unrelax();
     if let Some(s) = parameters {
@@ -420,7 +470,7 @@ pub(crate) fn relaxing<S: Solver>(
         Err(_) => core.udot.fill(0.0),
         Ok(info) => {
             let before = info.error_recovered.unwrap_or(info.error_before);
-            let after = info.error_after.or(info.error_estimate);
+            let after = info.error_after.or(info.error_estimate).or(measured);
             core.params.done(parameters.is_some(), before, after);
             solver.anchor_prediction();
         }

@@ -40,15 +40,15 @@ pub struct UpdateInfo {
     pub error_stepped: Option<f64>,
     /// The optimality error after the update as the continuation's linear model predicts it,
     /// from what the update already has (F before, the GMRES residual; no evaluation of F):
-    /// ‖(1 − ζΔt)·F − Δt·r‖, r the GMRES residual vector, which is Δt·‖r‖ for ζΔt = 1 (free)
-    /// and costs k vector updates of U's length otherwise. It is first order: it leaves out the
-    /// O(Δt²) curvature of F along the step. With ζΔt < 1 it was within 2× of
-    /// [`error_after`](Self::error_after) at 99.8 % or more of the updates of the closed loops
-    /// measured (cart-pole, hexacopter, pendubot); with ζΔt = 1 the measured error is mostly that curvature and the estimate
-    /// a floor, close in multiple shooting (median ratio 0.7–0.97) and far below in single
-    /// shooting on an unstable plant (`tests/estimate.rs` in the repository has the table).
-    /// `None` where the step was shortened ([`step`](Self::step) < 1), where the model does not
-    /// apply.
+    /// ‖(1 − ζΔt)·F − Δt·r‖, r the GMRES residual vector (k vector updates of U's length). It is
+    /// first order: it leaves out the O(Δt²) curvature of F along the step. With ζΔt ≤ 0.5 it
+    /// was within 2× of [`error_after`](Self::error_after) at 99.8 % or more of the updates of
+    /// the closed loops measured (cart-pole, hexacopter, pendubot; `tests/estimate.rs` in the
+    /// repository has the table). `None` within 0.05 of ζΔt = 1 (the default, ζ = 1/Δt): there
+    /// the model's only term is Δt·‖r‖ (Δt times [`GmresInfo::residual`]), a floor the curvature
+    /// exceeds (on the cart-pole in single shooting 7e-20 where the error after was 3.7), so
+    /// read [`error_after`](Self::error_after) (`Settings::measure_error_after`, on by default).
+    /// `None` also where the step was shortened ([`step`](Self::step) < 1).
     pub error_estimate: Option<f64>,
     /// The GMRES solve of the continuation equation (kmax iterations, or more within a recovery
     /// budget: see [`Recovery`](crate::Recovery)).

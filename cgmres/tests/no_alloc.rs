@@ -362,6 +362,13 @@ fn an_update_along_the_parameter_path_allocates_nothing() {
         horizon: Horizon::fixed(1.0),
         ..Settings::default()
     };
-    changed(SingleShooting::new(tracking.clone(), settings).unwrap());
-    changed(MultipleShooting::new(tracking, settings).unwrap());
+    // Without the error after measured, the path measures it itself.
+    let unmeasured = Settings {
+        measure_error_after: false,
+        ..settings
+    };
+    for s in [settings, unmeasured] {
+        changed(SingleShooting::new(tracking.clone(), s).unwrap());
+        changed(MultipleShooting::new(tracking.clone(), s).unwrap());
+    }
 }
