@@ -28,6 +28,9 @@
 //! that condense them out, so GMRES still works on U alone (kmax + 2 evaluations of F). It keeps
 //! an unstable plant's prediction bounded over a fixed horizon.
 //!
+//! **Choosing the settings**: the [`guide`] says what the defaults are and why, which solver
+//! and inequality method to pick, and what to change when a controller loses track.
+//!
 //! ## Layers
 //! From the model down (each knows only the layers below it; ARCHITECTURE.md in the repository
 //! draws them):
@@ -235,6 +238,8 @@ mod clock;
 mod continuation;
 mod core;
 mod discretisation;
+#[doc = include_str!("guide.md")]
+pub mod guide {}
 mod error;
 mod gmres;
 mod horizon;
