@@ -37,32 +37,28 @@ fn every_stress_run_meets_its_criteria() {
 }
 
 /// The suite again with only each problem's sampling time, stages, horizon and kmax set
-/// (`Tuning::Defaults`), as a new user starts: every cart-pole and hexacopter run keeps its
-/// plant (finite to the end, the applied inputs in their boxes, at most 5 failed updates in a
-/// row), and the flagship, whose 426 rad/s torque-sensor mode explicit Euler cannot integrate
-/// over 10 ms stages, is refused at initialisation with the integrator its own settings use.
-/// (The return within 200 ms is not yet met at defaults: recovery is off by default.)
+/// (`Tuning::Defaults`), as a new user starts: every run keeps its plant (finite to the end, the
+/// applied inputs in their boxes, at most 5 failed updates in a row). The flagship, whose
+/// 426 rad/s torque-sensor mode explicit Euler cannot integrate over 10 ms stages, runs RK4 with
+/// two sub-steps there, its own settings' choice, by the default `Integrator::Auto`. (The return
+/// within 200 ms is not yet met at defaults: recovery is off by default.)
 #[test]
-fn default_settings_keep_every_plant_or_say_what_to_change() {
-    use cgmres::Error;
+fn default_settings_keep_every_plant() {
     use cgmres_examples::stress::{suite_with, Tuning};
     let outcomes = suite_with(&MODELS, Tuning::Defaults);
     assert_eq!(outcomes.len(), 117);
-    let mut lost = Vec::new();
-    for o in &outcomes {
-        match (&o.verdict, &o.trace) {
-            (Some(v), _) => {
-                if !(v.completed && v.input_violation == 0.0 && v.longest_failure <= 5) {
-                    lost.push(format!("{}: {v:?}", o.label()));
-                }
-            }
-            (None, Err(Error::UnstableDiscretisation { rk4_substeps, .. })) => {
-                assert_eq!(o.model, "flagship", "{}", o.label());
-                assert_eq!(*rk4_substeps, Some(2), "{}", o.label());
-            }
-            (None, e) => lost.push(format!("{} did not start: {e:?}", o.label())),
-        }
-    }
+    let lost: Vec<String> = outcomes
+        .iter()
+        .filter_map(|o| match &o.verdict {
+            Some(v) if v.completed && v.input_violation == 0.0 && v.longest_failure <= 5 => None,
+            Some(v) => Some(format!("{}: {v:?}", o.label())),
+            None => Some(format!(
+                "{} did not start: {:?}",
+                o.label(),
+                o.trace.as_ref().err()
+            )),
+        })
+        .collect();
     assert!(
         lost.is_empty(),
         "runs that lost their plant:\n{}",

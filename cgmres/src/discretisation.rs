@@ -172,8 +172,8 @@ pub(crate) fn growth<O: Ocp>(
         tmp: Vec::new(),
     };
     let mut map = vec![0.0; n * n];
-    let discretised = match integrator {
-        Integrator::Euler => {
+    let discretised = match integrator.resolved() {
+        Integrator::Euler | Integrator::Auto => {
             for (m, a) in map.iter_mut().zip(&sq.a) {
                 *m = tau * a;
             }

@@ -14,7 +14,7 @@ use crate::inequality::Role;
 use crate::inequality::{consistent_dummy, consistent_multiplier};
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
-use crate::settings::InitSettings;
+use crate::settings::{InitSettings, Integrator};
 use crate::status::InitInfo;
 use crate::vector::norm;
 
@@ -262,28 +262,40 @@ impl<O: Ocp> Core<O> {
     }
 
     /// Refuses a stage discretisation that is unstable for the model at (t0, x0, u) over the
-    /// final horizon (see `discretisation`).
-    fn check_discretisation(&self, t0: f64, x0: &[f64], u: &[f64]) -> Result<(), Error> {
-        let s = &self.settings;
+    /// final horizon (see `discretisation`); for [`Integrator::Auto`], chooses Euler where it is
+    /// stable and otherwise the fewest RK4 sub-steps that are, and rebuilds the NLP for it.
+    fn check_discretisation(&mut self, t0: f64, x0: &[f64], u: &[f64]) -> Result<(), Error> {
+        let s = self.settings;
         let tau = s.horizon.final_length / s.stages as f64;
         let at = (t0, x0, u);
-        let Some(g) = discretisation::growth(&self.ocp, at, (s.integrator, tau, s.stages)) else {
-            return Ok(());
+        let tried = s.integrator.resolved();
+        let growth = discretisation::growth(&self.ocp, at, (tried, tau, s.stages));
+        let Some(g) = growth.filter(|g| g.unstable()) else {
+            return self.use_integrator(tried);
         };
-        if !g.unstable() {
-            return Ok(());
+        let rk4_substeps = discretisation::stable_rk4(&self.ocp, at, (tau, s.stages));
+        if let (Integrator::Auto, Some(substeps)) = (s.integrator, rk4_substeps) {
+            return self.use_integrator(Integrator::Rk4 { substeps });
         }
         Err(Error::UnstableDiscretisation {
-            integrator: match s.integrator {
-                crate::settings::Integrator::Euler => "Euler",
-                crate::settings::Integrator::Rk4 { .. } => "Rk4",
+            integrator: match tried {
+                Integrator::Rk4 { .. } => "Rk4",
+                Integrator::Euler | Integrator::Auto => "Euler",
             },
-            substeps: s.integrator.substeps(),
+            substeps: tried.substeps(),
             stage_length: tau,
             growth: g.discretised,
             model: g.model,
-            rk4_substeps: discretisation::stable_rk4(&self.ocp, at, (tau, s.stages)),
+            rk4_substeps,
         })
+    }
+
+    /// Evaluates the NLP by `integrator` from now on (rebuilt where it is another).
+    fn use_integrator(&mut self, integrator: Integrator) -> Result<(), Error> {
+        if self.nlp.integrator() != integrator {
+            self.nlp = Nlp::new(&self.ocp, self.settings.stages, integrator)?;
+        }
+        Ok(())
     }
 
     fn finish(&mut self, x: &[f64], u: &[f64], info: InitInfo) -> InitInfo {
@@ -354,7 +366,7 @@ impl<O: Ocp> Core<O> {
                 "the zero-horizon initialiser",
             ));
         }
-        let mut one = Nlp::new(&self.ocp, 1, self.settings.integrator)?;
+        let mut one = Nlp::new(&self.ocp, 1, self.nlp.integrator())?;
         let d = one.layout.stage_dim();
         let mut u = vec![0.0; one.layout.dim()];
         let mut fixed = Fixed {

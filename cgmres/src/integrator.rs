@@ -27,8 +27,9 @@ pub(crate) struct Stepper {
 
 impl Stepper {
     pub(crate) fn new<O: Ocp>(integrator: Integrator, stages: usize) -> Self {
+        let integrator = integrator.resolved();
         let tape = match integrator {
-            Integrator::Euler => 0,
+            Integrator::Euler | Integrator::Auto => 0,
             Integrator::Rk4 { substeps } => stages * 4 * substeps * O::NX,
         };
         Stepper {
@@ -47,7 +48,7 @@ impl Stepper {
     /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4 (at the half-steps).
     pub(crate) fn samples(&self) -> usize {
         match self.integrator {
-            Integrator::Euler => 1,
+            Integrator::Euler | Integrator::Auto => 1,
             Integrator::Rk4 { substeps } => 2 * substeps + 1,
         }
     }
@@ -78,7 +79,7 @@ impl Stepper {
             self.integrator
         };
         match integrator {
-            Integrator::Euler => euler_step(
+            Integrator::Euler | Integrator::Auto => euler_step(
                 ocp,
                 t,
                 dtau,
@@ -132,7 +133,7 @@ impl Stepper {
             self.integrator
         };
         match integrator {
-            Integrator::Euler => {
+            Integrator::Euler | Integrator::Auto => {
                 let cache = &cache[..O::NCACHE];
                 ocp.h_grad_cached(t, x, u, w0, time, lam_next, mu, cache, gx, gu);
                 lam_next
@@ -168,7 +169,7 @@ impl Stepper {
         gu: &mut [f64],
     ) {
         match self.integrator {
-            Integrator::Euler => {
+            Integrator::Euler | Integrator::Auto => {
                 let mut gx = vec![0.0; O::NX];
                 ocp.f_vjp(t, x, u, &w[..O::NW], lam, &mut gx, gu);
                 for (l, g) in lam.iter_mut().zip(&gx) {

@@ -111,6 +111,11 @@ pub(crate) struct Nlp {
 }
 
 impl Nlp {
+    /// The stage integrator (never `Auto`: resolved where the NLP is built).
+    pub(crate) fn integrator(&self) -> Integrator {
+        self.integrator
+    }
+
     /// Reads the problem's inequalities to fix the layout.
     pub(crate) fn new<O: Ocp>(
         ocp: &O,
@@ -155,6 +160,7 @@ impl Nlp {
         let terminal_specs = (0..O::NTI)
             .map(|i| read_terminal_inequality(ocp, i))
             .collect::<Result<Vec<_>, _>>()?;
+        let integrator = integrator.resolved();
         let stepper = Stepper::new::<O>(integrator, stages);
         let samples = stepper.samples();
         let grid = SignalGrid {

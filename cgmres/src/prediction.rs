@@ -42,8 +42,12 @@ struct Rk4Work {
 
 impl Predictor {
     pub(crate) fn new<O: Ocp>(prediction: Prediction) -> Self {
+        let prediction = Prediction {
+            integrator: prediction.integrator.resolved(),
+            ..prediction
+        };
         let (nx, nw) = match prediction.integrator {
-            Integrator::Euler => (0, 0),
+            Integrator::Euler | Integrator::Auto => (0, 0),
             Integrator::Rk4 { .. } => (O::NX, O::NW),
         };
         let nu = match prediction.input {
@@ -139,7 +143,7 @@ impl Rk4Work {
             w,
         } = self;
         match integrator {
-            Integrator::Euler => {
+            Integrator::Euler | Integrator::Auto => {
                 let w = nlp.signals_now(ocp, t, dtau)?;
                 ocp.f(t, x, held, w, xdot);
             }

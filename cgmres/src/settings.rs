@@ -18,13 +18,30 @@ pub enum Integrator {
         /// Number of RK4 steps per stage (≥ 1).
         substeps: usize,
     },
+    /// The default stage map: explicit Euler where it is stable for the model, otherwise RK4
+    /// with the fewest sub-steps (1, 2, 4, … 64) that are, decided by each initialiser from f's
+    /// Jacobian at its initial state and guess (the check `Error::UnstableDiscretisation`
+    /// reports for an integrator set explicitly). [`Solver::integrator`](crate::Solver::integrator)
+    /// says which it chose. Models that Euler integrates stably keep Euler's cost; a chain of
+    /// masses whose modes Euler cannot integrate over the stage runs RK4 instead of diverging.
+    /// As a prediction integrator ([`Prediction::integrator`]) it is Euler.
+    Auto,
 }
 
 impl Integrator {
+    /// Steps per stage (`Auto` before an initialiser resolves it: Euler's one).
     pub(crate) fn substeps(self) -> usize {
         match self {
-            Integrator::Euler => 1,
+            Integrator::Euler | Integrator::Auto => 1,
             Integrator::Rk4 { substeps } => substeps,
+        }
+    }
+
+    /// The integrator as a solver starts with it: `Auto` is Euler until an initialiser decides.
+    pub(crate) fn resolved(self) -> Integrator {
+        match self {
+            Integrator::Auto => Integrator::Euler,
+            other => other,
         }
     }
 }
@@ -77,8 +94,8 @@ pub enum HeldInput {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Prediction {
-    /// How the model is integrated over the sampling time (RK4's `substeps` per sample).
-    /// Default [`Integrator::Euler`].
+    /// How the model is integrated over the sampling time (RK4's `substeps` per sample;
+    /// [`Integrator::Auto`] is Euler here). Default [`Integrator::Euler`].
     pub integrator: Integrator,
     /// The input held over the sample. Default [`HeldInput::Current`].
     pub input: HeldInput,
@@ -139,7 +156,8 @@ pub struct Settings {
     pub stages: usize,
     /// The horizon length as a function of time. Default fixed, 1 s.
     pub horizon: Horizon,
-    /// The prediction integrator. Default [`Integrator::Euler`].
+    /// The stage integrator. Default [`Integrator::Auto`]: Euler where it is stable for the
+    /// model, RK4 where it is not.
     pub integrator: Integrator,
     /// Whether `update` also evaluates ‖F‖ for the new solution at the predicted next time and
     /// state (one more residual evaluation). Default true.
@@ -354,7 +372,7 @@ impl Default for Settings {
             gmres_tolerance: 0.0,
             stages: 50,
             horizon: Horizon::default(),
-            integrator: Integrator::Euler,
+            integrator: Integrator::Auto,
             measure_error_after: true,
             recovery: Recovery::default(),
             prediction: Prediction::default(),

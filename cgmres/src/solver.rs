@@ -130,6 +130,13 @@ pub trait Solver {
     #[doc(hidden)]
     fn anchor_prediction(&mut self) {}
 
+    /// The stage integrator the solver evaluates by: [`Settings::integrator`], with
+    /// [`Integrator::Auto`](crate::Integrator::Auto) as the last initialiser chose it (Euler
+    /// before one has run).
+    fn integrator(&self) -> crate::settings::Integrator {
+        self.core().nlp.integrator()
+    }
+
     /// The problem.
     fn ocp(&self) -> &Self::Problem {
         &self.core().ocp

@@ -80,6 +80,53 @@ fn explicit_euler_over_stages_too_long_for_the_fastest_mode_is_refused_with_the_
 }
 
 #[test]
+fn the_default_integrator_chooses_euler_where_it_is_stable_and_rk4_where_not() {
+    let init = InitSettings::default();
+    let auto = |stages: usize| Settings {
+        stages,
+        horizon: Horizon::growing(1.5, 1.0),
+        ..Settings::default()
+    };
+    assert_eq!(Settings::default().integrator, Integrator::Auto);
+    // The oscillator Euler cannot integrate over 30 ms stages: RK4 with one sub-step.
+    let mut solver = SingleShooting::new(Oscillator { w2: 400.0 }, auto(50)).unwrap();
+    assert_eq!(
+        solver.integrator(),
+        Integrator::Euler,
+        "before an initialiser"
+    );
+    solver
+        .init_zero_horizon(0.0, &[0.1, 0.0], &[0.0], &init)
+        .unwrap();
+    assert_eq!(solver.integrator(), Integrator::Rk4 { substeps: 1 });
+    for k in 0..100 {
+        solver.update(k as f64 * 1e-3, &[0.1, 0.0]).unwrap();
+    }
+    // Over 500 stages Euler is stable, and kept; a slow oscillator too.
+    let mut fine = SingleShooting::new(Oscillator { w2: 400.0 }, auto(500)).unwrap();
+    fine.init_zero_horizon(0.0, &[0.1, 0.0], &[0.0], &init)
+        .unwrap();
+    assert_eq!(fine.integrator(), Integrator::Euler);
+    let mut slow = SingleShooting::new(Oscillator { w2: 1.0 }, auto(50)).unwrap();
+    slow.init_dense_newton(0.0, &[0.1, 0.0], &[0.0], &init)
+        .unwrap();
+    assert_eq!(slow.integrator(), Integrator::Euler);
+    // Its RK4 solution is RK4's: the residual an explicitly RK4 solver evaluates.
+    let explicit = Settings {
+        integrator: Integrator::Rk4 { substeps: 1 },
+        ..auto(50)
+    };
+    let mut rk4 = SingleShooting::new(Oscillator { w2: 400.0 }, explicit).unwrap();
+    rk4.init_zero_horizon(0.0, &[0.1, 0.0], &[0.0], &init)
+        .unwrap();
+    let mut a = SingleShooting::new(Oscillator { w2: 400.0 }, auto(50)).unwrap();
+    a.init_zero_horizon(0.0, &[0.1, 0.0], &[0.0], &init)
+        .unwrap();
+    let x = [0.05, 0.3];
+    assert_eq!(a.optimality_error(0.5, &x), rk4.optimality_error(0.5, &x));
+}
+
+#[test]
 fn an_unstable_model_is_not_the_discretisation_s_fault() {
     // ẍ = +400·x: the model itself grows by e^30 over the horizon, and Euler by less.
     let model = Oscillator { w2: -400.0 };

@@ -20,6 +20,7 @@ fn discretise(
     let id = DMatrix::<f64>::identity(n, n);
     match integ {
         Integrator::Euler => (&id + a * dtau, b * dtau),
+        Integrator::Auto => unreachable!("the tests name Euler or RK4"),
         Integrator::Rk4 { substeps } => {
             let h = dtau / substeps as f64;
             let ha = a * h;
