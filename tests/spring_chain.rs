@@ -8,6 +8,10 @@
 
 use cgmres::sim::{simulate, ClosedLoop, OnFailure};
 use cgmres::{Error, Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting, Solver};
+use cgmres_testkit::alloc::{allocations_in, Counting};
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 #[derive(Ocp, Clone, Debug)]
 #[ocp(const M = 25, states(x[M], v[M]), inputs(f))]
@@ -75,6 +79,11 @@ fn the_default_integrator_keeps_a_chain_euler_cannot_integrate() {
     let mut solver = SingleShooting::new(springs(), settings()).unwrap();
     solver.init_zero_horizon(0.0, &x0, &[0.0], &init).unwrap();
     assert_eq!(solver.integrator(), Integrator::Rk4 { substeps: 1 });
+    // Rebuilt for RK4 by the initialiser, its update allocates nothing.
+    let mut first = None;
+    let n = allocations_in(|| first = Some(solver.update(0.0, &x0)));
+    assert!(first.unwrap().is_ok());
+    assert_eq!(n, 0);
     let model = springs();
     let plant = move |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
     let config = ClosedLoop {
