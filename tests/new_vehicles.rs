@@ -7,138 +7,90 @@
 use cgmres::sim::{simulate, ClosedLoop, OnFailure};
 use cgmres::{Horizon, InitSettings, Ocp, Recovery, Settings, SingleShooting, Solver};
 
-/// A planar quadrotor: position (px, pz), attitude th, two thrusts in [0, u_max] bounded by the
-/// relaxed log barrier.
-#[derive(Ocp, Clone, Debug)]
-#[ocp(states(px, pz, th, vx, vz, w), inputs(u1, u2))]
-#[ocp(
-    dynamics(
-        px = vx,
-        pz = vz,
-        th = w,
-        vx = -(u1 + u2) * th.sin() / m,
-        vz = (u1 + u2) * th.cos() / m - g,
-        w = l * (u1 - u2) / inertia,
-    ),
-    stage_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
-        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2))
-        + 0.5 * r * ((u1 - 0.5 * m * g).powi(2) + (u2 - 0.5 * m * g).powi(2)),
-    terminal_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
-        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2)),
+/// A planar quadrotor: position (px, pz), attitude th, two thrusts in [0, u_max], its bounds
+/// imposed as the macro's last tokens say.
+macro_rules! quadrotor {
+    ($(#[$doc:meta])* $name:ident, $($bounds:tt)*) => {
+        $(#[$doc])*
+        #[derive(Ocp, Clone, Debug)]
+        #[ocp(states(px, pz, th, vx, vz, w), inputs(u1, u2))]
+        #[ocp(
+            dynamics(
+                px = vx,
+                pz = vz,
+                th = w,
+                vx = -(u1 + u2) * th.sin() / m,
+                vz = (u1 + u2) * th.cos() / m - g,
+                w = l * (u1 - u2) / inertia,
+            ),
+            stage_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2))
+                + q_th * th.powi(2) + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2))
+                + 0.5 * r * ((u1 - 0.5 * m * g).powi(2) + (u2 - 0.5 * m * g).powi(2)),
+            terminal_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2))
+                + q_th * th.powi(2) + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2)),
+            $($bounds)*
+        )]
+        struct $name {
+            m: f64,
+            g: f64,
+            l: f64,
+            inertia: f64,
+            q_p: f64,
+            q_th: f64,
+            q_v: f64,
+            q_w: f64,
+            r: f64,
+            x_ref: f64,
+            z_ref: f64,
+            u_max: f64,
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                $name {
+                    m: 1.0,
+                    g: 9.81,
+                    l: 0.25,
+                    inertia: 0.01,
+                    q_p: 10.0,
+                    q_th: 1.0,
+                    q_v: 1.0,
+                    q_w: 0.1,
+                    r: 0.1,
+                    x_ref: 0.0,
+                    z_ref: 1.0,
+                    u_max: 8.0,
+                }
+            }
+        }
+
+        impl Vehicle for $name {
+            fn set_target(&mut self, x: f64, z: f64) {
+                (self.x_ref, self.z_ref) = (x, z);
+            }
+        }
+    };
+}
+
+quadrotor!(
+    /// The thrusts bounded by the relaxed log barrier (defined everywhere).
+    PlanarQuad,
     inequality(u1, lower = 0.0, upper = u_max, relaxed = 0.01, delta = 0.1),
     inequality(u2, lower = 0.0, upper = u_max, relaxed = 0.01, delta = 0.1),
-)]
-struct PlanarQuad {
-    m: f64,
-    g: f64,
-    l: f64,
-    inertia: f64,
-    q_p: f64,
-    q_th: f64,
-    q_v: f64,
-    q_w: f64,
-    r: f64,
-    x_ref: f64,
-    z_ref: f64,
-    u_max: f64,
-}
+);
 
-impl Default for PlanarQuad {
-    fn default() -> Self {
-        PlanarQuad {
-            m: 1.0,
-            g: 9.81,
-            l: 0.25,
-            inertia: 0.01,
-            q_p: 10.0,
-            q_th: 1.0,
-            q_v: 1.0,
-            q_w: 0.1,
-            r: 0.1,
-            x_ref: 0.0,
-            z_ref: 1.0,
-            u_max: 8.0,
-        }
-    }
-}
-
-/// The same quadrotor with its thrust bounds as semi-smooth Fischer–Burmeister multipliers,
-/// one per bound.
-#[derive(Ocp, Clone, Debug)]
-#[ocp(states(px, pz, th, vx, vz, w), inputs(u1, u2))]
-#[ocp(
-    dynamics(
-        px = vx,
-        pz = vz,
-        th = w,
-        vx = -(u1 + u2) * th.sin() / m,
-        vz = (u1 + u2) * th.cos() / m - g,
-        w = l * (u1 - u2) / inertia,
-    ),
-    stage_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
-        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2))
-        + 0.5 * r * ((u1 - 0.5 * m * g).powi(2) + (u2 - 0.5 * m * g).powi(2)),
-    terminal_cost = 0.5 * (q_p * ((px - x_ref).powi(2) + (pz - z_ref).powi(2)) + q_th * th.powi(2)
-        + q_v * (vx.powi(2) + vz.powi(2)) + q_w * w.powi(2)),
+quadrotor!(
+    /// The thrusts bounded by semi-smooth Fischer–Burmeister multipliers, one per bound.
+    SemiSmoothQuad,
     inequality(u1, lower = 0.0, semismooth = 1e-3),
     inequality(u1, upper = u_max, semismooth = 1e-3),
     inequality(u2, lower = 0.0, semismooth = 1e-3),
     inequality(u2, upper = u_max, semismooth = 1e-3),
-)]
-struct SemiSmoothQuad {
-    m: f64,
-    g: f64,
-    l: f64,
-    inertia: f64,
-    q_p: f64,
-    q_th: f64,
-    q_v: f64,
-    q_w: f64,
-    r: f64,
-    x_ref: f64,
-    z_ref: f64,
-    u_max: f64,
-}
-
-impl Default for SemiSmoothQuad {
-    fn default() -> Self {
-        let p = PlanarQuad::default();
-        let mut q = SemiSmoothQuad {
-            m: 0.0,
-            g: 0.0,
-            l: 0.0,
-            inertia: 0.0,
-            q_p: 0.0,
-            q_th: 0.0,
-            q_v: 0.0,
-            q_w: 0.0,
-            r: 0.0,
-            x_ref: 0.0,
-            z_ref: 0.0,
-            u_max: 0.0,
-        };
-        let mut values = vec![0.0; PlanarQuad::NP];
-        p.parameters(&mut values);
-        q.set_parameters(&values);
-        q
-    }
-}
+);
 
 /// A vehicle of these tests: a setpoint to move.
 trait Vehicle: Ocp + Clone + Default + 'static {
     fn set_target(&mut self, x: f64, z: f64);
-}
-
-impl Vehicle for PlanarQuad {
-    fn set_target(&mut self, x: f64, z: f64) {
-        (self.x_ref, self.z_ref) = (x, z);
-    }
-}
-
-impl Vehicle for SemiSmoothQuad {
-    fn set_target(&mut self, x: f64, z: f64) {
-        (self.x_ref, self.z_ref) = (x, z);
-    }
 }
 
 /// What a closed loop of [`fly`] did.
