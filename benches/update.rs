@@ -894,10 +894,58 @@ fn extension_unit_costs(
     (median(tf), median(ts), median(tl))
 }
 
+/// The worst case the default parameter path adds: a parameter that changes before every
+/// update, so that every update follows a path (one evaluation of F at the application's
+/// values, and, with `measure_error_after` off as here, one for the path's own error after),
+/// side by side with the same update without a change.
+fn parameter_path(c: &mut Criterion) {
+    let mut group = c.benchmark_group("parameter_path");
+    let x = [0.1, 0.5, 0.0, 0.0];
+    let nominal = cartpole_settings(100, 10);
+    let mut plain = warmed(DerivedCartPole::new(), nominal, &x, &[0.01], 3000);
+    let mut following = warmed(DerivedCartPole::new(), nominal, &x, &[0.01], 3000);
+    let mut flip = false;
+    // Whether the update followed a path.
+    let mut step = move |solver: &mut SingleShooting<DerivedCartPole>, t: f64| {
+        flip = !flip;
+        solver.ocp_mut().x_ref[0] = if flip { 1.0 } else { 0.0 };
+        let info = solver.update(t, &x).unwrap();
+        black_box(info).parameter_fraction.is_some()
+    };
+    let mut followed = 0usize;
+    let (path, nom) = side_by_side(
+        1e-3,
+        3.0,
+        |t| followed += usize::from(step(&mut following, t)),
+        |t| {
+            black_box(plain.update(t, &x).unwrap());
+        },
+    );
+    let evals = nominal.kmax + 2;
+    println!(
+        "cart-pole SS N=100 kmax=10, a changed parameter before every update ({followed} \
+         followed): median update {:.2} µs against {:.2} µs without, ratio {:.3}, predicted by \
+         the evaluations {:.3}",
+        path * 1e6,
+        nom * 1e6,
+        path / nom,
+        (evals + 2) as f64 / evals as f64
+    );
+    let mut t = 10.0;
+    group.bench_function("cartpole_ss_n100_k10_parameter_changed_every_update", |b| {
+        b.iter(|| {
+            t += 1e-3;
+            step(&mut following, t)
+        })
+    });
+    group.finish();
+}
+
 criterion_group!(
     benches,
     updates,
     recovery,
+    parameter_path,
     multiple_shooting,
     scaling,
     model_functions,
