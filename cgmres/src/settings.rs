@@ -21,7 +21,8 @@ pub enum Integrator {
     /// The default stage map: explicit Euler where it is stable for the model, otherwise RK4
     /// with the fewest sub-steps (1, 2, 4, … 64) that are, decided by each initialiser from f's
     /// Jacobian at its initial state and guess (the check `Error::UnstableDiscretisation`
-    /// reports for an integrator set explicitly). [`Solver::integrator`](crate::Solver::integrator)
+    /// reports for an integrator set explicitly; `init_with_solution`, which has no state, keeps
+    /// the choice before it, Euler at first). [`Solver::integrator`](crate::Solver::integrator)
     /// says which it chose. Models that Euler integrates stably keep Euler's cost; a chain of
     /// masses whose modes Euler cannot integrate over the stage runs RK4 instead of diverging.
     /// As a prediction integrator ([`Prediction::integrator`]) it is Euler.

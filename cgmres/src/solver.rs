@@ -424,8 +424,10 @@ pub trait Solver {
 /// because a prediction left a barrier's domain (a disturbance, a changed setpoint or a mismatched
 /// plant carried the measured state, or the solution's prediction from it, outside), runs it once
 /// more with every barrier evaluated as its relaxed extension (see `Nlp::relax`) and reports
-/// [`UpdateInfo::relaxed`]. The barriers are exact again for the next update. At most twice the
-/// work of one update; allocates nothing.
+/// [`UpdateInfo::relaxed`]. The barriers are exact again for the next update. Around it, a
+/// changed parameter is followed as a path (see `path::ParameterPath`: one evaluation of F at the
+/// application's parameters before, and one for the error after where the update measured none).
+/// At most twice the work of one update and those two evaluations; allocates nothing.
 pub(crate) fn relaxing<S: Solver>(
     solver: &mut S,
     t: f64,
