@@ -100,3 +100,37 @@ fn swings_up_with_closed_form_dummies() {
     let log = swing_up(cgmres::Dummies::ClosedForm);
     assert!(umax(&log, 0) <= 5.0, "max |u| = {}", umax(&log, 0));
 }
+
+/// With bounded recovery on (above ‖F‖ = 1e-3, 50 evaluations), the swing-up, whose ‖F‖ sits
+/// between 1e-3 and 0.2 for 1.6 s by design (ζΔt = 0.3), still swings both links up: recovery's
+/// state path engages only where the measured state has jumped from the state the solution was
+/// made for (farther than that state's own motion over a sample), not at every update of a
+/// solution converging slowly; engaging there, it planned for states short of the measured
+/// ones and the pendubot ended at x = [2.14, 2.25, …].
+#[test]
+fn swings_up_with_recovery_on() {
+    let settings = cgmres::Settings {
+        recovery: cgmres::Recovery {
+            threshold: 1e-3,
+            evaluations: 50,
+            krylov: 40,
+            follow_path: true,
+        },
+        ..swing_up_settings()
+    };
+    for dummies in [cgmres::Dummies::Unknowns, cgmres::Dummies::ClosedForm] {
+        let log = common::multiple_shooting_run(
+            &Pendubot::default(),
+            settings,
+            dummies,
+            &[0.0; 4],
+            &[0.01],
+            10.0,
+        );
+        let last = log.state(log.len() - 1);
+        assert!(
+            (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
+            "{dummies:?}: x(10 s) = {last:?}"
+        );
+    }
+}

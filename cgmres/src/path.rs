@@ -47,6 +47,14 @@ pub(crate) struct StatePath {
     point: Vec<f64>,
     /// U before the update's recovery at a point, for a retreat.
     saved: Vec<f64>,
+    /// How far the anchor moved at the last update: the state's motion over a sample (0 where
+    /// unknown). A measured state no farther than this from the anchor has not jumped there, and
+    /// the update works at it without a path: where the solution lags behind its state, as in a
+    /// swing-up converging slowly by design (ζΔt = 0.3), a path would plan for a state short of
+    /// the measured one at every update. Measured on the pendubot with recovery on (1e-3, 50
+    /// evaluations): it no longer swung up with the path engaging there, and swings up without;
+    /// the stress suite's tuned runs all still meet their criteria.
+    motion: f64,
 }
 
 impl StatePath {
@@ -58,11 +66,17 @@ impl StatePath {
             reach: 1.0,
             point: vec![0.0; nx],
             saved: vec![0.0; dim],
+            motion: 0.0,
         }
     }
 
     /// The solution is now made for `x`.
     pub(crate) fn anchor_at(&mut self, x: &[f64]) {
+        self.motion = if self.anchored {
+            distance(x, &self.anchor)
+        } else {
+            0.0
+        };
         self.anchor.copy_from_slice(x);
         self.anchored = x.iter().all(|v| v.is_finite());
     }
@@ -71,6 +85,7 @@ impl StatePath {
     /// next recovering update trying the whole way.
     pub(crate) fn restart(&mut self, x: &[f64]) {
         self.anchor_at(x);
+        self.motion = 0.0;
         self.reach = 1.0;
     }
 
@@ -95,8 +110,9 @@ impl StatePath {
         self.reach = 1.0;
     }
 
-    /// Starts an update at the measured state `x` with solution `u`: where it `recovers` and the
-    /// path is known and not empty, keeps `u` for a retreat, sets the point, and returns the
+    /// Starts an update at the measured state `x` with solution `u`: where it `recovers`, the
+    /// path is known and `x` has jumped from the anchor (farther than the anchor's own last
+    /// motion, see `motion`), keeps `u` for a retreat, sets the point, and returns the
     /// fraction of the way it lies at (1: the measured state itself). `None` where the update
     /// works at `x` as it is. An update that does not recover tries the whole way next time.
     pub(crate) fn begin(&mut self, x: &[f64], u: &[f64], recovers: bool) -> Option<f64> {
@@ -105,6 +121,11 @@ impl StatePath {
             return None;
         }
         if !self.anchored || self.anchor == x {
+            return None;
+        }
+        // Within the state's own motion over a sample of the anchor, the measured state has not
+        // jumped: the path is for a jump (see `motion`).
+        if distance(x, &self.anchor) <= self.motion {
             return None;
         }
         self.saved.copy_from_slice(u);
@@ -339,6 +360,14 @@ impl ParameterPath {
     }
 }
 
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| (p - q) * (p - q))
+        .sum::<f64>()
+        .sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -391,6 +420,21 @@ mod tests {
         // An initialiser's: made for them.
         path.restart(|p| p.copy_from_slice(&[0.0, 0.0]));
         assert!(path.read(|p| p.copy_from_slice(&[5.0, 5.0])));
+    }
+
+    #[test]
+    fn a_measured_state_within_the_anchors_motion_has_not_jumped() {
+        let mut path = StatePath::new(2, 1);
+        let u = [0.0];
+        path.restart(&[0.0, 0.0]);
+        // The prediction moved the anchor by 0.5 at the last update.
+        path.anchor_at(&[0.3, 0.4]);
+        // Measured within 0.5 of it: no path; beyond: the path.
+        assert_eq!(path.begin(&[0.6, 0.4], &u, true), None);
+        assert_eq!(path.begin(&[0.3, 1.0], &u, true), Some(1.0));
+        // After an initialiser the motion is unknown: any distance is a jump.
+        path.restart(&[0.0, 0.0]);
+        assert_eq!(path.begin(&[0.0, 1e-9], &u, true), Some(1.0));
     }
 
     #[test]
