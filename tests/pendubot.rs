@@ -55,9 +55,14 @@ fn unforced_motion_conserves_energy() {
 
 /// The swing-up from rest over 10 s, both links upright within 0.01 rad at the end; its log.
 fn swing_up(dummies: cgmres::Dummies) -> cgmres::sim::Log {
+    swing_up_with(swing_up_settings(), dummies)
+}
+
+/// [`swing_up`] with the given settings.
+fn swing_up_with(settings: cgmres::Settings, dummies: cgmres::Dummies) -> cgmres::sim::Log {
     let log = common::multiple_shooting_run(
         &Pendubot::default(),
-        swing_up_settings(),
+        settings,
         dummies,
         &[0.0; 4],
         &[0.01],
@@ -119,18 +124,6 @@ fn swings_up_with_recovery_on() {
         ..swing_up_settings()
     };
     for dummies in [cgmres::Dummies::Unknowns, cgmres::Dummies::ClosedForm] {
-        let log = common::multiple_shooting_run(
-            &Pendubot::default(),
-            settings,
-            dummies,
-            &[0.0; 4],
-            &[0.01],
-            10.0,
-        );
-        let last = log.state(log.len() - 1);
-        assert!(
-            (last[0] - std::f64::consts::PI).abs() < 0.01 && last[1].abs() < 0.01,
-            "{dummies:?}: x(10 s) = {last:?}"
-        );
+        swing_up_with(settings, dummies);
     }
 }
