@@ -30,8 +30,8 @@ use crate::vector::{advance, avx_kernel};
 
 /// Within this of ζΔt = 1 the linear model's estimate is not given: its (1 − ζΔt)·F term
 /// vanishes and what is left, Δt·‖r‖, leaves out the O(Δt²) curvature that is then most of the
-/// error after (on the cart-pole in single shooting the estimate read 7e-20 where the measured
-/// error was 3.7; `tests/estimate.rs`).
+/// error after (on the cart-pole's swing-up in single shooting the estimate's median ratio to
+/// the measured error was 0.001, no update within 2×; `tests/estimate.rs`).
 pub(crate) const ESTIMATE_BAND: f64 = 0.05;
 
 /// The continuation's linear model of ‖F‖ after a full step, √(‖(1 − ζΔt)·F_r − Δt·r‖² +

@@ -11,7 +11,7 @@
 //! the Jacobian's norm), both as ‖M^N‖ in the Frobenius norm by repeated squaring: NX + 1
 //! evaluations of f and O(NX³·log N) arithmetic, once per initialisation.
 
-use alloc::{vec, vec::Vec};
+use alloc::vec;
 
 use crate::math;
 use crate::ocp::Ocp;
@@ -41,86 +41,68 @@ impl Growth {
     }
 }
 
-/// Dense n×n work, row-major.
-struct Square {
-    n: usize,
-    a: Vec<f64>,
-    tmp: Vec<f64>,
+/// `out = x·y` for n×n matrices, row-major.
+fn product(n: usize, x: &[f64], y: &[f64], out: &mut [f64]) {
+    for i in 0..n {
+        let row = &mut out[i * n..(i + 1) * n];
+        row.fill(0.0);
+        for k in 0..n {
+            let xik = x[i * n + k];
+            if xik != 0.0 {
+                for (o, ykj) in row.iter_mut().zip(&y[k * n..(k + 1) * n]) {
+                    *o += xik * ykj;
+                }
+            }
+        }
+    }
 }
 
-impl Square {
-    /// `out = x·y`.
-    fn product(&mut self, x: &[f64], y: &[f64], out: &mut [f64]) {
-        let n = self.n;
+/// The RK4 map over one step h of ẋ = A·x: I + hA + (hA)²/2 + (hA)³/6 + (hA)⁴/24, by Horner
+/// (I + hA·(I + hA/2·(I + hA/3·(I + hA/4)))), into `out`.
+fn rk4_map(n: usize, a: &[f64], h: f64, out: &mut [f64]) {
+    let mut scaled = vec![0.0; n * n];
+    let mut next = vec![0.0; n * n];
+    out.fill(0.0);
+    for i in 0..n {
+        out[i * n + i] = 1.0;
+    }
+    for c in [4.0, 3.0, 2.0, 1.0] {
+        for (sv, av) in scaled.iter_mut().zip(a) {
+            *sv = h / c * av;
+        }
+        product(n, &scaled, out, &mut next);
         for i in 0..n {
-            let row = &mut out[i * n..(i + 1) * n];
-            row.fill(0.0);
-            for k in 0..n {
-                let xik = x[i * n + k];
-                if xik != 0.0 {
-                    for (o, ykj) in row.iter_mut().zip(&y[k * n..(k + 1) * n]) {
-                        *o += xik * ykj;
-                    }
-                }
-            }
+            next[i * n + i] += 1.0;
         }
+        out.copy_from_slice(&next);
     }
+}
 
-    /// The RK4 map over one step h: I + hA + (hA)²/2 + (hA)³/6 + (hA)⁴/24, by Horner.
-    fn rk4_map(&mut self, h: f64, out: &mut [f64]) {
-        let n = self.n;
-        let mut acc = vec![0.0; n * n];
-        // acc = I + hA/4; then acc = I + (hA/3)·acc; I + (hA/2)·acc; I + hA·acc.
-        for (j, c) in [4.0, 3.0, 2.0, 1.0].into_iter().enumerate() {
-            if j == 0 {
-                for (o, a) in acc.iter_mut().zip(&self.a) {
-                    *o = h / c * a;
-                }
-            } else {
-                let ha: Vec<f64> = self.a.iter().map(|a| h / c * a).collect();
-                let mut next = vec![0.0; n * n];
-                self.product(&ha, &acc, &mut next);
-                acc = next;
-            }
-            for i in 0..n {
-                acc[i * n + i] += 1.0;
-            }
-        }
-        out.copy_from_slice(&acc);
+/// ln‖m^p‖_F for an n×n matrix, by repeated squaring, renormalised at every product.
+fn log_power(n: usize, m: &[f64], mut p: usize) -> f64 {
+    let mut result = vec![0.0; n * n];
+    for i in 0..n {
+        result[i * n + i] = 1.0;
     }
-
-    /// ln‖m^p‖_F by repeated squaring, renormalised at every product.
-    fn log_power(&mut self, m: &[f64], mut p: usize) -> f64 {
-        let n = self.n;
-        let mut result = vec![0.0; n * n];
-        for i in 0..n {
-            result[i * n + i] = 1.0;
+    let (mut base, mut tmp) = (m.to_vec(), vec![0.0; n * n]);
+    let (mut log_result, mut log_base) = (0.0, 0.0);
+    normalise(&mut base, &mut log_base);
+    while p > 0 {
+        if p & 1 == 1 {
+            product(n, &result, &base, &mut tmp);
+            core::mem::swap(&mut result, &mut tmp);
+            log_result += log_base;
+            normalise(&mut result, &mut log_result);
         }
-        let (mut log_result, mut base, mut log_base) = (0.0, m.to_vec(), 0.0);
-        normalise(&mut base, &mut log_base);
-        while p > 0 {
-            if p & 1 == 1 {
-                self.tmp.resize(n * n, 0.0);
-                let mut tmp = core::mem::take(&mut self.tmp);
-                self.product(&result, &base, &mut tmp);
-                core::mem::swap(&mut result, &mut tmp);
-                self.tmp = tmp;
-                log_result += log_base;
-                normalise(&mut result, &mut log_result);
-            }
-            p >>= 1;
-            if p > 0 {
-                let mut tmp = core::mem::take(&mut self.tmp);
-                tmp.resize(n * n, 0.0);
-                self.product(&base, &base, &mut tmp);
-                core::mem::swap(&mut base, &mut tmp);
-                self.tmp = tmp;
-                log_base *= 2.0;
-                normalise(&mut base, &mut log_base);
-            }
+        p >>= 1;
+        if p > 0 {
+            product(n, &base, &base, &mut tmp);
+            core::mem::swap(&mut base, &mut tmp);
+            log_base *= 2.0;
+            normalise(&mut base, &mut log_base);
         }
-        log_result + math::ln(frobenius(&result))
     }
+    log_result + math::ln(frobenius(&result))
 }
 
 fn frobenius(m: &[f64]) -> f64 {
@@ -166,31 +148,26 @@ pub(crate) fn growth<O: Ocp>(
         return None;
     }
     let norm = frobenius(&a);
-    let mut sq = Square {
-        n,
-        a,
-        tmp: Vec::new(),
-    };
     let mut map = vec![0.0; n * n];
     let discretised = match integrator.resolved() {
         Integrator::Euler | Integrator::Auto => {
-            for (m, a) in map.iter_mut().zip(&sq.a) {
-                *m = tau * a;
+            for (m, av) in map.iter_mut().zip(&a) {
+                *m = tau * av;
             }
             for i in 0..n {
                 map[i * n + i] += 1.0;
             }
-            sq.log_power(&map, stages)
+            log_power(n, &map, stages)
         }
         Integrator::Rk4 { substeps } => {
-            sq.rk4_map(tau / substeps as f64, &mut map);
-            sq.log_power(&map, stages.saturating_mul(substeps))
+            rk4_map(n, &a, tau / substeps as f64, &mut map);
+            log_power(n, &map, stages.saturating_mul(substeps))
         }
     };
     // (The cast truncates; one more step rounds up. At most 2^20 steps a stage.)
-    let fine = ((tau * norm / REFERENCE_STEP) as usize).clamp(0, 1 << 20) + 1;
-    sq.rk4_map(tau / fine as f64, &mut map);
-    let model = sq.log_power(&map, stages.saturating_mul(fine));
+    let fine = ((tau * norm / REFERENCE_STEP) as usize).min(1 << 20) + 1;
+    rk4_map(n, &a, tau / fine as f64, &mut map);
+    let model = log_power(n, &map, stages.saturating_mul(fine));
     Some(Growth { discretised, model })
 }
 

@@ -46,7 +46,7 @@ pub struct UpdateInfo {
     /// the closed loops measured (cart-pole, hexacopter, pendubot; `tests/estimate.rs` in the
     /// repository has the table). `None` within 0.05 of ζΔt = 1 (the default, ζ = 1/Δt): there
     /// the model's only term is Δt·‖r‖ (Δt times [`GmresInfo::residual`]), a floor the curvature
-    /// exceeds (on the cart-pole in single shooting 7e-20 where the error after was 3.7), so
+    /// exceeds (on the cart-pole's swing-up in single shooting a median 0.001 of it), so
     /// read [`error_after`](Self::error_after) (`Settings::measure_error_after`, on by default).
     /// `None` also where the step was shortened ([`step`](Self::step) < 1).
     pub error_estimate: Option<f64>,

@@ -29,6 +29,24 @@ struct Tracking {
     w: f64,
 }
 
+/// The tracking problem of these tests.
+fn tracking() -> Tracking {
+    Tracking {
+        c: 0.5,
+        q: 10.0,
+        w: 2.0,
+    }
+}
+
+/// A fixed horizon of 1 s over 20 stages, the tracking problem's settings.
+fn twenty_stages() -> Settings {
+    Settings {
+        stages: 20,
+        horizon: Horizon::fixed(1.0),
+        ..Settings::default()
+    }
+}
+
 #[test]
 fn update_allocates_nothing() {
     let euler = Settings {
@@ -74,17 +92,9 @@ fn update_allocates_nothing() {
         0
     );
     // Derived code with time values, a barrier (and its step shortening) and a dummy bound.
-    let tracking = Tracking {
-        c: 0.5,
-        q: 10.0,
-        w: 2.0,
-    };
+    let tracking = tracking();
     const { assert!(Tracking::NTIME > 0) };
-    let fixed = Settings {
-        stages: 20,
-        horizon: Horizon::fixed(1.0),
-        ..Settings::default()
-    };
+    let fixed = twenty_stages();
     assert_eq!(count(tracking.clone(), fixed, &[0.0, 0.0], &[0.0]), 0);
     // The dummy rows preconditioned, with recovery on at every update.
     let preconditioned = Settings {
@@ -105,16 +115,8 @@ fn update_allocates_nothing() {
 #[test]
 fn a_relaxed_update_allocates_nothing() {
     use cgmres::{InitSettings, MultipleShooting, SingleShooting, Solver};
-    let tracking = Tracking {
-        c: 0.5,
-        q: 10.0,
-        w: 2.0,
-    };
-    let settings = Settings {
-        stages: 20,
-        horizon: Horizon::fixed(1.0),
-        ..Settings::default()
-    };
+    let tracking = tracking();
+    let settings = twenty_stages();
     fn outside<S: Solver>(mut solver: S) {
         let init = InitSettings::default();
         solver
@@ -136,11 +138,7 @@ fn a_relaxed_update_allocates_nothing() {
 #[test]
 fn the_safety_filter_allocates_nothing() {
     use cgmres::{SingleShooting, Solver};
-    let tracking = Tracking {
-        c: 0.5,
-        q: 10.0,
-        w: 2.0,
-    };
+    let tracking = tracking();
     for integrator in [Integrator::Euler, Integrator::Rk4 { substeps: 2 }] {
         let settings = Settings {
             sampling_time: 0.01,
@@ -352,16 +350,8 @@ fn an_update_along_the_parameter_path_allocates_nothing() {
         assert!(info.parameter_fraction.is_some_and(|s| s < 1.0), "{info:?}");
         assert_eq!(n, 0);
     }
-    let tracking = Tracking {
-        c: 0.5,
-        q: 10.0,
-        w: 2.0,
-    };
-    let settings = Settings {
-        stages: 20,
-        horizon: Horizon::fixed(1.0),
-        ..Settings::default()
-    };
+    let tracking = tracking();
+    let settings = twenty_stages();
     // Without the error after measured, the path measures it itself.
     let unmeasured = Settings {
         measure_error_after: false,

@@ -10,22 +10,21 @@ use cgmres_testkit::fixtures::CartPole;
 const UPRIGHT: [f64; 4] = [0.0, std::f64::consts::PI, 0.0, 0.0];
 const FAULT: f64 = 0.2;
 
-fn run(on_failure: OnFailure) -> cgmres::sim::Log {
+/// Balancing upright, slightly off: where every loop here starts.
+const X0: [f64; 4] = [0.1, UPRIGHT[1] + 0.05, 0.0, 0.0];
+
+/// The balancing cart-pole's solver, initialised at [`X0`], the plant receiving the updated
+/// input; and the closed loop of 0.5 s that holds the input over a failed update or stops.
+fn balancing(on_failure: OnFailure) -> (SingleShooting<CartPole>, ClosedLoop) {
     let settings = Settings {
         stages: 30,
         horizon: Horizon::fixed(1.0),
         prediction: Prediction::holding(HeldInput::Updated),
         ..Settings::default()
     };
-    let model = CartPole::new();
-    let mut solver = SingleShooting::new(model.clone(), settings).unwrap();
+    let mut solver = SingleShooting::new(CartPole::new(), settings).unwrap();
     solver
-        .init_dense_newton(
-            0.0,
-            &[0.1, UPRIGHT[1] + 0.05, 0.0, 0.0],
-            &[0.0],
-            &InitSettings::default(),
-        )
+        .init_dense_newton(0.0, &X0, &[0.0], &InitSettings::default())
         .unwrap();
     let config = ClosedLoop {
         duration: 0.5,
@@ -33,11 +32,15 @@ fn run(on_failure: OnFailure) -> cgmres::sim::Log {
         on_failure,
         safety_filter: false,
     };
+    (solver, config)
+}
+
+fn run(on_failure: OnFailure) -> cgmres::sim::Log {
+    let model = CartPole::new();
+    let (mut solver, config) = balancing(on_failure);
     let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
-    // Balancing upright, slightly off; one sample with a NaN parameter (the update at FAULT
-    // fails).
-    let x0 = [0.1, UPRIGHT[1] + 0.05, 0.0, 0.0];
-    simulate(&mut solver, plant, 0.0, &x0, &config, |t, _, s| {
+    // One sample with a NaN parameter (the update at FAULT fails).
+    simulate(&mut solver, plant, 0.0, &X0, &config, |t, _, s| {
         let fault = (t - FAULT).abs() < 1e-9;
         s.ocp_mut().m_c = if fault { f64::NAN } else { model.m_c };
     })
@@ -88,30 +91,14 @@ fn hold_holds_the_last_input_and_goes_on() {
 #[test]
 fn a_nan_measurement_does_not_corrupt_the_plant() {
     use cgmres::sim::simulate_measured;
-    let settings = Settings {
-        stages: 30,
-        horizon: Horizon::fixed(1.0),
-        prediction: Prediction::holding(HeldInput::Updated),
-        ..Settings::default()
-    };
     let model = CartPole::new();
-    let mut solver = SingleShooting::new(model.clone(), settings).unwrap();
-    let x0 = [0.1, UPRIGHT[1] + 0.05, 0.0, 0.0];
-    solver
-        .init_dense_newton(0.0, &x0, &[0.0], &InitSettings::default())
-        .unwrap();
-    let config = ClosedLoop {
-        duration: 0.5,
-        plant_substeps: 4,
-        on_failure: OnFailure::Hold,
-        safety_filter: false,
-    };
+    let (mut solver, config) = balancing(OnFailure::Hold);
     let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
     let log = simulate_measured(
         &mut solver,
         plant,
         0.0,
-        &x0,
+        &X0,
         &config,
         |_, _, _| {},
         |t, x, y| {
