@@ -361,11 +361,7 @@ impl ParameterPath {
 }
 
 fn distance(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(p, q)| (p - q) * (p - q))
-        .sum::<f64>()
-        .sqrt()
+    crate::math::sqrt(a.iter().zip(b).map(|(p, q)| (p - q) * (p - q)).sum())
 }
 
 #[cfg(test)]
