@@ -9,7 +9,8 @@
 //! a force of about −9.4 N (the cart moves under the pole). Then the closed loop in single
 //! shooting: with the path, the updates follow it within a few samples, reach the same branch,
 //! and catch the pole; without it, recovery at the pushed state stalls with the force on the
-//! wrong side. Multiple shooting follows the path as well.
+//! wrong side. Multiple shooting needs no path: the push enters its first defect, which its
+//! continuation takes away at the rate ζ, and it reaches the same branch at once.
 
 use cgmres::sim::rk4_step;
 use cgmres::{
@@ -160,18 +161,30 @@ fn the_path_catches_the_pushed_pole_on_the_branch_newton_alone_misses() {
     assert!(without.recovered > 100.0, "{}", without.recovered);
 }
 
+/// Multiple shooting does not follow the state path (`Recovery::follow_path` is single
+/// shooting's), and catches the pole on the dense path's branch from the first update.
 #[test]
-fn multiple_shooting_follows_the_path_too() {
+fn multiple_shooting_takes_the_push_in_its_first_defect() {
     let ms = MultipleShooting::new(CartPole::default(), settings(true)).unwrap();
-    followed_and_caught(&closed_loop(ready(ms)));
+    let run = closed_loop(ready(ms));
+    // No update works short of the measured state, and the first force is already on the
+    // dense path's branch.
+    assert_eq!(run.short, 0);
+    assert!(run.first_force < 0.0, "{}", run.first_force);
+    caught(&run);
 }
 
 /// The updates worked short of the measured state for a few samples after the push, on the
 /// branch the dense path reaches (the first force pushes the cart under the pole), and the pole
-/// is caught: upright, nearly at rest, tracking.
+/// is caught.
 fn followed_and_caught(run: &Loop) {
     assert!(run.short >= 1 && run.short <= 30, "{}", run.short);
     assert!(run.first_force < 0.0, "{}", run.first_force);
+    caught(run);
+}
+
+/// The pole is caught: upright, nearly at rest, tracking.
+fn caught(run: &Loop) {
     let x = &run.x;
     assert!(
         (x[1] - PI).abs() < 0.05 && x[3].abs() < 0.1 && run.error < 1e-3,

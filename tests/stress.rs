@@ -4,11 +4,18 @@
 //! delivered solution's ‖F‖ back within max(2× its level before each event, 1e-3) within
 //! 200 ms (see the summary of `--example stress`).
 
-use cgmres_examples::stress::{suite, MODELS};
+use cgmres_examples::stress::{suite, suite_with, Outcome, Tuning, MODELS};
+use std::sync::OnceLock;
+
+/// The tuned suite, run once for the tests that read it.
+fn tuned() -> &'static [Outcome] {
+    static TUNED: OnceLock<Vec<Outcome>> = OnceLock::new();
+    TUNED.get_or_init(|| suite(&MODELS))
+}
 
 #[test]
 fn every_stress_run_meets_its_criteria() {
-    let outcomes = suite(&MODELS);
+    let outcomes = tuned();
     assert_eq!(
         outcomes.len(),
         2 * 5 * 5 * 2 + 2 * 3 + 5 + 5 + 1,
@@ -44,7 +51,6 @@ fn every_stress_run_meets_its_criteria() {
 /// within 200 ms is not yet met at defaults: recovery is off by default.)
 #[test]
 fn default_settings_keep_every_plant() {
-    use cgmres_examples::stress::{suite_with, Tuning};
     let outcomes = suite_with(&MODELS, Tuning::Defaults);
     assert_eq!(outcomes.len(), 117);
     let lost: Vec<String> = outcomes
@@ -63,5 +69,67 @@ fn default_settings_keep_every_plant() {
         lost.is_empty(),
         "runs that lost their plant:\n{}",
         lost.join("\n")
+    );
+}
+
+/// Every tuned run again with recovery off (`Tuning::TunedWithoutRecovery`): recovery is never
+/// worse than none. Where the run without it keeps its plant (finite to the end, the applied
+/// inputs in their boxes, at most 5 failed updates in a row), so does the run with it; where it
+/// meets every criterion, so does the run with it; and after each event the run with recovery is
+/// not worse in both the peak of the delivered ‖F‖ and the time it takes to come back at once.
+/// Two runs trade one for the other: the pushed cart-pole with semi-smooth bounds in single
+/// shooting peaks lower (176 against 664) and is back 4 ms later (11 against 7 ms); the
+/// flagship's torque impulse with closed-form dummies peaks 8 % higher and is back in 0.12 s
+/// against 0.61 s (which misses the 200 ms criterion).
+#[test]
+fn recovery_is_never_worse_than_none() {
+    let off = suite_with(&MODELS, Tuning::TunedWithoutRecovery);
+    let on = tuned();
+    assert_eq!(on.len(), off.len());
+    let kept = |o: &Outcome| {
+        o.verdict
+            .as_ref()
+            .is_some_and(|v| v.completed && v.input_violation == 0.0 && v.longest_failure <= 5)
+    };
+    let mut worse = Vec::new();
+    for (a, b) in on.iter().zip(&off) {
+        assert_eq!(a.label(), b.label());
+        if kept(b) && !kept(a) {
+            worse.push(format!(
+                "{}: the plant is lost only with recovery",
+                a.label()
+            ));
+        }
+        if b.holds() && !a.holds() {
+            worse.push(format!(
+                "{}: misses a criterion only with recovery",
+                a.label()
+            ));
+        }
+        let (Some(va), Some(vb)) = (&a.verdict, &b.verdict) else {
+            continue;
+        };
+        for (ea, eb) in va.events.iter().zip(&vb.events) {
+            let back =
+                |e: &cgmres_examples::stress::Recovered| e.back_after.unwrap_or(f64::INFINITY);
+            let higher = ea.peak > eb.peak * (1.0 + 1e-9);
+            let later = back(ea) > back(eb) + 1e-9;
+            if higher && later {
+                worse.push(format!(
+                    "{} at {} s: peak {:.3e} against {:.3e}, back after {:?} against {:?}",
+                    a.label(),
+                    ea.time,
+                    ea.peak,
+                    eb.peak,
+                    ea.back_after,
+                    eb.back_after
+                ));
+            }
+        }
+    }
+    assert!(
+        worse.is_empty(),
+        "recovery made runs worse:\n{}",
+        worse.join("\n")
     );
 }

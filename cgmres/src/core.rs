@@ -114,6 +114,64 @@ pub(crate) fn shorter_step(
     Some((best.0, best.1, used))
 }
 
+/// What an update's solution is, kept where its recovery runs, so that recovery never leaves an
+/// update worse than the plain continuation step (see `solver::relaxing`): U, U̇, the predicted
+/// next state and the projected inputs, and for multiple shooting its trajectories and their
+/// rates, in one buffer (empty with recovery off). Kept as the update starts its recovery, it is
+/// exchanged with the solver's to run the plain step from the same start, and exchanged back
+/// where the recovered update was the better.
+#[derive(Debug, Clone)]
+pub(crate) struct Start {
+    values: Vec<f64>,
+    /// Whether `values` holds this update's.
+    kept: bool,
+}
+
+impl Start {
+    /// Room for `len` values where recovery is on; none otherwise.
+    pub(crate) fn new(len: usize, settings: &Settings) -> Self {
+        let len = if settings.recovery.evaluations > 0 {
+            len
+        } else {
+            0
+        };
+        Start {
+            values: vec![0.0; len],
+            kept: false,
+        }
+    }
+
+    /// A new update begins: nothing is kept for it yet.
+    pub(crate) fn clear(&mut self) {
+        self.kept = false;
+    }
+
+    /// Keeps `parts`, in order (their lengths summing to the room made).
+    pub(crate) fn keep(&mut self, parts: &[&[f64]]) {
+        let mut at = 0;
+        for p in parts {
+            self.values[at..at + p.len()].copy_from_slice(p);
+            at += p.len();
+        }
+        self.kept = at == self.values.len() && at > 0;
+    }
+
+    /// Exchanges what was kept with `parts` (as given to [`keep`](Self::keep)); false (nothing
+    /// exchanged) where nothing was kept this update.
+    pub(crate) fn exchange(&mut self, parts: &mut [&mut [f64]]) -> bool {
+        if !self.kept {
+            return false;
+        }
+        let mut at = 0;
+        for p in parts.iter_mut() {
+            let n = p.len();
+            p.swap_with_slice(&mut self.values[at..at + n]);
+            at += n;
+        }
+        true
+    }
+}
+
 /// The times and stage lengths an update evaluates at: its own (t, Δτ), the forward-difference
 /// point t + h, and the next sample t + Δt.
 #[derive(Debug, Clone, Copy)]
@@ -158,6 +216,8 @@ pub struct Core<O: Ocp> {
     /// The parameters the solution was made for, and the path to the application's (see
     /// `path::ParameterPath`).
     pub(crate) params: ParameterPath,
+    /// The solution the update started from, where its recovery ran (see `recovery::Start`).
+    pub(crate) start: Start,
 }
 
 impl<O: Ocp> Core<O> {
@@ -185,6 +245,7 @@ impl<O: Ocp> Core<O> {
             filter: SafetyFilter::new::<O>(),
             path: StatePath::new(O::NX, dim),
             params: ParameterPath::new(O::NP, O::NX),
+            start: Start::new(2 * dim + O::NX + 2 * O::NU, &settings),
         })
     }
 

@@ -32,7 +32,7 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs};
-use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Times};
+use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Start, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
@@ -42,7 +42,7 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover_along, recovery_gmres, Work, ENOUGH,
+    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH,
 };
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
@@ -170,11 +170,14 @@ pub enum Dummies {
 impl<O: Ocp> MultipleShooting<O> {
     /// Validates the settings and the problem's inequalities, and allocates every work vector.
     pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
-        let core = Core::new(ocp, settings)?;
+        let mut core = Core::new(ocp, settings)?;
         let reserve = continuation_reserve(&settings);
         let n = (settings.stages + 1) * O::NX;
         let layout = core.layout();
         let kept = layout.dim();
+        // The start kept where recovery runs: U, U̇, the predicted next state, the projected
+        // inputs, X, Λ, Ẋ, Λ̇.
+        core.start = Start::new(2 * kept + O::NX + 2 * O::NU + 4 * n, &settings);
         let nd = core.nlp.dummy_values().len();
         let v = vec![0.0; kept];
         Ok(MultipleShooting {
@@ -374,30 +377,40 @@ impl<O: Ocp> MultipleShooting<O> {
     /// The bounded recovery of `Settings::recovery`, where the pinned error `error` exceeds its
     /// threshold: Newton–GMRES on the single-shooting residual from U (one evaluation for F,
     /// then the budget), and X, Λ simulated from the result (one evaluation), their defects zero
-    /// and F_U pinned again (one more). Where it follows the state path (see
-    /// `recovery::recover_along`), the trajectories are simulated and F_U pinned at the path's
-    /// point. Returns the evaluations spent, ‖F‖ after, and the fraction of the path the point
-    /// lies at.
+    /// and F_U pinned again (one more). It does not follow the state path: a jump of the
+    /// measured state enters the first defect, which the continuation takes away at the rate ζ
+    /// (on the stress suite, following the path after a push gave the cart-pole ‖F‖ 24 where the
+    /// plain step gave 0.15, and the hexacopter 0.4 against 0.14). Returns the evaluations spent
+    /// and ‖F‖ after.
     fn recover(
         &mut self,
         t: f64,
         dtau: f64,
         x: &[f64],
         error: f64,
-    ) -> Result<(usize, Option<f64>, Option<f64>), Error> {
+    ) -> Result<(usize, Option<f64>), Error> {
         let r = self.core.settings.recovery;
+        let Self { core, res, .. } = self;
+        core.path.idle();
         if !(error > r.threshold && r.evaluations > 0) {
-            self.core.path.idle();
-            return Ok((0, None, None));
+            return Ok((0, None));
         }
-        let h = self.core.settings.fd_step;
+        let h = core.settings.fd_step;
         let Core {
-            ocp, nlp, u, path, ..
-        } = &mut self.core;
+            ocp,
+            nlp,
+            u,
+            udot,
+            projected,
+            path,
+            start,
+            ..
+        } = core;
+        let (xs, ls, xs_dot, ls_dot) = (&self.xs, &self.ls, &self.xs_dot, &self.ls_dot);
+        start.keep(&[u, udot, &self.x_shift, projected, xs, ls, xs_dot, ls_dot]);
         // A residual that fails here leaves everything as it was: nothing to recover from.
-        if nlp.residual(ocp, t, dtau, x, u, &mut self.res).is_err() {
-            path.idle();
-            return Ok((1, Some(error), None));
+        if nlp.residual(ocp, t, dtau, x, u, res).is_err() {
+            return Ok((1, Some(error)));
         }
         let work = Work {
             gmres: &mut self.recovery_gmres,
@@ -405,21 +418,18 @@ impl<O: Ocp> MultipleShooting<O> {
             d: &mut self.delta_full,
             trial: &mut self.u_trial,
         };
-        let start = norm(&self.res);
-        let budget = (r.evaluations, ENOUGH * r.threshold, 0.0);
-        let (spent, _, fraction) = recover_along(
-            ocp,
-            nlp,
-            work,
-            path,
-            (t, dtau),
+        let mut at = At {
+            t,
+            dtau,
             x,
-            (u, &mut self.res, start),
-            h,
-            budget,
-            r.follow_path,
-        )?;
-        // X and Λ simulated at the point (or x), and F_U pinned there.
+            predict: None,
+        };
+        let start = norm(res);
+        let budget = (r.evaluations, ENOUGH * r.threshold, usize::MAX, 0.0);
+        let (spent, _) = recover(ocp, nlp, work, &mut at, u, res, start, h, budget);
+        // The solution is now made for x.
+        path.settle(None, x);
+        // X and Λ simulated at x, and F_U pinned there.
         let Self {
             core,
             res,
@@ -432,10 +442,7 @@ impl<O: Ocp> MultipleShooting<O> {
             trajectories,
             ..
         } = self;
-        let Core {
-            ocp, nlp, u, path, ..
-        } = core;
-        let x = path.state(fraction, x);
+        let Core { ocp, nlp, u, .. } = core;
         *trajectories = false;
         simulate(ocp, nlp, (t, dtau, x), u, res, xs, ls, (xs_dot, ls_dot))?;
         *trajectories = true;
@@ -448,7 +455,7 @@ impl<O: Ocp> MultipleShooting<O> {
             ls,
         };
         let after = pinned_error(ocp, nlp, &at, res, defect_x, defect_l)?;
-        Ok((spent + 3, Some(after), fraction))
+        Ok((spent + 3, Some(after)))
     }
 }
 
@@ -476,6 +483,24 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
 
     fn anchor_prediction(&mut self) {
         self.core.path.anchor_at(&self.x_shift);
+    }
+
+    fn exchange_start(&mut self) -> bool {
+        let Core {
+            u,
+            udot,
+            projected,
+            start,
+            ..
+        } = &mut self.core;
+        let (xs, ls) = (&mut self.xs[..], &mut self.ls[..]);
+        let (xs_dot, ls_dot) = (&mut self.xs_dot[..], &mut self.ls_dot[..]);
+        let x_shift = &mut self.x_shift[..];
+        let parts = &mut [u, udot, x_shift, projected, xs, ls, xs_dot, ls_dot];
+        let exchanged = start.exchange(parts);
+        // Both the start and a finished update hold trajectories.
+        self.trajectories |= exchanged;
+        exchanged
     }
 
     fn predicted_states(&self) -> &[f64] {
@@ -716,8 +741,7 @@ impl<O: Ocp> MultipleShooting<O> {
         } = self.core.times(t);
         self.ensure_trajectories(t, dtau, x)?;
         let error_before = self.pinned(t, dtau, x)?;
-        let (recovery_evaluations, error_recovered, fraction) =
-            self.recover(t, dtau, x, error_before)?;
+        let (recovery_evaluations, error_recovered) = self.recover(t, dtau, x, error_before)?;
         // The input the update steps from (`current_input`).
         self.core.keep_current();
         let decay = 1.0 - h * s.zeta;
@@ -769,11 +793,8 @@ impl<O: Ocp> MultipleShooting<O> {
             udot,
             predictor,
             blocks,
-            path,
             ..
         } = core;
-        // The rest of the update works at the path's point where recovery followed it.
-        let x = path.state(fraction, x);
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
         advance(x, xdot, h, x_shift);
         let (offset_x, offset_l, dummies): (&[f64], &[f64], &[f64]) =
@@ -996,9 +1017,10 @@ impl<O: Ocp> MultipleShooting<O> {
             step,
             recovery_evaluations,
             error_recovered,
-            state_fraction: fraction,
+            state_fraction: None,
             parameter_fraction: None,
             relaxed: false,
+            recovery_undone: false,
             // Measured by `relaxing`.
             elapsed: Duration::ZERO,
         })

@@ -190,6 +190,16 @@ impl StatePath {
         Some(self.reach)
     }
 
+    /// The fraction of the way the next recovering update tries.
+    pub(crate) fn reach(&self) -> f64 {
+        self.reach
+    }
+
+    /// Sets [`reach`](Self::reach) back to what an update left it at (see `solver::relaxing`).
+    pub(crate) fn set_reach(&mut self, reach: f64) {
+        self.reach = reach;
+    }
+
     /// The point the update works at.
     pub(crate) fn point(&self) -> &[f64] {
         &self.point

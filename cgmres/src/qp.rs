@@ -85,7 +85,7 @@ pub struct Discretisation {
 impl Discretisation {
     /// The discretisation of a solver with these settings, initialised at `t0` (an
     /// [`Integrator::Auto`] taken as Euler: for a solver that chose RK4, set
-    /// [`integrator`](Self::integrator) to [`Solver::integrator`](crate::Solver::integrator)).
+    /// [`integrator`](Self::integrator) to [`crate::Solver::integrator`]).
     pub fn of(settings: &Settings, t0: f64) -> Self {
         Discretisation {
             horizon: settings.horizon,

@@ -217,102 +217,61 @@ pub struct Settings {
     pub follow_parameters: bool,
 }
 
-/// Bounded recovery inside `update`: when the optimality error of the solution an update starts
-/// from exceeds `threshold`, the update first spends at most `evaluations` extra residual
-/// evaluations on damped Newton–GMRES at the measured (t, x): each step up to `krylov` GMRES
-/// products for the direction (in single shooting an inexact Newton step: GMRES stops once its
-/// linear model of F is at a quarter of the threshold, so near the goal a few products do;
-/// multiple shooting solves each direction in full, which its pushed cart-pole on the stress
-/// suite needed), then trial points
-/// along it (the full step, halved while ‖F‖ does not fall), each one evaluation, until ‖F‖ is
-/// at most half the threshold; then it continues as usual from the improved solution. Before
-/// that, a dummy input that has collapsed below a tenth of its consistent value √(−ψ(z)) on
-/// the rollout (a point Newton cannot leave: the bound's row of F has almost no derivative
-/// there) is set back to it, its multiplier to r/(2s), where that lowers ‖F‖ (a forward pass
-/// and one evaluation, counted as two).
+/// Bounded recovery inside `update`, for an update whose starting point has lost track: when
+/// the optimality error of the solution it starts from exceeds `threshold`, the update spends at
+/// most `evaluations` extra residual evaluations, at the measured (t, x), before and after its
+/// continuation step.
 ///
-/// The continuation step's GMRES may then go on beyond kmax, up to `krylov` iterations in all,
-/// each one evaluation out of what recovery left of the budget, while its residual r says the
-/// error after the step would exceed half the threshold: with ζ·Δt = 1 that error is Δt·‖r‖ to
-/// first order (on an LQ problem to the forward difference's 1e-4,
-/// `tests/extended_continuation.rs`). This runs at every update whose error (after recovery) is
-/// below 1000 times the threshold, whether or not it recovered; farther out, the first-order model is not what limits the step, and a more exact
-/// step along it overshot (a pushed cart-pole with semi-smooth bounds bang-banged into resets).
-/// A kmax that tracks well in steady state can leave a good part of a fast transient's F
-/// unsolved: the stress suite's hexacopter (kmax = 5, relative GMRES residual 0.1–0.4 after a
-/// push) recovered F to 1e-4 at every update and stepped back to 4e-3, and came back after
-/// 215 ms; extended, it is back below 1e-3 after 5 ms. Where the residual is small at kmax nothing changes, and without a budget
-/// (the default) GMRES is sized and run as before.
+/// - **Newton first.** Damped Newton–GMRES on the single-shooting residual: each direction up to
+///   `krylov` products (in single shooting inexact: GMRES stops once its model of F is at a
+///   quarter of the threshold), then trial points along it (the full step, halved while ‖F‖
+///   does not fall), each one evaluation, until ‖F‖ is at most half the threshold. A point is
+///   taken only where it lowers ‖F‖. Before that, a dummy input collapsed below a tenth of its
+///   consistent value √(−ψ(z)) (a point Newton cannot leave) is set back to it where that
+///   lowers ‖F‖. Multiple shooting then takes its trajectories from the recovered inputs.
+/// - **The state path** ([`follow_path`](Self::follow_path), single shooting): where Newton at
+///   the measured state does not halve ‖F‖ and the solution was at most half as far from
+///   optimal at the state it was made for, U is restored and the update works at a point
+///   between the two, going further at each update that succeeds
+///   ([`UpdateInfo::state_fraction`] says where).
+/// - **The continuation step's GMRES** may go on beyond kmax, up to `krylov` iterations in all,
+///   while its residual says the error after would exceed half the threshold (at every update
+///   whose error is below 1000 times the threshold).
+/// - **A step that made things worse** (error after above the threshold and twice the error it
+///   started from, with `measure_error_after`) is shortened to a quarter, a sixteenth, a
+///   sixty-fourth, the lowest kept ([`UpdateInfo::step`]); not in multiple shooting with exact
+///   log barriers.
+/// - **The corrector** (single shooting): an error after still above the threshold gets what is
+///   left of the budget, Newton at the predicted next time and state ([`UpdateInfo::error_stepped`]
+///   is then the step's own error after, [`UpdateInfo::error_after`] the corrected one).
+/// - **Never worse than the plain step.** Where the plant receives the updated input
+///   ([`HeldInput::Updated`]), an update that recovered at the measured state and ends with an
+///   error after above the threshold, or fails, runs again from the same start as the plain
+///   continuation step (recovery off), and the one with the lower error after is kept
+///   ([`UpdateInfo::recovery_undone`] says when that was the plain one). Where the plant
+///   receives the input the update started from ([`HeldInput::Current`]) that input is the
+///   recovered solution's, whose ‖F‖ recovery only lowered; a failed update runs again plain.
 ///
-/// After the continuation step, the same budget (what recovery left of it, at most three)
-/// guards the step itself: where `measure_error_after` is on and the error after exceeds both
-/// `threshold` and twice the error the step started from (a step that undoes what recovery
-/// gained, or overshoots: a GMRES solve far from converged, ζ·Δt well above 1), a quarter of the
-/// step, then a sixteenth and a sixty-fourth, are evaluated until one is within twice that
-/// error, and the lowest is kept ([`UpdateInfo::step`] says which). Multiple shooting with exact
-/// log barriers does not shorten further than the fraction to the boundary did: measured on the
-/// stress suite's barrier-bounded hexacopter, a shorter step there left its stored trajectory
-/// where later updates failed. An update that runs again with its barriers relaxed (see
-/// [`UpdateInfo::relaxed`]) is guarded: unguarded, the cart-pole's relaxed force ran from one
-/// bound past the other after a push, and every later update failed.
+/// **Choosing it.** Size `evaluations` to the share of the sample the loop can spend (a residual
+/// evaluation costs about one forward and one backward pass over the horizon), and `krylov` to
+/// the number of unknowns where they are few, so that a direction is solved in full. The stress
+/// suite (`examples/stress.rs`) spends 50 evaluations on the cart-pole and hexacopter (1 ms
+/// samples) and 300 with `krylov` = 60 on the flagship (10 ms); its tests check that every run
+/// meets its criteria, and that recovery is never worse than none. BENCHMARKS.md has the costs.
 ///
-/// Single shooting then corrects: where the error after (measured, `measure_error_after`)
-/// still exceeds the threshold, what is left of the budget goes to the same Newton–GMRES at the
-/// predicted next time and state, where the new solution will be used (directions as long as
-/// the budget left pays for, at least one product and a trial), and where the plant holds the
-/// updated input ([`HeldInput::Updated`]) the next state is predicted again from each trial's
-/// first input. [`UpdateInfo::error_stepped`] is then the step's own error after and
-/// [`UpdateInfo::error_after`] the corrected one. The pre-step recovery alone had brought a
-/// pushed cart-pole's F to 1e-7 at the measured state while the step, as the cart's bound came
-/// into the horizon, left 1e-2 at the next; with the inexact Newton at the start leaving budget
-/// and the corrector spending it at the next state, the stress suite's pushed cart-pole with
-/// barriers in single shooting was back in 11 ms (it had not come back), with relaxed barriers
-/// in 2 ms (135 ms before), with dummies in 206 ms (not before; that was without the dummy rows'
-/// preconditioner, and with it, as the suite runs, only the state path below brought it back).
-/// Multiple shooting does not
-/// correct: on the same suite a corrector there, with its trajectories simulated again or with
-/// their defects kept, cost its pushed cart-pole the return it makes in 14 ms.
-///
-/// Far from the solution, recovery can follow the state path ([`follow_path`](Self::follow_path),
-/// on by default): where Newton at the measured state does not halve ‖F‖ and the solution was
-/// at most half as far from optimal at the state it was made for, U is restored and the update
-/// works at a point between the two, going further at each update that succeeds
-/// ([`UpdateInfo::state_fraction`] says where). On the stress suite it brought back the pushed
-/// cart-pole with dummy bounds (154 ms, both solvers; recovery at the pushed state stalled with
-/// the force at the wrong bound) and with soft bounds in single shooting (44 ms, 1.05 s before);
-/// the barrier run in single shooting, whose recovery at the pushed state had halved ‖F‖ by
-/// chance, now takes 123 ms.
-///
-/// Size `evaluations` to the share of the sample the loop can spend on it, and `krylov` to the
-/// unknowns where they are few. The stress suite spends about 9–23 % of each problem's sample:
-/// 50 evaluations for the cart-pole and hexacopter (1 ms samples), 300 for the flagship (10 ms,
-/// F about 4.6 µs), whose dummy-bounded torque impulse with 50 (2.3 % of its sample) came back
-/// in 0.53–0.55 s, after the impulse every continuation step taking ‖F‖ back to 1e-2–1 for
-/// recovery to solve again; with 300, in 90–260 ms, and with `krylov` = 60, its 60 unknowns, so
-/// that each direction is solved in full, in 80–90 ms.
-///
-/// The worst case is fixed: an update costs at most `evaluations` more than without recovery,
-/// the extension included (multiple shooting, which recovers on the single-shooting residual
-/// and then takes its trajectories from the recovered inputs, three more). In time, GMRES's own
-/// work comes on top of its products, and it grows with the square of the iterations (each
-/// Gram–Schmidt pass runs over every earlier vector): the worst-case update is the update
-/// without recovery, plus `evaluations` residual evaluations, plus for each Newton direction of
-/// k iterations the time t_G(k) of GMRES alone, plus for the extension t_G(krylov) − t_G(kmax);
-/// t_G(k) is what [`MatrixFreeGmres::solve`](crate::MatrixFreeGmres::solve) takes for k
-/// iterations on an operator that costs next to nothing, at the problem's number of unknowns.
-/// On the cart-pole (N = 100, kmax = 10) an update extended to 38 iterations costs 4.00–4.05
-/// times the update without recovery; the count of evaluations alone says 3.33, and the count
-/// with the basis's growth (F and t_G timed in the same run, GMRES on cold workspaces as the
-/// updates are) 3.93–4.13. Two Newton directions of 10 iterations cost 2.90 times, where the
-/// count says 2.83 (`cargo bench --bench update -- recovery`; BENCHMARKS.md). With log
-/// barriers, an update that runs again relaxed ([`UpdateInfo::relaxed`]) runs twice, each time
-/// with this budget: there the worst case is twice that of one update.
+/// **The worst case is fixed**: at most `evaluations` residual evaluations beyond the update
+/// without recovery, plus, where the recovered update is weighed against the plain step, one
+/// plain update more and one evaluation for each error after not measured; in time, GMRES's own
+/// Gram–Schmidt work grows with the square of its iterations on top
+/// (`cargo bench --bench update -- recovery`). With log barriers, an update that runs again
+/// relaxed ([`UpdateInfo::relaxed`]) can take twice that.
 ///
 /// [`UpdateInfo::step`]: crate::UpdateInfo::step
 /// [`UpdateInfo::relaxed`]: crate::UpdateInfo::relaxed
 /// [`UpdateInfo::error_stepped`]: crate::UpdateInfo::error_stepped
 /// [`UpdateInfo::error_after`]: crate::UpdateInfo::error_after
 /// [`UpdateInfo::state_fraction`]: crate::UpdateInfo::state_fraction
+/// [`UpdateInfo::recovery_undone`]: crate::UpdateInfo::recovery_undone
 ///
 /// ```
 /// use cgmres::{Recovery, Settings};
@@ -335,7 +294,9 @@ pub struct Recovery {
     /// GMRES iterations per Newton direction, and the most a continuation step's GMRES may run
     /// (≥ 1; clipped to the number of unknowns). Default 40.
     pub krylov: usize,
-    /// Whether recovery may follow the state path (with a budget of at least 3): where Newton
+    /// Whether recovery in single shooting may follow the state path (with a budget of at least
+    /// 3; multiple shooting takes a jump of the measured state into its first defect, which its
+    /// continuation takes away at the rate ζ, and needs none): where Newton
     /// at the measured state does not halve ‖F‖ and the solution was at most half as far from
     /// optimal at the state it was made for, the update works at a point between that state and
     /// the measured one, and goes further at each update that succeeds (see

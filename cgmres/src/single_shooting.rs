@@ -123,6 +123,17 @@ impl<O: Ocp> Solver for SingleShooting<O> {
         self.core.path.anchor_at(&self.x_shift);
     }
 
+    fn exchange_start(&mut self) -> bool {
+        let Core {
+            u,
+            udot,
+            projected,
+            start,
+            ..
+        } = &mut self.core;
+        start.exchange(&mut [u, udot, &mut self.x_shift, projected])
+    }
+
     fn predicted_states(&self) -> &[f64] {
         self.core.nlp.states()
     }
@@ -175,6 +186,7 @@ impl<O: Ocp> SingleShooting<O> {
             predictor,
             blocks,
             path,
+            start,
             ..
         } = core;
         nlp.residual(ocp, t, dtau, x, u, res)?;
@@ -182,6 +194,7 @@ impl<O: Ocp> SingleShooting<O> {
         let r = s.recovery;
         let recovers = error_before > r.threshold && r.evaluations > 0;
         let (recovery_evaluations, error_recovered, fraction) = if recovers {
+            start.keep(&[u, udot, x_shift, projected]);
             let work = Work {
                 gmres: &mut *recovery_gmres,
                 b: &mut *b,
@@ -399,6 +412,7 @@ impl<O: Ocp> SingleShooting<O> {
             state_fraction: fraction,
             parameter_fraction: None,
             relaxed: false,
+            recovery_undone: false,
             // Measured by `relaxing`.
             elapsed: Duration::ZERO,
         })

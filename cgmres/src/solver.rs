@@ -5,7 +5,7 @@ use crate::core::Core;
 use crate::error::Error;
 use crate::layout::Layout;
 use crate::ocp::Ocp;
-use crate::settings::{InitSettings, Settings};
+use crate::settings::{HeldInput, InitSettings, Settings};
 use crate::status::{InitInfo, SafetyInfo, UpdateInfo};
 
 use crate::clock::{Clock, Stopwatch};
@@ -129,6 +129,11 @@ pub trait Solver {
     /// next state (the anchor of recovery's state path).
     #[doc(hidden)]
     fn anchor_prediction(&mut self) {}
+
+    /// Exchanges the solution (with its predicted next state and projected inputs) with what
+    /// this update kept as its recovery began; false where recovery did not run in it.
+    #[doc(hidden)]
+    fn exchange_start(&mut self) -> bool;
 
     /// The stage integrator the solver evaluates by: [`Settings::integrator`], with
     /// [`Integrator::Auto`](crate::Integrator::Auto) as the last initialiser chose it (Euler
@@ -445,29 +450,12 @@ pub(crate) fn relaxing<S: Solver>(
     } else {
         None
     };
-    let out = match step(solver, t, x) {
-        Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
-            .map(|info| UpdateInfo {
-                relaxed: true,
-                ..info
-            }),
-        other => other,
-    };
+    let (out, measured) = undoing_recovery(solver, t, x, step);
     // The path judges its step by the error after; where the update neither measured nor
     // estimated it, it is measured here, at the point's parameters (one evaluation).
-    let unmeasured = match &out {
-        Ok(info) => info.error_after.is_none() && info.error_estimate.is_none(),
-        Err(_) => false,
-    };
-    let measured = if parameters.is_some() && unmeasured {
-        let t_next = t + solver.settings().sampling_time;
-        let mut next = core::mem::take(&mut solver.core_mut().params.next);
-        next.copy_from_slice(solver.predicted_next_state());
-        let e = solver.optimality_error(t_next, &next).ok();
-        solver.core_mut().params.next = next;
-        e
-    } else {
-        None
+    let measured = match &out {
+        Ok(info) if parameters.is_some() && measured.is_none() => error_after(solver, t, info),
+        _ => measured,
     };
     let core = solver.core_mut();
     core.nlp.unrelax();
@@ -489,4 +477,116 @@ pub(crate) fn relaxing<S: Solver>(
         parameter_fraction: parameters,
         ..info
     })
+}
+
+/// One attempt at the update: `step`, run again with the barriers relaxed where a prediction
+/// left a barrier's domain (see [`UpdateInfo::relaxed`]).
+fn attempt<S: Solver>(
+    solver: &mut S,
+    t: f64,
+    x: &[f64],
+    step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
+) -> Result<UpdateInfo, Error> {
+    match step(solver, t, x) {
+        Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
+            .map(|info| UpdateInfo {
+                relaxed: true,
+                ..info
+            }),
+        other => other,
+    }
+}
+
+/// The update, with recovery never leaving it worse than the plain continuation step: where
+/// recovery ran and the update failed, or where it is judged by its error after
+/// ([`judged_by_after`]) and that (measured, estimated, or else measured here: one evaluation)
+/// is above the recovery threshold, the update runs again from the same start as the plain step,
+/// recovery off, and the one with the lower error after is kept (see
+/// [`UpdateInfo::recovery_undone`]). Also returns the error after where it measured one for the
+/// update it returns.
+fn undoing_recovery<S: Solver>(
+    solver: &mut S,
+    t: f64,
+    x: &[f64],
+    step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
+) -> (Result<UpdateInfo, Error>, Option<f64>) {
+    solver.core_mut().start.clear();
+    let recovered = attempt(solver, t, x, step);
+    let threshold = solver.settings().recovery.threshold;
+    let (after, judged) = match &recovered {
+        Ok(info) if info.error_recovered.is_none() || !judged_by_after(solver, info) => {
+            return (recovered, None)
+        }
+        Ok(info) => {
+            let after = error_after(solver, t, info);
+            let judged = after.unwrap_or(f64::INFINITY);
+            if judged <= threshold {
+                return (recovered, after);
+            }
+            (after, judged)
+        }
+        Err(_) => (None, f64::INFINITY),
+    };
+    // The recovered update is set aside (exchanged with the start), and the plain one runs.
+    if !solver.exchange_start() {
+        return (recovered, after);
+    }
+    let core = solver.core_mut();
+    let reach = core.path.reach();
+    core.nlp.unrelax();
+    let recovery = core.settings.recovery;
+    core.settings.recovery.evaluations = 0;
+    let plain = attempt(solver, t, x, step);
+    solver.core_mut().settings.recovery = recovery;
+    let plain_after = match &plain {
+        Ok(info) => error_after(solver, t, info),
+        Err(_) => None,
+    };
+    let plain_merit = plain_after.unwrap_or(f64::INFINITY);
+    match (plain, recovered) {
+        (Ok(info), recovered) if plain_merit < judged || recovered.is_err() => {
+            let spent = recovered.map_or(recovery.evaluations, |r| r.recovery_evaluations);
+            let info = UpdateInfo {
+                recovery_evaluations: info.recovery_evaluations + spent,
+                recovery_undone: true,
+                ..info
+            };
+            (Ok(info), plain_after)
+        }
+        // Both failed (or the plain one alone): the recovered solution is kept, as an update
+        // that fails after its recovery keeps it.
+        (_, recovered) => {
+            // The recovered update stands: it is exchanged back.
+            solver.exchange_start();
+            solver.core_mut().path.set_reach(reach);
+            (recovered, after)
+        }
+    }
+}
+
+/// Whether an update that recovered is weighed against the plain step, by its error after (the
+/// new solution's optimality error at the predicted next state): where the plant receives the
+/// updated input ([`HeldInput::Updated`]), and the update worked at the measured state. Where the plant receives the input the update stepped
+/// from, that is the recovered solution's, whose ‖F‖ recovery only lowers; an update along the
+/// state path works at a point short of the measured state, for a plan over several updates
+/// that the path judges (see `path`). Both stand. (Judged by the larger of the recovered
+/// solution's error and the error after, the flagship's recovery under a torque impulse chose
+/// the plain step where it should not: 6 of its runs on the stress suite lost their return.)
+fn judged_by_after<S: Solver>(solver: &S, info: &UpdateInfo) -> bool {
+    solver.settings().prediction.input == HeldInput::Updated
+        && !info.state_fraction.is_some_and(|s| s < 1.0)
+}
+
+/// The error after of an update that returned `info`: measured, or estimated, or else measured
+/// here at the predicted next state (one evaluation; `None` where that fails).
+fn error_after<S: Solver>(solver: &mut S, t: f64, info: &UpdateInfo) -> Option<f64> {
+    if let Some(e) = info.error_after.or(info.error_estimate) {
+        return Some(e);
+    }
+    let t_next = t + solver.settings().sampling_time;
+    let mut next = core::mem::take(&mut solver.core_mut().params.next);
+    next.copy_from_slice(solver.predicted_next_state());
+    let e = solver.optimality_error(t_next, &next).ok();
+    solver.core_mut().params.next = next;
+    e
 }

@@ -100,6 +100,14 @@ pub struct UpdateInfo {
     /// its bounds' scale by the relaxed barrier's quadratic (defined everywhere). The next
     /// update tries the exact barriers first.
     pub relaxed: bool,
+    /// Whether recovery ran and was undone: the update it led to failed, or ended with an error
+    /// after above [`error_before`](Self::error_before), so the solution the update started
+    /// from was put back and the update ran again as the plain continuation step, recovery off
+    /// (what it is with recovery off; the other fields describe that step). A recovered
+    /// solution is kept only where its update ends lower than it began.
+    /// [`recovery_evaluations`](Self::recovery_evaluations) then counts the undone attempt's
+    /// too (for a failed attempt, the budget, which bounds it).
+    pub recovery_undone: bool,
     /// Wall-clock time of the update.
     pub elapsed: Duration,
 }

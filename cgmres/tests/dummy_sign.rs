@@ -1,12 +1,13 @@
 //! Dummy inputs and their multipliers stay positive. A dummy s and its multiplier μ (μ = r/(2s)
 //! at a solution) that cross zero together reach the mirror branch s < 0, μ < 0: roots of F at
 //! which the bound attracts the input instead of holding it, and which Newton does not leave.
-//! The cart-pole upright, pushed (θ̇ += 1 rad/s): its force saturates at once, and without the
-//! guard the continuation step drives the force bound's dummy and multiplier through zero in
-//! the first updates after the push (to −15 in single shooting, −13 in multiple shooting), after
-//! which the force stayed at its bound while the pole fell (θ = 4.27, θ̇ = 7 rad/s 0.3 s after
-//! the push, ‖F‖ 0.5). With it no dummy or multiplier leaves (0, ∞), in either solver, and the
-//! pole is caught (θ = 3.32, θ̇ = −0.24, ‖F‖ 2e-3).
+//! The cart-pole upright, pushed (θ̇ += 1 rad/s in single shooting, 1.5 rad/s in multiple
+//! shooting): its force saturates at once, and without the guard the continuation step drives
+//! the force bound's dummy and multiplier through zero in the first updates after the push (to
+//! −15 in single shooting), after which the force stayed at its bound while the pole fell
+//! (θ = 4.27, θ̇ = 7 rad/s 0.3 s after the push, ‖F‖ 0.5; in multiple shooting θ = 4.43, ‖F‖
+//! 0.35). With it no dummy or multiplier leaves (0, ∞), in either solver, and the pole is
+//! caught.
 
 use cgmres::sim::rk4_step;
 use cgmres::{
@@ -53,7 +54,7 @@ fn smallest<S: Solver>(solver: &S) -> f64 {
 /// The closed loop: upright at rest, pushed at 0.1 s, 0.4 s in all; asserts that the pole is
 /// caught and returns the smallest dummy or multiplier after any update and the largest
 /// applied |force|.
-fn pushed<S: Solver<Problem = CartPole>>(mut solver: S) -> (f64, f64) {
+fn pushed<S: Solver<Problem = CartPole>>(mut solver: S, push: f64) -> (f64, f64) {
     let x0 = [0.0, std::f64::consts::PI, 0.0, 0.0];
     let init = InitSettings {
         tolerance: 1e-10,
@@ -67,7 +68,7 @@ fn pushed<S: Solver<Problem = CartPole>>(mut solver: S) -> (f64, f64) {
     for k in 0..400 {
         let t = k as f64 * dt;
         if k == 100 {
-            x[3] += 1.0;
+            x[3] += push;
         }
         if solver.update(t, &x).is_ok() {
             low = low.min(smallest(&solver));
@@ -91,14 +92,20 @@ fn pushed<S: Solver<Problem = CartPole>>(mut solver: S) -> (f64, f64) {
 
 #[test]
 fn single_shooting_keeps_dummies_positive() {
-    let (low, force) = pushed(SingleShooting::new(CartPole::new(), settings()).unwrap());
+    let (low, force) = pushed(
+        SingleShooting::new(CartPole::new(), settings()).unwrap(),
+        1.0,
+    );
     assert!(force > 14.9, "the push saturates the force: {force}");
     assert!(low > 0.0, "a dummy or its multiplier reached {low}");
 }
 
 #[test]
 fn multiple_shooting_keeps_dummies_positive() {
-    let (low, force) = pushed(MultipleShooting::new(CartPole::new(), settings()).unwrap());
+    // Multiple shooting takes the push into its first defect, which its continuation takes
+    // away: 1 rad/s does not saturate the force there (at most 9.4 N), 1.5 rad/s does.
+    let ms = MultipleShooting::new(CartPole::new(), settings()).unwrap();
+    let (low, force) = pushed(ms, 1.5);
     assert!(force > 14.9, "the push saturates the force: {force}");
     assert!(low > 0.0, "a dummy or its multiplier reached {low}");
 }

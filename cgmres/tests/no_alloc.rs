@@ -263,11 +263,13 @@ fn a_corrected_update_allocates_nothing() {
 
 /// An update that follows the state path (recovery at the pushed state does not halve ‖F‖, so
 /// U is restored and the update works a quarter of the way there, see `tests/state_path.rs`)
-/// allocates nothing, in both solvers: the pushed cart-pole with a dummy-input force bound.
+/// allocates nothing: the pushed cart-pole with a dummy-input force bound in single shooting.
+/// Nor does an update whose recovery is weighed against the plain step and undone (the plant
+/// receiving the updated input): the same push in multiple shooting.
 #[test]
-fn an_update_along_the_state_path_allocates_nothing() {
-    use cgmres::{InitSettings, MultipleShooting, Recovery, SingleShooting, Solver};
-    fn pushed<S: Solver>(mut solver: S) {
+fn an_update_along_the_state_path_or_undone_allocates_nothing() {
+    use cgmres::{InitSettings, MultipleShooting, Recovery, SingleShooting, Solver, UpdateInfo};
+    fn pushed<S: Solver>(mut solver: S, expected: fn(&UpdateInfo) -> bool) {
         let upright = [0.0, std::f64::consts::PI, 0.0, 0.0];
         let init = InitSettings {
             tolerance: 1e-10,
@@ -282,7 +284,7 @@ fn an_update_along_the_state_path_allocates_nothing() {
         let mut info = None;
         let n = allocations_in(|| info = Some(solver.update(1e-3, &x)));
         let info = info.unwrap().unwrap();
-        assert!(info.state_fraction.is_some_and(|f| f < 1.0), "{info:?}");
+        assert!(expected(&info), "{info:?}");
         assert_eq!(n, 0);
     }
     let settings = Settings {
@@ -296,8 +298,20 @@ fn an_update_along_the_state_path_allocates_nothing() {
         },
         ..Settings::default()
     };
-    pushed(SingleShooting::new(CartPole::new(), settings).unwrap());
-    pushed(MultipleShooting::new(CartPole::new(), settings).unwrap());
+    let along = |info: &UpdateInfo| info.state_fraction.is_some_and(|f| f < 1.0);
+    pushed(
+        SingleShooting::new(CartPole::new(), settings).unwrap(),
+        along,
+    );
+    let updated = Settings {
+        prediction: Prediction::holding(HeldInput::Updated),
+        ..settings
+    };
+    let undone = |info: &UpdateInfo| info.recovery_undone;
+    pushed(
+        MultipleShooting::new(CartPole::new(), updated).unwrap(),
+        undone,
+    );
 }
 
 #[test]

@@ -126,6 +126,7 @@ fn reports_round_trip_through_json() {
         state_fraction: Some(0.25),
         parameter_fraction: Some(0.125),
         relaxed: true,
+        recovery_undone: true,
         elapsed: Duration::from_nanos(61_234),
     };
     let json = serde_json::to_string(&update).unwrap();

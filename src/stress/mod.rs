@@ -605,6 +605,8 @@ pub enum Tuning {
     /// `Settings::default()`, as a new user starts (the plant receives the input the default
     /// prediction assumes, as in every run).
     Defaults,
+    /// [`Tuning::Tuned`] with recovery off (`Recovery::OFF`): what recovery is measured against.
+    TunedWithoutRecovery,
 }
 
 fn run_both<O: StressModel>(
@@ -618,8 +620,13 @@ fn run_both<O: StressModel>(
         // The delivered solution's error is the error after where the plant receives the
         // updated input; dummy inputs as unknowns are preconditioned
         // (`Settings::precondition_dummies`).
-        Tuning::Tuned => (
+        Tuning::Tuned | Tuning::TunedWithoutRecovery => (
             Settings {
+                recovery: if tuning == Tuning::Tuned {
+                    settings.recovery
+                } else {
+                    Recovery::OFF
+                },
                 prediction: prediction(setup),
                 measure_error_after: settings.measure_error_after || !setup.apply_current,
                 precondition_dummies: true,
