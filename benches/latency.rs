@@ -173,7 +173,7 @@ fn reference_loop<O: Ocp + Clone>(
 ) {
     let settings = Settings {
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-8,
         kmax,
         stages,

@@ -29,7 +29,7 @@ fn measuring() -> bool {
 fn cartpole_settings(stages: usize, kmax: usize) -> Settings {
     Settings {
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-6,
         kmax,
         stages,
@@ -204,7 +204,7 @@ fn updates(c: &mut Criterion) {
         kmax: 6,
         horizon: Horizon::fixed(1.0),
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         measure_error_after: false,
         ..Settings::default()
     };
@@ -320,7 +320,7 @@ fn multiple_shooting(c: &mut Criterion) {
     let x = [0.1, 0.5, 0.0, 0.0];
     let cartpole = Settings {
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-8,
         kmax: 5,
         stages: 100,
@@ -362,7 +362,7 @@ fn multiple_shooting(c: &mut Criterion) {
         kmax: 6,
         horizon: Horizon::growing(1.0, 1.0),
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-8,
         measure_error_after: false,
         ..Settings::default()
@@ -390,7 +390,7 @@ fn multiple_shooting(c: &mut Criterion) {
         kmax: 10,
         horizon: Horizon::growing(1.5, 1.0),
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-8,
         measure_error_after: false,
         ..Settings::default()
@@ -735,7 +735,7 @@ fn recovery(c: &mut Criterion) {
     let recovering = Settings {
         recovery: cgmres::Recovery {
             threshold: 0.0,
-            evaluations: budget,
+            budget: cgmres::Budget::Evaluations(budget),
             krylov: 10,
             follow_path: false,
         },
@@ -774,7 +774,7 @@ fn recovery(c: &mut Criterion) {
     let extending = Settings {
         recovery: cgmres::Recovery {
             threshold: steady / 500.0,
-            evaluations: 30,
+            budget: cgmres::Budget::Evaluations(30),
             krylov: 40,
             follow_path: true,
         },

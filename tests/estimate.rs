@@ -67,6 +67,8 @@ fn agreement(name: &str, p: &[(f64, f64)]) -> (f64, f64, f64, f64) {
 fn measured(s: Settings) -> Settings {
     Settings {
         measure_error_after: true,
+        // The estimate is the plain continuation step's (recovery is on by default).
+        recovery: cgmres::Recovery::OFF,
         ..s
     }
 }
@@ -122,7 +124,7 @@ fn estimate_tracks_the_measured_error_along_closed_loops() {
     assert!(pairs(&mut cart_ms, &[0.0; 4], 300).is_empty());
 
     let half = Settings {
-        zeta: 500.0,
+        zeta: Some(500.0),
         ..multiple_shooting_settings()
     };
     let (med, _, max, within) = agreement(
@@ -147,7 +149,7 @@ fn estimate_tracks_the_measured_error_along_closed_loops() {
     let hex = hexacopter();
     let g = [hex.m * hex.g / 6.0; 6];
     let s = Settings {
-        zeta: 500.0,
+        zeta: Some(500.0),
         ..hexacopter::example_settings()
     };
     let mut h = SingleShooting::new(hex.clone(), measured(s)).unwrap();

@@ -9,7 +9,7 @@ use cgmres_examples::problems::mobile_robot::MobileRobot;
 fn settings(kmax: usize) -> Settings {
     Settings {
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-8,
         kmax,
         stages: 50,

@@ -11,7 +11,7 @@ use cgmres_examples::problems::cartpole::CartPole;
 fn reference_settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-8,
         kmax: 5,
         stages: 100,

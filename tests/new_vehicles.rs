@@ -196,13 +196,16 @@ fn recovery_brings_back_a_push_that_loses_both_vehicles_without_it() {
     let on = Settings {
         recovery: Recovery {
             threshold: 1e-3,
-            evaluations: 50,
+            budget: cgmres::Budget::Evaluations(50),
             krylov: 40,
             follow_path: true,
         },
         ..new_user_settings()
     };
-    let off = new_user_settings();
+    let off = Settings {
+        recovery: cgmres::Recovery::OFF,
+        ..new_user_settings()
+    };
     for (with, without) in [
         (
             fly_pushed::<PlanarQuad>(on, 3.0),

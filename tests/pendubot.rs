@@ -117,7 +117,7 @@ fn swings_up_with_recovery_on() {
     let settings = cgmres::Settings {
         recovery: cgmres::Recovery {
             threshold: 1e-3,
-            evaluations: 50,
+            budget: cgmres::Budget::Evaluations(50),
             krylov: 40,
             follow_path: true,
         },

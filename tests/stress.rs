@@ -4,7 +4,7 @@
 //! delivered solution's ‖F‖ back within max(2× its level before each event, 1e-3) within
 //! 200 ms (see the summary of `--example stress`).
 
-use cgmres_examples::stress::{suite, suite_with, Outcome, Tuning, MODELS};
+use cgmres_examples::stress::{suite, suite_with, Outcome, Recovered, Tuning, MODELS};
 use std::sync::OnceLock;
 
 /// The tuned suite, run once for the tests that read it.
@@ -43,27 +43,33 @@ fn every_stress_run_meets_its_criteria() {
     );
 }
 
+/// The suite at defaults (recovery off), run once for the tests that read it.
+fn defaults() -> &'static [Outcome] {
+    static DEFAULTS: OnceLock<Vec<Outcome>> = OnceLock::new();
+    DEFAULTS.get_or_init(|| suite_with(&MODELS, Tuning::Defaults))
+}
+
+/// Whether a run kept its plant: finite to the end, the applied inputs in their boxes, at most 5
+/// failed updates in a row.
+fn kept(o: &Outcome) -> bool {
+    o.verdict
+        .as_ref()
+        .is_some_and(|v| v.completed && v.input_violation == 0.0 && v.longest_failure <= 5)
+}
+
 /// The suite again with only each problem's sampling time, stages, horizon and kmax set
-/// (`Tuning::Defaults`), as a new user starts: every run keeps its plant (finite to the end, the
-/// applied inputs in their boxes, at most 5 failed updates in a row). The flagship, whose
+/// (`Tuning::Defaults`), as a new user starts: every run keeps its plant. The flagship, whose
 /// 426 rad/s torque-sensor mode explicit Euler cannot integrate over 10 ms stages, runs RK4 with
-/// two sub-steps there, its own settings' choice, by the default `Integrator::Auto`. (The return
-/// within 200 ms is not yet met at defaults: recovery is off by default.)
+/// two sub-steps there, its own settings' choice, by the default `Integrator::Auto`, and
+/// ζ = 1/Δt by default. (Without recovery, 50 of the 117 runs come back within 200 ms.)
 #[test]
 fn default_settings_keep_every_plant() {
-    let outcomes = suite_with(&MODELS, Tuning::Defaults);
+    let outcomes = defaults();
     assert_eq!(outcomes.len(), 117);
     let lost: Vec<String> = outcomes
         .iter()
-        .filter_map(|o| match &o.verdict {
-            Some(v) if v.completed && v.input_violation == 0.0 && v.longest_failure <= 5 => None,
-            Some(v) => Some(format!("{}: {v:?}", o.label())),
-            None => Some(format!(
-                "{} did not start: {:?}",
-                o.label(),
-                o.trace.as_ref().err()
-            )),
-        })
+        .filter(|o| !kept(o))
+        .map(|o| format!("{}: {:?}", o.label(), o.verdict))
         .collect();
     assert!(
         lost.is_empty(),
@@ -72,27 +78,39 @@ fn default_settings_keep_every_plant() {
     );
 }
 
-/// Every tuned run again with recovery off (`Tuning::TunedWithoutRecovery`): recovery is never
-/// worse than none. Where the run without it keeps its plant (finite to the end, the applied
-/// inputs in their boxes, at most 5 failed updates in a row), so does the run with it; where it
-/// meets every criterion, so does the run with it; and after each event the run with recovery is
-/// not worse in both the peak of the delivered ‖F‖ and the time it takes to come back at once.
-/// Two runs trade one for the other: the pushed cart-pole with semi-smooth bounds in single
-/// shooting peaks lower (176 against 664) and is back 4 ms later (11 against 7 ms); the
-/// flagship's torque impulse with closed-form dummies peaks 8 % higher and is back in 0.12 s
-/// against 0.61 s (which misses the 200 ms criterion).
+/// The runs at defaults with `Recovery::ON` that keep their plant but do not come back within
+/// 200 ms: the flagship's torque impulse with dummy-input bounds in multiple shooting, the
+/// dummies as unknowns (back in 0.87 s) and in closed form (0.30 s).
+const SLOW_WITH_RECOVERY_ON: [&str; 2] = [
+    "flagship-torque-impulse-dummy-multiple",
+    "flagship-torque-impulse-dummy-multiple-closed",
+];
+
+/// The defaults with `Recovery::ON` (`Tuning::DefaultsWithRecovery`): every run keeps its plant,
+/// every run but the two of [`SLOW_WITH_RECOVERY_ON`] meets every criterion (115 of 117), and no
+/// run is worse than at defaults without recovery.
 #[test]
-fn recovery_is_never_worse_than_none() {
-    let off = suite_with(&MODELS, Tuning::TunedWithoutRecovery);
-    let on = tuned();
+fn recovery_on_at_defaults_brings_back_all_but_two_and_is_never_worse() {
+    let on = suite_with(&MODELS, Tuning::DefaultsWithRecovery);
+    let mut wrong = worse_than(&on, defaults());
+    for o in &on {
+        let label = o.label();
+        if !kept(o) {
+            wrong.push(format!("{label} lost its plant: {:?}", o.verdict));
+        } else if !o.holds() && !SLOW_WITH_RECOVERY_ON.contains(&label.as_str()) {
+            wrong.push(format!("{label} misses a criterion: {:?}", o.verdict));
+        }
+    }
+    assert!(wrong.is_empty(), "with Recovery::ON:\n{}", wrong.join("\n"));
+}
+
+/// What makes a run with recovery worse than the same run without (`off`): the plant lost only
+/// with recovery, a criterion missed only with it, or after an event both a higher peak of the
+/// delivered ‖F‖ and a later return.
+fn worse_than(on: &[Outcome], off: &[Outcome]) -> Vec<String> {
     assert_eq!(on.len(), off.len());
-    let kept = |o: &Outcome| {
-        o.verdict
-            .as_ref()
-            .is_some_and(|v| v.completed && v.input_violation == 0.0 && v.longest_failure <= 5)
-    };
     let mut worse = Vec::new();
-    for (a, b) in on.iter().zip(&off) {
+    for (a, b) in on.iter().zip(off) {
         assert_eq!(a.label(), b.label());
         if kept(b) && !kept(a) {
             worse.push(format!(
@@ -109,9 +127,8 @@ fn recovery_is_never_worse_than_none() {
         let (Some(va), Some(vb)) = (&a.verdict, &b.verdict) else {
             continue;
         };
+        let back = |e: &Recovered| e.back_after.unwrap_or(f64::INFINITY);
         for (ea, eb) in va.events.iter().zip(&vb.events) {
-            let back =
-                |e: &cgmres_examples::stress::Recovered| e.back_after.unwrap_or(f64::INFINITY);
             let higher = ea.peak > eb.peak * (1.0 + 1e-9);
             let later = back(ea) > back(eb) + 1e-9;
             if higher && later {
@@ -127,6 +144,21 @@ fn recovery_is_never_worse_than_none() {
             }
         }
     }
+    worse
+}
+
+/// Every tuned run again with recovery off (`Tuning::TunedWithoutRecovery`): recovery is never
+/// worse than none. Where the run without it keeps its plant, so does the run with it; where it
+/// meets every criterion, so does the run with it; and after each event the run with recovery is
+/// not worse in both the peak of the delivered ‖F‖ and the time it takes to come back at once.
+/// Two runs trade one for the other: the pushed cart-pole with semi-smooth bounds in single
+/// shooting peaks lower (176 against 664) and is back 4 ms later (11 against 7 ms); the
+/// flagship's torque impulse with closed-form dummies peaks 8 % higher and is back in 0.12 s
+/// against 0.61 s (which misses the 200 ms criterion).
+#[test]
+fn recovery_is_never_worse_than_none() {
+    let off = suite_with(&MODELS, Tuning::TunedWithoutRecovery);
+    let worse = worse_than(tuned(), &off);
     assert!(
         worse.is_empty(),
         "recovery made runs worse:\n{}",

@@ -94,7 +94,7 @@ impl Default for CartPole {
 pub fn settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-6,
         kmax: 10,
         stages: 100,

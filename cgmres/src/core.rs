@@ -10,7 +10,7 @@ use crate::path::{ParameterPath, StatePath};
 use crate::precondition::DummyBlocks;
 use crate::prediction::Predictor;
 use crate::safety::SafetyFilter;
-use crate::settings::{Recovery, Settings};
+use crate::settings::Settings;
 use crate::status::SafetyInfo;
 use alloc::{vec, vec::Vec};
 
@@ -94,12 +94,13 @@ pub(crate) fn shorter_step(
     step: f64,
     error_after: Option<f64>,
     start: f64,
-    recovery: &Recovery,
+    settings: &Settings,
     spent: usize,
     mut error_at: impl FnMut(f64) -> Option<f64>,
 ) -> Option<(f64, f64, usize)> {
-    let full = error_after.filter(|e| *e > 2.0 * start && *e > recovery.threshold)?;
-    let budget = recovery.evaluations.saturating_sub(spent).min(3);
+    let threshold = settings.recovery.threshold;
+    let full = error_after.filter(|e| *e > 2.0 * start && *e > threshold)?;
+    let budget = settings.recovery_evaluations().saturating_sub(spent).min(3);
     if budget == 0 {
         return None;
     }
@@ -130,7 +131,7 @@ pub(crate) struct Start {
 impl Start {
     /// Room for `len` values where recovery is on; none otherwise.
     pub(crate) fn new(len: usize, settings: &Settings) -> Self {
-        let len = if settings.recovery.evaluations > 0 {
+        let len = if settings.recovery_evaluations() > 0 {
             len
         } else {
             0

@@ -131,7 +131,7 @@
 //!     }
 //! }
 //!
-//! let settings = Settings { stages: 20, sampling_time: 1e-2, zeta: 100.0, ..Settings::default() };
+//! let settings = Settings { stages: 20, sampling_time: 1e-2, zeta: Some(100.0), ..Settings::default() };
 //! let mut solver = SingleShooting::new(DoubleIntegrator { q: 1.0, r: 0.1 }, settings)?;
 //! let mut x = [1.0, 0.0];
 //! let init = solver.init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())?;
@@ -280,7 +280,7 @@ pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
 pub use ocp::{Ocp, QuadraticModel};
 pub use reference::{RateLimited, Sampled};
-pub use settings::{HeldInput, InitSettings, Integrator, Prediction, Recovery, Settings};
+pub use settings::{Budget, HeldInput, InitSettings, Integrator, Prediction, Recovery, Settings};
 pub use single_shooting::SingleShooting;
 pub use solver::Solver;
 pub use status::{GmresInfo, InitInfo, SafetyInfo, UpdateInfo};

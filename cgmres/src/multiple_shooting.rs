@@ -392,7 +392,8 @@ impl<O: Ocp> MultipleShooting<O> {
         let r = self.core.settings.recovery;
         let Self { core, res, .. } = self;
         core.path.idle();
-        if !(error > r.threshold && r.evaluations > 0) {
+        let evaluations = core.settings.recovery_evaluations();
+        if !(error > r.threshold && evaluations > 0) {
             return Ok((0, None));
         }
         let h = core.settings.fd_step;
@@ -425,7 +426,7 @@ impl<O: Ocp> MultipleShooting<O> {
             predict: None,
         };
         let start = norm(res);
-        let budget = (r.evaluations, ENOUGH * r.threshold, usize::MAX, 0.0);
+        let budget = (evaluations, ENOUGH * r.threshold, usize::MAX, 0.0);
         let (spent, _) = recover(ocp, nlp, work, &mut at, u, res, start, h, budget);
         // The solution is now made for x.
         path.settle(None, x);
@@ -455,6 +456,17 @@ impl<O: Ocp> MultipleShooting<O> {
             ls,
         };
         let after = pinned_error(ocp, nlp, &at, res, defect_x, defect_l)?;
+        // Recovery lowered single shooting's residual; multiple shooting's own, with the
+        // defects, may not have fallen: a jump of the measured state sits in the first defect,
+        // which the continuation takes away, while Newton at the jumped state can go far (the
+        // pushed cart-pole: 1.0 before, 160–500 after). Then the start is put back, and F_U and
+        // the defects pinned there again (one more evaluation).
+        if after.is_nan() || after > error {
+            self.exchange_start();
+            self.core.start.clear();
+            self.pinned(t, dtau, x)?;
+            return Ok((spent + 4, None));
+        }
         Ok((spent + 3, Some(after)))
     }
 }
@@ -744,7 +756,7 @@ impl<O: Ocp> MultipleShooting<O> {
         let (recovery_evaluations, error_recovered) = self.recover(t, dtau, x, error_before)?;
         // The input the update steps from (`current_input`).
         self.core.keep_current();
-        let decay = 1.0 - h * s.zeta;
+        let decay = 1.0 - h * s.zeta();
         scale(decay, &mut self.defect_x);
         scale(decay, &mut self.defect_l);
         let nx = O::NX;
@@ -821,7 +833,7 @@ impl<O: Ocp> MultipleShooting<O> {
         }
         nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, res_shift)?;
         base.take(nlp);
-        rhs(s.zeta, h, res, res_shift, b);
+        rhs(s.zeta(), h, res, res_shift, b);
         match rows {
             Some(rows) => gather_blocks(rows, b, b_kept),
             None => gather(kept, b, b_kept),
@@ -957,7 +969,7 @@ impl<O: Ocp> MultipleShooting<O> {
                 let solved: f64 = kept.iter().map(|&i| res[i] * res[i]).sum();
                 math::sqrt((start * start - solved).max(0.0))
             };
-            estimated_error(s.zeta, s.sampling_time, gmres, f, rest, b_kept)
+            estimated_error(s.zeta(), s.sampling_time, gmres, f, rest, b_kept)
         } else {
             None
         };
@@ -986,11 +998,10 @@ impl<O: Ocp> MultipleShooting<O> {
             None
         };
         // A step that made the error worse, with a recovery budget left: shorter ones.
-        let r = s.recovery;
         let mut step = step;
         let mut recovery_evaluations = recovery_evaluations;
         let guarded = error_after.filter(|_| guard);
-        let shorter = shorter_step(step, guarded, start, &r, recovery_evaluations, |f| {
+        let shorter = shorter_step(step, guarded, start, &s, recovery_evaluations, |f| {
             error_at(Some(f)).ok()
         });
         if let Some((fraction, error, spent)) = shorter {

@@ -14,7 +14,11 @@ use crate::vector::{advance, norm, quotient};
 /// The recovery's GMRES for `dim` unknowns: `krylov` iterations, or none when recovery is off.
 pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres {
     let r = settings.recovery;
-    let n = if r.evaluations > 0 { dim } else { 0 };
+    let n = if settings.recovery_evaluations() > 0 {
+        dim
+    } else {
+        0
+    };
     MatrixFreeGmres::new(n, r.krylov)
 }
 
@@ -22,7 +26,7 @@ pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres
 /// up to `krylov` iterations in all (0 with recovery off). The solvers size GMRES for them.
 pub(crate) fn continuation_reserve(settings: &Settings) -> usize {
     let r = settings.recovery;
-    if r.evaluations == 0 {
+    if settings.recovery_evaluations() == 0 {
         return 0;
     }
     r.krylov.saturating_sub(settings.kmax)
@@ -41,7 +45,8 @@ pub(crate) fn continuation_more(settings: &Settings, spent: usize, start: f64) -
     if !near {
         return (0, f64::INFINITY);
     }
-    let more = continuation_reserve(settings).min(r.evaluations.saturating_sub(spent));
+    let left = settings.recovery_evaluations().saturating_sub(spent);
+    let more = continuation_reserve(settings).min(left);
     (more, 0.5 * r.threshold / settings.sampling_time)
 }
 

@@ -142,9 +142,12 @@ impl Default for Prediction {
 pub struct Settings {
     /// Δt: the time between two updates, in seconds (> 0). Default 1e-3.
     pub sampling_time: f64,
-    /// ζ: the continuation's stabilisation gain, in 1/s (> 0); F decays like e^(−ζt).
-    /// Default 1000 (about 1/Δt).
-    pub zeta: f64,
+    /// ζ: the continuation's stabilisation gain, in 1/s (> 0); F decays like e^(−ζt). Default
+    /// `None`: ζ = 1/Δt, whatever the sampling time (see [`zeta`](Self::zeta)). Each update
+    /// multiplies F by about 1 − ζΔt to first order, so ζΔt ≥ 2 makes it grow; below 1 it
+    /// converges more slowly and more safely far from the solution (a swing-up).
+    #[cfg_attr(feature = "serde", serde(skip_serializing_if = "Option::is_none"))]
+    pub zeta: Option<f64>,
     /// h: the forward-difference step of the matrix-free products (> 0). Default 1e-8.
     pub fd_step: f64,
     /// kmax: the number of GMRES iterations per update (≥ 1; clipped to the number of unknowns).
@@ -219,8 +222,8 @@ pub struct Settings {
 
 /// Bounded recovery inside `update`, for an update whose starting point has lost track: when
 /// the optimality error of the solution it starts from exceeds `threshold`, the update spends at
-/// most `evaluations` extra residual evaluations, at the measured (t, x), before and after its
-/// continuation step.
+/// most its [`budget`](Self::budget) of extra residual evaluations, at the measured (t, x),
+/// before and after its continuation step.
 ///
 /// - **Newton first.** Damped Newton–GMRES on the single-shooting residual: each direction up to
 ///   `krylov` products (in single shooting inexact: GMRES stops once its model of F is at a
@@ -242,24 +245,30 @@ pub struct Settings {
 ///   sixty-fourth, the lowest kept ([`UpdateInfo::step`]); not in multiple shooting with exact
 ///   log barriers.
 /// - **The corrector** (single shooting): an error after still above the threshold gets what is
-///   left of the budget, Newton at the predicted next time and state ([`UpdateInfo::error_stepped`]
-///   is then the step's own error after, [`UpdateInfo::error_after`] the corrected one).
-/// - **Never worse than the plain step.** Where the plant receives the updated input
-///   ([`HeldInput::Updated`]), an update that recovered at the measured state and ends with an
-///   error after above the threshold, or fails, runs again from the same start as the plain
-///   continuation step (recovery off), and the one with the lower error after is kept
+///   left of the budget, Newton at the predicted next time and state
+///   ([`UpdateInfo::error_stepped`] is then the step's own error after,
+///   [`UpdateInfo::error_after`] the corrected one).
+/// - **Never worse than the plain step.** Multiple shooting puts the recovered inputs and
+///   trajectories back where its own residual, with the defects, did not fall (a jump of the
+///   measured state sits in the first defect, which its continuation takes away). Where the
+///   plant receives the updated input ([`HeldInput::Updated`]), an update that recovered at the
+///   measured state and ends with an error after above the threshold, or fails, runs again from
+///   the same start as the plain continuation step (recovery off), and the one with the lower
+///   error after is kept
 ///   ([`UpdateInfo::recovery_undone`] says when that was the plain one). Where the plant
 ///   receives the input the update started from ([`HeldInput::Current`]) that input is the
 ///   recovered solution's, whose ‖F‖ recovery only lowered; a failed update runs again plain.
 ///
-/// **Choosing it.** Size `evaluations` to the share of the sample the loop can spend (a residual
-/// evaluation costs about one forward and one backward pass over the horizon), and `krylov` to
-/// the number of unknowns where they are few, so that a direction is solved in full. The stress
-/// suite (`examples/stress.rs`) spends 50 evaluations on the cart-pole and hexacopter (1 ms
-/// samples) and 300 with `krylov` = 60 on the flagship (10 ms); its tests check that every run
-/// meets its criteria, and that recovery is never worse than none. BENCHMARKS.md has the costs.
+/// **Choosing it.** [`Recovery::ON`] is the start for a model nobody tuned. Size the
+/// [`budget`](Self::budget) to the share of the sample the loop can spend (a residual
+/// evaluation costs about one forward and one backward pass over the horizon), `krylov` to the
+/// number of unknowns where they are few, so that a direction is solved in full, and the
+/// threshold above the ‖F‖ the loop tracks at. The stress suite (`examples/stress.rs`) spends 50
+/// evaluations on the cart-pole and hexacopter (1 ms samples) and 400 with `krylov` = 60 on the
+/// flagship (10 ms); its tests check that every run meets its criteria, and that recovery is
+/// never worse than none. BENCHMARKS.md has the costs.
 ///
-/// **The worst case is fixed**: at most `evaluations` residual evaluations beyond the update
+/// **The worst case is fixed**: at most the budget's residual evaluations beyond the update
 /// without recovery, plus, where the recovered update is weighed against the plain step, one
 /// plain update more and one evaluation for each error after not measured; in time, GMRES's own
 /// Gram–Schmidt work grows with the square of its iterations on top
@@ -274,9 +283,14 @@ pub struct Settings {
 /// [`UpdateInfo::recovery_undone`]: crate::UpdateInfo::recovery_undone
 ///
 /// ```
-/// use cgmres::{Recovery, Settings};
+/// use cgmres::{Budget, Recovery, Settings};
 /// let s = Settings {
-///     recovery: Recovery { threshold: 1.0, evaluations: 50, krylov: 40, follow_path: true },
+///     recovery: Recovery {
+///         threshold: 1.0,
+///         budget: Budget::Evaluations(50),
+///         krylov: 40,
+///         follow_path: true,
+///     },
 ///     ..Settings::default()
 /// };
 /// assert!(s.validate().is_ok());
@@ -289,8 +303,9 @@ pub struct Recovery {
     /// file +∞ is `null` (JSON has no infinity), and `null` reads back as +∞.
     #[cfg_attr(feature = "serde", serde(with = "infinite_as_null"))]
     pub threshold: f64,
-    /// The budget of extra residual evaluations per update. Default 0 (off).
-    pub evaluations: usize,
+    /// The most extra residual evaluations an update may spend on recovery (see [`Budget`]).
+    /// Default `Budget::Evaluations(0)` (off).
+    pub budget: Budget,
     /// GMRES iterations per Newton direction, and the most a continuation step's GMRES may run
     /// (≥ 1; clipped to the number of unknowns). Default 40.
     pub krylov: usize,
@@ -307,18 +322,61 @@ pub struct Recovery {
     pub follow_path: bool,
 }
 
+/// How many extra residual evaluations an update may spend on recovery ([`Recovery::budget`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum Budget {
+    /// At most this many (0: recovery off).
+    Evaluations(usize),
+    /// At most this many plain updates' worth: m·(kmax + 2) evaluations, so that the worst-case
+    /// update is a known multiple of the nominal one whatever the problem.
+    Updates(usize),
+}
+
+impl Budget {
+    /// The evaluations this budget allows with `kmax` GMRES iterations per update.
+    ///
+    /// ```
+    /// use cgmres::Budget;
+    /// assert_eq!(Budget::Updates(16).evaluations(10), 192);
+    /// assert_eq!(Budget::Evaluations(50).evaluations(10), 50);
+    /// ```
+    pub fn evaluations(self, kmax: usize) -> usize {
+        match self {
+            Budget::Evaluations(n) => n,
+            Budget::Updates(m) => m.saturating_mul(kmax.saturating_add(2)),
+        }
+    }
+}
+
 impl Default for Recovery {
+    /// [`Recovery::OFF`].
     fn default() -> Self {
         Recovery::OFF
     }
 }
 
 impl Recovery {
-    /// No recovery (the default): every update is the plain continuation step, its cost fixed
-    /// at kmax + 2 evaluations of F (one more with `measure_error_after`).
+    /// No recovery (the default): every update is the plain continuation step, its cost fixed at
+    /// kmax + 2 evaluations of F (one more with `measure_error_after`).
     pub const OFF: Recovery = Recovery {
         threshold: f64::INFINITY,
-        evaluations: 0,
+        budget: Budget::Evaluations(0),
+        krylov: 40,
+        follow_path: true,
+    };
+
+    /// Recovery for a model nobody has tuned: above ‖F‖ = 1e-3, at most 16 plain updates' worth
+    /// of evaluations ([`Budget::Updates`]), 40 GMRES iterations per direction, the state path
+    /// followed. With nothing but each problem's Δt, N, T and kmax set and this, every run of the
+    /// stress suite keeps its plant and 115 of 117 come back within 200 ms (50 without
+    /// recovery), and no run is worse than without it (`tests/stress.rs`). It is not the
+    /// default: its threshold is absolute, and a loop whose ‖F‖ stays above it by design (the
+    /// cart-pole example's single shooting holds 0.36) spends the budget at every update (its
+    /// median update 1.5 times, its slowest 1.0 ms of a 1 ms sample).
+    pub const ON: Recovery = Recovery {
+        threshold: 1e-3,
+        budget: Budget::Updates(16),
         krylov: 40,
         follow_path: true,
     };
@@ -328,7 +386,7 @@ impl Default for Settings {
     fn default() -> Self {
         Settings {
             sampling_time: 1e-3,
-            zeta: 1000.0,
+            zeta: None,
             fd_step: 1e-8,
             kmax: 10,
             gmres_tolerance: 0.0,
@@ -345,10 +403,29 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The evaluations recovery may spend per update: [`Recovery::budget`] at this kmax.
+    pub fn recovery_evaluations(&self) -> usize {
+        self.recovery.budget.evaluations(self.kmax)
+    }
+
+    /// ζ in effect: [`zeta`](Self::zeta) where set, 1/Δt otherwise.
+    ///
+    /// ```
+    /// use cgmres::Settings;
+    /// let s = Settings { sampling_time: 0.01, ..Settings::default() };
+    /// assert_eq!(s.zeta(), 100.0);
+    /// assert_eq!(Settings { zeta: Some(50.0), ..s }.zeta(), 50.0);
+    /// ```
+    pub fn zeta(&self) -> f64 {
+        self.zeta.unwrap_or(1.0 / self.sampling_time)
+    }
+
     /// Checks every field; the solver's constructor calls this.
     pub fn validate(&self) -> Result<(), SettingsError> {
         positive("sampling_time", self.sampling_time)?;
-        positive("zeta", self.zeta)?;
+        if let Some(zeta) = self.zeta {
+            positive("zeta", zeta)?;
+        }
         positive("fd_step", self.fd_step)?;
         non_negative("gmres_tolerance", self.gmres_tolerance)?;
         if self.recovery.krylov == 0 {

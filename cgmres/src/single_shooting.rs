@@ -192,7 +192,8 @@ impl<O: Ocp> SingleShooting<O> {
         nlp.residual(ocp, t, dtau, x, u, res)?;
         let error_before = norm(res);
         let r = s.recovery;
-        let recovers = error_before > r.threshold && r.evaluations > 0;
+        let evaluations = s.recovery_evaluations();
+        let recovers = error_before > r.threshold && evaluations > 0;
         let (recovery_evaluations, error_recovered, fraction) = if recovers {
             start.keep(&[u, udot, x_shift, projected]);
             let work = Work {
@@ -201,7 +202,7 @@ impl<O: Ocp> SingleShooting<O> {
                 d: &mut *delta,
                 trial: &mut *u_trial,
             };
-            let budget = (r.evaluations, ENOUGH * r.threshold, FORCING);
+            let budget = (evaluations, ENOUGH * r.threshold, FORCING);
             let (spent, e, fraction) = recover_along(
                 ocp,
                 nlp,
@@ -227,7 +228,7 @@ impl<O: Ocp> SingleShooting<O> {
         advance(x, xdot, h, x_shift);
         advance(u, udot, h, u_shift);
         nlp.residual(ocp, ts, dtau_s, x_shift, u_shift, res_shift)?;
-        rhs(s.zeta, h, res, res_shift, b);
+        rhs(s.zeta(), h, res, res_shift, b);
         // GMRES on A·P⁻¹ where the dummy rows are preconditioned (see `precondition`).
         let precondition = blocks.factor(ocp, nlp, ts, dtau_s, u_shift);
         let mut op = ForwardDifference {
@@ -278,7 +279,7 @@ impl<O: Ocp> SingleShooting<O> {
         })?;
         let mut error_estimate = if step == 1.0 {
             let f = res.iter().copied();
-            estimated_error(s.zeta, s.sampling_time, gmres, f, || 0.0, b)
+            estimated_error(s.zeta(), s.sampling_time, gmres, f, || 0.0, b)
         } else {
             None
         };
@@ -295,7 +296,7 @@ impl<O: Ocp> SingleShooting<O> {
             step,
             error_after,
             start,
-            &r,
+            &s,
             recovery_evaluations,
             |fraction| {
                 stepped(fraction, u_trial);
@@ -321,7 +322,7 @@ impl<O: Ocp> SingleShooting<O> {
         // budget, Newton at the next sample's (t, x), where the new solution will be used.
         let mut error_stepped = None;
         if let Some(stepped_error) = error_after.filter(|e| *e > r.threshold) {
-            let left = r.evaluations.saturating_sub(recovery_evaluations);
+            let left = evaluations.saturating_sub(recovery_evaluations);
             // F at the candidate, where the shorter steps' last evaluation was not of it.
             let (fresh, left) = if current {
                 (true, left)

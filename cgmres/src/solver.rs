@@ -5,7 +5,7 @@ use crate::core::Core;
 use crate::error::Error;
 use crate::layout::Layout;
 use crate::ocp::Ocp;
-use crate::settings::{HeldInput, InitSettings, Settings};
+use crate::settings::{Budget, HeldInput, InitSettings, Settings};
 use crate::status::{InitInfo, SafetyInfo, UpdateInfo};
 
 use crate::clock::{Clock, Stopwatch};
@@ -534,8 +534,8 @@ fn undoing_recovery<S: Solver>(
     let core = solver.core_mut();
     let reach = core.path.reach();
     core.nlp.unrelax();
-    let recovery = core.settings.recovery;
-    core.settings.recovery.evaluations = 0;
+    let (recovery, budget) = (core.settings.recovery, core.settings.recovery_evaluations());
+    core.settings.recovery.budget = Budget::Evaluations(0);
     let plain = attempt(solver, t, x, step);
     solver.core_mut().settings.recovery = recovery;
     let plain_after = match &plain {
@@ -545,7 +545,7 @@ fn undoing_recovery<S: Solver>(
     let plain_merit = plain_after.unwrap_or(f64::INFINITY);
     match (plain, recovered) {
         (Ok(info), recovered) if plain_merit < judged || recovered.is_err() => {
-            let spent = recovered.map_or(recovery.evaluations, |r| r.recovery_evaluations);
+            let spent = recovered.map_or(budget, |r| r.recovery_evaluations);
             let info = UpdateInfo {
                 recovery_evaluations: info.recovery_evaluations + spent,
                 recovery_undone: true,
@@ -566,12 +566,16 @@ fn undoing_recovery<S: Solver>(
 
 /// Whether an update that recovered is weighed against the plain step, by its error after (the
 /// new solution's optimality error at the predicted next state): where the plant receives the
-/// updated input ([`HeldInput::Updated`]), and the update worked at the measured state. Where the plant receives the input the update stepped
-/// from, that is the recovered solution's, whose ‖F‖ recovery only lowers; an update along the
-/// state path works at a point short of the measured state, for a plan over several updates
-/// that the path judges (see `path`). Both stand. (Judged by the larger of the recovered
-/// solution's error and the error after, the flagship's recovery under a torque impulse chose
-/// the plain step where it should not: 6 of its runs on the stress suite lost their return.)
+/// updated input ([`HeldInput::Updated`]), and the update worked at the measured state.
+///
+/// Where the plant receives the input the update stepped from, that is the recovered
+/// solution's, whose ‖F‖ recovery only lowers, and the recovered update stands. Weighed there,
+/// the flagship's torque impulse on the stress suite (the one problem run so) lost its return
+/// within 200 ms in 3 to 6 runs, whether by the error after alone (keeping the recovered input
+/// for the plant), by the larger of it and the recovered error, or only where the error after
+/// exceeded the error before. An update along the state path works at a point short of the
+/// measured state, for a plan over several updates that the path judges (see `path`): it
+/// stands too.
 fn judged_by_after<S: Solver>(solver: &S, info: &UpdateInfo) -> bool {
     solver.settings().prediction.input == HeldInput::Updated
         && !info.state_fraction.is_some_and(|s| s < 1.0)

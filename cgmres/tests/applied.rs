@@ -139,7 +139,7 @@ fn the_current_input_is_the_one_the_prediction_assumed() {
         horizon: Horizon::fixed(0.5),
         recovery: cgmres::Recovery {
             threshold: 1e-3,
-            evaluations: 30,
+            budget: cgmres::Budget::Evaluations(30),
             krylov: 20,
             follow_path: true,
         },

@@ -85,7 +85,9 @@ fn settings(zeta: f64) -> Settings {
         stages: 10,
         horizon: Horizon::fixed(1.0),
         sampling_time: 1e-2,
-        zeta,
+        zeta: Some(zeta),
+        // The plain continuation step this test checks (recovery is on by default).
+        recovery: cgmres::Recovery::OFF,
         ..Settings::default()
     }
 }
@@ -207,7 +209,7 @@ fn a_multiple_shooting_update_that_no_fraction_keeps_inside_runs_relaxed() {
         stages: 20,
         horizon: Horizon::fixed(1.0),
         sampling_time: 1e-2,
-        zeta: 100.0,
+        zeta: Some(100.0),
         ..Settings::default()
     };
     let mut solver = MultipleShooting::new(Auto(Wall { eps: 1e-2 }), settings).unwrap();

@@ -97,6 +97,8 @@ fn check_direction_with<O: Ocp + Clone>(
         horizon: Horizon::fixed(0.8),
         integrator,
         fd_step: 1e-8,
+        // The plain continuation step this test checks (recovery is on by default).
+        recovery: cgmres::Recovery::OFF,
         ..Settings::default()
     };
     let dim = cgmres::SingleShooting::new(ocp.clone(), settings)
@@ -144,7 +146,7 @@ fn check_direction_with<O: Ocp + Clone>(
         nu: dim,
         nx,
     };
-    let dense = full.direction(t, &x0, &z, &xdot, settings.zeta);
+    let dense = full.direction(t, &x0, &z, &xdot, settings.zeta());
 
     let info = solver.update(t, &x0).unwrap();
     let unknowns = match dummies {

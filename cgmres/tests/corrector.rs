@@ -22,7 +22,7 @@ fn settings(threshold: f64, evaluations: usize, input: HeldInput) -> Settings {
         kmax: 2,
         horizon: Horizon::fixed(1.0),
         sampling_time: DT,
-        zeta: 1.0 / DT,
+        zeta: Some(1.0 / DT),
         measure_error_after: true,
         prediction: Prediction {
             integrator: Integrator::Euler,
@@ -30,7 +30,7 @@ fn settings(threshold: f64, evaluations: usize, input: HeldInput) -> Settings {
         },
         recovery: Recovery {
             threshold,
-            evaluations,
+            budget: cgmres::Budget::Evaluations(evaluations),
             krylov: 40,
             follow_path: true,
         },

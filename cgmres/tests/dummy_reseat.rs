@@ -45,7 +45,7 @@ fn recovery_reseats_a_collapsed_dummy() {
     const { assert!(CartPole::NI > 0) };
     let recovery = Recovery {
         threshold: 1e-6,
-        evaluations: 60,
+        budget: cgmres::Budget::Evaluations(60),
         krylov: 25,
         follow_path: true,
     };
@@ -79,7 +79,7 @@ fn recovery_reseats_a_collapsed_dummy() {
 fn only_the_dummies_of_inactive_bounds_are_reseated() {
     let recovery = Recovery {
         threshold: 1e-6,
-        evaluations: 2,
+        budget: cgmres::Budget::Evaluations(2),
         krylov: 25,
         follow_path: true,
     };

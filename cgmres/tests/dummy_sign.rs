@@ -1,13 +1,13 @@
 //! Dummy inputs and their multipliers stay positive. A dummy s and its multiplier μ (μ = r/(2s)
 //! at a solution) that cross zero together reach the mirror branch s < 0, μ < 0: roots of F at
 //! which the bound attracts the input instead of holding it, and which Newton does not leave.
-//! The cart-pole upright, pushed (θ̇ += 1 rad/s in single shooting, 1.5 rad/s in multiple
+//! The cart-pole upright, pushed (θ̇ += 1 rad/s in single shooting, 2.5 rad/s in multiple
 //! shooting): its force saturates at once, and without the guard the continuation step drives
 //! the force bound's dummy and multiplier through zero in the first updates after the push (to
 //! −15 in single shooting), after which the force stayed at its bound while the pole fell
-//! (θ = 4.27, θ̇ = 7 rad/s 0.3 s after the push, ‖F‖ 0.5; in multiple shooting θ = 4.43, ‖F‖
-//! 0.35). With it no dummy or multiplier leaves (0, ∞), in either solver, and the pole is
-//! caught.
+//! (θ = 4.27, θ̇ = 7 rad/s 0.3 s after the push, ‖F‖ 0.5; without it, multiple shooting does
+//! not catch the pole either). With it no dummy or multiplier leaves (0, ∞), in either solver,
+//! and the pole is caught.
 
 use cgmres::sim::rk4_step;
 use cgmres::{
@@ -27,7 +27,7 @@ fn settings() -> Settings {
         },
         recovery: Recovery {
             threshold: 1e-3,
-            evaluations: 50,
+            budget: cgmres::Budget::Evaluations(50),
             krylov: 40,
             // The guard under test: without the state path the push saturates the force.
             follow_path: false,
@@ -103,9 +103,9 @@ fn single_shooting_keeps_dummies_positive() {
 #[test]
 fn multiple_shooting_keeps_dummies_positive() {
     // Multiple shooting takes the push into its first defect, which its continuation takes
-    // away: 1 rad/s does not saturate the force there (at most 9.4 N), 1.5 rad/s does.
+    // away: 1 rad/s does not saturate the force there (at most 9.4 N), 2.5 rad/s does.
     let ms = MultipleShooting::new(CartPole::new(), settings()).unwrap();
-    let (low, force) = pushed(ms, 1.5);
+    let (low, force) = pushed(ms, 2.5);
     assert!(force > 14.9, "the push saturates the force: {force}");
     assert!(low > 0.0, "a dummy or its multiplier reached {low}");
 }

@@ -51,12 +51,24 @@ fn each_bad_setting_is_named() {
         SettingsError::NotPositive { name: n, .. } => assert_eq!(n, name),
         e => panic!("{name}: {e:?}"),
     };
-    positive("zeta", Settings { zeta: 0.0, ..base });
-    positive("zeta", Settings { zeta: -1.0, ..base });
     positive(
         "zeta",
         Settings {
-            zeta: f64::NAN,
+            zeta: Some(0.0),
+            ..base
+        },
+    );
+    positive(
+        "zeta",
+        Settings {
+            zeta: Some(-1.0),
+            ..base
+        },
+    );
+    positive(
+        "zeta",
+        Settings {
+            zeta: Some(f64::NAN),
             ..base
         },
     );
@@ -429,7 +441,12 @@ fn a_prediction_that_blows_up_is_a_non_finite_residual() {
 fn multiple_shooting_rejects_bad_input_and_recovers() {
     use cgmres::MultipleShooting;
     let x = [1.0, 0.0];
-    let mut solver = MultipleShooting::new(lq(), settings()).unwrap();
+    // The plain step: after the bad inputs, the update goes on from where it was.
+    let plain = Settings {
+        recovery: cgmres::Recovery::OFF,
+        ..settings()
+    };
+    let mut solver = MultipleShooting::new(lq(), plain).unwrap();
     assert!(matches!(solver.update(0.0, &x), Err(Error::NotInitialized)));
     assert!(matches!(
         solver.optimality_error(0.0, &x),

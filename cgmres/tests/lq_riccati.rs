@@ -201,7 +201,7 @@ fn continuation_tracks_riccati_in_closed_loop() {
             horizon: Horizon::fixed(t_len),
             integrator: integ,
             sampling_time: dt,
-            zeta: 1000.0,
+            zeta: Some(1000.0),
             kmax: 10,
             ..Settings::default()
         };

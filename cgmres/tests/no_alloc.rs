@@ -76,7 +76,7 @@ fn update_allocates_nothing() {
         horizon: Horizon::fixed(0.5),
         recovery: cgmres::Recovery {
             threshold: 0.0,
-            evaluations: 25,
+            budget: cgmres::Budget::Evaluations(25),
             krylov: 10,
             follow_path: true,
         },
@@ -101,7 +101,7 @@ fn update_allocates_nothing() {
         precondition_dummies: true,
         recovery: cgmres::Recovery {
             threshold: 0.0,
-            evaluations: 25,
+            budget: cgmres::Budget::Evaluations(25),
             krylov: 10,
             follow_path: true,
         },
@@ -180,10 +180,10 @@ fn a_shortened_step_allocates_nothing() {
     let settings = |threshold| Settings {
         stages: 10,
         horizon: Horizon::fixed(1.0),
-        zeta: 5000.0,
+        zeta: Some(5000.0),
         recovery: Recovery {
             threshold,
-            evaluations: 3,
+            budget: cgmres::Budget::Evaluations(3),
             ..Recovery::default()
         },
         ..Settings::default()
@@ -212,7 +212,7 @@ fn an_extended_continuation_allocates_nothing() {
         horizon: Horizon::fixed(1.0),
         recovery: Recovery {
             threshold,
-            evaluations: 20,
+            budget: cgmres::Budget::Evaluations(20),
             krylov: 40,
             follow_path: true,
         },
@@ -246,7 +246,7 @@ fn a_corrected_update_allocates_nothing() {
         },
         recovery: Recovery {
             threshold,
-            evaluations: 20,
+            budget: cgmres::Budget::Evaluations(20),
             krylov: 40,
             follow_path: true,
         },
@@ -264,8 +264,9 @@ fn a_corrected_update_allocates_nothing() {
 /// An update that follows the state path (recovery at the pushed state does not halve ‖F‖, so
 /// U is restored and the update works a quarter of the way there, see `tests/state_path.rs`)
 /// allocates nothing: the pushed cart-pole with a dummy-input force bound in single shooting.
-/// Nor does an update whose recovery is weighed against the plain step and undone (the plant
-/// receiving the updated input): the same push in multiple shooting.
+/// Nor does an update whose recovery is put back (the same push in multiple shooting), or
+/// weighed against the plain step run beside it (single shooting without the path, the plant
+/// receiving the updated input).
 #[test]
 fn an_update_along_the_state_path_or_undone_allocates_nothing() {
     use cgmres::{InitSettings, MultipleShooting, Recovery, SingleShooting, Solver, UpdateInfo};
@@ -292,7 +293,7 @@ fn an_update_along_the_state_path_or_undone_allocates_nothing() {
         horizon: Horizon::fixed(1.0),
         recovery: Recovery {
             threshold: 1e-3,
-            evaluations: 50,
+            budget: cgmres::Budget::Evaluations(50),
             krylov: 40,
             follow_path: true,
         },
@@ -307,10 +308,29 @@ fn an_update_along_the_state_path_or_undone_allocates_nothing() {
         prediction: Prediction::holding(HeldInput::Updated),
         ..settings
     };
-    let undone = |info: &UpdateInfo| info.recovery_undone;
+    // Multiple shooting's recovery, which does not lower its own residual here (the push is in
+    // its first defect), is put back.
+    let put_back =
+        |info: &UpdateInfo| info.recovery_evaluations > 0 && info.error_recovered.is_none();
     pushed(
         MultipleShooting::new(CartPole::new(), updated).unwrap(),
-        undone,
+        put_back,
+    );
+    let direct = Settings {
+        recovery: Recovery {
+            follow_path: false,
+            ..settings.recovery
+        },
+        ..updated
+    };
+    // Without the path, single shooting's recovery at the pushed state ends far above the
+    // threshold: the plain step runs beside it from the same start, and the lower stands.
+    let weighed = |info: &UpdateInfo| {
+        info.error_recovered.is_some() && info.error_after.is_some_and(|e| e > 1e-3)
+    };
+    pushed(
+        SingleShooting::new(CartPole::new(), direct).unwrap(),
+        weighed,
     );
 }
 

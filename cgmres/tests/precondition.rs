@@ -38,6 +38,8 @@ fn settings(precondition_dummies: bool) -> Settings {
         kmax: 5,
         horizon: Horizon::fixed(1.5),
         precondition_dummies,
+        // The plain continuation step this test checks (recovery is on by default).
+        recovery: cgmres::Recovery::OFF,
         ..Settings::default()
     }
 }

@@ -47,10 +47,12 @@ fn euler(x: &[f64], u: f64) -> [f64; 2] {
 fn settings(prediction: Prediction) -> Settings {
     Settings {
         sampling_time: DT,
-        zeta: 50.0,
+        zeta: Some(50.0),
         stages: 10,
         horizon: Horizon::fixed(0.5),
         prediction,
+        // The plain continuation step this test checks (recovery is on by default).
+        recovery: cgmres::Recovery::OFF,
         ..Settings::default()
     }
 }

@@ -45,7 +45,7 @@ fn run_with<S: Solver<Problem = Tracker>>(
         .init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())
         .unwrap();
     let (mut before, mut after, mut input, mut later) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
-    let budget = solver.settings().recovery.evaluations;
+    let budget = solver.settings().recovery_evaluations();
     for k in 0..4000 {
         let t = k as f64 * 1e-3;
         let target = if t >= 1.0 { 1.0 } else { 0.0 };
@@ -101,12 +101,13 @@ fn bounded_recovery_pulls_a_stepped_setpoint_back() {
         horizon: Horizon::fixed(1.0),
         kmax: 5,
         follow_parameters: false,
+        recovery: Recovery::OFF,
         ..Settings::default()
     };
     let recovering = Settings {
         recovery: Recovery {
             threshold: 1e-2,
-            evaluations: 50,
+            budget: cgmres::Budget::Evaluations(50),
             krylov: 40,
             follow_path: true,
         },

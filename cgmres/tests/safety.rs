@@ -42,6 +42,8 @@ fn settings(integrator: Integrator) -> Settings {
             integrator,
             input: HeldInput::Current,
         },
+        // The plain continuation step this test checks (recovery is on by default).
+        recovery: cgmres::Recovery::OFF,
         ..Settings::default()
     }
 }

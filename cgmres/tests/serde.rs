@@ -23,7 +23,7 @@ fn settings_round_trip_through_toml() {
     let config = Config {
         solver: Settings {
             sampling_time: 2e-3,
-            zeta: 500.0,
+            zeta: Some(500.0),
             kmax: 7,
             stages: 40,
             horizon: Horizon::growing(1.5, 2.0),
@@ -31,7 +31,7 @@ fn settings_round_trip_through_toml() {
             measure_error_after: false,
             recovery: Recovery {
                 threshold: 0.5,
-                evaluations: 30,
+                budget: cgmres::Budget::Evaluations(30),
                 krylov: 12,
                 follow_path: true,
             },

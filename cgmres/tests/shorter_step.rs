@@ -18,11 +18,11 @@ fn settings(threshold: f64, evaluations: usize) -> Settings {
         kmax: 10,
         horizon: Horizon::fixed(1.0),
         sampling_time: 1e-3,
-        zeta: 5000.0,
+        zeta: Some(5000.0),
         measure_error_after: true,
         recovery: Recovery {
             threshold,
-            evaluations,
+            budget: cgmres::Budget::Evaluations(evaluations),
             ..Recovery::default()
         },
         ..Settings::default()

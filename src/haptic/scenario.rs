@@ -131,7 +131,7 @@ impl Controller {
     pub fn settings(&self) -> Settings {
         Settings {
             sampling_time: self.sampling_time,
-            zeta: 1.0 / self.sampling_time,
+            zeta: None,
             fd_step: 1e-8,
             kmax: self.kmax,
             stages: self.stages,

@@ -115,7 +115,7 @@ chain!(
 pub fn settings() -> Settings {
     Settings {
         sampling_time: 5e-3,
-        zeta: 200.0,
+        zeta: Some(200.0),
         kmax: 10,
         stages: 20,
         horizon: Horizon::fixed(1.0),

@@ -64,7 +64,7 @@ impl MobileRobot {
 pub fn example_settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
-        zeta: 1000.0,
+        zeta: Some(1000.0),
         fd_step: 1e-8,
         kmax: 10,
         stages: 50,

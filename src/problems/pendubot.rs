@@ -115,7 +115,7 @@ impl Pendubot {
 pub fn swing_up_settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
-        zeta: 300.0,
+        zeta: Some(300.0),
         fd_step: 1e-8,
         kmax: 5,
         stages: 50,

@@ -185,21 +185,20 @@ pub struct Setup {
 /// the budget is about 9 % and 23 % of the sample.
 pub const RECOVERY: Recovery = Recovery {
     threshold: 1e-3,
-    evaluations: 50,
+    budget: cgmres::Budget::Evaluations(50),
     krylov: 40,
     follow_path: true,
 };
 
-/// The flagship's: [`RECOVERY`] with a budget of the same share of its sample, and Newton
-/// directions solved in full. Its sample is 10 ms and its F (N = 10, RK4 with two sub-steps)
-/// about 4.6 µs, so 300 evaluations are about 14 % of the sample, where 50 were 2.3 %; with its
-/// gain bounds as dummy inputs it has 60 unknowns (10 stages of two gain rates, two dummy
-/// inputs and two multipliers), so 60 GMRES iterations solve a direction exactly. (With 50
-/// evaluations and 40 iterations, the dummy-bounded runs came back in 0.53–0.55 s; with 300
-/// and 40, single shooting and closed-form dummies in 90 and 100 ms, dummies as unknowns in
-/// multiple shooting in 260 ms; with 300 and 60, all three in 80–90 ms.)
+/// The flagship's: [`RECOVERY`] with a larger budget and Newton directions solved in full. Its
+/// sample is 10 ms and its F (N = 10, RK4 with two sub-steps) about 4.6 µs, so 400 evaluations
+/// are about 18 % of the sample; with its gain bounds as dummy inputs it has 60 unknowns (10
+/// stages of two gain rates, two dummy inputs and two multipliers), so 60 GMRES iterations solve
+/// a direction exactly. With 200 or 300 evaluations the dummy-bounded torque impulse in multiple
+/// shooting comes back in 0.29–0.31 s, with 600 the barrier-bounded one in single shooting in
+/// 0.41 s; with 400 every run within 200 ms.
 pub const FLAGSHIP_RECOVERY: Recovery = Recovery {
-    evaluations: 300,
+    budget: cgmres::Budget::Evaluations(400),
     krylov: 60,
     ..RECOVERY
 };
@@ -607,6 +606,8 @@ pub enum Tuning {
     Defaults,
     /// [`Tuning::Tuned`] with recovery off (`Recovery::OFF`): what recovery is measured against.
     TunedWithoutRecovery,
+    /// [`Tuning::Defaults`] with [`Recovery::ON`], the recovery for a model nobody tuned.
+    DefaultsWithRecovery,
 }
 
 fn run_both<O: StressModel>(
@@ -634,13 +635,20 @@ fn run_both<O: StressModel>(
             },
             setup.clone(),
         ),
-        Tuning::Defaults => {
+        Tuning::Defaults | Tuning::DefaultsWithRecovery => {
             let defaults = Settings {
                 sampling_time: settings.sampling_time,
                 stages: settings.stages,
                 horizon: settings.horizon,
                 kmax: settings.kmax,
                 ..Settings::default()
+            };
+            let defaults = match tuning {
+                Tuning::Defaults => defaults,
+                _ => Settings {
+                    recovery: Recovery::ON,
+                    ..defaults
+                },
             };
             (defaults, setup.clone())
         }
