@@ -142,7 +142,7 @@ fn bounded_recovery_pulls_a_stepped_setpoint_back() {
             "{name}: {without:?} {with:?}"
         );
         assert!((with.4 - 1.0).abs() < 0.01, "{name}: {with:?}");
-        // Without recovery the plant has not settled by the end (what the README says).
+        // Without recovery the plant has not settled by the end.
         assert!((without.4 - 1.0).abs() > 0.05, "{name}: {without:?}");
     }
 }
