@@ -8,15 +8,17 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use cgmres::sim::{simulate, ClosedLoop, Log};
-use cgmres::{Dummies, Horizon, InitSettings, Ocp, Settings, SingleShooting, Solver};
+use cgmres::sim::{rk4_step, simulate, ClosedLoop, Log};
+use cgmres::{
+    Dummies, Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver,
+};
 use cgmres_examples::problems::cartpole::{
     multiple_shooting_settings, single_shooting_settings, CartPole, DerivedCartPole,
 };
 use cgmres_examples::problems::hexacopter::{self, hexacopter};
 use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
 use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
-use cgmres_examples::report::{multiple_shooting_run, update_times};
+use cgmres_examples::report::multiple_shooting_run;
 
 fn measuring() -> bool {
     std::env::args().any(|a| a == "--bench")
@@ -48,12 +50,23 @@ fn spin(n: usize, length: Duration) -> (f64, f64, f64) {
 }
 
 fn row(name: &str, log: &Log) {
-    let (med, p99, max) = update_times(log);
-    let mean = log.update_time.iter().sum::<f64>() * 1e6 / log.len().max(1) as f64;
-    let (smed, sp99, smax) = spin(log.len().max(1), Duration::from_secs_f64(med * 1e-6));
+    row_of(name, &log.update_time);
+}
+
+/// Prints one closed loop's update times (`times`, seconds, one per update).
+fn row_of(name: &str, times: &[f64]) {
+    let mut v: Vec<f64> = times.iter().map(|s| s * 1e6).collect();
+    v.sort_by(|a, b| a.total_cmp(b));
+    let at = |q: f64| v.get(((v.len().max(1) - 1) as f64 * q).round() as usize);
+    let (med, p99, max) = match (at(0.5), at(0.99), v.last()) {
+        (Some(&a), Some(&b), Some(&c)) => (a, b, c),
+        _ => (f64::NAN, f64::NAN, f64::NAN),
+    };
+    let mean = times.iter().sum::<f64>() * 1e6 / times.len().max(1) as f64;
+    let (smed, sp99, smax) = spin(times.len().max(1), Duration::from_secs_f64(med * 1e-6));
     println!(
         "{name:<38} {:6} updates: median {med:7.1} µs, mean {mean:7.1}, p99 {p99:7.1} ({:.2}×), max {max:8.1} ({:.1}×); spin of the median: p99 {:.2}×, max {:.1}×",
-        log.len(),
+        times.len(),
         p99 / med,
         max / med,
         sp99 / smed,
@@ -163,7 +176,13 @@ fn main() {
 }
 
 /// One of the reference implementation's loops, multiple shooting at its settings (kmax, N and
-/// the horizon given; ζ = 1000, h = 1e-8, no error measured after the update) from (x0, guess).
+/// the horizon given; ζ = 1000, h = 1e-8, no error measured after the update) from (x0, guess),
+/// in the reference's convention: the solver predicts the next state with the input it stepped
+/// from (the default prediction), and the plant receives the updated solution's first input
+/// (`Solver::input`), as the reference's programs apply it. `sim::simulate` applies the input
+/// the prediction assumes (`Solver::applied_input`), which cannot express this mix; under
+/// either consistent convention the cart-pole and pendubot loops here stop with a non-finite
+/// residual within 1.4 s.
 fn reference_loop<O: Ocp + Clone>(
     name: &str,
     model: &O,
@@ -181,8 +200,34 @@ fn reference_loop<O: Ocp + Clone>(
         measure_error_after: false,
         ..Settings::default()
     };
-    let log = multiple_shooting_run(model, settings, dummies, x0, guess, duration());
-    row(&format!("{name}, the reference's loop"), &stopped(log));
+    let mut solver = MultipleShooting::new(model.clone(), settings).unwrap();
+    solver.set_dummies(dummies);
+    let init = solver
+        .init_zero_horizon(0.0, x0, guess, &InitSettings::default())
+        .unwrap();
+    assert!(init.converged, "{name}: {init:?}");
+    let dt = settings.sampling_time;
+    let steps = (duration() / dt).round() as usize;
+    let (mut x, mut u) = (x0.to_vec(), vec![0.0; O::NU]);
+    let mut work = vec![0.0; 5 * O::NX];
+    let mut times = Vec::with_capacity(steps);
+    let mut f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let h = dt / 10.0;
+    for k in 0..steps {
+        let t = k as f64 * dt;
+        match solver.update(t, &x) {
+            Ok(info) => times.push(info.elapsed.as_secs_f64()),
+            Err(e) => {
+                println!("(stopped at t = {t}: {e})");
+                break;
+            }
+        }
+        u.copy_from_slice(solver.input());
+        for j in 0..10 {
+            rk4_step(&mut f, t + j as f64 * h, h, &mut x, &u, &mut work);
+        }
+    }
+    row_of(&format!("{name}, the reference's loop"), &times);
 }
 
 /// The log of a run that started, saying where it stopped if it did.
