@@ -159,12 +159,12 @@ impl Start {
 
     /// Exchanges what was kept with `parts` (as given to [`keep`](Self::keep)); false (nothing
     /// exchanged) where nothing was kept this update.
-    pub(crate) fn exchange(&mut self, parts: &mut [&mut [f64]]) -> bool {
+    pub(crate) fn exchange<'a>(&mut self, parts: impl IntoIterator<Item = &'a mut [f64]>) -> bool {
         if !self.kept {
             return false;
         }
         let mut at = 0;
-        for p in parts.iter_mut() {
+        for p in parts {
             let n = p.len();
             p.swap_with_slice(&mut self.values[at..at + n]);
             at += n;
@@ -343,6 +343,25 @@ impl<O: Ocp> Core<O> {
     pub(crate) fn keep_current(&mut self) {
         let nu = O::NU;
         project(&self.ocp, &self.u, &mut self.projected[nu..]);
+    }
+
+    /// Exchanges U, U̇, the solver's predicted next state `x_shift`, the projected inputs and the
+    /// solver's `rest` with what the update kept as its recovery began (see [`Start`]), in the
+    /// order the solver kept them; false where nothing was kept.
+    pub(crate) fn exchange_start<const N: usize>(
+        &mut self,
+        x_shift: &mut [f64],
+        rest: [&mut [f64]; N],
+    ) -> bool {
+        let Core {
+            u,
+            udot,
+            projected,
+            start,
+            ..
+        } = self;
+        let shared = [&mut u[..], &mut udot[..], x_shift, &mut projected[..]];
+        start.exchange(shared.into_iter().chain(rest))
     }
 
     /// The current input (see `Solver::current_input`).

@@ -498,18 +498,13 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     }
 
     fn exchange_start(&mut self) -> bool {
-        let Core {
-            u,
-            udot,
-            projected,
-            start,
-            ..
-        } = &mut self.core;
-        let (xs, ls) = (&mut self.xs[..], &mut self.ls[..]);
-        let (xs_dot, ls_dot) = (&mut self.xs_dot[..], &mut self.ls_dot[..]);
-        let x_shift = &mut self.x_shift[..];
-        let parts = &mut [u, udot, x_shift, projected, xs, ls, xs_dot, ls_dot];
-        let exchanged = start.exchange(parts);
+        let rest = [
+            &mut self.xs[..],
+            &mut self.ls[..],
+            &mut self.xs_dot[..],
+            &mut self.ls_dot[..],
+        ];
+        let exchanged = self.core.exchange_start(&mut self.x_shift, rest);
         // Both the start and a finished update hold trajectories.
         self.trajectories |= exchanged;
         exchanged

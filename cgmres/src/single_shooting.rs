@@ -124,14 +124,7 @@ impl<O: Ocp> Solver for SingleShooting<O> {
     }
 
     fn exchange_start(&mut self) -> bool {
-        let Core {
-            u,
-            udot,
-            projected,
-            start,
-            ..
-        } = &mut self.core;
-        start.exchange(&mut [u, udot, &mut self.x_shift, projected])
+        self.core.exchange_start(&mut self.x_shift, [])
     }
 
     fn predicted_states(&self) -> &[f64] {
