@@ -553,10 +553,10 @@ fn undoing_recovery<S: Solver>(
             };
             (Ok(info), plain_after)
         }
-        // Both failed (or the plain one alone): the recovered solution is kept, as an update
-        // that fails after its recovery keeps it.
+        // The plain step did no better, or failed: the recovered update stands and is
+        // exchanged back (where both failed, the recovered solution is kept, as an update that
+        // fails after its recovery keeps it).
         (_, recovered) => {
-            // The recovered update stands: it is exchanged back.
             solver.exchange_start();
             solver.core_mut().path.set_reach(reach);
             (recovered, after)
