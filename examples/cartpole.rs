@@ -30,6 +30,10 @@ struct Args {
     /// Simulated time, s.
     #[arg(long, default_value_t = 10.0)]
     duration: f64,
+    /// Run both solvers with `Recovery::ON` (the recovery for a model nobody tuned), to see what
+    /// it costs a loop that holds ‖F‖ above its threshold.
+    #[arg(long)]
+    recovery_on: bool,
 }
 
 fn main() -> ExitCode {
@@ -48,14 +52,22 @@ fn run(args: &Args) -> Result<bool, String> {
     let init = InitSettings::default();
     let e = |e: cgmres::Error| e.to_string();
 
-    let single_settings = single_shooting_settings();
+    let with_recovery = |s: cgmres::Settings| cgmres::Settings {
+        recovery: if args.recovery_on {
+            cgmres::Recovery::ON
+        } else {
+            s.recovery
+        },
+        ..s
+    };
+    let single_settings = with_recovery(single_shooting_settings());
     let mut single = SingleShooting::new(model.clone(), single_settings).map_err(e)?;
     single
         .init_zero_horizon(0.0, &x0, &[0.01], &init)
         .map_err(e)?;
     let single_log = simulate(&mut single, plant, 0.0, &x0, &config, |_, _, _| {});
 
-    let multiple_settings = multiple_shooting_settings();
+    let multiple_settings = with_recovery(multiple_shooting_settings());
     let mut multiple = MultipleShooting::new(model.clone(), multiple_settings).map_err(e)?;
     multiple
         .init_zero_horizon(0.0, &x0, &[0.01], &init)

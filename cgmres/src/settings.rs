@@ -373,7 +373,8 @@ impl Recovery {
     /// recovery), and no run is worse than without it (`tests/stress.rs`). It is not the
     /// default: its threshold is absolute, and a loop whose ‖F‖ stays above it by design (the
     /// cart-pole example's single shooting holds 0.36) spends the budget at every update (its
-    /// median update 1.5 times, its slowest 1.0 ms of a 1 ms sample).
+    /// median update 1.5 times, its slowest 1.0–1.1 ms of a 1 ms sample:
+    /// `cargo run --release --example cartpole -- --recovery-on`; BENCHMARKS.md).
     pub const ON: Recovery = Recovery {
         threshold: 1e-3,
         budget: Budget::Updates(16),
