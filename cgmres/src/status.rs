@@ -73,16 +73,21 @@ pub struct UpdateInfo {
     pub recovery_evaluations: usize,
     /// ‖F‖ after recovery, where the update recovered (the continuation then starts from it).
     /// Where [`state_fraction`](Self::state_fraction) is below 1, at that point of the path.
+    /// `None` where it did not recover, where multiple shooting put the recovery back (its own
+    /// residual, with the defects, did not fall; [`recovery_evaluations`] still counts what it
+    /// spent), or where the plain step replaced it ([`recovery_undone`](Self::recovery_undone)).
+    ///
+    /// [`recovery_evaluations`]: Self::recovery_evaluations
     pub error_recovered: Option<f64>,
-    /// Where the update recovered along the state path (a recovery budget of at least 3, a
-    /// solution made for a known state, the last update's prediction or the initialiser's, and
+    /// Where the update recovered along the state path (single shooting; a recovery budget of at
+    /// least 3, a solution made for a known state, the last update's prediction or the initialiser's, and
     /// a measured state away from it): the fraction s of the way from that state x₀ to the
     /// measured x at which the update worked, at x₀ + s·(x − x₀). 1 where recovery at x itself
     /// at least halved ‖F‖ (or reached its goal), or where U was no nearer optimal at x₀ (a
     /// changed parameter, not the state's jump, is then what Newton could not cross); otherwise
     /// U is restored and the point retreats to a quarter of the way (down to 1/64), and each
-    /// update that halves ‖F‖ at its point tries twice as far the next time. The new solution and its prediction are then for
-    /// that point: the plan follows a state the solution could not reach at once (the pushed
+    /// update that halves ‖F‖ at its point tries twice as far the next time. The new solution
+    /// and its prediction are then for that point: the plan follows a state the solution could not reach at once (the pushed
     /// cart-pole with dummy-input bounds, where Newton at the measured state stalled with the
     /// force at the wrong bound) over a few updates. `None` where the update did not follow the
     /// path.
