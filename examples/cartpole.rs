@@ -30,10 +30,11 @@ struct Args {
     /// Simulated time, s.
     #[arg(long, default_value_t = 10.0)]
     duration: f64,
-    /// Run both solvers with `Recovery::ON` (the recovery for a model nobody tuned), to see what
-    /// it costs a loop that holds ‖F‖ above its threshold.
+    /// Run both solvers with the prediction and recovery at their defaults (RK4 over the
+    /// sample, `Recovery::ON`) instead of the reference implementation's (Euler, none), to see
+    /// what they cost and give a loop that holds ‖F‖ above the recovery threshold.
     #[arg(long)]
-    recovery_on: bool,
+    defaults: bool,
 }
 
 fn main() -> ExitCode {
@@ -52,22 +53,22 @@ fn run(args: &Args) -> Result<bool, String> {
     let init = InitSettings::default();
     let e = |e: cgmres::Error| e.to_string();
 
-    let with_recovery = |s: cgmres::Settings| cgmres::Settings {
-        recovery: if args.recovery_on {
-            cgmres::Recovery::ON
-        } else {
-            s.recovery
+    let with_defaults = |s: cgmres::Settings| match args.defaults {
+        true => cgmres::Settings {
+            prediction: cgmres::Prediction::default(),
+            recovery: cgmres::Recovery::default(),
+            ..s
         },
-        ..s
+        false => s,
     };
-    let single_settings = with_recovery(single_shooting_settings());
+    let single_settings = with_defaults(single_shooting_settings());
     let mut single = SingleShooting::new(model.clone(), single_settings).map_err(e)?;
     single
         .init_zero_horizon(0.0, &x0, &[0.01], &init)
         .map_err(e)?;
     let single_log = simulate(&mut single, plant, 0.0, &x0, &config, |_, _, _| {});
 
-    let multiple_settings = with_recovery(multiple_shooting_settings());
+    let multiple_settings = with_defaults(multiple_shooting_settings());
     let mut multiple = MultipleShooting::new(model.clone(), multiple_settings).map_err(e)?;
     multiple
         .init_zero_horizon(0.0, &x0, &[0.01], &init)

@@ -48,6 +48,10 @@ struct Args {
     /// With `Settings::precondition_dummies` on.
     #[arg(long)]
     precondition: bool,
+    /// With the prediction and recovery at their defaults (RK4 over the sample,
+    /// `Recovery::ON`) instead of the reference implementation's (Euler, none).
+    #[arg(long)]
+    defaults: bool,
 }
 
 /// After the warm-up: `updates` updates from t0, then `residuals` evaluations of F at the
@@ -98,10 +102,20 @@ fn multiple<O: Ocp + Clone>(
 
 fn main() {
     let args = Args::parse();
-    let quiet = |s: Settings| Settings {
-        measure_error_after: false,
-        precondition_dummies: args.precondition,
-        ..s
+    let quiet = |s: Settings| {
+        let s = Settings {
+            measure_error_after: false,
+            precondition_dummies: args.precondition,
+            ..s
+        };
+        match args.defaults {
+            true => Settings {
+                prediction: Default::default(),
+                recovery: Default::default(),
+                ..s
+            },
+            false => s,
+        }
     };
     let xc = [0.1, 0.5, 0.0, 0.0];
     let xq = [0.0; 12];

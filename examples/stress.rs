@@ -25,6 +25,10 @@ struct Args {
     /// else default), as a new user starts.
     #[arg(long)]
     defaults: bool,
+    /// With `--defaults`: recovery off (`Recovery::OFF`), to see what the default recovery
+    /// does.
+    #[arg(long)]
+    recovery_off: bool,
 }
 
 fn main() -> ExitCode {
@@ -33,7 +37,9 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<bool, String> {
     let models: Vec<&str> = args.models.iter().map(String::as_str).collect();
-    let tuning = if args.defaults {
+    let tuning = if args.defaults && args.recovery_off {
+        stress::Tuning::DefaultsWithoutRecovery
+    } else if args.defaults {
         stress::Tuning::Defaults
     } else {
         stress::Tuning::Tuned

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Instructions per update and per residual evaluation F of one of the benchmark's cases, and
 # update / ((kmax + 2)·F), counted by callgrind (repeatable on a busy machine, unlike times).
-# Usage: scripts/count-instructions.sh CASE [EVALS] [BINARY]   (PRECONDITION=1: dummies preconditioned)
+# Usage: scripts/count-instructions.sh CASE [EVALS] [BINARY]   (PRECONDITION=1: dummies preconditioned;
+#   DEFAULTS=1: the prediction and recovery at their defaults)
 #   CASE: cartpole-ss, cartpole-ms, hexacopter-ms, hexacopter-ms-closed, pendubot-ms,
 #   mobile-robot; EVALS: kmax + 2 of the case (default 12); BINARY: an instructions example
 #   built elsewhere (to compare two builds), by default this tree's.
@@ -14,7 +15,7 @@ if [ -z "$bin" ]; then
     bin=target/release/examples/instructions
 fi
 count() {
-    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" "$case" ${PRECONDITION:+--precondition} "$@" 2>&1 |
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bin" "$case" ${PRECONDITION:+--precondition} ${DEFAULTS:+--defaults} "$@" 2>&1 |
         awk '/refs:/ { gsub(",", "", $NF); print $NF }'
 }
 n=1000

@@ -1,9 +1,10 @@
 //! The prediction of the next state in closed loop: single shooting over the horizon of an
 //! unstable plant amplifies its error. On the cart-pole balancing after a 1 m setpoint step
 //! (T = 1 s, N = 50, kmax = 10), the plant receiving the updated, projected input: with the
-//! default prediction (Euler, current input) ‖F‖ at the start of each update is far above the
-//! `error_after` the update before measured at its predicted state; with RK4 and the updated
-//! input the two are close, and the measured state is close to where the update predicted it.
+//! reference implementation's prediction (Euler, current input) ‖F‖ at the start of each update
+//! is far above the `error_after` the update before measured at its predicted state; with RK4
+//! and the updated input the two are close, and the measured state is close to where the update
+//! predicted it.
 
 use cgmres::sim::rk4_step;
 use cgmres::{
@@ -75,7 +76,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 #[test]
 fn single_shooting_needs_the_prediction_of_the_input_the_plant_receives() {
-    let default = closed_loop(Prediction::default());
+    let default = closed_loop(Prediction::EULER);
     let exact = closed_loop(Prediction {
         integrator: Integrator::Rk4 { substeps: 1 },
         input: HeldInput::Updated,

@@ -43,10 +43,16 @@ fn every_stress_run_meets_its_criteria() {
     );
 }
 
-/// The suite at defaults (recovery off), run once for the tests that read it.
+/// The suite at defaults (`Tuning::Defaults`), run once for the tests that read it.
 fn defaults() -> &'static [Outcome] {
     static DEFAULTS: OnceLock<Vec<Outcome>> = OnceLock::new();
     DEFAULTS.get_or_init(|| suite_with(&MODELS, Tuning::Defaults))
+}
+
+/// The suite at defaults with recovery off (`Tuning::DefaultsWithoutRecovery`), run once.
+fn defaults_without_recovery() -> &'static [Outcome] {
+    static OFF: OnceLock<Vec<Outcome>> = OnceLock::new();
+    OFF.get_or_init(|| suite_with(&MODELS, Tuning::DefaultsWithoutRecovery))
 }
 
 /// Whether a run kept its plant: finite to the end, the applied inputs in their boxes, at most 5
@@ -57,56 +63,43 @@ fn kept(o: &Outcome) -> bool {
         .is_some_and(|v| v.completed && v.input_violation == 0.0 && v.longest_failure <= 5)
 }
 
-/// The suite again with only each problem's sampling time, stages, horizon and kmax set
-/// (`Tuning::Defaults`), as a new user starts: every run keeps its plant. The flagship, whose
-/// 426 rad/s torque-sensor mode explicit Euler cannot integrate over 10 ms stages, runs RK4 with
-/// two sub-steps there, its own settings' choice, by the default `Integrator::Auto`, and
-/// ζ = 1/Δt by default. (Without recovery, 50 of the 117 runs come back within 200 ms.)
-#[test]
-fn default_settings_keep_every_plant() {
-    let outcomes = defaults();
-    assert_eq!(outcomes.len(), 117);
-    let lost: Vec<String> = outcomes
-        .iter()
-        .filter(|o| !kept(o))
-        .map(|o| format!("{}: {:?}", o.label(), o.verdict))
-        .collect();
-    assert!(
-        lost.is_empty(),
-        "runs that lost their plant:\n{}",
-        lost.join("\n")
-    );
-}
-
-/// The runs at defaults with `Recovery::ON` that keep their plant but do not come back within
-/// 200 ms: the flagship's torque impulse with dummy-input bounds in multiple shooting, the
-/// dummies as unknowns (back in 0.87 s) and in closed form (0.30 s).
-const SLOW_WITH_RECOVERY_ON: [&str; 2] = [
+/// The runs at defaults that keep their plant but do not come back within 200 ms: the
+/// flagship's torque impulse with dummy-input bounds, in single shooting (back in 1.92 s) and
+/// in multiple shooting with the dummies as unknowns (0.99 s). Both track at ‖F‖ near the
+/// recovery threshold before the impulse, recovery spending its budget at most updates.
+const SLOW_AT_DEFAULTS: [&str; 2] = [
+    "flagship-torque-impulse-dummy-single",
     "flagship-torque-impulse-dummy-multiple",
-    "flagship-torque-impulse-dummy-multiple-closed",
 ];
 
-/// The defaults with `Recovery::ON` (`Tuning::DefaultsWithRecovery`): every run keeps its plant,
-/// every run but the two of [`SLOW_WITH_RECOVERY_ON`] meets every criterion (115 of 117), and no
-/// run is worse than at defaults without recovery.
+/// The suite again with only each problem's sampling time, stages, horizon and kmax set
+/// (`Tuning::Defaults`), as a new user starts: every run keeps its plant, every run but the two
+/// of [`SLOW_AT_DEFAULTS`] meets every criterion (115 of 117), and no run is worse than at
+/// defaults with recovery off (where one flagship run loses its plant: the barrier-bounded
+/// torque impulse in single shooting fails 197 updates in a row). The flagship, whose 426 rad/s torque-sensor mode explicit Euler
+/// cannot integrate over 10 ms stages, runs RK4 with two sub-steps there, its own settings'
+/// choice, by the default `Integrator::Auto`, and ζ = 1/Δt by default.
 #[test]
-fn recovery_on_at_defaults_brings_back_all_but_two_and_is_never_worse() {
-    let on = suite_with(&MODELS, Tuning::DefaultsWithRecovery);
-    let mut wrong = worse_than(&on, defaults());
-    for o in &on {
+fn default_settings_keep_every_plant_and_bring_back_all_but_two() {
+    let outcomes = defaults();
+    assert_eq!(outcomes.len(), 117);
+    let mut wrong = worse_than(outcomes, defaults_without_recovery());
+    for o in outcomes {
         let label = o.label();
         if !kept(o) {
             wrong.push(format!("{label} lost its plant: {:?}", o.verdict));
-        } else if !o.holds() && !SLOW_WITH_RECOVERY_ON.contains(&label.as_str()) {
+        } else if !o.holds() && !SLOW_AT_DEFAULTS.contains(&label.as_str()) {
             wrong.push(format!("{label} misses a criterion: {:?}", o.verdict));
         }
     }
-    assert!(wrong.is_empty(), "with Recovery::ON:\n{}", wrong.join("\n"));
+    assert!(wrong.is_empty(), "at defaults:\n{}", wrong.join("\n"));
 }
 
 /// What makes a run with recovery worse than the same run without (`off`): the plant lost only
-/// with recovery, a criterion missed only with it, or after an event both a higher peak of the
-/// delivered ‖F‖ and a later return.
+/// with recovery, a criterion missed only with it (unless the run without it was, before an
+/// event, already above the peak of the run with it: its criterion, relative to that level,
+/// then holds without tracking), or after an event both a higher peak of the delivered ‖F‖ and
+/// a later return.
 fn worse_than(on: &[Outcome], off: &[Outcome]) -> Vec<String> {
     assert_eq!(on.len(), off.len());
     let mut worse = Vec::new();
@@ -118,15 +111,22 @@ fn worse_than(on: &[Outcome], off: &[Outcome]) -> Vec<String> {
                 a.label()
             ));
         }
-        if b.holds() && !a.holds() {
+        let (Some(va), Some(vb)) = (&a.verdict, &b.verdict) else {
+            continue;
+        };
+        // A run without recovery that was already above the peak of the run with it before an
+        // event meets its return criterion (relative to its own level) without tracking.
+        let untracked = va
+            .events
+            .iter()
+            .zip(&vb.events)
+            .any(|(ea, eb)| eb.before > ea.peak);
+        if b.holds() && !a.holds() && !untracked {
             worse.push(format!(
                 "{}: misses a criterion only with recovery",
                 a.label()
             ));
         }
-        let (Some(va), Some(vb)) = (&a.verdict, &b.verdict) else {
-            continue;
-        };
         let back = |e: &Recovered| e.back_after.unwrap_or(f64::INFINITY);
         for (ea, eb) in va.events.iter().zip(&vb.events) {
             let higher = ea.peak > eb.peak * (1.0 + 1e-9);

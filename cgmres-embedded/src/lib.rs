@@ -28,7 +28,10 @@ extern crate alloc;
 #[cfg(feature = "staticlib")]
 mod c_api;
 
-use cgmres::{Error, Horizon, InitInfo, InitSettings, Ocp, Settings, SingleShooting, Solver};
+use cgmres::{
+    Error, Horizon, InitInfo, InitSettings, Ocp, Prediction, Recovery, Settings, SingleShooting,
+    Solver,
+};
 
 /// The cart-pole swing-up of the reference C/GMRES benchmark, x = (y, θ, ẏ, θ̇), u = (force),
 /// |u| ≤ 15 by a dummy input, written as math with `#[derive(Ocp)]`.
@@ -90,7 +93,8 @@ impl Default for CartPole {
 }
 
 /// The reference benchmark's single-shooting settings: Δt = 1 ms, ζ = 1000, T growing to 2 s,
-/// N = 100, kmax = 10, h = 1e-6.
+/// N = 100, kmax = 10, h = 1e-6, and the reference implementation's algorithm (Euler
+/// prediction, no recovery).
 pub fn settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
@@ -99,6 +103,8 @@ pub fn settings() -> Settings {
         kmax: 10,
         stages: 100,
         horizon: Horizon::growing(2.0, 1.0),
+        prediction: Prediction::EULER,
+        recovery: Recovery::OFF,
         ..Settings::default()
     }
 }

@@ -11,7 +11,7 @@
 //! the Jacobian's norm), both as ‖M^N‖ in the Frobenius norm by repeated squaring: NX + 1
 //! evaluations of f and O(NX³·log N) arithmetic, once per initialisation.
 
-use alloc::vec;
+use alloc::{vec, vec::Vec};
 
 use crate::math;
 use crate::ocp::Ocp;
@@ -120,19 +120,14 @@ fn normalise(m: &mut [f64], log: &mut f64) {
     }
 }
 
-/// The growth over `stages` stages of length `tau` of `integrator`'s stage map and of the
-/// model's flow, linearised at (t, x, u); `None` where f's Jacobian there is not finite.
-pub(crate) fn growth<O: Ocp>(
-    ocp: &O,
-    (t, x, u): (f64, &[f64], &[f64]),
-    (integrator, tau, stages): (Integrator, f64, usize),
-) -> Option<Growth> {
+/// f's Jacobian ∂f/∂x at (t, x, u) by forward differences, row-major; `None` where it is not
+/// finite.
+fn jacobian<O: Ocp>(ocp: &O, (t, x, u): (f64, &[f64], &[f64])) -> Option<Vec<f64>> {
     let n = O::NX;
     let mut w = vec![0.0; O::NW];
     ocp.signals(t, &mut w);
     let (mut f0, mut f1, mut xt) = (vec![0.0; n], vec![0.0; n], x.to_vec());
     ocp.f(t, x, u, &w, &mut f0);
-    // f's Jacobian by forward differences, row-major.
     let mut a = vec![0.0; n * n];
     for j in 0..n {
         let h = 1e-7 * x[j].abs().max(1.0);
@@ -144,9 +139,56 @@ pub(crate) fn growth<O: Ocp>(
             a[i * n + j] = (f1[i] - f0[i]) / h;
         }
     }
-    if a.iter().any(|v| !v.is_finite()) {
-        return None;
+    a.iter().all(|v| v.is_finite()).then_some(a)
+}
+
+/// The most RK4 sub-steps the prediction over one sample takes.
+const MOST_PREDICTION_SUBSTEPS: usize = 64;
+
+/// The RK4 sub-steps of the prediction over the sample `dt` ([`Integrator::Auto`] as the
+/// prediction integrator): the fewest m for which dt/m·ρ ≤ 1, ρ the bound
+/// [`spectral_radius_bound`] gives for ∂f/∂x at (t, x, u), so that every mode of the
+/// linearised model is integrated accurately (RK4's relative error in e^z at |z| = 1 is below
+/// 1e-2), at most [`MOST_PREDICTION_SUBSTEPS`]; one where the Jacobian is not finite.
+pub(crate) fn prediction_substeps<O: Ocp>(ocp: &O, at: (f64, &[f64], &[f64]), dt: f64) -> usize {
+    let Some(a) = jacobian(ocp, at) else {
+        return 1;
+    };
+    let reach = dt * spectral_radius_bound(O::NX, &a);
+    (1..MOST_PREDICTION_SUBSTEPS)
+        .find(|&m| reach <= m as f64)
+        .unwrap_or(MOST_PREDICTION_SUBSTEPS)
+}
+
+/// An upper bound of the spectral radius of the n×n matrix `a`: the least of ‖a^p‖_F^(1/p) for
+/// p = 1, 2, 4, … 64 (each bounds it, and they approach it as p grows: ‖a‖_F alone is about ω²
+/// for an oscillator of ω rad/s, whose radius is ω).
+fn spectral_radius_bound(n: usize, a: &[f64]) -> f64 {
+    let (mut base, mut tmp) = (a.to_vec(), vec![0.0; n * n]);
+    let (mut log_base, mut best) = (0.0, f64::INFINITY);
+    for k in 0..7 {
+        // ‖a^p‖_F = e^log_base · ‖base‖_F, and ‖base‖_F = 1 once normalised (or 0).
+        normalise(&mut base, &mut log_base);
+        if frobenius(&base) == 0.0 {
+            return 0.0;
+        }
+        best = best.min(math::exp(log_base / f64::from(1u32 << k)));
+        product(n, &base, &base, &mut tmp);
+        core::mem::swap(&mut base, &mut tmp);
+        log_base *= 2.0;
     }
+    best
+}
+
+/// The growth over `stages` stages of length `tau` of `integrator`'s stage map and of the
+/// model's flow, linearised at (t, x, u); `None` where f's Jacobian there is not finite.
+pub(crate) fn growth<O: Ocp>(
+    ocp: &O,
+    (t, x, u): (f64, &[f64], &[f64]),
+    (integrator, tau, stages): (Integrator, f64, usize),
+) -> Option<Growth> {
+    let n = O::NX;
+    let a = jacobian(ocp, (t, x, u))?;
     let norm = frobenius(&a);
     let mut map = vec![0.0; n * n];
     let discretised = match integrator.resolved() {
@@ -181,4 +223,25 @@ pub(crate) fn stable_rk4<O: Ocp>(
     (0..7).map(|k| 1usize << k).find(|&substeps| {
         growth(ocp, at, (Integrator::Rk4 { substeps }, tau, stages)).is_some_and(|g| !g.unstable())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_radius_bound_is_close_above_the_radius() {
+        // An oscillator of 300 rad/s, lightly damped: |λ|² = det A = ω².
+        let (w, c) = (300.0f64, 10.0);
+        let a = [0.0, 1.0, -w * w, -c];
+        let bound = spectral_radius_bound(2, &a);
+        assert!(frobenius(&a) > 250.0 * w, "‖A‖_F alone is far off");
+        assert!(bound >= w * (1.0 - 1e-12) && bound < 1.2 * w, "{bound}");
+        // A diagonal matrix: the bound tends to its largest modulus.
+        let d = [-3.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 1.0];
+        let bound = spectral_radius_bound(3, &d);
+        assert!((3.0 - 1e-12..3.1).contains(&bound), "{bound}");
+        // A nilpotent one.
+        assert_eq!(spectral_radius_bound(2, &[0.0, 1.0, 0.0, 0.0]), 0.0);
+    }
 }

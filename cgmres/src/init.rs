@@ -264,10 +264,14 @@ impl<O: Ocp> Core<O> {
     /// Refuses a stage discretisation that is unstable for the model at (t0, x0, u) over the
     /// final horizon (see `discretisation`); for [`Integrator::Auto`], chooses Euler where it is
     /// stable and otherwise the fewest RK4 sub-steps that are, and rebuilds the NLP for it.
+    /// A prediction left to [`Integrator::Auto`] gets its RK4 sub-steps here too (see
+    /// `discretisation::prediction_substeps`).
     fn check_discretisation(&mut self, t0: f64, x0: &[f64], u: &[f64]) -> Result<(), Error> {
         let s = self.settings;
         let tau = s.horizon.final_length / s.stages as f64;
         let at = (t0, x0, u);
+        let substeps = discretisation::prediction_substeps(&self.ocp, at, s.sampling_time);
+        self.predictor.choose(substeps);
         let tried = s.integrator.resolved();
         let growth = discretisation::growth(&self.ocp, at, (tried, tau, s.stages));
         let Some(g) = growth.filter(|g| g.unstable()) else {

@@ -69,8 +69,8 @@
 //! allocates when it is built and never in `update`. The workspace's `cgmres-embedded` crate is
 //! such a controller (the cart-pole), with its code size and update time in BENCHMARKS.md. The
 //! settings structs read from a file with `serde` take their defaults for missing keys and
-//! reject unknown ones; recovery's default threshold is +∞, which TOML writes as `inf` and JSON
-//! cannot (leave the key out).
+//! reject unknown ones; a recovery threshold of +∞ (`Recovery::OFF`) is `null` in JSON, which
+//! has no infinity, and `inf` in TOML.
 //!
 //! ## With nalgebra
 //! The solver reads and writes `&[f64]`, so nalgebra vectors go in and out without copies: a

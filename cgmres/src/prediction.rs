@@ -20,7 +20,10 @@ const RK4_NODES: [(f64, f64, f64); 4] = [
 /// The predictor's settings and work buffers, allocated once.
 #[derive(Debug, Clone)]
 pub(crate) struct Predictor {
+    /// The prediction in effect (`Integrator::Auto` resolved).
     prediction: Prediction,
+    /// Whether the settings left the integrator to the initialiser (`Integrator::Auto`).
+    auto: bool,
     /// [`HeldInput::Updated`]: the first inputs shifted by Δt·u̇₀, then projected (NU each;
     /// empty otherwise).
     shifted: Vec<f64>,
@@ -42,8 +45,12 @@ struct Rk4Work {
 
 impl Predictor {
     pub(crate) fn new<O: Ocp>(prediction: Prediction) -> Self {
+        let auto = prediction.integrator == Integrator::Auto;
         let prediction = Prediction {
-            integrator: prediction.integrator.resolved(),
+            integrator: match prediction.integrator {
+                Integrator::Auto => Integrator::Rk4 { substeps: 1 },
+                other => other,
+            },
             ..prediction
         };
         let (nx, nw) = match prediction.integrator {
@@ -56,6 +63,7 @@ impl Predictor {
         };
         Predictor {
             prediction,
+            auto,
             shifted: vec![0.0; nu],
             held: vec![0.0; O::NU],
             work: Rk4Work {
@@ -65,6 +73,14 @@ impl Predictor {
                 sum: vec![0.0; nx],
                 w: vec![0.0; nw],
             },
+        }
+    }
+
+    /// Where the integrator was left to the initialiser ([`Integrator::Auto`]), RK4 with
+    /// `substeps` from now on.
+    pub(crate) fn choose(&mut self, substeps: usize) {
+        if self.auto {
+            self.prediction.integrator = Integrator::Rk4 { substeps };
         }
     }
 

@@ -25,7 +25,10 @@ pub enum Integrator {
     /// the choice before it, Euler at first). [`Solver::integrator`](crate::Solver::integrator)
     /// says which it chose. Models that Euler integrates stably keep Euler's cost; a chain of
     /// masses whose modes Euler cannot integrate over the stage runs RK4 instead of diverging.
-    /// As a prediction integrator ([`Prediction::integrator`]) it is Euler.
+    /// As the prediction integrator ([`Prediction::integrator`], its default) it is RK4 over the
+    /// sample with the fewest sub-steps m (at most 64) for which Δt/m·‖∂f/∂x‖_F ≤ 1 at the
+    /// initialiser's state and guess (one sub-step before an initialiser has decided, and
+    /// after `init_with_solution`).
     Auto,
 }
 
@@ -68,17 +71,18 @@ pub enum HeldInput {
 /// continuation step aims at (through ẋ, the mean rate over the sample) and where
 /// `error_after` is measured.
 ///
-/// The default, explicit Euler with the current input, is the reference implementation's. Its
-/// error, about Δt²/2·ẍ plus Δt²·f_u·u̇ when the plant receives the updated input, is invisible
-/// where the optimality error depends little on the state, but single shooting over the horizon
-/// of an unstable plant amplifies it: on the cart-pole balancing after a 1 m setpoint step
-/// (T = 1 s, N = 50, the plant receiving the updated input), ‖F‖ at the start of each update is
-/// a median 340 times the `error_after` the update before measured at its predicted state with
-/// the default, 2.3 times with RK4 and [`HeldInput::Updated`]
-/// (`tests/prediction.rs`). `input` also decides what the plant should receive:
-/// [`Solver::applied_input`](crate::Solver::applied_input) returns that input, and
-/// `sim::simulate` applies it. Choose RK4 for single shooting of an unstable or fast plant. RK4 costs four evaluations of f instead of
-/// one, negligible beside F.
+/// The default is RK4 over the sample ([`Integrator::Auto`]: sub-steps enough for the model's
+/// fastest rates) holding the current input. The reference implementation predicts by explicit
+/// Euler, whose error, about Δt²/2·ẍ plus Δt²·f_u·u̇ when the plant receives the updated input,
+/// is invisible where the optimality error depends little on the state; single shooting over
+/// the horizon of an unstable plant amplifies it. On the cart-pole balancing after a 1 m
+/// setpoint step (T = 1 s, N = 50, the plant receiving the updated input), ‖F‖ at the start of
+/// each update is a median 340 times the `error_after` the update before measured at its
+/// predicted state with Euler, 2.3 times with RK4 and [`HeldInput::Updated`]
+/// (`tests/prediction.rs`). RK4 costs four evaluations
+/// of f per sub-step instead of one, negligible beside F. `input` also decides what the plant
+/// should receive: [`Solver::applied_input`](crate::Solver::applied_input) returns that input,
+/// and `sim::simulate` applies it.
 ///
 /// ```
 /// use cgmres::{HeldInput, Integrator, Prediction, Settings};
@@ -95,14 +99,21 @@ pub enum HeldInput {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Prediction {
-    /// How the model is integrated over the sampling time (RK4's `substeps` per sample;
-    /// [`Integrator::Auto`] is Euler here). Default [`Integrator::Euler`].
+    /// How the model is integrated over the sampling time (RK4's `substeps` per sample).
+    /// Default [`Integrator::Auto`]: RK4 with sub-steps chosen by the initialiser.
     pub integrator: Integrator,
     /// The input held over the sample. Default [`HeldInput::Current`].
     pub input: HeldInput,
 }
 
 impl Prediction {
+    /// Explicit Euler over the sample holding the current input, ẋ = f(t, x, u(t)): Ohtsuka's
+    /// and the reference implementation's prediction.
+    pub const EULER: Prediction = Prediction {
+        integrator: Integrator::Euler,
+        input: HeldInput::Current,
+    };
+
     /// RK4 over the sample (one step), holding `input`: the exact prediction of a plant that
     /// holds that input, as [`Solver::applied_input`](crate::Solver::applied_input) gives it.
     pub fn holding(input: HeldInput) -> Self {
@@ -116,7 +127,7 @@ impl Prediction {
 impl Default for Prediction {
     fn default() -> Self {
         Prediction {
-            integrator: Integrator::Euler,
+            integrator: Integrator::Auto,
             input: HeldInput::Current,
         }
     }
@@ -166,9 +177,10 @@ pub struct Settings {
     /// Whether `update` also evaluates ‖F‖ for the new solution at the predicted next time and
     /// state (one more residual evaluation). Default true.
     pub measure_error_after: bool,
-    /// Bounded recovery when tracking is lost. Default off ([`Recovery::OFF`]).
+    /// Bounded recovery when tracking is lost. Default [`Recovery::ON`].
     pub recovery: Recovery,
-    /// How the next measured state is predicted. Default: Euler with the current input.
+    /// How the next measured state is predicted. Default: RK4 over the sample with the
+    /// initialiser's sub-steps ([`Integrator::Auto`]), holding the current input.
     pub prediction: Prediction,
     /// Whether the continuation's GMRES is right-preconditioned on the dummy inputs' rows.
     /// Default false.
@@ -299,12 +311,13 @@ pub struct Settings {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct Recovery {
-    /// ‖F‖ above which an update recovers first (≥ 0). Default +∞ (never); in a configuration
-    /// file +∞ is `null` (JSON has no infinity), and `null` reads back as +∞.
+    /// ‖F‖ above which an update recovers first (≥ 0). Default 1e-3; +∞ never recovers. In a
+    /// configuration file +∞ is `inf` in TOML and `null` in JSON (which has no infinity), and
+    /// `null` reads back as +∞.
     #[cfg_attr(feature = "serde", serde(with = "infinite_as_null"))]
     pub threshold: f64,
     /// The most extra residual evaluations an update may spend on recovery (see [`Budget`]).
-    /// Default `Budget::Evaluations(0)` (off).
+    /// Default `Budget::Updates(16)`.
     pub budget: Budget,
     /// GMRES iterations per Newton direction, and the most a continuation step's GMRES may run
     /// (≥ 1; clipped to the number of unknowns). Default 40.
@@ -350,15 +363,17 @@ impl Budget {
 }
 
 impl Default for Recovery {
-    /// [`Recovery::OFF`].
+    /// [`Recovery::ON`].
     fn default() -> Self {
-        Recovery::OFF
+        Recovery::ON
     }
 }
 
 impl Recovery {
-    /// No recovery (the default): every update is the plain continuation step, its cost fixed at
-    /// kmax + 2 evaluations of F (one more with `measure_error_after`).
+    /// No recovery: every update is the plain continuation step, its cost fixed at kmax + 2
+    /// evaluations of F (one more with `measure_error_after`), as in the reference
+    /// implementation. For a loop whose worst-case update must be the nominal one, and for
+    /// comparing with other C/GMRES implementations on identical work.
     pub const OFF: Recovery = Recovery {
         threshold: f64::INFINITY,
         budget: Budget::Evaluations(0),
@@ -366,15 +381,17 @@ impl Recovery {
         follow_path: true,
     };
 
-    /// Recovery for a model nobody has tuned: above ‖F‖ = 1e-3, at most 16 plain updates' worth
-    /// of evaluations ([`Budget::Updates`]), 40 GMRES iterations per direction, the state path
-    /// followed. With nothing but each problem's Δt, N, T and kmax set and this, every run of the
-    /// stress suite keeps its plant and 115 of 117 come back within 200 ms (50 without
-    /// recovery), and no run is worse than without it (`tests/stress.rs`). It is not the
-    /// default: its threshold is absolute, and a loop whose ‖F‖ stays above it by design (the
-    /// cart-pole example's single shooting holds 0.36) spends the budget at every update (its
-    /// median update 1.5 times, its slowest 1.0–1.1 ms of a 1 ms sample:
-    /// `cargo run --release --example cartpole -- --recovery-on`; BENCHMARKS.md).
+    /// The default, recovery for a model nobody has tuned: above ‖F‖ = 1e-3, at most 16 plain
+    /// updates' worth of evaluations ([`Budget::Updates`]), 40 GMRES iterations per direction,
+    /// the state path followed. With nothing but each problem's Δt, N, T and kmax set, every run
+    /// of the stress suite keeps its plant and 115 of 117 come back within 200 ms (54 with
+    /// [`Recovery::OFF`]), and no run is worse than with it off (`tests/stress.rs`). Its
+    /// threshold is absolute: an update that starts or ends above 1e-3 spends, and a loop that
+    /// tracks above it by design spends at every update (the cart-pole swing-up at the
+    /// reference's settings: single shooting's median update 1.4 times the plain one, the
+    /// slowest 0.8 ms of its 1 ms sample, `cargo run --release --example cartpole --
+    /// --defaults`; BENCHMARKS.md). Where the sample cannot hold 17 nominal updates, size the
+    /// budget to it or raise the threshold above the ‖F‖ the loop tracks at.
     pub const ON: Recovery = Recovery {
         threshold: 1e-3,
         budget: Budget::Updates(16),
@@ -505,18 +522,16 @@ impl InitSettings {
     }
 }
 
-/// `f64::INFINITY` written as `null` and read back from it (JSON has no infinity: serde_json
-/// writes a non-finite number as `null`, which would not read back as a number).
+/// A threshold that may be +∞, written as a number and read back from a number or from `null`
+/// as +∞ (JSON has no infinity: serde_json writes +∞ as `null`, which would not read back as a
+/// number; TOML writes `inf`).
 #[cfg(feature = "serde")]
 mod infinite_as_null {
     use serde::{Deserialize, Deserializer, Serializer};
 
+    /// As a number: TOML writes +∞ as `inf`, JSON (which has no infinity) as `null`.
     pub(super) fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if *v == f64::INFINITY {
-            s.serialize_none()
-        } else {
-            s.serialize_some(v)
-        }
+        s.serialize_f64(*v)
     }
 
     pub(super) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {

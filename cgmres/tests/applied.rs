@@ -146,6 +146,8 @@ fn the_current_input_is_the_one_the_prediction_assumed() {
         // The bound jumps (its path would measure each error after at a point of it, not at
         // the bound the next update starts from).
         follow_parameters: false,
+        // The plant below is that prediction: one Euler step.
+        prediction: cgmres::Prediction::EULER,
         ..Settings::default()
     };
     check_current(SingleShooting::new(Boxed { a_max: 0.5 }, settings).unwrap());

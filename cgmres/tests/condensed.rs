@@ -99,6 +99,8 @@ fn check_direction_with<O: Ocp + Clone>(
         fd_step: 1e-8,
         // The plain continuation step this test checks (recovery is on by default).
         recovery: cgmres::Recovery::OFF,
+        // The dense system below takes ẋ = f(t, x, u₀), Euler's prediction.
+        prediction: cgmres::Prediction::EULER,
         ..Settings::default()
     };
     let dim = cgmres::SingleShooting::new(ocp.clone(), settings)

@@ -24,7 +24,10 @@ const DT: f64 = 1e-2;
 
 /// x(t + Δt) of ẋ = A·x + B·u with u held: the last column of exp([[A, B·u], [0, 0]]·Δt).
 fn exact(x: &[f64], u: f64) -> [f64; 2] {
-    let p = plant();
+    exact_of(&plant(), x, u)
+}
+
+fn exact_of(p: &Lq<2, 1>, x: &[f64], u: f64) -> [f64; 2] {
     let mut m = DMatrix::<f64>::zeros(3, 3);
     for i in 0..2 {
         for j in 0..2 {
@@ -80,7 +83,7 @@ fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
 }
 
 fn check<S: Solver>(make: impl Fn(Settings) -> S) {
-    let euler_current = Prediction::default();
+    let euler_current = Prediction::EULER;
     let (x, u0, _, p) = last_prediction(make(settings(euler_current)));
     assert!(close(&p, &euler(&x, u0), 1e-14), "{p:?}");
     // Euler is visibly not the exact state here, so the comparisons below can fail.
@@ -117,4 +120,65 @@ fn single_shooting_predicts_as_set() {
 #[test]
 fn multiple_shooting_predicts_as_set() {
     check(|s| MultipleShooting::new(plant(), s).unwrap());
+}
+
+/// An oscillator of 300 rad/s, lightly damped: 3 rad over the 10 ms sample.
+fn fast() -> Lq<2, 1> {
+    Lq {
+        a: [[0.0, 1.0], [-9e4, -10.0]],
+        ..plant()
+    }
+}
+
+/// The predicted next state's error against the exact one, relative to it, after two updates
+/// from a state that excites the fast mode.
+fn fast_prediction_error<S: Solver<Problem = Lq<2, 1>>>(mut solver: S) -> f64 {
+    let mut x = vec![0.01, 1.0];
+    solver
+        .init_dense_newton(0.0, &x, &[0.0], &InitSettings::default())
+        .unwrap();
+    let mut error = 0.0;
+    for k in 0..2 {
+        let held = solver.current_input()[0];
+        solver.update(k as f64 * DT, &x).unwrap();
+        let next = exact_of(&fast(), &x, held);
+        let p = solver.predicted_next_state();
+        let norm = next.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let diff = p
+            .iter()
+            .zip(next)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>();
+        error = diff.sqrt() / norm;
+        x = next.to_vec();
+    }
+    error
+}
+
+/// The default prediction (`Integrator::Auto`) takes as many RK4 sub-steps over the sample as
+/// the model's fastest mode needs (chosen by the initialiser from f's Jacobian): on the fast
+/// oscillator it predicts within 2 % where one RK4 step over the sample is off by more than
+/// 30 %. Both solvers.
+#[test]
+fn the_default_prediction_follows_a_fast_mode() {
+    let settings = settings(Prediction::default());
+    let one_step = Settings {
+        prediction: Prediction::holding(HeldInput::Current),
+        ..settings
+    };
+    let ss = |s| SingleShooting::new(fast(), s).unwrap();
+    let ms = |s| MultipleShooting::new(fast(), s).unwrap();
+    for (auto, one) in [
+        (
+            fast_prediction_error(ss(settings)),
+            fast_prediction_error(ss(one_step)),
+        ),
+        (
+            fast_prediction_error(ms(settings)),
+            fast_prediction_error(ms(one_step)),
+        ),
+    ] {
+        assert!(auto < 2e-2, "Auto: {auto:e}");
+        assert!(one > 0.3, "one RK4 step: {one:e}");
+    }
 }

@@ -55,7 +55,8 @@ fn settings_round_trip_through_toml() {
     let text = toml::to_string(&config).unwrap();
     let back: Config = toml::from_str(&text).unwrap();
     assert_eq!(back, config, "{text}");
-    // The defaults, with recovery's infinite threshold (TOML writes `inf`), survive too.
+    // The defaults survive too, and recovery off, whose threshold is infinite (TOML writes
+    // `inf`).
     let defaults = Config {
         solver: Settings::default(),
         init: InitSettings::default(),
@@ -64,6 +65,16 @@ fn settings_round_trip_through_toml() {
     };
     let text = toml::to_string(&defaults).unwrap();
     assert_eq!(toml::from_str::<Config>(&text).unwrap(), defaults, "{text}");
+    let off = Config {
+        solver: Settings {
+            recovery: Recovery::OFF,
+            ..Settings::default()
+        },
+        ..defaults
+    };
+    let text = toml::to_string(&off).unwrap();
+    assert!(text.contains("threshold = inf"), "{text}");
+    assert_eq!(toml::from_str::<Config>(&text).unwrap(), off, "{text}");
 }
 
 #[test]

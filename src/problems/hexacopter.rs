@@ -1,6 +1,6 @@
 //! The hexacopter of BENCH_PROBLEMS.md (nx = 12, nu = 6), written with `#[derive(Ocp)]`.
 
-use cgmres::{Horizon, Ocp, Settings};
+use cgmres::{Horizon, Ocp, Prediction, Recovery, Settings};
 
 const G: f64 = 9.80665;
 
@@ -91,7 +91,8 @@ pub fn hexacopter() -> Hexacopter {
 }
 
 /// The example's settings (those of BENCH_PROBLEMS.md): Δt = 1 ms, ζ = 1000, T growing to 1 s,
-/// N = 50, kmax = 5.
+/// N = 50, kmax = 5, and the reference implementation's algorithm (Euler prediction, no
+/// recovery).
 pub fn example_settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
@@ -100,6 +101,8 @@ pub fn example_settings() -> Settings {
         kmax: 5,
         stages: 50,
         horizon: Horizon::growing(1.0, 1.0),
+        prediction: Prediction::EULER,
+        recovery: Recovery::OFF,
         ..Settings::default()
     }
 }

@@ -2,7 +2,7 @@
 //! circular obstacles, kept out of them by the semi-smooth Fischer–Burmeister method; written
 //! with `#[derive(Ocp)]`.
 
-use cgmres::{Horizon, Ocp, Settings};
+use cgmres::{Horizon, Ocp, Prediction, Recovery, Settings};
 
 /// The mobile robot with two obstacles (centre X, Y and radius R each).
 #[derive(Ocp, Debug, Clone)]
@@ -60,7 +60,8 @@ impl MobileRobot {
 }
 
 /// The example's settings (those of BENCH_PROBLEMS.md): Δt = 1 ms, ζ = 1000, T growing to
-/// 1.5 s, N = 50, kmax = 10.
+/// 1.5 s, N = 50, kmax = 10, and the reference implementation's algorithm (Euler prediction,
+/// no recovery).
 pub fn example_settings() -> Settings {
     Settings {
         sampling_time: 1e-3,
@@ -69,6 +70,8 @@ pub fn example_settings() -> Settings {
         kmax: 10,
         stages: 50,
         horizon: Horizon::growing(1.5, 1.0),
+        prediction: Prediction::EULER,
+        recovery: Recovery::OFF,
         ..Settings::default()
     }
 }

@@ -15,7 +15,7 @@
 //! E = ½q̇ᵀMq̇ − m₁gd₁·cos θ₁ − m₂g(l₁·cos θ₁ + d₂·cos(θ₁ + θ₂)) changes at the rate u·θ̇₁
 //! ([`Pendubot::energy`]; `tests/pendubot.rs` checks it).
 
-use cgmres::{Horizon, Ocp, Settings};
+use cgmres::{Horizon, Ocp, Prediction, Recovery, Settings};
 
 /// The pendubot swing-up.
 #[derive(Ocp, Debug, Clone)]
@@ -105,7 +105,8 @@ impl Pendubot {
 }
 
 /// The swing-up configuration: multiple shooting, T = 1 s, N = 50, kmax = 5, Δt = 1 ms,
-/// h = 1e-8, ζ = 300.
+/// h = 1e-8, ζ = 300, Euler prediction, no recovery (the reference implementation's algorithm,
+/// as the measurements below were made).
 ///
 /// ζ = 300 rather than the benchmark problems' 1000: the swing-up is chaotic in the solver's
 /// rounding, and over 40 initial guesses 0.01·(1 + k·10⁻⁷) it reached upright (both links within
@@ -120,6 +121,8 @@ pub fn swing_up_settings() -> Settings {
         kmax: 5,
         stages: 50,
         horizon: Horizon::fixed(1.0),
+        prediction: Prediction::EULER,
+        recovery: Recovery::OFF,
         ..Settings::default()
     }
 }

@@ -606,8 +606,8 @@ pub enum Tuning {
     Defaults,
     /// [`Tuning::Tuned`] with recovery off (`Recovery::OFF`): what recovery is measured against.
     TunedWithoutRecovery,
-    /// [`Tuning::Defaults`] with [`Recovery::ON`], the recovery for a model nobody tuned.
-    DefaultsWithRecovery,
+    /// [`Tuning::Defaults`] with recovery off (`Recovery::OFF`).
+    DefaultsWithoutRecovery,
 }
 
 fn run_both<O: StressModel>(
@@ -635,7 +635,7 @@ fn run_both<O: StressModel>(
             },
             setup.clone(),
         ),
-        Tuning::Defaults | Tuning::DefaultsWithRecovery => {
+        Tuning::Defaults | Tuning::DefaultsWithoutRecovery => {
             let defaults = Settings {
                 sampling_time: settings.sampling_time,
                 stages: settings.stages,
@@ -646,7 +646,7 @@ fn run_both<O: StressModel>(
             let defaults = match tuning {
                 Tuning::Defaults => defaults,
                 _ => Settings {
-                    recovery: Recovery::ON,
+                    recovery: Recovery::OFF,
                     ..defaults
                 },
             };
