@@ -198,7 +198,7 @@ fn reference_loop<O: Ocp + Clone>(
         stages,
         horizon,
         measure_error_after: false,
-        ..Settings::default()
+        ..Settings::plain()
     };
     let mut solver = MultipleShooting::new(model.clone(), settings).unwrap();
     solver.set_dummies(dummies);

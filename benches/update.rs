@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use cgmres::{
     Dummies, HeldInput, Horizon, InitSettings, Integrator, MultipleShooting, Ocp, Prediction,
-    Settings, SingleShooting, Solver,
+    Recovery, Settings, SingleShooting, Solver,
 };
 use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
 use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario};
@@ -36,7 +36,7 @@ fn cartpole_settings(stages: usize, kmax: usize) -> Settings {
         horizon: Horizon::growing(2.0, 1.0),
         integrator: Integrator::Euler,
         measure_error_after: false,
-        ..Settings::default()
+        ..Settings::plain()
     }
 }
 
@@ -206,7 +206,7 @@ fn updates(c: &mut Criterion) {
         sampling_time: 1e-3,
         zeta: Some(1000.0),
         measure_error_after: false,
-        ..Settings::default()
+        ..Settings::plain()
     };
     let xq = [0.0; 12];
     let hover = 1.44 * 9.80665 / 6.0;
@@ -326,7 +326,7 @@ fn multiple_shooting(c: &mut Criterion) {
         stages: 100,
         horizon: Horizon::fixed(2.0),
         measure_error_after: false,
-        ..Settings::default()
+        ..Settings::plain()
     };
     let mut cp = warmed_ms(
         CartPole::default(),
@@ -365,7 +365,7 @@ fn multiple_shooting(c: &mut Criterion) {
         zeta: Some(1000.0),
         fd_step: 1e-8,
         measure_error_after: false,
-        ..Settings::default()
+        ..Settings::plain()
     };
     let xq = [0.0; 12];
     let hover = 1.44 * 9.80665 / 6.0;
@@ -393,7 +393,7 @@ fn multiple_shooting(c: &mut Criterion) {
         zeta: Some(1000.0),
         fd_step: 1e-8,
         measure_error_after: false,
-        ..Settings::default()
+        ..Settings::plain()
     };
     // Beside the first obstacle, so its Fischer–Burmeister condition is in play.
     let xr = [0.5, -0.2, -0.5];
@@ -763,6 +763,37 @@ fn recovery(c: &mut Criterion) {
         nom * 1e6,
         rec / nom,
         (evals + spent) as f64 / evals as f64
+    );
+    // The default recovery (`Recovery::ON`: 16 plain updates' worth, 192 evaluations here,
+    // directions of 40 products) at every update, the state path included.
+    let default_budget = Recovery::ON.budget.evaluations(nominal.kmax);
+    let on_settings = Settings {
+        recovery: Recovery {
+            threshold: 0.0,
+            ..Recovery::ON
+        },
+        ..nominal
+    };
+    let mut on = warmed(DerivedCartPole::new(), on_settings, &x, &[0.01], 3000);
+    let mut on_spent = 0;
+    let (rec_on, nom_on) = side_by_side(
+        1e-3,
+        3.0,
+        |t| {
+            on_spent = on.update(t, &x).unwrap().recovery_evaluations;
+        },
+        |t| {
+            black_box(plain.update(t, &x).unwrap());
+        },
+    );
+    println!(
+        "cart-pole SS N=100 kmax=10, the default recovery at every update ({on_spent} of \
+         {default_budget} evaluations spent): median update {:.2} µs against {:.2} µs without, \
+         ratio {:.3}, predicted by the count ({evals} + {on_spent})/{evals} = {:.3}",
+        rec_on * 1e6,
+        nom_on * 1e6,
+        rec_on / nom_on,
+        (evals + on_spent) as f64 / evals as f64
     );
     // The continuation's extension: a budget of 30 with directions of 40 (so Newton never
     // runs) and a threshold 500 times below the nominal solver's error, so that the first

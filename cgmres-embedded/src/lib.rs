@@ -28,10 +28,7 @@ extern crate alloc;
 #[cfg(feature = "staticlib")]
 mod c_api;
 
-use cgmres::{
-    Error, Horizon, InitInfo, InitSettings, Ocp, Prediction, Recovery, Settings, SingleShooting,
-    Solver,
-};
+use cgmres::{Error, Horizon, InitInfo, InitSettings, Ocp, Settings, SingleShooting, Solver};
 
 /// The cart-pole swing-up of the reference C/GMRES benchmark, x = (y, θ, ẏ, θ̇), u = (force),
 /// |u| ≤ 15 by a dummy input, written as math with `#[derive(Ocp)]`.
@@ -103,9 +100,7 @@ pub fn settings() -> Settings {
         kmax: 10,
         stages: 100,
         horizon: Horizon::growing(2.0, 1.0),
-        prediction: Prediction::EULER,
-        recovery: Recovery::OFF,
-        ..Settings::default()
+        ..Settings::plain()
     }
 }
 

@@ -385,13 +385,16 @@ impl Recovery {
     /// updates' worth of evaluations ([`Budget::Updates`]), 40 GMRES iterations per direction,
     /// the state path followed. With nothing but each problem's Δt, N, T and kmax set, every run
     /// of the stress suite keeps its plant and 115 of 117 come back within 200 ms (54 with
-    /// [`Recovery::OFF`]), and no run is worse than with it off (`tests/stress.rs`). Its
-    /// threshold is absolute: an update that starts or ends above 1e-3 spends, and a loop that
-    /// tracks above it by design spends at every update (the cart-pole swing-up at the
-    /// reference's settings: single shooting's median update 1.4 times the plain one, the
-    /// slowest 0.8 ms of its 1 ms sample, `cargo run --release --example cartpole --
-    /// --defaults`; BENCHMARKS.md). Where the sample cannot hold 17 nominal updates, size the
-    /// budget to it or raise the threshold above the ‖F‖ the loop tracks at.
+    /// [`Recovery::OFF`]), and no run is worse than with it off (`tests/stress.rs`).
+    ///
+    /// Its threshold is absolute: an update that starts or ends above 1e-3 spends, and a loop
+    /// that tracks above it by design spends at every update (the cart-pole swing-up at the
+    /// reference's settings: single shooting's median update 1.4 times the plain one, its
+    /// slowest 0.8 ms of the 1 ms sample, `cargo run --release --example cartpole --
+    /// --defaults`; BENCHMARKS.md). Its worst case is about 18 plain updates (17.8 on the
+    /// cart-pole, GMRES's own work on directions of 40 products included: `cargo bench --bench
+    /// update -- recovery`); where the sample cannot hold that, size the budget to it or raise
+    /// the threshold above the ‖F‖ the loop tracks at.
     pub const ON: Recovery = Recovery {
         threshold: 1e-3,
         budget: Budget::Updates(16),
@@ -421,6 +424,26 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The defaults with the plain C/GMRES update of Ohtsuka's method and the reference
+    /// implementation: the next state predicted by explicit Euler holding the current input
+    /// ([`Prediction::EULER`]) and no recovery ([`Recovery::OFF`]), so that every update costs
+    /// kmax + 2 evaluations of F (one more with `measure_error_after`). For comparing with other
+    /// C/GMRES implementations on identical work, and for a loop whose worst-case update must
+    /// be its nominal one.
+    ///
+    /// ```
+    /// use cgmres::{Prediction, Recovery, Settings};
+    /// let s = Settings { kmax: 5, ..Settings::plain() };
+    /// assert_eq!((s.prediction, s.recovery), (Prediction::EULER, Recovery::OFF));
+    /// ```
+    pub fn plain() -> Settings {
+        Settings {
+            prediction: Prediction::EULER,
+            recovery: Recovery::OFF,
+            ..Settings::default()
+        }
+    }
+
     /// The evaluations recovery may spend per update: [`Recovery::budget`] at this kmax.
     pub fn recovery_evaluations(&self) -> usize {
         self.recovery.budget.evaluations(self.kmax)

@@ -111,7 +111,8 @@ chain!(
 );
 
 /// The chain's controller settings: Δt = 5 ms, T = 1 s, N = 20, kmax = 10, RK4 stages (the
-/// springs' 18 rad/s would make 50 ms Euler stages unstable).
+/// springs' 18 rad/s would make 50 ms Euler stages unstable), the plain update
+/// ([`Settings::plain`]) that its benchmark measures.
 pub fn settings() -> Settings {
     Settings {
         sampling_time: 5e-3,
@@ -120,7 +121,7 @@ pub fn settings() -> Settings {
         stages: 20,
         horizon: Horizon::fixed(1.0),
         integrator: Integrator::Rk4 { substeps: 1 },
-        ..Settings::default()
+        ..Settings::plain()
     }
 }
 

@@ -1,6 +1,6 @@
 //! The hexacopter of BENCH_PROBLEMS.md (nx = 12, nu = 6), written with `#[derive(Ocp)]`.
 
-use cgmres::{Horizon, Ocp, Prediction, Recovery, Settings};
+use cgmres::{Horizon, Ocp, Settings};
 
 const G: f64 = 9.80665;
 
@@ -101,8 +101,6 @@ pub fn example_settings() -> Settings {
         kmax: 5,
         stages: 50,
         horizon: Horizon::growing(1.0, 1.0),
-        prediction: Prediction::EULER,
-        recovery: Recovery::OFF,
-        ..Settings::default()
+        ..Settings::plain()
     }
 }

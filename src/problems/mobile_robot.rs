@@ -2,7 +2,7 @@
 //! circular obstacles, kept out of them by the semi-smooth Fischer–Burmeister method; written
 //! with `#[derive(Ocp)]`.
 
-use cgmres::{Horizon, Ocp, Prediction, Recovery, Settings};
+use cgmres::{Horizon, Ocp, Settings};
 
 /// The mobile robot with two obstacles (centre X, Y and radius R each).
 #[derive(Ocp, Debug, Clone)]
@@ -70,8 +70,6 @@ pub fn example_settings() -> Settings {
         kmax: 10,
         stages: 50,
         horizon: Horizon::growing(1.5, 1.0),
-        prediction: Prediction::EULER,
-        recovery: Recovery::OFF,
-        ..Settings::default()
+        ..Settings::plain()
     }
 }

@@ -15,7 +15,7 @@
 //! E = ½q̇ᵀMq̇ − m₁gd₁·cos θ₁ − m₂g(l₁·cos θ₁ + d₂·cos(θ₁ + θ₂)) changes at the rate u·θ̇₁
 //! ([`Pendubot::energy`]; `tests/pendubot.rs` checks it).
 
-use cgmres::{Horizon, Ocp, Prediction, Recovery, Settings};
+use cgmres::{Horizon, Ocp, Settings};
 
 /// The pendubot swing-up.
 #[derive(Ocp, Debug, Clone)]
@@ -121,8 +121,6 @@ pub fn swing_up_settings() -> Settings {
         kmax: 5,
         stages: 50,
         horizon: Horizon::fixed(1.0),
-        prediction: Prediction::EULER,
-        recovery: Recovery::OFF,
-        ..Settings::default()
+        ..Settings::plain()
     }
 }
