@@ -49,6 +49,8 @@ fn twenty_stages() -> Settings {
 
 #[test]
 fn update_allocates_nothing() {
+    // The defaults: Euler stages (`Integrator::Auto`'s choice here), the RK4 prediction and
+    // recovery on.
     let euler = Settings {
         stages: 50,
         horizon: Horizon::growing(2.0, 1.0),
