@@ -189,33 +189,19 @@ pub struct Settings {
     /// closed-form dummies eliminate it, read at the update's base point: GMRES then solves
     /// A·P⁻¹·w = b and the step is P⁻¹·w, with the same residual. Near an active bound
     /// (s → 0, μ = r/(2s)) a dummy's rows spread A's spectrum like r/s, a different value at
-    /// every stage, and unpreconditioned GMRES needs an iteration for each: on the stress suite
-    /// (`examples/stress.rs`, recovery on) 40 products of recovery's Newton lowered the
-    /// hexacopter's ‖F‖ after a waypoint step from 4.9e-2 to 4.7e-2. With the preconditioner
-    /// every hexacopter run with dummy bounds comes back
-    /// within 180 ms in both solvers (five of eight did not within 200 ms), and the flagship's
-    /// after a driver-torque impulse in 0.7 s (1.7 s in single shooting; with recovery's state
-    /// path and a budget sized to its sample, see [`Recovery`], in 80–90 ms). Where a push
-    /// drives an unstable plant into its input bound, the then exact solve takes the large steps
-    /// a truncated one had damped: the pushed cart-pole with dummies did not come back in either
-    /// solver (206 ms and 1.2 s without) until recovery followed the state path (154 ms in
-    /// both).
+    /// every stage, and unpreconditioned GMRES needs an iteration for each.
     ///
-    /// Far from the solution the same exactness can overshoot: the cart-pole benchmark's setup
-    /// (a growing horizon, restarted at t = 3 s from the solution at 1 s, recovery off) fails
-    /// with a non-finite residual preconditioned and not without. Turn it on with recovery
-    /// ([`Settings::recovery`]), whose guard shortens a step that makes the error worse.
+    /// **Choose it** where dummy-bounded inputs sit at their bounds while the loop tracks: the
+    /// stress suite's tuned runs use it (`examples/stress.rs`). Its exact solve can overshoot far
+    /// from the solution; recovery's guard ([`Settings::recovery`]) shortens a step that makes
+    /// the error worse. Recovery's own Newton directions are not preconditioned.
     ///
-    /// Its cost per update: per stage, a vector–Jacobian product of the inequalities for each
-    /// dummy and M's factorisation (diagonal where each bound is on one input or on the state,
-    /// an NU × NU Cholesky otherwise); per GMRES iteration, one pass over U. In instructions
-    /// per update (`scripts/count-instructions.sh`), +24 % on the hexacopter in multiple
-    /// shooting (eight dummies a stage, kmax = 6) and +22 % on the cart-pole (two, kmax = 5).
-    /// Nothing without dummy inputs, nor in multiple shooting with
+    /// **Its cost** per update: per stage, a vector–Jacobian product of the inequalities for
+    /// each dummy and M's factorisation (diagonal where each bound is on one input or on the
+    /// state, an NU × NU Cholesky otherwise); per GMRES iteration, one pass over U. About a third
+    /// more instructions per update on the hexacopter and the cart-pole in multiple shooting
+    /// (BENCHMARKS.md). Nothing without dummy inputs, nor in multiple shooting with
     /// [`Dummies::ClosedForm`](crate::Dummies::ClosedForm), which has no dummy unknowns.
-    /// Recovery's Newton directions are not preconditioned: solved exactly on the dummies'
-    /// rows they were so long that no trial along them lowered ‖F‖ (the hexacopter's waypoint
-    /// run did not come back).
     pub precondition_dummies: bool,
     /// Whether a changed parameter ([`Ocp::parameters`](crate::Ocp::parameters): a setpoint, a
     /// weight or a bound set through `ocp_mut` between updates) is followed as a path from the
@@ -271,14 +257,14 @@ pub struct Settings {
 ///   receives the input the update started from ([`HeldInput::Current`]) that input is the
 ///   recovered solution's, whose ‖F‖ recovery only lowered; a failed update runs again plain.
 ///
-/// **Choosing it.** [`Recovery::ON`] is the start for a model nobody tuned. Size the
-/// [`budget`](Self::budget) to the share of the sample the loop can spend (a residual
+/// **Choosing it.** The default is [`Recovery::ON`], for a model nobody tuned. To tune it, size
+/// the [`budget`](Self::budget) to the share of the sample the loop can spend (a residual
 /// evaluation costs about one forward and one backward pass over the horizon), `krylov` to the
 /// number of unknowns where they are few, so that a direction is solved in full, and the
-/// threshold above the ‖F‖ the loop tracks at. The stress suite (`examples/stress.rs`) spends 50
-/// evaluations on the cart-pole and hexacopter (1 ms samples) and 400 with `krylov` = 60 on the
-/// flagship (10 ms); its tests check that every run meets its criteria, and that recovery is
-/// never worse than none. BENCHMARKS.md has the costs.
+/// threshold above the ‖F‖ the loop tracks at. The stress suite's tuned runs
+/// (`examples/stress.rs`) spend 50 evaluations on the cart-pole and hexacopter (1 ms samples)
+/// and 400 with `krylov` = 60 on the flagship (10 ms). [`Recovery::OFF`] makes every update the
+/// plain step.
 ///
 /// **The worst case is fixed**: at most the budget's residual evaluations beyond the update
 /// without recovery, plus, where the recovered update is weighed against the plain step, one
