@@ -272,6 +272,19 @@ fn updates(c: &mut Criterion) {
         &x,
         100.0,
     );
+    // RK4 stages (one step each) instead of Euler's: four evaluations of f and of its
+    // vector–Jacobian product per stage.
+    let rk4_stages = Settings {
+        integrator: Integrator::Rk4 { substeps: 1 },
+        ..cartpole_settings(100, 10)
+    };
+    let mut rk4 = warmed(DerivedCartPole::new(), rk4_stages, &x, &[0.01], 3000);
+    report(
+        "cart-pole SS N=100 kmax=10 (derived), RK4 stages",
+        &mut rk4,
+        &x,
+        100.0,
+    );
     let mut haptic = start.clone();
     for k in 0..500 {
         haptic.update(trajectory.t[k], &trajectory.x[k]).unwrap();

@@ -12,7 +12,9 @@
 
 use std::hint::black_box;
 
-use cgmres::{Dummies, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting, Solver};
+use cgmres::{
+    Dummies, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting, Solver,
+};
 use cgmres_examples::problems::cartpole::{self, DerivedCartPole};
 use cgmres_examples::problems::hexacopter::{self, hexacopter};
 use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
@@ -24,6 +26,8 @@ use clap::{Parser, ValueEnum};
 enum Case {
     /// The derived cart-pole, single shooting, N = 100, kmax = 10.
     CartpoleSs,
+    /// The derived cart-pole, single shooting, N = 100, kmax = 10, RK4 stages (one step each).
+    CartpoleSsRk4,
     /// The derived cart-pole, multiple shooting, N = 100, kmax = 5.
     CartpoleMs,
     /// The hexacopter, multiple shooting, N = 50, kmax = 6, dummies as unknowns.
@@ -130,6 +134,18 @@ fn main() {
             let mut solver =
                 SingleShooting::new(ocp.clone(), quiet(cartpole::single_shooting_settings()))
                     .unwrap();
+            solver
+                .init_zero_horizon(0.0, &xc, &[0.01], &InitSettings::default())
+                .unwrap();
+            run(solver, ocp, &xc, 3.0, &args);
+        }
+        Case::CartpoleSsRk4 => {
+            let ocp = DerivedCartPole::new();
+            let s = Settings {
+                integrator: Integrator::Rk4 { substeps: 1 },
+                ..quiet(cartpole::single_shooting_settings())
+            };
+            let mut solver = SingleShooting::new(ocp.clone(), s).unwrap();
             solver
                 .init_zero_horizon(0.0, &xc, &[0.01], &InitSettings::default())
                 .unwrap();

@@ -250,11 +250,14 @@ fn euler_step<O: Ocp>(
 }
 
 /// Signal sample `k` of a stage (all signals of a stage, `nw` each).
+#[inline(always)]
 fn sample(w: &[f64], nw: usize, k: usize) -> &[f64] {
     &w[k * nw..(k + 1) * nw]
 }
 
 /// RK4 over one stage in `m` steps, recording the evaluation points (4·m·nx values) on `tape`.
+/// Every vector is taken at the model's own lengths (`O::NX`, `O::NU`), so that the loops and
+/// copies have constant trip counts (unrolled, no calls to `memcpy`).
 #[allow(clippy::too_many_arguments)]
 fn rk4_stage<O: Ocp>(
     ocp: &O,
@@ -268,9 +271,11 @@ fn rk4_stage<O: Ocp>(
     sc: &mut StageScratch,
     x_next: &mut [f64],
 ) {
-    let nx = x.len();
+    let nx = O::NX;
     let nw = O::NW;
     let h = dtau / m as f64;
+    let (x, u, x_next) = (&x[..nx], &u[..O::NU], &mut x_next[..nx]);
+    let (k, acc) = (&mut sc.k[..nx], &mut sc.acc[..nx]);
     x_next.copy_from_slice(x);
     for (j, pts) in tape.chunks_exact_mut(4 * nx).enumerate() {
         let tj = t + j as f64 * h;
@@ -278,24 +283,24 @@ fn rk4_stage<O: Ocp>(
         let (p2, rest) = rest.split_at_mut(nx);
         let (p3, p4) = rest.split_at_mut(nx);
         p1.copy_from_slice(x_next);
-        ocp.f(tj, p1, u, sample(w, nw, 2 * j), &mut sc.k);
-        sc.acc.copy_from_slice(&sc.k);
+        ocp.f(tj, p1, u, sample(w, nw, 2 * j), k);
+        acc.copy_from_slice(k);
         for i in 0..nx {
-            p2[i] = p1[i] + 0.5 * h * sc.k[i];
+            p2[i] = p1[i] + 0.5 * h * k[i];
         }
-        ocp.f(tj + 0.5 * h, p2, u, sample(w, nw, 2 * j + 1), &mut sc.k);
+        ocp.f(tj + 0.5 * h, p2, u, sample(w, nw, 2 * j + 1), k);
         for i in 0..nx {
-            sc.acc[i] += 2.0 * sc.k[i];
-            p3[i] = p1[i] + 0.5 * h * sc.k[i];
+            acc[i] += 2.0 * k[i];
+            p3[i] = p1[i] + 0.5 * h * k[i];
         }
-        ocp.f(tj + 0.5 * h, p3, u, sample(w, nw, 2 * j + 1), &mut sc.k);
+        ocp.f(tj + 0.5 * h, p3, u, sample(w, nw, 2 * j + 1), k);
         for i in 0..nx {
-            sc.acc[i] += 2.0 * sc.k[i];
-            p4[i] = p1[i] + h * sc.k[i];
+            acc[i] += 2.0 * k[i];
+            p4[i] = p1[i] + h * k[i];
         }
-        ocp.f(tj + h, p4, u, sample(w, nw, 2 * j + 2), &mut sc.k);
+        ocp.f(tj + h, p4, u, sample(w, nw, 2 * j + 2), k);
         for i in 0..nx {
-            x_next[i] = p1[i] + h / 6.0 * (sc.acc[i] + sc.k[i]);
+            x_next[i] = p1[i] + h / 6.0 * (acc[i] + k[i]);
         }
     }
 }
@@ -316,14 +321,28 @@ fn rk4_stage_adjoint<O: Ocp>(
     lam: &mut [f64],
     u_out: &mut [f64],
 ) {
-    let nx = lam.len();
+    let (nx, nu) = (O::NX, O::NU);
     let nw = O::NW;
     let h = dtau / m as f64;
     let inv_m = 1.0 / m as f64;
+    let (u, lam, u_out) = (&u[..nu], &mut lam[..nx], &mut u_out[..nu]);
+    let StageScratch {
+        xbar,
+        kappa,
+        xb,
+        ub,
+        ..
+    } = sc;
+    let (xbar, kappa, xb, ub) = (
+        &mut xbar[..nx],
+        &mut kappa[..nx],
+        &mut xb[..nx],
+        &mut ub[..nu],
+    );
     for (j, pts) in tape.chunks_exact(4 * nx).enumerate().rev() {
         let tj = t + j as f64 * h;
-        sc.xbar.copy_from_slice(lam);
-        sc.xb.fill(0.0);
+        xbar.copy_from_slice(lam);
+        xb.fill(0.0);
         // (time offset, signal sample, coefficient of λ⁺ in κ, coefficient of the later X̄ in κ)
         let steps = [
             (h, 2 * j + 2, 1.0 / 6.0, 0.0),
@@ -333,28 +352,20 @@ fn rk4_stage_adjoint<O: Ocp>(
         ];
         for (s, &(dt, k, cl, cx)) in steps.iter().enumerate() {
             let p = &pts[(3 - s) * nx..(4 - s) * nx];
-            for ((k, l), xb) in sc.kappa.iter_mut().zip(lam.iter()).zip(&sc.xb) {
-                *k = cl * l + cx * xb;
+            for i in 0..nx {
+                kappa[i] = cl * lam[i] + cx * xb[i];
             }
-            sc.xb.fill(0.0);
-            sc.ub.fill(0.0);
-            ocp.f_vjp(
-                tj + dt,
-                p,
-                u,
-                sample(w, nw, k),
-                &sc.kappa,
-                &mut sc.xb,
-                &mut sc.ub,
-            );
-            for (xb, xbar) in sc.xb.iter_mut().zip(sc.xbar.iter_mut()) {
-                *xb *= h;
-                *xbar += *xb;
+            xb.fill(0.0);
+            ub.fill(0.0);
+            ocp.f_vjp(tj + dt, p, u, sample(w, nw, k), kappa, xb, ub);
+            for i in 0..nx {
+                xb[i] *= h;
+                xbar[i] += xb[i];
             }
-            for (uo, ub) in u_out.iter_mut().zip(&sc.ub) {
-                *uo += inv_m * ub;
+            for i in 0..nu {
+                u_out[i] += inv_m * ub[i];
             }
         }
-        lam.copy_from_slice(&sc.xbar);
+        lam.copy_from_slice(xbar);
     }
 }
