@@ -148,8 +148,8 @@ const MOST_PREDICTION_SUBSTEPS: usize = 64;
 /// The RK4 sub-steps of the prediction over the sample `dt` ([`Integrator::Auto`] as the
 /// prediction integrator): the fewest m for which dt/m·ρ ≤ 1, ρ the bound
 /// [`spectral_radius_bound`] gives for ∂f/∂x at (t, x, u), so that every mode of the
-/// linearised model is integrated accurately (RK4's relative error in e^z at |z| = 1 is below
-/// 1e-2), at most [`MOST_PREDICTION_SUBSTEPS`]; one where the Jacobian is not finite.
+/// linearised model is integrated accurately (RK4's map differs from e^z by less than 1e-2 for
+/// |z| ≤ 1), at most [`MOST_PREDICTION_SUBSTEPS`]; one where the Jacobian is not finite.
 pub(crate) fn prediction_substeps<O: Ocp>(ocp: &O, at: (f64, &[f64], &[f64]), dt: f64) -> usize {
     let Some(a) = jacobian(ocp, at) else {
         return 1;

@@ -26,9 +26,9 @@ pub enum Integrator {
     /// says which it chose. Models that Euler integrates stably keep Euler's cost; a chain of
     /// masses whose modes Euler cannot integrate over the stage runs RK4 instead of diverging.
     /// As the prediction integrator ([`Prediction::integrator`], its default) it is RK4 over the
-    /// sample with the fewest sub-steps m (at most 64) for which Δt/m·‖∂f/∂x‖_F ≤ 1 at the
-    /// initialiser's state and guess (one sub-step before an initialiser has decided, and
-    /// after `init_with_solution`).
+    /// sample with the fewest sub-steps m (at most 64) for which Δt/m·ρ ≤ 1, ρ an upper bound
+    /// of the spectral radius of ∂f/∂x at the initialiser's state and guess (one sub-step
+    /// before an initialiser has decided, and after `init_with_solution`).
     Auto,
 }
 
@@ -79,9 +79,8 @@ pub enum HeldInput {
 /// setpoint step (T = 1 s, N = 50, the plant receiving the updated input), ‖F‖ at the start of
 /// each update is a median 340 times the `error_after` the update before measured at its
 /// predicted state with Euler, 2.3 times with RK4 and [`HeldInput::Updated`]
-/// (`tests/prediction.rs`). RK4 costs four evaluations
-/// of f per sub-step instead of one, negligible beside F. `input` also decides what the plant
-/// should receive: [`Solver::applied_input`](crate::Solver::applied_input) returns that input,
+/// (`tests/prediction.rs`). RK4 costs four evaluations of f per sub-step instead of one,
+/// negligible beside F. `input` also decides what the plant should receive: [`Solver::applied_input`](crate::Solver::applied_input) returns that input,
 /// and `sim::simulate` applies it.
 ///
 /// ```
