@@ -31,8 +31,8 @@ struct Args {
     #[arg(long, default_value_t = 10.0)]
     duration: f64,
     /// Run both solvers with the prediction and recovery at their defaults (RK4 over the
-    /// sample, `Recovery::ON`) instead of the reference implementation's (Euler, none), to see
-    /// what they cost and give a loop that holds ‖F‖ above the recovery threshold.
+    /// sample, `Recovery::ON`) instead of the reference implementation's (Euler, none): what
+    /// they cost, and give, a loop whose plain step leaves ‖F‖ above the recovery threshold.
     #[arg(long)]
     defaults: bool,
 }
