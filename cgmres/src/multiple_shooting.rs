@@ -156,14 +156,14 @@ pub enum Dummies {
     Unknowns,
     /// In closed form from their conditions, linearised at each stage's current (s, μ), with
     /// |s| kept ≥ 1e-3: GMRES sees only the inputs, equality multipliers and semi-smooth
-    /// multipliers. As an active bound drives s to 0 the closed form divides by it. Where
-    /// tracking may be lost, this or unknowns with
-    /// [`Settings::precondition_dummies`](crate::Settings::precondition_dummies) is the setting
-    /// to use: as plain unknowns, the dummies' (s, μ) rows, whose scale spreads as a bound nears
-    /// activity, keep GMRES from converging. On the stress suite (`examples/stress.rs`) the
-    /// hexacopter with dummy bounds comes back from a waypoint step in 162 ms and from a
-    /// roll-rate push in 9 ms this way, against 309 and 92 ms as plain unknowns (158 and 10 ms
-    /// preconditioned).
+    /// multipliers. As an active bound drives s to 0 the closed form divides by it.
+    ///
+    /// Choose it, or unknowns with
+    /// [`Settings::precondition_dummies`](crate::Settings::precondition_dummies), where bounds
+    /// become active while the loop may lose track: as plain unknowns, the dummies' (s, μ)
+    /// rows, whose scale spreads as a bound nears activity, keep GMRES from converging. The
+    /// stress suite (`examples/stress.rs`) runs every dummy-bounded problem in multiple shooting
+    /// both ways.
     ClosedForm,
 }
 
