@@ -265,12 +265,13 @@ fn updates(c: &mut Criterion) {
         },
         ..cartpole_settings(100, 10)
     };
-    let mut predicted = warmed(DerivedCartPole::new(), rk4_updated, &x, &[0.01], 3000);
-    report(
+    let variant = |name: &str, settings: Settings| {
+        let mut solver = warmed(DerivedCartPole::new(), settings, &x, &[0.01], 3000);
+        report(name, &mut solver, &x, 100.0);
+    };
+    variant(
         "cart-pole SS N=100 kmax=10 (derived), RK4 prediction of the updated input",
-        &mut predicted,
-        &x,
-        100.0,
+        rk4_updated,
     );
     // RK4 stages (one step each) instead of Euler's: four evaluations of f and of its
     // vector–Jacobian product per stage.
@@ -278,12 +279,9 @@ fn updates(c: &mut Criterion) {
         integrator: Integrator::Rk4 { substeps: 1 },
         ..cartpole_settings(100, 10)
     };
-    let mut rk4 = warmed(DerivedCartPole::new(), rk4_stages, &x, &[0.01], 3000);
-    report(
+    variant(
         "cart-pole SS N=100 kmax=10 (derived), RK4 stages",
-        &mut rk4,
-        &x,
-        100.0,
+        rk4_stages,
     );
     let mut haptic = start.clone();
     for k in 0..500 {
@@ -756,17 +754,7 @@ fn recovery(c: &mut Criterion) {
     };
     let mut plain = warmed(DerivedCartPole::new(), nominal, &x, &[0.01], 3000);
     let mut worst = warmed(DerivedCartPole::new(), recovering, &x, &[0.01], 3000);
-    let mut spent = 0;
-    let (rec, nom) = side_by_side(
-        1e-3,
-        3.0,
-        |t| {
-            spent = worst.update(t, &x).unwrap().recovery_evaluations;
-        },
-        |t| {
-            black_box(plain.update(t, &x).unwrap());
-        },
-    );
+    let (rec, nom, spent) = against(&mut worst, &mut plain, &x);
     let evals = nominal.kmax + 2;
     println!(
         "cart-pole SS N=100 kmax=10, recovery at every update ({spent} of {budget} evaluations \
@@ -788,17 +776,7 @@ fn recovery(c: &mut Criterion) {
         ..nominal
     };
     let mut on = warmed(DerivedCartPole::new(), on_settings, &x, &[0.01], 3000);
-    let mut on_spent = 0;
-    let (rec_on, nom_on) = side_by_side(
-        1e-3,
-        3.0,
-        |t| {
-            on_spent = on.update(t, &x).unwrap().recovery_evaluations;
-        },
-        |t| {
-            black_box(plain.update(t, &x).unwrap());
-        },
-    );
+    let (rec_on, nom_on, on_spent) = against(&mut on, &mut plain, &x);
     println!(
         "cart-pole SS N=100 kmax=10, the default recovery at every update ({on_spent} of \
          {default_budget} evaluations spent): median update {:.2} µs against {:.2} µs without, \
@@ -878,6 +856,23 @@ fn recovery(c: &mut Criterion) {
         })
     });
     group.finish();
+}
+
+/// A solver that recovers at every update against `plain`, both at the fixed state `x`,
+/// interleaved: its median update, plain's, and the evaluations its last update spent.
+fn against<S: Solver>(recovering: &mut S, plain: &mut S, x: &[f64]) -> (f64, f64, usize) {
+    let mut spent = 0;
+    let (rec, nom) = side_by_side(
+        1e-3,
+        3.0,
+        |t| {
+            spent = recovering.update(t, x).unwrap().recovery_evaluations;
+        },
+        |t| {
+            black_box(plain.update(t, x).unwrap());
+        },
+    );
+    (rec, nom, spent)
 }
 
 /// A diagonal operator: what GMRES costs beyond the operator's products.
