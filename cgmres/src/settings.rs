@@ -28,7 +28,8 @@ pub enum Integrator {
     /// As the prediction integrator ([`Prediction::integrator`], its default) it is RK4 over the
     /// sample with the fewest sub-steps m (at most 64) for which Δt/m·ρ ≤ 1, ρ an upper bound
     /// of the spectral radius of ∂f/∂x at the initialiser's state and guess (one sub-step
-    /// before an initialiser has decided, and after `init_with_solution`).
+    /// until an initialiser from a state has decided; `init_with_solution` keeps the choice
+    /// before it).
     Auto,
 }
 
