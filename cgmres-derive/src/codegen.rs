@@ -8,9 +8,9 @@ use quote::quote;
 
 use cgmres_symbolic::Sym;
 
-use crate::analysis::{Given, Method, Outputs, Plan, Trait};
-use crate::parse::{MethodKind, Problem};
 use crate::render::{render, Block};
+use cgmres_model::analysis::{Given, Method, Outputs, Plan, Trait};
+use cgmres_model::parse::{MethodKind, Problem};
 
 /// How the generated code names each symbol.
 fn leaf(p: &Problem) -> impl Fn(Sym) -> TokenStream + '_ {
@@ -127,7 +127,7 @@ fn assign(
 }
 
 /// The match arms `i => Some(Inequality::new(lower, upper, method))` of `bounds`.
-fn declarations(p: &Problem, plan: &Plan, bounds: &[crate::analysis::Bound]) -> TokenStream {
+fn declarations(p: &Problem, plan: &Plan, bounds: &[cgmres_model::analysis::Bound]) -> TokenStream {
     let mut arms = TokenStream::new();
     for (i, q) in bounds.iter().enumerate() {
         let b = render(&plan.g, q.schedule.clone(), &leaf(p), Vec::new());

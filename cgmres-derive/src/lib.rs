@@ -4,23 +4,18 @@
 //!
 //! See the `cgmres` crate's documentation for the attribute syntax.
 //!
-//! Stages: `parse` the attributes into an AST that keeps spans, `check` it (every error is
-//! collected), `lower` it into the hash-consed expression DAG of the symbolic engine
-//! (`cgmres-symbolic`, which simplifies as it builds), `analysis`: every decision (reverse-mode
-//! derivatives, factoring, time values, the cached pair, the schedule of each method) as one
-//! table of methods, and `codegen`: print the table row by row (`render` prints a schedule).
-//! On any error the macro emits the errors and a stub impl (`fallback`) so that no cascade of
-//! follow-up errors hides them.
+//! The language itself is the library `cgmres-model`: it parses the attributes into an AST
+//! that keeps spans, checks it (every error is collected), lowers it into the hash-consed
+//! expression DAG of the symbolic engine (`cgmres-symbolic`, which simplifies as it builds) and
+//! analyses it: every decision (reverse-mode derivatives, factoring, time values, the cached
+//! pair, the schedule of each method) as one table of methods. This crate is the back end that
+//! prints the table row by row as Rust (`codegen`; `render` prints a schedule). On any error
+//! the macro emits the errors and a stub impl (`fallback`) so that no cascade of follow-up
+//! errors hides them.
 
-mod analysis;
-mod check;
 mod codegen;
-mod ctxt;
 mod fallback;
-mod lower;
-mod parse;
 mod render;
-mod symbol;
 
 use proc_macro::TokenStream;
 use syn::{parse_macro_input, DeriveInput};
@@ -33,16 +28,10 @@ pub fn derive_ocp(input: TokenStream) -> TokenStream {
 }
 
 fn expand(input: &DeriveInput) -> proc_macro2::TokenStream {
-    let cx = ctxt::Ctxt::new();
-    let problem = parse::Problem::from_input(&cx, input);
-    if let Some(problem) = &problem {
-        check::check(&cx, problem);
-    }
-    let lowered = problem.as_ref().and_then(|p| lower::lower(&cx, p));
-    match (cx.check(), problem, lowered) {
-        (Ok(()), Some(problem), Some(model)) => codegen::emit(&problem, &analysis::analyse(model)),
-        (result, _, _) => {
-            let errors = result.err().map(|e| e.to_compile_error());
+    match cgmres_model::from_input(input) {
+        Ok((problem, plan)) => codegen::emit(&problem, &plan),
+        Err(e) => {
+            let errors = e.to_compile_error();
             let stub = fallback::stub(input);
             quote::quote! { #errors #stub }
         }

@@ -10,7 +10,14 @@ pub(crate) struct Ctxt {
     errors: RefCell<Option<Vec<syn::Error>>>,
 }
 
+impl Default for Ctxt {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl Ctxt {
+    /// An empty sink.
     pub(crate) fn new() -> Self {
         Ctxt {
             errors: RefCell::new(Some(Vec::new())),

@@ -10,58 +10,82 @@ use crate::ctxt::Ctxt;
 use crate::symbol::*;
 
 /// A parameter: a field of type f64 or [f64; N].
-pub(crate) struct Field {
-    pub(crate) ident: Ident,
+pub struct Field {
+    /// The field's name.
+    pub ident: Ident,
     /// The array length, or None for a scalar.
-    pub(crate) len: Option<usize>,
+    pub len: Option<usize>,
 }
 
 /// How an inequality is imposed, with its weight expression.
 #[derive(Clone, Copy, PartialEq, Eq)]
-pub(crate) enum MethodKind {
+pub enum MethodKind {
+    /// Ohtsuka's dummy input.
     Dummy,
+    /// The log barrier.
     Barrier,
     /// The relaxed barrier; its `delta` is the inequality's own option.
     Relaxed,
+    /// The soft penalty.
     Penalty,
+    /// Fischer–Burmeister's semi-smooth condition.
     SemiSmooth,
 }
 
-pub(crate) struct Ineq {
-    pub(crate) span: Span,
+/// An inequality as written.
+pub struct Ineq {
+    /// Where it is written.
+    pub span: Span,
     /// `inequality(..) for i in lo..hi`: one inequality per i.
-    pub(crate) range: Option<Range>,
-    pub(crate) z: Expr,
-    pub(crate) lower: Option<Expr>,
-    pub(crate) upper: Option<Expr>,
-    pub(crate) method: Option<(MethodKind, Expr)>,
+    pub range: Option<Range>,
+    /// The constrained expression z.
+    pub z: Expr,
+    /// Its lower bound, if any.
+    pub lower: Option<Expr>,
+    /// Its upper bound, if any.
+    pub upper: Option<Expr>,
+    /// How it is imposed, with the weight's expression.
+    pub method: Option<(MethodKind, Expr)>,
     /// `delta = ..` (the relaxed barrier's), with the span of its key.
-    pub(crate) delta: Option<(Span, Expr)>,
+    pub delta: Option<(Span, Expr)>,
 }
 
 /// Everything the attributes declare.
-pub(crate) struct Problem {
-    pub(crate) ident: Ident,
-    pub(crate) span: Span,
-    pub(crate) fields: Vec<Field>,
+pub struct Problem {
+    /// The struct's name.
+    pub ident: Ident,
+    /// Where it is written.
+    pub span: Span,
+    /// Its parameters (the `f64` and `[f64; N]` fields).
+    pub fields: Vec<Field>,
     /// Fields marked `#[ocp(skip)]`: not parameters (any type, read by `signal_fn`).
-    pub(crate) skipped: Vec<Ident>,
+    pub skipped: Vec<Ident>,
     /// `const NAME = n`: integer constants for lengths and indices.
-    pub(crate) consts: Vec<(Ident, Expr)>,
-    pub(crate) states: Vec<Decl>,
-    pub(crate) inputs: Vec<Decl>,
-    pub(crate) signals: Vec<Decl>,
-    pub(crate) signal_fn: Option<syn::Path>,
-    pub(crate) lets: Vec<Equation>,
-    pub(crate) dynamics: Vec<Equation>,
-    pub(crate) stage_cost: Option<Expr>,
-    pub(crate) terminal_cost: Option<Expr>,
-    pub(crate) equalities: Vec<Expr>,
-    pub(crate) inequalities: Vec<Ineq>,
+    pub consts: Vec<(Ident, Expr)>,
+    /// The states, in order.
+    pub states: Vec<Decl>,
+    /// The inputs, in order.
+    pub inputs: Vec<Decl>,
+    /// The signals, in order.
+    pub signals: Vec<Decl>,
+    /// `signal_fn = path`: the function that writes the signals.
+    pub signal_fn: Option<syn::Path>,
+    /// The `let` definitions, in order.
+    pub lets: Vec<Equation>,
+    /// One equation per state.
+    pub dynamics: Vec<Equation>,
+    /// The stage cost L.
+    pub stage_cost: Option<Expr>,
+    /// The terminal cost φ.
+    pub terminal_cost: Option<Expr>,
+    /// The equality constraints C = 0.
+    pub equalities: Vec<Expr>,
+    /// The stage inequalities.
+    pub inequalities: Vec<Ineq>,
     /// `terminal_equality(..)`: Ψ(x(t + T)) = 0.
-    pub(crate) terminal_equalities: Vec<Expr>,
+    pub terminal_equalities: Vec<Expr>,
     /// `terminal_inequality(..)`, on x(t + T).
-    pub(crate) terminal_inequalities: Vec<Ineq>,
+    pub terminal_inequalities: Vec<Ineq>,
 }
 
 /// One comma-separated item of an `#[ocp(...)]` attribute.
@@ -81,9 +105,11 @@ enum Item {
 
 /// A state, input or signal: a scalar `name`, or an array `name[len]` or `name: [f64; len]`
 /// (`len` an integer expression of literals and `const`s).
-pub(crate) struct Decl {
-    pub(crate) ident: Ident,
-    pub(crate) len: Option<Expr>,
+pub struct Decl {
+    /// The declared name.
+    pub ident: Ident,
+    /// The array length, for an indexed declaration.
+    pub len: Option<Expr>,
 }
 
 impl Parse for Decl {
@@ -115,10 +141,13 @@ impl Parse for Decl {
 }
 
 /// `for var in lo..hi`: a compile-time loop, unrolled.
-pub(crate) struct Range {
-    pub(crate) var: Ident,
-    pub(crate) lo: Expr,
-    pub(crate) hi: Expr,
+pub struct Range {
+    /// The index variable.
+    pub var: Ident,
+    /// The first value.
+    pub lo: Expr,
+    /// One past the last value.
+    pub hi: Expr,
 }
 
 impl Range {
@@ -135,7 +164,7 @@ impl Range {
     }
 
     /// The bounds of a half-open range expression `lo..hi`.
-    pub(crate) fn of(e: &Expr, var: Ident) -> syn::Result<Range> {
+    pub fn of(e: &Expr, var: Ident) -> syn::Result<Range> {
         match e {
             Expr::Range(r) if matches!(r.limits, syn::RangeLimits::HalfOpen(_)) => {
                 match (&r.start, &r.end) {
@@ -160,11 +189,15 @@ impl Range {
 
 /// `name = expr`, `name[index] = expr`, or `name[index] = expr for i in lo..hi` (one equation
 /// per i; `let` arrays take `name[i] = .. for i in 0..n`).
-pub(crate) struct Equation {
-    pub(crate) ident: Ident,
-    pub(crate) index: Option<Expr>,
-    pub(crate) expr: Expr,
-    pub(crate) range: Option<Range>,
+pub struct Equation {
+    /// The name defined (a `let`) or the state whose rate it is (a dynamics equation).
+    pub ident: Ident,
+    /// The index, where the name is an array.
+    pub index: Option<Expr>,
+    /// The right-hand side.
+    pub expr: Expr,
+    /// `for i in lo..hi`: one equation per i.
+    pub range: Option<Range>,
 }
 
 impl Parse for Equation {

@@ -12,29 +12,36 @@ use crate::parse::MethodKind;
 
 /// The trait a generated method belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Trait {
+pub enum Trait {
+    /// The `cgmres::Ocp` trait.
     Ocp,
+    /// The `cgmres::QuadraticModel` trait.
     QuadraticModel,
 }
 
 /// A slice argument of a generated method: its name, its length and whether it is written.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Slice {
-    pub(crate) name: &'static str,
-    pub(crate) len: usize,
-    pub(crate) out: bool,
+pub struct Slice {
+    /// The argument's name.
+    pub name: &'static str,
+    /// Its length.
+    pub len: usize,
+    /// Whether the method writes it.
+    pub out: bool,
 }
 
 /// What a method writes: outputs `target[i] = e_i` (or `+=`, skipping zeros, when `add`), or
 /// the value it returns.
-pub(crate) enum Outputs {
+pub enum Outputs {
+    /// Slices the method writes: each slice's name, its values' nodes, and whether it adds (`+=`) rather than sets.
     Slices(Vec<(&'static str, Vec<Id>, bool)>),
+    /// The node of the value it returns.
     Scalar(Id),
 }
 
 /// A value a method reads instead of computing it.
 #[derive(Debug, Clone, Copy)]
-pub(crate) enum Given {
+pub enum Given {
     /// `time[k]`.
     Time(usize),
     /// `cache[k]`.
@@ -43,49 +50,71 @@ pub(crate) enum Given {
 
 /// One generated method: where it goes, its slices in signature order (after `&self, t: f64`),
 /// what it writes, and its schedule.
-pub(crate) struct Method {
-    pub(crate) name: &'static str,
-    pub(crate) of: Trait,
+pub struct Method {
+    /// The method's name in its trait.
+    pub name: &'static str,
+    /// The trait it belongs to.
+    pub of: Trait,
     /// `#[inline(always)]` rather than `#[inline]` (the solver's stage loop inlines them).
-    pub(crate) always: bool,
-    pub(crate) slices: Vec<Slice>,
-    pub(crate) outputs: Outputs,
+    pub always: bool,
+    /// Its slice arguments.
+    pub slices: Vec<Slice>,
+    /// What it writes.
+    pub outputs: Outputs,
     /// The values of `Given::*` indices in the schedule, in order.
-    pub(crate) given: Vec<Given>,
-    pub(crate) schedule: Schedule,
+    pub given: Vec<Given>,
+    /// Its straight-line program.
+    pub schedule: Schedule,
 }
 
 /// The analysed model: its graph, sizes and methods.
-pub(crate) struct Plan {
-    pub(crate) g: Graph,
-    pub(crate) nx: usize,
-    pub(crate) nu: usize,
-    pub(crate) nw: usize,
-    pub(crate) nc: usize,
-    pub(crate) ni: usize,
-    pub(crate) ntime: usize,
-    pub(crate) ncache: usize,
-    pub(crate) methods: Vec<Method>,
+pub struct Plan {
+    /// The expression graph every schedule refers to.
+    pub g: Graph,
+    /// Number of states.
+    pub nx: usize,
+    /// Number of inputs.
+    pub nu: usize,
+    /// Number of signals.
+    pub nw: usize,
+    /// Number of equality constraints.
+    pub nc: usize,
+    /// Number of inequalities.
+    pub ni: usize,
+    /// Number of time values (values of the time, the signals and the parameters only).
+    pub ntime: usize,
+    /// Number of values `f_cached` keeps for `h_grad_cached`.
+    pub ncache: usize,
+    /// Every generated method.
+    pub methods: Vec<Method>,
     /// Each inequality's declaration.
-    pub(crate) bounds: Vec<Bound>,
+    pub bounds: Vec<Bound>,
     /// Each terminal inequality's.
-    pub(crate) terminal_bounds: Vec<Bound>,
-    pub(crate) ntc: usize,
-    pub(crate) nti: usize,
+    pub terminal_bounds: Vec<Bound>,
+    /// Number of terminal equality constraints.
+    pub ntc: usize,
+    /// Number of terminal inequalities.
+    pub nti: usize,
     /// Per input, the inequalities on that input alone that bound it when applied (every
     /// method but the soft penalty).
-    pub(crate) input_boxes: Vec<Vec<usize>>,
+    pub input_boxes: Vec<Vec<usize>>,
 }
 
 /// An inequality's bounds, weight and method, with their schedule (expressions of
 /// parameters).
-pub(crate) struct Bound {
-    pub(crate) lower: Option<Id>,
-    pub(crate) upper: Option<Id>,
-    pub(crate) weight: Id,
-    pub(crate) delta: Option<Id>,
-    pub(crate) method: MethodKind,
-    pub(crate) schedule: Schedule,
+pub struct Bound {
+    /// The lower bound's node, if any.
+    pub lower: Option<Id>,
+    /// The upper bound's node, if any.
+    pub upper: Option<Id>,
+    /// The weight's node.
+    pub weight: Id,
+    /// The relaxed barrier's δ, if any.
+    pub delta: Option<Id>,
+    /// How the inequality is imposed.
+    pub method: MethodKind,
+    /// The program that computes the bounds, the weight and δ.
+    pub schedule: Schedule,
 }
 
 fn syms(n: usize, f: impl Fn(usize) -> Sym) -> Vec<Sym> {

@@ -1,0 +1,158 @@
+//! A model read from text goes through the derive's own stages: the cart-pole written as the
+//! embedded controller's `#[derive(Ocp)]` writes it, read with `from_text`, has the derived
+//! model's sizes, and its plan's schedules, evaluated, equal the derived code at random points.
+
+use cgmres::Ocp;
+use cgmres_embedded::CartPole;
+use cgmres_model::analysis::{Outputs, Plan};
+use cgmres_model::parse::Problem;
+use cgmres_symbolic::Sym;
+use cgmres_testkit::fixtures::Lcg;
+
+const CARTPOLE: &str = r#"
+#[ocp(states(y, th, dy, dth), inputs(force))]
+#[ocp(
+    let s = th.sin(),
+    let c = th.cos(),
+    let d = m_c + m_p * s * s,
+    dynamics(
+        y = dy,
+        th = dth,
+        dy = (force + m_p * s * (l * dth.powi(2) + g * c)) / d,
+        dth = (-force * c - m_p * l * dth.powi(2) * c * s - (m_c + m_p) * g * s) / (l * d),
+    ),
+    stage_cost = 0.5 * (q[0] * (y - x_ref[0]).powi(2) + q[1] * (th - x_ref[1]).powi(2)
+        + q[2] * (dy - x_ref[2]).powi(2) + q[3] * (dth - x_ref[3]).powi(2)) + 0.5 * r * force.powi(2),
+    terminal_cost = 0.5 * (q_t[0] * (y - x_ref[0]).powi(2) + q_t[1] * (th - x_ref[1]).powi(2)
+        + q_t[2] * (dy - x_ref[2]).powi(2) + q_t[3] * (dth - x_ref[3]).powi(2)),
+    inequality(force, lower = -u_max, upper = u_max, dummy = dummy_weight),
+)]
+pub struct CartPole {
+    pub m_c: f64, pub m_p: f64, pub l: f64, pub g: f64, pub q: [f64; 4], pub q_t: [f64; 4],
+    pub r: f64, pub x_ref: [f64; 4], pub u_max: f64, pub dummy_weight: f64,
+}
+"#;
+
+/// The embedded cart-pole's parameters, by field name.
+fn parameter(m: &CartPole, name: &str, k: Option<usize>) -> f64 {
+    let k = k.unwrap_or(0);
+    match name {
+        "m_c" => m.m_c,
+        "m_p" => m.m_p,
+        "l" => m.l,
+        "g" => m.g,
+        "q" => m.q[k],
+        "q_t" => m.q_t[k],
+        "r" => m.r,
+        "x_ref" => m.x_ref[k],
+        "u_max" => m.u_max,
+        "dummy_weight" => m.dummy_weight,
+        other => panic!("no field {other}"),
+    }
+}
+
+/// Evaluates the plan's method `name` at the point `leaf` gives: each output slice by name.
+fn evaluate(plan: &Plan, name: &str, leaf: &dyn Fn(Sym) -> f64) -> Vec<(&'static str, Vec<f64>)> {
+    let method = plan.methods.iter().find(|m| m.name == name).unwrap();
+    assert!(method.given.is_empty(), "{name} reads no given values");
+    let temps = method.schedule.eval(leaf, &[]);
+    let Outputs::Slices(slices) = &method.outputs else {
+        panic!("{name} writes slices");
+    };
+    slices
+        .iter()
+        .map(|(slice, ids, _)| {
+            let v = ids
+                .iter()
+                .map(|&id| {
+                    method
+                        .schedule
+                        .value(method.schedule.get(id), &temps, leaf, &[])
+                })
+                .collect();
+            (*slice, v)
+        })
+        .collect()
+}
+
+fn close(a: &[f64], b: &[f64], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}");
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+            "{what}[{i}]: {x} against {y}"
+        );
+    }
+}
+
+#[test]
+fn the_cartpole_from_text_equals_the_derived_one() {
+    let (problem, plan): (Problem, Plan) = cgmres_model::from_text(CARTPOLE).unwrap();
+    assert_eq!(
+        (plan.nx, plan.nu, plan.nw, plan.nc, plan.ni),
+        (
+            CartPole::NX,
+            CartPole::NU,
+            CartPole::NW,
+            CartPole::NC,
+            CartPole::NI
+        )
+    );
+    assert_eq!(
+        (plan.ntime, plan.ncache),
+        (CartPole::NTIME, CartPole::NCACHE)
+    );
+    let model = CartPole::new();
+    let names: Vec<String> = problem.fields.iter().map(|f| f.ident.to_string()).collect();
+    let mut rng = Lcg(7);
+    for _ in 0..50 {
+        let t = rng.uniform(0.0, 2.0);
+        let x: Vec<f64> = (0..4).map(|_| rng.uniform(-3.0, 3.0)).collect();
+        let u = [rng.uniform(-15.0, 15.0)];
+        let lam: Vec<f64> = (0..4).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let leaf = |s: Sym| match s {
+            Sym::T => t,
+            Sym::X(k) => x[k],
+            Sym::U(k) => u[k],
+            Sym::Lam(k) | Sym::V(k) => lam[k],
+            Sym::Param(f, k) => parameter(&model, &names[f], k),
+            Sym::W(_) | Sym::Mu(_) => panic!("the cart-pole has no signals or equalities"),
+        };
+        let mut xdot = [0.0; 4];
+        model.f(t, &x, &u, &[], &mut xdot);
+        close(&evaluate(&plan, "f", &leaf)[0].1, &xdot, "f");
+        let (mut gx, mut gu) = ([0.0; 4], [0.0; 1]);
+        model.h_grad(t, &x, &u, &[], &lam, &[], &mut gx, &mut gu);
+        let h = evaluate(&plan, "h_grad", &leaf);
+        close(&h[0].1, &gx, "h_grad x");
+        close(&h[1].1, &gu, "h_grad u");
+        let (mut vx, mut vu) = ([0.0; 4], [0.0; 1]);
+        model.f_vjp(t, &x, &u, &[], &lam, &mut vx, &mut vu);
+        let v = evaluate(&plan, "f_vjp", &leaf);
+        close(&v[0].1, &vx, "f_vjp x");
+        close(&v[1].1, &vu, "f_vjp u");
+    }
+}
+
+/// The same mistake through the derive and through text gives the same words: the derive's
+/// message for an undeclared name (its compile-fail test, `cgmres/tests/ui/errors/unknown_symbol.stderr`), at the token's
+/// line and column.
+#[test]
+fn a_mistake_in_text_is_reported_at_its_token() {
+    let text = "#[ocp(states(p), inputs(a),\n      dynamics(p = vel + a), stage_cost = a * a)]\nstruct S {}";
+    let Err(errors) = cgmres_model::from_text(text) else {
+        panic!("accepted");
+    };
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert_eq!((errors[0].line, errors[0].column), (2, 19));
+    assert!(
+        errors[0].message.starts_with("unknown symbol `vel`"),
+        "{}",
+        errors[0]
+    );
+    // Text that is not a struct at all: syn's own message, at its token.
+    let Err(errors) = cgmres_model::from_text("struct S {") else {
+        panic!("accepted");
+    };
+    assert_eq!(errors[0].line, 1);
+}
