@@ -44,6 +44,9 @@ enum Binding {
     /// An array (a parameter, state, input, signal or `let`): its elements.
     Array(Vec<Id>),
     Let(Id),
+    /// A name whose declaration or definition already has an error: its uses add none, so
+    /// that one mistake gives one error.
+    Poisoned,
 }
 
 struct Lowering<'a> {
@@ -117,8 +120,18 @@ impl Lowering<'_> {
         slots
     }
 
-    /// A `let`: a scalar `name = e`, or an array `name[i] = e for i in 0..n`.
+    /// A `let`: a scalar `name = e`, or an array `name[i] = e for i in 0..n`. One that fails
+    /// (its error recorded) binds its name as poisoned.
     fn define(&mut self, eq: &crate::parse::Equation) {
+        let name = eq.ident.to_string();
+        let declared = self.names.contains_key(&name);
+        self.define_unchecked(eq);
+        if !declared && !self.names.contains_key(&name) {
+            self.names.insert(name, Binding::Poisoned);
+        }
+    }
+
+    fn define_unchecked(&mut self, eq: &crate::parse::Equation) {
         match (&eq.index, &eq.range) {
             (None, None) => {
                 if let Some(id) = self.expr(&eq.expr) {
@@ -313,6 +326,9 @@ pub(crate) fn lower(cx: &Ctxt, p: &Problem) -> Option<Model> {
         };
         lw.names.insert(f.ident.to_string(), b);
     }
+    for f in &p.rejected {
+        lw.names.insert(f.to_string(), Binding::Poisoned);
+    }
     let states = lw.declare(&p.states, Sym::X);
     let inputs = lw.declare(&p.inputs, Sym::U);
     let signals = lw.declare(&p.signals, Sym::W);
@@ -477,21 +493,49 @@ impl Lowering<'_> {
                 );
                 None
             }
-            None if self.skipped.contains(&s) => {
-                self.cx.error(
-                    ident.span(),
-                    format!("`{s}` is marked `#[ocp(skip)]`: not a parameter the model can read\nhelp: read it in the `signal_fn` method and pass what the model needs as a signal"),
-                );
-                None
-            }
+            Some(Binding::Poisoned) => None,
             None => {
-                self.cx.error(
-                    ident.span(),
-                    format!("unknown symbol `{s}`\nhelp: declare it as a state, input, signal, `let` or field"),
-                );
+                self.unknown(ident);
                 None
             }
         }
+    }
+
+    /// The error for a name that is not declared: a field marked `#[ocp(skip)]`, or an unknown
+    /// symbol, with the declared name it is closest to where one is close.
+    fn unknown(&self, ident: &syn::Ident) {
+        let s = ident.to_string();
+        if self.skipped.contains(&s) {
+            self.cx.error(
+                ident.span(),
+                format!("`{s}` is marked `#[ocp(skip)]`: not a parameter the model can read\nhelp: read it in the `signal_fn` method and pass what the model needs as a signal"),
+            );
+            return;
+        }
+        let help = match self.closest(&s) {
+            Some(near) => format!("did you mean `{near}`?"),
+            None => "declare it as a state, input, signal, `let` or field".to_string(),
+        };
+        self.cx
+            .error(ident.span(), format!("unknown symbol `{s}`\nhelp: {help}"));
+    }
+
+    /// The declared name (or `t`) closest to `s` by edit distance, where `s` has at least three
+    /// characters (any one letter is one edit from any other) and the distance is within a
+    /// third of the longer name's length (at least one edit), the first in order on a tie.
+    fn closest(&self, s: &str) -> Option<String> {
+        if s.chars().count() < 3 {
+            return None;
+        }
+        let mut names: Vec<&str> = self.names.keys().map(String::as_str).collect();
+        names.push(TIME);
+        names.sort_unstable();
+        names
+            .into_iter()
+            .map(|n| (edit_distance(s, n), n))
+            .filter(|&(d, n)| d > 0 && d <= (s.chars().count().max(n.chars().count()) / 3).max(1))
+            .min_by_key(|&(d, _)| d)
+            .map(|(_, n)| n.to_string())
     }
 
     fn path(&mut self, path: &syn::Path) -> Option<Id> {
@@ -631,6 +675,11 @@ impl Lowering<'_> {
         };
         let len = match self.names.get(&name.to_string()) {
             Some(Binding::Array(elements)) => elements.len(),
+            Some(Binding::Poisoned) => return None,
+            None if self.ints.get(&name.to_string()).is_none() && name != TIME => {
+                self.unknown(&name);
+                return None;
+            }
             _ => {
                 self.cx
                     .error(name.span(), format!("`{name}` is not an array"));
@@ -765,4 +814,20 @@ impl Lowering<'_> {
         let (y, x) = (self.expr(&c.args[0]), self.expr(&c.args[1]));
         Some(self.g.atan2(y?, x?))
     }
+}
+
+/// Levenshtein's distance between two names, in characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substitution = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitution.min(row[j] + 1).min(row[j + 1] + 1);
+        }
+    }
+    row[b.len()]
 }

@@ -60,6 +60,9 @@ pub struct Problem {
     pub fields: Vec<Field>,
     /// Fields marked `#[ocp(skip)]`: not parameters (any type, read by `signal_fn`).
     pub skipped: Vec<Ident>,
+    /// Fields that could not be parameters (their error already recorded): their uses are not
+    /// reported again.
+    pub rejected: Vec<Ident>,
     /// `const NAME = n`: integer constants for lengths and indices.
     pub consts: Vec<(Ident, Expr)>,
     /// The states, in order.
@@ -406,7 +409,7 @@ impl Problem {
                 "`#[derive(Ocp)]` does not support generic structs",
             );
         }
-        let mut skipped = Vec::new();
+        let (mut skipped, mut rejected) = (Vec::new(), Vec::new());
         let fields = match &input.data {
             Data::Struct(s) => match &s.fields {
                 Fields::Named(n) => n
@@ -419,7 +422,13 @@ impl Problem {
                         }
                         !skip
                     })
-                    .filter_map(|f| field_of(cx, f))
+                    .filter_map(|f| {
+                        let field = field_of(cx, f);
+                        if field.is_none() {
+                            rejected.extend(f.ident.clone());
+                        }
+                        field
+                    })
                     .collect(),
                 Fields::Unit => Vec::new(),
                 Fields::Unnamed(u) => {
@@ -443,6 +452,7 @@ impl Problem {
             span: input.ident.span(),
             fields,
             skipped,
+            rejected,
             consts: Vec::new(),
             states: Vec::new(),
             inputs: Vec::new(),

@@ -156,3 +156,56 @@ fn a_mistake_in_text_is_reported_at_its_token() {
     };
     assert_eq!(errors[0].line, 1);
 }
+
+/// The messages `from_text` gives for `text`, which it must refuse, each as `line:column:
+/// message`.
+fn errors_of(text: &str) -> Vec<String> {
+    match cgmres_model::from_text(text) {
+        Ok(_) => panic!("accepted: {text}"),
+        Err(errors) => errors.iter().map(|e| e.to_string()).collect(),
+    }
+}
+
+/// An undeclared name used with an index is an unknown symbol (not "not an array"); a misspelt
+/// name gets the declared name it is one edit from; a field of the wrong type, and a `let`
+/// array whose definition fails, are reported once, not again at every use (before: three and
+/// four follow-up errors).
+#[test]
+fn one_mistake_gives_one_error_with_what_to_do() {
+    let e = errors_of(
+        "#[ocp(states(p), inputs(a), dynamics(p = a), stage_cost = a * a + vel[0])]\nstruct S {}",
+    );
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(e[0].starts_with("1:66: unknown symbol `vel`"), "{e:?}");
+
+    let e = errors_of(
+        "#[ocp(states(pos, vel), inputs(a), dynamics(pos = vell, vel = a), stage_cost = a * a)]\n\
+         struct S {}",
+    );
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(e[0].ends_with("help: did you mean `vel`?"), "{e:?}");
+    // One-letter names are one edit from each other: no suggestion.
+    let e =
+        errors_of("#[ocp(states(p), inputs(a), dynamics(p = q), stage_cost = a * a)]\nstruct S {}");
+    assert!(
+        e[0].ends_with("declare it as a state, input, signal, `let` or field"),
+        "{e:?}"
+    );
+
+    let e = errors_of(
+        "#[ocp(states(p), inputs(a), dynamics(p = steps * a), stage_cost = steps * a * a)]\n\
+         struct S { steps: usize }",
+    );
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(e[0].contains("field `steps` is not f64"), "{e:?}");
+
+    let e = errors_of(
+        "#[ocp(states(p), inputs(a), let ext[i] = q[i + 1] for i in 0..2,\n\
+         dynamics(p = ext[0] * a), stage_cost = ext[1] * a * a + ext[0])]\nstruct S { q: [f64; 2] }",
+    );
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].contains("index 2 is out of range for `q` of length 2"),
+        "{e:?}"
+    );
+}

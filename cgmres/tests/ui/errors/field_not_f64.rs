@@ -1,7 +1,7 @@
 use cgmres::Ocp;
 
 #[derive(Ocp)]
-#[ocp(states(x), inputs(u), dynamics(x = u), stage_cost = x * x + u * u)]
+#[ocp(states(x), inputs(u), dynamics(x = steps * u), stage_cost = x * x + u * u)]
 struct Problem {
     steps: usize,
 }
