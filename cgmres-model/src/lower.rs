@@ -676,7 +676,7 @@ impl Lowering<'_> {
         let len = match self.names.get(&name.to_string()) {
             Some(Binding::Array(elements)) => elements.len(),
             Some(Binding::Poisoned) => return None,
-            None if self.ints.get(&name.to_string()).is_none() && name != TIME => {
+            None if !self.ints.contains_key(&name.to_string()) && name != TIME => {
                 self.unknown(&name);
                 return None;
             }
