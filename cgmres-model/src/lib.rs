@@ -26,6 +26,9 @@
 //! let Err(errors) = cgmres_model::from_text(wrong) else { panic!("accepted") };
 //! assert_eq!((errors[0].line, errors[0].column), (1, 41));
 //! assert!(errors[0].message.contains("unknown symbol `q`"), "{}", errors[0].message);
+//! // Rendered as a compiler prints it: the line, and a caret under the token.
+//! let caret = format!(" | {}^\n", " ".repeat(errors[0].column));
+//! assert!(errors[0].render(wrong).contains(&caret));
 //! ```
 
 pub mod analysis;
@@ -69,6 +72,34 @@ pub struct Diagnostic {
     pub column: usize,
     /// What is wrong, in the derive's words.
     pub message: String,
+}
+
+impl Diagnostic {
+    /// The message with the line of `text` it is about and a caret under its token, as a
+    /// compiler prints it:
+    ///
+    /// ```text
+    /// 2:19: unknown symbol `vel`
+    ///   |
+    /// 2 |       dynamics(p = vel + a), stage_cost = a * a)]
+    ///   |                    ^
+    /// help: declare it as a state, input, signal, `let` or field
+    /// ```
+    pub fn render(&self, text: &str) -> String {
+        let (first, rest) = self.message.split_once('\n').unwrap_or((&self.message, ""));
+        let mut out = format!("{}:{}: {first}\n", self.line, self.column);
+        if let Some(source) = text.lines().nth(self.line.wrapping_sub(1)) {
+            let number = self.line.to_string();
+            let pad = " ".repeat(number.len());
+            let caret = " ".repeat(self.column);
+            out += &format!("{pad} |\n{number} | {source}\n{pad} | {caret}^\n");
+        }
+        for line in rest.lines() {
+            out += line.trim_start();
+            out.push('\n');
+        }
+        out
+    }
 }
 
 impl fmt::Display for Diagnostic {

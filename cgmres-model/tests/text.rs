@@ -150,6 +150,10 @@ fn a_mistake_in_text_is_reported_at_its_token() {
         "{}",
         errors[0]
     );
+    // Rendered with its line and a caret under the token.
+    let rendered = errors[0].render(text);
+    let expected = "2:19: unknown symbol `vel`\n  |\n2 |       dynamics(p = vel + a), stage_cost = a * a)]\n  |                    ^\nhelp: declare it as a state, input, signal, `let` or field\n";
+    assert_eq!(rendered, expected, "{rendered}");
     // Text that is not a struct at all: syn's own message, at its token.
     let Err(errors) = cgmres_model::from_text("struct S {") else {
         panic!("accepted");
