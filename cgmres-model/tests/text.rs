@@ -1,5 +1,5 @@
-//! A model read from text goes through the derive's own stages: the cart-pole written as the
-//! embedded controller's `#[derive(Ocp)]` writes it, read with `from_text`, has the derived
+//! A model read from text goes through the derive's own stages: the embedded controller's
+//! cart-pole, its `#[derive(Ocp)]` source read as text with `from_text`, has the derived
 //! model's sizes, and its plan's schedules, evaluated, equal the derived code at random points.
 
 use cgmres::Ocp;
@@ -9,29 +9,20 @@ use cgmres_model::parse::Problem;
 use cgmres_symbolic::Sym;
 use cgmres_testkit::fixtures::Lcg;
 
-const CARTPOLE: &str = r#"
-#[ocp(states(y, th, dy, dth), inputs(force))]
-#[ocp(
-    let s = th.sin(),
-    let c = th.cos(),
-    let d = m_c + m_p * s * s,
-    dynamics(
-        y = dy,
-        th = dth,
-        dy = (force + m_p * s * (l * dth.powi(2) + g * c)) / d,
-        dth = (-force * c - m_p * l * dth.powi(2) * c * s - (m_c + m_p) * g * s) / (l * d),
-    ),
-    stage_cost = 0.5 * (q[0] * (y - x_ref[0]).powi(2) + q[1] * (th - x_ref[1]).powi(2)
-        + q[2] * (dy - x_ref[2]).powi(2) + q[3] * (dth - x_ref[3]).powi(2)) + 0.5 * r * force.powi(2),
-    terminal_cost = 0.5 * (q_t[0] * (y - x_ref[0]).powi(2) + q_t[1] * (th - x_ref[1]).powi(2)
-        + q_t[2] * (dy - x_ref[2]).powi(2) + q_t[3] * (dth - x_ref[3]).powi(2)),
-    inequality(force, lower = -u_max, upper = u_max, dummy = dummy_weight),
-)]
-pub struct CartPole {
-    pub m_c: f64, pub m_p: f64, pub l: f64, pub g: f64, pub q: [f64; 4], pub q_t: [f64; 4],
-    pub r: f64, pub x_ref: [f64; 4], pub u_max: f64, pub dummy_weight: f64,
+/// The embedded controller's source: its cart-pole is read from there, as written for the
+/// derive, so that the text and the derived code are one definition.
+const EMBEDDED: &str = include_str!("../../cgmres-embedded/src/lib.rs");
+
+/// The cart-pole's `#[derive(Ocp)]` struct, attributes and fields, cut out of [`EMBEDDED`].
+fn cartpole_text() -> &'static str {
+    let start = EMBEDDED.find("\n#[derive(Ocp").expect("the derive") + 1;
+    let body = EMBEDDED[start..]
+        .find("pub struct CartPole {")
+        .expect("the struct")
+        + start;
+    let end = EMBEDDED[body..].find("\n}\n").expect("the struct's end") + body + 2;
+    &EMBEDDED[start..end]
 }
-"#;
 
 /// The embedded cart-pole's parameters, by field name.
 fn parameter(m: &CartPole, name: &str, k: Option<usize>) -> f64 {
@@ -87,7 +78,7 @@ fn close(a: &[f64], b: &[f64], what: &str) {
 
 #[test]
 fn the_cartpole_from_text_equals_the_derived_one() {
-    let (problem, plan): (Problem, Plan) = cgmres_model::from_text(CARTPOLE).unwrap();
+    let (problem, plan): (Problem, Plan) = cgmres_model::from_text(cartpole_text()).unwrap();
     assert_eq!(
         (plan.nx, plan.nu, plan.nw, plan.nc, plan.ni),
         (

@@ -120,9 +120,9 @@ fn normalise(m: &mut [f64], log: &mut f64) {
     }
 }
 
-/// f's Jacobian ∂f/∂x at (t, x, u) by forward differences, row-major; `None` where it is not
-/// finite.
-fn jacobian<O: Ocp>(ocp: &O, (t, x, u): (f64, &[f64], &[f64])) -> Option<Vec<f64>> {
+/// f's Jacobian ∂f/∂x at (t, x, u) by forward differences, row-major (NX + 1 evaluations of f,
+/// once per initialisation; every check below reads it); `None` where it is not finite.
+pub(crate) fn jacobian<O: Ocp>(ocp: &O, (t, x, u): (f64, &[f64], &[f64])) -> Option<Vec<f64>> {
     let n = O::NX;
     let mut w = vec![0.0; O::NW];
     ocp.signals(t, &mut w);
@@ -147,14 +147,11 @@ const MOST_PREDICTION_SUBSTEPS: usize = 64;
 
 /// The RK4 sub-steps of the prediction over the sample `dt` ([`Integrator::Auto`] as the
 /// prediction integrator): the fewest m for which dt/m·ρ ≤ 1, ρ the bound
-/// [`spectral_radius_bound`] gives for ∂f/∂x at (t, x, u), so that every mode of the
+/// [`spectral_radius_bound`] gives for the n×n Jacobian `a`, so that every mode of the
 /// linearised model is integrated accurately (RK4's map differs from e^z by less than 1e-2 for
-/// |z| ≤ 1), at most [`MOST_PREDICTION_SUBSTEPS`]; one where the Jacobian is not finite.
-pub(crate) fn prediction_substeps<O: Ocp>(ocp: &O, at: (f64, &[f64], &[f64]), dt: f64) -> usize {
-    let Some(a) = jacobian(ocp, at) else {
-        return 1;
-    };
-    let reach = dt * spectral_radius_bound(O::NX, &a);
+/// |z| ≤ 1), at most [`MOST_PREDICTION_SUBSTEPS`].
+pub(crate) fn prediction_substeps(a: &[f64], n: usize, dt: f64) -> usize {
+    let reach = dt * spectral_radius_bound(n, a);
     (1..MOST_PREDICTION_SUBSTEPS)
         .find(|&m| reach <= m as f64)
         .unwrap_or(MOST_PREDICTION_SUBSTEPS)
@@ -181,19 +178,17 @@ fn spectral_radius_bound(n: usize, a: &[f64]) -> f64 {
 }
 
 /// The growth over `stages` stages of length `tau` of `integrator`'s stage map and of the
-/// model's flow, linearised at (t, x, u); `None` where f's Jacobian there is not finite.
-pub(crate) fn growth<O: Ocp>(
-    ocp: &O,
-    (t, x, u): (f64, &[f64], &[f64]),
+/// model's flow, linearised with the n×n Jacobian `a`.
+pub(crate) fn growth(
+    a: &[f64],
+    n: usize,
     (integrator, tau, stages): (Integrator, f64, usize),
-) -> Option<Growth> {
-    let n = O::NX;
-    let a = jacobian(ocp, (t, x, u))?;
-    let norm = frobenius(&a);
+) -> Growth {
+    let norm = frobenius(a);
     let mut map = vec![0.0; n * n];
     let discretised = match integrator.resolved() {
         Integrator::Euler | Integrator::Auto => {
-            for (m, av) in map.iter_mut().zip(&a) {
+            for (m, av) in map.iter_mut().zip(a) {
                 *m = tau * av;
             }
             for i in 0..n {
@@ -202,27 +197,23 @@ pub(crate) fn growth<O: Ocp>(
             log_power(n, &map, stages)
         }
         Integrator::Rk4 { substeps } => {
-            rk4_map(n, &a, tau / substeps as f64, &mut map);
+            rk4_map(n, a, tau / substeps as f64, &mut map);
             log_power(n, &map, stages.saturating_mul(substeps))
         }
     };
     // (The cast truncates; one more step rounds up. At most 2^20 steps a stage.)
     let fine = ((tau * norm / REFERENCE_STEP) as usize).min(1 << 20) + 1;
-    rk4_map(n, &a, tau / fine as f64, &mut map);
+    rk4_map(n, a, tau / fine as f64, &mut map);
     let model = log_power(n, &map, stages.saturating_mul(fine));
-    Some(Growth { discretised, model })
+    Growth { discretised, model }
 }
 
 /// The fewest RK4 sub-steps (of 1, 2, 4, … 64) whose stage map is stable by [`Growth`]'s
 /// measure, if any.
-pub(crate) fn stable_rk4<O: Ocp>(
-    ocp: &O,
-    at: (f64, &[f64], &[f64]),
-    (tau, stages): (f64, usize),
-) -> Option<usize> {
-    (0..7).map(|k| 1usize << k).find(|&substeps| {
-        growth(ocp, at, (Integrator::Rk4 { substeps }, tau, stages)).is_some_and(|g| !g.unstable())
-    })
+pub(crate) fn stable_rk4(a: &[f64], n: usize, (tau, stages): (f64, usize)) -> Option<usize> {
+    (0..7)
+        .map(|k| 1usize << k)
+        .find(|&substeps| !growth(a, n, (Integrator::Rk4 { substeps }, tau, stages)).unstable())
 }
 
 #[cfg(test)]

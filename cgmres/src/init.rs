@@ -269,15 +269,20 @@ impl<O: Ocp> Core<O> {
     fn check_discretisation(&mut self, t0: f64, x0: &[f64], u: &[f64]) -> Result<(), Error> {
         let s = self.settings;
         let tau = s.horizon.final_length / s.stages as f64;
-        let at = (t0, x0, u);
-        let substeps = discretisation::prediction_substeps(&self.ocp, at, s.sampling_time);
-        self.predictor.choose(substeps);
-        let tried = s.integrator.resolved();
-        let growth = discretisation::growth(&self.ocp, at, (tried, tau, s.stages));
-        let Some(g) = growth.filter(|g| g.unstable()) else {
-            return self.use_integrator(tried);
+        let n = O::NX;
+        // (Not finite: no check can be made, and the prediction keeps one sub-step.)
+        let Some(a) = discretisation::jacobian(&self.ocp, (t0, x0, u)) else {
+            self.predictor.choose(1);
+            return self.use_integrator(s.integrator.resolved());
         };
-        let rk4_substeps = discretisation::stable_rk4(&self.ocp, at, (tau, s.stages));
+        self.predictor
+            .choose(discretisation::prediction_substeps(&a, n, s.sampling_time));
+        let tried = s.integrator.resolved();
+        let g = discretisation::growth(&a, n, (tried, tau, s.stages));
+        if !g.unstable() {
+            return self.use_integrator(tried);
+        }
+        let rk4_substeps = discretisation::stable_rk4(&a, n, (tau, s.stages));
         if let (Integrator::Auto, Some(substeps)) = (s.integrator, rk4_substeps) {
             return self.use_integrator(Integrator::Rk4 { substeps });
         }

@@ -42,7 +42,7 @@ use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovery_gmres, At, Work, ENOUGH,
+    continuation_more, continuation_reserve, recover, recovers, recovery_gmres, At, Work, ENOUGH,
 };
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
@@ -392,10 +392,10 @@ impl<O: Ocp> MultipleShooting<O> {
         let r = self.core.settings.recovery;
         let Self { core, res, .. } = self;
         core.path.idle();
-        let evaluations = core.settings.recovery_evaluations();
-        if !(error > r.threshold && evaluations > 0) {
+        if !recovers(&core.settings, error) {
             return Ok((0, None));
         }
+        let evaluations = core.settings.recovery_evaluations();
         let h = core.settings.fd_step;
         let Core {
             ocp,

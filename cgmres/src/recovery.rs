@@ -22,6 +22,12 @@ pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres
     MatrixFreeGmres::new(n, r.krylov)
 }
 
+/// Whether an update whose ‖F‖ at the measured state is `error` recovers first: with a budget,
+/// above the threshold (a NaN error does not).
+pub(crate) fn recovers(settings: &Settings, error: f64) -> bool {
+    settings.recovery_evaluations() > 0 && error > settings.recovery.threshold
+}
+
 /// The most GMRES iterations beyond kmax that a continuation step may take with recovery on:
 /// up to `krylov` iterations in all (0 with recovery off). The solvers size GMRES for them.
 pub(crate) fn continuation_reserve(settings: &Settings) -> usize {

@@ -11,8 +11,8 @@ use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::{project, Ocp};
 use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recover_along, recovery_gmres, At, Work,
-    ENOUGH, FORCING,
+    continuation_more, continuation_reserve, recover, recover_along, recovers, recovery_gmres, At,
+    Work, ENOUGH, FORCING,
 };
 use crate::settings::{HeldInput, Settings};
 use crate::solver::{relaxing, Solver};
@@ -186,8 +186,7 @@ impl<O: Ocp> SingleShooting<O> {
         let error_before = norm(res);
         let r = s.recovery;
         let evaluations = s.recovery_evaluations();
-        let recovers = error_before > r.threshold && evaluations > 0;
-        let (recovery_evaluations, error_recovered, fraction) = if recovers {
+        let (recovery_evaluations, error_recovered, fraction) = if recovers(&s, error_before) {
             start.keep(&[u, udot, x_shift, projected]);
             let work = Work {
                 gmres: &mut *recovery_gmres,
