@@ -72,7 +72,9 @@ pub fn level(name: &str, value: f64, t_end: f64) -> Series {
 
 /// The finite bounds of a problem's inputs, as `Ocp::input_bounds` gives them.
 pub fn input_bounds<O: cgmres::Ocp>(model: &O) -> Vec<(f64, f64)> {
-    (0..O::NU).map(|k| model.input_bounds(k)).collect()
+    (0..model.dims().nu)
+        .map(|k| model.input_bounds(k))
+        .collect()
 }
 
 /// The panel of a run's optimality error, log10 ‖F‖.

@@ -229,6 +229,7 @@ impl<O: Ocp> Core<O> {
             return Err(Error::NonFiniteParameter(name));
         }
         let nlp = Nlp::new(&ocp, settings.stages, settings.integrator)?;
+        let d = ocp.dims();
         let dim = nlp.layout.dim();
         let nlp_layout = nlp.layout;
         Ok(Core {
@@ -239,14 +240,14 @@ impl<O: Ocp> Core<O> {
             udot: vec![0.0; dim],
             t0: 0.0,
             initialized: false,
-            projected: vec![0.0; 2 * O::NU],
+            projected: vec![0.0; 2 * d.nu],
             clock: clock::DEFAULT,
-            predictor: Predictor::new::<O>(settings.prediction),
+            predictor: Predictor::new(d, settings.prediction),
             blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
-            filter: SafetyFilter::new::<O>(),
-            path: StatePath::new(O::NX, dim),
-            params: ParameterPath::new(O::NP, O::NX),
-            start: Start::new(2 * dim + O::NX + 2 * O::NU, &settings),
+            filter: SafetyFilter::new(d),
+            path: StatePath::new(d.nx, dim),
+            params: ParameterPath::new(d.np, d.nx),
+            start: Start::new(2 * dim + d.nx + 2 * d.nu, &settings),
         })
     }
 
@@ -277,7 +278,7 @@ impl<O: Ocp> Core<O> {
         if !t.is_finite() {
             return Err(Error::NonFiniteTime(t));
         }
-        check_len("x", x.len(), O::NX)?;
+        check_len("x", x.len(), self.ocp.dims().nx)?;
         if let Some(index) = x.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteState {
                 index,
@@ -301,7 +302,7 @@ impl<O: Ocp> Core<O> {
     /// The first stage's inputs, each projected onto its box `Ocp::input_bounds` (max, then
     /// min: no panic for a NaN or an empty box).
     pub(crate) fn project(&mut self) -> &[f64] {
-        let nu = O::NU;
+        let nu = self.ocp.dims().nu;
         project(&self.ocp, &self.u, &mut self.projected[..nu]);
         &self.projected[..nu]
     }
@@ -341,7 +342,7 @@ impl<O: Ocp> Core<O> {
 
     /// Keeps U's first inputs, projected, as the current input (see `Solver::current_input`).
     pub(crate) fn keep_current(&mut self) {
-        let nu = O::NU;
+        let nu = self.ocp.dims().nu;
         project(&self.ocp, &self.u, &mut self.projected[nu..]);
     }
 
@@ -366,7 +367,7 @@ impl<O: Ocp> Core<O> {
 
     /// The current input (see `Solver::current_input`).
     pub(crate) fn current(&self) -> &[f64] {
-        &self.projected[O::NU..]
+        &self.projected[self.ocp.dims().nu..]
     }
 
     /// Replaces U with a finite vector of its length and resets U̇.
@@ -395,7 +396,7 @@ impl<O: Ocp> Core<O> {
     /// Whether this update follows a changed parameter ([`Settings::follow_parameters`]): the
     /// application's differ from those the solution was made for.
     pub(crate) fn parameters_changed(&mut self) -> bool {
-        if !self.settings.follow_parameters || O::NP == 0 {
+        if !self.settings.follow_parameters || self.ocp.dims().np == 0 {
             return false;
         }
         let Core { params, ocp, .. } = self;

@@ -123,8 +123,8 @@ fn normalise(m: &mut [f64], log: &mut f64) {
 /// f's Jacobian ∂f/∂x at (t, x, u) by forward differences, row-major (NX + 1 evaluations of f,
 /// once per initialisation; every check below reads it); `None` where it is not finite.
 pub(crate) fn jacobian<O: Ocp>(ocp: &O, (t, x, u): (f64, &[f64], &[f64])) -> Option<Vec<f64>> {
-    let n = O::NX;
-    let mut w = vec![0.0; O::NW];
+    let n = ocp.dims().nx;
+    let mut w = vec![0.0; ocp.dims().nw];
     ocp.signals(t, &mut w);
     let (mut f0, mut f1, mut xt) = (vec![0.0; n], vec![0.0; n], x.to_vec());
     ocp.f(t, x, u, &w, &mut f0);

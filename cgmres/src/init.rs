@@ -208,9 +208,9 @@ fn consistent_guess<O: Ocp>(
         u,
         &mut Trajectory::Simulated,
     )?;
-    let nx = O::NX;
-    let mut z = vec![0.0; O::NI];
-    let mut w = vec![0.0; O::NW];
+    let nx = fixed.ocp.dims().nx;
+    let mut z = vec![0.0; fixed.ocp.dims().ni];
+    let mut w = vec![0.0; fixed.ocp.dims().nw];
     for i in 0..layout.stages {
         let ti = fixed.t + i as f64 * fixed.dtau;
         fixed.ocp.signals(ti, &mut w);
@@ -246,12 +246,12 @@ impl<O: Ocp> Core<O> {
         self.t0 = t0;
         self.check_point(t0, x0)?;
         let length = self.stage_length(t0);
-        if O::NTC > 0 && (length.is_nan() || length <= 0.0) {
+        if self.ocp.dims().ntc > 0 && (length.is_nan() || length <= 0.0) {
             return Err(Error::TerminalEqualityWithoutHorizon(
                 "a growing horizon at the initial time",
             ));
         }
-        check_len("u_guess", u_guess.len(), O::NU)?;
+        check_len("u_guess", u_guess.len(), self.ocp.dims().nu)?;
         if let Some(index) = u_guess.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFiniteInput {
                 index,
@@ -269,7 +269,7 @@ impl<O: Ocp> Core<O> {
     fn check_discretisation(&mut self, t0: f64, x0: &[f64], u: &[f64]) -> Result<(), Error> {
         let s = self.settings;
         let tau = s.horizon.final_length / s.stages as f64;
-        let n = O::NX;
+        let n = self.ocp.dims().nx;
         // (Not finite: no check can be made, and the prediction keeps one sub-step.)
         let Some(a) = discretisation::jacobian(&self.ocp, (t0, x0, u)) else {
             self.predictor.choose(1);
@@ -370,7 +370,7 @@ impl<O: Ocp> Core<O> {
         s: &InitSettings,
     ) -> Result<InitInfo, Error> {
         self.start(t0, x0, u_guess, s)?;
-        if O::NTC > 0 {
+        if self.ocp.dims().ntc > 0 {
             return Err(Error::TerminalEqualityWithoutHorizon(
                 "the zero-horizon initialiser",
             ));

@@ -5,7 +5,7 @@
 //! four evaluation points of every step on a tape. The signals of a stage are sampled at the
 //! half-steps: sample k is at `t + k·h/2`, k = 0..=2m.
 
-use crate::ocp::Ocp;
+use crate::ocp::{Dims, Ocp};
 use crate::settings::Integrator;
 use alloc::{vec, vec::Vec};
 
@@ -26,17 +26,17 @@ pub(crate) struct Stepper {
 }
 
 impl Stepper {
-    pub(crate) fn new<O: Ocp>(integrator: Integrator, stages: usize) -> Self {
+    pub(crate) fn new(dims: Dims, integrator: Integrator, stages: usize) -> Self {
         let integrator = integrator.resolved();
         let tape = match integrator {
             Integrator::Euler | Integrator::Auto => 0,
-            Integrator::Rk4 { substeps } => stages * 4 * substeps * O::NX,
+            Integrator::Rk4 { substeps } => stages * 4 * substeps * dims.nx,
         };
         Stepper {
             integrator,
             tape: vec![0.0; tape],
-            lam: vec![0.0; O::NX],
-            sc: StageScratch::new(O::NX, O::NU),
+            lam: vec![0.0; dims.nx],
+            sc: StageScratch::new(dims.nx, dims.nu),
         }
     }
 
@@ -89,10 +89,10 @@ impl Stepper {
                 time,
                 offset,
                 x_next,
-                &mut cache[..O::NCACHE],
+                &mut cache[..ocp.dims().ncache],
             ),
             Integrator::Rk4 { substeps: m } => {
-                let tape = &mut self.tape[tape_of(i, m, O::NX)];
+                let tape = &mut self.tape[tape_of(i, m, ocp.dims().nx)];
                 rk4_stage(ocp, t, dtau, m, x, u, w, tape, &mut self.sc, x_next);
                 if let Some(d) = offset {
                     for (a, d) in x_next.iter_mut().zip(d) {
@@ -126,7 +126,7 @@ impl Stepper {
         gx: &mut [f64],
         gu: &mut [f64],
     ) -> &'a [f64] {
-        let w0 = &w[..O::NW];
+        let w0 = &w[..ocp.dims().nw];
         let integrator = if EULER {
             Integrator::Euler
         } else {
@@ -134,16 +134,16 @@ impl Stepper {
         };
         match integrator {
             Integrator::Euler | Integrator::Auto => {
-                let cache = &cache[..O::NCACHE];
+                let cache = &cache[..ocp.dims().ncache];
                 ocp.h_grad_cached(t, x, u, w0, time, lam_next, mu, cache, gx, gu);
                 lam_next
             }
             Integrator::Rk4 { substeps: m } => {
-                let tape = &self.tape[tape_of(i, m, O::NX)];
+                let tape = &self.tape[tape_of(i, m, ocp.dims().nx)];
                 self.lam.copy_from_slice(lam_next);
                 rk4_stage_adjoint(ocp, t, dtau, m, u, w, tape, &mut self.sc, &mut self.lam, gu);
                 ocp.l_grad(t, x, u, w0, gx, gu);
-                if O::NC > 0 {
+                if ocp.dims().nc > 0 {
                     ocp.c_vjp(t, x, u, w0, mu, gx, gu);
                 }
                 &self.lam
@@ -170,14 +170,14 @@ impl Stepper {
     ) {
         match self.integrator {
             Integrator::Euler | Integrator::Auto => {
-                let mut gx = vec![0.0; O::NX];
-                ocp.f_vjp(t, x, u, &w[..O::NW], lam, &mut gx, gu);
+                let mut gx = vec![0.0; ocp.dims().nx];
+                ocp.f_vjp(t, x, u, &w[..ocp.dims().nw], lam, &mut gx, gu);
                 for (l, g) in lam.iter_mut().zip(&gx) {
                     *l += dtau * g;
                 }
             }
             Integrator::Rk4 { substeps: m } => {
-                let tape = &self.tape[tape_of(i, m, O::NX)];
+                let tape = &self.tape[tape_of(i, m, ocp.dims().nx)];
                 rk4_stage_adjoint(ocp, t, dtau, m, u, w, tape, &mut self.sc, lam, gu);
             }
         }
@@ -236,13 +236,13 @@ fn euler_step<O: Ocp>(
     // critical path).
     match offset {
         None => {
-            for j in 0..O::NX {
+            for j in 0..ocp.dims().nx {
                 x_next[j] = x[j] + dt * x_next[j];
             }
         }
         Some(d) => {
-            let d = &d[..O::NX];
-            for j in 0..O::NX {
+            let d = &d[..ocp.dims().nx];
+            for j in 0..ocp.dims().nx {
                 x_next[j] = x[j] + dt * x_next[j] + d[j];
             }
         }
@@ -256,8 +256,9 @@ fn sample(w: &[f64], nw: usize, k: usize) -> &[f64] {
 }
 
 /// RK4 over one stage in `m` steps, recording the evaluation points (4·m·nx values) on `tape`.
-/// Every vector is taken at the model's own lengths (`O::NX`, `O::NU`), so that the loops and
-/// copies have constant trip counts (unrolled, no calls to `memcpy`).
+/// Every vector is taken at the model's own lengths (`Ocp::dims`, constants for a compiled
+/// model), so that the loops and copies have constant trip counts (unrolled, no calls to
+/// `memcpy`).
 #[allow(clippy::too_many_arguments)]
 fn rk4_stage<O: Ocp>(
     ocp: &O,
@@ -271,10 +272,10 @@ fn rk4_stage<O: Ocp>(
     sc: &mut StageScratch,
     x_next: &mut [f64],
 ) {
-    let nx = O::NX;
-    let nw = O::NW;
+    let nx = ocp.dims().nx;
+    let nw = ocp.dims().nw;
     let h = dtau / m as f64;
-    let (x, u, x_next) = (&x[..nx], &u[..O::NU], &mut x_next[..nx]);
+    let (x, u, x_next) = (&x[..nx], &u[..ocp.dims().nu], &mut x_next[..nx]);
     let (k, acc) = (&mut sc.k[..nx], &mut sc.acc[..nx]);
     x_next.copy_from_slice(x);
     for (j, pts) in tape.chunks_exact_mut(4 * nx).enumerate() {
@@ -321,8 +322,8 @@ fn rk4_stage_adjoint<O: Ocp>(
     lam: &mut [f64],
     u_out: &mut [f64],
 ) {
-    let (nx, nu) = (O::NX, O::NU);
-    let nw = O::NW;
+    let (nx, nu) = (ocp.dims().nx, ocp.dims().nu);
+    let nw = ocp.dims().nw;
     let h = dtau / m as f64;
     let inv_m = 1.0 / m as f64;
     let (u, lam, u_out) = (&u[..nu], &mut lam[..nx], &mut u_out[..nu]);

@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::inequality::{cost, cost_curvature, cost_slope, Method};
-use crate::ocp::{Ocp, QuadraticModel};
+use crate::ocp::{Dims, Ocp, QuadraticModel};
 
 /// The linear-quadratic model of `O` around (t̄, x̄, ū) with the signals frozen at w(t̄):
 ///
@@ -68,8 +68,8 @@ pub struct Linearised<O> {
 impl<O: QuadraticModel> Linearised<O> {
     /// The model of `ocp` around (t, x, u).
     pub fn new(ocp: &O, t: f64, x: &[f64], u: &[f64]) -> Self {
-        let (nx, nu) = (O::NX, O::NU);
-        let mut w = vec![0.0; O::NW];
+        let (nx, nu) = (ocp.dims().nx, ocp.dims().nu);
+        let mut w = vec![0.0; ocp.dims().nw];
         ocp.signals(t, &mut w);
         let mut m = Linearised {
             x: x.to_vec(),
@@ -101,8 +101,8 @@ impl<O: QuadraticModel> Linearised<O> {
 
     /// Adds the quadratic models of the cost-term inequalities (see the type's documentation).
     fn add_cost_inequalities(&mut self, ocp: &O, t: f64, x: &[f64], u: &[f64], w: &[f64]) {
-        let (nx, nu) = (O::NX, O::NU);
-        let mut z = vec![0.0; O::NI];
+        let (nx, nu) = (ocp.dims().nx, ocp.dims().nu);
+        let mut z = vec![0.0; ocp.dims().ni];
         ocp.inequalities(t, x, u, w, &mut z);
         for (j, &zj) in z.iter().enumerate() {
             let Some(spec) = ocp.inequality(j) else {
@@ -114,7 +114,7 @@ impl<O: QuadraticModel> Linearised<O> {
             ) {
                 continue;
             }
-            let mut e = vec![0.0; O::NI];
+            let mut e = vec![0.0; ocp.dims().ni];
             e[j] = 1.0;
             let (mut gx, mut gu) = (vec![0.0; nx], vec![0.0; nu]);
             ocp.inequalities_vjp(t, x, u, w, &e, &mut gx, &mut gu);
@@ -137,13 +137,13 @@ impl<O: QuadraticModel> Linearised<O> {
                 }
             }
         }
-        let mut zt = vec![0.0; O::NTI];
+        let mut zt = vec![0.0; ocp.dims().nti];
         ocp.terminal_inequalities(t, x, w, &mut zt);
         for (j, &zj) in zt.iter().enumerate() {
             let Some(spec) = ocp.terminal_inequality(j) else {
                 continue;
             };
-            let mut e = vec![0.0; O::NTI];
+            let mut e = vec![0.0; ocp.dims().nti];
             e[j] = 1.0;
             let mut gx = vec![0.0; nx];
             ocp.terminal_inequalities_vjp(t, x, w, &e, &mut gx);
@@ -181,8 +181,17 @@ impl<O: QuadraticModel> Ocp for Linearised<O> {
     const NX: usize = O::NX;
     const NU: usize = O::NU;
 
+    /// The linearised model's states and inputs, the model's (at run time too).
+    fn dims(&self) -> Dims {
+        Dims {
+            nx: self.x.len(),
+            nu: self.u.len(),
+            ..Dims::default()
+        }
+    }
+
     fn f(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64], dx: &mut [f64]) {
-        let (nx, nu) = (O::NX, O::NU);
+        let (nx, nu) = (self.x.len(), self.u.len());
         dx.copy_from_slice(&self.f);
         for i in 0..nx {
             for j in 0..nx {
@@ -202,7 +211,7 @@ impl<O: QuadraticModel> Ocp for Linearised<O> {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        let (nx, nu) = (O::NX, O::NU);
+        let (nx, nu) = (self.x.len(), self.u.len());
         for i in 0..nx {
             out_x[i] += self.lx[i];
             for j in 0..nx {
@@ -223,7 +232,7 @@ impl<O: QuadraticModel> Ocp for Linearised<O> {
         }
     }
     fn phi_x(&self, _t: f64, x: &[f64], _w: &[f64], out: &mut [f64]) {
-        let nx = O::NX;
+        let nx = self.x.len();
         for i in 0..nx {
             out[i] += self.phix[i];
             for j in 0..nx {
@@ -242,14 +251,14 @@ impl<O: QuadraticModel> Ocp for Linearised<O> {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        mtv(&self.a, O::NX, v, out_x);
-        mtv(&self.b, O::NU, v, out_u);
+        mtv(&self.a, self.x.len(), v, out_x);
+        mtv(&self.b, self.u.len(), v, out_u);
     }
 }
 
 impl<O: QuadraticModel> QuadraticModel for Linearised<O> {
     fn stage_cost(&self, _t: f64, x: &[f64], u: &[f64], _w: &[f64]) -> f64 {
-        let (nx, nu) = (O::NX, O::NU);
+        let (nx, nu) = (self.x.len(), self.u.len());
         let mut l = self.l;
         for i in 0..nx {
             l += self.lx[i] * self.dx(x, i);
@@ -269,7 +278,7 @@ impl<O: QuadraticModel> QuadraticModel for Linearised<O> {
         l
     }
     fn terminal_cost(&self, _t: f64, x: &[f64], _w: &[f64]) -> f64 {
-        let nx = O::NX;
+        let nx = self.x.len();
         let mut p = self.phi;
         for i in 0..nx {
             p += self.phix[i] * self.dx(x, i);

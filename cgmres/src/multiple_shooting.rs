@@ -170,14 +170,15 @@ pub enum Dummies {
 impl<O: Ocp> MultipleShooting<O> {
     /// Validates the settings and the problem's inequalities, and allocates every work vector.
     pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
+        let d = ocp.dims();
         let mut core = Core::new(ocp, settings)?;
         let reserve = continuation_reserve(&settings);
-        let n = (settings.stages + 1) * O::NX;
+        let n = (settings.stages + 1) * d.nx;
         let layout = core.layout();
         let kept = layout.dim();
         // The start kept where recovery runs: U, U̇, the predicted next state, the projected
         // inputs, X, Λ, Ẋ, Λ̇.
-        core.start = Start::new(2 * kept + O::NX + 2 * O::NU + 4 * n, &settings);
+        core.start = Start::new(2 * kept + d.nx + 2 * d.nu + 4 * n, &settings);
         let nd = core.nlp.dummy_values().len();
         let v = vec![0.0; kept];
         Ok(MultipleShooting {
@@ -187,8 +188,8 @@ impl<O: Ocp> MultipleShooting<O> {
             b_full: v.clone(),
             delta_full: v.clone(),
             u_trial: v,
-            x_shift: vec![0.0; O::NX],
-            xdot: vec![0.0; O::NX],
+            x_shift: vec![0.0; d.nx],
+            xdot: vec![0.0; d.nx],
             dummies: Dummies::Unknowns,
             kept: layout.kept_indices(false),
             base: Record::new(n, nd),
@@ -244,7 +245,7 @@ impl<O: Ocp> MultipleShooting<O> {
     /// [`set_trajectories`](Self::set_trajectories)).
     pub fn states(&self) -> &[f64] {
         if self.trajectories {
-            &self.xs[O::NX..]
+            &self.xs[self.core.ocp.dims().nx..]
         } else {
             &[]
         }
@@ -253,7 +254,7 @@ impl<O: Ocp> MultipleShooting<O> {
     /// The stage costates λ₁..λ_N, N·NX values (empty like [`states`](Self::states)).
     pub fn costates(&self) -> &[f64] {
         if self.trajectories {
-            &self.ls[O::NX..]
+            &self.ls[self.core.ocp.dims().nx..]
         } else {
             &[]
         }
@@ -261,25 +262,25 @@ impl<O: Ocp> MultipleShooting<O> {
 
     /// Ẋ of the last update, N·NX values.
     pub fn state_direction(&self) -> &[f64] {
-        &self.xs_dot[O::NX..]
+        &self.xs_dot[self.core.ocp.dims().nx..]
     }
 
     /// Λ̇ of the last update, N·NX values.
     pub fn costate_direction(&self) -> &[f64] {
-        &self.ls_dot[O::NX..]
+        &self.ls_dot[self.core.ocp.dims().nx..]
     }
 
     /// Replaces the stage states x₁..x_N and costates λ₁..λ_N (N·NX values each).
     pub fn set_trajectories(&mut self, states: &[f64], costates: &[f64]) -> Result<(), Error> {
-        let n = self.xs.len() - O::NX;
+        let n = self.xs.len() - self.core.ocp.dims().nx;
         check_len("states", states.len(), n)?;
         check_len("costates", costates.len(), n)?;
         let mut values = states.iter().chain(costates).enumerate();
         if let Some((index, &value)) = values.find(|(_, v)| !v.is_finite()) {
             return Err(Error::NonFiniteTrajectory { index, value });
         }
-        self.xs[O::NX..].copy_from_slice(states);
-        self.ls[O::NX..].copy_from_slice(costates);
+        self.xs[self.core.ocp.dims().nx..].copy_from_slice(states);
+        self.ls[self.core.ocp.dims().nx..].copy_from_slice(costates);
         self.xs_dot.fill(0.0);
         self.ls_dot.fill(0.0);
         self.trajectories = true;
@@ -301,7 +302,7 @@ impl<O: Ocp> MultipleShooting<O> {
         out_x: &mut [f64],
         out_l: &mut [f64],
     ) -> Result<(), Error> {
-        let nx = O::NX;
+        let nx = self.core.ocp.dims().nx;
         let n = self.xs.len() - nx;
         self.core.check_point(t, x)?;
         check_len("U", u.len(), self.core.u.len())?;
@@ -561,7 +562,7 @@ fn pinned_error<O: Ocp>(
         l_defect: &mut *defect_l,
     };
     nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, res)?;
-    let nx = O::NX;
+    let nx = ocp.dims().nx;
     let sq = |v: &[f64]| dot(v, v);
     Ok(math::sqrt(
         sq(res) + sq(&defect_x[nx..]) + sq(&defect_l[nx..]),
@@ -651,7 +652,7 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
         } else if all {
             step_kept(self.kept, self.u, v, self.h, self.u_trial);
         } else {
-            let rows = self.nlp.stage_layout::<O>().kept_rows(self.kept, true);
+            let rows = self.nlp.stage_layout(self.ocp).kept_rows(self.kept, true);
             step_blocks(rows, self.u, v, self.h, self.u_trial);
         }
         let mut traj = Trajectory::Offset {
@@ -754,7 +755,7 @@ impl<O: Ocp> MultipleShooting<O> {
         let decay = 1.0 - h * s.zeta();
         scale(decay, &mut self.defect_x);
         scale(decay, &mut self.defect_l);
-        let nx = O::NX;
+        let nx = self.core.ocp.dims().nx;
         let layout = self.core.layout();
         let closed = self.dummies == Dummies::ClosedForm;
         if closed {
@@ -814,7 +815,7 @@ impl<O: Ocp> MultipleShooting<O> {
         };
         // With the closed-form dummies condensed out, the kept rows by their blocks (constants
         // where the model fixes its stage layout); otherwise every row is kept.
-        let rows = closed.then(|| nlp.stage_layout::<O>().kept_rows(kept, true));
+        let rows = closed.then(|| nlp.stage_layout(ocp).kept_rows(kept, true));
         // G(U̇₀): the operator's base point, and the right-hand side.
         match rows {
             Some(rows) => {
@@ -922,7 +923,7 @@ impl<O: Ocp> MultipleShooting<O> {
         // (fraction to the boundary) until the stored trajectory with the new inputs stays
         // inside every barrier's domain; when no fraction down to MIN_STEP does, the update
         // runs relaxed (below).
-        keep_dummies_positive(&nlp.stage_layout::<O>(), u, delta, s.sampling_time);
+        keep_dummies_positive(&nlp.stage_layout(ocp), u, delta, s.sampling_time);
         let candidate = Candidate {
             u,
             delta,

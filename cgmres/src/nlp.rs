@@ -122,10 +122,10 @@ impl Nlp {
         stages: usize,
         integrator: Integrator,
     ) -> Result<Self, Error> {
-        let mut specs = Vec::with_capacity(O::NI);
-        let mut roles = Vec::with_capacity(O::NI);
+        let mut specs = Vec::with_capacity(ocp.dims().ni);
+        let mut roles = Vec::with_capacity(ocp.dims().ni);
         let (mut nd, mut nf) = (0, 0);
-        for i in 0..O::NI {
+        for i in 0..ocp.dims().ni {
             let spec = read_inequality(ocp, i)?;
             roles.push(match spec.method {
                 Method::Barrier { .. } | Method::RelaxedBarrier { .. } | Method::Penalty { .. } => {
@@ -150,25 +150,25 @@ impl Nlp {
             });
         }
         let layout = Layout {
-            nu: O::NU,
+            nu: ocp.dims().nu,
             nd,
-            nc: O::NC,
+            nc: ocp.dims().nc,
             nf,
             stages,
-            terminal: O::NTC,
+            terminal: ocp.dims().ntc,
         };
-        let terminal_specs = (0..O::NTI)
+        let terminal_specs = (0..ocp.dims().nti)
             .map(|i| read_terminal_inequality(ocp, i))
             .collect::<Result<Vec<_>, _>>()?;
         let integrator = integrator.resolved();
-        let stepper = Stepper::new::<O>(integrator, stages);
+        let stepper = Stepper::new(ocp.dims(), integrator, stages);
         let samples = stepper.samples();
         let grid = SignalGrid {
             t: f64::NAN,
             dtau: f64::NAN,
             valid: false,
-            w: vec![0.0; (stages * samples + 1) * O::NW],
-            time: vec![0.0; stages * O::NTIME.max(1)],
+            w: vec![0.0; (stages * samples + 1) * ocp.dims().nw],
+            time: vec![0.0; stages * ocp.dims().ntime.max(1)],
         };
         let mut rows = Rows::default();
         rows.read(&specs, &roles);
@@ -176,7 +176,7 @@ impl Nlp {
             layout,
             integrator,
             stepper,
-            caches: vec![0.0; stages * O::NCACHE.max(1)],
+            caches: vec![0.0; stages * ocp.dims().ncache.max(1)],
             samples,
             rows,
             roles,
@@ -185,16 +185,16 @@ impl Nlp {
             relaxed: false,
             specs,
             terminal_specs,
-            zt: vec![0.0; O::NTI],
-            zt_weights: vec![0.0; O::NTI],
+            zt: vec![0.0; ocp.dims().nti],
+            zt_weights: vec![0.0; ocp.dims().nti],
             grids: [grid.clone(), grid],
             next_grid: 0,
-            xs: vec![0.0; (stages + 1) * O::NX],
-            ls: vec![0.0; (stages + 1) * O::NX],
+            xs: vec![0.0; (stages + 1) * ocp.dims().nx],
+            ls: vec![0.0; (stages + 1) * ocp.dims().nx],
             dummy_values: vec![0.0; stages * 2 * nd],
-            gx: vec![0.0; O::NX],
-            z: vec![0.0; O::NI],
-            z_weights: vec![0.0; O::NI],
+            gx: vec![0.0; ocp.dims().nx],
+            z: vec![0.0; ocp.dims().ni],
+            z_weights: vec![0.0; ocp.dims().ni],
         })
     }
 
@@ -214,7 +214,7 @@ impl Nlp {
         for (i, spec) in self.terminal_specs.iter_mut().enumerate() {
             let new = read_terminal_inequality(ocp, i)?;
             if core::mem::discriminant(&new.method) != core::mem::discriminant(&spec.method) {
-                return Err(Error::MethodChanged(O::NI + i));
+                return Err(Error::MethodChanged(ocp.dims().ni + i));
             }
             *spec = new;
         }
@@ -231,13 +231,13 @@ impl Nlp {
     /// The layout with the stage sizes as constants where the model fixes them (NU, NC, and
     /// the methods' numbers of `Ocp::STAGE_METHODS`), so that loops over stages unroll.
     #[inline(always)]
-    pub(crate) fn stage_layout<O: Ocp>(&self) -> Layout {
+    pub(crate) fn stage_layout<O: Ocp>(&self, ocp: &O) -> Layout {
         let (nd, nf) = O::STAGE_METHODS.map_or((self.layout.nd, self.layout.nf), |m| {
             (m.dummies.len(), m.semismooth.len())
         });
         Layout {
-            nu: O::NU,
-            nc: O::NC,
+            nu: ocp.dims().nu,
+            nc: ocp.dims().nc,
             nd,
             nf,
             ..self.layout
@@ -297,7 +297,7 @@ impl Nlp {
             return Ok(());
         }
         let slot = self.grid(ocp, t, dtau)?;
-        let (nx, nw) = (O::NX, O::NW);
+        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
         let stride = self.samples * nw;
         let Nlp {
             xs,
@@ -308,7 +308,7 @@ impl Nlp {
             gx,
             ..
         } = self;
-        let z_weights = &mut z_weights[..O::NI];
+        let z_weights = &mut z_weights[..ocp.dims().ni];
         z_weights.fill(0.0);
         let dummy_index = rows.indices(O::STAGE_METHODS).1;
         for i in 0..layout.stages {
@@ -316,7 +316,7 @@ impl Nlp {
             let xi = &xs[i * nx..(i + 1) * nx];
             let ui = &u[layout.u(i)];
             let w0 = &grids[slot].w[i * stride..i * stride + nw];
-            ocp.inequalities(ti, xi, ui, w0, &mut z[..O::NI]);
+            ocp.inequalities(ti, xi, ui, w0, &mut z[..ocp.dims().ni]);
             let stage = &mut out[i * nd * nu..(i + 1) * nd * nu];
             // One chunk of NU per dummy (none without inputs: nothing to couple).
             let chunks = stage.chunks_exact_mut(nu.max(1));
@@ -341,7 +341,7 @@ impl Nlp {
     /// an update, inline; the sampling not.
     #[inline(always)]
     fn grid<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<usize, Error> {
-        if O::NW == 0 && O::NTIME == 0 {
+        if ocp.dims().nw == 0 && ocp.dims().ntime == 0 {
             return Ok(0);
         }
         for (slot, g) in self.grids.iter().enumerate() {
@@ -358,7 +358,7 @@ impl Nlp {
         let slot = self.next_grid;
         self.next_grid = 1 - slot;
         let g = &mut self.grids[slot];
-        let nw = O::NW;
+        let nw = ocp.dims().nw;
         let stages = self.layout.stages;
         let m = self.integrator.substeps() as f64;
         let half = 0.5 * dtau / m;
@@ -376,9 +376,9 @@ impl Nlp {
             }
         }
         // Only the cached pair, which Euler steps use, reads the time values.
-        if O::NTIME > 0 && self.integrator == Integrator::Euler {
+        if ocp.dims().ntime > 0 && self.integrator == Integrator::Euler {
             let stride = self.samples * nw;
-            for (i, time) in g.time.chunks_exact_mut(O::NTIME).enumerate() {
+            for (i, time) in g.time.chunks_exact_mut(ocp.dims().ntime).enumerate() {
                 let ti = t + i as f64 * dtau;
                 ocp.time_values(ti, &g.w[i * stride..i * stride + nw], time);
             }
@@ -397,7 +397,7 @@ impl Nlp {
         dtau: f64,
     ) -> Result<&[f64], Error> {
         let slot = self.grid(ocp, t, dtau)?;
-        Ok(&self.grids[slot].w[..O::NW])
+        Ok(&self.grids[slot].w[..ocp.dims().nw])
     }
 
     /// The forward recursion: fills the predicted states from x0 with the inputs in `u`.
@@ -435,7 +435,7 @@ impl Nlp {
         traj: &mut Trajectory<'_>,
     ) -> Result<usize, Error> {
         let slot = self.grid(ocp, t, dtau)?;
-        self.xs[..O::NX].copy_from_slice(x0);
+        self.xs[..ocp.dims().nx].copy_from_slice(x0);
         match traj {
             Trajectory::Simulated => {
                 self.forward_stages::<O, EULER>(ocp, t, dtau, u, slot, None, None)
@@ -465,10 +465,10 @@ impl Nlp {
         offsets: Option<&[f64]>,
         mut pinned: Option<(&[f64], &mut [f64])>,
     ) {
-        let (nx, nw) = (O::NX, O::NW);
+        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
         let stride = self.samples * nw;
         let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
-        let (sd, nu) = (self.stage_layout::<O>().stage_dim(), O::NU);
+        let (sd, nu) = (self.stage_layout(ocp).stage_dim(), ocp.dims().nu);
         let Nlp {
             xs,
             stepper,
@@ -485,14 +485,14 @@ impl Nlp {
         let inputs = u.chunks_exact(sd.max(1));
         // The time values and caches in blocks of at least one value a stage, so that these
         // chunks never end the walk.
-        let times = time.chunks_exact(O::NTIME.max(1));
-        let caches = caches.chunks_exact_mut(O::NCACHE.max(1));
+        let times = time.chunks_exact(ocp.dims().ntime.max(1));
+        let caches = caches.chunks_exact_mut(ocp.dims().ncache.max(1));
         let stages = states.zip(inputs).zip(times).zip(caches).enumerate();
         for (i, (((xn, ui), time), cache)) in stages {
             let ti = t + i as f64 * dtau;
             let ui = &ui[..nu];
             let wi = &w[i * stride..(i + 1) * stride];
-            let time = &time[..O::NTIME];
+            let time = &time[..ocp.dims().ntime];
             // Slices of the fixed length NX, so that these loops unroll.
             let next = (i + 1) * nx;
             let offset = offsets.map(|d| &d[next..][..nx]);
@@ -573,7 +573,7 @@ impl Nlp {
             }
             Some((index, full)) => {
                 self.evaluate_unchecked(ocp, t, dtau, x0, u, traj, full)?;
-                let rows = self.stage_layout::<O>().kept_rows(index, true);
+                let rows = self.stage_layout(ocp).kept_rows(index, true);
                 gather_quotient_blocks(rows, full, base, h, out)
             }
         };
@@ -620,11 +620,11 @@ impl Nlp {
     ) -> Result<(), Error> {
         // The forward recursion, already dispatched on the integrator.
         let slot = self.forward_kinds::<O, EULER>(ocp, t, dtau, x0, u, traj)?;
-        let (nx, nw) = (O::NX, O::NW);
+        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
         let stride = self.samples * nw;
         let n = self.layout.stages;
         // The stage layout's sizes, constants where the model fixes its methods' numbers.
-        let stage = self.stage_layout::<O>();
+        let stage = self.stage_layout(ocp);
         let Nlp {
             layout,
             stepper,
@@ -652,16 +652,16 @@ impl Nlp {
         let (xn, wn) = (&xs[n * nx..], &w[n * stride..n * stride + nw]);
         ocp.phi_x(tn, xn, wn, terminal);
         // λ_N = φ_x + Ψ_xᵀν_T + z_T,xᵀ·(the terminal cost terms' slopes); F_ν = Ψ(x_N).
-        if O::NTC > 0 {
+        if ocp.dims().ntc > 0 {
             let nu_t = &u[layout.terminal()];
             ocp.terminal_constraints_vjp(tn, xn, wn, nu_t, terminal);
             ocp.terminal_constraints(tn, xn, wn, &mut out[layout.terminal()]);
         }
-        if O::NTI > 0 {
+        if ocp.dims().nti > 0 {
             ocp.terminal_inequalities(tn, xn, wn, zt);
             for (j, spec) in terminal_specs.iter().enumerate() {
                 if !inside(spec, zt[j]) {
-                    outside = Some(domain_error(spec, n, O::NI + j, zt[j]));
+                    outside = Some(domain_error(spec, n, ocp.dims().ni + j, zt[j]));
                 }
                 zt_weights[j] = cost_slope(spec, zt[j]);
             }
@@ -684,8 +684,8 @@ impl Nlp {
         // them constants (a model that declares its methods), in registers once the model is
         // inlined, rather than stored and loaded at each stage.
         let (mut z_local, mut z_weights_local) = ([0.0; LOCAL_Z], [0.0; LOCAL_Z]);
-        let z = local_or(&mut z_local, z, O::NI);
-        let z_weights = local_or(&mut z_weights_local, z_weights, O::NI);
+        let z = local_or(&mut z_local, z, ocp.dims().ni);
+        let z_weights = local_or(&mut z_weights_local, z_weights, ocp.dims().ni);
         // Up to LOCAL_GX states, H_x is summed in a local array (in registers once the model is
         // inlined) rather than in `gx` through memory: on the costate recursion's critical path,
         // each of its terms was a store and a load per stage.
@@ -700,13 +700,13 @@ impl Nlp {
             .zip(u[..n * sd].chunks_exact(sd.max(1)))
             .zip(out[..n * sd].chunks_exact_mut(sd.max(1)))
             .zip(lam_slots.chunks_exact_mut(nx.max(1)))
-            .zip(time[..n * O::NTIME.max(1)].chunks_exact(O::NTIME.max(1)))
-            .zip(caches[..n * O::NCACHE.max(1)].chunks_exact(O::NCACHE.max(1)))
+            .zip(time[..n * ocp.dims().ntime.max(1)].chunks_exact(ocp.dims().ntime.max(1)))
+            .zip(caches[..n * ocp.dims().ncache.max(1)].chunks_exact(ocp.dims().ncache.max(1)))
             .enumerate()
             .rev();
         for (i, (((((xi, ui), fi), lam_here), time), cache)) in stages {
             let ti = t + i as f64 * dtau;
-            let (xi, lam_here) = (&xi[..O::NX], &mut lam_here[..O::NX]);
+            let (xi, lam_here) = (&xi[..ocp.dims().nx], &mut lam_here[..ocp.dims().nx]);
             let (ui, rest) = ui.split_at(nu);
             let (s, rest) = rest.split_at(nd);
             let (mu_c, rest) = rest.split_at(nc);
@@ -717,7 +717,7 @@ impl Nlp {
             let (f_s, rest) = rest.split_at_mut(nd);
             let (f_c, rest) = rest.split_at_mut(nc);
             let (f_d, f_f) = rest.split_at_mut(nd);
-            if O::NI > 0 {
+            if ocp.dims().ni > 0 {
                 ocp.inequalities(ti, xi, ui, w0, z);
                 for &j in costs {
                     let spec = &specs[j];
@@ -757,32 +757,32 @@ impl Nlp {
                     (f_f[k], z_weights[j]) = f.terms(z[j], nu_ss[k]);
                 }
             }
-            if O::NC > 0 {
+            if ocp.dims().nc > 0 {
                 ocp.constraints(ti, xi, ui, w0, f_c);
             }
-            // Fixed lengths (O::NU, O::NX) keep these tiny fills and the costate loop below free
+            // Fixed lengths (NU, NX: constants for a compiled model) keep these tiny fills and the costate loop below free
             // of calls, and let the model's inlined stores reach their loads through registers.
-            f_u[..O::NU].fill(0.0);
-            let gx = local_or(&mut gx_local, gx, O::NX);
+            f_u[..ocp.dims().nu].fill(0.0);
+            let gx = local_or(&mut gx_local, gx, ocp.dims().nx);
             gx.fill(0.0);
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
-            let time = &time[..O::NTIME];
+            let time = &time[..ocp.dims().ntime];
             let base = stepper.adjoint::<O, EULER>(
                 ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, cache, gx, f_u,
             );
-            if O::NI > 0 {
+            if ocp.dims().ni > 0 {
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, f_u);
             }
             if i > 0 {
                 // An offset in the same pass, so that λᵢ (the next stage's λᵢ₊₁, on the
                 // recursion's critical path) is stored once.
                 if let Trajectory::Offset { l_offset, .. } = traj {
-                    let d = &l_offset[i * nx..][..O::NX];
-                    for j in 0..O::NX {
+                    let d = &l_offset[i * nx..][..ocp.dims().nx];
+                    for j in 0..ocp.dims().nx {
                         lam_here[j] = base[j] + dtau * gx[j] + d[j];
                     }
                 } else {
-                    for j in 0..O::NX {
+                    for j in 0..ocp.dims().nx {
                         lam_here[j] = base[j] + dtau * gx[j];
                     }
                     offset_costate(traj, i * nx, lam_here);
@@ -890,7 +890,7 @@ impl Nlp {
         }
         self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
         let slot = self.grid(ocp, t, dtau)?;
-        let (nx, nw) = (O::NX, O::NW);
+        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
         let stride = self.samples * nw;
         let layout = self.layout;
         let mut count = 0;
@@ -926,7 +926,7 @@ impl Nlp {
         u: &[f64],
     ) -> Result<Option<Error>, Error> {
         let slot = self.grid(ocp, t, dtau)?;
-        let (nx, nw) = (O::NX, O::NW);
+        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
         let stride = self.samples * nw;
         let w = &self.grids[slot].w;
         for i in 0..self.layout.stages {
@@ -940,13 +940,13 @@ impl Nlp {
                 }
             }
         }
-        if O::NTI > 0 {
+        if ocp.dims().nti > 0 {
             let n = self.layout.stages;
             let (tn, wn) = (t + n as f64 * dtau, &w[n * stride..n * stride + nw]);
             ocp.terminal_inequalities(tn, &xs[n * nx..(n + 1) * nx], wn, &mut self.zt);
             for (j, spec) in self.terminal_specs.iter().enumerate() {
                 if !inside(spec, self.zt[j]) {
-                    return Ok(Some(domain_error(spec, n, O::NI + j, self.zt[j])));
+                    return Ok(Some(domain_error(spec, n, ocp.dims().ni + j, self.zt[j])));
                 }
             }
         }
@@ -964,27 +964,28 @@ impl Nlp {
     ) -> Result<f64, Error> {
         self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
         let slot = self.grid(ocp, t, dtau)?;
-        let (nx, nw) = (O::NX, O::NW);
+        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
         let stride = self.samples * nw;
         let n = self.layout.stages;
         let layout = self.layout;
         let w = &self.grids[slot].w;
-        let mut c = vec![0.0; O::NC];
-        let mut z = vec![0.0; O::NI];
+        let mut c = vec![0.0; ocp.dims().nc];
+        let mut z = vec![0.0; ocp.dims().ni];
         let (tn, xn, wn) = (t + n as f64 * dtau, &self.xs[n * nx..], &w[n * stride..]);
         let mut j = ocp.terminal_cost(tn, xn, wn);
         // νᵀΨ(x_N) and the terminal inequalities' cost terms.
-        let mut psi_t = vec![0.0; O::NTC];
+        let mut psi_t = vec![0.0; ocp.dims().ntc];
         ocp.terminal_constraints(tn, xn, wn, &mut psi_t);
         j += psi_t
             .iter()
             .zip(&u[layout.terminal()])
             .map(|(a, b)| a * b)
             .sum::<f64>();
-        let mut zt = vec![0.0; O::NTI];
+        let mut zt = vec![0.0; ocp.dims().nti];
         ocp.terminal_inequalities(tn, xn, wn, &mut zt);
         for (k, spec) in self.terminal_specs.iter().enumerate() {
-            j += cost(spec, zt[k]).ok_or_else(|| domain_error(spec, n, O::NI + k, zt[k]))?;
+            j +=
+                cost(spec, zt[k]).ok_or_else(|| domain_error(spec, n, ocp.dims().ni + k, zt[k]))?;
         }
         for i in 0..n {
             let ti = t + i as f64 * dtau;
@@ -1075,7 +1076,7 @@ fn domain_error(spec: &Inequality, stage: usize, constraint: usize, value: f64) 
 
 /// Terminal inequality `i`, validated: a cost-term method (errors name it as inequality NI + i).
 fn read_terminal_inequality<O: Ocp>(ocp: &O, i: usize) -> Result<Inequality, Error> {
-    let index = O::NI + i;
+    let index = ocp.dims().ni + i;
     let spec = ocp.terminal_inequality(i).ok_or(Error::InvalidInequality {
         index,
         reason: "terminal inequality not declared (`Ocp::terminal_inequality` returned None)",

@@ -20,7 +20,7 @@ use crate::inequality::{Inequality, StageMethods};
 /// written by hand (see the crate documentation's double integrator).
 ///
 /// # Conventions
-/// - Slices have the lengths of the constants: `x: NX`, `u: NU`, `w: NW`, `λ: NX`, `μ: NC`;
+/// - Slices have the lengths [`dims`](Ocp::dims) gives (the constants by default): `x: NX`, `u: NU`, `w: NW`, `λ: NX`, `μ: NC`;
 ///   a vector–Jacobian product's seed `v` is as long as the function's value (`NX` for f, `NI`
 ///   for z). The solver guarantees them, so implementations may index without checks.
 /// - Every gradient and vector–Jacobian product **adds** its result into its outputs (so H's
@@ -31,6 +31,26 @@ use crate::inequality::{Inequality, StageMethods};
 /// `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
 /// are right for a hand-written model.
 pub trait Ocp {
+    /// The problem's sizes, which the solver reads: by default the constants below. A model
+    /// whose sizes are known only when it is built (a model read at run time) leaves the
+    /// constants at 0 and returns its sizes here; for every other model the call folds to the
+    /// constants, so that loops over them unroll as before.
+    #[inline(always)]
+    fn dims(&self) -> Dims {
+        Dims {
+            nx: Self::NX,
+            nu: Self::NU,
+            nc: Self::NC,
+            ni: Self::NI,
+            nw: Self::NW,
+            ntc: Self::NTC,
+            nti: Self::NTI,
+            np: Self::NP,
+            ncache: Self::NCACHE,
+            ntime: Self::NTIME,
+        }
+    }
+
     /// Number of states.
     const NX: usize;
     /// Number of control inputs.
@@ -269,6 +289,32 @@ pub trait Ocp {
         let _ = (time, cache);
         self.h_grad(t, x, u, w, lambda, mu, out_x, out_u);
     }
+}
+
+/// A problem's sizes, as [`Ocp::dims`] gives them: each is the length of a slice the methods
+/// read or write (see [`Ocp`]'s conventions).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Dims {
+    /// States ([`Ocp::NX`]).
+    pub nx: usize,
+    /// Inputs ([`Ocp::NU`]).
+    pub nu: usize,
+    /// Equality constraints ([`Ocp::NC`]).
+    pub nc: usize,
+    /// Stage inequalities ([`Ocp::NI`]).
+    pub ni: usize,
+    /// Exogenous signals ([`Ocp::NW`]).
+    pub nw: usize,
+    /// Terminal equality constraints ([`Ocp::NTC`]).
+    pub ntc: usize,
+    /// Terminal inequalities ([`Ocp::NTI`]).
+    pub nti: usize,
+    /// Continuous parameters ([`Ocp::NP`]).
+    pub np: usize,
+    /// Values the cached pair keeps per stage (`Ocp::NCACHE`).
+    pub ncache: usize,
+    /// Time values per stage (`Ocp::NTIME`).
+    pub ntime: usize,
 }
 
 /// What the problem's linear-quadratic model needs beyond [`Ocp`]: the costs, the dense

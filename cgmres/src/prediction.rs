@@ -5,7 +5,7 @@ use alloc::{vec, vec::Vec};
 
 use crate::error::Error;
 use crate::nlp::Nlp;
-use crate::ocp::{project, Ocp};
+use crate::ocp::{project, Dims, Ocp};
 use crate::settings::{HeldInput, Integrator, Prediction};
 
 /// RK4's nodes: (time as a fraction of the step, weight of the rate, where the next node's
@@ -44,7 +44,7 @@ struct Rk4Work {
 }
 
 impl Predictor {
-    pub(crate) fn new<O: Ocp>(prediction: Prediction) -> Self {
+    pub(crate) fn new(dims: Dims, prediction: Prediction) -> Self {
         let auto = prediction.integrator == Integrator::Auto;
         let prediction = Prediction {
             integrator: match prediction.integrator {
@@ -55,17 +55,17 @@ impl Predictor {
         };
         let (nx, nw) = match prediction.integrator {
             Integrator::Euler | Integrator::Auto => (0, 0),
-            Integrator::Rk4 { .. } => (O::NX, O::NW),
+            Integrator::Rk4 { .. } => (dims.nx, dims.nw),
         };
         let nu = match prediction.input {
             HeldInput::Current => 0,
-            HeldInput::Updated => O::NU,
+            HeldInput::Updated => dims.nu,
         };
         Predictor {
             prediction,
             auto,
             shifted: vec![0.0; nu],
-            held: vec![0.0; O::NU],
+            held: vec![0.0; dims.nu],
             work: Rk4Work {
                 start: vec![0.0; nx],
                 point: vec![0.0; nx],
@@ -102,7 +102,7 @@ impl Predictor {
         xdot: &mut [f64],
     ) -> Result<(), Error> {
         let held: &[f64] = match self.prediction.input {
-            HeldInput::Current => &u[..O::NU],
+            HeldInput::Current => &u[..ocp.dims().nu],
             HeldInput::Updated => {
                 for ((s, ui), di) in self.shifted.iter_mut().zip(u).zip(udot) {
                     *s = ui + dt * di;

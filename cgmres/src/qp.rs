@@ -218,14 +218,14 @@ fn stage_models<O: QuadraticModel>(
     x0: &[f64],
     u_nominal: &[f64],
 ) -> Result<(Vec<StageModel>, DVector<f64>), QpError> {
-    let (nx, nu, nw) = (O::NX, O::NU, O::NW);
+    let (nx, nu, nw) = (ocp.dims().nx, ocp.dims().nu, ocp.dims().nw);
     let n = u_nominal.len() / nu.max(1);
-    let mut stepper = Stepper::new::<O>(integrator, 1);
+    let mut stepper = Stepper::new(ocp.dims(), integrator, 1);
     let m = integrator.substeps();
     let samples = stepper.samples();
     let mut w = vec![0.0; samples * nw];
-    let mut time = vec![0.0; O::NTIME];
-    let mut cache = vec![0.0; O::NCACHE];
+    let mut time = vec![0.0; ocp.dims().ntime];
+    let mut cache = vec![0.0; ocp.dims().ncache];
     let mut x = x0.to_vec();
     let mut x_next = vec![0.0; nx];
     let (mut lxx, mut lxu, mut luu) = (vec![0.0; nx * nx], vec![0.0; nx * nu], vec![0.0; nu * nu]);
@@ -327,7 +327,13 @@ pub fn solve_linearised_with<O: QuadraticModel>(
     u_nominal: &[f64],
     cost: CostInequalities,
 ) -> Result<QpSolution, QpError> {
-    let (nx, nu, nc, ni, nw) = (O::NX, O::NU, O::NC, O::NI, O::NW);
+    let (nx, nu, nc, ni, nw) = (
+        ocp.dims().nx,
+        ocp.dims().nu,
+        ocp.dims().nc,
+        ocp.dims().ni,
+        ocp.dims().nw,
+    );
     let modelled = |spec: &crate::inequality::Inequality| {
         cost == CostInequalities::Modelled && is_cost_term(spec)
     };
@@ -389,14 +395,14 @@ pub fn solve_linearised_with<O: QuadraticModel>(
     ocp.phi_xx(tn, xn.as_slice(), &w, &mut pxx);
     ocp.phi_x(tn, xn.as_slice(), &w, &mut px);
     let mut pxx = DMatrix::from_row_slice(nx, nx, &pxx);
-    if cost == CostInequalities::Modelled && O::NTI > 0 {
-        let mut z = vec![0.0; O::NTI];
+    if cost == CostInequalities::Modelled && ocp.dims().nti > 0 {
+        let mut z = vec![0.0; ocp.dims().nti];
         ocp.terminal_inequalities(tn, xn.as_slice(), &w, &mut z);
-        let (zx, _) = jacobian_rows(O::NTI, nx, 0, |v, gx, _| {
+        let (zx, _) = jacobian_rows(ocp.dims().nti, nx, 0, |v, gx, _| {
             ocp.terminal_inequalities_vjp(tn, xn.as_slice(), &w, v, gx)
         });
         for (j, &zj) in z.iter().enumerate() {
-            let spec = declared(ocp.terminal_inequality(j), O::NI + j)?;
+            let spec = declared(ocp.terminal_inequality(j), ocp.dims().ni + j)?;
             if !modelled(&spec) {
                 continue;
             }
@@ -439,10 +445,10 @@ pub fn solve_linearised_with<O: QuadraticModel>(
         b.extend((&cx * &m.x + &cu * &m.u - DVector::from_vec(c)).iter());
     }
     // Ψ̄ + Ψ_x(x_N − x̄_N) = 0  ⇔  Ψ_x x_N = Ψ_x x̄_N − Ψ̄.
-    if O::NTC > 0 {
-        let mut psi = vec![0.0; O::NTC];
+    if ocp.dims().ntc > 0 {
+        let mut psi = vec![0.0; ocp.dims().ntc];
         ocp.terminal_constraints(tn, xn.as_slice(), &w, &mut psi);
-        let (px, _) = jacobian_rows(O::NTC, nx, 0, |v, gx, _| {
+        let (px, _) = jacobian_rows(ocp.dims().ntc, nx, 0, |v, gx, _| {
             ocp.terminal_constraints_vjp(tn, xn.as_slice(), &w, v, gx)
         });
         let row = b.len();
@@ -476,14 +482,14 @@ pub fn solve_linearised_with<O: QuadraticModel>(
         }
     }
     // Terminal inequalities, likewise: lower ≤ z̄_T + z_T,x(x_N − x̄_N) ≤ upper.
-    if O::NTI > 0 {
-        let mut z = vec![0.0; O::NTI];
+    if ocp.dims().nti > 0 {
+        let mut z = vec![0.0; ocp.dims().nti];
         ocp.terminal_inequalities(tn, xn.as_slice(), &w, &mut z);
-        let (zx, _) = jacobian_rows(O::NTI, nx, 0, |v, gx, _| {
+        let (zx, _) = jacobian_rows(ocp.dims().nti, nx, 0, |v, gx, _| {
             ocp.terminal_inequalities_vjp(tn, xn.as_slice(), &w, v, gx)
         });
         for (j, &zj) in z.iter().enumerate() {
-            let spec = declared(ocp.terminal_inequality(j), O::NI + j)?;
+            let spec = declared(ocp.terminal_inequality(j), ocp.dims().ni + j)?;
             if modelled(&spec) {
                 continue;
             }

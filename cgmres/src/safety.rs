@@ -15,7 +15,7 @@ use crate::error::{check_len, Error};
 use crate::inequality::{slacks, Inequality, Method};
 use crate::math;
 use crate::nlp::Nlp;
-use crate::ocp::{project, Ocp};
+use crate::ocp::{project, Dims, Ocp};
 use crate::prediction::Predictor;
 use crate::status::SafetyInfo;
 use crate::vector::{advance, axpy, dot, first_non_finite};
@@ -124,25 +124,25 @@ pub(crate) struct SafetyFilter {
 }
 
 impl SafetyFilter {
-    pub(crate) fn new<O: Ocp>() -> Self {
-        let rows = 2 * O::NI;
+    pub(crate) fn new(dims: Dims) -> Self {
+        let rows = 2 * dims.ni;
         SafetyFilter {
             probe: Probe {
-                xdot: vec![0.0; O::NX],
-                next: vec![0.0; O::NX],
-                w: vec![0.0; O::NW],
-                z: vec![0.0; O::NI],
+                xdot: vec![0.0; dims.nx],
+                next: vec![0.0; dims.nx],
+                w: vec![0.0; dims.nw],
+                z: vec![0.0; dims.ni],
             },
             rows: Rows {
-                specs: Vec::with_capacity(O::NI),
+                specs: Vec::with_capacity(dims.ni),
                 d0: vec![0.0; rows],
             },
             d1: vec![0.0; rows],
             perturbed: vec![0.0; rows],
-            jac: vec![0.0; rows * O::NU],
-            lambda: vec![0.0; rows + 2 * O::NU],
-            delta: vec![0.0; O::NU],
-            trial: vec![0.0; O::NU],
+            jac: vec![0.0; rows * dims.nu],
+            lambda: vec![0.0; rows + 2 * dims.nu],
+            delta: vec![0.0; dims.nu],
+            trial: vec![0.0; dims.nu],
         }
     }
 
@@ -158,7 +158,7 @@ impl SafetyFilter {
         x: &[f64],
         u: &mut [f64],
     ) -> Result<SafetyInfo, Error> {
-        check_len("input", u.len(), O::NU)?;
+        check_len("input", u.len(), ocp.dims().nu)?;
         if let Some(index) = first_non_finite(u) {
             return Err(Error::NonFiniteInput {
                 index,
@@ -207,7 +207,7 @@ impl SafetyFilter {
         out.inside = false;
         // Gauss–Newton from the projected input; the least violating trial is kept, the
         // projected input itself included.
-        let nu = O::NU;
+        let nu = ocp.dims().nu;
         let rows = self.rows.d0.len();
         self.trial.copy_from_slice(u);
         for _ in 0..ROUNDS {
@@ -283,7 +283,7 @@ fn hildreth<O: Ocp>(
     lambda: &mut [f64],
     delta: &mut [f64],
 ) {
-    let nu = O::NU;
+    let nu = ocp.dims().nu;
     let rows = r.len();
     lambda.fill(0.0);
     delta.fill(0.0);

@@ -218,7 +218,8 @@ where
     H: FnMut(f64, &mut [f64], &mut S),
     M: FnMut(f64, &[f64], &mut [f64]),
 {
-    let (nx, nu) = (S::Problem::NX, S::Problem::NU);
+    let dims = solver.ocp().dims();
+    let (nx, nu) = (dims.nx, dims.nu);
     let dt = solver.settings().sampling_time;
     let steps = (config.duration / dt).round().max(0.0) as usize;
     let m = config.plant_substeps.max(1);

@@ -56,6 +56,7 @@ pub struct SingleShooting<O: Ocp> {
 impl<O: Ocp> SingleShooting<O> {
     /// Validates the settings and the problem's inequalities, and allocates every work vector.
     pub fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
+        let nx = ocp.dims().nx;
         let core = Core::new(ocp, settings)?;
         let dim = core.u.len();
         let v = vec![0.0; dim];
@@ -69,9 +70,9 @@ impl<O: Ocp> SingleShooting<O> {
             b: v.clone(),
             delta: v.clone(),
             u_trial: v,
-            x_shift: vec![0.0; O::NX],
-            x_stepped: vec![0.0; O::NX],
-            xdot: vec![0.0; O::NX],
+            x_shift: vec![0.0; nx],
+            x_stepped: vec![0.0; nx],
+            xdot: vec![0.0; nx],
         })
     }
 
@@ -215,7 +216,7 @@ impl<O: Ocp> SingleShooting<O> {
         // The rest of the update works at the path's point where recovery followed it.
         let x = path.state(fraction, x);
         // The input the update steps from (`current_input`).
-        project(ocp, u, &mut projected[O::NU..]);
+        project(ocp, u, &mut projected[ocp.dims().nu..]);
         predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
         advance(x, xdot, h, x_shift);
         advance(u, udot, h, u_shift);
@@ -258,7 +259,7 @@ impl<O: Ocp> SingleShooting<O> {
         // The new solution keeps its dummy inputs positive (see `keep_dummies_positive`) and
         // its prediction from the predicted next state inside every barrier's domain (see
         // `fraction_to_boundary`).
-        keep_dummies_positive(&nlp.stage_layout::<O>(), u, delta, s.sampling_time);
+        keep_dummies_positive(&nlp.stage_layout(ocp), u, delta, s.sampling_time);
         let stepped = |fraction: f64, u_trial: &mut [f64]| {
             advance(u, delta, fraction * s.sampling_time, u_trial);
         };
@@ -339,7 +340,16 @@ impl<O: Ocp> SingleShooting<O> {
                 // at moves with its first inputs.
                 let updated = s.prediction.input == HeldInput::Updated;
                 let mut predict = |nlp: &mut Nlp, trial: &[f64], next: &mut [f64]| {
-                    predictor.rate_holding(ocp, nlp, t, dtau, dt, x, &trial[..O::NU], xdot)?;
+                    predictor.rate_holding(
+                        ocp,
+                        nlp,
+                        t,
+                        dtau,
+                        dt,
+                        x,
+                        &trial[..ocp.dims().nu],
+                        xdot,
+                    )?;
                     advance(x, xdot, dt, next);
                     Ok(())
                 };
@@ -383,7 +393,7 @@ impl<O: Ocp> SingleShooting<O> {
                 if updated {
                     if corrected < stepped_error {
                         // The prediction for the corrected solution's first input.
-                        let first = &u_trial[..O::NU];
+                        let first = &u_trial[..ocp.dims().nu];
                         predictor.rate_holding(ocp, nlp, t, dtau, dt, x, first, xdot)?;
                         advance(x, xdot, dt, x_shift);
                     } else {

@@ -198,7 +198,7 @@ pub trait Solver {
 
     /// The input to apply now: the first stage's inputs.
     fn input(&self) -> &[f64] {
-        &self.core().u[..Self::Problem::NU]
+        &self.core().u[..self.ocp().dims().nu]
     }
 
     /// The input to apply now, each entry projected onto its box ([`Ocp::input_bounds`]).

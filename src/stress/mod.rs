@@ -221,7 +221,8 @@ where
     S: Solver,
     S::Problem: StressModel,
 {
-    let (nx, nu, nw) = (S::Problem::NX, S::Problem::NU, S::Problem::NW);
+    let dims = solver.ocp().dims();
+    let (nx, nu, nw) = (dims.nx, dims.nu, dims.nw);
     let init = InitSettings {
         tolerance: 1e-10,
         ..InitSettings::default()
