@@ -18,7 +18,7 @@ pub struct Field {
 }
 
 /// How an inequality is imposed, with its weight expression.
-#[derive(Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MethodKind {
     /// Ohtsuka's dummy input.
     Dummy,

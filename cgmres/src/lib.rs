@@ -260,6 +260,8 @@ mod prediction;
 pub mod qp;
 mod recovery;
 mod reference;
+#[cfg(feature = "runtime")]
+pub mod runtime;
 mod safety;
 mod settings;
 #[cfg(feature = "sim")]
@@ -278,7 +280,7 @@ pub use layout::Layout;
 #[cfg(feature = "qp")]
 pub use linearised::Linearised;
 pub use multiple_shooting::{Dummies, MultipleShooting};
-pub use ocp::{Ocp, QuadraticModel};
+pub use ocp::{Dims, Ocp, QuadraticModel};
 pub use reference::{RateLimited, Sampled};
 pub use settings::{Budget, HeldInput, InitSettings, Integrator, Prediction, Recovery, Settings};
 pub use single_shooting::SingleShooting;

@@ -129,7 +129,7 @@ pub fn settings() -> Settings {
 /// with zero input, found by Newton on the positions of the masses between the ends from a
 /// straight line.
 pub fn rest_state<O: Ocp>(model: &O) -> Vec<f64> {
-    let nx = O::NX;
+    let nx = model.dims().nx;
     let free = (nx + 9) / 6 - 1;
     let np = 3 * free;
     let mut x = vec![0.0; nx];

@@ -1,0 +1,609 @@
+//! Models given at run time (feature `runtime`): a problem written in `#[derive(Ocp)]`'s
+//! attribute syntax, read from text by the derive's own front end (`cgmres-model`: the same
+//! rules and the same messages, at line and column), analysed into the derive's schedules, and
+//! evaluated by a [`Model`] that implements [`Ocp`] and [`QuadraticModel`], so that both
+//! solvers, `sim` and the QP cross-check take it.
+//!
+//! ```
+//! use cgmres::runtime::Model;
+//! use cgmres::{Horizon, Settings, SingleShooting, Solver};
+//!
+//! let mut model = Model::from_text(r#"
+//!     #[ocp(states(p, v), inputs(a), dynamics(p = v, v = a),
+//!           stage_cost = 0.5 * (q * p.powi(2) + v.powi(2) + r * a.powi(2)),
+//!           terminal_cost = 0.5 * (p.powi(2) + v.powi(2)))]
+//!     struct DoubleIntegrator { q: f64, r: f64 }
+//! "#)?;
+//! // Parameters are set by name; one never set is NaN, which the solver refuses.
+//! model.set("q", 1.0)?;
+//! model.set("r", 0.1)?;
+//! let settings = Settings {
+//!     sampling_time: 1e-3,
+//!     stages: 20,
+//!     horizon: Horizon::fixed(1.0),
+//!     ..Settings::default()
+//! };
+//! let mut solver = SingleShooting::new(model, settings)?;
+//! solver.init_newton_gmres(0.0, &[1.0, 0.0], &[0.0], &Default::default())?;
+//! let info = solver.update(0.0, &[1.0, 0.0])?;
+//! assert!(info.error_before < 1e-3 && solver.input()[0] < 0.0);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Each method's schedule is a straight-line [program](program): the sums, products, powers
+//! and functions of the derived code in the derived code's order, through [`crate::math`], so
+//! that a run-time model computes the derived model's values bit for bit. Evaluations allocate
+//! nothing: the interpreter's temporaries are allocated when the model is built.
+
+mod program;
+
+use alloc::{boxed::Box, string::String, vec, vec::Vec};
+use core::cell::RefCell;
+use std::collections::HashSet;
+use std::sync::Mutex;
+
+use cgmres_model::analysis::{Bound, Plan};
+use cgmres_model::parse::{MethodKind, Problem};
+use cgmres_model::Diagnostic;
+
+use crate::inequality::{Inequality, Method};
+use crate::ocp::{Dims, Ocp, QuadraticModel};
+use program::{Operand, Program};
+
+/// Why a run-time model could not be built or changed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModelError {
+    /// The text is not a valid model: every mistake, with its line and column, in the
+    /// derive's words ([`Diagnostic::render`] shows each with its line and a caret).
+    #[error("{}", render(.0))]
+    Invalid(Vec<Diagnostic>),
+    /// No parameter (field) has this name.
+    #[error("the model has no parameter `{0}`")]
+    UnknownParameter(String),
+    /// A parameter was given a number of values other than its own.
+    #[error("parameter `{name}` has {expected} values, given {given}")]
+    ParameterLength {
+        /// The parameter.
+        name: String,
+        /// Its number of values (1 for a scalar).
+        expected: usize,
+        /// The number given.
+        given: usize,
+    },
+    /// The model names a Rust function for its signals (`signal_fn`), which text cannot
+    /// reach: give them with [`Model::set_signals`] instead, and leave `signal_fn` out.
+    #[error("`signal_fn` names a Rust function, which a model read at run time cannot call; leave it out and give the signals with `Model::set_signals`")]
+    SignalFunction,
+}
+
+fn render(d: &[Diagnostic]) -> String {
+    let lines: Vec<String> = d.iter().map(|d| d.to_string()).collect();
+    lines.join("\n")
+}
+
+/// A parameter: a field of the model's struct, scalar or array.
+#[derive(Debug, Clone)]
+struct Field {
+    name: &'static str,
+    offset: usize,
+    len: Option<usize>,
+}
+
+/// The methods of [`Ocp`] and [`QuadraticModel`] a model evaluates, in the order of
+/// [`Model::programs`].
+const METHODS: [&str; 22] = [
+    "f",
+    "l_grad",
+    "phi_x",
+    "f_vjp",
+    "constraints",
+    "c_vjp",
+    "inequalities",
+    "inequalities_vjp",
+    "h_grad",
+    "time_values",
+    "terminal_constraints",
+    "terminal_constraints_vjp",
+    "terminal_inequalities",
+    "terminal_inequalities_vjp",
+    "f_cached",
+    "h_grad_cached",
+    "stage_cost",
+    "terminal_cost",
+    "f_x",
+    "f_u",
+    "phi_xx",
+    "l_hessians",
+];
+
+/// Indices into [`METHODS`].
+#[derive(Debug, Clone, Copy)]
+#[repr(usize)]
+enum M {
+    F,
+    LGrad,
+    PhiX,
+    FVjp,
+    Constraints,
+    CVjp,
+    Inequalities,
+    InequalitiesVjp,
+    HGrad,
+    TimeValues,
+    TerminalConstraints,
+    TerminalConstraintsVjp,
+    TerminalInequalities,
+    TerminalInequalitiesVjp,
+    FCached,
+    HGradCached,
+    StageCost,
+    TerminalCost,
+    FX,
+    FU,
+    PhiXx,
+    LHessians,
+}
+
+/// An inequality's declaration: the program of its bounds, weight and δ (parameters only).
+#[derive(Debug, Clone)]
+struct Declaration {
+    program: Program,
+    lower: Option<Operand>,
+    upper: Option<Operand>,
+    weight: Operand,
+    delta: Option<Operand>,
+    method: MethodKind,
+}
+
+/// The signals of a model that declares them, given by the application.
+type Signals = Box<dyn Fn(f64, &mut [f64]) + Send + Sync>;
+
+/// A problem given at run time, evaluated from its analysed schedules (see the [module
+/// documentation](self)). It implements [`Ocp`] and [`QuadraticModel`]; its sizes are
+/// [`dims`](Ocp::dims) (the trait's constants are 0).
+pub struct Model {
+    name: String,
+    dims: Dims,
+    fields: Vec<Field>,
+    params: Vec<f64>,
+    programs: Vec<Program>,
+    bounds: Vec<Declaration>,
+    terminal_bounds: Vec<Declaration>,
+    input_boxes: Vec<Vec<usize>>,
+    signals: Option<Signals>,
+    /// The interpreter's temporaries, as many as the longest program needs.
+    temps: RefCell<Vec<f64>>,
+}
+
+impl core::fmt::Debug for Model {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Model")
+            .field("name", &self.name)
+            .field("dims", &self.dims)
+            .field("params", &self.params)
+            .finish_non_exhaustive()
+    }
+}
+
+/// A parameter's name, kept for the life of the program (the solver reports a non-finite
+/// parameter by a `&'static str`): each distinct name is stored once.
+fn intern(name: &str) -> &'static str {
+    static NAMES: Mutex<Option<HashSet<&'static str>>> = Mutex::new(None);
+    let mut names = NAMES.lock().unwrap_or_else(|e| e.into_inner());
+    let names = names.get_or_insert_with(HashSet::new);
+    if let Some(n) = names.get(name) {
+        return n;
+    }
+    let n: &'static str = Box::leak(name.into());
+    names.insert(n);
+    n
+}
+
+impl Model {
+    /// Reads a model from text: a struct with its `#[ocp(...)]` attributes, as it would be
+    /// written for `#[derive(Ocp)]` (its `f64` and `[f64; N]` fields are the parameters, each NaN
+    /// until [`set`](Self::set)).
+    pub fn from_text(text: &str) -> Result<Self, ModelError> {
+        let (problem, plan) = cgmres_model::from_text(text).map_err(ModelError::Invalid)?;
+        Self::from_plan(&problem, &plan)
+    }
+
+    fn from_plan(problem: &Problem, plan: &Plan) -> Result<Self, ModelError> {
+        if problem.signal_fn.is_some() {
+            return Err(ModelError::SignalFunction);
+        }
+        let mut offset = 0;
+        let fields: Vec<Field> = problem
+            .fields
+            .iter()
+            .map(|f| {
+                let field = Field {
+                    name: intern(&f.ident.to_string()),
+                    offset,
+                    len: f.len,
+                };
+                offset += f.len.unwrap_or(1);
+                field
+            })
+            .collect();
+        let param = |f: usize, e: Option<usize>| fields[f].offset + e.unwrap_or(0);
+        let programs: Vec<Program> = METHODS
+            .iter()
+            .map(|name| {
+                let method = plan.methods.iter().find(|m| m.name == *name);
+                method.map_or_else(Program::default, |m| Program::new(m, &param))
+            })
+            .collect();
+        let declare = |b: &Bound| {
+            let program = Program::new(&bound_method(b), &param);
+            let at = |id| program_operand(b, id, &param);
+            Declaration {
+                lower: b.lower.map(at),
+                upper: b.upper.map(at),
+                weight: at(b.weight),
+                delta: b.delta.map(at),
+                method: b.method,
+                program,
+            }
+        };
+        let bounds: Vec<Declaration> = plan.bounds.iter().map(declare).collect();
+        let terminal_bounds: Vec<Declaration> = plan.terminal_bounds.iter().map(declare).collect();
+        let temps = programs
+            .iter()
+            .chain(bounds.iter().map(|b| &b.program))
+            .chain(terminal_bounds.iter().map(|b| &b.program))
+            .map(|p| p.temps)
+            .max()
+            .unwrap_or(0);
+        Ok(Model {
+            name: problem.ident.to_string(),
+            dims: Dims {
+                nx: plan.nx,
+                nu: plan.nu,
+                nc: plan.nc,
+                ni: plan.ni,
+                nw: plan.nw,
+                ntc: plan.ntc,
+                nti: plan.nti,
+                np: offset,
+                ncache: plan.ncache,
+                ntime: plan.ntime,
+            },
+            fields,
+            params: vec![f64::NAN; offset],
+            programs,
+            bounds,
+            terminal_bounds,
+            input_boxes: plan.input_boxes.clone(),
+            signals: None,
+            temps: RefCell::new(vec![0.0; temps]),
+        })
+    }
+
+    /// The struct's name in the text.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The parameters' names, in field order.
+    pub fn parameter_names(&self) -> impl Iterator<Item = &str> + '_ {
+        self.fields.iter().map(|f| f.name)
+    }
+
+    fn field(&self, name: &str) -> Result<&Field, ModelError> {
+        self.fields
+            .iter()
+            .find(|f| f.name == name)
+            .ok_or_else(|| ModelError::UnknownParameter(name.into()))
+    }
+
+    /// The values of parameter `name` (one for a scalar).
+    pub fn get(&self, name: &str) -> Result<&[f64], ModelError> {
+        let f = self.field(name)?;
+        Ok(&self.params[f.offset..f.offset + f.len.unwrap_or(1)])
+    }
+
+    /// Sets the scalar parameter `name` (an array's values are set by
+    /// [`set_array`](Self::set_array)).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), ModelError> {
+        self.set_array(name, &[value])
+    }
+
+    /// Sets parameter `name` to `values` (as many as it has: one for a scalar).
+    pub fn set_array(&mut self, name: &str, values: &[f64]) -> Result<(), ModelError> {
+        let f = self.field(name)?;
+        let (offset, expected) = (f.offset, f.len.unwrap_or(1));
+        if values.len() != expected {
+            return Err(ModelError::ParameterLength {
+                name: name.into(),
+                expected,
+                given: values.len(),
+            });
+        }
+        self.params[offset..offset + expected].copy_from_slice(values);
+        Ok(())
+    }
+
+    /// Gives the signals w(t) of a model that declares `signals(..)`: `signals(t, w)` writes
+    /// the NW values. Until it is given, they are NaN (which the solver reports).
+    pub fn set_signals(&mut self, signals: impl Fn(f64, &mut [f64]) + Send + Sync + 'static) {
+        self.signals = Some(Box::new(signals));
+    }
+
+    /// Runs method `m` with its inputs and outputs in signature order.
+    #[inline]
+    fn run(&self, m: M, t: f64, inputs: &[&[f64]], outputs: &mut [&mut [f64]]) -> f64 {
+        let program = &self.programs[m as usize];
+        let mut temps = self.temps.borrow_mut();
+        program.run(t, inputs, outputs, &self.params, &mut temps)
+    }
+
+    /// The bounds and method of a declaration, with its parameters as they are.
+    fn declared(&self, d: &Declaration) -> Inequality {
+        let mut temps = self.temps.borrow_mut();
+        d.program.run(0.0, &[], &mut [], &self.params, &mut temps);
+        let v = |o: Operand| match o {
+            Operand::Const(c) => c,
+            Operand::Param(k) => self.params[k],
+            Operand::Temp(k) => temps[k],
+            // (Declarations read parameters only: the analysis checks them so.)
+            Operand::T | Operand::Input { .. } => f64::NAN,
+        };
+        let lower = d.lower.map_or(f64::NEG_INFINITY, v);
+        let upper = d.upper.map_or(f64::INFINITY, v);
+        let weight = v(d.weight);
+        let method = match d.method {
+            MethodKind::Dummy => Method::Dummy { weight },
+            MethodKind::Barrier => Method::Barrier { weight },
+            MethodKind::Relaxed => Method::RelaxedBarrier {
+                weight,
+                delta: d.delta.map_or(f64::NAN, v),
+            },
+            MethodKind::Penalty => Method::Penalty { weight },
+            MethodKind::SemiSmooth => Method::SemiSmooth { weight },
+        };
+        Inequality::new(lower, upper, method)
+    }
+}
+
+/// A bound's schedule as a method without slices, so that [`Program::new`] takes it.
+fn bound_method(b: &Bound) -> cgmres_model::analysis::Method {
+    cgmres_model::analysis::Method {
+        name: "declaration",
+        of: cgmres_model::analysis::Trait::Ocp,
+        always: false,
+        slices: Vec::new(),
+        outputs: cgmres_model::analysis::Outputs::Slices(Vec::new()),
+        given: Vec::new(),
+        schedule: b.schedule.clone(),
+    }
+}
+
+/// Where a declaration's value `id` is after its program.
+fn program_operand(b: &Bound, id: usize, param: &dyn Fn(usize, Option<usize>) -> usize) -> Operand {
+    use cgmres_symbolic::{Sym, Value};
+    match b.schedule.get(id) {
+        Value::Const(c) => Operand::Const(c),
+        Value::Temp(k) => Operand::Temp(k),
+        Value::Leaf(Sym::Param(f, e)) => Operand::Param(param(f, e)),
+        Value::Leaf(_) | Value::Given(_) => Operand::Const(f64::NAN),
+    }
+}
+
+impl Ocp for Model {
+    const NX: usize = 0;
+    const NU: usize = 0;
+
+    #[inline]
+    fn dims(&self) -> Dims {
+        self.dims
+    }
+
+    fn signals(&self, t: f64, w: &mut [f64]) {
+        match &self.signals {
+            Some(s) => s(t, w),
+            None => w.fill(f64::NAN),
+        }
+    }
+
+    fn nonfinite_parameter(&self) -> Option<&'static str> {
+        self.fields
+            .iter()
+            .find(|f| {
+                let values = &self.params[f.offset..f.offset + f.len.unwrap_or(1)];
+                values.iter().any(|v| !v.is_finite())
+            })
+            .map(|f| f.name)
+    }
+
+    fn parameters(&self, p: &mut [f64]) {
+        p.copy_from_slice(&self.params);
+    }
+
+    fn set_parameters(&mut self, p: &[f64]) {
+        self.params.copy_from_slice(p);
+    }
+
+    fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], xdot: &mut [f64]) {
+        self.run(M::F, t, &[x, u, w], &mut [xdot]);
+    }
+
+    fn l_grad(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        self.run(M::LGrad, t, &[x, u, w], &mut [out_x, out_u]);
+    }
+
+    fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) {
+        self.run(M::PhiX, t, &[x, w], &mut [out]);
+    }
+
+    fn f_vjp(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        self.run(M::FVjp, t, &[x, u, w, v], &mut [out_x, out_u]);
+    }
+
+    fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) {
+        self.run(M::Constraints, t, &[x, u, w], &mut [c]);
+    }
+
+    fn c_vjp(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        mu: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        self.run(M::CVjp, t, &[x, u, w, mu], &mut [out_x, out_u]);
+    }
+
+    fn inequality(&self, i: usize) -> Option<Inequality> {
+        self.bounds.get(i).map(|d| self.declared(d))
+    }
+
+    fn input_bounds(&self, k: usize) -> (f64, f64) {
+        let mut b = (f64::NEG_INFINITY, f64::INFINITY);
+        for &i in self.input_boxes.get(k).into_iter().flatten() {
+            let q = self.declared(&self.bounds[i]);
+            b = (b.0.max(q.lower), b.1.min(q.upper));
+        }
+        b
+    }
+
+    fn inequalities(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], z: &mut [f64]) {
+        self.run(M::Inequalities, t, &[x, u, w], &mut [z]);
+    }
+
+    fn inequalities_vjp(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        v: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        self.run(M::InequalitiesVjp, t, &[x, u, w, v], &mut [out_x, out_u]);
+    }
+
+    fn terminal_constraints(&self, t: f64, x: &[f64], w: &[f64], psi: &mut [f64]) {
+        self.run(M::TerminalConstraints, t, &[x, w], &mut [psi]);
+    }
+
+    fn terminal_constraints_vjp(&self, t: f64, x: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
+        self.run(M::TerminalConstraintsVjp, t, &[x, w, v], &mut [out]);
+    }
+
+    fn terminal_inequality(&self, i: usize) -> Option<Inequality> {
+        self.terminal_bounds.get(i).map(|d| self.declared(d))
+    }
+
+    fn terminal_inequalities(&self, t: f64, x: &[f64], w: &[f64], z: &mut [f64]) {
+        self.run(M::TerminalInequalities, t, &[x, w], &mut [z]);
+    }
+
+    fn terminal_inequalities_vjp(&self, t: f64, x: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
+        self.run(M::TerminalInequalitiesVjp, t, &[x, w, v], &mut [out]);
+    }
+
+    fn h_grad(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        self.run(M::HGrad, t, &[x, u, w, lambda, mu], &mut [out_x, out_u]);
+    }
+
+    fn time_values(&self, t: f64, w: &[f64], out: &mut [f64]) {
+        self.run(M::TimeValues, t, &[w], &mut [out]);
+    }
+
+    fn f_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        xdot: &mut [f64],
+        cache: &mut [f64],
+    ) {
+        self.run(M::FCached, t, &[x, u, w, time], &mut [xdot, cache]);
+    }
+
+    fn h_grad_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        lambda: &[f64],
+        mu: &[f64],
+        cache: &[f64],
+        out_x: &mut [f64],
+        out_u: &mut [f64],
+    ) {
+        let inputs = [x, u, w, time, lambda, mu, cache];
+        self.run(M::HGradCached, t, &inputs, &mut [out_x, out_u]);
+    }
+}
+
+impl QuadraticModel for Model {
+    fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 {
+        self.run(M::StageCost, t, &[x, u, w], &mut [])
+    }
+
+    fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 {
+        self.run(M::TerminalCost, t, &[x, w], &mut [])
+    }
+
+    fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
+        self.run(M::FX, t, &[x, u, w], &mut [out]);
+    }
+
+    fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
+        self.run(M::FU, t, &[x, u, w], &mut [out]);
+    }
+
+    fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) {
+        self.run(M::PhiXx, t, &[x, w], &mut [out]);
+    }
+
+    fn l_hessians(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        lxx: &mut [f64],
+        lxu: &mut [f64],
+        luu: &mut [f64],
+    ) {
+        self.run(M::LHessians, t, &[x, u, w], &mut [lxx, lxu, luu]);
+    }
+}

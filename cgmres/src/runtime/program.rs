@@ -1,0 +1,290 @@
+//! A method's schedule as a flat program: every operand resolved to where its value is (a
+//! constant, the time, an entry of an argument slice, a parameter, a temporary), run by the
+//! interpreter here and compiled to machine code by `jit`. Both execute the steps in the
+//! schedule's order with the derive's arithmetic (sums and products left to right, powers and
+//! functions through [`crate::math`]), so that a run-time model computes what the derived code
+//! computes, bit for bit.
+
+use core::ops::Range;
+
+use cgmres_model::analysis::{Given, Method, Outputs};
+use cgmres_symbolic::{Func, Op, Step, Sym, Value};
+
+use crate::math;
+
+/// Where a value is read.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Operand {
+    /// A constant.
+    Const(f64),
+    /// The time t.
+    T,
+    /// Entry `index` of the method's input slice `slot` (its inputs numbered in signature order).
+    Input { slot: usize, index: usize },
+    /// Parameter `index` (the fields' values, scalars and array elements in field order).
+    Param(usize),
+    /// An earlier step's temporary.
+    Temp(usize),
+}
+
+/// What a step computes from its operands.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Code {
+    /// The sum, left to right.
+    Add,
+    /// The product, left to right, negated when `neg`.
+    Mul { neg: bool },
+    /// `b^k` (one operand): b·b for 2, b·b·b for 3, `math::powi` otherwise.
+    Pow(i32),
+    /// `1 / b`.
+    Recip,
+    /// `math::powf(a, b)`.
+    Powf,
+    /// A unary function of `crate::math`.
+    Func(Func),
+    /// `math::atan2(y, x)`.
+    Atan2,
+    /// The sine into `dst` and the cosine into temporary `cos` (`math::sin_cos`).
+    SinCos { cos: usize },
+}
+
+/// One step: temporary `dst` is `code` of the operands `args` (a range of
+/// [`Program::operands`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Inst {
+    pub(crate) dst: usize,
+    pub(crate) code: Code,
+    pub(crate) args: Range<usize>,
+}
+
+/// One output: entry `index` of output slice `slot` set to (or, `add`, increased by) `value`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Store {
+    pub(crate) slot: usize,
+    pub(crate) index: usize,
+    pub(crate) value: Operand,
+    pub(crate) add: bool,
+}
+
+/// A straight-line program: steps, then stores, or a returned value.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Program {
+    pub(crate) insts: Vec<Inst>,
+    pub(crate) operands: Vec<Operand>,
+    pub(crate) stores: Vec<Store>,
+    pub(crate) returns: Option<Operand>,
+    pub(crate) temps: usize,
+    /// The lengths of the input and of the output slices, in signature order.
+    pub(crate) input_lens: Vec<usize>,
+    pub(crate) output_lens: Vec<usize>,
+}
+
+impl Program {
+    /// The program of a method of the plan; `param` gives the index of a field's element.
+    pub(crate) fn new(method: &Method, param: &dyn Fn(usize, Option<usize>) -> usize) -> Self {
+        let mut p = Program::default();
+        let slot_of = |name: &str| -> Option<(bool, usize)> {
+            let mut seen = (0, 0);
+            for s in &method.slices {
+                let at = if s.out { &mut seen.1 } else { &mut seen.0 };
+                if s.name == name {
+                    return Some((s.out, *at));
+                }
+                *at += 1;
+            }
+            None
+        };
+        for s in &method.slices {
+            if s.out {
+                p.output_lens.push(s.len);
+            } else {
+                p.input_lens.push(s.len);
+            }
+        }
+        let input = |name: &str, index: usize| match slot_of(name) {
+            Some((false, slot)) => Operand::Input { slot, index },
+            // (A schedule reads only its method's inputs: the analysis builds them so.)
+            _ => Operand::Const(f64::NAN),
+        };
+        let operand = |v: Value| -> Operand {
+            match v {
+                Value::Const(c) => Operand::Const(c),
+                Value::Temp(k) => Operand::Temp(k),
+                Value::Leaf(s) => match s {
+                    Sym::T => Operand::T,
+                    Sym::X(k) => input("x", k),
+                    Sym::U(k) => input("u", k),
+                    Sym::W(k) => input("w", k),
+                    Sym::Lam(k) => input("lambda", k),
+                    Sym::Mu(k) => input("mu", k),
+                    Sym::V(k) => input("v", k),
+                    Sym::Param(f, e) => Operand::Param(param(f, e)),
+                },
+                Value::Given(k) => match method.given[k] {
+                    Given::Time(j) => input("time", j),
+                    Given::Cache(j) => input("cache", j),
+                },
+            }
+        };
+        let schedule = &method.schedule;
+        p.temps = schedule.temps;
+        for step in &schedule.steps {
+            let start = p.operands.len();
+            let (dst, code) = match step {
+                Step::Let { temp, op } => {
+                    let code = match op {
+                        Op::Add(ts) => {
+                            p.operands.extend(ts.iter().map(|v| operand(*v)));
+                            Code::Add
+                        }
+                        Op::Mul { factors, neg } => {
+                            p.operands.extend(factors.iter().map(|v| operand(*v)));
+                            Code::Mul { neg: *neg }
+                        }
+                        Op::Pow(b, k) => {
+                            p.operands.push(operand(*b));
+                            Code::Pow(*k)
+                        }
+                        Op::Recip(b) => {
+                            p.operands.push(operand(*b));
+                            Code::Recip
+                        }
+                        Op::Powf(a, b) => {
+                            p.operands.extend([operand(*a), operand(*b)]);
+                            Code::Powf
+                        }
+                        Op::Func(f, a) => {
+                            p.operands.push(operand(*a));
+                            Code::Func(*f)
+                        }
+                        Op::Atan2(y, x) => {
+                            p.operands.extend([operand(*y), operand(*x)]);
+                            Code::Atan2
+                        }
+                    };
+                    (*temp, code)
+                }
+                Step::SinCos { sin, cos, arg } => {
+                    p.operands.push(operand(*arg));
+                    (*sin, Code::SinCos { cos: *cos })
+                }
+            };
+            let args = start..p.operands.len();
+            p.insts.push(Inst { dst, code, args });
+        }
+        match &method.outputs {
+            Outputs::Scalar(e) => p.returns = Some(operand(schedule.get(*e))),
+            Outputs::Slices(groups) => {
+                for (name, exprs, add) in groups {
+                    let Some((true, slot)) = slot_of(name) else {
+                        continue;
+                    };
+                    for (index, &e) in exprs.iter().enumerate() {
+                        let value = operand(schedule.get(e));
+                        // The derive skips adding a zero; setting one is a store.
+                        if *add && value == Operand::Const(0.0) {
+                            continue;
+                        }
+                        p.stores.push(Store {
+                            slot,
+                            index,
+                            value,
+                            add: *add,
+                        });
+                    }
+                }
+            }
+        }
+        p
+    }
+
+    /// Runs the program: the inputs and outputs in signature order (each at least its
+    /// method's length), the parameters, and `temps` (at least [`temps`](Self::temps) values);
+    /// returns the value of a scalar method (0 for one that writes slices).
+    pub(crate) fn run(
+        &self,
+        t: f64,
+        inputs: &[&[f64]],
+        outputs: &mut [&mut [f64]],
+        params: &[f64],
+        temps: &mut [f64],
+    ) -> f64 {
+        let value = |o: Operand, temps: &[f64]| -> f64 {
+            match o {
+                Operand::Const(c) => c,
+                Operand::T => t,
+                Operand::Input { slot, index } => inputs[slot][index],
+                Operand::Param(k) => params[k],
+                Operand::Temp(k) => temps[k],
+            }
+        };
+        for inst in &self.insts {
+            let args = &self.operands[inst.args.clone()];
+            let a = |i: usize, temps: &[f64]| value(args[i], temps);
+            let v = match inst.code {
+                Code::Add => args.iter().map(|o| value(*o, temps)).reduce(|x, y| x + y),
+                Code::Mul { neg } => args
+                    .iter()
+                    .map(|o| value(*o, temps))
+                    .reduce(|x, y| x * y)
+                    .map(|p| if neg { -p } else { p }),
+                Code::Pow(k) => Some(pow(a(0, temps), k)),
+                Code::Recip => Some(1.0 / a(0, temps)),
+                Code::Powf => Some(math::powf(a(0, temps), a(1, temps))),
+                Code::Func(f) => Some(func(f, a(0, temps))),
+                Code::Atan2 => Some(math::atan2(a(0, temps), a(1, temps))),
+                Code::SinCos { cos } => {
+                    let (s, c) = math::sin_cos(a(0, temps));
+                    temps[cos] = c;
+                    Some(s)
+                }
+            };
+            temps[inst.dst] = v.unwrap_or(match inst.code {
+                Code::Mul { .. } => 1.0,
+                _ => 0.0,
+            });
+        }
+        for s in &self.stores {
+            let v = value(s.value, temps);
+            let out = &mut outputs[s.slot][s.index];
+            if s.add {
+                *out += v;
+            } else {
+                *out = v;
+            }
+        }
+        self.returns.map_or(0.0, |r| value(r, temps))
+    }
+}
+
+/// `b^k` as the derive writes it.
+#[inline]
+pub(crate) fn pow(b: f64, k: i32) -> f64 {
+    match k {
+        1 => b,
+        2 => b * b,
+        3 => b * b * b,
+        _ => math::powi(b, k),
+    }
+}
+
+/// A unary function, through `crate::math` as the derive calls it.
+pub(crate) fn func(f: Func, a: f64) -> f64 {
+    match f {
+        Func::Sin => math::sin(a),
+        Func::Cos => math::cos(a),
+        Func::Tan => math::tan(a),
+        Func::Exp => math::exp(a),
+        Func::Ln => math::ln(a),
+        Func::Sqrt => math::sqrt(a),
+        Func::Abs => math::abs(a),
+        Func::Tanh => math::tanh(a),
+        Func::Signum => math::signum(a),
+        Func::Sinh => math::sinh(a),
+        Func::Cosh => math::cosh(a),
+        Func::Asin => math::asin(a),
+        Func::Acos => math::acos(a),
+        Func::Softplus => math::softplus(a),
+        Func::Logistic => math::logistic(a),
+    }
+}

@@ -1,0 +1,376 @@
+//! Models given as text at run time (`cgmres::runtime::Model`) against the same models derived
+//! at compile time: the cart-pole, the hexacopter, the mobile robot and the chain of 10 masses,
+//! each read from its own `#[derive(Ocp)]` source (one definition), equal the derived code in
+//! every `Ocp` and `QuadraticModel` method at random points, and their closed loops equal the
+//! derived ones'.
+
+use cgmres::runtime::{Model, ModelError};
+use cgmres::{Dims, MultipleShooting, Ocp, QuadraticModel, SingleShooting, Solver};
+use cgmres_embedded::CartPole;
+use cgmres_examples::problems::chain::{self, Chain10};
+use cgmres_examples::problems::hexacopter;
+use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
+use cgmres_testkit::fixtures::Lcg;
+
+/// The `#[derive(Ocp ...)]` struct named `name` in `source`: its attributes, struct and fields.
+fn derive_text(source: &str, name: &str) -> String {
+    let body = source
+        .find(&format!("pub struct {name} {{"))
+        .expect("the struct");
+    let start = source[..body].rfind("#[derive(Ocp").expect("the derive");
+    // The closing brace at the struct's own indentation.
+    let line = source[..body].rfind('\n').map_or(0, |n| n + 1);
+    let close = format!("\n{}}}\n", &source[line..body]);
+    let end = source[body..].find(&close).expect("the struct's end") + body + close.len();
+    source[start..end].to_string()
+}
+
+const EMBEDDED: &str = include_str!("../cgmres-embedded/src/lib.rs");
+const HEXACOPTER: &str = include_str!("../src/problems/hexacopter.rs");
+const MOBILE_ROBOT: &str = include_str!("../src/problems/mobile_robot.rs");
+const CHAIN: &str = include_str!("../src/problems/chain.rs");
+
+/// The chain's derive for `masses` masses, from the macro that writes every chain.
+fn chain_text(masses: usize) -> String {
+    let text = derive_text(CHAIN, "$name");
+    text.replace("$m", &masses.to_string())
+        .replace("$name", &format!("Chain{masses}"))
+}
+
+/// `text` read as a model, with the derived model's parameters.
+fn runtime_twin<O: Ocp>(text: &str, derived: &O) -> Model {
+    let mut model = Model::from_text(text).unwrap_or_else(|e| panic!("{e}"));
+    let mut p = vec![0.0; derived.dims().np];
+    derived.parameters(&mut p);
+    model.set_parameters(&p);
+    assert_eq!(model.nonfinite_parameter(), None);
+    model
+}
+
+fn close(a: &[f64], b: &[f64], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}");
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+            "{what}[{i}]: {x} against {y}"
+        );
+    }
+}
+
+/// Every `Ocp` and `QuadraticModel` method of `a` and `b` at random points.
+fn same_methods<A: QuadraticModel, B: QuadraticModel>(a: &A, b: &B, scale: f64, seed: u64) {
+    let d: Dims = b.dims();
+    assert_eq!(a.dims(), d);
+    assert_eq!(a.nonfinite_parameter(), b.nonfinite_parameter());
+    let mut rng = Lcg(seed);
+    let mut vec = |n: usize, s: f64| -> Vec<f64> { (0..n).map(|_| rng.uniform(-s, s)).collect() };
+    for i in 0..d.ni {
+        assert_eq!(a.inequality(i), b.inequality(i), "inequality {i}");
+    }
+    for i in 0..d.nti {
+        assert_eq!(a.terminal_inequality(i), b.terminal_inequality(i));
+    }
+    for k in 0..d.nu {
+        assert_eq!(a.input_bounds(k), b.input_bounds(k), "input box {k}");
+    }
+    let (mut pa, mut pb) = (vec![0.0; d.np], vec![0.0; d.np]);
+    a.parameters(&mut pa);
+    b.parameters(&mut pb);
+    assert_eq!(pa, pb);
+    for _ in 0..20 {
+        let t = vec(1, 2.0)[0].abs();
+        let (x, u, w) = (vec(d.nx, scale), vec(d.nu, scale), vec(d.nw, 1.0));
+        let (lam, mu) = (vec(d.nx, 1.0), vec(d.nc, 1.0));
+        let (vi, vtc, vti) = (vec(d.ni, 1.0), vec(d.ntc, 1.0), vec(d.nti, 1.0));
+        // Each method into outputs that start from the same random values (they add).
+        let start = |n: usize| -> Vec<f64> { (0..n).map(|k| 0.1 * k as f64 - 0.3).collect() };
+        let pair = |n: usize| (start(n), start(n));
+        macro_rules! both {
+            ($name:literal, |$m:ident, $o:ident| $call:expr, $n:expr) => {{
+                let (mut oa, mut ob) = pair($n);
+                {
+                    let ($m, $o) = (a, &mut oa);
+                    $call;
+                }
+                {
+                    let ($m, $o) = (b, &mut ob);
+                    $call;
+                }
+                close(&oa, &ob, $name);
+            }};
+        }
+        macro_rules! both2 {
+            ($name:literal, |$m:ident, $o:ident, $p:ident| $call:expr, $n:expr, $k:expr) => {{
+                let (mut oa, mut ob) = pair($n);
+                let (mut qa, mut qb) = pair($k);
+                {
+                    let ($m, $o, $p) = (a, &mut oa, &mut qa);
+                    $call;
+                }
+                {
+                    let ($m, $o, $p) = (b, &mut ob, &mut qb);
+                    $call;
+                }
+                close(&oa, &ob, $name);
+                close(&qa, &qb, $name);
+            }};
+        }
+        both!("f", |m, o| m.f(t, &x, &u, &w, o), d.nx);
+        both2!(
+            "l_grad",
+            |m, o, p| m.l_grad(t, &x, &u, &w, o, p),
+            d.nx,
+            d.nu
+        );
+        both!("phi_x", |m, o| m.phi_x(t, &x, &w, o), d.nx);
+        both2!(
+            "f_vjp",
+            |m, o, p| m.f_vjp(t, &x, &u, &w, &lam, o, p),
+            d.nx,
+            d.nu
+        );
+        both!("constraints", |m, o| m.constraints(t, &x, &u, &w, o), d.nc);
+        both2!(
+            "c_vjp",
+            |m, o, p| m.c_vjp(t, &x, &u, &w, &mu, o, p),
+            d.nx,
+            d.nu
+        );
+        both!(
+            "inequalities",
+            |m, o| m.inequalities(t, &x, &u, &w, o),
+            d.ni
+        );
+        both2!(
+            "inequalities_vjp",
+            |m, o, p| m.inequalities_vjp(t, &x, &u, &w, &vi, o, p),
+            d.nx,
+            d.nu
+        );
+        both2!(
+            "h_grad",
+            |m, o, p| m.h_grad(t, &x, &u, &w, &lam, &mu, o, p),
+            d.nx,
+            d.nu
+        );
+        both!(
+            "terminal_constraints",
+            |m, o| m.terminal_constraints(t, &x, &w, o),
+            d.ntc
+        );
+        both!(
+            "terminal_constraints_vjp",
+            |m, o| m.terminal_constraints_vjp(t, &x, &w, &vtc, o),
+            d.nx
+        );
+        both!(
+            "terminal_inequalities",
+            |m, o| m.terminal_inequalities(t, &x, &w, o),
+            d.nti
+        );
+        both!(
+            "terminal_inequalities_vjp",
+            |m, o| m.terminal_inequalities_vjp(t, &x, &w, &vti, o),
+            d.nx
+        );
+        // The cached pair, each with its own time values (the two may keep different ones).
+        let (mut ta, mut tb) = (vec![0.0; d.ntime], vec![0.0; d.ntime]);
+        a.time_values(t, &w, &mut ta);
+        b.time_values(t, &w, &mut tb);
+        close(&ta, &tb, "time_values");
+        let (mut ca, mut cb) = (vec![0.0; d.ncache], vec![0.0; d.ncache]);
+        let (mut fa, mut fb) = (vec![0.0; d.nx], vec![0.0; d.nx]);
+        a.f_cached(t, &x, &u, &w, &ta, &mut fa, &mut ca);
+        b.f_cached(t, &x, &u, &w, &tb, &mut fb, &mut cb);
+        close(&fa, &fb, "f_cached");
+        let (mut ga, mut gb) = (pair(d.nx), pair(d.nx));
+        let (mut ha, mut hb) = (pair(d.nu), pair(d.nu));
+        a.h_grad_cached(t, &x, &u, &w, &ta, &lam, &mu, &ca, &mut ga.0, &mut ha.0);
+        b.h_grad_cached(t, &x, &u, &w, &tb, &lam, &mu, &cb, &mut gb.0, &mut hb.0);
+        close(&ga.0, &gb.0, "h_grad_cached x");
+        close(&ha.0, &hb.0, "h_grad_cached u");
+        // QuadraticModel.
+        close(
+            &[a.stage_cost(t, &x, &u, &w)],
+            &[b.stage_cost(t, &x, &u, &w)],
+            "stage_cost",
+        );
+        close(
+            &[a.terminal_cost(t, &x, &w)],
+            &[b.terminal_cost(t, &x, &w)],
+            "terminal_cost",
+        );
+        both!("f_x", |m, o| m.f_x(t, &x, &u, &w, o), d.nx * d.nx);
+        both!("f_u", |m, o| m.f_u(t, &x, &u, &w, o), d.nx * d.nu);
+        both!("phi_xx", |m, o| m.phi_xx(t, &x, &w, o), d.nx * d.nx);
+        let (mut ha, mut hb) = (
+            [start(d.nx * d.nx), start(d.nx * d.nu), start(d.nu * d.nu)],
+            [start(d.nx * d.nx), start(d.nx * d.nu), start(d.nu * d.nu)],
+        );
+        let [xx, xu, uu] = &mut ha;
+        a.l_hessians(t, &x, &u, &w, xx, xu, uu);
+        let [xx, xu, uu] = &mut hb;
+        b.l_hessians(t, &x, &u, &w, xx, xu, uu);
+        for (p, q) in ha.iter().zip(&hb) {
+            close(p, q, "l_hessians");
+        }
+    }
+}
+
+#[test]
+fn text_models_equal_the_derived_ones_in_every_method() {
+    let cartpole = CartPole::new();
+    let text = derive_text(EMBEDDED, "CartPole");
+    same_methods(&runtime_twin(&text, &cartpole), &cartpole, 3.0, 1);
+
+    let hexa = hexacopter::hexacopter();
+    let text = derive_text(HEXACOPTER, "Hexacopter");
+    same_methods(&runtime_twin(&text, &hexa), &hexa, 1.0, 2);
+
+    let robot = MobileRobot::default();
+    let text = derive_text(MOBILE_ROBOT, "MobileRobot");
+    same_methods(&runtime_twin(&text, &robot), &robot, 1.0, 3);
+
+    let chain = Chain10::default();
+    same_methods(&runtime_twin(&chain_text(10), &chain), &chain, 1.0, 4);
+}
+
+/// Runs `updates` updates of `solver` from `x0` with the plant the solver's own prediction
+/// (Euler over the sample with the applied input): the states and inputs of every step.
+fn closed_loop<S: Solver>(mut solver: S, x0: &[f64], updates: usize) -> Vec<f64> {
+    let dt = solver.settings().sampling_time;
+    let nu = solver.ocp().dims().nu;
+    solver
+        .init_newton_gmres(0.0, x0, &vec![0.0; nu], &Default::default())
+        .expect("initialised");
+    let mut x = x0.to_vec();
+    let mut out = Vec::new();
+    let mut xdot = vec![0.0; x.len()];
+    for k in 0..updates {
+        let t = k as f64 * dt;
+        solver.update(t, &x).expect("updated");
+        let u = solver.projected_input().to_vec();
+        solver.ocp().f(t, &x, &u, &[], &mut xdot);
+        for (xi, d) in x.iter_mut().zip(&xdot) {
+            *xi += dt * d;
+        }
+        out.extend(&x);
+        out.extend(&u);
+    }
+    out
+}
+
+fn same_loops(a: &[f64], b: &[f64], what: &str) {
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= 1e-10 * y.abs().max(1.0),
+            "{what}: value {i}: {x} against {y}"
+        );
+    }
+}
+
+#[test]
+fn text_models_close_the_loop_as_the_derived_ones_do() {
+    // The cart-pole, single and multiple shooting, at the reference's settings.
+    let cartpole = CartPole::new();
+    let text = derive_text(EMBEDDED, "CartPole");
+    let s = cgmres_embedded::settings();
+    let x0 = [0.0; 4];
+    let a = closed_loop(
+        SingleShooting::new(runtime_twin(&text, &cartpole), s).unwrap(),
+        &x0,
+        300,
+    );
+    let b = closed_loop(SingleShooting::new(cartpole.clone(), s).unwrap(), &x0, 300);
+    same_loops(&a, &b, "cart-pole SS");
+    let a = closed_loop(
+        MultipleShooting::new(runtime_twin(&text, &cartpole), s).unwrap(),
+        &x0,
+        300,
+    );
+    let b = closed_loop(MultipleShooting::new(cartpole, s).unwrap(), &x0, 300);
+    same_loops(&a, &b, "cart-pole MS");
+
+    // The hexacopter and the mobile robot in multiple and single shooting.
+    let hexa = hexacopter::hexacopter();
+    let text = derive_text(HEXACOPTER, "Hexacopter");
+    let s = hexacopter::example_settings();
+    let x0 = [0.0; 12];
+    let a = closed_loop(
+        MultipleShooting::new(runtime_twin(&text, &hexa), s).unwrap(),
+        &x0,
+        200,
+    );
+    let b = closed_loop(MultipleShooting::new(hexa, s).unwrap(), &x0, 200);
+    same_loops(&a, &b, "hexacopter MS");
+
+    let robot = MobileRobot::default();
+    let text = derive_text(MOBILE_ROBOT, "MobileRobot");
+    let s = mobile_robot::example_settings();
+    let x0 = [0.0; 3];
+    let a = closed_loop(
+        SingleShooting::new(runtime_twin(&text, &robot), s).unwrap(),
+        &x0,
+        200,
+    );
+    let b = closed_loop(SingleShooting::new(robot, s).unwrap(), &x0, 200);
+    same_loops(&a, &b, "mobile robot SS");
+
+    // The chain of 10 masses (RK4 stages), from rest.
+    let chain = Chain10::default();
+    let s = chain::settings();
+    let x0 = chain::rest_state(&chain);
+    let a = closed_loop(
+        SingleShooting::new(runtime_twin(&chain_text(10), &chain), s).unwrap(),
+        &x0,
+        60,
+    );
+    let b = closed_loop(SingleShooting::new(chain, s).unwrap(), &x0, 60);
+    same_loops(&a, &b, "chain SS");
+}
+
+/// Parameters are set and read by name; a wrong name or length is an error, and a model with
+/// a parameter never set is refused by the solver by that parameter's name.
+#[test]
+fn parameters_by_name() {
+    let text = derive_text(EMBEDDED, "CartPole");
+    let mut model = Model::from_text(&text).unwrap();
+    let names: Vec<&str> = model.parameter_names().collect();
+    assert_eq!(names[..4], ["m_c", "m_p", "l", "g"]);
+    assert_eq!(model.nonfinite_parameter(), Some("m_c"));
+    let refused = SingleShooting::new(
+        Model::from_text(&text).unwrap(),
+        cgmres_embedded::settings(),
+    );
+    assert_eq!(
+        refused.err(),
+        Some(cgmres::Error::NonFiniteParameter("m_c"))
+    );
+    model.set("m_c", 2.0).unwrap();
+    assert_eq!(model.get("m_c").unwrap(), [2.0]);
+    model.set_array("q", &[1.0, 2.0, 3.0, 4.0]).unwrap();
+    assert_eq!(model.get("q").unwrap(), [1.0, 2.0, 3.0, 4.0]);
+    assert_eq!(
+        model.set("mass", 1.0),
+        Err(ModelError::UnknownParameter("mass".into()))
+    );
+    assert_eq!(
+        model.set("q", 1.0),
+        Err(ModelError::ParameterLength {
+            name: "q".into(),
+            expected: 4,
+            given: 1
+        })
+    );
+    // A mistake in the text: the derive's message at its line and column.
+    let wrong = "#[ocp(states(p), inputs(a),\n      dynamics(p = vel + a), stage_cost = a * a)]\nstruct S {}";
+    let Err(ModelError::Invalid(errors)) = Model::from_text(wrong) else {
+        panic!("accepted");
+    };
+    assert_eq!((errors[0].line, errors[0].column), (2, 19));
+    assert!(
+        errors[0].message.starts_with("unknown symbol `vel`"),
+        "{errors:?}"
+    );
+}
