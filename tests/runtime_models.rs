@@ -4,47 +4,29 @@
 //! every `Ocp` and `QuadraticModel` method at random points, and their closed loops equal the
 //! derived ones'.
 
-use cgmres::runtime::{Model, ModelError};
+use cgmres::runtime::{Backend, Model, ModelError};
 use cgmres::{Dims, MultipleShooting, Ocp, QuadraticModel, SingleShooting, Solver};
 use cgmres_embedded::CartPole;
 use cgmres_examples::problems::chain::{self, Chain10};
 use cgmres_examples::problems::hexacopter;
 use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
+use cgmres_examples::problems::text;
 use cgmres_testkit::fixtures::Lcg;
 
-/// The `#[derive(Ocp ...)]` struct named `name` in `source`: its attributes, struct and fields.
-fn derive_text(source: &str, name: &str) -> String {
-    let body = source
-        .find(&format!("pub struct {name} {{"))
-        .expect("the struct");
-    let start = source[..body].rfind("#[derive(Ocp").expect("the derive");
-    // The closing brace at the struct's own indentation.
-    let line = source[..body].rfind('\n').map_or(0, |n| n + 1);
-    let close = format!("\n{}}}\n", &source[line..body]);
-    let end = source[body..].find(&close).expect("the struct's end") + body + close.len();
-    source[start..end].to_string()
-}
-
-const EMBEDDED: &str = include_str!("../cgmres-embedded/src/lib.rs");
-const HEXACOPTER: &str = include_str!("../src/problems/hexacopter.rs");
-const MOBILE_ROBOT: &str = include_str!("../src/problems/mobile_robot.rs");
-const CHAIN: &str = include_str!("../src/problems/chain.rs");
-
-/// The chain's derive for `masses` masses, from the macro that writes every chain.
-fn chain_text(masses: usize) -> String {
-    let text = derive_text(CHAIN, "$name");
-    text.replace("$m", &masses.to_string())
-        .replace("$name", &format!("Chain{masses}"))
-}
-
-/// `text` read as a model, with the derived model's parameters.
-fn runtime_twin<O: Ocp>(text: &str, derived: &O) -> Model {
-    let mut model = Model::from_text(text).unwrap_or_else(|e| panic!("{e}"));
+/// `text` read as a model evaluated by `backend`, with the derived model's parameters.
+fn twin_by<O: Ocp>(backend: Backend, text: &str, derived: &O) -> Model {
+    let mut model = Model::from_text_with(text, backend).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(model.backend(), backend);
     let mut p = vec![0.0; derived.dims().np];
     derived.parameters(&mut p);
     model.set_parameters(&p);
     assert_eq!(model.nonfinite_parameter(), None);
     model
+}
+
+/// [`twin_by`] compiled.
+fn runtime_twin<O: Ocp>(text: &str, derived: &O) -> Model {
+    twin_by(Backend::Jit, text, derived)
 }
 
 fn close(a: &[f64], b: &[f64], what: &str) {
@@ -219,20 +201,22 @@ fn same_methods<A: QuadraticModel, B: QuadraticModel>(a: &A, b: &B, scale: f64, 
 
 #[test]
 fn text_models_equal_the_derived_ones_in_every_method() {
-    let cartpole = CartPole::new();
-    let text = derive_text(EMBEDDED, "CartPole");
-    same_methods(&runtime_twin(&text, &cartpole), &cartpole, 3.0, 1);
+    for backend in [Backend::Jit, Backend::Interpreter] {
+        let cartpole = CartPole::new();
+        let text = text::cartpole();
+        same_methods(&twin_by(backend, &text, &cartpole), &cartpole, 3.0, 1);
 
-    let hexa = hexacopter::hexacopter();
-    let text = derive_text(HEXACOPTER, "Hexacopter");
-    same_methods(&runtime_twin(&text, &hexa), &hexa, 1.0, 2);
+        let hexa = hexacopter::hexacopter();
+        let text = text::hexacopter();
+        same_methods(&twin_by(backend, &text, &hexa), &hexa, 1.0, 2);
 
-    let robot = MobileRobot::default();
-    let text = derive_text(MOBILE_ROBOT, "MobileRobot");
-    same_methods(&runtime_twin(&text, &robot), &robot, 1.0, 3);
+        let robot = MobileRobot::default();
+        let text = text::mobile_robot();
+        same_methods(&twin_by(backend, &text, &robot), &robot, 1.0, 3);
 
-    let chain = Chain10::default();
-    same_methods(&runtime_twin(&chain_text(10), &chain), &chain, 1.0, 4);
+        let chain = Chain10::default();
+        same_methods(&twin_by(backend, &text::chain(10), &chain), &chain, 1.0, 4);
+    }
 }
 
 /// Runs `updates` updates of `solver` from `x0` with the plant the solver's own prediction
@@ -274,7 +258,7 @@ fn same_loops(a: &[f64], b: &[f64], what: &str) {
 fn text_models_close_the_loop_as_the_derived_ones_do() {
     // The cart-pole, single and multiple shooting, at the reference's settings.
     let cartpole = CartPole::new();
-    let text = derive_text(EMBEDDED, "CartPole");
+    let text = text::cartpole();
     let s = cgmres_embedded::settings();
     let x0 = [0.0; 4];
     let a = closed_loop(
@@ -294,7 +278,7 @@ fn text_models_close_the_loop_as_the_derived_ones_do() {
 
     // The hexacopter and the mobile robot in multiple and single shooting.
     let hexa = hexacopter::hexacopter();
-    let text = derive_text(HEXACOPTER, "Hexacopter");
+    let text = text::hexacopter();
     let s = hexacopter::example_settings();
     let x0 = [0.0; 12];
     let a = closed_loop(
@@ -306,7 +290,7 @@ fn text_models_close_the_loop_as_the_derived_ones_do() {
     same_loops(&a, &b, "hexacopter MS");
 
     let robot = MobileRobot::default();
-    let text = derive_text(MOBILE_ROBOT, "MobileRobot");
+    let text = text::mobile_robot();
     let s = mobile_robot::example_settings();
     let x0 = [0.0; 3];
     let a = closed_loop(
@@ -322,7 +306,7 @@ fn text_models_close_the_loop_as_the_derived_ones_do() {
     let s = chain::settings();
     let x0 = chain::rest_state(&chain);
     let a = closed_loop(
-        SingleShooting::new(runtime_twin(&chain_text(10), &chain), s).unwrap(),
+        SingleShooting::new(runtime_twin(&text::chain(10), &chain), s).unwrap(),
         &x0,
         60,
     );
@@ -334,7 +318,7 @@ fn text_models_close_the_loop_as_the_derived_ones_do() {
 /// a parameter never set is refused by the solver by that parameter's name.
 #[test]
 fn parameters_by_name() {
-    let text = derive_text(EMBEDDED, "CartPole");
+    let text = text::cartpole();
     let mut model = Model::from_text(&text).unwrap();
     let names: Vec<&str> = model.parameter_names().collect();
     assert_eq!(names[..4], ["m_c", "m_p", "l", "g"]);

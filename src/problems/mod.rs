@@ -6,3 +6,4 @@ pub mod chain;
 pub mod hexacopter;
 pub mod mobile_robot;
 pub mod pendubot;
+pub mod text;

@@ -35,6 +35,8 @@
 //! that a run-time model computes the derived model's values bit for bit. Evaluations allocate
 //! nothing: the interpreter's temporaries are allocated when the model is built.
 
+#[cfg(feature = "jit")]
+mod jit;
 mod program;
 
 use alloc::{boxed::Box, string::String, vec, vec::Vec};
@@ -173,6 +175,19 @@ pub struct Model {
     signals: Option<Signals>,
     /// The interpreter's temporaries, as many as the longest program needs.
     temps: RefCell<Vec<f64>>,
+    /// The programs as machine code, where they were compiled.
+    #[cfg(feature = "jit")]
+    compiled: Option<jit::Compiled>,
+}
+
+/// How a [`Model`] evaluates its methods.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// Machine code compiled in-process by Cranelift when the model is built (feature `jit`):
+    /// the default where it is available.
+    Jit,
+    /// The portable interpreter of the same programs, with the same results.
+    Interpreter,
 }
 
 impl core::fmt::Debug for Model {
@@ -203,9 +218,38 @@ impl Model {
     /// Reads a model from text: a struct with its `#[ocp(...)]` attributes, as it would be
     /// written for `#[derive(Ocp)]` (its `f64` and `[f64; N]` fields are the parameters, each NaN
     /// until [`set`](Self::set)).
+    ///
+    /// With the feature `jit` its methods are compiled to machine code (the chain of 10
+    /// masses in tens of milliseconds); without it, or where the host has no Cranelift back
+    /// end, they are interpreted ([`backend`](Self::backend) says which).
     pub fn from_text(text: &str) -> Result<Self, ModelError> {
+        Self::from_text_with(text, Backend::Jit)
+    }
+
+    /// [`from_text`](Self::from_text) with the backend chosen: [`Backend::Interpreter`]
+    /// compiles nothing (the JIT's reference, and the choice where compile time matters more
+    /// than evaluation time).
+    pub fn from_text_with(text: &str, backend: Backend) -> Result<Self, ModelError> {
         let (problem, plan) = cgmres_model::from_text(text).map_err(ModelError::Invalid)?;
-        Self::from_plan(&problem, &plan)
+        #[allow(unused_mut)]
+        let mut model = Self::from_plan(&problem, &plan)?;
+        #[cfg(feature = "jit")]
+        if backend == Backend::Jit {
+            let programs: Vec<&Program> = model.programs.iter().collect();
+            // (A host Cranelift cannot compile for keeps the interpreter.)
+            model.compiled = jit::Compiled::new(&programs).ok();
+        }
+        let _ = backend;
+        Ok(model)
+    }
+
+    /// How the model evaluates its methods: [`Backend::Jit`] where they were compiled.
+    pub fn backend(&self) -> Backend {
+        #[cfg(feature = "jit")]
+        if self.compiled.is_some() {
+            return Backend::Jit;
+        }
+        Backend::Interpreter
     }
 
     fn from_plan(problem: &Problem, plan: &Plan) -> Result<Self, ModelError> {
@@ -277,6 +321,8 @@ impl Model {
             input_boxes: plan.input_boxes.clone(),
             signals: None,
             temps: RefCell::new(vec![0.0; temps]),
+            #[cfg(feature = "jit")]
+            compiled: None,
         })
     }
 
@@ -334,6 +380,10 @@ impl Model {
     #[inline]
     fn run(&self, m: M, t: f64, inputs: &[&[f64]], outputs: &mut [&mut [f64]]) -> f64 {
         let program = &self.programs[m as usize];
+        #[cfg(feature = "jit")]
+        if let Some(compiled) = &self.compiled {
+            return run_compiled(compiled, m as usize, program, t, inputs, outputs, &self.params);
+        }
         let mut temps = self.temps.borrow_mut();
         program.run(t, inputs, outputs, &self.params, &mut temps)
     }
@@ -364,6 +414,37 @@ impl Model {
         };
         Inequality::new(lower, upper, method)
     }
+}
+
+/// Runs compiled program `k` after checking every slice against the program's lengths (a
+/// slice too short is the caller's error, reported as the derived code's slicing reports it).
+#[cfg(feature = "jit")]
+#[inline]
+fn run_compiled(
+    compiled: &jit::Compiled,
+    k: usize,
+    program: &Program,
+    t: f64,
+    inputs: &[&[f64]],
+    outputs: &mut [&mut [f64]],
+    params: &[f64],
+) -> f64 {
+    const MAX: usize = 8;
+    let (mut ins, mut outs) = ([core::ptr::null::<f64>(); MAX], [core::ptr::null_mut::<f64>(); MAX]);
+    assert!(inputs.len() >= program.input_lens.len() && program.input_lens.len() <= MAX);
+    assert!(outputs.len() >= program.output_lens.len() && program.output_lens.len() <= MAX);
+    for (i, (s, &len)) in inputs.iter().zip(&program.input_lens).enumerate() {
+        assert!(s.len() >= len, "slice of {} values where {len} are read", s.len());
+        ins[i] = s.as_ptr();
+    }
+    for (i, (s, &len)) in outputs.iter_mut().zip(&program.output_lens).enumerate() {
+        assert!(s.len() >= len, "slice of {} values where {len} are written", s.len());
+        outs[i] = s.as_mut_ptr();
+    }
+    assert!(params.len() >= program.params);
+    // SAFETY: every slice the program reads or writes is at least as long as it needs (checked
+    // above), the outputs are distinct mutable borrows, and `params` holds every parameter.
+    unsafe { compiled.call(k, t, ins.as_ptr(), outs.as_ptr(), params.as_ptr()) }
 }
 
 /// A bound's schedule as a method without slices, so that [`Program::new`] takes it.

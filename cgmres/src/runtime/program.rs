@@ -74,6 +74,8 @@ pub(crate) struct Program {
     pub(crate) stores: Vec<Store>,
     pub(crate) returns: Option<Operand>,
     pub(crate) temps: usize,
+    /// One more than the largest parameter index read (0: none).
+    pub(crate) params: usize,
     /// The lengths of the input and of the output slices, in signature order.
     pub(crate) input_lens: Vec<usize>,
     pub(crate) output_lens: Vec<usize>,
@@ -128,6 +130,14 @@ impl Program {
         };
         let schedule = &method.schedule;
         p.temps = schedule.temps;
+        let params = core::cell::Cell::new(0);
+        let operand = |v: Value| -> Operand {
+            let o = operand(v);
+            if let Operand::Param(k) = o {
+                params.set(params.get().max(k + 1));
+            }
+            o
+        };
         for step in &schedule.steps {
             let start = p.operands.len();
             let (dst, code) = match step {
@@ -195,6 +205,7 @@ impl Program {
                 }
             }
         }
+        p.params = params.get();
         p
     }
 

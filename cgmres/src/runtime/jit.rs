@@ -1,0 +1,370 @@
+//! The programs compiled to machine code in-process by Cranelift (feature `jit`): one function
+//! per program, straight-line, each temporary an SSA value, the special functions called
+//! through `crate::math` (so that the results equal the interpreter's and the derived code's
+//! bit for bit), and `sqrt` and `abs` as the instructions they are.
+//!
+//! A compiled function is `extern "C" fn(t, inputs, outputs, params) -> f64`, with `inputs` and
+//! `outputs` arrays of pointers to the method's slices in signature order. It reads and writes
+//! them without checks: [`Compiled::call`]'s caller checks every slice's length first.
+
+use alloc::{string::String, vec::Vec};
+use std::collections::HashMap;
+
+use cranelift_codegen::ir::{
+    types, AbiParam, InstBuilder, MemFlagsData, StackSlotData, StackSlotKind, UserFuncName, Value,
+};
+use cranelift_codegen::settings::{self, Configurable};
+use cranelift_codegen::Context;
+use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
+use cranelift_jit::{JITBuilder, JITModule};
+use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
+use cgmres_symbolic::Func;
+
+use super::program::{Code, Operand, Program};
+use crate::math;
+
+/// A compiled program's entry point.
+type Entry = unsafe extern "C" fn(f64, *const *const f64, *const *mut f64, *const f64) -> f64;
+
+/// The compiled programs, and the module that owns their code.
+pub(crate) struct Compiled {
+    module: Option<JITModule>,
+    entries: Vec<Entry>,
+}
+
+impl Drop for Compiled {
+    fn drop(&mut self) {
+        self.entries.clear();
+        if let Some(module) = self.module.take() {
+            // SAFETY: the entries were just dropped, and nothing else holds a pointer into the
+            // module's code.
+            unsafe { module.free_memory() };
+        }
+    }
+}
+
+// The math functions the compiled code calls, with the C calling convention.
+extern "C" fn jit_powi(x: f64, k: i32) -> f64 {
+    math::powi(x, k)
+}
+extern "C" fn jit_powf(x: f64, y: f64) -> f64 {
+    math::powf(x, y)
+}
+extern "C" fn jit_atan2(y: f64, x: f64) -> f64 {
+    math::atan2(y, x)
+}
+/// Writes sin x and cos x to `out[0]`, `out[1]`, as `math::sin_cos` computes them.
+///
+/// # Safety
+/// `out` points to two writable f64s (a stack slot of the compiled code).
+unsafe extern "C" fn jit_sin_cos(x: f64, out: *mut f64) {
+    let (s, c) = math::sin_cos(x);
+    // SAFETY: the caller's slot holds two f64s.
+    unsafe {
+        out.write(s);
+        out.add(1).write(c);
+    }
+}
+
+macro_rules! unary_entries {
+    ($($f:ident => $name:ident),* $(,)?) => {
+        $(extern "C" fn $name(x: f64) -> f64 { math::$f(x) })*
+        /// The symbol and address of each unary function's entry.
+        fn unary_symbols() -> Vec<(&'static str, *const u8)> {
+            vec![$((stringify!($name), $name as *const u8)),*]
+        }
+    };
+}
+
+unary_entries! {
+    sin => jit_sin, cos => jit_cos, tan => jit_tan, exp => jit_exp, ln => jit_ln,
+    tanh => jit_tanh, signum => jit_signum, sinh => jit_sinh, cosh => jit_cosh,
+    asin => jit_asin, acos => jit_acos, softplus => jit_softplus, logistic => jit_logistic,
+}
+
+/// The entry symbol of a unary function that is called (not an instruction).
+fn unary_symbol(f: Func) -> &'static str {
+    match f {
+        Func::Sin => "jit_sin",
+        Func::Cos => "jit_cos",
+        Func::Tan => "jit_tan",
+        Func::Exp => "jit_exp",
+        Func::Ln => "jit_ln",
+        Func::Tanh => "jit_tanh",
+        Func::Signum => "jit_signum",
+        Func::Sinh => "jit_sinh",
+        Func::Cosh => "jit_cosh",
+        Func::Asin => "jit_asin",
+        Func::Acos => "jit_acos",
+        Func::Softplus => "jit_softplus",
+        Func::Logistic => "jit_logistic",
+        // (Instructions: never called.)
+        Func::Sqrt | Func::Abs => "",
+    }
+}
+
+/// Why the programs could not be compiled (the host has no Cranelift back end, or Cranelift
+/// refused a function): the model then runs them with the interpreter.
+pub(crate) type Failure = String;
+
+impl Compiled {
+    /// Compiles every program.
+    pub(crate) fn new(programs: &[&Program]) -> Result<Self, Failure> {
+        let mut flags = settings::builder();
+        let set = |flags: &mut settings::Builder, k: &str, v: &str| {
+            flags.set(k, v).map_err(|e| format!("{k}: {e}"))
+        };
+        set(&mut flags, "opt_level", "speed")?;
+        set(&mut flags, "use_colocated_libcalls", "false")?;
+        set(&mut flags, "is_pic", "false")?;
+        let isa = cranelift_native::builder()
+            .map_err(|e| format!("no Cranelift back end for this host: {e}"))?
+            .finish(settings::Flags::new(flags))
+            .map_err(|e| e.to_string())?;
+        let mut builder = JITBuilder::with_isa(isa, default_libcall_names());
+        builder.symbol("jit_powi", jit_powi as *const u8);
+        builder.symbol("jit_powf", jit_powf as *const u8);
+        builder.symbol("jit_atan2", jit_atan2 as *const u8);
+        builder.symbol("jit_sin_cos", jit_sin_cos as *const u8);
+        for (name, f) in unary_symbols() {
+            builder.symbol(name, f);
+        }
+        let mut module = JITModule::new(builder);
+        let mut ctx = module.make_context();
+        let mut fctx = FunctionBuilderContext::new();
+        let mut ids = Vec::with_capacity(programs.len());
+        for (k, program) in programs.iter().enumerate() {
+            let id = define(&mut module, &mut ctx, &mut fctx, k, program)?;
+            ids.push(id);
+        }
+        module.finalize_definitions().map_err(|e| e.to_string())?;
+        let entries = ids
+            .into_iter()
+            .map(|id| {
+                let code = module.get_finalized_function(id);
+                // SAFETY: the function was defined with `Entry`'s signature in the platform's
+                // default calling convention, which `extern "C"` is.
+                unsafe { core::mem::transmute::<*const u8, Entry>(code) }
+            })
+            .collect();
+        Ok(Compiled {
+            module: Some(module),
+            entries,
+        })
+    }
+
+    /// Runs compiled program `k`.
+    ///
+    /// # Safety
+    /// Every input and output pointer points to at least as many values as program `k`'s
+    /// slices have ([`Program::input_lens`], [`Program::output_lens`]), and `params` to the
+    /// model's parameters.
+    #[inline]
+    pub(crate) unsafe fn call(
+        &self,
+        k: usize,
+        t: f64,
+        inputs: *const *const f64,
+        outputs: *const *mut f64,
+        params: *const f64,
+    ) -> f64 {
+        // SAFETY: the caller's contract.
+        unsafe { (self.entries[k])(t, inputs, outputs, params) }
+    }
+}
+
+/// Declares and defines program `k` as function `m{k}`.
+fn define(
+    module: &mut JITModule,
+    ctx: &mut Context,
+    fctx: &mut FunctionBuilderContext,
+    k: usize,
+    program: &Program,
+) -> Result<FuncId, Failure> {
+    let ptr = module.target_config().pointer_type();
+    let mut sig = module.make_signature();
+    sig.params.push(AbiParam::new(types::F64));
+    sig.params.extend([AbiParam::new(ptr); 3]);
+    sig.returns.push(AbiParam::new(types::F64));
+    let id = module
+        .declare_function(&format!("m{k}"), Linkage::Local, &sig)
+        .map_err(|e| e.to_string())?;
+    // The functions the body calls, imported by name.
+    let mut unary = module.make_signature();
+    unary.params.push(AbiParam::new(types::F64));
+    unary.returns.push(AbiParam::new(types::F64));
+    let mut binary = unary.clone();
+    binary.params.push(AbiParam::new(types::F64));
+    let mut powi = unary.clone();
+    powi.params.push(AbiParam::new(types::I32));
+    let mut sin_cos = module.make_signature();
+    sin_cos.params.extend([AbiParam::new(types::F64), AbiParam::new(ptr)]);
+    let mut import = |name: &str, sig: &cranelift_codegen::ir::Signature| {
+        module
+            .declare_function(name, Linkage::Import, sig)
+            .map_err(|e| e.to_string())
+    };
+    let mut imports: HashMap<&'static str, FuncId> = HashMap::new();
+    for inst in &program.insts {
+        let (name, sig) = match inst.code {
+            Code::Pow(n) if !(1..=3).contains(&n) => ("jit_powi", &powi),
+            Code::Powf => ("jit_powf", &binary),
+            Code::Atan2 => ("jit_atan2", &binary),
+            Code::SinCos { .. } => ("jit_sin_cos", &sin_cos),
+            Code::Func(f) if !matches!(f, Func::Sqrt | Func::Abs) => (unary_symbol(f), &unary),
+            _ => continue,
+        };
+        if !imports.contains_key(name) {
+            imports.insert(name, import(name, sig)?);
+        }
+    }
+
+    ctx.func.signature = sig;
+    ctx.func.name = UserFuncName::user(0, id.as_u32());
+    let config = module.target_config();
+    {
+        let mut b = FunctionBuilder::new(&mut ctx.func, fctx);
+        let block = b.create_block();
+        b.append_block_params_for_function_params(block);
+        b.switch_to_block(block);
+        let params = b.block_params(block).to_vec();
+        let (t, inputs, outputs, pars) = (params[0], params[1], params[2], params[3]);
+        let refs: HashMap<&'static str, cranelift_codegen::ir::FuncRef> = imports
+            .iter()
+            .map(|(name, id)| (*name, module.declare_func_in_func(*id, b.func)))
+            .collect();
+        let flags = MemFlagsData::trusted();
+        let slot = b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
+        let mut temps: Vec<Option<Value>> = vec![None; program.temps];
+        let mut slices: HashMap<(bool, usize), Value> = HashMap::new();
+        let mut loaded: HashMap<(usize, usize), Value> = HashMap::new();
+        let mut loaded_params: HashMap<usize, Value> = HashMap::new();
+        let offset = |i: usize| -> Result<i32, Failure> {
+            i32::try_from(8 * i).map_err(|_| String::from("a slice too long to compile"))
+        };
+        // The address of slice `slot` (an output when `out`), loaded once.
+        let mut slice = |b: &mut FunctionBuilder, out: bool, slot: usize| -> Result<Value, Failure> {
+            if let Some(v) = slices.get(&(out, slot)) {
+                return Ok(*v);
+            }
+            let base = if out { outputs } else { inputs };
+            let v = b.ins().load(ptr, flags, base, offset(slot)?);
+            slices.insert((out, slot), v);
+            Ok(v)
+        };
+        macro_rules! operand {
+            ($o:expr) => {{
+                let o: Operand = $o;
+                match o {
+                    Operand::Const(c) => b.ins().f64const(c),
+                    Operand::T => t,
+                    Operand::Temp(k) => temps[k].ok_or_else(|| String::from("a temporary read before it is written"))?,
+                    Operand::Param(k) => match loaded_params.get(&k) {
+                        Some(v) => *v,
+                        None => {
+                            let v = b.ins().load(types::F64, flags, pars, offset(k)?);
+                            loaded_params.insert(k, v);
+                            v
+                        }
+                    },
+                    Operand::Input { slot, index } => match loaded.get(&(slot, index)) {
+                        Some(v) => *v,
+                        None => {
+                            let base = slice(&mut b, false, slot)?;
+                            let v = b.ins().load(types::F64, flags, base, offset(index)?);
+                            loaded.insert((slot, index), v);
+                            v
+                        }
+                    },
+                }
+            }};
+        }
+        for inst in &program.insts {
+            let args = &program.operands[inst.args.clone()];
+            let mut vals = Vec::with_capacity(args.len());
+            for a in args {
+                vals.push(operand!(*a));
+            }
+            let call = |b: &mut FunctionBuilder, name: &str, args: &[Value]| -> Value {
+                let call = b.ins().call(refs[name], args);
+                b.inst_results(call)[0]
+            };
+            let v = match inst.code {
+                Code::Add => fold(&mut b, &vals, 0.0, |b, x, y| b.ins().fadd(x, y)),
+                Code::Mul { neg } => {
+                    let p = fold(&mut b, &vals, 1.0, |b, x, y| b.ins().fmul(x, y));
+                    if neg {
+                        b.ins().fneg(p)
+                    } else {
+                        p
+                    }
+                }
+                Code::Pow(n) => match n {
+                    1 => vals[0],
+                    2 => b.ins().fmul(vals[0], vals[0]),
+                    3 => {
+                        let sq = b.ins().fmul(vals[0], vals[0]);
+                        b.ins().fmul(sq, vals[0])
+                    }
+                    _ => {
+                        let n = b.ins().iconst(types::I32, i64::from(n));
+                        call(&mut b, "jit_powi", &[vals[0], n])
+                    }
+                },
+                Code::Recip => {
+                    let one = b.ins().f64const(1.0);
+                    b.ins().fdiv(one, vals[0])
+                }
+                Code::Powf => call(&mut b, "jit_powf", &vals[..2]),
+                Code::Atan2 => call(&mut b, "jit_atan2", &vals[..2]),
+                Code::Func(Func::Sqrt) => b.ins().sqrt(vals[0]),
+                Code::Func(Func::Abs) => b.ins().fabs(vals[0]),
+                Code::Func(f) => call(&mut b, unary_symbol(f), &vals[..1]),
+                Code::SinCos { cos } => {
+                    let at = b.ins().stack_addr(ptr, slot, 0);
+                    b.ins().call(refs["jit_sin_cos"], &[vals[0], at]);
+                    temps[cos] = Some(b.ins().stack_load(ptr, types::F64, slot, 8));
+                    b.ins().stack_load(ptr, types::F64, slot, 0)
+                }
+            };
+            temps[inst.dst] = Some(v);
+        }
+        for s in &program.stores {
+            let value = operand!(s.value);
+            let base = slice(&mut b, true, s.slot)?;
+            let at = offset(s.index)?;
+            let value = if s.add {
+                let old = b.ins().load(types::F64, flags, base, at);
+                b.ins().fadd(old, value)
+            } else {
+                value
+            };
+            b.ins().store(flags, value, base, at);
+        }
+        let ret = match program.returns {
+            Some(r) => operand!(r),
+            None => b.ins().f64const(0.0),
+        };
+        b.ins().return_(&[ret]);
+        b.seal_all_blocks();
+        b.finalize(config);
+    }
+    module
+        .define_function(id, ctx)
+        .map_err(|e| format!("{e:?}"))?;
+    module.clear_context(ctx);
+    Ok(id)
+}
+
+/// `vals` combined left to right by `op` (`empty` for none).
+fn fold(
+    b: &mut FunctionBuilder,
+    vals: &[Value],
+    empty: f64,
+    op: impl Fn(&mut FunctionBuilder, Value, Value) -> Value,
+) -> Value {
+    match vals.split_first() {
+        None => b.ins().f64const(empty),
+        Some((first, rest)) => rest.iter().fold(*first, |acc, v| op(b, acc, *v)),
+    }
+}
