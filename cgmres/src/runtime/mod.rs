@@ -377,15 +377,21 @@ impl Model {
     }
 
     /// Runs method `m` with its inputs and outputs in signature order.
-    #[inline]
-    fn run(&self, m: M, t: f64, inputs: &[&[f64]], outputs: &mut [&mut [f64]]) -> f64 {
+    #[inline(always)]
+    fn run<const I: usize, const O: usize>(
+        &self,
+        m: M,
+        t: f64,
+        inputs: [&[f64]; I],
+        mut outputs: [&mut [f64]; O],
+    ) -> f64 {
         let program = &self.programs[m as usize];
         #[cfg(feature = "jit")]
         if let Some(compiled) = &self.compiled {
             return run_compiled(compiled, m as usize, program, t, inputs, outputs, &self.params);
         }
         let mut temps = self.temps.borrow_mut();
-        program.run(t, inputs, outputs, &self.params, &mut temps)
+        program.run(t, &inputs, &mut outputs, &self.params, &mut temps)
     }
 
     /// The bounds and method of a declaration, with its parameters as they are.
@@ -419,29 +425,29 @@ impl Model {
 /// Runs compiled program `k` after checking every slice against the program's lengths (a
 /// slice too short is the caller's error, reported as the derived code's slicing reports it).
 #[cfg(feature = "jit")]
-#[inline]
-fn run_compiled(
+#[inline(always)]
+fn run_compiled<const I: usize, const O: usize>(
     compiled: &jit::Compiled,
     k: usize,
     program: &Program,
     t: f64,
-    inputs: &[&[f64]],
-    outputs: &mut [&mut [f64]],
+    inputs: [&[f64]; I],
+    mut outputs: [&mut [f64]; O],
     params: &[f64],
 ) -> f64 {
-    const MAX: usize = 8;
-    let (mut ins, mut outs) = ([core::ptr::null::<f64>(); MAX], [core::ptr::null_mut::<f64>(); MAX]);
-    assert!(inputs.len() >= program.input_lens.len() && program.input_lens.len() <= MAX);
-    assert!(outputs.len() >= program.output_lens.len() && program.output_lens.len() <= MAX);
-    for (i, (s, &len)) in inputs.iter().zip(&program.input_lens).enumerate() {
-        assert!(s.len() >= len, "slice of {} values where {len} are read", s.len());
-        ins[i] = s.as_ptr();
+    // (Every method's signature has its program's slices: built from the same table.)
+    let (ins, outs) = (&program.input_lens, &program.output_lens);
+    assert!(ins.len() == I && outs.len() == O && params.len() >= program.params);
+    let mut enough = true;
+    for (s, &len) in inputs.iter().zip(ins) {
+        enough &= s.len() >= len;
     }
-    for (i, (s, &len)) in outputs.iter_mut().zip(&program.output_lens).enumerate() {
-        assert!(s.len() >= len, "slice of {} values where {len} are written", s.len());
-        outs[i] = s.as_mut_ptr();
+    for (s, &len) in outputs.iter().zip(outs) {
+        enough &= s.len() >= len;
     }
-    assert!(params.len() >= program.params);
+    assert!(enough, "a slice shorter than the model's size");
+    let ins: [*const f64; I] = inputs.map(|s| s.as_ptr());
+    let outs: [*mut f64; O] = core::array::from_fn(|i| outputs[i].as_mut_ptr());
     // SAFETY: every slice the program reads or writes is at least as long as it needs (checked
     // above), the outputs are distinct mutable borrows, and `params` holds every parameter.
     unsafe { compiled.call(k, t, ins.as_ptr(), outs.as_ptr(), params.as_ptr()) }
@@ -506,7 +512,7 @@ impl Ocp for Model {
     }
 
     fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], xdot: &mut [f64]) {
-        self.run(M::F, t, &[x, u, w], &mut [xdot]);
+        self.run(M::F, t, [x, u, w], [xdot]);
     }
 
     fn l_grad(
@@ -518,11 +524,11 @@ impl Ocp for Model {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        self.run(M::LGrad, t, &[x, u, w], &mut [out_x, out_u]);
+        self.run(M::LGrad, t, [x, u, w], [out_x, out_u]);
     }
 
     fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) {
-        self.run(M::PhiX, t, &[x, w], &mut [out]);
+        self.run(M::PhiX, t, [x, w], [out]);
     }
 
     fn f_vjp(
@@ -535,11 +541,11 @@ impl Ocp for Model {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        self.run(M::FVjp, t, &[x, u, w, v], &mut [out_x, out_u]);
+        self.run(M::FVjp, t, [x, u, w, v], [out_x, out_u]);
     }
 
     fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) {
-        self.run(M::Constraints, t, &[x, u, w], &mut [c]);
+        self.run(M::Constraints, t, [x, u, w], [c]);
     }
 
     fn c_vjp(
@@ -552,7 +558,7 @@ impl Ocp for Model {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        self.run(M::CVjp, t, &[x, u, w, mu], &mut [out_x, out_u]);
+        self.run(M::CVjp, t, [x, u, w, mu], [out_x, out_u]);
     }
 
     fn inequality(&self, i: usize) -> Option<Inequality> {
@@ -569,7 +575,7 @@ impl Ocp for Model {
     }
 
     fn inequalities(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], z: &mut [f64]) {
-        self.run(M::Inequalities, t, &[x, u, w], &mut [z]);
+        self.run(M::Inequalities, t, [x, u, w], [z]);
     }
 
     fn inequalities_vjp(
@@ -582,15 +588,15 @@ impl Ocp for Model {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        self.run(M::InequalitiesVjp, t, &[x, u, w, v], &mut [out_x, out_u]);
+        self.run(M::InequalitiesVjp, t, [x, u, w, v], [out_x, out_u]);
     }
 
     fn terminal_constraints(&self, t: f64, x: &[f64], w: &[f64], psi: &mut [f64]) {
-        self.run(M::TerminalConstraints, t, &[x, w], &mut [psi]);
+        self.run(M::TerminalConstraints, t, [x, w], [psi]);
     }
 
     fn terminal_constraints_vjp(&self, t: f64, x: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
-        self.run(M::TerminalConstraintsVjp, t, &[x, w, v], &mut [out]);
+        self.run(M::TerminalConstraintsVjp, t, [x, w, v], [out]);
     }
 
     fn terminal_inequality(&self, i: usize) -> Option<Inequality> {
@@ -598,11 +604,11 @@ impl Ocp for Model {
     }
 
     fn terminal_inequalities(&self, t: f64, x: &[f64], w: &[f64], z: &mut [f64]) {
-        self.run(M::TerminalInequalities, t, &[x, w], &mut [z]);
+        self.run(M::TerminalInequalities, t, [x, w], [z]);
     }
 
     fn terminal_inequalities_vjp(&self, t: f64, x: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
-        self.run(M::TerminalInequalitiesVjp, t, &[x, w, v], &mut [out]);
+        self.run(M::TerminalInequalitiesVjp, t, [x, w, v], [out]);
     }
 
     fn h_grad(
@@ -616,11 +622,11 @@ impl Ocp for Model {
         out_x: &mut [f64],
         out_u: &mut [f64],
     ) {
-        self.run(M::HGrad, t, &[x, u, w, lambda, mu], &mut [out_x, out_u]);
+        self.run(M::HGrad, t, [x, u, w, lambda, mu], [out_x, out_u]);
     }
 
     fn time_values(&self, t: f64, w: &[f64], out: &mut [f64]) {
-        self.run(M::TimeValues, t, &[w], &mut [out]);
+        self.run(M::TimeValues, t, [w], [out]);
     }
 
     fn f_cached(
@@ -633,7 +639,7 @@ impl Ocp for Model {
         xdot: &mut [f64],
         cache: &mut [f64],
     ) {
-        self.run(M::FCached, t, &[x, u, w, time], &mut [xdot, cache]);
+        self.run(M::FCached, t, [x, u, w, time], [xdot, cache]);
     }
 
     fn h_grad_cached(
@@ -650,29 +656,29 @@ impl Ocp for Model {
         out_u: &mut [f64],
     ) {
         let inputs = [x, u, w, time, lambda, mu, cache];
-        self.run(M::HGradCached, t, &inputs, &mut [out_x, out_u]);
+        self.run(M::HGradCached, t, inputs, [out_x, out_u]);
     }
 }
 
 impl QuadraticModel for Model {
     fn stage_cost(&self, t: f64, x: &[f64], u: &[f64], w: &[f64]) -> f64 {
-        self.run(M::StageCost, t, &[x, u, w], &mut [])
+        self.run(M::StageCost, t, [x, u, w], [])
     }
 
     fn terminal_cost(&self, t: f64, x: &[f64], w: &[f64]) -> f64 {
-        self.run(M::TerminalCost, t, &[x, w], &mut [])
+        self.run(M::TerminalCost, t, [x, w], [])
     }
 
     fn f_x(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
-        self.run(M::FX, t, &[x, u, w], &mut [out]);
+        self.run(M::FX, t, [x, u, w], [out]);
     }
 
     fn f_u(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], out: &mut [f64]) {
-        self.run(M::FU, t, &[x, u, w], &mut [out]);
+        self.run(M::FU, t, [x, u, w], [out]);
     }
 
     fn phi_xx(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) {
-        self.run(M::PhiXx, t, &[x, w], &mut [out]);
+        self.run(M::PhiXx, t, [x, w], [out]);
     }
 
     fn l_hessians(
@@ -685,6 +691,6 @@ impl QuadraticModel for Model {
         lxu: &mut [f64],
         luu: &mut [f64],
     ) {
-        self.run(M::LHessians, t, &[x, u, w], &mut [lxx, lxu, luu]);
+        self.run(M::LHessians, t, [x, u, w], [lxx, lxu, luu]);
     }
 }
