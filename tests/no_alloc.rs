@@ -38,3 +38,25 @@ fn the_examples_models_update_without_allocating() {
         0
     );
 }
+
+/// A model given as text, compiled and interpreted: its evaluations allocate nothing either
+/// (the interpreter's temporaries are allocated when the model is built).
+#[test]
+fn a_run_time_model_updates_without_allocating() {
+    use cgmres::runtime::{Backend, Model};
+    use cgmres::Ocp;
+    let derived = cgmres_embedded::CartPole::new();
+    let mut p = vec![0.0; derived.dims().np];
+    derived.parameters(&mut p);
+    for backend in [Backend::Jit, Backend::Interpreter] {
+        let text = cgmres_examples::problems::text::cartpole();
+        let mut model = Model::from_text_with(&text, backend).unwrap();
+        model.set_parameters(&p);
+        let settings = Settings {
+            stages: 20,
+            horizon: Horizon::growing(1.0, 1.0),
+            ..Settings::default()
+        };
+        assert_eq!(count(model, settings, &[0.0, 0.3, 0.0, 0.0], &[0.0]), 0);
+    }
+}

@@ -10,6 +10,7 @@
 use alloc::{string::String, vec::Vec};
 use std::collections::HashMap;
 
+use cgmres_symbolic::Func;
 use cranelift_codegen::ir::{
     types, AbiParam, InstBuilder, MemFlagsData, StackSlotData, StackSlotKind, UserFuncName, Value,
 };
@@ -18,7 +19,6 @@ use cranelift_codegen::Context;
 use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 use cranelift_jit::{JITBuilder, JITModule};
 use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
-use cgmres_symbolic::Func;
 
 use super::program::{Code, Operand, Program};
 use crate::math;
@@ -26,16 +26,18 @@ use crate::math;
 /// A compiled program's entry point.
 type Entry = unsafe extern "C" fn(f64, *const *const f64, *const *mut f64, *const f64) -> f64;
 
-/// The compiled programs, and the module that owns their code.
+/// The compiled programs, and the module that owns their code (behind a lock only so that the
+/// programs can be shared between threads: it is touched once more, to free the code).
 pub(crate) struct Compiled {
-    module: Option<JITModule>,
+    module: std::sync::Mutex<Option<JITModule>>,
     entries: Vec<Entry>,
 }
 
 impl Drop for Compiled {
     fn drop(&mut self) {
         self.entries.clear();
-        if let Some(module) = self.module.take() {
+        let module = self.module.get_mut().ok().and_then(Option::take);
+        if let Some(module) = module {
             // SAFETY: the entries were just dropped, and nothing else holds a pointer into the
             // module's code.
             unsafe { module.free_memory() };
@@ -148,7 +150,7 @@ impl Compiled {
             })
             .collect();
         Ok(Compiled {
-            module: Some(module),
+            module: std::sync::Mutex::new(Some(module)),
             entries,
         })
     }
@@ -198,7 +200,9 @@ fn define(
     let mut powi = unary.clone();
     powi.params.push(AbiParam::new(types::I32));
     let mut sin_cos = module.make_signature();
-    sin_cos.params.extend([AbiParam::new(types::F64), AbiParam::new(ptr)]);
+    sin_cos
+        .params
+        .extend([AbiParam::new(types::F64), AbiParam::new(ptr)]);
     let mut import = |name: &str, sig: &cranelift_codegen::ir::Signature| {
         module
             .declare_function(name, Linkage::Import, sig)
@@ -234,7 +238,8 @@ fn define(
             .map(|(name, id)| (*name, module.declare_func_in_func(*id, b.func)))
             .collect();
         let flags = MemFlagsData::trusted();
-        let slot = b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
+        let slot =
+            b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
         let mut temps: Vec<Option<Value>> = vec![None; program.temps];
         let mut slices: HashMap<(bool, usize), Value> = HashMap::new();
         let mut loaded: HashMap<(usize, usize), Value> = HashMap::new();
@@ -243,22 +248,24 @@ fn define(
             i32::try_from(8 * i).map_err(|_| String::from("a slice too long to compile"))
         };
         // The address of slice `slot` (an output when `out`), loaded once.
-        let mut slice = |b: &mut FunctionBuilder, out: bool, slot: usize| -> Result<Value, Failure> {
-            if let Some(v) = slices.get(&(out, slot)) {
-                return Ok(*v);
-            }
-            let base = if out { outputs } else { inputs };
-            let v = b.ins().load(ptr, flags, base, offset(slot)?);
-            slices.insert((out, slot), v);
-            Ok(v)
-        };
+        let mut slice =
+            |b: &mut FunctionBuilder, out: bool, slot: usize| -> Result<Value, Failure> {
+                if let Some(v) = slices.get(&(out, slot)) {
+                    return Ok(*v);
+                }
+                let base = if out { outputs } else { inputs };
+                let v = b.ins().load(ptr, flags, base, offset(slot)?);
+                slices.insert((out, slot), v);
+                Ok(v)
+            };
         macro_rules! operand {
             ($o:expr) => {{
                 let o: Operand = $o;
                 match o {
                     Operand::Const(c) => b.ins().f64const(c),
                     Operand::T => t,
-                    Operand::Temp(k) => temps[k].ok_or_else(|| String::from("a temporary read before it is written"))?,
+                    Operand::Temp(k) => temps[k]
+                        .ok_or_else(|| String::from("a temporary read before it is written"))?,
                     Operand::Param(k) => match loaded_params.get(&k) {
                         Some(v) => *v,
                         None => {

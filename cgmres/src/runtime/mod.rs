@@ -39,7 +39,7 @@
 mod jit;
 mod program;
 
-use alloc::{boxed::Box, string::String, vec, vec::Vec};
+use alloc::{boxed::Box, string::String, sync::Arc, vec, vec::Vec};
 use core::cell::RefCell;
 use std::collections::HashSet;
 use std::sync::Mutex;
@@ -158,7 +158,7 @@ struct Declaration {
 }
 
 /// The signals of a model that declares them, given by the application.
-type Signals = Box<dyn Fn(f64, &mut [f64]) + Send + Sync>;
+type Signals = Arc<dyn Fn(f64, &mut [f64]) + Send + Sync>;
 
 /// A problem given at run time, evaluated from its analysed schedules (see the [module
 /// documentation](self)). It implements [`Ocp`] and [`QuadraticModel`]; its sizes are
@@ -177,7 +177,27 @@ pub struct Model {
     temps: RefCell<Vec<f64>>,
     /// The programs as machine code, where they were compiled.
     #[cfg(feature = "jit")]
-    compiled: Option<jit::Compiled>,
+    compiled: Option<Arc<jit::Compiled>>,
+}
+
+/// A copy shares the compiled code (and the signals' function); its parameters are its own.
+impl Clone for Model {
+    fn clone(&self) -> Self {
+        Model {
+            name: self.name.clone(),
+            dims: self.dims,
+            fields: self.fields.clone(),
+            params: self.params.clone(),
+            programs: self.programs.clone(),
+            bounds: self.bounds.clone(),
+            terminal_bounds: self.terminal_bounds.clone(),
+            input_boxes: self.input_boxes.clone(),
+            signals: self.signals.clone(),
+            temps: RefCell::new(vec![0.0; self.temps.borrow().len()]),
+            #[cfg(feature = "jit")]
+            compiled: self.compiled.clone(),
+        }
+    }
 }
 
 /// How a [`Model`] evaluates its methods.
@@ -237,7 +257,7 @@ impl Model {
         if backend == Backend::Jit {
             let programs: Vec<&Program> = model.programs.iter().collect();
             // (A host Cranelift cannot compile for keeps the interpreter.)
-            model.compiled = jit::Compiled::new(&programs).ok();
+            model.compiled = jit::Compiled::new(&programs).ok().map(Arc::new);
         }
         let _ = backend;
         Ok(model)
@@ -373,7 +393,7 @@ impl Model {
     /// Gives the signals w(t) of a model that declares `signals(..)`: `signals(t, w)` writes
     /// the NW values. Until it is given, they are NaN (which the solver reports).
     pub fn set_signals(&mut self, signals: impl Fn(f64, &mut [f64]) + Send + Sync + 'static) {
-        self.signals = Some(Box::new(signals));
+        self.signals = Some(Arc::new(signals));
     }
 
     /// Runs method `m` with its inputs and outputs in signature order.
@@ -388,7 +408,15 @@ impl Model {
         let program = &self.programs[m as usize];
         #[cfg(feature = "jit")]
         if let Some(compiled) = &self.compiled {
-            return run_compiled(compiled, m as usize, program, t, inputs, outputs, &self.params);
+            return run_compiled(
+                compiled,
+                m as usize,
+                program,
+                t,
+                inputs,
+                outputs,
+                &self.params,
+            );
         }
         let mut temps = self.temps.borrow_mut();
         program.run(t, &inputs, &mut outputs, &self.params, &mut temps)
@@ -694,3 +722,9 @@ impl QuadraticModel for Model {
         self.run(M::LHessians, t, [x, u, w], [lxx, lxu, luu]);
     }
 }
+
+/// A model moves between threads (a sweep's workers, Python's released GIL).
+const _: () = {
+    const fn send<T: Send>() {}
+    send::<Model>();
+};
