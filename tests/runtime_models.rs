@@ -358,3 +358,83 @@ fn parameters_by_name() {
         "{errors:?}"
     );
 }
+
+/// The shipped model files (`models/*.toml`) are the derived models: the same parameters, the
+/// same settings, and closed loops equal to the derived ones'.
+#[test]
+fn the_model_files_are_the_derived_models() {
+    use cgmres::runtime::{ModelFile, SolverKind};
+    let read = |path: &str| -> ModelFile {
+        let text = std::fs::read_to_string(path).unwrap();
+        toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+    };
+    let parameters = |m: &dyn Fn(&mut [f64]), n: usize| {
+        let mut p = vec![0.0; n];
+        m(&mut p);
+        p
+    };
+
+    let file = read("models/cartpole.toml");
+    let cartpole = CartPole::new();
+    let model = file.model().unwrap();
+    let np = cartpole.dims().np;
+    assert_eq!(
+        parameters(&|p| model.parameters(p), np),
+        parameters(&|p| cartpole.parameters(p), np)
+    );
+    assert_eq!(file.settings, cgmres_embedded::settings());
+    assert_eq!(file.solver, SolverKind::SingleShooting);
+    let x0 = &file.closed_loop.x0;
+    let a = closed_loop(SingleShooting::new(model, file.settings).unwrap(), x0, 300);
+    let b = closed_loop(
+        SingleShooting::new(cartpole, file.settings).unwrap(),
+        x0,
+        300,
+    );
+    same_loops(&a, &b, "cart-pole from its file");
+
+    let file = read("models/hexacopter.toml");
+    let hexa = hexacopter::hexacopter();
+    let model = file.model().unwrap();
+    let np = hexa.dims().np;
+    assert_eq!(
+        parameters(&|p| model.parameters(p), np),
+        parameters(&|p| hexa.parameters(p), np)
+    );
+    assert_eq!(file.settings, hexacopter::example_settings());
+    assert_eq!(file.solver, SolverKind::MultipleShooting);
+    let x0 = &file.closed_loop.x0;
+    let a = closed_loop(
+        MultipleShooting::new(model, file.settings).unwrap(),
+        x0,
+        200,
+    );
+    let b = closed_loop(MultipleShooting::new(hexa, file.settings).unwrap(), x0, 200);
+    same_loops(&a, &b, "hexacopter from its file");
+}
+
+/// A model file with a key nobody reads, a parameter missing, or one the model does not have
+/// is refused, with the key's or the parameter's name.
+#[test]
+fn a_wrong_model_file_is_refused_by_name() {
+    use cgmres::runtime::ModelFile;
+    let model = "model = \"#[ocp(states(p), inputs(a), dynamics(p = a), stage_cost = r * a * a + p * p)] struct S { r: f64 }\"\n";
+    let unknown: Result<ModelFile, _> = toml::from_str(&format!("{model}[settings]\nstage = 10\n"));
+    assert!(unknown.unwrap_err().to_string().contains("stage"));
+    let unknown: Result<ModelFile, _> =
+        toml::from_str(&format!("{model}solvr = \"single_shooting\"\n"));
+    assert!(unknown.unwrap_err().to_string().contains("solvr"));
+    let missing: ModelFile = toml::from_str(model).unwrap();
+    assert_eq!(
+        missing.model().err(),
+        Some(ModelError::MissingParameter("r".into()))
+    );
+    let extra: ModelFile =
+        toml::from_str(&format!("{model}[parameters]\nr = 1.0\nq = 2.0\n")).unwrap();
+    assert_eq!(
+        extra.model().err(),
+        Some(ModelError::UnknownParameter("q".into()))
+    );
+    let fine: ModelFile = toml::from_str(&format!("{model}[parameters]\nr = 1.0\n")).unwrap();
+    assert_eq!(fine.model().unwrap().get("r").unwrap(), [1.0]);
+}

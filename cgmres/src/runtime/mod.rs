@@ -35,11 +35,16 @@
 //! that a run-time model computes the derived model's values bit for bit. Evaluations allocate
 //! nothing: the interpreter's temporaries are allocated when the model is built.
 
+#[cfg(feature = "serde")]
+mod file;
 #[cfg(feature = "jit")]
 mod jit;
 mod program;
 
-use alloc::{boxed::Box, string::String, sync::Arc, vec, vec::Vec};
+#[cfg(feature = "serde")]
+pub use file::{ClosedLoopSpec, ModelFile, ParameterValue, SolverKind};
+
+use alloc::{boxed::Box, format, string::String, sync::Arc, vec, vec::Vec};
 use core::cell::RefCell;
 use std::collections::HashSet;
 use std::sync::Mutex;
@@ -76,6 +81,9 @@ pub enum ModelError {
     /// reach: give them with [`Model::set_signals`] instead, and leave `signal_fn` out.
     #[error("`signal_fn` names a Rust function, which a model read at run time cannot call; leave it out and give the signals with `Model::set_signals`")]
     SignalFunction,
+    /// A model file gives no value for this parameter.
+    #[error("the model file gives no value for parameter `{0}`")]
+    MissingParameter(String),
 }
 
 fn render(d: &[Diagnostic]) -> String {
@@ -165,6 +173,8 @@ type Signals = Arc<dyn Fn(f64, &mut [f64]) + Send + Sync>;
 /// [`dims`](Ocp::dims) (the trait's constants are 0).
 pub struct Model {
     name: String,
+    /// The states' and the inputs' names.
+    names: [Vec<String>; 2],
     dims: Dims,
     fields: Vec<Field>,
     params: Vec<f64>,
@@ -185,6 +195,7 @@ impl Clone for Model {
     fn clone(&self) -> Self {
         Model {
             name: self.name.clone(),
+            names: self.names.clone(),
             dims: self.dims,
             fields: self.fields.clone(),
             params: self.params.clone(),
@@ -319,8 +330,20 @@ impl Model {
             .map(|p| p.temps)
             .max()
             .unwrap_or(0);
+        // Declared names where each is one value; `x[k]` and `u[k]` where arrays are declared.
+        let names = |decls: &[cgmres_model::parse::Decl], n: usize, fallback: &str| {
+            if decls.len() == n && decls.iter().all(|d| d.len.is_none()) {
+                decls.iter().map(|d| d.ident.to_string()).collect()
+            } else {
+                (0..n).map(|k| format!("{fallback}[{k}]")).collect()
+            }
+        };
         Ok(Model {
             name: problem.ident.to_string(),
+            names: [
+                names(&problem.states, plan.nx, "x"),
+                names(&problem.inputs, plan.nu, "u"),
+            ],
             dims: Dims {
                 nx: plan.nx,
                 nu: plan.nu,
@@ -349,6 +372,16 @@ impl Model {
     /// The struct's name in the text.
     pub fn name(&self) -> &str {
         &self.name
+    }
+
+    /// The states' names, in order (`x[k]` where the model declares arrays).
+    pub fn state_names(&self) -> &[String] {
+        &self.names[0]
+    }
+
+    /// The inputs' names, in order (`u[k]` where the model declares arrays).
+    pub fn input_names(&self) -> &[String] {
+        &self.names[1]
     }
 
     /// The parameters' names, in field order.
