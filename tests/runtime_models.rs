@@ -438,3 +438,48 @@ fn a_wrong_model_file_is_refused_by_name() {
     let fine: ModelFile = toml::from_str(&format!("{model}[parameters]\nr = 1.0\n")).unwrap();
     assert_eq!(fine.model().unwrap().get("r").unwrap(), [1.0]);
 }
+
+/// The cart-pole written with SymPy's `str()` of each expression (Python's syntax, in string
+/// literals; the strings below are SymPy 1.14's own output for the embedded cart-pole's
+/// expressions) equals the derived cart-pole in every method.
+#[test]
+fn the_cartpole_in_sympys_syntax_equals_the_derived_one() {
+    let text = r#"
+        #[ocp(states(y, th, dy, dth), inputs(force),
+          dynamics(
+            y = "dy",
+            th = "dth",
+            dy = "(force + m_p*(dth**2*l + g*cos(th))*sin(th))/(m_c + m_p*sin(th)**2)",
+            dth = "(-dth**2*l*m_p*sin(th)*cos(th) - force*cos(th) - g*(m_c + m_p)*sin(th))/(l*(m_c + m_p*sin(th)**2))",
+          ),
+          stage_cost = "force**2*r/2 + (dth - x_ref[3])**2*q[3]/2 + (dy - x_ref[2])**2*q[2]/2 + (th - x_ref[1])**2*q[1]/2 + (y - x_ref[0])**2*q[0]/2",
+          terminal_cost = "(dth - x_ref[3])**2*q_t[3]/2 + (dy - x_ref[2])**2*q_t[2]/2 + (th - x_ref[1])**2*q_t[1]/2 + (y - x_ref[0])**2*q_t[0]/2",
+          inequality(force, lower = "-u_max", upper = u_max, dummy = dummy_weight),
+        )]
+        struct CartPole {
+            m_c: f64, m_p: f64, l: f64, g: f64, q: [f64; 4], q_t: [f64; 4], r: f64,
+            x_ref: [f64; 4], u_max: f64, dummy_weight: f64,
+        }
+    "#;
+    let cartpole = CartPole::new();
+    same_methods(&runtime_twin(text, &cartpole), &cartpole, 3.0, 5);
+
+    // A mistake inside an expression: placed at its string, with the character it is at.
+    let wrong = text.replace("g*cos(th)", "g*cos(th");
+    let Err(ModelError::Invalid(errors)) = Model::from_text(&wrong) else {
+        panic!("accepted");
+    };
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert_eq!(errors[0].line, 6);
+    assert!(errors[0].message.contains("expected `)`"), "{}", errors[0]);
+    // An undeclared name inside one: the derive's message.
+    let wrong = text.replace("\"dy\"", "\"dyy\"");
+    let Err(ModelError::Invalid(errors)) = Model::from_text(&wrong) else {
+        panic!("accepted");
+    };
+    assert!(
+        errors[0].message.starts_with("unknown symbol `dyy`"),
+        "{}",
+        errors[0]
+    );
+}

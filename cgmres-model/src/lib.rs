@@ -36,6 +36,7 @@ mod check;
 mod ctxt;
 mod lower;
 pub mod parse;
+mod python;
 mod symbol;
 
 use std::fmt;

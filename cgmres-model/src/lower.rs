@@ -592,8 +592,39 @@ impl Lowering<'_> {
         }
     }
 
+    /// A string literal: an expression in Python's syntax (see `python`), read as the derive's
+    /// syntax it rewrites to, every token of it at the literal's span.
+    fn python(&mut self, s: &syn::LitStr) -> Option<Id> {
+        let fail = |cx: &Ctxt, message: String| {
+            cx.error(s.span(), message);
+            None
+        };
+        let text = s.value();
+        let rust = match crate::python::to_rust(&text) {
+            Ok(rust) => rust,
+            Err((at, message)) => {
+                let near: String = text.chars().skip(at).take(12).collect();
+                return fail(
+                    self.cx,
+                    format!("in the expression, at character {at} (`{near}`): {message}"),
+                );
+            }
+        };
+        let tokens: proc_macro2::TokenStream = match rust.parse() {
+            Ok(t) => t,
+            Err(e) => return fail(self.cx, format!("in the expression: {e}")),
+        };
+        match syn::parse2::<Expr>(respan(tokens, s.span())) {
+            Ok(e) => self.expr(&e),
+            Err(e) => fail(self.cx, format!("in the expression: {e}")),
+        }
+    }
+
     fn expr(&mut self, e: &Expr) -> Option<Id> {
         match e {
+            Expr::Lit(syn::ExprLit {
+                lit: Lit::Str(s), ..
+            }) => self.python(s),
             Expr::Lit(l) => self.literal(&l.lit),
             Expr::Path(p) if p.qself.is_none() => self.path(&p.path),
             Expr::Paren(p) => self.expr(&p.expr),
@@ -814,6 +845,25 @@ impl Lowering<'_> {
         let (y, x) = (self.expr(&c.args[0]), self.expr(&c.args[1]));
         Some(self.g.atan2(y?, x?))
     }
+}
+
+/// `tokens` with every span (through every group) set to `span`.
+fn respan(tokens: proc_macro2::TokenStream, span: proc_macro2::Span) -> proc_macro2::TokenStream {
+    use proc_macro2::{Group, TokenTree};
+    tokens
+        .into_iter()
+        .map(|t| match t {
+            TokenTree::Group(g) => {
+                let mut inner = Group::new(g.delimiter(), respan(g.stream(), span));
+                inner.set_span(span);
+                TokenTree::Group(inner)
+            }
+            mut other => {
+                other.set_span(span);
+                other
+            }
+        })
+        .collect()
 }
 
 /// Levenshtein's distance between two names, in characters.
