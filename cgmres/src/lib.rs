@@ -45,7 +45,8 @@
 //! - Tools: `sim` (feature `sim`): closed-loop simulation of any [`Solver`] and CSV logs; `qp`
 //!   and `Linearised` (feature `qp`): a problem's linear-quadratic model and the linearised
 //!   problem as a sparse QP solved by Clarabel (`qp::cross_check`), to check C/GMRES against an
-//!   independent solver.
+//!   independent solver; `runtime` (features `runtime`, `jit`): a model given as text when the
+//!   program runs, an [`Ocp`] and a [`QuadraticModel`] like a derived one.
 //!
 //! ## Errors and panics
 //! Constructors validate dimensions, settings and inequalities and return [`Error`]. `update`
@@ -62,6 +63,8 @@
 //! | `serde` | no | `Serialize`/`Deserialize` for [`Settings`], [`InitSettings`], [`Recovery`], [`Horizon`], [`Integrator`], [`Method`], [`Inequality`], [`Dummies`], [`UpdateInfo`], [`GmresInfo`], [`InitInfo`], [`SafetyInfo`] |
 //! | `qp` | no | `Linearised` and the Clarabel QP cross-check (`qp`) |
 //! | `sim` | no | closed-loop simulation with CSV logs (`sim`) |
+//! | `runtime` | no | models given as text at run time (`runtime::Model`), read by the derive's own front end and interpreted; with `serde`, model files (`runtime::ModelFile`); needs `std` |
+//! | `jit` | no | `runtime` with the models compiled to machine code in-process by Cranelift (no C toolchain) |
 //!
 //! Without default features (`default-features = false, features = ["derive"]`) both solvers,
 //! GMRES, the integrators, every inequality method, the Newton–GMRES and zero-horizon

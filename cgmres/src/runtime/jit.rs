@@ -23,14 +23,52 @@ use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
 use super::program::{Code, Operand, Program};
 use crate::math;
 
-/// A compiled program's entry point.
-type Entry = unsafe extern "C" fn(f64, *const *const f64, *const *mut f64, *const f64) -> f64;
+/// A compiled program's machine code.
+type Function = unsafe extern "C" fn(f64, *const *const f64, *const *mut f64, *const f64) -> f64;
+
+/// A compiled program's entry point, with the lengths of the slices it reads and writes (a
+/// plain copy: the code stays alive while the [`Compiled`] it came from does).
+#[derive(Clone, Copy)]
+pub(crate) struct Entry {
+    code: Function,
+    inputs: [u32; 8],
+    outputs: [u32; 4],
+    params: u32,
+}
+
+impl Entry {
+    /// Runs the program after checking every slice against its lengths (a slice too short is
+    /// the caller's error, reported as the derived code's slicing reports it).
+    #[inline(always)]
+    pub(crate) fn call<const I: usize, const O: usize>(
+        &self,
+        t: f64,
+        inputs: [&[f64]; I],
+        mut outputs: [&mut [f64]; O],
+        params: &[f64],
+    ) -> f64 {
+        let mut enough = params.len() >= self.params as usize;
+        for (s, &len) in inputs.iter().zip(&self.inputs) {
+            enough &= s.len() >= len as usize;
+        }
+        for (s, &len) in outputs.iter().zip(&self.outputs) {
+            enough &= s.len() >= len as usize;
+        }
+        assert!(enough, "a slice shorter than the model's size");
+        let ins: [*const f64; I] = inputs.map(|s| s.as_ptr());
+        let outs: [*mut f64; O] = core::array::from_fn(|o| outputs[o].as_mut_ptr());
+        // SAFETY: every slice the code reads or writes is at least as long as it needs
+        // (checked above), the outputs are distinct mutable borrows, `params` holds every
+        // parameter it reads, and the code is alive (the model holds its `Compiled`).
+        unsafe { (self.code)(t, ins.as_ptr(), outs.as_ptr(), params.as_ptr()) }
+    }
+}
 
 /// The compiled programs, and the module that owns their code (behind a lock only so that the
 /// programs can be shared between threads: it is touched once more, to free the code).
 pub(crate) struct Compiled {
     module: std::sync::Mutex<Option<JITModule>>,
-    entries: Vec<Entry>,
+    entries: Vec<Function>,
 }
 
 impl Drop for Compiled {
@@ -146,7 +184,7 @@ impl Compiled {
                 let code = module.get_finalized_function(id);
                 // SAFETY: the function was defined with `Entry`'s signature in the platform's
                 // default calling convention, which `extern "C"` is.
-                unsafe { core::mem::transmute::<*const u8, Entry>(code) }
+                unsafe { core::mem::transmute::<*const u8, Function>(code) }
             })
             .collect();
         Ok(Compiled {
@@ -155,23 +193,16 @@ impl Compiled {
         })
     }
 
-    /// Runs compiled program `k`.
-    ///
-    /// # Safety
-    /// Every input and output pointer points to at least as many values as program `k`'s
-    /// slices have ([`Program::input_lens`], [`Program::output_lens`]), and `params` to the
-    /// model's parameters.
-    #[inline]
-    pub(crate) unsafe fn call(
-        &self,
-        k: usize,
-        t: f64,
-        inputs: *const *const f64,
-        outputs: *const *mut f64,
-        params: *const f64,
-    ) -> f64 {
-        // SAFETY: the caller's contract.
-        unsafe { (self.entries[k])(t, inputs, outputs, params) }
+    /// Program `k`'s entry point (`program` is the program it was compiled from). A method's
+    /// signature has at most 8 input and 4 output slices.
+    pub(crate) fn entry(&self, k: usize, program: &Program) -> Entry {
+        let len = |v: &[usize], k: usize| v.get(k).map_or(0, |&n| n as u32);
+        Entry {
+            code: self.entries[k],
+            inputs: core::array::from_fn(|i| len(&program.input_lens, i)),
+            outputs: core::array::from_fn(|o| len(&program.output_lens, o)),
+            params: program.params as u32,
+        }
     }
 }
 

@@ -185,9 +185,12 @@ pub struct Model {
     signals: Option<Signals>,
     /// The interpreter's temporaries, as many as the longest program needs.
     temps: RefCell<Vec<f64>>,
-    /// The programs as machine code, where they were compiled.
+    /// The programs as machine code, where they were compiled (the code's owner), and each
+    /// method's entry point with the lengths it reads, by [`M`].
     #[cfg(feature = "jit")]
     compiled: Option<Arc<jit::Compiled>>,
+    #[cfg(feature = "jit")]
+    entries: [Option<jit::Entry>; METHODS.len()],
 }
 
 /// A copy shares the compiled code (and the signals' function); its parameters are its own.
@@ -207,6 +210,8 @@ impl Clone for Model {
             temps: RefCell::new(vec![0.0; self.temps.borrow().len()]),
             #[cfg(feature = "jit")]
             compiled: self.compiled.clone(),
+            #[cfg(feature = "jit")]
+            entries: self.entries,
         }
     }
 }
@@ -268,7 +273,12 @@ impl Model {
         if backend == Backend::Jit {
             let programs: Vec<&Program> = model.programs.iter().collect();
             // (A host Cranelift cannot compile for keeps the interpreter.)
-            model.compiled = jit::Compiled::new(&programs).ok().map(Arc::new);
+            if let Ok(compiled) = jit::Compiled::new(&programs) {
+                for (k, entry) in model.entries.iter_mut().enumerate() {
+                    *entry = Some(compiled.entry(k, &model.programs[k]));
+                }
+                model.compiled = Some(Arc::new(compiled));
+            }
         }
         let _ = backend;
         Ok(model)
@@ -366,6 +376,8 @@ impl Model {
             temps: RefCell::new(vec![0.0; temps]),
             #[cfg(feature = "jit")]
             compiled: None,
+            #[cfg(feature = "jit")]
+            entries: [None; METHODS.len()],
         })
     }
 
@@ -438,21 +450,12 @@ impl Model {
         inputs: [&[f64]; I],
         mut outputs: [&mut [f64]; O],
     ) -> f64 {
-        let program = &self.programs[m as usize];
         #[cfg(feature = "jit")]
-        if let Some(compiled) = &self.compiled {
-            return run_compiled(
-                compiled,
-                m as usize,
-                program,
-                t,
-                inputs,
-                outputs,
-                &self.params,
-            );
+        if let Some(entry) = &self.entries[m as usize] {
+            return entry.call(t, inputs, outputs, &self.params);
         }
         let mut temps = self.temps.borrow_mut();
-        program.run(t, &inputs, &mut outputs, &self.params, &mut temps)
+        self.programs[m as usize].run(t, &inputs, &mut outputs, &self.params, &mut temps)
     }
 
     /// The bounds and method of a declaration, with its parameters as they are.
@@ -481,37 +484,6 @@ impl Model {
         };
         Inequality::new(lower, upper, method)
     }
-}
-
-/// Runs compiled program `k` after checking every slice against the program's lengths (a
-/// slice too short is the caller's error, reported as the derived code's slicing reports it).
-#[cfg(feature = "jit")]
-#[inline(always)]
-fn run_compiled<const I: usize, const O: usize>(
-    compiled: &jit::Compiled,
-    k: usize,
-    program: &Program,
-    t: f64,
-    inputs: [&[f64]; I],
-    mut outputs: [&mut [f64]; O],
-    params: &[f64],
-) -> f64 {
-    // (Every method's signature has its program's slices: built from the same table.)
-    let (ins, outs) = (&program.input_lens, &program.output_lens);
-    assert!(ins.len() == I && outs.len() == O && params.len() >= program.params);
-    let mut enough = true;
-    for (s, &len) in inputs.iter().zip(ins) {
-        enough &= s.len() >= len;
-    }
-    for (s, &len) in outputs.iter().zip(outs) {
-        enough &= s.len() >= len;
-    }
-    assert!(enough, "a slice shorter than the model's size");
-    let ins: [*const f64; I] = inputs.map(|s| s.as_ptr());
-    let outs: [*mut f64; O] = core::array::from_fn(|i| outputs[i].as_mut_ptr());
-    // SAFETY: every slice the program reads or writes is at least as long as it needs (checked
-    // above), the outputs are distinct mutable borrows, and `params` holds every parameter.
-    unsafe { compiled.call(k, t, ins.as_ptr(), outs.as_ptr(), params.as_ptr()) }
 }
 
 /// A bound's schedule as a method without slices, so that [`Program::new`] takes it.
