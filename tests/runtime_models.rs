@@ -483,3 +483,30 @@ fn the_cartpole_in_sympys_syntax_equals_the_derived_one() {
         errors[0]
     );
 }
+
+/// The Clarabel cross-check takes a run-time model as it takes a derived one: the QP of the
+/// linearisation around the same solution is the same QP.
+#[test]
+fn the_qp_cross_check_takes_a_run_time_model() {
+    let robot = MobileRobot::default();
+    let s = mobile_robot::example_settings();
+    let x0 = [0.0; 3];
+    let mut derived = SingleShooting::new(robot.clone(), s).unwrap();
+    let mut compiled = SingleShooting::new(runtime_twin(&text::mobile_robot(), &robot), s).unwrap();
+    let init = Default::default();
+    derived
+        .init_newton_gmres(0.0, &x0, &[0.0; 2], &init)
+        .unwrap();
+    compiled
+        .init_newton_gmres(0.0, &x0, &[0.0; 2], &init)
+        .unwrap();
+    for k in 0..50 {
+        let t = k as f64 * 1e-3;
+        derived.update(t, &x0).unwrap();
+        compiled.update(t, &x0).unwrap();
+    }
+    let a = cgmres::qp::cross_check(&compiled, 0.05, &x0).unwrap();
+    let b = cgmres::qp::cross_check(&derived, 0.05, &x0).unwrap();
+    same_loops(&a.u, &b.u, "the QP's inputs");
+    same_loops(&a.x, &b.x, "the QP's states");
+}

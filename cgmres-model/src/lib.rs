@@ -64,13 +64,17 @@ pub fn from_input(input: &DeriveInput) -> Result<(parse::Problem, analysis::Plan
 }
 
 /// One mistake in a model given as text: where it is (1-based line, 0-based column in
-/// characters, as `proc-macro2` counts them) and the derive's message.
+/// characters, as `proc-macro2` counts them, and the byte range of the text it is about) and
+/// the derive's message.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Diagnostic {
     /// The line of the token the message is about, from 1.
     pub line: usize,
     /// Its column, in characters from 0.
     pub column: usize,
+    /// The bytes of the text the message is about (`&text[range]`: the token, or the tokens
+    /// of the expression).
+    pub range: core::ops::Range<usize>,
     /// What is wrong, in the derive's words.
     pub message: String,
 }
@@ -103,6 +107,23 @@ impl Diagnostic {
     }
 }
 
+/// The byte offset in `text` of a line (from 1) and column (in characters, from 0); the end of
+/// the text past its last line.
+fn byte_offset(text: &str, at: proc_macro2::LineColumn) -> usize {
+    let mut offset = 0;
+    for (k, line) in text.split_inclusive('\n').enumerate() {
+        if k + 1 == at.line {
+            return offset
+                + line
+                    .char_indices()
+                    .nth(at.column)
+                    .map_or(line.len(), |(i, _)| i);
+        }
+        offset += line.len();
+    }
+    text.len()
+}
+
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}:{}: {}", self.line, self.column, self.message)
@@ -115,10 +136,12 @@ pub fn from_text(text: &str) -> Result<(parse::Problem, analysis::Plan), Vec<Dia
     let diagnostics = |e: syn::Error| -> Vec<Diagnostic> {
         e.into_iter()
             .map(|e| {
-                let start = e.span().start();
+                let (start, end) = (e.span().start(), e.span().end());
+                let (from, to) = (byte_offset(text, start), byte_offset(text, end));
                 Diagnostic {
                     line: start.line,
                     column: start.column,
+                    range: from..to.max(from),
                     message: e.to_string(),
                 }
             })

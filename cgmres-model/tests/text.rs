@@ -136,6 +136,7 @@ fn a_mistake_in_text_is_reported_at_its_token() {
     };
     assert_eq!(errors.len(), 1, "{errors:?}");
     assert_eq!((errors[0].line, errors[0].column), (2, 19));
+    assert_eq!(&text[errors[0].range.clone()], "vel");
     assert!(
         errors[0].message.starts_with("unknown symbol `vel`"),
         "{}",
