@@ -5,7 +5,7 @@
 //!
 //! A compiled function is `extern "C" fn(t, inputs, outputs, params) -> f64`, with `inputs` and
 //! `outputs` arrays of pointers to the method's slices in signature order. It reads and writes
-//! them without checks: [`Compiled::call`]'s caller checks every slice's length first.
+//! them without checks: [`Entry::call`] checks every slice's length first.
 
 use alloc::{string::String, vec::Vec};
 use std::collections::HashMap;
@@ -47,6 +47,8 @@ impl Entry {
         mut outputs: [&mut [f64]; O],
         params: &[f64],
     ) -> f64 {
+        // (Every method's signature has at most 8 input and 4 output slices.)
+        const { assert!(I <= 8 && O <= 4) };
         let mut enough = params.len() >= self.params as usize;
         for (s, &len) in inputs.iter().zip(&self.inputs) {
             enough &= s.len() >= len as usize;

@@ -30,7 +30,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Each method's schedule is a straight-line [program](program): the sums, products, powers
+//! Each method's schedule is a straight-line program: the sums, products, powers
 //! and functions of the derived code in the derived code's order, through [`crate::math`], so
 //! that a run-time model computes the derived model's values bit for bit. Evaluations allocate
 //! nothing: the interpreter's temporaries are allocated when the model is built.
@@ -100,7 +100,7 @@ struct Field {
 }
 
 /// The methods of [`Ocp`] and [`QuadraticModel`] a model evaluates, in the order of
-/// [`Model::programs`].
+/// the model's programs.
 const METHODS: [&str; 22] = [
     "f",
     "l_grad",
