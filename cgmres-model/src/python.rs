@@ -206,7 +206,6 @@ const FUNCTIONS: &[(&str, &str, usize)] = &[
     ("sqrt", "sqrt", 1),
     ("Abs", "abs", 1),
     ("abs", "abs", 1),
-    ("sign", "signum", 1),
     ("sinh", "sinh", 1),
     ("cosh", "cosh", 1),
     ("tanh", "tanh", 1),
@@ -362,6 +361,20 @@ mod tests {
         assert_eq!(to_rust("a - b - c").unwrap(), "((a - b) - c)");
         assert_eq!(to_rust("a/b/c").unwrap(), "((a / b) / c)");
         assert_eq!(to_rust("Max(a, 0)").unwrap(), "(a).max(0.0)");
+    }
+
+    /// Every function the converter names is one the language reads.
+    #[test]
+    fn every_function_is_read_by_the_language() {
+        for &(name, _, arity) in super::FUNCTIONS {
+            let args = ["x", "0.5"][..arity].join(", ");
+            let text = format!(
+                "#[ocp(states(x), inputs(u), dynamics(x = \"{name}({args}) + u\"), stage_cost = u * u + x * x)]\nstruct S {{}}"
+            );
+            if let Err(e) = crate::from_text(&text) {
+                panic!("{name}: {e:?}");
+            }
+        }
     }
 
     #[test]
