@@ -77,9 +77,9 @@ pub enum ModelError {
         /// The number given.
         given: usize,
     },
-    /// The model names a Rust function for its signals (`signal_fn`), which text cannot
-    /// reach: give them with [`Model::set_signals`] instead, and leave `signal_fn` out.
-    #[error("`signal_fn` names a Rust function, which a model read at run time cannot call; leave it out and give the signals with `Model::set_signals`")]
+    /// The model has signals: their `signal_fn` names a Rust function, which a model read at
+    /// run time cannot call (signals need a compiled model today).
+    #[error("a model read at run time cannot have signals: `signal_fn` names a Rust function, which text cannot call; write the model with `#[derive(Ocp)]`")]
     SignalFunction,
     /// A model file gives no value for this parameter.
     #[error("the model file gives no value for parameter `{0}`")]
@@ -165,9 +165,6 @@ struct Declaration {
     method: MethodKind,
 }
 
-/// The signals of a model that declares them, given by the application.
-type Signals = Arc<dyn Fn(f64, &mut [f64]) + Send + Sync>;
-
 /// A problem given at run time, evaluated from its analysed schedules (see the [module
 /// documentation](self)). It implements [`Ocp`] and [`QuadraticModel`]; its sizes are
 /// [`dims`](Ocp::dims) (the trait's constants are 0).
@@ -182,7 +179,6 @@ pub struct Model {
     bounds: Vec<Declaration>,
     terminal_bounds: Vec<Declaration>,
     input_boxes: Vec<Vec<usize>>,
-    signals: Option<Signals>,
     /// The interpreter's temporaries, as many as the longest program needs.
     temps: RefCell<Vec<f64>>,
     /// The programs as machine code, where they were compiled (the code's owner), and each
@@ -193,7 +189,7 @@ pub struct Model {
     entries: [Option<jit::Entry>; METHODS.len()],
 }
 
-/// A copy shares the compiled code (and the signals' function); its parameters are its own.
+/// A copy shares the compiled code; its parameters are its own.
 impl Clone for Model {
     fn clone(&self) -> Self {
         Model {
@@ -206,7 +202,6 @@ impl Clone for Model {
             bounds: self.bounds.clone(),
             terminal_bounds: self.terminal_bounds.clone(),
             input_boxes: self.input_boxes.clone(),
-            signals: self.signals.clone(),
             temps: RefCell::new(vec![0.0; self.temps.borrow().len()]),
             #[cfg(feature = "jit")]
             compiled: self.compiled.clone(),
@@ -372,7 +367,6 @@ impl Model {
             bounds,
             terminal_bounds,
             input_boxes: plan.input_boxes.clone(),
-            signals: None,
             temps: RefCell::new(vec![0.0; temps]),
             #[cfg(feature = "jit")]
             compiled: None,
@@ -433,12 +427,6 @@ impl Model {
         }
         self.params[offset..offset + expected].copy_from_slice(values);
         Ok(())
-    }
-
-    /// Gives the signals w(t) of a model that declares `signals(..)`: `signals(t, w)` writes
-    /// the NW values. Until it is given, they are NaN (which the solver reports).
-    pub fn set_signals(&mut self, signals: impl Fn(f64, &mut [f64]) + Send + Sync + 'static) {
-        self.signals = Some(Arc::new(signals));
     }
 
     /// Runs method `m` with its inputs and outputs in signature order.
@@ -517,13 +505,6 @@ impl Ocp for Model {
     #[inline]
     fn dims(&self) -> Dims {
         self.dims
-    }
-
-    fn signals(&self, t: f64, w: &mut [f64]) {
-        match &self.signals {
-            Some(s) => s(t, w),
-            None => w.fill(f64::NAN),
-        }
     }
 
     fn nonfinite_parameter(&self) -> Option<&'static str> {
