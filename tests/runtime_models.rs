@@ -333,6 +333,8 @@ fn parameters_by_name() {
     );
     model.set("m_c", 2.0).unwrap();
     assert_eq!(model.get("m_c").unwrap(), [2.0]);
+    assert_eq!(model.parameter_len("m_c"), Ok(None));
+    assert_eq!(model.parameter_len("q"), Ok(Some(4)));
     model.set_array("q", &[1.0, 2.0, 3.0, 4.0]).unwrap();
     assert_eq!(model.get("q").unwrap(), [1.0, 2.0, 3.0, 4.0]);
     assert_eq!(

@@ -402,6 +402,12 @@ impl Model {
             .ok_or_else(|| ModelError::UnknownParameter(name.into()))
     }
 
+    /// The length of parameter `name`: `Some(n)` for an array field `[f64; n]`, `None` for a
+    /// scalar.
+    pub fn parameter_len(&self, name: &str) -> Result<Option<usize>, ModelError> {
+        Ok(self.field(name)?.len)
+    }
+
     /// The values of parameter `name` (one for a scalar).
     pub fn get(&self, name: &str) -> Result<&[f64], ModelError> {
         let f = self.field(name)?;
