@@ -14,7 +14,7 @@ use cgmres::sim::{simulate, ClosedLoop, Log};
 use cgmres::{InitSettings, MultipleShooting, Ocp, SingleShooting, Solver};
 use cgmres_examples::plot::{self, Panel, PALETTE};
 use cgmres_examples::problems::cartpole::{
-    multiple_shooting_settings, single_shooting_settings, CartPole,
+    multiple_shooting_settings, single_shooting_settings, CartPole, DerivedCartPole,
 };
 use cgmres_examples::report::{
     claim, curve, error_panel, exit_code, level, print_summary, write_csvs, Labelled,
@@ -35,6 +35,10 @@ struct Args {
     /// they cost, and give, a loop whose plain step leaves ‖F‖ above the recovery threshold.
     #[arg(long)]
     defaults: bool,
+    /// Control (and simulate) the cart-pole written as math with `#[derive(Ocp)]`
+    /// (`DerivedCartPole`) instead of the hand-written model with its hand-written derivatives.
+    #[arg(long)]
+    derived: bool,
 }
 
 fn main() -> ExitCode {
@@ -43,6 +47,34 @@ fn main() -> ExitCode {
 
 fn run(args: &Args) -> Result<bool, String> {
     let model = CartPole::default();
+    let (single_log, multiple_log) = match args.derived {
+        true => closed_loops(&DerivedCartPole::default(), args)?,
+        false => closed_loops(&model, args)?,
+    };
+    let runs = [
+        Labelled {
+            label: "single_shooting",
+            log: &single_log,
+        },
+        Labelled {
+            label: "multiple_shooting",
+            log: &multiple_log,
+        },
+    ];
+    write_csvs(&args.out, &runs)?;
+    figure(&args.out.join("cartpole.png"), &model, &runs)?;
+    let mut ok = true;
+    for run in &runs {
+        print_summary(run);
+        let up = upright(run.log);
+        ok &= claim("|θ − π| < 0.01 at the end", up, up < 0.01);
+    }
+    println!("wrote {}", args.out.display());
+    Ok(ok)
+}
+
+/// The single- and multiple-shooting closed loops of `model` (the plant the same model).
+fn closed_loops<O: Ocp + Clone>(model: &O, args: &Args) -> Result<(Log, Log), String> {
     let x0 = [0.0; 4];
     let config = ClosedLoop {
         duration: args.duration,
@@ -74,27 +106,7 @@ fn run(args: &Args) -> Result<bool, String> {
         .init_zero_horizon(0.0, &x0, &[0.01], &init)
         .map_err(e)?;
     let multiple_log = simulate(&mut multiple, plant, 0.0, &x0, &config, |_, _, _| {});
-
-    let runs = [
-        Labelled {
-            label: "single_shooting",
-            log: &single_log,
-        },
-        Labelled {
-            label: "multiple_shooting",
-            log: &multiple_log,
-        },
-    ];
-    write_csvs(&args.out, &runs)?;
-    figure(&args.out.join("cartpole.png"), &model, &runs)?;
-    let mut ok = true;
-    for run in &runs {
-        print_summary(run);
-        let up = upright(run.log);
-        ok &= claim("|θ − π| < 0.01 at the end", up, up < 0.01);
-    }
-    println!("wrote {}", args.out.display());
-    Ok(ok)
+    Ok((single_log, multiple_log))
 }
 
 fn upright(log: &Log) -> f64 {

@@ -20,7 +20,9 @@ use rayon::prelude::*;
 use serde::Deserialize;
 use serde_json::Value;
 
-use crate::convert::{array1, array2, expect_len, from_value, kind, lock, model_error, to_json, values};
+use crate::convert::{
+    array1, array2, expect_len, from_value, kind, lock, model_error, to_json, values,
+};
 use crate::model::PyModel;
 use crate::solver::{init, Init};
 
@@ -191,7 +193,7 @@ where
 /// The plant of a closed loop.
 enum Plant<'py> {
     /// A run-time model's f.
-    Model(Model),
+    Model(Box<Model>),
     /// A Python function `f(t, x, u) -> dx`.
     Python(Bound<'py, PyAny>),
 }
@@ -213,9 +215,9 @@ pub(crate) fn simulate<S: Solver<Problem = Model> + Send>(
     expect_len("x0", x0.len(), nx)?;
     check_events(py, solver.ocp(), text, &spec.events)?;
     let plant = match plant {
-        None => Plant::Model(solver.ocp().clone()),
+        None => Plant::Model(Box::new(solver.ocp().clone())),
         Some(p) => match p.cast::<PyModel>() {
-            Ok(m) => Plant::Model(m.get().model()),
+            Ok(m) => Plant::Model(Box::new(m.get().model())),
             Err(_) if p.is_callable() => Plant::Python(p.clone()),
             Err(_) => {
                 return Err(PyTypeError::new_err(
@@ -265,7 +267,10 @@ pub(crate) fn simulate<S: Solver<Problem = Model> + Send>(
             let fail = |e: PyErr| {
                 lock(&python_error).get_or_insert(e);
             };
-            let f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| match (&model_plant, &python_plant) {
+            let f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| match (
+                &model_plant,
+                &python_plant,
+            ) {
                 (Some(m), _) => m.f(t, x, u, &[], dx),
                 (None, Some(f)) => {
                     let r = f.call1((t, array1(py, x), array1(py, u)));
@@ -356,19 +361,25 @@ struct Case {
 
 /// A run's end: its log, or the initialiser's failure.
 enum Outcome {
-    Ran(Log),
+    Ran(Box<Log>),
     NotStarted(f64, cgmres::Error),
 }
 
-fn read_case(py: Python<'_>, base: &Model, text: &str, case: &Bound<'_, PyAny>) -> PyResult<Case> {
+fn read_case(
+    py: Python<'_>,
+    base: &Model,
+    text: &str,
+    case: &Bound<'_, PyAny>,
+    what: &str,
+) -> PyResult<Case> {
     let Value::Object(map) = to_json(case)? else {
         return Err(PyTypeError::new_err("a run is a dict"));
     };
     let (head, rest): (serde_json::Map<String, Value>, _) = map
         .into_iter()
         .partition(|(k, _)| HEAD_KEYS.contains(&k.as_str()));
-    let head: CaseHead = from_value("run", Value::Object(head))?;
-    let spec: LoopSpec = from_value("run", Value::Object(rest.into_iter().collect()))?;
+    let head: CaseHead = from_value(what, Value::Object(head))?;
+    let spec: LoopSpec = from_value(what, Value::Object(rest.into_iter().collect()))?;
     let mut model = base.clone();
     apply(py, &mut model, text, &head.parameters)?;
     let d = model.dims();
@@ -414,7 +425,7 @@ fn run_case(case: Case, stop: &AtomicBool) -> Outcome {
                 Err(e) => Outcome::NotStarted(t0, e),
                 Ok(mut s) => match init(&mut s, which, t0, &head.x0, &guess, &head.init_settings) {
                     Err(e) => Outcome::NotStarted(t0, e),
-                    Ok(_) => Outcome::Ran(run(&mut s, &head.x0, &spec, f, copy, &stop)),
+                    Ok(_) => Outcome::Ran(Box::new(run(&mut s, &head.x0, &spec, f, copy, &stop))),
                 },
             }
         };
@@ -456,9 +467,13 @@ pub(crate) fn sweep(
     let base = model.model();
     let mut cases = Vec::with_capacity(runs.len());
     for (i, run) in runs.iter().enumerate() {
-        let case = read_case(py, &base, &model.text, &run).map_err(|e| {
-            let msg = format!("run {i}: {e}");
-            PyErr::from_type(e.get_type(py), msg)
+        let what = format!("run {i}");
+        let case = read_case(py, &base, &model.text, &run, &what).map_err(|e| {
+            let message = e.value(py).str().map(|s| s.to_string()).unwrap_or_default();
+            match message.starts_with(&what) {
+                true => e,
+                false => PyErr::from_type(e.get_type(py), format!("{what}: {message}")),
+            }
         })?;
         cases.push(case);
     }

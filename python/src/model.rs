@@ -337,7 +337,7 @@ impl PyModel {
         u: &Bound<'py, PyAny>,
         lmd: &Bound<'py, PyAny>,
         mu: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<Gradients<'py>> {
         let m = lock(&self.model);
         let (x, u) = point(&m, x, u)?;
         let lmd = values(lmd)?;
@@ -353,6 +353,9 @@ impl PyModel {
         Ok((array1(py, &hx), array1(py, &hu)))
     }
 }
+
+/// H_x and H_u.
+type Gradients<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// (x, u) read and checked against the model's sizes.
 fn point(m: &Model, x: &Bound<'_, PyAny>, u: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<f64>)> {

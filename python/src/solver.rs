@@ -135,7 +135,8 @@ pub(crate) fn plain_settings(py: Python<'_>) -> PyResult<Py<PyAny>> {
 }
 
 pub(crate) fn settings_dict(py: Python<'_>, s: &Settings) -> PyResult<Py<PyAny>> {
-    let v = serde_json::to_value(s).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+    let v = serde_json::to_value(s)
+        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
     from_json(py, &v)
 }
 
@@ -261,7 +262,8 @@ macro_rules! solver_class {
                 kwargs: Option<&Bound<'_, PyDict>>,
             ) -> PyResult<Self> {
                 let settings = read_settings(settings, kwargs)?;
-                let solver = $solver::new(model.model(), settings).map_err(|e| solver_error(py, e))?;
+                let solver =
+                    $solver::new(model.model(), settings).map_err(|e| solver_error(py, e))?;
                 Ok($class {
                     held: Mutex::new(Held::new(solver)),
                     text: model.text.clone(),
@@ -271,7 +273,12 @@ macro_rules! solver_class {
             /// One continuation step at time `t` and measured state `x`; returns an
             /// `UpdateInfo`. Raises `SolverError` on failure, after which the solver keeps its
             /// last good solution and the next update may go on.
-            fn update(&self, py: Python<'_>, t: f64, x: &Bound<'_, PyAny>) -> PyResult<PyUpdateInfo> {
+            fn update(
+                &self,
+                py: Python<'_>,
+                t: f64,
+                x: &Bound<'_, PyAny>,
+            ) -> PyResult<PyUpdateInfo> {
                 lock(&self.held).update(py, t, x)
             }
 
@@ -317,9 +324,17 @@ macro_rules! solver_class {
             }
 
             /// Starts from a given solution (its length: `len(solver.solution)`) at time t0.
-            fn init_with_solution(&self, py: Python<'_>, t0: f64, solution: &Bound<'_, PyAny>) -> PyResult<()> {
+            fn init_with_solution(
+                &self,
+                py: Python<'_>,
+                t0: f64,
+                solution: &Bound<'_, PyAny>,
+            ) -> PyResult<()> {
                 let u = values(solution)?;
-                lock(&self.held).solver.init_with_solution(t0, &u).map_err(|e| solver_error(py, e))
+                lock(&self.held)
+                    .solver
+                    .init_with_solution(t0, &u)
+                    .map_err(|e| solver_error(py, e))
             }
 
             /// The first input of the current solution (a copy).
@@ -355,7 +370,10 @@ macro_rules! solver_class {
             /// Replaces the solution (same length as `solution`).
             fn set_solution(&self, py: Python<'_>, solution: &Bound<'_, PyAny>) -> PyResult<()> {
                 let u = values(solution)?;
-                lock(&self.held).solver.set_solution(&u).map_err(|e| solver_error(py, e))
+                lock(&self.held)
+                    .solver
+                    .set_solution(&u)
+                    .map_err(|e| solver_error(py, e))
             }
 
             /// The last update's direction U̇.
@@ -366,7 +384,12 @@ macro_rules! solver_class {
 
             /// The states x₀..x_N that the current solution's inputs produce from x at t, as an
             /// (N + 1) × nx array.
-            fn rollout<'py>(&self, py: Python<'py>, t: f64, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+            fn rollout<'py>(
+                &self,
+                py: Python<'py>,
+                t: f64,
+                x: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArray2<f64>>> {
                 let mut h = lock(&self.held);
                 h.at(x)?;
                 let Held { solver, x, .. } = &mut *h;
@@ -378,7 +401,10 @@ macro_rules! solver_class {
             /// The states the solver holds, (N + 1) × nx (see the Rust docs of
             /// `Solver::predicted_states`; `rollout` gives the current solution's prediction).
             #[getter]
-            fn predicted_states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+            fn predicted_states<'py>(
+                &self,
+                py: Python<'py>,
+            ) -> PyResult<Bound<'py, PyArray2<f64>>> {
                 let h = lock(&self.held);
                 array2(py, h.solver.predicted_states(), h.solver.ocp().dims().nx)
             }
@@ -390,11 +416,18 @@ macro_rules! solver_class {
             }
 
             /// ‖F‖ of the current solution at (t, x), the residual this solver drives to zero.
-            fn optimality_error(&self, py: Python<'_>, t: f64, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+            fn optimality_error(
+                &self,
+                py: Python<'_>,
+                t: f64,
+                x: &Bound<'_, PyAny>,
+            ) -> PyResult<f64> {
                 let mut h = lock(&self.held);
                 h.at(x)?;
                 let Held { solver, x, .. } = &mut *h;
-                solver.optimality_error(t, x).map_err(|e| solver_error(py, e))
+                solver
+                    .optimality_error(t, x)
+                    .map_err(|e| solver_error(py, e))
             }
 
             /// ‖F‖ of the current inputs with the states simulated from x: the same measure for
@@ -417,7 +450,8 @@ macro_rules! solver_class {
             #[getter]
             fn integrator(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
                 let i = lock(&self.held).solver.integrator();
-                let v = serde_json::to_value(i).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+                let v = serde_json::to_value(i)
+                    .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
                 from_json(py, &v)
             }
 
@@ -435,7 +469,13 @@ macro_rules! solver_class {
             /// Sets parameter `name` of the solver's model (a setpoint, a weight), taken up at
             /// the next update (followed as a path with `follow_parameters`).
             fn set(&self, py: Python<'_>, name: &str, value: &Bound<'_, PyAny>) -> PyResult<()> {
-                set_parameter(py, lock(&self.held).solver.ocp_mut(), &self.text, name, value)
+                set_parameter(
+                    py,
+                    lock(&self.held).solver.ocp_mut(),
+                    &self.text,
+                    name,
+                    value,
+                )
             }
 
             #[pyo3(signature = (x0, spec, plant = None, measure = None))]
