@@ -1,6 +1,7 @@
 """Fixtures: the derived Rust models' closed loops, written by the repository's own examples."""
 
 import csv
+import os
 import pathlib
 import shutil
 import subprocess
@@ -21,17 +22,25 @@ def read_log(path):
 
 @pytest.fixture(scope="session")
 def derived(tmp_path_factory):
-    """`run(example, duration, *flags)`: the CSVs `cargo run --release --example <example>` writes (the
-    derived models of the repository, compiled by `#[derive(Ocp)]`), by file stem."""
+    """`run(example, duration, *flags)`: the CSVs the repository's example `<example>` writes
+    (its derived models, compiled by `#[derive(Ocp)]`), by file stem."""
     cargo = shutil.which("cargo")
     if cargo is None:
         pytest.fail("cargo is needed to run the derived models' examples")
 
     def run(example, duration, *flags):
+        # Built over the whole workspace, so that its features are the test build's and
+        # nothing the tests compiled is compiled again.
+        subprocess.run(
+            [cargo, "build", "--release", "--quiet", "--workspace", "--example", example],
+            cwd=ROOT,
+            check=True,
+        )
+        target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
         out = tmp_path_factory.mktemp(example)
         # Exit 1 is an example's own claim not met over a short run; its logs are written.
         done = subprocess.run(
-            [cargo, "run", "--release", "--quiet", "--example", example, "--",
+            [target / "release" / "examples" / example,
              "--out", str(out), "--duration", str(duration), *flags],
             cwd=ROOT,
             stdout=subprocess.DEVNULL,
