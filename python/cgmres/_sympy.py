@@ -135,20 +135,7 @@ def sympy_text(
     )
 
 
-def from_sympy(
-    states,
-    inputs,
-    dynamics,
-    stage_cost,
-    terminal_cost=None,
-    *,
-    parameters=None,
-    inequalities=(),
-    equalities=(),
-    terminal_equalities=(),
-    name="Model",
-    backend="jit",
-):
+def from_sympy(states, inputs, dynamics, stage_cost, terminal_cost=None, *, backend="jit", **options):
     """A `Model` from SymPy expressions.
 
     `states` and `inputs` are SymPy symbols; `dynamics` the states' rates (a list in the
@@ -156,18 +143,8 @@ def from_sympy(
     expressions. Every other symbol is a parameter: `parameters` maps its name to its value (a
     list for an array, used in the expressions as `sympy.IndexedBase(name)[k]`), settable later
     by name. The symbol `t` is time. `inequalities` are `cgmres.bound(...)`s; `equalities` and
-    `terminal_equalities` expressions equal to zero. The text it compiles is `model.text`.
+    `terminal_equalities` expressions equal to zero; `name` the model's name. The text it
+    compiles (`sympy_text` with the same arguments) is `model.text`.
     """
-    text = sympy_text(
-        states,
-        inputs,
-        dynamics,
-        stage_cost,
-        terminal_cost,
-        parameters=parameters,
-        inequalities=inequalities,
-        equalities=equalities,
-        terminal_equalities=terminal_equalities,
-        name=name,
-    )
-    return Model(text, backend=backend, parameters=dict(parameters or {}))
+    text = sympy_text(states, inputs, dynamics, stage_cost, terminal_cost, **options)
+    return Model(text, backend=backend, parameters=dict(options.get("parameters") or {}))

@@ -1,8 +1,14 @@
 """The test models, defined from Python: the cart-pole and the hexacopter of the reference
-benchmark (BENCH_PROBLEMS.md) as text with Python-syntax expressions, and the cart-pole from
-SymPy, each with the derived Rust models' parameters."""
+benchmark (BENCH_PROBLEMS.md) as text with Python-syntax expressions, with the derived Rust
+models' parameters; the cart-pole from SymPy, its parameters and settings are the Python
+examples' (examples/python/cartpole.py)."""
 
-import math
+import pathlib
+import sys
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "examples" / "python"))
+
+import cartpole as cartpole_example  # noqa: E402
 
 CARTPOLE = """
 #[ocp(states(y, th, dy, dth), inputs(force))]
@@ -34,29 +40,11 @@ struct CartPole {
 }
 """
 
-CARTPOLE_PARAMETERS = {
-    "m_c": 2.0,
-    "m_p": 0.2,
-    "l": 0.5,
-    "g": 9.80665,
-    "q": [2.5, 10.0, 0.01, 0.01],
-    "q_t": [2.5, 10.0, 0.01, 0.01],
-    "r": 1.0,
-    "x_ref": [0.0, math.pi, 0.0, 0.0],
-    "u_max": 15.0,
-    "dummy_weight": 0.1,
-}
+CARTPOLE_PARAMETERS = cartpole_example.PARAMETERS
 
-# The reference's single-shooting settings: a horizon growing to 2 s over 100 stages, the plain
-# algorithm (Euler prediction, no recovery).
-CARTPOLE_SINGLE = {
-    "sampling_time": 1e-3,
-    "zeta": 1000.0,
-    "fd_step": 1e-6,
-    "kmax": 10,
-    "stages": 100,
-    "horizon": {"final_length": 2.0, "rate": 1.0},
-}
+# The reference's single-shooting settings (a horizon growing to 2 s over 100 stages) over the
+# plain algorithm (Euler prediction, no recovery) where the tests say so.
+CARTPOLE_SINGLE = cartpole_example.SETTINGS
 CARTPOLE_MULTIPLE = {**CARTPOLE_SINGLE, "fd_step": 1e-8, "kmax": 5, "horizon": {"final_length": 2.0, "rate": 0.0}}
 
 
@@ -137,24 +125,5 @@ HEXACOPTER_MULTIPLE = {
 
 
 def cartpole_sympy():
-    """The cart-pole from SymPy: (states, inputs, dynamics, stage cost, terminal cost, bounds)."""
-    import sympy as sp
-
-    import cgmres
-
-    y, th, dy, dth, force = sp.symbols("y th dy dth force")
-    m_c, m_p, l, g, r, u_max, w = sp.symbols("m_c m_p l g r u_max dummy_weight")
-    q, q_t, x_ref = sp.IndexedBase("q"), sp.IndexedBase("q_t"), sp.IndexedBase("x_ref")
-    s, c = sp.sin(th), sp.cos(th)
-    d = m_c + m_p * s**2
-    dynamics = [
-        dy,
-        dth,
-        (force + m_p * s * (l * dth**2 + g * c)) / d,
-        (-force * c - m_p * l * dth**2 * c * s - (m_c + m_p) * g * s) / (l * d),
-    ]
-    x = [y, th, dy, dth]
-    cost = sum(q[k] * (x[k] - x_ref[k]) ** 2 for k in range(4)) / 2 + r * force**2 / 2
-    terminal = sum(q_t[k] * (x[k] - x_ref[k]) ** 2 for k in range(4)) / 2
-    bounds = [cgmres.bound(force, lower=-u_max, upper=u_max, dummy=w)]
-    return x, [force], dynamics, cost, terminal, bounds
+    """The cart-pole of the Python examples, from SymPy (`examples/python/cartpole.py`)."""
+    return cartpole_example.model()

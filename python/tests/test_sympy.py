@@ -2,19 +2,14 @@
 
 import numpy as np
 import pytest
-
-sympy = pytest.importorskip("sympy")
+import sympy
 
 import cgmres
 from models import CARTPOLE, CARTPOLE_PARAMETERS, cartpole_sympy
 
 
 def test_the_sympy_cartpole_equals_the_text_one_in_every_evaluation():
-    x, u, dynamics, cost, terminal, bounds = cartpole_sympy()
-    from_sympy = cgmres.from_sympy(
-        x, u, dynamics, cost, terminal,
-        parameters=CARTPOLE_PARAMETERS, inequalities=bounds, name="CartPole",
-    )
+    from_sympy = cartpole_sympy()
     text = cgmres.Model(CARTPOLE, parameters=CARTPOLE_PARAMETERS)
     assert from_sympy.states == text.states and from_sympy.inputs == text.inputs
     assert from_sympy.dims == text.dims
