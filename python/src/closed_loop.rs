@@ -226,17 +226,20 @@ pub(crate) fn simulate<S: Solver<Problem = Model> + Send>(
             }
         },
     };
+    if let Plant::Model(m) = &plant {
+        let (d, own) = (m.dims(), solver.ocp().dims());
+        if (d.nx, d.nu) != (own.nx, own.nu) {
+            return Err(PyValueError::new_err(format!(
+                "the plant has {} states and {} inputs, the controller's model {} and {}",
+                d.nx, d.nu, own.nx, own.nu
+            )));
+        }
+    }
     let interrupt: Mutex<Option<PyErr>> = Mutex::new(None);
     let python_error: Mutex<Option<PyErr>> = Mutex::new(None);
     let log = match (plant, measure) {
         (Plant::Model(mut m), None) => {
             apply(py, &mut m, text, &spec.plant_parameters)?;
-            if m.dims().nx != nx {
-                return Err(PyValueError::new_err(format!(
-                    "the plant has {} states, the controller's model {nx}",
-                    m.dims().nx
-                )));
-            }
             let stop = || match Python::attach(|py| py.check_signals()) {
                 Ok(()) => false,
                 Err(e) => {

@@ -80,3 +80,11 @@ def test_an_exception_in_the_plant_is_raised(model):
         warnings.simplefilter("ignore", cgmres.PerformanceWarning)
         with pytest.raises(RuntimeError, match="plant broke"):
             cgmres.simulate(solver(model), 0.1, np.zeros(4), plant=broken)
+
+
+def test_a_plant_of_another_size_is_refused(model):
+    other = cgmres.Model(
+        '#[ocp(states(p), inputs(a), dynamics(p = "a"), stage_cost = "a**2")]\nstruct S {}'
+    )
+    with pytest.raises(ValueError, match="the plant has 1 states and 1 inputs"):
+        cgmres.simulate(solver(model), 0.1, np.zeros(4), plant=other)
