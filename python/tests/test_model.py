@@ -121,3 +121,10 @@ def test_copies_and_pickles_keep_text_and_parameters():
     assert model["l"] == 0.5
     unset = pickle.loads(pickle.dumps(cgmres.Model(CARTPOLE)))
     assert np.isnan(unset["m_c"])
+
+
+def test_the_package_docstring_example_runs():
+    import doctest
+
+    result = doctest.testmod(cgmres)
+    assert result.attempted >= 5 and result.failed == 0
