@@ -12,6 +12,7 @@
 
 use std::hint::black_box;
 
+use cgmres::runtime::Model;
 use cgmres::{
     Dummies, InitSettings, Integrator, MultipleShooting, Ocp, Settings, SingleShooting, Solver,
 };
@@ -19,6 +20,7 @@ use cgmres_examples::problems::cartpole::{self, DerivedCartPole};
 use cgmres_examples::problems::hexacopter::{self, hexacopter};
 use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
 use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
+use cgmres_examples::problems::text;
 use clap::{Parser, ValueEnum};
 
 /// The benchmark's cases that this counts.
@@ -30,6 +32,9 @@ enum Case {
     CartpoleSsRk4,
     /// The derived cart-pole, multiple shooting, N = 100, kmax = 5.
     CartpoleMs,
+    /// The cart-pole read as text at run time and compiled (`runtime::Model`), single shooting,
+    /// N = 100, kmax = 10.
+    CartpoleSsJit,
     /// The hexacopter, multiple shooting, N = 50, kmax = 6, dummies as unknowns.
     HexacopterMs,
     /// The same with closed-form dummies.
@@ -131,6 +136,20 @@ fn main() {
     match args.case {
         Case::CartpoleSs => {
             let ocp = DerivedCartPole::new();
+            let mut solver =
+                SingleShooting::new(ocp.clone(), quiet(cartpole::single_shooting_settings()))
+                    .unwrap();
+            solver
+                .init_zero_horizon(0.0, &xc, &[0.01], &InitSettings::default())
+                .unwrap();
+            run(solver, ocp, &xc, 3.0, &args);
+        }
+        Case::CartpoleSsJit => {
+            let derived = DerivedCartPole::new();
+            let mut ocp = Model::from_text(&text::cartpole()).unwrap();
+            let mut p = vec![0.0; derived.dims().np];
+            derived.parameters(&mut p);
+            ocp.set_parameters(&p);
             let mut solver =
                 SingleShooting::new(ocp.clone(), quiet(cartpole::single_shooting_settings()))
                     .unwrap();

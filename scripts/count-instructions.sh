@@ -3,7 +3,7 @@
 # update / ((kmax + 2)·F), counted by callgrind (repeatable on a busy machine, unlike times).
 # Usage: scripts/count-instructions.sh CASE [EVALS] [BINARY]   (PRECONDITION=1: dummies preconditioned;
 #   DEFAULTS=1: the prediction and recovery at their defaults)
-#   CASE: cartpole-ss, cartpole-ms, hexacopter-ms, hexacopter-ms-closed, pendubot-ms,
+#   CASE: cartpole-ss, cartpole-ss-jit (the cart-pole compiled at run time), cartpole-ms, hexacopter-ms, hexacopter-ms-closed, pendubot-ms,
 #   mobile-robot; EVALS: kmax + 2 of the case (default 12); BINARY: an instructions example
 #   built elsewhere (to compare two builds), by default this tree's.
 set -euo pipefail
