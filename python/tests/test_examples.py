@@ -1,5 +1,6 @@
 """The Python examples (examples/python) run to the end."""
 
+import importlib.util
 import os
 import pathlib
 import subprocess
@@ -24,3 +25,5 @@ def test_the_example_runs(script, tmp_path):
         timeout=300,
     )
     assert done.returncode == 0, done.stdout + done.stderr
+    if script == "cartpole_swing_up.py" and importlib.util.find_spec("matplotlib"):
+        assert (tmp_path / "cartpole.png").stat().st_size > 10_000
