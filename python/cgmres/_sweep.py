@@ -149,11 +149,12 @@ def _dask(client, model, runs, chunk_size, bar):
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         chunk_size = max(1, -(-len(runs) // (4 * workers)))
     chunks = [runs[i : i + chunk_size] for i in range(0, len(runs), chunk_size)]
-    futures = [client.submit(_run_chunk, model, chunk, pure=False) for chunk in chunks]
-    where = {f.key: i for i, f in enumerate(futures)}
     results = [None] * len(chunks)
+    futures = []
     interrupted = False
     try:
+        futures = [client.submit(_run_chunk, model, chunk, pure=False) for chunk in chunks]
+        where = {f.key: i for i, f in enumerate(futures)}
         for future in as_completed(futures):
             i = where[future.key]
             results[i] = future.result()
@@ -162,6 +163,10 @@ def _dask(client, model, runs, chunk_size, bar):
     except KeyboardInterrupt:
         interrupted = True
         client.cancel([f for f in futures if not f.done()])
+        # Chunks that finished while the interrupt came are kept too.
+        for i, f in enumerate(futures):
+            if results[i] is None and f.status == "finished":
+                results[i] = f.result()
     logs = []
     for chunk, result in zip(chunks, results):
         logs.extend(result if result is not None else [None] * len(chunk))

@@ -111,3 +111,26 @@ def test_a_sweep_on_a_dask_cluster_equals_the_local_one(model):
     assert remote.finished == 7 and not remote.interrupted
     for a, b in zip(remote, local):
         same(a, b)
+
+
+def test_ctrl_c_keeps_the_finished_runs_of_a_dask_sweep(model):
+    distributed = pytest.importorskip("distributed")
+    many = [{"duration": 1.0}] * 64
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, silence_logs=40,
+    ) as cluster, distributed.Client(cluster) as client:
+        timer = threading.Timer(2.0, lambda: os.kill(os.getpid(), signal.SIGINT))
+        timer.start()
+        try:
+            with pytest.warns(UserWarning, match="sweep interrupted"):
+                result = cgmres.sweep(
+                    model, many, base=BASE, client=client, chunk_size=1, progress=False
+                )
+        finally:
+            timer.cancel()
+    assert result.interrupted and 0 < result.finished < 64
+    reference = one_by_one(model, {"duration": 1.0})
+    for log in result:
+        if log is not None:
+            same(log, reference)
