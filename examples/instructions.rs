@@ -92,6 +92,15 @@ fn run<C: Solver + Clone, O: Ocp + Clone>(mut solver: C, ocp: O, x: &[f64], t0: 
     }
 }
 
+/// A cart-pole single-shooting case: `ocp` with settings `s`, initialised at `x`.
+fn single<O: Ocp + Clone>(ocp: O, s: Settings, x: &[f64], args: &Args) {
+    let mut solver = SingleShooting::new(ocp.clone(), s).unwrap();
+    solver
+        .init_zero_horizon(0.0, x, &[0.01], &InitSettings::default())
+        .unwrap();
+    run(solver, ocp, x, 3.0, args);
+}
+
 fn multiple<O: Ocp + Clone>(
     ocp: O,
     s: Settings,
@@ -134,41 +143,26 @@ fn main() {
         ..quiet(hexacopter::example_settings())
     };
     match args.case {
-        Case::CartpoleSs => {
-            let ocp = DerivedCartPole::new();
-            let mut solver =
-                SingleShooting::new(ocp.clone(), quiet(cartpole::single_shooting_settings()))
-                    .unwrap();
-            solver
-                .init_zero_horizon(0.0, &xc, &[0.01], &InitSettings::default())
-                .unwrap();
-            run(solver, ocp, &xc, 3.0, &args);
-        }
+        Case::CartpoleSs => single(
+            DerivedCartPole::new(),
+            quiet(cartpole::single_shooting_settings()),
+            &xc,
+            &args,
+        ),
         Case::CartpoleSsJit => {
             let derived = DerivedCartPole::new();
             let mut ocp = Model::from_text(&text::cartpole()).unwrap();
             let mut p = vec![0.0; derived.dims().np];
             derived.parameters(&mut p);
             ocp.set_parameters(&p);
-            let mut solver =
-                SingleShooting::new(ocp.clone(), quiet(cartpole::single_shooting_settings()))
-                    .unwrap();
-            solver
-                .init_zero_horizon(0.0, &xc, &[0.01], &InitSettings::default())
-                .unwrap();
-            run(solver, ocp, &xc, 3.0, &args);
+            single(ocp, quiet(cartpole::single_shooting_settings()), &xc, &args);
         }
         Case::CartpoleSsRk4 => {
-            let ocp = DerivedCartPole::new();
             let s = Settings {
                 integrator: Integrator::Rk4 { substeps: 1 },
                 ..quiet(cartpole::single_shooting_settings())
             };
-            let mut solver = SingleShooting::new(ocp.clone(), s).unwrap();
-            solver
-                .init_zero_horizon(0.0, &xc, &[0.01], &InitSettings::default())
-                .unwrap();
-            run(solver, ocp, &xc, 3.0, &args);
+            single(DerivedCartPole::new(), s, &xc, &args);
         }
         Case::CartpoleMs => {
             let s = quiet(cartpole::multiple_shooting_settings());
