@@ -100,6 +100,12 @@ pub(crate) fn from_json(py: Python<'_>, v: &Value) -> PyResult<Py<PyAny>> {
     })
 }
 
+/// `v` as Python data, through its serde form (see [`from_json`]).
+pub(crate) fn to_py<T: serde::Serialize>(py: Python<'_>, v: &T) -> PyResult<Py<PyAny>> {
+    let v = serde_json::to_value(v).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    from_json(py, &v)
+}
+
 /// Reads `obj` (Python data, see [`to_json`]) as a `T`, with serde's message (an unknown key
 /// says which keys there are) raised as `SettingsError` under `what`.
 pub(crate) fn from_py<T: serde::de::DeserializeOwned>(

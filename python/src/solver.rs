@@ -11,7 +11,7 @@ use pyo3::types::PyDict;
 
 use crate::closed_loop;
 use crate::convert::{
-    array1, array2, from_json, from_py, lock, read_into, solver_error, to_json, values,
+    array1, array2, from_py, lock, read_into, solver_error, to_json, to_py, values,
 };
 use crate::model::{get_parameter, set_parameter, PyModel};
 
@@ -134,10 +134,9 @@ pub(crate) fn plain_settings(py: Python<'_>) -> PyResult<Py<PyAny>> {
     settings_dict(py, &Settings::plain())
 }
 
+/// `s` as a dict with serde's names.
 pub(crate) fn settings_dict(py: Python<'_>, s: &Settings) -> PyResult<Py<PyAny>> {
-    let v = serde_json::to_value(s)
-        .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-    from_json(py, &v)
+    to_py(py, s)
 }
 
 /// Settings from a dict (`settings`, serde's names, every key optional) updated by keyword
@@ -449,10 +448,7 @@ macro_rules! solver_class {
             /// the last initialiser chose it where the settings say "Auto".
             #[getter]
             fn integrator(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-                let i = lock(&self.held).solver.integrator();
-                let v = serde_json::to_value(i)
-                    .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
-                from_json(py, &v)
+                to_py(py, &lock(&self.held).solver.integrator())
             }
 
             /// A copy of the model the solver holds, with its current parameters.
