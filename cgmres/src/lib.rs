@@ -272,6 +272,7 @@ pub mod sim;
 mod single_shooting;
 mod solver;
 mod status;
+mod update;
 mod vector;
 
 pub use clock::Clock;

@@ -29,24 +29,21 @@
 //! ṡ and μ̇ come from the expansion.
 
 use alloc::{vec, vec::Vec};
-use core::time::Duration;
 
 use crate::continuation::{estimated_error, rhs};
-use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Start, Times};
+use crate::core::{Core, Start, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
 use crate::inequality::S_MIN;
-use crate::layout::Layout;
 use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
-use crate::recovery::{
-    continuation_more, continuation_reserve, recover, recovers, recovery_gmres, At, Work, ENOUGH,
-};
+use crate::recovery::{continuation_reserve, recover, recovers, recovery_gmres, At, Work, ENOUGH};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
-use crate::status::UpdateInfo;
+use crate::status::{GmresInfo, UpdateInfo};
+use crate::update::{self, Buffers, Recovered, Shooting};
 use crate::vector::{
     advance, dot, expand, first_non_finite, gather, gather_blocks, norm, scale, scatter_add,
     scatter_add_blocks, step_blocks, step_kept,
@@ -96,19 +93,10 @@ use crate::vector::{
 #[derive(Debug, Clone)]
 pub struct MultipleShooting<O: Ocp> {
     core: Core<O>,
-    /// F_U at the update's (t, x, U, X, Λ).
-    res: Vec<f64>,
-    /// U + h·U̇₀, where the condensed operator is linearised, and G(U̇₀) there.
-    u_shift: Vec<f64>,
-    res_shift: Vec<f64>,
-    /// The right-hand side and the direction over all of U (GMRES sees the kept part).
-    b_full: Vec<f64>,
-    delta_full: Vec<f64>,
-    /// The operator's trial point, then the candidate solution.
-    u_trial: Vec<f64>,
-    /// x + h·ẋ, then the predicted next state.
-    x_shift: Vec<f64>,
-    xdot: Vec<f64>,
+    /// The update's buffers; `res` holds F_U at the update's (t, x, U, X, Λ), `res_shift`
+    /// G(U̇₀) at U + h·U̇₀, `gmres` works on the unknowns without the dummies where they are in
+    /// closed form.
+    buffers: Buffers,
     /// X, (N + 1)·NX: slot 0 holds x₀ of the last update.
     xs: Vec<f64>,
     /// Λ, (N + 1)·NX: slot 0 unused.
@@ -129,12 +117,9 @@ pub struct MultipleShooting<O: Ocp> {
     /// The expansion's work for the closed-form dummies, in that order: their stored values,
     /// then their rates.
     dummy_rates: Vec<f64>,
-    /// GMRES on the unknowns without the dummies, with its vectors.
-    gmres: MatrixFreeGmres,
-    /// GMRES on all of U, for the recovery's Newton steps (empty unless recovery is on).
-    recovery_gmres: MatrixFreeGmres,
-    b: Vec<f64>,
-    delta: Vec<f64>,
+    /// GMRES' right-hand side, solution and warm start U̇₀ on the unknowns it sees.
+    b_kept: Vec<f64>,
+    delta_kept: Vec<f64>,
     udot0: Vec<f64>,
     /// How the dummies are treated.
     dummies: Dummies,
@@ -175,37 +160,53 @@ impl<O: Ocp> MultipleShooting<O> {
         let reserve = continuation_reserve(&settings);
         let n = (settings.stages + 1) * d.nx;
         let layout = core.layout();
-        let kept = layout.dim();
+        let dim = layout.dim();
         // The start kept where recovery runs: U, U̇, the predicted next state, the projected
         // inputs, X, Λ, Ẋ, Λ̇.
-        core.start = Start::new(2 * kept + d.nx + 2 * d.nu + 4 * n, &settings);
+        core.start = Start::new(2 * dim + d.nx + 2 * d.nu + 4 * n, &settings);
         let nd = core.nlp.dummy_values().len();
-        let v = vec![0.0; kept];
+        let v = vec![0.0; dim];
+        // (Allocated in this order: moving a buffer moves the hot path's heap layout.)
+        let (res, u_shift, res_shift) = (v.clone(), v.clone(), v.clone());
+        let (b, direction, u_trial) = (v.clone(), v.clone(), v);
+        let (x_shift, xdot) = (vec![0.0; d.nx], vec![0.0; d.nx]);
+        let kept = layout.kept_indices(false);
+        let base = Record::new(n, nd);
+        let responses = Responses::new((settings.kmax + reserve).min(dim), n, nd);
+        let (xs_new, ls_new) = (vec![0.0; n], vec![0.0; n]);
+        let dummy_offsets = vec![0.0; 2 * layout.nd * layout.stages];
+        let dummy_rates = vec![0.0; 4 * layout.nd * layout.stages];
+        let dummy_slots = (0..layout.stages)
+            .flat_map(|i| layout.dummy(i).chain(layout.mu_d(i)))
+            .collect();
+        let gmres = MatrixFreeGmres::new(dim, settings.kmax + reserve);
+        let recovery_gmres = recovery_gmres(dim, &settings);
+        let (b_kept, delta_kept, udot0) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim]);
         Ok(MultipleShooting {
-            res: v.clone(),
-            u_shift: v.clone(),
-            res_shift: v.clone(),
-            b_full: v.clone(),
-            delta_full: v.clone(),
-            u_trial: v,
-            x_shift: vec![0.0; d.nx],
-            xdot: vec![0.0; d.nx],
+            buffers: Buffers {
+                gmres,
+                recovery_gmres,
+                res,
+                u_shift,
+                res_shift,
+                b,
+                direction,
+                u_trial,
+                x_shift,
+                xdot,
+            },
             dummies: Dummies::Unknowns,
-            kept: layout.kept_indices(false),
-            base: Record::new(n, nd),
-            responses: Responses::new((settings.kmax + reserve).min(kept), n, nd),
-            xs_new: vec![0.0; n],
-            ls_new: vec![0.0; n],
-            dummy_offsets: vec![0.0; 2 * layout.nd * layout.stages],
-            dummy_rates: vec![0.0; 4 * layout.nd * layout.stages],
-            dummy_slots: (0..layout.stages)
-                .flat_map(|i| layout.dummy(i).chain(layout.mu_d(i)))
-                .collect(),
-            gmres: MatrixFreeGmres::new(kept, settings.kmax + reserve),
-            recovery_gmres: recovery_gmres(kept, &settings),
-            b: vec![0.0; kept],
-            delta: vec![0.0; kept],
-            udot0: vec![0.0; kept],
+            kept,
+            base,
+            responses,
+            xs_new,
+            ls_new,
+            dummy_offsets,
+            dummy_rates,
+            dummy_slots,
+            b_kept,
+            delta_kept,
+            udot0,
             core,
             xs: vec![0.0; n],
             ls: vec![0.0; n],
@@ -227,10 +228,11 @@ impl<O: Ocp> MultipleShooting<O> {
         self.kept = self.core.layout().kept_indices(how == Dummies::ClosedForm);
         let kept = self.kept.len();
         let settings = &self.core.settings;
-        self.gmres = MatrixFreeGmres::new(kept, settings.kmax + continuation_reserve(settings));
+        let gmres = MatrixFreeGmres::new(kept, settings.kmax + continuation_reserve(settings));
         let (n, nd) = (self.xs.len(), self.core.nlp.dummy_values().len());
-        self.responses = Responses::new(self.gmres.kmax(), n, nd);
-        for v in [&mut self.b, &mut self.delta, &mut self.udot0] {
+        self.responses = Responses::new(gmres.kmax(), n, nd);
+        self.buffers.gmres = gmres;
+        for v in [&mut self.b_kept, &mut self.delta_kept, &mut self.udot0] {
             v.clear();
             v.resize(kept, 0.0);
         }
@@ -343,7 +345,7 @@ impl<O: Ocp> MultipleShooting<O> {
             &mut c.nlp,
             (t, dtau, x),
             &c.u,
-            &mut self.res,
+            &mut self.buffers.res,
             xs,
             ls,
             rates,
@@ -367,7 +369,7 @@ impl<O: Ocp> MultipleShooting<O> {
             &c.ocp,
             &mut c.nlp,
             &at,
-            &mut self.res,
+            &mut self.buffers.res,
             &mut self.defect_x,
             &mut self.defect_l,
         )
@@ -383,19 +385,19 @@ impl<O: Ocp> MultipleShooting<O> {
     /// (on the stress suite, following the path after a push gave the cart-pole ‖F‖ 24 where the
     /// plain step gave 0.15, and the hexacopter 0.4 against 0.14). Returns the evaluations spent
     /// and ‖F‖ after.
-    fn recover(
+    fn recover_pinned(
         &mut self,
         t: f64,
         dtau: f64,
         x: &[f64],
         error: f64,
     ) -> Result<(usize, Option<f64>), Error> {
-        let r = self.core.settings.recovery;
-        let Self { core, res, .. } = self;
+        let Self { core, buffers, .. } = self;
         core.path.idle();
         if !recovers(&core.settings, error) {
             return Ok((0, None));
         }
+        let r = core.settings.recovery;
         let evaluations = core.settings.recovery_evaluations();
         let h = core.settings.fd_step;
         let Core {
@@ -409,16 +411,18 @@ impl<O: Ocp> MultipleShooting<O> {
             ..
         } = core;
         let (xs, ls, xs_dot, ls_dot) = (&self.xs, &self.ls, &self.xs_dot, &self.ls_dot);
-        start.keep(&[u, udot, &self.x_shift, projected, xs, ls, xs_dot, ls_dot]);
+        let b = buffers;
+        start.keep(&[u, udot, &b.x_shift, projected, xs, ls, xs_dot, ls_dot]);
         // A residual that fails here leaves everything as it was: nothing to recover from.
+        let res = &mut b.res;
         if nlp.residual(ocp, t, dtau, x, u, res).is_err() {
             return Ok((1, Some(error)));
         }
         let work = Work {
-            gmres: &mut self.recovery_gmres,
-            b: &mut self.b_full,
-            d: &mut self.delta_full,
-            trial: &mut self.u_trial,
+            gmres: &mut b.recovery_gmres,
+            b: &mut b.b,
+            d: &mut b.direction,
+            trial: &mut b.u_trial,
         };
         let mut at = At {
             t,
@@ -434,7 +438,7 @@ impl<O: Ocp> MultipleShooting<O> {
         // X and Λ simulated at x, and F_U pinned there.
         let Self {
             core,
-            res,
+            buffers,
             xs,
             ls,
             xs_dot,
@@ -444,6 +448,7 @@ impl<O: Ocp> MultipleShooting<O> {
             trajectories,
             ..
         } = self;
+        let res = &mut buffers.res;
         let Core { ocp, nlp, u, .. } = core;
         *trajectories = false;
         simulate(ocp, nlp, (t, dtau, x), u, res, xs, ls, (xs_dot, ls_dot))?;
@@ -491,11 +496,11 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     /// The stored states x₀..x_N (x₀ the state of the last update; empty before the first
     /// update or [`set_trajectories`](MultipleShooting::set_trajectories)).
     fn predicted_next_state(&self) -> &[f64] {
-        &self.x_shift
+        &self.buffers.x_shift
     }
 
     fn anchor_prediction(&mut self) {
-        self.core.path.anchor_at(&self.x_shift);
+        self.core.path.anchor_at(&self.buffers.x_shift);
     }
 
     fn exchange_start(&mut self) -> bool {
@@ -505,7 +510,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             &mut self.xs_dot[..],
             &mut self.ls_dot[..],
         ];
-        let exchanged = self.core.exchange_start(&mut self.x_shift, rest);
+        let exchanged = self.core.exchange_start(&mut self.buffers.x_shift, rest);
         // Both the start and a finished update hold trajectories.
         self.trajectories |= exchanged;
         exchanged
@@ -530,7 +535,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     /// U ← U + Δt·U̇, X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇; on `Err` the solution and trajectories are
     /// left as they were.
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        relaxing(self, t, x, Self::step)
+        relaxing(self, t, x, update::step)
     }
 }
 
@@ -681,39 +686,6 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
     }
 }
 
-/// An update's candidate for a step of length `dt` along its directions: U + dt·U̇ (dummy inputs
-/// kept at |s| ≥ S_MIN where they are in closed form), X + dt·Ẋ with x₀ the measured state,
-/// Λ + dt·Λ̇.
-struct Candidate<'a> {
-    u: &'a [f64],
-    delta: &'a [f64],
-    xs: &'a [f64],
-    xs_dot: &'a [f64],
-    ls: &'a [f64],
-    ls_dot: &'a [f64],
-    x: &'a [f64],
-    layout: Layout,
-    closed: bool,
-}
-
-impl Candidate<'_> {
-    fn build(&self, dt: f64, u: &mut [f64], xs: &mut [f64], ls: &mut [f64]) {
-        advance(self.u, self.delta, dt, u);
-        // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
-        // (the defect this leaves decays like any other).
-        for i in (0..self.layout.stages).filter(|_| self.closed) {
-            for v in &mut u[self.layout.dummy(i)] {
-                if v.abs() < S_MIN {
-                    *v = S_MIN.copysign(*v);
-                }
-            }
-        }
-        advance(self.xs, self.xs_dot, dt, xs);
-        advance(self.ls, self.ls_dot, dt, ls);
-        xs[..self.x.len()].copy_from_slice(self.x);
-    }
-}
-
 /// Simulates X and Λ from U at `(t, Δτ, x)` into `xs`, `ls` (one residual evaluation, into
 /// `res`), their rates zero.
 #[allow(clippy::too_many_arguments)]
@@ -735,301 +707,250 @@ fn simulate<O: Ocp>(
     Ok(())
 }
 
-impl<O: Ocp> MultipleShooting<O> {
-    /// One update with the barriers as they are (see `relaxing`).
-    fn step(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
+impl<O: Ocp> Shooting for MultipleShooting<O> {
+    const RELAX_WITHOUT_STEP: bool = true;
+    const SHORTER_WITH_BARRIERS: bool = false;
+
+    fn parts(&mut self) -> (&mut Core<O>, &mut Buffers) {
+        (&mut self.core, &mut self.buffers)
+    }
+
+    /// X and Λ simulated from U where they are not set; the pinned error.
+    fn error_before(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<f64, Error> {
+        self.ensure_trajectories(t, dtau, x)?;
+        self.pinned(t, dtau, x)
+    }
+
+    fn recover(&mut self, t: f64, dtau: f64, x: &[f64], error: f64) -> Result<Recovered, Error> {
+        let (evaluations, error) = self.recover_pinned(t, dtau, x, error)?;
+        Ok(Recovered {
+            evaluations,
+            error,
+            fraction: None,
+        })
+    }
+
+    /// The defects' offsets (1 − hζ) times them (and the closed-form dummies'), U + h·U̇₀ on the
+    /// kept unknowns, G(U̇₀) there with its trajectories, and b = −ζF_U − (G(U̇₀) − F_U)/h on
+    /// the kept rows.
+    fn linearise(&mut self, times: &Times) -> Result<(), Error> {
         let s = self.core.settings;
         let h = s.fd_step;
-        let Times {
-            dtau,
-            ts,
-            dtau_s,
-            t_next,
-            dtau_next,
-        } = self.core.times(t);
-        self.ensure_trajectories(t, dtau, x)?;
-        let error_before = self.pinned(t, dtau, x)?;
-        let (recovery_evaluations, error_recovered) = self.recover(t, dtau, x, error_before)?;
-        // The input the update steps from (`current_input`).
-        self.core.keep_current();
         let decay = 1.0 - h * s.zeta();
         scale(decay, &mut self.defect_x);
         scale(decay, &mut self.defect_l);
-        let nx = self.core.ocp.dims().nx;
-        let layout = self.core.layout();
         let closed = self.dummies == Dummies::ClosedForm;
+        let b = &mut self.buffers;
         if closed {
             for (o, &slot) in self.dummy_offsets.iter_mut().zip(&self.dummy_slots) {
-                *o = decay * self.res[slot];
+                *o = decay * b.res[slot];
             }
         }
-        let Self {
-            core,
-            res,
-            u_shift,
-            res_shift,
-            b_full: b,
-            delta_full: delta,
-            u_trial,
-            x_shift,
-            xdot,
-            xs,
-            ls,
-            xs_dot,
-            ls_dot,
-            defect_x,
-            defect_l,
-            dummy_offsets,
-            dummy_slots,
-            dummy_rates,
-            gmres,
-            b: b_kept,
-            delta: delta_kept,
-            udot0,
-            kept,
-            base,
-            responses,
-            xs_new,
-            ls_new,
-            ..
-        } = self;
-        let kept: &[usize] = kept;
         let Core {
-            ocp,
-            nlp,
-            u,
-            udot,
-            predictor,
-            blocks,
-            ..
-        } = core;
-        predictor.rate(ocp, nlp, t, dtau, s.sampling_time, x, u, udot, xdot)?;
-        advance(x, xdot, h, x_shift);
-        let (offset_x, offset_l, dummies): (&[f64], &[f64], &[f64]) =
-            (defect_x, defect_l, dummy_offsets);
-        let dummies = closed.then_some(dummies);
+            ocp, nlp, u, udot, ..
+        } = &mut self.core;
+        let kept: &[usize] = &self.kept;
         let mut traj = Trajectory::Offset {
-            x_offset: offset_x,
-            l_offset: offset_l,
-            dummies,
+            x_offset: &self.defect_x,
+            l_offset: &self.defect_l,
+            dummies: closed.then_some(&self.dummy_offsets[..]),
         };
         // With the closed-form dummies condensed out, the kept rows by their blocks (constants
         // where the model fixes its stage layout); otherwise every row is kept.
         let rows = closed.then(|| nlp.stage_layout(ocp).kept_rows(kept, true));
-        // G(U̇₀): the operator's base point, and the right-hand side.
+        let udot0 = &mut self.udot0;
         match rows {
             Some(rows) => {
                 gather_blocks(rows, udot, udot0);
-                step_blocks(rows, u, udot0, h, u_shift);
+                step_blocks(rows, u, udot0, h, &mut b.u_shift);
             }
             None => {
                 gather(kept, udot, udot0);
-                step_kept(kept, u, udot0, h, u_shift);
+                step_kept(kept, u, udot0, h, &mut b.u_shift);
             }
         }
-        nlp.evaluate(ocp, ts, dtau_s, x_shift, u_shift, &mut traj, res_shift)?;
-        base.take(nlp);
-        rhs(s.zeta(), h, res, res_shift, b);
+        let (ts, dtau_s) = (times.ts, times.dtau_s);
+        nlp.evaluate(
+            ocp,
+            ts,
+            dtau_s,
+            &b.x_shift,
+            &b.u_shift,
+            &mut traj,
+            &mut b.res_shift,
+        )?;
+        self.base.take(nlp);
+        rhs(s.zeta(), h, &b.res, &b.res_shift, &mut b.b);
         match rows {
-            Some(rows) => gather_blocks(rows, b, b_kept),
-            None => gather(kept, b, b_kept),
+            Some(rows) => gather_blocks(rows, &b.b, &mut self.b_kept),
+            None => gather(kept, &b.b, &mut self.b_kept),
         }
-        // GMRES on A·P⁻¹ where the dummy rows are preconditioned unknowns (see `precondition`).
-        let precondition = !closed && blocks.factor(ocp, nlp, ts, dtau_s, u_shift);
+        Ok(())
+    }
+
+    /// GMRES on the condensed operator (A·P⁻¹ where the dummy rows are preconditioned unknowns,
+    /// see `precondition`), and the expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along
+    /// U̇ = U̇₀ + Σⱼ yⱼ·vⱼ, from G(U̇₀) and the responses recorded for each Krylov vector vⱼ.
+    fn solve(&mut self, times: &Times, more: (usize, f64)) -> Result<GmresInfo, Error> {
+        let s = self.core.settings;
+        let h = s.fd_step;
+        let nx = self.core.ocp.dims().nx;
+        let closed = self.dummies == Dummies::ClosedForm;
+        let Core {
+            ocp,
+            nlp,
+            u,
+            blocks,
+            ..
+        } = &mut self.core;
+        let b = &mut self.buffers;
+        let kept: &[usize] = &self.kept;
+        let (ts, dtau_s) = (times.ts, times.dtau_s);
+        let precondition = !closed && blocks.factor(ocp, nlp, ts, dtau_s, &b.u_shift);
+        let delta_kept = &mut self.delta_kept;
         let mut op = Condensed {
             ocp,
             nlp,
             t: ts,
             dtau: dtau_s,
-            x: x_shift,
-            u: u_shift,
-            res_base: res_shift,
-            u_trial,
-            y: delta,
+            x: &b.x_shift,
+            u: &b.u_shift,
+            res_base: &b.res_shift,
+            u_trial: &mut b.u_trial,
+            y: &mut b.direction,
             h,
-            offset_x,
-            offset_l,
-            dummies,
+            offset_x: &self.defect_x,
+            offset_l: &self.defect_l,
+            dummies: closed.then_some(&self.dummy_offsets[..]),
             kept,
-            responses,
+            responses: &mut self.responses,
             applied: 0,
             blocks: precondition.then_some(&mut *blocks),
         };
-        // Within what recovery left of the budget, GMRES goes on beyond kmax while its residual
-        // says the error after would exceed half the threshold (see `continuation_more`).
         let (kmax, tolerance) = (s.kmax, s.gmres_tolerance);
-        let start = error_recovered.unwrap_or(error_before);
-        let more = continuation_more(&s, recovery_evaluations, start);
-        let gmres_info = gmres.solve_within(&mut op, b_kept, delta_kept, tolerance, kmax, more)?;
-        let recovery_evaluations =
-            recovery_evaluations + gmres_info.iterations.saturating_sub(kmax);
+        let b_kept = &self.b_kept;
+        let info = b
+            .gmres
+            .solve_within(&mut op, b_kept, delta_kept, tolerance, kmax, more)?;
         if precondition {
             // The step is P⁻¹ times GMRES' solution (the expansion's responses are of P⁻¹·vⱼ).
             blocks.apply_inverse(delta_kept);
         }
-        for (d, ud) in delta_kept.iter_mut().zip(udot0.iter()) {
+        for (d, ud) in delta_kept.iter_mut().zip(self.udot0.iter()) {
             *d += *ud;
         }
-        // The expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ,
-        // from G(U̇₀) and the responses recorded for each Krylov vector vⱼ.
-        let coefficients = gmres.coefficients();
-        let (x_rate, x_base) = (&mut xs_dot[nx..], &base.x[nx..]);
+        let coefficients = b.gmres.coefficients();
+        let (base, responses) = (&self.base, &self.responses);
+        let (x_rate, x_base) = (&mut self.xs_dot[nx..], &base.x[nx..]);
+        let xs = &self.xs[nx..];
         expand(
             x_rate,
-            &xs[nx..],
+            xs,
             x_base,
             |j| &responses.get(j).x[nx..],
             coefficients,
             h,
         );
-        let (l_rate, l_base) = (&mut ls_dot[nx..], &base.l[nx..]);
+        let (l_rate, l_base) = (&mut self.ls_dot[nx..], &base.l[nx..]);
+        let ls = &self.ls[nx..];
         expand(
             l_rate,
-            &ls[nx..],
+            ls,
             l_base,
             |j| &responses.get(j).l[nx..],
             coefficients,
             h,
         );
+        let delta = &mut b.direction;
         delta.fill(0.0);
+        let rows = closed.then(|| nlp.stage_layout(ocp).kept_rows(kept, true));
         match rows {
             Some(rows) => scatter_add_blocks(rows, delta_kept, 1.0, delta),
             None => scatter_add(kept, delta_kept, 1.0, delta),
         }
         if closed {
             // The stored values, gathered from U, then their rates, scattered into it.
-            let (stored, rates) = dummy_rates.split_at_mut(dummy_slots.len());
-            gather(dummy_slots, u, stored);
-            expand(
-                rates,
-                stored,
-                &base.d,
-                |j| &responses.get(j).d,
-                coefficients,
-                h,
-            );
-            for (&r, &slot) in rates.iter().zip(dummy_slots.iter()) {
+            let slots = &self.dummy_slots;
+            let (stored, rates) = self.dummy_rates.split_at_mut(slots.len());
+            gather(slots, u, stored);
+            let d = |j| &responses.get(j).d[..];
+            expand(rates, stored, &base.d, d, coefficients, h);
+            for (&r, &slot) in rates.iter().zip(slots.iter()) {
                 delta[slot] = r;
             }
         }
-        if [&delta[..], &xs_dot[..], &ls_dot[..]]
+        if [&delta[..], &self.xs_dot[..], &self.ls_dot[..]]
             .iter()
             .any(|v| first_non_finite(v).is_some())
         {
             return Err(Error::NonFiniteDirection);
         }
-        // The candidate U, X and Λ, committed only if the error after (when measured) succeeds:
-        // the full step (its dummy inputs kept positive, see `keep_dummies_positive`), halved
-        // (fraction to the boundary) until the stored trajectory with the new inputs stays
-        // inside every barrier's domain; when no fraction down to MIN_STEP does, the update
-        // runs relaxed (below).
-        keep_dummies_positive(&nlp.stage_layout(ocp), u, delta, s.sampling_time);
-        let candidate = Candidate {
-            u,
-            delta,
-            xs,
-            xs_dot,
-            ls,
-            ls_dot,
-            x,
-            layout,
-            closed,
-        };
-        let mut left = None;
-        let step = fraction_to_boundary(|step| {
-            candidate.build(step * s.sampling_time, u_trial, xs_new, ls_new);
-            if !nlp.has_barriers() {
-                return Ok(true);
-            }
-            let outside = nlp.outside(ocp, t_next, dtau_next, xs_new, u_trial)?;
-            let inside = outside.is_none();
-            if left.is_none() {
-                left = outside;
-            }
-            Ok(inside)
-        })?;
-        // No fraction keeps the stored trajectory inside: rather than keep the solution as it
-        // was (and the next update, from the same point, the same), the update runs again with
-        // the barriers relaxed (see `solver::relaxing`). Kept, the solution froze: the
-        // barrier-bounded hexacopter after a roll-rate impulse held its hover thrusts while its
-        // roll left the bound.
-        if step == 0.0 {
-            if let Some(e) = left {
-                return Err(e);
+        Ok(info)
+    }
+
+    /// U + dt·U̇ (dummy inputs kept at |s| ≥ S_MIN where they are in closed form), X + dt·Ẋ with
+    /// x₀ the measured state, Λ + dt·Λ̇, for dt the fraction of the sampling time.
+    fn build(&mut self, fraction: f64, x: &[f64]) {
+        let dt = fraction * self.core.settings.sampling_time;
+        let b = &mut self.buffers;
+        let u = &mut b.u_trial;
+        advance(&self.core.u, &b.direction, dt, u);
+        // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
+        // (the defect this leaves decays like any other).
+        let layout = self.core.nlp.layout;
+        let closed = self.dummies == Dummies::ClosedForm;
+        for i in (0..layout.stages).filter(|_| closed) {
+            for v in &mut u[layout.dummy(i)] {
+                if v.abs() < S_MIN {
+                    *v = S_MIN.copysign(*v);
+                }
             }
         }
-        // The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
-        let mut error_estimate = if step == 1.0 {
-            let f = kept.iter().map(|&i| res[i]);
-            let rest = || {
-                let solved: f64 = kept.iter().map(|&i| res[i] * res[i]).sum();
-                math::sqrt((start * start - solved).max(0.0))
-            };
-            estimated_error(s.zeta(), s.sampling_time, gmres, f, rest, b_kept)
-        } else {
-            None
+        advance(&self.xs, &self.xs_dot, dt, &mut self.xs_new);
+        advance(&self.ls, &self.ls_dot, dt, &mut self.ls_new);
+        self.xs_new[..x.len()].copy_from_slice(x);
+    }
+
+    /// The stored trajectory of the candidate.
+    fn outside(&mut self, times: &Times) -> Result<Option<Error>, Error> {
+        let Core { ocp, nlp, .. } = &mut self.core;
+        let (t, dtau) = (times.t_next, times.dtau_next);
+        nlp.outside(ocp, t, dtau, &self.xs_new, &self.buffers.u_trial)
+    }
+
+    /// The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
+    fn estimate(&mut self, start: f64) -> Option<f64> {
+        let s = &self.core.settings;
+        let b = &mut self.buffers;
+        let (kept, res) = (&self.kept, &b.res);
+        let f = kept.iter().map(|&i| res[i]);
+        let rest = || {
+            let solved: f64 = kept.iter().map(|&i| res[i] * res[i]).sum();
+            math::sqrt((start * start - solved).max(0.0))
         };
-        advance(x, xdot, s.sampling_time, x_shift);
-        // The shorter steps below are not taken with exact log barriers (see `Recovery`); an
-        // update that runs relaxed has none.
-        let guard = !nlp.has_barriers();
-        // The error after of the candidate built for `fraction` (or of the one built last).
-        let mut error_at = |fraction: Option<f64>| {
-            if let Some(f) = fraction {
-                candidate.build(f * s.sampling_time, u_trial, xs_new, ls_new);
-            }
-            let at = Point {
-                t: t_next,
-                dtau: dtau_next,
-                x: x_shift,
-                u: u_trial,
-                xs: xs_new,
-                ls: ls_new,
-            };
-            pinned_error(ocp, nlp, &at, res_shift, defect_x, defect_l)
+        let b_kept = &mut self.b_kept;
+        estimated_error(s.zeta(), s.sampling_time, &b.gmres, f, rest, b_kept)
+    }
+
+    /// The pinned error of the candidate at the predicted next state.
+    fn error_after(&mut self, times: &Times) -> Result<f64, Error> {
+        let Core { ocp, nlp, .. } = &mut self.core;
+        let b = &mut self.buffers;
+        let at = Point {
+            t: times.t_next,
+            dtau: times.dtau_next,
+            x: &b.x_shift,
+            u: &b.u_trial,
+            xs: &self.xs_new,
+            ls: &self.ls_new,
         };
-        let mut error_after = if s.measure_error_after {
-            Some(error_at(None)?)
-        } else {
-            None
-        };
-        // A step that made the error worse, with a recovery budget left: shorter ones.
-        let mut step = step;
-        let mut recovery_evaluations = recovery_evaluations;
-        let guarded = error_after.filter(|_| guard);
-        let shorter = shorter_step(step, guarded, start, &s, recovery_evaluations, |f| {
-            error_at(Some(f)).ok()
-        });
-        if let Some((fraction, error, spent)) = shorter {
-            candidate.build(fraction * s.sampling_time, u_trial, xs_new, ls_new);
-            if fraction != step {
-                error_estimate = None;
-            }
-            (step, error_after) = (fraction, Some(error));
-            recovery_evaluations += spent;
-        }
-        u.copy_from_slice(u_trial);
-        // The rate U moved at: the direction times the fraction of it taken.
-        for (ud, d) in udot.iter_mut().zip(delta.iter()) {
-            *ud = step * d;
-        }
-        core::mem::swap(xs, xs_new);
-        core::mem::swap(ls, ls_new);
-        Ok(UpdateInfo {
-            error_before,
-            error_after,
-            error_stepped: None,
-            error_estimate,
-            gmres: gmres_info,
-            step,
-            recovery_evaluations,
-            error_recovered,
-            state_fraction: None,
-            parameter_fraction: None,
-            relaxed: false,
-            recovery_undone: false,
-            // Measured by `relaxing`.
-            elapsed: Duration::ZERO,
-        })
+        let (defect_x, defect_l) = (&mut self.defect_x, &mut self.defect_l);
+        pinned_error(ocp, nlp, &at, &mut b.res_shift, defect_x, defect_l)
+    }
+
+    /// X and Λ become the candidate's.
+    fn commit(&mut self) {
+        core::mem::swap(&mut self.xs, &mut self.xs_new);
+        core::mem::swap(&mut self.ls, &mut self.ls_new);
     }
 }

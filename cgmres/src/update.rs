@@ -1,0 +1,263 @@
+//! The continuation update, written once for both shooting engines.
+//!
+//! [`step`] is one update with the barriers as they are (`solver::relaxing` runs it, again
+//! relaxed where it must, and weighs a recovered update against the plain one): the error
+//! before, bounded recovery, the rate prediction, the continuation operator's linearisation and
+//! GMRES on it, the candidate along the direction, cut to keep the dummies positive and halved
+//! to stay inside every barrier's domain, the error after, the shorter-step guard, the
+//! corrector, and the commit. What the two engines do differently (their unknowns, the
+//! operator's product, the expansion of the trajectories, the candidate, the optimality error)
+//! is behind [`Shooting`], which [`SingleShooting`](crate::SingleShooting) and
+//! [`MultipleShooting`](crate::MultipleShooting) implement.
+
+use alloc::vec::Vec;
+use core::time::Duration;
+
+use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Times};
+use crate::error::Error;
+use crate::gmres::MatrixFreeGmres;
+use crate::recovery::continuation_more;
+use crate::solver::Solver;
+use crate::status::{GmresInfo, UpdateInfo};
+use crate::vector::advance;
+
+/// The buffers an update works in, alike for both engines (each as long as U unless said).
+#[derive(Debug, Clone)]
+pub(crate) struct Buffers {
+    /// GMRES on the unknowns the continuation solves for, with its vectors.
+    pub(crate) gmres: MatrixFreeGmres,
+    /// GMRES on all of U, for the recovery's Newton directions (empty unless recovery is on).
+    pub(crate) recovery_gmres: MatrixFreeGmres,
+    /// F at the update's (t, x, U) (multiple shooting: F_U at its trajectories).
+    pub(crate) res: Vec<f64>,
+    /// U + h·U̇₀, where the continuation operator is linearised, and F there.
+    pub(crate) u_shift: Vec<f64>,
+    pub(crate) res_shift: Vec<f64>,
+    /// The continuation's right-hand side over all of U (recovery's −F and trial residuals).
+    pub(crate) b: Vec<f64>,
+    /// The update's direction U̇ over all of U (recovery's Newton directions).
+    pub(crate) direction: Vec<f64>,
+    /// The operator's trial point, then the candidate solution.
+    pub(crate) u_trial: Vec<f64>,
+    /// x + h·ẋ (NX), then the predicted next state x + Δt·ẋ.
+    pub(crate) x_shift: Vec<f64>,
+    /// ẋ, the measured state's predicted rate (NX).
+    pub(crate) xdot: Vec<f64>,
+}
+
+/// What recovery did at the start of an update.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Recovered {
+    /// The residual evaluations it spent.
+    pub(crate) evaluations: usize,
+    /// The error after it, where it ran.
+    pub(crate) error: Option<f64>,
+    /// Where it followed the state path, the fraction of the way to the measured state that the
+    /// update works at (see `path`).
+    pub(crate) fraction: Option<f64>,
+}
+
+/// What a corrector did after the step (see [`Shooting::correct`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Correction {
+    /// The residual evaluations it spent.
+    pub(crate) evaluations: usize,
+    /// The error after of the step before the corrector, and after the corrector, where it ran.
+    pub(crate) stepped: Option<(f64, f64)>,
+}
+
+/// What differs between the shooting engines in one update; [`step`] calls each method once,
+/// in this order (`build` and `error_after` as often as the step's fraction is tried).
+pub(crate) trait Shooting: Solver {
+    /// Whether an update that finds no step fraction inside every barrier's domain fails with
+    /// the first domain left (and runs again relaxed), rather than keeping the solution as it
+    /// was for the next update to decide.
+    const RELAX_WITHOUT_STEP: bool;
+    /// Whether the shorter-step guard also runs with exact log barriers.
+    const SHORTER_WITH_BARRIERS: bool;
+
+    /// The core and the update's buffers.
+    fn parts(&mut self) -> (&mut Core<Self::Problem>, &mut Buffers);
+
+    /// Readies the update's start at (t, Δτ, x) and returns its optimality error, F at it in
+    /// `res`.
+    fn error_before(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<f64, Error>;
+
+    /// Bounded recovery (see `Recovery`) from an error before of `error`, where it runs.
+    fn recover(&mut self, t: f64, dtau: f64, x: &[f64], error: f64) -> Result<Recovered, Error>;
+
+    /// The continuation operator's base point at (t + h, x + h·ẋ) (`x_shift`) and GMRES'
+    /// right-hand side.
+    fn linearise(&mut self, times: &Times) -> Result<(), Error>;
+
+    /// GMRES on the continuation operator, within `more` iterations beyond kmax (see
+    /// `continuation_more`), and the update's direction over all of U from its solution,
+    /// checked finite.
+    fn solve(&mut self, times: &Times, more: (usize, f64)) -> Result<GmresInfo, Error>;
+
+    /// Builds the candidate of the step fraction `fraction` along the direction into `u_trial`
+    /// (and the engine's trajectories), `x` the measured state.
+    fn build(&mut self, fraction: f64, x: &[f64]);
+
+    /// The first barrier's domain the candidate built last leaves at the next sample, if any.
+    fn outside(&mut self, times: &Times) -> Result<Option<Error>, Error>;
+
+    /// The continuation's linear model of the error after a full step that started at
+    /// `start` (see `continuation::estimated_error`).
+    fn estimate(&mut self, start: f64) -> Option<f64>;
+
+    /// The optimality error of the candidate built last at the next sample, F there in
+    /// `res_shift`.
+    fn error_after(&mut self, times: &Times) -> Result<f64, Error>;
+
+    /// A corrector for the candidate of an update at (t, x) (at the state path's `fraction`)
+    /// whose error after, `error`, is still above the recovery threshold, within what is left of
+    /// the budget after `spent` evaluations; `current` says whether `res_shift` holds F at the
+    /// candidate. It may change the candidate. None by default.
+    fn correct(
+        &mut self,
+        (_t, _x, _fraction): (f64, &[f64], Option<f64>),
+        _times: &Times,
+        (_error, _current): (f64, bool),
+        _spent: usize,
+    ) -> Result<Correction, Error> {
+        Ok(Correction::default())
+    }
+
+    /// Takes the candidate as the solution (U is set by [`step`]); the engine's own part.
+    fn commit(&mut self) {}
+}
+
+/// One update of `solver` at (t, x) with the barriers as they are: U ← U + α·Δt·U̇ for the
+/// largest fraction α that keeps the prediction inside every barrier's domain (see
+/// [`UpdateInfo`]). On `Err` the solution is left as it was.
+pub(crate) fn step<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
+    let s = *solver.settings();
+    let (h, dt) = (s.fd_step, s.sampling_time);
+    let times = solver.core().times(t);
+    let error_before = solver.error_before(t, times.dtau, x)?;
+    let recovered = solver.recover(t, times.dtau, x, error_before)?;
+    let fraction = recovered.fraction;
+    // The input the update steps from (`current_input`), and the measured state's rate, at the
+    // path's point where recovery followed it.
+    {
+        let (core, b) = solver.parts();
+        core.keep_current();
+        let Core {
+            ocp,
+            nlp,
+            u,
+            udot,
+            predictor,
+            path,
+            ..
+        } = core;
+        let x = path.state(fraction, x);
+        predictor.rate(ocp, nlp, t, times.dtau, dt, x, u, udot, &mut b.xdot)?;
+        advance(x, &b.xdot, h, &mut b.x_shift);
+    }
+    solver.linearise(&times)?;
+    // Within what recovery left of the budget, GMRES goes on beyond kmax while its residual says
+    // the error after would exceed half the threshold (see `continuation_more`).
+    let start = recovered.error.unwrap_or(error_before);
+    let more = continuation_more(&s, recovered.evaluations, start);
+    let gmres = solver.solve(&times, more)?;
+    let mut evaluations = recovered.evaluations + gmres.iterations.saturating_sub(s.kmax);
+    {
+        let (core, b) = solver.parts();
+        // The predicted next state, where the new solution will be used.
+        let x = core.path.state(fraction, x);
+        advance(x, &b.xdot, dt, &mut b.x_shift);
+        // The new solution keeps its dummy inputs positive (see `keep_dummies_positive`).
+        let layout = core.nlp.stage_layout(&core.ocp);
+        keep_dummies_positive(&layout, &core.u, &mut b.direction, dt);
+    }
+    // The candidate's prediction stays inside every barrier's domain (see
+    // `fraction_to_boundary`).
+    let mut left = None;
+    let step = fraction_to_boundary(|fraction| {
+        solver.build(fraction, x);
+        if !solver.core().nlp.has_barriers() {
+            return Ok(true);
+        }
+        let outside = solver.outside(&times)?;
+        let inside = outside.is_none();
+        if left.is_none() {
+            left = outside;
+        }
+        Ok(inside)
+    })?;
+    if S::RELAX_WITHOUT_STEP && step == 0.0 {
+        if let Some(e) = left {
+            return Err(e);
+        }
+    }
+    let mut error_estimate = if step == 1.0 {
+        solver.estimate(start)
+    } else {
+        None
+    };
+    let mut error_after = if s.measure_error_after {
+        Some(solver.error_after(&times)?)
+    } else {
+        None
+    };
+    // A step that made the error worse, with a recovery budget left: shorter ones.
+    let mut step = step;
+    let guard = S::SHORTER_WITH_BARRIERS || !solver.core().nlp.has_barriers();
+    let guarded = error_after.filter(|_| guard);
+    let shorter = shorter_step(step, guarded, start, &s, evaluations, |fraction| {
+        solver.build(fraction, x);
+        solver.error_after(&times).ok()
+    });
+    // Whether `res_shift` holds F at the candidate (the shorter steps evaluated others).
+    let current = shorter.is_none();
+    if let Some((fraction, error, spent)) = shorter {
+        solver.build(fraction, x);
+        if fraction != step {
+            error_estimate = None;
+        }
+        (step, error_after) = (fraction, Some(error));
+        evaluations += spent;
+    }
+    // The rate U moved at: the direction times the fraction of it taken.
+    {
+        let (core, b) = solver.parts();
+        for (ud, d) in core.udot.iter_mut().zip(b.direction.iter()) {
+            *ud = step * d;
+        }
+    }
+    // The corrector: an error after still above the threshold gets what is left of the budget.
+    let mut error_stepped = None;
+    if let Some(e) = error_after.filter(|e| *e > s.recovery.threshold) {
+        let at = (t, x, fraction);
+        let correction = solver.correct(at, &times, (e, current), evaluations)?;
+        evaluations += correction.evaluations;
+        if let Some((stepped, corrected)) = correction.stepped {
+            error_stepped = Some(stepped);
+            error_estimate = None;
+            error_after = Some(corrected);
+        }
+    }
+    {
+        let (core, b) = solver.parts();
+        core.u.copy_from_slice(&b.u_trial);
+    }
+    solver.commit();
+    Ok(UpdateInfo {
+        error_before,
+        error_after,
+        error_stepped,
+        error_estimate,
+        gmres,
+        step,
+        recovery_evaluations: evaluations,
+        error_recovered: recovered.error,
+        state_fraction: fraction,
+        parameter_fraction: None,
+        relaxed: false,
+        recovery_undone: false,
+        // Measured by `relaxing`.
+        elapsed: Duration::ZERO,
+    })
+}
