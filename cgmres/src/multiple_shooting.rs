@@ -435,7 +435,24 @@ impl<O: Ocp> MultipleShooting<O> {
         let (spent, _) = recover(ocp, nlp, work, &mut at, u, res, start, h, budget);
         // The solution is now made for x.
         path.settle(None, x);
-        // X and Λ simulated at x, and F_U pinned there.
+        self.pin_recovered(t, dtau, x, error, spent)
+    }
+
+    /// After recovery's Newton steps (`spent` evaluations) from the pinned error `error`: X and
+    /// Λ simulated at x (one evaluation), their defects zero and F_U pinned there (one more).
+    /// Recovery lowered single shooting's residual; multiple shooting's own, with the defects,
+    /// may not have fallen: a jump of the measured state sits in the first defect, which the
+    /// continuation takes away, while Newton at the jumped state can go far (the pushed
+    /// cart-pole: 1.0 before, 160–500 after). Then the start is put back, and F_U and the
+    /// defects pinned there again (one more evaluation).
+    fn pin_recovered(
+        &mut self,
+        t: f64,
+        dtau: f64,
+        x: &[f64],
+        error: f64,
+        spent: usize,
+    ) -> Result<(usize, Option<f64>), Error> {
         let Self {
             core,
             buffers,
@@ -462,11 +479,6 @@ impl<O: Ocp> MultipleShooting<O> {
             ls,
         };
         let after = pinned_error(ocp, nlp, &at, res, defect_x, defect_l)?;
-        // Recovery lowered single shooting's residual; multiple shooting's own, with the
-        // defects, may not have fallen: a jump of the measured state sits in the first defect,
-        // which the continuation takes away, while Newton at the jumped state can go far (the
-        // pushed cart-pole: 1.0 before, 160–500 after). Then the start is put back, and F_U and
-        // the defects pinned there again (one more evaluation).
         if after.is_nan() || after > error {
             self.exchange_start();
             self.core.start.clear();
@@ -474,6 +486,58 @@ impl<O: Ocp> MultipleShooting<O> {
             return Ok((spent + 4, None));
         }
         Ok((spent + 3, Some(after)))
+    }
+}
+
+impl<O: Ocp> MultipleShooting<O> {
+    /// The expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along U̇ = U̇₀ + Σⱼ yⱼ·vⱼ, from
+    /// G(U̇₀) and the responses recorded for each Krylov vector vⱼ (GMRES' coefficients yⱼ), and
+    /// the direction over all of U from GMRES' on the kept unknowns.
+    fn expand_direction(&mut self) {
+        let Core { ocp, nlp, u, .. } = &self.core;
+        let (nx, h) = (ocp.dims().nx, self.core.settings.fd_step);
+        let closed = self.dummies == Dummies::ClosedForm;
+        let b = &mut self.buffers;
+        let coefficients = b.gmres.coefficients();
+        let (base, responses) = (&self.base, &self.responses);
+        let (x_rate, x_base) = (&mut self.xs_dot[nx..], &base.x[nx..]);
+        let xs = &self.xs[nx..];
+        expand(
+            x_rate,
+            xs,
+            x_base,
+            |j| &responses.get(j).x[nx..],
+            coefficients,
+            h,
+        );
+        let (l_rate, l_base) = (&mut self.ls_dot[nx..], &base.l[nx..]);
+        let ls = &self.ls[nx..];
+        expand(
+            l_rate,
+            ls,
+            l_base,
+            |j| &responses.get(j).l[nx..],
+            coefficients,
+            h,
+        );
+        let (kept, delta_kept) = (&self.kept[..], &self.delta_kept);
+        let delta = &mut b.direction;
+        delta.fill(0.0);
+        match closed.then(|| nlp.stage_layout(ocp).kept_rows(kept, true)) {
+            Some(rows) => scatter_add_blocks(rows, delta_kept, 1.0, delta),
+            None => scatter_add(kept, delta_kept, 1.0, delta),
+        }
+        if closed {
+            // The stored values, gathered from U, then their rates, scattered into it.
+            let slots = &self.dummy_slots;
+            let (stored, rates) = self.dummy_rates.split_at_mut(slots.len());
+            gather(slots, u, stored);
+            let d = |j| &responses.get(j).d[..];
+            expand(rates, stored, &base.d, d, coefficients, h);
+            for (&r, &slot) in rates.iter().zip(slots.iter()) {
+                delta[slot] = r;
+            }
+        }
     }
 }
 
@@ -789,19 +853,14 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
     }
 
     /// GMRES on the condensed operator (A·P⁻¹ where the dummy rows are preconditioned unknowns,
-    /// see `precondition`), and the expansion: Ẋ, Λ̇ (and the closed-form dummies' rates) along
-    /// U̇ = U̇₀ + Σⱼ yⱼ·vⱼ, from G(U̇₀) and the responses recorded for each Krylov vector vⱼ.
+    /// see `precondition`), then the direction and the trajectories' rates by the expansion
+    /// (`expand_direction`).
     fn solve(&mut self, times: &Times, more: (usize, f64)) -> Result<GmresInfo, Error> {
         let s = self.core.settings;
         let h = s.fd_step;
-        let nx = self.core.ocp.dims().nx;
         let closed = self.dummies == Dummies::ClosedForm;
         let Core {
-            ocp,
-            nlp,
-            u,
-            blocks,
-            ..
+            ocp, nlp, blocks, ..
         } = &mut self.core;
         let b = &mut self.buffers;
         let kept: &[usize] = &self.kept;
@@ -839,50 +898,9 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
         for (d, ud) in delta_kept.iter_mut().zip(self.udot0.iter()) {
             *d += *ud;
         }
-        let coefficients = b.gmres.coefficients();
-        let (base, responses) = (&self.base, &self.responses);
-        let (x_rate, x_base) = (&mut self.xs_dot[nx..], &base.x[nx..]);
-        let xs = &self.xs[nx..];
-        expand(
-            x_rate,
-            xs,
-            x_base,
-            |j| &responses.get(j).x[nx..],
-            coefficients,
-            h,
-        );
-        let (l_rate, l_base) = (&mut self.ls_dot[nx..], &base.l[nx..]);
-        let ls = &self.ls[nx..];
-        expand(
-            l_rate,
-            ls,
-            l_base,
-            |j| &responses.get(j).l[nx..],
-            coefficients,
-            h,
-        );
-        let delta = &mut b.direction;
-        delta.fill(0.0);
-        let rows = closed.then(|| nlp.stage_layout(ocp).kept_rows(kept, true));
-        match rows {
-            Some(rows) => scatter_add_blocks(rows, delta_kept, 1.0, delta),
-            None => scatter_add(kept, delta_kept, 1.0, delta),
-        }
-        if closed {
-            // The stored values, gathered from U, then their rates, scattered into it.
-            let slots = &self.dummy_slots;
-            let (stored, rates) = self.dummy_rates.split_at_mut(slots.len());
-            gather(slots, u, stored);
-            let d = |j| &responses.get(j).d[..];
-            expand(rates, stored, &base.d, d, coefficients, h);
-            for (&r, &slot) in rates.iter().zip(slots.iter()) {
-                delta[slot] = r;
-            }
-        }
-        if [&delta[..], &self.xs_dot[..], &self.ls_dot[..]]
-            .iter()
-            .any(|v| first_non_finite(v).is_some())
-        {
+        self.expand_direction();
+        let directions = [&self.buffers.direction, &self.xs_dot, &self.ls_dot];
+        if directions.iter().any(|v| first_non_finite(v).is_some()) {
             return Err(Error::NonFiniteDirection);
         }
         Ok(info)

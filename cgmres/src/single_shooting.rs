@@ -290,15 +290,55 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
         Ok(norm(&b.res_shift))
     }
 
-    /// Newton at the next sample's (t, x), where the new solution will be used; where the plant
-    /// holds the updated input, the state it is used at moves with each trial's first inputs.
+    /// Newton at the next sample's (t, x), where the new solution will be used (see
+    /// `newton_at_next`).
     fn correct(
         &mut self,
-        (t, x, fraction): (f64, &[f64], Option<f64>),
+        at: (f64, &[f64], Option<f64>),
         times: &Times,
         (stepped_error, current): (f64, bool),
         spent: usize,
     ) -> Result<Correction, Error> {
+        let left = self
+            .core
+            .settings
+            .recovery_evaluations()
+            .saturating_sub(spent);
+        // F at the candidate, where the shorter steps' last evaluation was not of it (the
+        // corrector is optional: a failing evaluation leaves the step as it is).
+        let (fresh, left, evaluations) = if current {
+            (true, left, 0)
+        } else if left > 2 {
+            (self.error_after(times).is_ok(), left - 1, 1)
+        } else {
+            (false, left, 0)
+        };
+        if !fresh || left < 2 {
+            return Ok(Correction {
+                evaluations,
+                stepped: None,
+            });
+        }
+        let (n, corrected) = self.newton_at_next(at, times, stepped_error, left)?;
+        Ok(Correction {
+            evaluations: evaluations + n,
+            stepped: (n > 0).then_some((stepped_error, corrected)),
+        })
+    }
+}
+
+impl<O: Ocp> SingleShooting<O> {
+    /// The corrector's Newton steps on the candidate at the next sample, from F there
+    /// (`res_shift`, norm `stepped_error`), within `left` evaluations; where the plant holds the
+    /// updated input, the state it is used at moves with each trial's first inputs. Returns the
+    /// evaluations spent and the error after.
+    fn newton_at_next(
+        &mut self,
+        (t, x, fraction): (f64, &[f64], Option<f64>),
+        times: &Times,
+        stepped_error: f64,
+        left: usize,
+    ) -> Result<(usize, f64), Error> {
         let Core {
             ocp,
             settings: s,
@@ -311,32 +351,6 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
         let b = &mut self.buffers;
         let (t_next, dtau_next) = (times.t_next, times.dtau_next);
         let dtau = times.dtau;
-        let mut evaluations = 0;
-        let left = s.recovery_evaluations().saturating_sub(spent);
-        // F at the candidate, where the shorter steps' last evaluation was not of it.
-        let (fresh, left) = if current {
-            (true, left)
-        } else if left > 2 {
-            // (The corrector is optional: a failing evaluation leaves the step as it is.)
-            let at = nlp.residual(
-                ocp,
-                t_next,
-                dtau_next,
-                &b.x_shift,
-                &b.u_trial,
-                &mut b.res_shift,
-            );
-            evaluations += 1;
-            (at.is_ok(), left - 1)
-        } else {
-            (false, left)
-        };
-        if !fresh || left < 2 {
-            return Ok(Correction {
-                evaluations,
-                stepped: None,
-            });
-        }
         let work = Work {
             gmres: &mut b.recovery_gmres,
             b: &mut b.b,
@@ -384,7 +398,6 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
             s.fd_step,
             budget,
         );
-        evaluations += n;
         if updated {
             if corrected < stepped_error {
                 // The prediction for the corrected solution's first input.
@@ -395,9 +408,6 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
                 b.x_shift.copy_from_slice(&self.x_stepped);
             }
         }
-        Ok(Correction {
-            evaluations,
-            stepped: (n > 0).then_some((stepped_error, corrected)),
-        })
+        Ok((n, corrected))
     }
 }

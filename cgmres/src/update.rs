@@ -133,125 +133,48 @@ pub(crate) trait Shooting: Solver {
 /// [`UpdateInfo`]). On `Err` the solution is left as it was.
 pub(crate) fn step<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
     let s = *solver.settings();
-    let (h, dt) = (s.fd_step, s.sampling_time);
     let times = solver.core().times(t);
     let error_before = solver.error_before(t, times.dtau, x)?;
     let recovered = solver.recover(t, times.dtau, x, error_before)?;
     let fraction = recovered.fraction;
-    // The input the update steps from (`current_input`), and the measured state's rate, at the
-    // path's point where recovery followed it.
-    {
-        let (core, b) = solver.parts();
-        core.keep_current();
-        let Core {
-            ocp,
-            nlp,
-            u,
-            udot,
-            predictor,
-            path,
-            ..
-        } = core;
-        let x = path.state(fraction, x);
-        predictor.rate(ocp, nlp, t, times.dtau, dt, x, u, udot, &mut b.xdot)?;
-        advance(x, &b.xdot, h, &mut b.x_shift);
-    }
+    predict_rate(solver, t, &times, x, fraction)?;
     solver.linearise(&times)?;
     // Within what recovery left of the budget, GMRES goes on beyond kmax while its residual says
     // the error after would exceed half the threshold (see `continuation_more`).
     let start = recovered.error.unwrap_or(error_before);
     let more = continuation_more(&s, recovered.evaluations, start);
     let gmres = solver.solve(&times, more)?;
-    let mut evaluations = recovered.evaluations + gmres.iterations.saturating_sub(s.kmax);
-    {
-        let (core, b) = solver.parts();
-        // The predicted next state, where the new solution will be used.
-        let x = core.path.state(fraction, x);
-        advance(x, &b.xdot, dt, &mut b.x_shift);
-        // The new solution keeps its dummy inputs positive (see `keep_dummies_positive`).
-        let layout = core.nlp.stage_layout(&core.ocp);
-        keep_dummies_positive(&layout, &core.u, &mut b.direction, dt);
-    }
-    // The candidate's prediction stays inside every barrier's domain (see
-    // `fraction_to_boundary`).
-    let mut left = None;
-    let step = fraction_to_boundary(|fraction| {
-        solver.build(fraction, x);
-        if !solver.core().nlp.has_barriers() {
-            return Ok(true);
-        }
-        let outside = solver.outside(&times)?;
-        let inside = outside.is_none();
-        if left.is_none() {
-            left = outside;
-        }
-        Ok(inside)
-    })?;
-    if S::RELAX_WITHOUT_STEP && step == 0.0 {
-        if let Some(e) = left {
-            return Err(e);
-        }
-    }
-    let mut error_estimate = if step == 1.0 {
-        solver.estimate(start)
-    } else {
-        None
-    };
-    let mut error_after = if s.measure_error_after {
-        Some(solver.error_after(&times)?)
-    } else {
-        None
-    };
-    // A step that made the error worse, with a recovery budget left: shorter ones.
-    let mut step = step;
-    let guard = S::SHORTER_WITH_BARRIERS || !solver.core().nlp.has_barriers();
-    let guarded = error_after.filter(|_| guard);
-    let shorter = shorter_step(step, guarded, start, &s, evaluations, |fraction| {
-        solver.build(fraction, x);
-        solver.error_after(&times).ok()
-    });
-    // Whether `res_shift` holds F at the candidate (the shorter steps evaluated others).
-    let current = shorter.is_none();
-    if let Some((fraction, error, spent)) = shorter {
-        solver.build(fraction, x);
-        if fraction != step {
-            error_estimate = None;
-        }
-        (step, error_after) = (fraction, Some(error));
-        evaluations += spent;
-    }
+    let spent = recovered.evaluations + gmres.iterations.saturating_sub(s.kmax);
+    let step = fraction_inside(solver, &times, x, fraction)?;
+    let mut taken = judge(solver, &times, x, step, start, spent)?;
     // The rate U moved at: the direction times the fraction of it taken.
-    {
-        let (core, b) = solver.parts();
-        for (ud, d) in core.udot.iter_mut().zip(b.direction.iter()) {
-            *ud = step * d;
-        }
+    let (core, b) = solver.parts();
+    for (ud, d) in core.udot.iter_mut().zip(b.direction.iter()) {
+        *ud = taken.step * d;
     }
     // The corrector: an error after still above the threshold gets what is left of the budget.
     let mut error_stepped = None;
-    if let Some(e) = error_after.filter(|e| *e > s.recovery.threshold) {
+    if let Some(e) = taken.error_after.filter(|e| *e > s.recovery.threshold) {
         let at = (t, x, fraction);
-        let correction = solver.correct(at, &times, (e, current), evaluations)?;
-        evaluations += correction.evaluations;
-        if let Some((stepped, corrected)) = correction.stepped {
+        let c = solver.correct(at, &times, (e, taken.current), taken.evaluations)?;
+        taken.evaluations += c.evaluations;
+        if let Some((stepped, corrected)) = c.stepped {
             error_stepped = Some(stepped);
-            error_estimate = None;
-            error_after = Some(corrected);
+            taken.error_estimate = None;
+            taken.error_after = Some(corrected);
         }
     }
-    {
-        let (core, b) = solver.parts();
-        core.u.copy_from_slice(&b.u_trial);
-    }
+    let (core, b) = solver.parts();
+    core.u.copy_from_slice(&b.u_trial);
     solver.commit();
     Ok(UpdateInfo {
         error_before,
-        error_after,
+        error_after: taken.error_after,
         error_stepped,
-        error_estimate,
+        error_estimate: taken.error_estimate,
         gmres,
-        step,
-        recovery_evaluations: evaluations,
+        step: taken.step,
+        recovery_evaluations: taken.evaluations,
         error_recovered: recovered.error,
         state_fraction: fraction,
         parameter_fraction: None,
@@ -260,4 +183,130 @@ pub(crate) fn step<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<Upd
         // Measured by `relaxing`.
         elapsed: Duration::ZERO,
     })
+}
+
+/// Keeps the input the update steps from (`current_input`), and predicts the measured state's
+/// rate ẋ (at the state path's point at `fraction` where recovery followed it) and
+/// `x_shift` = x + h·ẋ.
+fn predict_rate<S: Shooting>(
+    solver: &mut S,
+    t: f64,
+    times: &Times,
+    x: &[f64],
+    fraction: Option<f64>,
+) -> Result<(), Error> {
+    let (core, b) = solver.parts();
+    core.keep_current();
+    let Core {
+        ocp,
+        settings,
+        nlp,
+        u,
+        udot,
+        predictor,
+        path,
+        ..
+    } = core;
+    let (h, dt) = (settings.fd_step, settings.sampling_time);
+    let x = path.state(fraction, x);
+    predictor.rate(ocp, nlp, t, times.dtau, dt, x, u, udot, &mut b.xdot)?;
+    advance(x, &b.xdot, h, &mut b.x_shift);
+    Ok(())
+}
+
+/// The step fraction to take along the direction: `x_shift` becomes the predicted next state,
+/// where the new solution will be used; the direction keeps the dummy inputs positive (see
+/// `keep_dummies_positive`), and the fraction is halved from 1 until the candidate's
+/// prediction stays inside every barrier's domain (see `fraction_to_boundary`), its candidate
+/// built. Where none does, 0, or the first domain left for an engine that then runs relaxed.
+fn fraction_inside<S: Shooting>(
+    solver: &mut S,
+    times: &Times,
+    x: &[f64],
+    fraction: Option<f64>,
+) -> Result<f64, Error> {
+    let (core, b) = solver.parts();
+    let dt = core.settings.sampling_time;
+    let predicted = core.path.state(fraction, x);
+    advance(predicted, &b.xdot, dt, &mut b.x_shift);
+    let layout = core.nlp.stage_layout(&core.ocp);
+    keep_dummies_positive(&layout, &core.u, &mut b.direction, dt);
+    let mut left = None;
+    let step = fraction_to_boundary(|fraction| {
+        solver.build(fraction, x);
+        if !solver.core().nlp.has_barriers() {
+            return Ok(true);
+        }
+        let outside = solver.outside(times)?;
+        let inside = outside.is_none();
+        if left.is_none() {
+            left = outside;
+        }
+        Ok(inside)
+    })?;
+    match left {
+        Some(e) if S::RELAX_WITHOUT_STEP && step == 0.0 => Err(e),
+        _ => Ok(step),
+    }
+}
+
+/// The step an update takes and what is known of its error after.
+struct Taken {
+    /// The fraction of the direction taken.
+    step: f64,
+    /// The linear model's estimate of the error after (a full step's only).
+    error_estimate: Option<f64>,
+    /// The error after, where measured.
+    error_after: Option<f64>,
+    /// Whether `res_shift` holds F at the candidate.
+    current: bool,
+    /// The recovery evaluations spent so far.
+    evaluations: usize,
+}
+
+/// The error after of the candidate of fraction `step` (estimated for a full step, measured
+/// where the settings say), and the shorter-step guard (see `shorter_step`): where the step made
+/// the error worse than `start` and the budget has evaluations left after the `spent` ones,
+/// shorter fractions, the best of them built.
+fn judge<S: Shooting>(
+    solver: &mut S,
+    times: &Times,
+    x: &[f64],
+    step: f64,
+    start: f64,
+    spent: usize,
+) -> Result<Taken, Error> {
+    let s = *solver.settings();
+    let mut taken = Taken {
+        step,
+        error_estimate: if step == 1.0 {
+            solver.estimate(start)
+        } else {
+            None
+        },
+        error_after: if s.measure_error_after {
+            Some(solver.error_after(times)?)
+        } else {
+            None
+        },
+        current: true,
+        evaluations: spent,
+    };
+    let guard = S::SHORTER_WITH_BARRIERS || !solver.core().nlp.has_barriers();
+    let guarded = taken.error_after.filter(|_| guard);
+    let shorter = shorter_step(step, guarded, start, &s, spent, |fraction| {
+        solver.build(fraction, x);
+        solver.error_after(times).ok()
+    });
+    if let Some((fraction, error, used)) = shorter {
+        solver.build(fraction, x);
+        if fraction != step {
+            taken.error_estimate = None;
+        }
+        (taken.step, taken.error_after) = (fraction, Some(error));
+        taken.evaluations += used;
+        // (The shorter steps evaluated others.)
+        taken.current = false;
+    }
+    Ok(taken)
 }
