@@ -75,23 +75,80 @@ avx_kernel! {
     }
 }
 
-/// `A·v = (F(t_s, x_s, U_s + h·v) − F(t_s, x_s, U_s))/h` at the shifted time, state and
-/// solution `U_s` (given as `u`, with its residual as `res_base`).
-pub(crate) struct ForwardDifference<'a, O: Ocp> {
-    pub(crate) ocp: &'a O,
-    pub(crate) nlp: &'a mut Nlp,
+/// Re-predicts the state a residual is taken at from a trial's inputs: `(nlp, u, x)` writes
+/// into `x` the state the plant reaches holding `u`'s first inputs.
+pub(crate) type Predict<'a> = &'a mut dyn FnMut(&mut Nlp, &[f64], &mut [f64]) -> Result<(), Error>;
+
+/// Where F is evaluated: at the time and stage length (t, Δτ) and the state `x`, or, with
+/// `predict`, at the state it writes into its buffer from each trial's first inputs (the
+/// corrector at the next sample, where the plant's state depends on the input it is given).
+pub(crate) struct At<'a> {
     pub(crate) t: f64,
     pub(crate) dtau: f64,
     pub(crate) x: &'a [f64],
+    pub(crate) predict: Option<(Predict<'a>, &'a mut [f64])>,
+}
+
+impl<'a> At<'a> {
+    /// At (t, Δτ, x).
+    pub(crate) fn fixed(t: f64, dtau: f64, x: &'a [f64]) -> Self {
+        At {
+            t,
+            dtau,
+            x,
+            predict: None,
+        }
+    }
+
+    /// The state of the last evaluation.
+    pub(crate) fn state(&self) -> &[f64] {
+        match &self.predict {
+            Some((_, x)) => x,
+            None => self.x,
+        }
+    }
+
+    /// The state for `u`: predicted from its first inputs where `predict` says so.
+    fn state_for(&mut self, nlp: &mut Nlp, u: &[f64]) -> Result<&[f64], Error> {
+        match &mut self.predict {
+            Some((predict, x)) => {
+                predict(nlp, u, x)?;
+                Ok(x)
+            }
+            None => Ok(self.x),
+        }
+    }
+
+    /// F at `u` into `out`.
+    pub(crate) fn residual<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        nlp: &mut Nlp,
+        u: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        let (t, dtau) = (self.t, self.dtau);
+        let x = self.state_for(nlp, u)?;
+        nlp.residual(ocp, t, dtau, x, u, out)
+    }
+}
+
+/// The forward-difference operator `A·v = (F(U + h·v) − F(U))/h` of F at `at` (U given as `u`,
+/// F(U) as `res_base`), or `A·P⁻¹·v` with the dummy rows' right preconditioner P where `blocks`
+/// is given: the continuation's at the shifted point (t + h, x + h·ẋ, U + h·U̇₀), and Newton's
+/// at a fixed one in recovery, the corrector and the initialisers.
+pub(crate) struct ForwardDifference<'a, 'b, O: Ocp> {
+    pub(crate) ocp: &'a O,
+    pub(crate) nlp: &'a mut Nlp,
+    pub(crate) at: &'a mut At<'b>,
     pub(crate) u: &'a [f64],
     pub(crate) res_base: &'a [f64],
     pub(crate) u_trial: &'a mut [f64],
     pub(crate) h: f64,
-    /// The dummy rows' right preconditioner, if any: A·P⁻¹·v.
     pub(crate) blocks: Option<&'a mut crate::precondition::DummyBlocks>,
 }
 
-impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
+impl<O: Ocp> LinearOperator for ForwardDifference<'_, '_, O> {
     fn dim(&self) -> usize {
         self.u.len()
     }
@@ -102,11 +159,13 @@ impl<O: Ocp> LinearOperator for ForwardDifference<'_, O> {
         } else {
             advance(self.u, v, self.h, self.u_trial);
         }
+        let (t, dtau) = (self.at.t, self.at.dtau);
+        let x = self.at.state_for(self.nlp, self.u_trial)?;
         self.nlp.difference_quotient(
             self.ocp,
-            self.t,
-            self.dtau,
-            self.x,
+            t,
+            dtau,
+            x,
             self.u_trial,
             &mut Trajectory::Simulated,
             self.res_base,

@@ -6,10 +6,11 @@ use alloc::{vec, vec::Vec};
 use faer::{linalg::solvers::Solve, Mat};
 
 use crate::clock::{Clock, Stopwatch};
+use crate::continuation::{At, ForwardDifference};
 use crate::core::Core;
 use crate::discretisation;
 use crate::error::{check_len, Error};
-use crate::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::gmres::MatrixFreeGmres;
 use crate::inequality::Role;
 use crate::inequality::{consistent_dummy, consistent_multiplier};
 use crate::nlp::{Nlp, Trajectory};
@@ -27,45 +28,16 @@ enum Direction {
     Dense,
 }
 
-/// The problem at one fixed (t, x, Δτ), as Newton sees it.
+/// The problem at one fixed point, as Newton sees it.
 struct Fixed<'a, O: Ocp> {
     ocp: &'a O,
     nlp: &'a mut Nlp,
-    t: f64,
-    dtau: f64,
-    x: &'a [f64],
+    at: At<'a>,
 }
 
 impl<O: Ocp> Fixed<'_, O> {
     fn residual(&mut self, u: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        self.nlp
-            .residual(self.ocp, self.t, self.dtau, self.x, u, out)
-    }
-}
-
-/// `v ↦ (F(U + h·v) − F(U)) / h` at a fixed point.
-struct Jacobian<'a, 'b, O: Ocp> {
-    fixed: &'a mut Fixed<'b, O>,
-    u: &'a [f64],
-    f: &'a [f64],
-    trial: &'a mut [f64],
-    h: f64,
-}
-
-impl<O: Ocp> LinearOperator for Jacobian<'_, '_, O> {
-    fn dim(&self) -> usize {
-        self.u.len()
-    }
-    fn apply(&mut self, v: &[f64], y: &mut [f64]) -> Result<(), Error> {
-        let scale = self.h * self.u.iter().map(|x| x.abs()).fold(1.0, f64::max);
-        for ((t, u), v) in self.trial.iter_mut().zip(self.u).zip(v) {
-            *t = u + scale * v;
-        }
-        self.fixed.residual(self.trial, y)?;
-        for (yi, fi) in y.iter_mut().zip(self.f) {
-            *yi = (*yi - fi) / scale;
-        }
-        Ok(())
+        self.at.residual(self.ocp, self.nlp, u, out)
     }
 }
 
@@ -83,12 +55,17 @@ fn direction<O: Ocp>(
     let neg_f: Vec<f64> = f.iter().map(|v| -v).collect();
     match how {
         Direction::Gmres(gmres) => {
-            let mut jac = Jacobian {
-                fixed,
+            // The step scales with U, which an initialiser's guess does not bound.
+            let h = s.fd_step * u.iter().map(|x| x.abs()).fold(1.0, f64::max);
+            let mut jac = ForwardDifference {
+                ocp: fixed.ocp,
+                nlp: &mut *fixed.nlp,
+                at: &mut fixed.at,
                 u,
-                f,
-                trial: &mut trial,
-                h: s.fd_step,
+                res_base: f,
+                u_trial: &mut trial,
+                h,
+                blocks: None,
             };
             gmres.solve(&mut jac, &neg_f, dir, 0.0)?;
         }
@@ -200,11 +177,12 @@ fn consistent_guess<O: Ocp>(
     if layout.nd + layout.nf == 0 {
         return Ok(());
     }
+    let (t, dtau) = (fixed.at.t, fixed.at.dtau);
     fixed.nlp.forward(
         fixed.ocp,
-        fixed.t,
-        fixed.dtau,
-        fixed.x,
+        t,
+        dtau,
+        fixed.at.x,
         u,
         &mut Trajectory::Simulated,
     )?;
@@ -212,7 +190,7 @@ fn consistent_guess<O: Ocp>(
     let mut z = vec![0.0; fixed.ocp.dims().ni];
     let mut w = vec![0.0; fixed.ocp.dims().nw];
     for i in 0..layout.stages {
-        let ti = fixed.t + i as f64 * fixed.dtau;
+        let ti = t + i as f64 * dtau;
         fixed.ocp.signals(ti, &mut w);
         let xi = &fixed.nlp.states()[i * nx..(i + 1) * nx];
         fixed.ocp.inequalities(ti, xi, u_guess, &w, &mut z);
@@ -331,9 +309,7 @@ impl<O: Ocp> Core<O> {
         let mut fixed = Fixed {
             ocp: &self.ocp,
             nlp: &mut self.nlp,
-            t: t0,
-            dtau,
-            x: x0,
+            at: At::fixed(t0, dtau, x0),
         };
         consistent_guess(&mut fixed, u_guess, &mut u)?;
         let info = newton(&mut fixed, &mut u, &mut how, s, self.clock)?;
@@ -381,9 +357,7 @@ impl<O: Ocp> Core<O> {
         let mut fixed = Fixed {
             ocp: &self.ocp,
             nlp: &mut one,
-            t: t0,
-            dtau: 0.0,
-            x: x0,
+            at: At::fixed(t0, 0.0, x0),
         };
         consistent_guess(&mut fixed, u_guess, &mut u)?;
         let mut how = zero_horizon_direction(u.len());
@@ -412,9 +386,7 @@ impl<O: Ocp> Core<O> {
         let mut fixed = Fixed {
             ocp: &self.ocp,
             nlp: &mut self.nlp,
-            t,
-            dtau,
-            x,
+            at: At::fixed(t, dtau, x),
         };
         let info = newton(&mut fixed, &mut u, &mut Direction::Dense, s, self.clock)?;
         Ok(self.finish(x, &u, info))

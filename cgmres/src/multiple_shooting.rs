@@ -30,7 +30,7 @@
 
 use alloc::{vec, vec::Vec};
 
-use crate::continuation::{estimated_error, rhs};
+use crate::continuation::{estimated_error, rhs, At};
 use crate::core::{Core, Start, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::{LinearOperator, MatrixFreeGmres};
@@ -39,7 +39,7 @@ use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
-use crate::recovery::{continuation_reserve, recover, recovers, recovery_gmres, At, Work, ENOUGH};
+use crate::recovery::{continuation_reserve, recover, recovers, recovery_gmres, Work, ENOUGH};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::{GmresInfo, UpdateInfo};
@@ -354,24 +354,20 @@ impl<O: Ocp> MultipleShooting<O> {
         Ok(())
     }
 
-    /// F_U at the stored trajectories into `f`, their defects into `defect_x`, `defect_l`; the full norm.
+    /// The pinned error of U and the stored trajectories at (t, Δτ, x): F_U into `res`, the
+    /// defects into `defect_x`, `defect_l`.
     fn pinned(&mut self, t: f64, dtau: f64, x: &[f64]) -> Result<f64, Error> {
         let c = &mut self.core;
-        let at = Point {
-            t,
-            dtau,
-            x,
-            u: &c.u,
-            xs: &self.xs,
-            ls: &self.ls,
-        };
+        let at = At::fixed(t, dtau, x);
+        let stored = (&c.u[..], &self.xs[..], &self.ls[..]);
+        let defects = (&mut self.defect_x[..], &mut self.defect_l[..]);
         pinned_error(
             &c.ocp,
             &mut c.nlp,
             &at,
+            stored,
             &mut self.buffers.res,
-            &mut self.defect_x,
-            &mut self.defect_l,
+            defects,
         )
     }
 }
@@ -424,12 +420,7 @@ impl<O: Ocp> MultipleShooting<O> {
             d: &mut b.direction,
             trial: &mut b.u_trial,
         };
-        let mut at = At {
-            t,
-            dtau,
-            x,
-            predict: None,
-        };
+        let mut at = At::fixed(t, dtau, x);
         let start = norm(res);
         let budget = (evaluations, ENOUGH * r.threshold, usize::MAX, 0.0);
         let (spent, _) = recover(ocp, nlp, work, &mut at, u, res, start, h, budget);
@@ -470,15 +461,9 @@ impl<O: Ocp> MultipleShooting<O> {
         *trajectories = false;
         simulate(ocp, nlp, (t, dtau, x), u, res, xs, ls, (xs_dot, ls_dot))?;
         *trajectories = true;
-        let at = Point {
-            t,
-            dtau,
-            x,
-            u,
-            xs,
-            ls,
-        };
-        let after = pinned_error(ocp, nlp, &at, res, defect_x, defect_l)?;
+        let at = At::fixed(t, dtau, x);
+        let stored = (&u[..], &xs[..], &ls[..]);
+        let after = pinned_error(ocp, nlp, &at, stored, res, (defect_x, defect_l))?;
         if after.is_nan() || after > error {
             self.exchange_start();
             self.core.start.clear();
@@ -603,34 +588,23 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     }
 }
 
-/// Where a pinned evaluation is taken: time, stage length, measured state, U and the stored
-/// trajectories.
-struct Point<'a> {
-    t: f64,
-    dtau: f64,
-    x: &'a [f64],
-    u: &'a [f64],
-    xs: &'a [f64],
-    ls: &'a [f64],
-}
-
-/// F_U at `at`'s trajectories into `f` and their defects into `defect_x`, `defect_l`; returns the full
-/// optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²).
+/// F_U of U at `at` along the stored trajectories X, Λ into `res`, and their defects into
+/// `defect_x`, `defect_l`; returns the full optimality error √(‖F_U‖² + ‖dx‖² + ‖dλ‖²).
 fn pinned_error<O: Ocp>(
     ocp: &O,
     nlp: &mut Nlp,
-    at: &Point<'_>,
+    at: &At<'_>,
+    (u, xs, ls): (&[f64], &[f64], &[f64]),
     res: &mut [f64],
-    defect_x: &mut [f64],
-    defect_l: &mut [f64],
+    (defect_x, defect_l): (&mut [f64], &mut [f64]),
 ) -> Result<f64, Error> {
     let mut traj = Trajectory::Pinned {
-        xs: at.xs,
-        ls: at.ls,
+        xs,
+        ls,
         x_defect: &mut *defect_x,
         l_defect: &mut *defect_l,
     };
-    nlp.evaluate(ocp, at.t, at.dtau, at.x, at.u, &mut traj, res)?;
+    nlp.evaluate(ocp, at.t, at.dtau, at.x, u, &mut traj, res)?;
     let nx = ocp.dims().nx;
     let sq = |v: &[f64]| dot(v, v);
     Ok(math::sqrt(
@@ -954,16 +928,10 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
     fn error_after(&mut self, times: &Times) -> Result<f64, Error> {
         let Core { ocp, nlp, .. } = &mut self.core;
         let b = &mut self.buffers;
-        let at = Point {
-            t: times.t_next,
-            dtau: times.dtau_next,
-            x: &b.x_shift,
-            u: &b.u_trial,
-            xs: &self.xs_new,
-            ls: &self.ls_new,
-        };
-        let (defect_x, defect_l) = (&mut self.defect_x, &mut self.defect_l);
-        pinned_error(ocp, nlp, &at, &mut b.res_shift, defect_x, defect_l)
+        let at = At::fixed(times.t_next, times.dtau_next, &b.x_shift);
+        let candidate = (&b.u_trial[..], &self.xs_new[..], &self.ls_new[..]);
+        let defects = (&mut self.defect_x[..], &mut self.defect_l[..]);
+        pinned_error(ocp, nlp, &at, candidate, &mut b.res_shift, defects)
     }
 
     /// X and Λ become the candidate's.

@@ -1,15 +1,15 @@
 //! Bounded recovery: Newton–GMRES steps at a fixed (t, x) on the single-shooting residual, within
 //! a budget of residual evaluations, for an update whose starting point has lost track.
 
+use crate::continuation::{At, ForwardDifference};
 use crate::core::keep_dummies_positive;
 use crate::error::Error;
-use crate::gmres::LinearOperator;
 use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
 use crate::path::StatePath;
 use crate::settings::Settings;
-use crate::vector::{advance, norm, quotient};
+use crate::vector::{advance, norm};
 
 /// The recovery's GMRES for `dim` unknowns: `krylov` iterations, or none when recovery is off.
 pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres {
@@ -75,76 +75,6 @@ const FOLLOWS: usize = 3;
 /// the continuation's extension and the shorter-step guard can use.
 pub(crate) const ENOUGH: f64 = 0.5;
 
-/// Re-predicts the state a residual is taken at from a trial's inputs: `(nlp, u, x)` writes
-/// into `x` the state the plant reaches holding `u`'s first inputs.
-pub(crate) type Predict<'a> = &'a mut dyn FnMut(&mut Nlp, &[f64], &mut [f64]) -> Result<(), Error>;
-
-/// Where recovery takes the residual: at (t, Δτ) and the state `x`, or, with `predict`, at the
-/// state it writes into its buffer from each trial's first inputs (the corrector at the next
-/// sample, where the plant's state depends on the input it is given).
-pub(crate) struct At<'a> {
-    pub(crate) t: f64,
-    pub(crate) dtau: f64,
-    pub(crate) x: &'a [f64],
-    pub(crate) predict: Option<(Predict<'a>, &'a mut [f64])>,
-}
-
-impl At<'_> {
-    /// The state of the last evaluation.
-    fn state(&self) -> &[f64] {
-        match &self.predict {
-            Some((_, x)) => x,
-            None => self.x,
-        }
-    }
-
-    /// F at `u` into `out`.
-    fn residual<O: Ocp>(
-        &mut self,
-        ocp: &O,
-        nlp: &mut Nlp,
-        u: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), Error> {
-        let (t, dtau) = (self.t, self.dtau);
-        match &mut self.predict {
-            Some((predict, x)) => {
-                predict(nlp, u, x)?;
-                nlp.residual(ocp, t, dtau, x, u, out)
-            }
-            None => nlp.residual(ocp, t, dtau, self.x, u, out),
-        }
-    }
-}
-
-/// `A·v = (F(U + h·v) − F(U))/h` with F taken where `at` says (the same quotients as the
-/// continuation's [`ForwardDifference`](crate::continuation::ForwardDifference) at a fixed
-/// point).
-struct Difference<'a, 'b, O: Ocp> {
-    ocp: &'a O,
-    nlp: &'a mut Nlp,
-    at: &'a mut At<'b>,
-    u: &'a [f64],
-    res_base: &'a [f64],
-    u_trial: &'a mut [f64],
-    h: f64,
-}
-
-impl<O: Ocp> LinearOperator for Difference<'_, '_, O> {
-    fn dim(&self) -> usize {
-        self.u.len()
-    }
-
-    fn apply(&mut self, v: &[f64], y: &mut [f64]) -> Result<(), Error> {
-        advance(self.u, v, self.h, self.u_trial);
-        self.at.residual(self.ocp, self.nlp, self.u_trial, y)?;
-        match quotient(y, self.res_base, self.h) {
-            Some(_) => Err(Error::NonFiniteDirection),
-            None => Ok(()),
-        }
-    }
-}
-
 /// A Newton direction's GMRES stops once the linear model's residual is at most this fraction
 /// of the goal ‖F‖ ≤ `enough`.
 pub(crate) const FORCING: f64 = 0.5;
@@ -203,7 +133,7 @@ pub(crate) fn recover<O: Ocp>(
         for (bi, ri) in w.b.iter_mut().zip(res.iter()) {
             *bi = -ri;
         }
-        let mut op = Difference {
+        let mut op = ForwardDifference {
             ocp,
             nlp: &mut *nlp,
             at: &mut *at,
@@ -211,6 +141,7 @@ pub(crate) fn recover<O: Ocp>(
             res_base: res,
             u_trial: &mut *w.trial,
             h,
+            blocks: None,
         };
         let solved = w
             .gmres
@@ -275,12 +206,7 @@ pub(crate) fn recover_along<O: Ocp>(
                 d: &mut *d,
                 trial: &mut *trial,
             };
-            let mut at = At {
-                t,
-                dtau,
-                x: at,
-                predict: None,
-            };
+            let mut at = At::fixed(t, dtau, at);
             recover(
                 ocp,
                 nlp,

@@ -3,15 +3,14 @@
 
 use alloc::{vec, vec::Vec};
 
-use crate::continuation::{estimated_error, rhs, ForwardDifference};
+use crate::continuation::{estimated_error, rhs, At, ForwardDifference};
 use crate::core::{Core, Times};
 use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
 use crate::recovery::{
-    continuation_reserve, recover, recover_along, recovers, recovery_gmres, At, Work, ENOUGH,
-    FORCING,
+    continuation_reserve, recover, recover_along, recovers, recovery_gmres, Work, ENOUGH, FORCING,
 };
 use crate::settings::{HeldInput, Settings};
 use crate::solver::{relaxing, Solver};
@@ -235,9 +234,7 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
         let mut op = ForwardDifference {
             ocp,
             nlp,
-            t: ts,
-            dtau: dtau_s,
-            x: &b.x_shift,
+            at: &mut At::fixed(ts, dtau_s, &b.x_shift),
             u: &b.u_shift,
             res_base: &b.res_shift,
             u_trial: &mut b.u_trial,
@@ -380,12 +377,7 @@ impl<O: Ocp> SingleShooting<O> {
                 predict: Some((&mut predict, &mut b.x_shift)),
             }
         } else {
-            At {
-                t: t_next,
-                dtau: dtau_next,
-                x: &b.x_shift,
-                predict: None,
-            }
+            At::fixed(t_next, dtau_next, &b.x_shift)
         };
         let (n, corrected) = recover(
             ocp,
