@@ -432,6 +432,66 @@ impl<O: Ocp> Core<O> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::settings::Recovery;
+
+    #[test]
+    fn the_step_is_halved_until_its_candidate_is_inside_and_else_none_is_taken() {
+        let mut tried = Vec::new();
+        let step = fraction_to_boundary(|a| {
+            tried.push(a);
+            Ok(a <= 0.3)
+        });
+        assert_eq!(step.unwrap(), 0.25);
+        assert_eq!(tried, [1.0, 0.5, 0.25]);
+        // Nothing down to MIN_STEP is inside: the candidate of 0 (the solution as it was) is
+        // built last.
+        tried.clear();
+        let step = fraction_to_boundary(|a| {
+            tried.push(a);
+            Ok(false)
+        });
+        assert_eq!(step.unwrap(), 0.0);
+        assert_eq!(tried.last(), Some(&0.0));
+        assert!(tried[tried.len() - 2] < MIN_STEP);
+        // A failing evaluation ends it with its error.
+        let failed = fraction_to_boundary(|_| Err(Error::NonFiniteDirection));
+        assert!(matches!(failed, Err(Error::NonFiniteDirection)));
+    }
+
+    #[test]
+    fn a_step_that_made_the_error_worse_is_cut_by_quarters_within_the_budget() {
+        let s = Settings {
+            recovery: Recovery::ON,
+            ..Settings::default()
+        };
+        // The error after grows with the fraction: 40·α from a start of 1. A quarter gives 10,
+        // a sixteenth 2.5, a sixty-fourth 0.625 (within twice the start: it stops there).
+        let mut tried = Vec::new();
+        let cut = shorter_step(1.0, Some(40.0), 1.0, &s, 0, |a| {
+            tried.push(a);
+            Some(40.0 * a)
+        });
+        assert_eq!(cut, Some((1.0 / 64.0, 0.625, 3)));
+        assert_eq!(tried, [0.25, 1.0 / 16.0, 1.0 / 64.0]);
+        // Within twice the start, not measured, below the threshold, without recovery or its
+        // budget spent: the step stands.
+        let never = |_: f64| -> Option<f64> { unreachable!() };
+        assert_eq!(shorter_step(1.0, Some(1.5), 1.0, &s, 0, never), None);
+        assert_eq!(shorter_step(1.0, None, 1.0, &s, 0, never), None);
+        assert_eq!(shorter_step(1.0, Some(9e-4), 1e-5, &s, 0, never), None);
+        let off = Settings {
+            recovery: Recovery::OFF,
+            ..s
+        };
+        assert_eq!(shorter_step(1.0, Some(40.0), 1.0, &off, 0, never), None);
+        let spent = s.recovery_evaluations();
+        assert_eq!(shorter_step(1.0, Some(40.0), 1.0, &s, spent, never), None);
+        // One evaluation left: one quarter, kept where it is lower, else the full step stands.
+        let one = shorter_step(1.0, Some(40.0), 1.0, &s, spent - 1, |a| Some(40.0 * a));
+        assert_eq!(one, Some((0.25, 10.0, 1)));
+        let worse = shorter_step(1.0, Some(40.0), 1.0, &s, spent - 1, |_| Some(50.0));
+        assert_eq!(worse, Some((1.0, 40.0, 1)));
+    }
 
     #[test]
     fn a_step_through_zero_is_cut_to_keep_dummies_positive() {

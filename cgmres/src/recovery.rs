@@ -281,3 +281,40 @@ fn take_if_lower<O: Ocp>(
     }
     false
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_continuation_goes_beyond_kmax_only_near_the_solution_and_within_the_budget() {
+        let s = Settings {
+            kmax: 10,
+            ..Settings::default()
+        };
+        // Recovery::ON: 40 iterations in all, so 30 beyond kmax.
+        assert_eq!(continuation_reserve(&s), 30);
+        let (more, above) = continuation_more(&s, 0, 1e-2);
+        assert_eq!(more, 30);
+        assert_eq!(above, 0.5 * 1e-3 / s.sampling_time);
+        let budget = s.recovery_evaluations();
+        assert_eq!(budget, 16 * (10 + 2));
+        assert_eq!(continuation_more(&s, budget - 5, 1e-2).0, 5);
+        assert_eq!(continuation_more(&s, budget + 5, 1e-2).0, 0);
+        // Far from the solution (beyond FAR times the threshold), or at a NaN error: none.
+        assert_eq!(continuation_more(&s, 0, 2.0).0, 0);
+        assert_eq!(continuation_more(&s, 0, f64::NAN).0, 0);
+        // Without recovery, none, and nothing recovers.
+        let plain = Settings::plain();
+        assert_eq!(continuation_reserve(&plain), 0);
+        assert_eq!(continuation_more(&plain, 0, 1e-2).0, 0);
+        assert!(!recovers(&plain, 1e9));
+        assert!(recovers(&s, 2e-3));
+        assert!(!recovers(&s, 1e-3));
+        assert!(!recovers(&s, f64::NAN));
+        assert_eq!(
+            recovery_gmres(7, &plain).kmax(),
+            recovery_gmres(0, &plain).kmax()
+        );
+    }
+}

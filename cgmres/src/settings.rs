@@ -374,13 +374,10 @@ impl Recovery {
     /// [`Recovery::OFF`]), and no run is worse than with it off (`tests/stress.rs`).
     ///
     /// Its threshold is absolute: an update that starts or ends above 1e-3 spends, and a loop
-    /// that tracks above it by design spends at every update (the cart-pole swing-up at the
-    /// reference's settings: single shooting's median update 1.4 times the plain one, its
-    /// slowest 0.8 ms of the 1 ms sample, `cargo run --release --example cartpole --
-    /// --defaults`; BENCHMARKS.md). Its worst case is about 18 plain updates (17.8 on the
-    /// cart-pole, GMRES's own work on directions of 40 products included: `cargo bench --bench
-    /// update -- recovery`); where the sample cannot hold that, size the budget to it or raise
-    /// the threshold above the ‖F‖ the loop tracks at.
+    /// that tracks above it by design spends at every update. Its worst case is about 18 plain
+    /// updates, GMRES's own work on directions of 40 products included (BENCHMARKS.md has what
+    /// it costs on the standard problems); where the sample cannot hold that, size the budget
+    /// to it or raise the threshold above the ‖F‖ the loop tracks at.
     pub const ON: Recovery = Recovery {
         threshold: 1e-3,
         budget: Budget::Updates(16),

@@ -310,3 +310,98 @@ fn judge<S: Shooting>(
     }
     Ok(taken)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Horizon, InitSettings, MultipleShooting, Ocp, Settings, SingleShooting};
+
+    /// ẋ = x + u, L = ½(x² + u²), φ = ½x²: unstable without control, and linear-quadratic, so
+    /// that single shooting's unknowns and multiple shooting's condensed ones are the same
+    /// system.
+    struct Unstable;
+
+    impl Ocp for Unstable {
+        const NX: usize = 1;
+        const NU: usize = 1;
+        fn f(&self, _: f64, x: &[f64], u: &[f64], _: &[f64], xdot: &mut [f64]) {
+            xdot[0] = x[0] + u[0];
+        }
+        fn l_grad(&self, _: f64, x: &[f64], u: &[f64], _: &[f64], ox: &mut [f64], ou: &mut [f64]) {
+            ox[0] += x[0];
+            ou[0] += u[0];
+        }
+        fn phi_x(&self, _: f64, x: &[f64], _: &[f64], out: &mut [f64]) {
+            out[0] += x[0];
+        }
+        #[allow(clippy::too_many_arguments)]
+        fn f_vjp(
+            &self,
+            _: f64,
+            _: &[f64],
+            _: &[f64],
+            _: &[f64],
+            v: &[f64],
+            ox: &mut [f64],
+            ou: &mut [f64],
+        ) {
+            ox[0] += v[0];
+            ou[0] += v[0];
+        }
+    }
+
+    fn settings() -> Settings {
+        Settings {
+            sampling_time: 1e-3,
+            stages: 20,
+            horizon: Horizon::fixed(1.0),
+            kmax: 20,
+            ..Settings::plain()
+        }
+    }
+
+    /// One update from the exact solution at x = 1 to the measured state 0.99: the solution it
+    /// leaves, the error after, and U_new = U + Δt·U̇ with U̇ the direction it reports.
+    fn one_update<S: Solver>(mut solver: S) -> (Vec<f64>, UpdateInfo) {
+        solver
+            .init_dense_newton(0.0, &[1.0], &[0.0], &InitSettings::default())
+            .unwrap();
+        let before = solver.solution().to_vec();
+        let info = solver.update(0.0, &[0.99]).unwrap();
+        let dt = solver.settings().sampling_time;
+        for ((new, old), rate) in solver
+            .solution()
+            .iter()
+            .zip(&before)
+            .zip(solver.direction())
+        {
+            assert!(
+                (new - (old + dt * rate)).abs() <= 1e-15,
+                "{new} {old} {rate}"
+            );
+        }
+        (solver.solution().to_vec(), info)
+    }
+
+    /// Written once, the update takes the same step in both engines where their systems agree
+    /// (measured: identical here), the full step, and the error after small in both.
+    #[test]
+    fn both_engines_take_the_same_step_on_a_linear_quadratic_problem() {
+        let (ss, ss_info) = one_update(SingleShooting::new(Unstable, settings()).unwrap());
+        let (ms, ms_info) = one_update(MultipleShooting::new(Unstable, settings()).unwrap());
+        for info in [&ss_info, &ms_info] {
+            assert_eq!(info.step, 1.0);
+            assert_eq!(info.recovery_evaluations, 0);
+            assert!(
+                info.error_after.unwrap() < 1e-3 * info.error_before.max(1e-3),
+                "{info:?}"
+            );
+        }
+        let gap = ss
+            .iter()
+            .zip(&ms)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(gap < 1e-6, "single and multiple shooting differ by {gap:e}");
+    }
+}
