@@ -346,12 +346,12 @@ impl<O: Ocp> Core<O> {
         project(&self.ocp, &self.u, &mut self.projected[nu..]);
     }
 
-    /// Exchanges U, U̇, the solver's predicted next state `x_shift`, the projected inputs and the
+    /// Exchanges U, U̇, the solver's predicted next state `x_next`, the projected inputs and the
     /// solver's `rest` with what the update kept as its recovery began (see [`Start`]), in the
     /// order the solver kept them; false where nothing was kept.
     pub(crate) fn exchange_start<const N: usize>(
         &mut self,
-        x_shift: &mut [f64],
+        x_next: &mut [f64],
         rest: [&mut [f64]; N],
     ) -> bool {
         let Core {
@@ -361,7 +361,7 @@ impl<O: Ocp> Core<O> {
             start,
             ..
         } = self;
-        let shared = [&mut u[..], &mut udot[..], x_shift, &mut projected[..]];
+        let shared = [&mut u[..], &mut udot[..], x_next, &mut projected[..]];
         start.exchange(shared.into_iter().chain(rest))
     }
 

@@ -39,7 +39,7 @@ use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
-use crate::recovery::{continuation_reserve, recover, recovers, recovery_gmres, Work, ENOUGH};
+use crate::recovery::{continuation_reserve, recover, recovers, recovery_gmres, ENOUGH};
 use crate::settings::Settings;
 use crate::solver::{relaxing, Solver};
 use crate::status::{GmresInfo, UpdateInfo};
@@ -94,8 +94,8 @@ use crate::vector::{
 pub struct MultipleShooting<O: Ocp> {
     core: Core<O>,
     /// The update's buffers; `res` holds F_U at the update's (t, x, U, X, Λ), `res_shift`
-    /// G(U̇₀) at U + h·U̇₀, `gmres` works on the unknowns without the dummies where they are in
-    /// closed form.
+    /// G(U̇₀) at U + h·U̇₀, `gmres` works on the kept unknowns (without the dummies where they
+    /// are in closed form).
     buffers: Buffers,
     /// X, (N + 1)·NX: slot 0 holds x₀ of the last update.
     xs: Vec<f64>,
@@ -107,9 +107,15 @@ pub struct MultipleShooting<O: Ocp> {
     /// The candidate X and Λ of an update, swapped in when it succeeds.
     xs_new: Vec<f64>,
     ls_new: Vec<f64>,
-    /// The defects at the base point, then (1 − hζ) times them.
+    /// The defects of the last pinned evaluation (N + 1)·NX, slot 0 unused.
     defect_x: Vec<f64>,
     defect_l: Vec<f64>,
+    /// The offsets the defect recursions hold along G: (1 − hζ) times the defects at the
+    /// update's start.
+    offset_x: Vec<f64>,
+    offset_l: Vec<f64>,
+    /// F over all of U at the condensed operator's trial point (its kept rows are the product).
+    full: Vec<f64>,
     /// The dummies' row offsets (1 − hζ)·(2μs − r, ψ + s²), per stage `[e_s | e_ψ]`.
     dummy_offsets: Vec<f64>,
     /// Where each value of that per-stage `[s | μ]` order sits in U.
@@ -182,19 +188,18 @@ impl<O: Ocp> MultipleShooting<O> {
         let gmres = MatrixFreeGmres::new(dim, settings.kmax + reserve);
         let recovery_gmres = recovery_gmres(dim, &settings);
         let (b_kept, delta_kept, udot0) = (vec![0.0; dim], vec![0.0; dim], vec![0.0; dim]);
+        let (xs, ls) = (vec![0.0; n], vec![0.0; n]);
+        let (xs_dot, ls_dot) = (vec![0.0; n], vec![0.0; n]);
+        let (defect_x, defect_l) = (vec![0.0; n], vec![0.0; n]);
+        let buffers = Buffers::new(
+            (gmres, recovery_gmres),
+            (res, u_shift, res_shift),
+            (b, direction, u_trial),
+            (x_shift, xdot),
+            &settings,
+        );
         Ok(MultipleShooting {
-            buffers: Buffers {
-                gmres,
-                recovery_gmres,
-                res,
-                u_shift,
-                res_shift,
-                b,
-                direction,
-                u_trial,
-                x_shift,
-                xdot,
-            },
+            buffers,
             dummies: Dummies::Unknowns,
             kept,
             base,
@@ -208,12 +213,15 @@ impl<O: Ocp> MultipleShooting<O> {
             delta_kept,
             udot0,
             core,
-            xs: vec![0.0; n],
-            ls: vec![0.0; n],
-            xs_dot: vec![0.0; n],
-            ls_dot: vec![0.0; n],
-            defect_x: vec![0.0; n],
-            defect_l: vec![0.0; n],
+            xs,
+            ls,
+            xs_dot,
+            ls_dot,
+            defect_x,
+            defect_l,
+            offset_x: vec![0.0; n],
+            offset_l: vec![0.0; n],
+            full: vec![0.0; dim],
             trajectories: false,
         })
     }
@@ -408,18 +416,13 @@ impl<O: Ocp> MultipleShooting<O> {
         } = core;
         let (xs, ls, xs_dot, ls_dot) = (&self.xs, &self.ls, &self.xs_dot, &self.ls_dot);
         let b = buffers;
-        start.keep(&[u, udot, &b.x_shift, projected, xs, ls, xs_dot, ls_dot]);
+        start.keep(&[u, udot, &b.x_next, projected, xs, ls, xs_dot, ls_dot]);
         // A residual that fails here leaves everything as it was: nothing to recover from.
         let res = &mut b.res;
         if nlp.residual(ocp, t, dtau, x, u, res).is_err() {
             return Ok((1, Some(error)));
         }
-        let work = Work {
-            gmres: &mut b.recovery_gmres,
-            b: &mut b.b,
-            d: &mut b.direction,
-            trial: &mut b.u_trial,
-        };
+        let work = b.recovery.work();
         let mut at = At::fixed(t, dtau, x);
         let start = norm(res);
         let budget = (evaluations, ENOUGH * r.threshold, usize::MAX, 0.0);
@@ -545,11 +548,11 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     /// The stored states x₀..x_N (x₀ the state of the last update; empty before the first
     /// update or [`set_trajectories`](MultipleShooting::set_trajectories)).
     fn predicted_next_state(&self) -> &[f64] {
-        &self.buffers.x_shift
+        &self.buffers.x_next
     }
 
     fn anchor_prediction(&mut self) {
-        self.core.path.anchor_at(&self.buffers.x_shift);
+        self.core.path.anchor_at(&self.buffers.x_next);
     }
 
     fn exchange_start(&mut self) -> bool {
@@ -559,7 +562,7 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
             &mut self.xs_dot[..],
             &mut self.ls_dot[..],
         ];
-        let exchanged = self.core.exchange_start(&mut self.buffers.x_shift, rest);
+        let exchanged = self.core.exchange_start(&mut self.buffers.x_next, rest);
         // Both the start and a finished update hold trajectories.
         self.trajectories |= exchanged;
         exchanged
@@ -775,8 +778,10 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
         let s = self.core.settings;
         let h = s.fd_step;
         let decay = 1.0 - h * s.zeta();
-        scale(decay, &mut self.defect_x);
-        scale(decay, &mut self.defect_l);
+        self.offset_x.copy_from_slice(&self.defect_x);
+        self.offset_l.copy_from_slice(&self.defect_l);
+        scale(decay, &mut self.offset_x);
+        scale(decay, &mut self.offset_l);
         let closed = self.dummies == Dummies::ClosedForm;
         let b = &mut self.buffers;
         if closed {
@@ -789,8 +794,8 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
         } = &mut self.core;
         let kept: &[usize] = &self.kept;
         let mut traj = Trajectory::Offset {
-            x_offset: &self.defect_x,
-            l_offset: &self.defect_l,
+            x_offset: &self.offset_x,
+            l_offset: &self.offset_l,
             dummies: closed.then_some(&self.dummy_offsets[..]),
         };
         // With the closed-form dummies condensed out, the kept rows by their blocks (constants
@@ -850,10 +855,10 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
             u: &b.u_shift,
             res_base: &b.res_shift,
             u_trial: &mut b.u_trial,
-            y: &mut b.direction,
+            y: &mut self.full,
             h,
-            offset_x: &self.defect_x,
-            offset_l: &self.defect_l,
+            offset_x: &self.offset_x,
+            offset_l: &self.offset_l,
             dummies: closed.then_some(&self.dummy_offsets[..]),
             kept,
             responses: &mut self.responses,
@@ -885,7 +890,7 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
     fn build(&mut self, fraction: f64, x: &[f64]) {
         let dt = fraction * self.core.settings.sampling_time;
         let b = &mut self.buffers;
-        let u = &mut b.u_trial;
+        let u = &mut b.candidate;
         advance(&self.core.u, &b.direction, dt, u);
         // A dummy input through zero would make its closed form singular: keep |s| ≥ S_MIN
         // (the defect this leaves decays like any other).
@@ -907,7 +912,7 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
     fn outside(&mut self, times: &Times) -> Result<Option<Error>, Error> {
         let Core { ocp, nlp, .. } = &mut self.core;
         let (t, dtau) = (times.t_next, times.dtau_next);
-        nlp.outside(ocp, t, dtau, &self.xs_new, &self.buffers.u_trial)
+        nlp.outside(ocp, t, dtau, &self.xs_new, &self.buffers.candidate)
     }
 
     /// The defects and the closed-form rows decay exactly at ζ: the estimate's rest.
@@ -928,10 +933,10 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
     fn error_after(&mut self, times: &Times) -> Result<f64, Error> {
         let Core { ocp, nlp, .. } = &mut self.core;
         let b = &mut self.buffers;
-        let at = At::fixed(times.t_next, times.dtau_next, &b.x_shift);
-        let candidate = (&b.u_trial[..], &self.xs_new[..], &self.ls_new[..]);
+        let at = At::fixed(times.t_next, times.dtau_next, &b.x_next);
+        let candidate = (&b.candidate[..], &self.xs_new[..], &self.ls_new[..]);
         let defects = (&mut self.defect_x[..], &mut self.defect_l[..]);
-        pinned_error(ocp, nlp, &at, candidate, &mut b.res_shift, defects)
+        pinned_error(ocp, nlp, &at, candidate, &mut b.res_next, defects)
     }
 
     /// X and Λ become the candidate's.

@@ -10,6 +10,7 @@ use crate::ocp::Ocp;
 use crate::path::StatePath;
 use crate::settings::Settings;
 use crate::vector::{advance, norm};
+use alloc::{vec, vec::Vec};
 
 /// The recovery's GMRES for `dim` unknowns: `krylov` iterations, or none when recovery is off.
 pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres {
@@ -78,6 +79,43 @@ pub(crate) const ENOUGH: f64 = 0.5;
 /// A Newton direction's GMRES stops once the linear model's residual is at most this fraction
 /// of the goal ‖F‖ ≤ `enough`.
 pub(crate) const FORCING: f64 = 0.5;
+
+/// Recovery's GMRES and vectors, owned by a solver (empty unless recovery is on).
+#[derive(Debug, Clone)]
+pub(crate) struct Workspace {
+    gmres: MatrixFreeGmres,
+    b: Vec<f64>,
+    d: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl Workspace {
+    /// The vectors for `dim` unknowns beside `gmres` (made by [`recovery_gmres`]); none where
+    /// recovery is off.
+    pub(crate) fn new(gmres: MatrixFreeGmres, dim: usize, settings: &Settings) -> Self {
+        let n = if settings.recovery_evaluations() > 0 {
+            dim
+        } else {
+            0
+        };
+        Workspace {
+            gmres,
+            b: vec![0.0; n],
+            d: vec![0.0; n],
+            trial: vec![0.0; n],
+        }
+    }
+
+    /// The buffers lent to one recovery.
+    pub(crate) fn work(&mut self) -> Work<'_> {
+        Work {
+            gmres: &mut self.gmres,
+            b: &mut self.b,
+            d: &mut self.d,
+            trial: &mut self.trial,
+        }
+    }
+}
 
 /// The buffers one recovery uses (each as long as U), lent by the solver.
 pub(crate) struct Work<'a> {

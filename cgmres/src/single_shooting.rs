@@ -10,7 +10,7 @@ use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
 use crate::recovery::{
-    continuation_reserve, recover, recover_along, recovers, recovery_gmres, Work, ENOUGH, FORCING,
+    continuation_reserve, recover, recover_along, recovers, recovery_gmres, ENOUGH, FORCING,
 };
 use crate::settings::{HeldInput, Settings};
 use crate::solver::{relaxing, Solver};
@@ -33,7 +33,7 @@ use crate::vector::{advance, first_non_finite, norm};
 pub struct SingleShooting<O: Ocp> {
     core: Core<O>,
     buffers: Buffers,
-    /// The step's predicted next state, kept while the corrector's trials move `x_shift`.
+    /// The step's predicted next state, kept while the corrector's trials move `x_next`.
     x_stepped: Vec<f64>,
 }
 
@@ -50,20 +50,16 @@ impl<O: Ocp> SingleShooting<O> {
         let (res, u_shift, res_shift) = (v.clone(), v.clone(), v.clone());
         let (b, direction, u_trial) = (v.clone(), v.clone(), v);
         let (x_shift, x_stepped, xdot) = (vec![0.0; nx], vec![0.0; nx], vec![0.0; nx]);
+        let buffers = Buffers::new(
+            (gmres, recovery_gmres),
+            (res, u_shift, res_shift),
+            (b, direction, u_trial),
+            (x_shift, xdot),
+            &settings,
+        );
         Ok(SingleShooting {
             core,
-            buffers: Buffers {
-                gmres,
-                recovery_gmres,
-                res,
-                u_shift,
-                res_shift,
-                b,
-                direction,
-                u_trial,
-                x_shift,
-                xdot,
-            },
+            buffers,
             x_stepped,
         })
     }
@@ -109,15 +105,15 @@ impl<O: Ocp> Solver for SingleShooting<O> {
     }
 
     fn predicted_next_state(&self) -> &[f64] {
-        &self.buffers.x_shift
+        &self.buffers.x_next
     }
 
     fn anchor_prediction(&mut self) {
-        self.core.path.anchor_at(&self.buffers.x_shift);
+        self.core.path.anchor_at(&self.buffers.x_next);
     }
 
     fn exchange_start(&mut self) -> bool {
-        self.core.exchange_start(&mut self.buffers.x_shift, [])
+        self.core.exchange_start(&mut self.buffers.x_next, [])
     }
 
     fn predicted_states(&self) -> &[f64] {
@@ -171,13 +167,8 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
             return Ok(Recovered::default());
         }
         let b = &mut self.buffers;
-        start.keep(&[u, udot, &b.x_shift, projected]);
-        let work = Work {
-            gmres: &mut b.recovery_gmres,
-            b: &mut b.b,
-            d: &mut b.direction,
-            trial: &mut b.u_trial,
-        };
+        start.keep(&[u, udot, &b.x_next, projected]);
+        let work = b.recovery.work();
         let r = s.recovery;
         let budget = (s.recovery_evaluations(), ENOUGH * r.threshold, FORCING);
         let (evaluations, e, fraction) = recover_along(
@@ -261,7 +252,7 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
     fn build(&mut self, fraction: f64, _x: &[f64]) {
         let dt = self.core.settings.sampling_time;
         let b = &mut self.buffers;
-        advance(&self.core.u, &b.direction, fraction * dt, &mut b.u_trial);
+        advance(&self.core.u, &b.direction, fraction * dt, &mut b.candidate);
     }
 
     /// The candidate's prediction from the predicted next state.
@@ -269,7 +260,7 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
         let Core { ocp, nlp, .. } = &mut self.core;
         let b = &self.buffers;
         let (t, dtau) = (times.t_next, times.dtau_next);
-        nlp.barrier_violation(ocp, t, dtau, &b.x_shift, &b.u_trial)
+        nlp.barrier_violation(ocp, t, dtau, &b.x_next, &b.candidate)
     }
 
     fn estimate(&mut self, _start: f64) -> Option<f64> {
@@ -283,8 +274,8 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
         let Core { ocp, nlp, .. } = &mut self.core;
         let b = &mut self.buffers;
         let (t, dtau) = (times.t_next, times.dtau_next);
-        nlp.residual(ocp, t, dtau, &b.x_shift, &b.u_trial, &mut b.res_shift)?;
-        Ok(norm(&b.res_shift))
+        nlp.residual(ocp, t, dtau, &b.x_next, &b.candidate, &mut b.res_next)?;
+        Ok(norm(&b.res_next))
     }
 
     /// Newton at the next sample's (t, x), where the new solution will be used (see
@@ -326,7 +317,7 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
 
 impl<O: Ocp> SingleShooting<O> {
     /// The corrector's Newton steps on the candidate at the next sample, from F there
-    /// (`res_shift`, norm `stepped_error`), within `left` evaluations; where the plant holds the
+    /// (`res_next`, norm `stepped_error`), within `left` evaluations; where the plant holds the
     /// updated input, the state it is used at moves with each trial's first inputs. Returns the
     /// evaluations spent and the error after.
     fn newton_at_next(
@@ -348,12 +339,7 @@ impl<O: Ocp> SingleShooting<O> {
         let b = &mut self.buffers;
         let (t_next, dtau_next) = (times.t_next, times.dtau_next);
         let dtau = times.dtau;
-        let work = Work {
-            gmres: &mut b.recovery_gmres,
-            b: &mut b.b,
-            d: &mut b.direction,
-            trial: &mut b.u_shift,
-        };
+        let work = b.recovery.work();
         let budget = (left, ENOUGH * s.recovery.threshold, 1, FORCING);
         let dt = s.sampling_time;
         let updated = s.prediction.input == HeldInput::Updated;
@@ -365,27 +351,27 @@ impl<O: Ocp> SingleShooting<O> {
             Ok(())
         };
         // The prediction the step's error after was measured at, for a corrector that finds
-        // nothing lower (its trials move `x_shift`).
+        // nothing lower (its trials move `x_next`).
         if updated {
-            self.x_stepped.copy_from_slice(&b.x_shift);
+            self.x_stepped.copy_from_slice(&b.x_next);
         }
         let mut at = if updated {
             At {
                 t: t_next,
                 dtau: dtau_next,
                 x,
-                predict: Some((&mut predict, &mut b.x_shift)),
+                predict: Some((&mut predict, &mut b.x_next)),
             }
         } else {
-            At::fixed(t_next, dtau_next, &b.x_shift)
+            At::fixed(t_next, dtau_next, &b.x_next)
         };
         let (n, corrected) = recover(
             ocp,
             nlp,
             work,
             &mut at,
-            &mut b.u_trial,
-            &mut b.res_shift,
+            &mut b.candidate,
+            &mut b.res_next,
             stepped_error,
             s.fd_step,
             budget,
@@ -393,11 +379,11 @@ impl<O: Ocp> SingleShooting<O> {
         if updated {
             if corrected < stepped_error {
                 // The prediction for the corrected solution's first input.
-                let first = &b.u_trial[..ocp.dims().nu];
+                let first = &b.candidate[..ocp.dims().nu];
                 predictor.rate_holding(ocp, nlp, t, dtau, dt, x, first, &mut b.xdot)?;
-                advance(x, &b.xdot, dt, &mut b.x_shift);
+                advance(x, &b.xdot, dt, &mut b.x_next);
             } else {
-                b.x_shift.copy_from_slice(&self.x_stepped);
+                b.x_next.copy_from_slice(&self.x_stepped);
             }
         }
         Ok((n, corrected))

@@ -10,13 +10,14 @@
 //! is behind [`Shooting`], which [`SingleShooting`](crate::SingleShooting) and
 //! [`MultipleShooting`](crate::MultipleShooting) implement.
 
-use alloc::vec::Vec;
+use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::core::{fraction_to_boundary, keep_dummies_positive, shorter_step, Core, Times};
 use crate::error::Error;
 use crate::gmres::MatrixFreeGmres;
-use crate::recovery::continuation_more;
+use crate::recovery::{continuation_more, Workspace};
+use crate::settings::Settings;
 use crate::solver::Solver;
 use crate::status::{GmresInfo, UpdateInfo};
 use crate::vector::advance;
@@ -26,23 +27,59 @@ use crate::vector::advance;
 pub(crate) struct Buffers {
     /// GMRES on the unknowns the continuation solves for, with its vectors.
     pub(crate) gmres: MatrixFreeGmres,
-    /// GMRES on all of U, for the recovery's Newton directions (empty unless recovery is on).
-    pub(crate) recovery_gmres: MatrixFreeGmres,
     /// F at the update's (t, x, U) (multiple shooting: F_U at its trajectories).
     pub(crate) res: Vec<f64>,
     /// U + h·U̇₀, where the continuation operator is linearised, and F there.
     pub(crate) u_shift: Vec<f64>,
     pub(crate) res_shift: Vec<f64>,
-    /// The continuation's right-hand side over all of U (recovery's −F and trial residuals).
+    /// The continuation's right-hand side over all of U.
     pub(crate) b: Vec<f64>,
-    /// The update's direction U̇ over all of U (recovery's Newton directions).
+    /// The update's direction U̇ over all of U.
     pub(crate) direction: Vec<f64>,
-    /// The operator's trial point, then the candidate solution.
+    /// The continuation operator's trial point U + h·U̇₀ + h·v.
     pub(crate) u_trial: Vec<f64>,
-    /// x + h·ẋ (NX), then the predicted next state x + Δt·ẋ.
+    /// x + h·ẋ (NX), where the continuation operator is linearised.
     pub(crate) x_shift: Vec<f64>,
     /// ẋ, the measured state's predicted rate (NX).
     pub(crate) xdot: Vec<f64>,
+    /// The predicted next state x + Δt·ẋ (NX), where the new solution will be used.
+    pub(crate) x_next: Vec<f64>,
+    /// The candidate solution along the direction, and F at it at the next sample.
+    pub(crate) candidate: Vec<f64>,
+    pub(crate) res_next: Vec<f64>,
+    /// Recovery's and the corrector's GMRES and vectors.
+    pub(crate) recovery: Workspace,
+}
+
+impl Buffers {
+    /// The buffers for `dim` unknowns and NX = `nx` around the given GMRES workspaces
+    /// (allocated by the solver first, in its order: moving a buffer moves the hot path's heap
+    /// layout); the rest are allocated here, after the solver's own.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        (gmres, recovery_gmres): (MatrixFreeGmres, MatrixFreeGmres),
+        (res, u_shift, res_shift): (Vec<f64>, Vec<f64>, Vec<f64>),
+        (b, direction, u_trial): (Vec<f64>, Vec<f64>, Vec<f64>),
+        (x_shift, xdot): (Vec<f64>, Vec<f64>),
+        settings: &Settings,
+    ) -> Self {
+        let (dim, nx) = (res.len(), xdot.len());
+        Buffers {
+            gmres,
+            res,
+            u_shift,
+            res_shift,
+            b,
+            direction,
+            u_trial,
+            x_shift,
+            xdot,
+            x_next: vec![0.0; nx],
+            candidate: vec![0.0; dim],
+            res_next: vec![0.0; dim],
+            recovery: Workspace::new(recovery_gmres, dim, settings),
+        }
+    }
 }
 
 /// What recovery did at the start of an update.
@@ -95,7 +132,7 @@ pub(crate) trait Shooting: Solver {
     /// checked finite.
     fn solve(&mut self, times: &Times, more: (usize, f64)) -> Result<GmresInfo, Error>;
 
-    /// Builds the candidate of the step fraction `fraction` along the direction into `u_trial`
+    /// Builds the candidate of the step fraction `fraction` along the direction into `candidate`
     /// (and the engine's trajectories), `x` the measured state.
     fn build(&mut self, fraction: f64, x: &[f64]);
 
@@ -107,12 +144,12 @@ pub(crate) trait Shooting: Solver {
     fn estimate(&mut self, start: f64) -> Option<f64>;
 
     /// The optimality error of the candidate built last at the next sample, F there in
-    /// `res_shift`.
+    /// `res_next`.
     fn error_after(&mut self, times: &Times) -> Result<f64, Error>;
 
     /// A corrector for the candidate of an update at (t, x) (at the state path's `fraction`)
     /// whose error after, `error`, is still above the recovery threshold, within what is left of
-    /// the budget after `spent` evaluations; `current` says whether `res_shift` holds F at the
+    /// the budget after `spent` evaluations; `current` says whether `res_next` holds F at the
     /// candidate. It may change the candidate. None by default.
     fn correct(
         &mut self,
@@ -165,7 +202,7 @@ pub(crate) fn step<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<Upd
         }
     }
     let (core, b) = solver.parts();
-    core.u.copy_from_slice(&b.u_trial);
+    core.u.copy_from_slice(&b.candidate);
     solver.commit();
     Ok(UpdateInfo {
         error_before,
@@ -214,8 +251,8 @@ fn predict_rate<S: Shooting>(
     Ok(())
 }
 
-/// The step fraction to take along the direction: `x_shift` becomes the predicted next state,
-/// where the new solution will be used; the direction keeps the dummy inputs positive (see
+/// The step fraction to take along the direction: `x_next`, the predicted next state, where the
+/// new solution will be used; the direction keeps the dummy inputs positive (see
 /// `keep_dummies_positive`), and the fraction is halved from 1 until the candidate's
 /// prediction stays inside every barrier's domain (see `fraction_to_boundary`), its candidate
 /// built. Where none does, 0, or the first domain left for an engine that then runs relaxed.
@@ -228,7 +265,7 @@ fn fraction_inside<S: Shooting>(
     let (core, b) = solver.parts();
     let dt = core.settings.sampling_time;
     let predicted = core.path.state(fraction, x);
-    advance(predicted, &b.xdot, dt, &mut b.x_shift);
+    advance(predicted, &b.xdot, dt, &mut b.x_next);
     let layout = core.nlp.stage_layout(&core.ocp);
     keep_dummies_positive(&layout, &core.u, &mut b.direction, dt);
     let mut left = None;
@@ -258,7 +295,7 @@ struct Taken {
     error_estimate: Option<f64>,
     /// The error after, where measured.
     error_after: Option<f64>,
-    /// Whether `res_shift` holds F at the candidate.
+    /// Whether `res_next` holds F at the candidate.
     current: bool,
     /// The recovery evaluations spent so far.
     evaluations: usize,
