@@ -14,109 +14,8 @@ use crate::settings::Settings;
 use crate::status::SafetyInfo;
 use alloc::{vec, vec::Vec};
 
-/// The smallest step fraction an update tries (fraction to the boundary) before it takes none.
-pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
-
-/// Fraction to the boundary: `candidate(α)` builds an update's candidate for the step fraction
-/// α and says whether it stays inside every log barrier's domain. α is halved from 1 until it
-/// does; when no fraction down to [`MIN_STEP`] does, the candidate of α = 0 (the solution as it
-/// was) is built and 0 returned: single shooting keeps it, and the next update, at the measured
-/// state, decides (relaxing the barriers if it must, see `solver::relaxing`); multiple shooting
-/// runs the update relaxed at once. Returns the fraction taken.
-#[inline(always)]
-pub(crate) fn fraction_to_boundary(
-    mut candidate: impl FnMut(f64) -> Result<bool, Error>,
-) -> Result<f64, Error> {
-    let mut step = 1.0;
-    loop {
-        if candidate(step)? {
-            return Ok(step);
-        }
-        if step < MIN_STEP {
-            candidate(0.0)?;
-            return Ok(0.0);
-        }
-        step *= 0.5;
-    }
-}
-
-/// How much of a dummy input's (or its multiplier's) value one step may take away.
-const KEEP: f64 = 0.995;
-
-/// Keeps the dummy inputs and their multipliers positive along the step `scale·delta` from `u`:
-/// each component of `delta` that would take a positive s or μ of `layout` below
-/// (1 − 0.995) of its value (the interior-point rule) is cut to reach just that; the rest of
-/// the step is left as it is. A dummy input and its multiplier that cross zero (μ = r/(2s) at
-/// a solution) reach the mirror branch, s < 0 and μ < 0: roots of F where the bound attracts
-/// the input instead of holding it (on the cart-pole pushed past upright, the force stayed at
-/// its bound while the pole fell), which Newton does not leave. Returns how many components
-/// were cut; nothing without dummies. Inlined, so that a layout with the model's constants
-/// (`Nlp::stage_layout`) unrolls the stage loop.
-#[inline(always)]
-pub(crate) fn keep_dummies_positive(
-    layout: &Layout,
-    u: &[f64],
-    delta: &mut [f64],
-    scale: f64,
-) -> usize {
-    let mut cut = 0;
-    let (nd, width) = (layout.nd, layout.stage_dim());
-    if nd == 0 {
-        return cut;
-    }
-    let (s0, m0) = (layout.nu, layout.nu + nd + layout.nc);
-    let n = layout.stages * width;
-    let floor = 1.0 - KEEP;
-    for (us, ds) in u[..n]
-        .chunks_exact(width)
-        .zip(delta[..n].chunks_exact_mut(width))
-    {
-        for start in [s0, m0] {
-            for (&v, d) in us[start..start + nd].iter().zip(&mut ds[start..start + nd]) {
-                if v > 0.0 && v + scale * *d < floor * v {
-                    *d = -KEEP * v / scale;
-                    cut += 1;
-                }
-            }
-        }
-    }
-    cut
-}
-
-/// The recovery budget's guard on the continuation step (see `Recovery`): where `error_after`
-/// (measured) exceeds the threshold and twice `start`, the error the step of fraction `step`
-/// started from, and the budget has evaluations left after the `spent` ones, a quarter of the
-/// fraction, then a quarter of that, at most three times, each `error_at(fraction)` one
-/// evaluation (`None` where it fails), until one is within twice `start`. Returns the fraction
-/// with the lowest error after, that error, and the evaluations spent, or `None` where the step
-/// stands; the caller builds the returned fraction's candidate again.
-pub(crate) fn shorter_step(
-    step: f64,
-    error_after: Option<f64>,
-    start: f64,
-    settings: &Settings,
-    spent: usize,
-    mut error_at: impl FnMut(f64) -> Option<f64>,
-) -> Option<(f64, f64, usize)> {
-    let threshold = settings.recovery.threshold;
-    let full = error_after.filter(|e| *e > 2.0 * start && *e > threshold)?;
-    let budget = settings.recovery_evaluations().saturating_sub(spent).min(3);
-    if budget == 0 {
-        return None;
-    }
-    let (mut best, mut trial, mut used) = ((step, full), step, 0);
-    while used < budget && best.1 > 2.0 * start {
-        trial *= 0.25;
-        used += 1;
-        if let Some(e) = error_at(trial).filter(|e| *e < best.1) {
-            best = (trial, e);
-        }
-    }
-    Some((best.0, best.1, used))
-}
-
 /// What an update's solution is, kept where its recovery runs, so that recovery never leaves an
-/// update worse than the plain continuation step (see `solver::relaxing`): U, U̇, the predicted
+/// update worse than the plain continuation step (see `update::relaxing`): U, U̇, the predicted
 /// next state and the projected inputs, and for multiple shooting its trajectories and their
 /// rates, in one buffer (empty with recovery off). Kept as the update starts its recovery, it is
 /// exchanged with the solver's to run the plain step from the same start, and exchanged back
@@ -217,7 +116,7 @@ pub struct Core<O: Ocp> {
     /// The parameters the solution was made for, and the path to the application's (see
     /// `path::ParameterPath`).
     pub(crate) params: ParameterPath,
-    /// The solution the update started from, where its recovery ran (see `recovery::Start`).
+    /// The solution the update started from, where its recovery ran (see `Start`).
     pub(crate) start: Start,
 }
 
@@ -426,99 +325,5 @@ impl<O: Ocp> Core<O> {
             // (The application's parameters were valid when the update began.)
             let _ = self.nlp.refresh(&self.ocp);
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::settings::Recovery;
-
-    #[test]
-    fn the_step_is_halved_until_its_candidate_is_inside_and_else_none_is_taken() {
-        let mut tried = Vec::new();
-        let step = fraction_to_boundary(|a| {
-            tried.push(a);
-            Ok(a <= 0.3)
-        });
-        assert_eq!(step.unwrap(), 0.25);
-        assert_eq!(tried, [1.0, 0.5, 0.25]);
-        // Nothing down to MIN_STEP is inside: the candidate of 0 (the solution as it was) is
-        // built last.
-        tried.clear();
-        let step = fraction_to_boundary(|a| {
-            tried.push(a);
-            Ok(false)
-        });
-        assert_eq!(step.unwrap(), 0.0);
-        assert_eq!(tried.last(), Some(&0.0));
-        assert!(tried[tried.len() - 2] < MIN_STEP);
-        // A failing evaluation ends it with its error.
-        let failed = fraction_to_boundary(|_| Err(Error::NonFiniteDirection));
-        assert!(matches!(failed, Err(Error::NonFiniteDirection)));
-    }
-
-    #[test]
-    fn a_step_that_made_the_error_worse_is_cut_by_quarters_within_the_budget() {
-        let s = Settings {
-            recovery: Recovery::ON,
-            ..Settings::default()
-        };
-        // The error after grows with the fraction: 40·α from a start of 1. A quarter gives 10,
-        // a sixteenth 2.5, a sixty-fourth 0.625 (within twice the start: it stops there).
-        let mut tried = Vec::new();
-        let cut = shorter_step(1.0, Some(40.0), 1.0, &s, 0, |a| {
-            tried.push(a);
-            Some(40.0 * a)
-        });
-        assert_eq!(cut, Some((1.0 / 64.0, 0.625, 3)));
-        assert_eq!(tried, [0.25, 1.0 / 16.0, 1.0 / 64.0]);
-        // Within twice the start, not measured, below the threshold, without recovery or its
-        // budget spent: the step stands.
-        let never = |_: f64| -> Option<f64> { unreachable!() };
-        assert_eq!(shorter_step(1.0, Some(1.5), 1.0, &s, 0, never), None);
-        assert_eq!(shorter_step(1.0, None, 1.0, &s, 0, never), None);
-        assert_eq!(shorter_step(1.0, Some(9e-4), 1e-5, &s, 0, never), None);
-        let off = Settings {
-            recovery: Recovery::OFF,
-            ..s
-        };
-        assert_eq!(shorter_step(1.0, Some(40.0), 1.0, &off, 0, never), None);
-        let spent = s.recovery_evaluations();
-        assert_eq!(shorter_step(1.0, Some(40.0), 1.0, &s, spent, never), None);
-        // One evaluation left: one quarter, kept where it is lower, else the full step stands.
-        let one = shorter_step(1.0, Some(40.0), 1.0, &s, spent - 1, |a| Some(40.0 * a));
-        assert_eq!(one, Some((0.25, 10.0, 1)));
-        let worse = shorter_step(1.0, Some(40.0), 1.0, &s, spent - 1, |_| Some(50.0));
-        assert_eq!(worse, Some((1.0, 40.0, 1)));
-    }
-
-    #[test]
-    fn a_step_through_zero_is_cut_to_keep_dummies_positive() {
-        // One input, one dummy (s, μ), two stages: [u, s, μ] per stage.
-        let layout = Layout {
-            nu: 1,
-            nd: 1,
-            nc: 0,
-            nf: 0,
-            stages: 2,
-            terminal: 0,
-        };
-        let u = [0.5, 0.2, 0.4, -0.5, 1.0, -0.1];
-        // Stage 0: s would reach −0.3 and μ stays positive; stage 1: s stays positive and the
-        // negative μ is not the guard's (recovery re-seats it).
-        let mut delta = [-3.0, -5.0, -1.0, 2.0, -5.0, -1.0];
-        let cut = keep_dummies_positive(&layout, &u, &mut delta, 0.1);
-        assert_eq!(cut, 1);
-        assert!((u[1] + 0.1 * delta[1] - (1.0 - KEEP) * u[1]).abs() < 1e-15);
-        assert_eq!(
-            [delta[0], delta[2], delta[3], delta[4], delta[5]],
-            [-3.0, -1.0, 2.0, -5.0, -1.0]
-        );
-        // Without dummies nothing changes.
-        let none = Layout { nd: 0, ..layout };
-        let mut d = [-1e3; 6];
-        assert_eq!(keep_dummies_positive(&none, &u, &mut d, 1.0), 0);
-        assert_eq!(d, [-1e3; 6]);
     }
 }

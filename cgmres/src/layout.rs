@@ -123,6 +123,49 @@ impl Layout {
     }
 }
 
+/// How much of a dummy input's (or its multiplier's) value one step may take away.
+const KEEP: f64 = 0.995;
+
+/// Keeps the dummy inputs and their multipliers positive along the step `scale·delta` from `u`:
+/// each component of `delta` that would take a positive s or μ of `layout` below
+/// (1 − 0.995) of its value (the interior-point rule) is cut to reach just that; the rest of
+/// the step is left as it is. A dummy input and its multiplier that cross zero (μ = r/(2s) at
+/// a solution) reach the mirror branch, s < 0 and μ < 0: roots of F where the bound attracts
+/// the input instead of holding it (on the cart-pole pushed past upright, the force stayed at
+/// its bound while the pole fell), which Newton does not leave. Returns how many components
+/// were cut; nothing without dummies. Inlined, so that a layout with the model's constants
+/// (`Nlp::stage_layout`) unrolls the stage loop.
+#[inline(always)]
+pub(crate) fn keep_dummies_positive(
+    layout: &Layout,
+    u: &[f64],
+    delta: &mut [f64],
+    scale: f64,
+) -> usize {
+    let mut cut = 0;
+    let (nd, width) = (layout.nd, layout.stage_dim());
+    if nd == 0 {
+        return cut;
+    }
+    let (s0, m0) = (layout.nu, layout.nu + nd + layout.nc);
+    let n = layout.stages * width;
+    let floor = 1.0 - KEEP;
+    for (us, ds) in u[..n]
+        .chunks_exact(width)
+        .zip(delta[..n].chunks_exact_mut(width))
+    {
+        for start in [s0, m0] {
+            for (&v, d) in us[start..start + nd].iter().zip(&mut ds[start..start + nd]) {
+                if v > 0.0 && v + scale * *d < floor * v {
+                    *d = -KEEP * v / scale;
+                    cut += 1;
+                }
+            }
+        }
+    }
+    cut
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -221,5 +264,34 @@ mod tests {
             gather_quotient_blocks(rows, &bad, &base, h, &mut by_blocks),
             Some(l.dim() - 1)
         );
+    }
+
+    #[test]
+    fn a_step_through_zero_is_cut_to_keep_dummies_positive() {
+        // One input, one dummy (s, μ), two stages: [u, s, μ] per stage.
+        let layout = Layout {
+            nu: 1,
+            nd: 1,
+            nc: 0,
+            nf: 0,
+            stages: 2,
+            terminal: 0,
+        };
+        let u = [0.5, 0.2, 0.4, -0.5, 1.0, -0.1];
+        // Stage 0: s would reach −0.3 and μ stays positive; stage 1: s stays positive and the
+        // negative μ is not the guard's (recovery re-seats it).
+        let mut delta = [-3.0, -5.0, -1.0, 2.0, -5.0, -1.0];
+        let cut = keep_dummies_positive(&layout, &u, &mut delta, 0.1);
+        assert_eq!(cut, 1);
+        assert!((u[1] + 0.1 * delta[1] - (1.0 - KEEP) * u[1]).abs() < 1e-15);
+        assert_eq!(
+            [delta[0], delta[2], delta[3], delta[4], delta[5]],
+            [-3.0, -1.0, 2.0, -5.0, -1.0]
+        );
+        // Without dummies nothing changes.
+        let none = Layout { nd: 0, ..layout };
+        let mut d = [-1e3; 6];
+        assert_eq!(keep_dummies_positive(&none, &u, &mut d, 1.0), 0);
+        assert_eq!(d, [-1e3; 6]);
     }
 }

@@ -39,11 +39,11 @@ use crate::math;
 use crate::nlp::{Nlp, Trajectory};
 use crate::ocp::Ocp;
 use crate::precondition::DummyBlocks;
-use crate::recovery::{continuation_reserve, recover, recovers, recovery_gmres, ENOUGH};
+use crate::recovery::{recover, recovers, recovery_gmres, ENOUGH};
 use crate::settings::Settings;
-use crate::solver::{relaxing, Solver};
+use crate::solver::Solver;
 use crate::status::{GmresInfo, UpdateInfo};
-use crate::update::{self, Buffers, Recovered, Shooting};
+use crate::update::{self, continuation_reserve, relaxing, Buffers, Recovered, Shooting};
 use crate::vector::{
     advance, dot, expand, first_non_finite, gather, gather_blocks, norm, scale, scatter_add,
     scatter_add_blocks, step_blocks, step_kept,

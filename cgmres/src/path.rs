@@ -195,7 +195,7 @@ impl StatePath {
         self.reach
     }
 
-    /// Sets [`reach`](Self::reach) back to what an update left it at (see `solver::relaxing`).
+    /// Sets [`reach`](Self::reach) back to what an update left it at (see `update::relaxing`).
     pub(crate) fn set_reach(&mut self, reach: f64) {
         self.reach = reach;
     }

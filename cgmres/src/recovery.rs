@@ -2,9 +2,9 @@
 //! a budget of residual evaluations, for an update whose starting point has lost track.
 
 use crate::continuation::{At, ForwardDifference};
-use crate::core::keep_dummies_positive;
 use crate::error::Error;
 use crate::gmres::MatrixFreeGmres;
+use crate::layout::keep_dummies_positive;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
 use crate::path::StatePath;
@@ -28,43 +28,6 @@ pub(crate) fn recovery_gmres(dim: usize, settings: &Settings) -> MatrixFreeGmres
 pub(crate) fn recovers(settings: &Settings, error: f64) -> bool {
     settings.recovery_evaluations() > 0 && error > settings.recovery.threshold
 }
-
-/// The most GMRES iterations beyond kmax that a continuation step may take with recovery on:
-/// up to `krylov` iterations in all (0 with recovery off). The solvers size GMRES for them.
-pub(crate) fn continuation_reserve(settings: &Settings) -> usize {
-    let r = settings.recovery;
-    if settings.recovery_evaluations() == 0 {
-        return 0;
-    }
-    r.krylov.saturating_sub(settings.kmax)
-}
-
-/// The continuation's extension beyond kmax for an update that starts (after recovery) at ‖F‖ =
-/// `start`, `spent` recovery evaluations gone: up to [`continuation_reserve`] more GMRES
-/// iterations, within what is left of the budget (one evaluation each), while the residual r
-/// exceeds half the recovery threshold over Δt. With ζ·Δt = 1 the error after the step is
-/// Δt·‖r‖ to first order, so the extension stops where that is half the threshold. None where
-/// `start` exceeds [`FAR`] times the threshold.
-pub(crate) fn continuation_more(settings: &Settings, spent: usize, start: f64) -> (usize, f64) {
-    let r = settings.recovery;
-    // (A NaN start is not near either.)
-    let near = start <= FAR * r.threshold;
-    if !near {
-        return (0, f64::INFINITY);
-    }
-    let left = settings.recovery_evaluations().saturating_sub(spent);
-    let more = continuation_reserve(settings).min(left);
-    (more, 0.5 * r.threshold / settings.sampling_time)
-}
-
-/// Above this many times the recovery threshold, the continuation's GMRES is not extended: far
-/// from the solution the first-order model the extension sharpens is not what limits the step,
-/// and a more exact step along it can overshoot. Measured on the stress suite
-/// (`examples/stress.rs`, 106 runs), the runs that meet every criterion: 88 at 10, 91 at 100,
-/// 92 at 1000, 91 without the bound (where a pushed cart-pole with semi-smooth bounds in
-/// multiple shooting bang-banged into twelve resets); 79 without the extension. The runs that
-/// change between 100 and 1000 are dummy-bounded ones at the margin.
-pub(crate) const FAR: f64 = 1e3;
 
 /// The smallest budget with which recovery follows the state path (see `path`): the two
 /// evaluations it keeps (F at the anchor or at the point, and at a retreat's point) and one for
@@ -325,27 +288,9 @@ mod tests {
     use super::*;
 
     #[test]
-    fn the_continuation_goes_beyond_kmax_only_near_the_solution_and_within_the_budget() {
-        let s = Settings {
-            kmax: 10,
-            ..Settings::default()
-        };
-        // Recovery::ON: 40 iterations in all, so 30 beyond kmax.
-        assert_eq!(continuation_reserve(&s), 30);
-        let (more, above) = continuation_more(&s, 0, 1e-2);
-        assert_eq!(more, 30);
-        assert_eq!(above, 0.5 * 1e-3 / s.sampling_time);
-        let budget = s.recovery_evaluations();
-        assert_eq!(budget, 16 * (10 + 2));
-        assert_eq!(continuation_more(&s, budget - 5, 1e-2).0, 5);
-        assert_eq!(continuation_more(&s, budget + 5, 1e-2).0, 0);
-        // Far from the solution (beyond FAR times the threshold), or at a NaN error: none.
-        assert_eq!(continuation_more(&s, 0, 2.0).0, 0);
-        assert_eq!(continuation_more(&s, 0, f64::NAN).0, 0);
-        // Without recovery, none, and nothing recovers.
+    fn recovery_runs_above_its_threshold_with_a_budget() {
+        let s = Settings::default();
         let plain = Settings::plain();
-        assert_eq!(continuation_reserve(&plain), 0);
-        assert_eq!(continuation_more(&plain, 0, 1e-2).0, 0);
         assert!(!recovers(&plain, 1e9));
         assert!(recovers(&s, 2e-3));
         assert!(!recovers(&s, 1e-3));

@@ -24,7 +24,7 @@ use crate::vector::{advance, axpy, dot, first_non_finite};
 const ROUNDS: usize = 3;
 
 /// What remains of a bound's slack at the measured state that a moved input aims to keep at the
-/// next one: the interior-point rule's 0.5 % (see `core::keep_dummies_positive`).
+/// next one: the interior-point rule's 0.5 % (see `layout::keep_dummies_positive`).
 const TARGET: f64 = 0.005;
 
 /// Sweeps of Hildreth's method per round (each a pass over the rows; it stops earlier once no

@@ -9,13 +9,13 @@ use crate::error::{check_len, Error};
 use crate::gmres::MatrixFreeGmres;
 use crate::nlp::Nlp;
 use crate::ocp::Ocp;
-use crate::recovery::{
-    continuation_reserve, recover, recover_along, recovers, recovery_gmres, ENOUGH, FORCING,
-};
+use crate::recovery::{recover, recover_along, recovers, recovery_gmres, ENOUGH, FORCING};
 use crate::settings::{HeldInput, Settings};
-use crate::solver::{relaxing, Solver};
+use crate::solver::Solver;
 use crate::status::{GmresInfo, UpdateInfo};
-use crate::update::{self, Buffers, Correction, Recovered, Shooting};
+use crate::update::{
+    self, continuation_reserve, relaxing, Buffers, Correction, Recovered, Shooting,
+};
 use crate::vector::{advance, first_non_finite, norm};
 
 /// Single-shooting Continuation/GMRES (Ohtsuka 2004) for an [`Ocp`].
