@@ -488,26 +488,19 @@ impl<O: Ocp> MultipleShooting<O> {
         let b = &mut self.buffers;
         let coefficients = b.gmres.coefficients();
         let (base, responses) = (&self.base, &self.responses);
-        let (x_rate, x_base) = (&mut self.xs_dot[nx..], &base.x[nx..]);
-        let xs = &self.xs[nx..];
-        expand(
-            x_rate,
-            xs,
-            x_base,
-            |j| &responses.get(j).x[nx..],
-            coefficients,
-            h,
-        );
-        let (l_rate, l_base) = (&mut self.ls_dot[nx..], &base.l[nx..]);
-        let ls = &self.ls[nx..];
-        expand(
-            l_rate,
-            ls,
-            l_base,
-            |j| &responses.get(j).l[nx..],
-            coefficients,
-            h,
-        );
+        let of: [fn(&Record) -> &[f64]; 2] = [Record::states, Record::costates];
+        let rates = [&mut self.xs_dot, &mut self.ls_dot];
+        for ((rate, stored), of) in rates.into_iter().zip([&self.xs, &self.ls]).zip(of) {
+            let (rate, stored, base) = (&mut rate[nx..], &stored[nx..], &of(base)[nx..]);
+            expand(
+                rate,
+                stored,
+                base,
+                |j| &of(responses.get(j))[nx..],
+                coefficients,
+                h,
+            );
+        }
         let (kept, delta_kept) = (&self.kept[..], &self.delta_kept);
         let delta = &mut b.direction;
         delta.fill(0.0);
@@ -633,6 +626,16 @@ impl Record {
             l: vec![0.0; n],
             d: vec![0.0; nd],
         }
+    }
+
+    /// The states.
+    fn states(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// The costates.
+    fn costates(&self) -> &[f64] {
+        &self.l
     }
 
     /// Takes the trajectories of the NLP's last evaluation, leaving it this record's old

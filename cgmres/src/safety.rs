@@ -53,7 +53,7 @@ struct Rows {
 
 /// What a prediction needs: the problem, the NLP (Euler's signals), the predictor, (t, Δτ, Δt)
 /// and the measured state.
-struct At<'a, O> {
+struct Probing<'a, O> {
     ocp: &'a O,
     nlp: &'a mut Nlp,
     predictor: &'a mut Predictor,
@@ -67,7 +67,7 @@ impl Probe {
     /// kept slack is positive; a prediction that fails counts as infinitely violating.
     fn slacks<O: Ocp>(
         &mut self,
-        at: &mut At<'_, O>,
+        at: &mut Probing<'_, O>,
         u: &[f64],
         rows: &Rows,
         d1: &mut [f64],
@@ -192,7 +192,7 @@ impl SafetyFilter {
         if !any {
             return Ok(out);
         }
-        let mut at = At {
+        let mut at = Probing {
             ocp,
             nlp,
             predictor,

@@ -24,6 +24,16 @@ def model():
     return cgmres.Model(CARTPOLE, parameters=CARTPOLE_PARAMETERS)
 
 
+@pytest.fixture
+def sigint():
+    """SIGINT raises KeyboardInterrupt during the test, also in a process started with SIGINT
+    ignored (as a shell starts a background job without job control), where Python installs no
+    handler of its own."""
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, old)
+
+
 def runs():
     grid = cgmres.grid({"settings.zeta": [500.0, 1000.0], "settings.kmax": [5, 10]})
     mismatch = [{"plant_parameters": {"m_p": m}} for m in (0.15, 0.25)]
@@ -83,7 +93,7 @@ def test_a_failed_initialisation_is_a_failed_run(model):
     assert fine.ok and len(fine) == 200
 
 
-def test_ctrl_c_keeps_the_finished_runs(model):
+def test_ctrl_c_keeps_the_finished_runs(model, sigint):
     many = [{"duration": 1.0}] * 64
     timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
     timer.start()
@@ -113,7 +123,7 @@ def test_a_sweep_on_a_dask_cluster_equals_the_local_one(model):
         same(a, b)
 
 
-def test_ctrl_c_keeps_the_finished_runs_of_a_dask_sweep(model):
+def test_ctrl_c_keeps_the_finished_runs_of_a_dask_sweep(model, sigint):
     distributed = pytest.importorskip("distributed")
     many = [{"duration": 1.0}] * 64
     with distributed.LocalCluster(
