@@ -194,60 +194,16 @@ impl MatrixFreeGmres {
             let w = &mut rest[..n];
             a.apply(&done[j * n..], w)?;
             let col = &mut self.hess[j * ld..(j + 1) * ld];
-            // Modified Gram–Schmidt, each projection's removal fused with the next projection's
-            // dot product (and the last with the norm): one pass over w per basis vector.
-            let mut hij = dot(w, &done[..n]);
-            for i in 0..=j {
-                col[i] = hij;
-                let vi = &done[i * n..(i + 1) * n];
-                hij = if i < j {
-                    subtract_dot(hij, vi, w, &done[(i + 1) * n..(i + 2) * n])
-                } else {
-                    subtract_dot_self(hij, vi, w)
-                };
-            }
-            let hnext = math::sqrt(hij);
-            if !hnext.is_finite() || col[..=j].iter().any(|h| !h.is_finite()) {
-                return Err(Error::GmresBreakdown { iteration: j });
-            }
-            col[j + 1] = hnext;
-            for i in 0..j {
-                let (c, s) = (self.cos[i], self.sin[i]);
-                let (hi, hi1) = (col[i], col[i + 1]);
-                col[i] = c * hi + s * hi1;
-                col[i + 1] = -s * hi + c * hi1;
-            }
-            let r = math::hypot(col[j], col[j + 1]);
+            let hnext = orthogonalise(done, w, col, n, j)?;
             k = j + 1;
-            if r == 0.0 {
-                return Err(Error::GmresBreakdown { iteration: j });
-            }
-            let (c, s) = (col[j] / r, col[j + 1] / r);
-            self.cos[j] = c;
-            self.sin[j] = s;
-            col[j] = r;
-            col[j + 1] = 0.0;
-            self.g[j + 1] = -s * self.g[j];
-            self.g[j] *= c;
-            residual = self.g[j + 1].abs();
+            residual = self.rotate(j)?;
             if hnext <= f64::EPSILON * beta || residual <= tolerance * beta {
                 self.last_norm = hnext;
                 break;
             }
-            scale(1.0 / hnext, w);
+            scale(1.0 / hnext, &mut self.basis[k * n..(k + 1) * n]);
         }
-        // Back substitution on the k × k upper triangle.
-        for i in (0..k).rev() {
-            let mut acc = self.g[i];
-            for l in i + 1..k {
-                acc -= self.hess[l * ld + i] * self.y[l];
-            }
-            let d = self.hess[i * ld + i];
-            if d == 0.0 {
-                return Err(Error::GmresBreakdown { iteration: i });
-            }
-            self.y[i] = acc / d;
-        }
+        self.back_substitute(k)?;
         self.last = k;
         combine(&self.y[..k], &self.basis, x);
         if first_non_finite(x).is_some() {
@@ -259,6 +215,81 @@ impl MatrixFreeGmres {
             relative_residual: residual / beta,
         })
     }
+
+    /// Applies the previous Givens rotations to Hessenberg column `j` (its entries 0..=j + 1 in
+    /// `hess`), then the new rotation that zeroes its subdiagonal, to the column and to g.
+    /// Returns the new residual norm |g[j + 1]|.
+    #[inline(always)]
+    fn rotate(&mut self, j: usize) -> Result<f64, Error> {
+        let ld = self.kmax + 1;
+        let col = &mut self.hess[j * ld..(j + 1) * ld];
+        for i in 0..j {
+            let (c, s) = (self.cos[i], self.sin[i]);
+            let (hi, hi1) = (col[i], col[i + 1]);
+            col[i] = c * hi + s * hi1;
+            col[i + 1] = -s * hi + c * hi1;
+        }
+        let r = math::hypot(col[j], col[j + 1]);
+        if r == 0.0 {
+            return Err(Error::GmresBreakdown { iteration: j });
+        }
+        let (c, s) = (col[j] / r, col[j + 1] / r);
+        self.cos[j] = c;
+        self.sin[j] = s;
+        col[j] = r;
+        col[j + 1] = 0.0;
+        self.g[j + 1] = -s * self.g[j];
+        self.g[j] *= c;
+        Ok(self.g[j + 1].abs())
+    }
+
+    /// The coefficients y of the k × k upper triangle's system R·y = g, by back substitution.
+    #[inline(always)]
+    fn back_substitute(&mut self, k: usize) -> Result<(), Error> {
+        let ld = self.kmax + 1;
+        for i in (0..k).rev() {
+            let mut acc = self.g[i];
+            for l in i + 1..k {
+                acc -= self.hess[l * ld + i] * self.y[l];
+            }
+            let d = self.hess[i * ld + i];
+            if d == 0.0 {
+                return Err(Error::GmresBreakdown { iteration: i });
+            }
+            self.y[i] = acc / d;
+        }
+        Ok(())
+    }
+}
+
+/// Modified Gram–Schmidt of `w` = A·v_j against the basis vectors v_0..v_j in `done` (n each),
+/// each projection's removal fused with the next projection's dot product (and the last with
+/// the norm): one pass over w per basis vector. Writes the projections into `col[..=j]` and
+/// ‖w‖ (after them) into `col[j + 1]`, and returns it; a non-finite column is a breakdown.
+#[inline(always)]
+fn orthogonalise(
+    done: &[f64],
+    w: &mut [f64],
+    col: &mut [f64],
+    n: usize,
+    j: usize,
+) -> Result<f64, Error> {
+    let mut hij = dot(w, &done[..n]);
+    for i in 0..=j {
+        col[i] = hij;
+        let vi = &done[i * n..(i + 1) * n];
+        hij = if i < j {
+            subtract_dot(hij, vi, w, &done[(i + 1) * n..(i + 2) * n])
+        } else {
+            subtract_dot_self(hij, vi, w)
+        };
+    }
+    let hnext = math::sqrt(hij);
+    if !hnext.is_finite() || col[..=j].iter().any(|h| !h.is_finite()) {
+        return Err(Error::GmresBreakdown { iteration: j });
+    }
+    col[j + 1] = hnext;
+    Ok(hnext)
 }
 
 #[cfg(test)]
