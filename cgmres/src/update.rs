@@ -62,7 +62,6 @@ impl Buffers {
     /// The buffers for `dim` unknowns and NX = `nx` around the given GMRES workspaces
     /// (allocated by the solver first, in its order: moving a buffer moves the hot path's heap
     /// layout); the rest are allocated here, after the solver's own.
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn new(
         (gmres, recovery_gmres): (MatrixFreeGmres, MatrixFreeGmres),
         (res, u_shift, res_shift): (Vec<f64>, Vec<f64>, Vec<f64>),
