@@ -402,3 +402,55 @@ impl<O: Ocp> Core<O> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::testing::Unstable;
+    use crate::{Horizon, InitSettings, Settings, SingleShooting, Solver};
+
+    /// At a zero-length horizon the one stage's conditions are u + λ = 0 with λ = φ_x(x₀) = x₀:
+    /// every stage starts at u = −x₀ (to Newton's tolerance, 1e-8: its Jacobian is a forward
+    /// difference).
+    #[test]
+    fn the_zero_horizon_initialiser_solves_the_one_stage_problem() {
+        let s = Settings {
+            stages: 10,
+            horizon: Horizon::growing(1.0, 1.0),
+            ..Settings::plain()
+        };
+        let mut solver = SingleShooting::new(Unstable, s).unwrap();
+        let info = solver
+            .init_zero_horizon(0.0, &[0.7], &[0.0], &InitSettings::default())
+            .unwrap();
+        assert!(info.converged, "{info:?}");
+        for v in solver.solution() {
+            assert!((v + 0.7).abs() < 1e-8, "{v}");
+        }
+    }
+
+    /// Newton–GMRES and dense Newton from the same guess reach the same solution of the
+    /// discretised problem, where ‖F‖ is below the tolerance.
+    #[test]
+    fn newton_by_gmres_and_by_dense_lu_agree() {
+        let s = Settings {
+            stages: 20,
+            horizon: Horizon::fixed(1.0),
+            ..Settings::plain()
+        };
+        let init = InitSettings {
+            kmax: 20,
+            ..InitSettings::default()
+        };
+        let mut by_gmres = SingleShooting::new(Unstable, s).unwrap();
+        let mut by_lu = SingleShooting::new(Unstable, s).unwrap();
+        let a = by_gmres
+            .init_newton_gmres(0.0, &[1.0], &[0.0], &init)
+            .unwrap();
+        let b = by_lu.init_dense_newton(0.0, &[1.0], &[0.0], &init).unwrap();
+        assert!(a.converged && b.converged, "{a:?} {b:?}");
+        assert!(by_gmres.optimality_error(0.0, &[1.0]).unwrap() <= init.tolerance);
+        for (x, y) in by_gmres.solution().iter().zip(by_lu.solution()) {
+            assert!((x - y).abs() < 1e-8, "{x} {y}");
+        }
+    }
+}

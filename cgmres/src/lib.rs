@@ -272,6 +272,8 @@ pub mod sim;
 mod single_shooting;
 mod solver;
 mod status;
+#[cfg(test)]
+mod testing;
 mod update;
 mod vector;
 

@@ -1101,3 +1101,44 @@ fn read_inequality<O: Ocp>(ocp: &O, index: usize) -> Result<Inequality, Error> {
         .map_err(|reason| Error::InvalidInequality { index, reason })?;
     Ok(spec)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::Unstable;
+
+    /// F of three Euler stages written out by hand for ẋ = x + u, L = ½(x² + u²), φ = ½x²:
+    /// xᵢ₊₁ = xᵢ + Δτ·(xᵢ + uᵢ), λ₃ = x₃, λᵢ = λᵢ₊₁ + Δτ·(xᵢ + λᵢ₊₁), Fᵢ = uᵢ + λᵢ₊₁.
+    #[test]
+    fn the_residual_is_the_hamiltonians_input_gradient_along_both_recursions() {
+        let mut nlp = Nlp::new(&Unstable, 3, Integrator::Euler).unwrap();
+        let (x0, dtau, u) = (0.7, 0.1, [0.3, -0.2, 0.5]);
+        let mut f = [0.0; 3];
+        nlp.residual(&Unstable, 0.0, dtau, &[x0], &u, &mut f)
+            .unwrap();
+        let mut x = [x0; 4];
+        for i in 0..3 {
+            x[i + 1] = x[i] + dtau * (x[i] + u[i]);
+        }
+        let mut lambda = [x[3]; 4];
+        for i in (1..3).rev() {
+            lambda[i] = lambda[i + 1] + dtau * (x[i] + lambda[i + 1]);
+        }
+        for i in 0..3 {
+            let expected = u[i] + lambda[i + 1];
+            assert!(
+                (f[i] - expected).abs() < 1e-15,
+                "stage {i}: {} against {expected}",
+                f[i]
+            );
+            assert!((nlp.states()[i] - x[i]).abs() < 1e-15);
+        }
+        // A non-finite input is an error naming its stage, not a value.
+        let bad = [0.3, f64::NAN, 0.5];
+        let err = nlp.residual(&Unstable, 0.0, dtau, &[x0], &bad, &mut f);
+        assert!(
+            matches!(err, Err(Error::NonFiniteResidual { .. })),
+            "{err:?}"
+        );
+    }
+}
