@@ -109,8 +109,9 @@ pub(crate) struct Correction {
     pub(crate) stepped: Option<(f64, f64)>,
 }
 
-/// What differs between the shooting engines in one update; [`step`] calls each method once,
-/// in this order (`build` and `error_after` as often as the step's fraction is tried).
+/// What differs between the shooting engines in one update; [`step`] calls the methods in this
+/// order, each at most once, except `build`, `outside` and `error_after`, which run for each
+/// step fraction tried.
 pub(crate) trait Shooting: Solver {
     /// Whether an update that finds no step fraction inside every barrier's domain fails with
     /// the first domain left (and runs again relaxed), rather than keeping the solution as it
