@@ -43,9 +43,9 @@ use crate::recovery::{recover, recovers, recovery_gmres, ENOUGH};
 use crate::settings::Settings;
 use crate::solver::Solver;
 use crate::status::{GmresInfo, UpdateInfo};
-use crate::update::{self, continuation_reserve, relaxing, Buffers, Recovered, Shooting};
+use crate::update::{continuation_reserve, relaxing, Buffers, Recovered, Shooting};
 use crate::vector::{
-    advance, dot, expand, first_non_finite, gather, gather_blocks, norm, scale, scatter_add,
+    advance, dot, expand, first_non_finite, gather, gather_blocks, norm, scaled, scatter_add,
     scatter_add_blocks, step_blocks, step_kept,
 };
 
@@ -447,26 +447,9 @@ impl<O: Ocp> MultipleShooting<O> {
         error: f64,
         spent: usize,
     ) -> Result<(usize, Option<f64>), Error> {
-        let Self {
-            core,
-            buffers,
-            xs,
-            ls,
-            xs_dot,
-            ls_dot,
-            defect_x,
-            defect_l,
-            trajectories,
-            ..
-        } = self;
-        let res = &mut buffers.res;
-        let Core { ocp, nlp, u, .. } = core;
-        *trajectories = false;
-        simulate(ocp, nlp, (t, dtau, x), u, res, xs, ls, (xs_dot, ls_dot))?;
-        *trajectories = true;
-        let at = At::fixed(t, dtau, x);
-        let stored = (&u[..], &xs[..], &ls[..]);
-        let after = pinned_error(ocp, nlp, &at, stored, res, (defect_x, defect_l))?;
+        self.trajectories = false;
+        self.ensure_trajectories(t, dtau, x)?;
+        let after = self.pinned(t, dtau, x)?;
         if after.is_nan() || after > error {
             self.exchange_start();
             self.core.start.clear();
@@ -573,14 +556,13 @@ impl<O: Ocp> Solver for MultipleShooting<O> {
     fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
         self.core.check_update(t, x)?;
         let dtau = self.core.stage_length(t);
-        self.ensure_trajectories(t, dtau, x)?;
-        self.pinned(t, dtau, x)
+        self.error_before(t, dtau, x)
     }
 
     /// U ← U + Δt·U̇, X ← X + Δt·Ẋ, Λ ← Λ + Δt·Λ̇; on `Err` the solution and trajectories are
     /// left as they were.
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        relaxing(self, t, x, update::step)
+        relaxing(self, t, x)
     }
 }
 
@@ -781,10 +763,8 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
         let s = self.core.settings;
         let h = s.fd_step;
         let decay = 1.0 - h * s.zeta();
-        self.offset_x.copy_from_slice(&self.defect_x);
-        self.offset_l.copy_from_slice(&self.defect_l);
-        scale(decay, &mut self.offset_x);
-        scale(decay, &mut self.offset_l);
+        scaled(decay, &self.defect_x, &mut self.offset_x);
+        scaled(decay, &self.defect_l, &mut self.offset_l);
         let closed = self.dummies == Dummies::ClosedForm;
         let b = &mut self.buffers;
         if closed {

@@ -295,9 +295,11 @@ mod tests {
         assert!(recovers(&s, 2e-3));
         assert!(!recovers(&s, 1e-3));
         assert!(!recovers(&s, f64::NAN));
+        // Its vectors are allocated only where it runs.
         assert_eq!(
-            recovery_gmres(7, &plain).kmax(),
-            recovery_gmres(0, &plain).kmax()
+            Workspace::new(recovery_gmres(7, &plain), 7, &plain).b.len(),
+            0
         );
+        assert_eq!(Workspace::new(recovery_gmres(7, &s), 7, &s).trial.len(), 7);
     }
 }

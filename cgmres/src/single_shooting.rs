@@ -13,9 +13,7 @@ use crate::recovery::{recover, recover_along, recovers, recovery_gmres, ENOUGH, 
 use crate::settings::{HeldInput, Settings};
 use crate::solver::Solver;
 use crate::status::{GmresInfo, UpdateInfo};
-use crate::update::{
-    self, continuation_reserve, relaxing, Buffers, Correction, Recovered, Shooting,
-};
+use crate::update::{continuation_reserve, relaxing, Buffers, Correction, Recovered, Shooting};
 use crate::vector::{advance, first_non_finite, norm};
 
 /// Single-shooting Continuation/GMRES (Ohtsuka 2004) for an [`Ocp`].
@@ -121,16 +119,13 @@ impl<O: Ocp> Solver for SingleShooting<O> {
     }
 
     fn optimality_error(&mut self, t: f64, x: &[f64]) -> Result<f64, Error> {
-        let c = &mut self.core;
-        c.check_point(t, x)?;
-        let dtau = c.stage_length(t);
-        let res = &mut self.buffers.res;
-        c.nlp.residual(&c.ocp, t, dtau, x, &c.u, res)?;
-        Ok(norm(res))
+        self.core.check_point(t, x)?;
+        let dtau = self.core.stage_length(t);
+        self.error_before(t, dtau, x)
     }
 
     fn update(&mut self, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
-        relaxing(self, t, x, update::step)
+        relaxing(self, t, x)
     }
 }
 

@@ -59,9 +59,9 @@ pub(crate) struct Buffers {
 }
 
 impl Buffers {
-    /// The buffers for `dim` unknowns and NX = `nx` around the given GMRES workspaces
-    /// (allocated by the solver first, in its order: moving a buffer moves the hot path's heap
-    /// layout); the rest are allocated here, after the solver's own.
+    /// The buffers around the given GMRES workspaces and vectors, allocated by the solver first
+    /// in its order (moving a buffer moves the hot path's heap layout); the rest, sized as U
+    /// (`res`) and the state (`xdot`), are allocated here, after the solver's own.
     pub(crate) fn new(
         (gmres, recovery_gmres): (MatrixFreeGmres, MatrixFreeGmres),
         (res, u_shift, res_shift): (Vec<f64>, Vec<f64>, Vec<f64>),
@@ -190,7 +190,7 @@ pub(crate) fn step<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<Upd
     let gmres = solver.solve(&times, more)?;
     let spent = recovered.evaluations + gmres.iterations.saturating_sub(s.kmax);
     let step = fraction_inside(solver, &times, x, fraction)?;
-    let mut taken = judge(solver, &times, x, step, start, spent)?;
+    let mut taken = judge(solver, &s, (&times, x), step, (start, spent))?;
     // The rate U moved at: the direction times the fraction of it taken.
     let (core, b) = solver.parts();
     for (ud, d) in core.udot.iter_mut().zip(b.direction.iter()) {
@@ -309,18 +309,16 @@ struct Taken {
 }
 
 /// The error after of the candidate of fraction `step` (estimated for a full step, measured
-/// where the settings say), and the shorter-step guard (see `shorter_step`): where the step made
-/// the error worse than `start` and the budget has evaluations left after the `spent` ones,
-/// shorter fractions, the best of them built.
+/// where the settings `s` say), and the shorter-step guard (see `shorter_step`): where the step
+/// made the error worse than `start` and the budget has evaluations left after the `spent`
+/// ones, shorter fractions, the best of them built.
 fn judge<S: Shooting>(
     solver: &mut S,
-    times: &Times,
-    x: &[f64],
+    s: &Settings,
+    (times, x): (&Times, &[f64]),
     step: f64,
-    start: f64,
-    spent: usize,
+    (start, spent): (f64, usize),
 ) -> Result<Taken, Error> {
-    let s = *solver.settings();
     let mut taken = Taken {
         step,
         error_estimate: if step == 1.0 {
@@ -338,7 +336,7 @@ fn judge<S: Shooting>(
     };
     let guard = S::SHORTER_WITH_BARRIERS || !solver.core().nlp.has_barriers();
     let guarded = taken.error_after.filter(|_| guard);
-    let shorter = shorter_step(step, guarded, start, &s, spent, |fraction| {
+    let shorter = shorter_step(step, guarded, start, s, spent, |fraction| {
         solver.build(fraction, x);
         solver.error_after(times).ok()
     });
@@ -355,7 +353,7 @@ fn judge<S: Shooting>(
     Ok(taken)
 }
 
-/// An update that cannot leave a log barrier's domain for good: runs `step`, and where it fails
+/// An update that cannot leave a log barrier's domain for good: runs [`step`], and where it fails
 /// because a prediction left a barrier's domain (a disturbance, a changed setpoint or a mismatched
 /// plant carried the measured state, or the solution's prediction from it, outside), runs it once
 /// more with every barrier evaluated as its relaxed extension (see `Nlp::relax`) and reports
@@ -363,11 +361,10 @@ fn judge<S: Shooting>(
 /// changed parameter is followed as a path (see `path::ParameterPath`: one evaluation of F at the
 /// application's parameters before, and one for the error after where the update measured none).
 /// At most twice the work of one update and those two evaluations; allocates nothing.
-pub(crate) fn relaxing<S: Solver>(
+pub(crate) fn relaxing<S: Shooting>(
     solver: &mut S,
     t: f64,
     x: &[f64],
-    step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
 ) -> Result<UpdateInfo, Error> {
     let watch = Stopwatch::start(solver.core().clock);
     // Bad input (dimensions, a non-finite state or time) changes nothing.
@@ -380,7 +377,7 @@ pub(crate) fn relaxing<S: Solver>(
     } else {
         None
     };
-    let (out, measured) = undoing_recovery(solver, t, x, step);
+    let (out, measured) = undoing_recovery(solver, t, x);
     // The path judges its step by the error after; where the update neither measured nor
     // estimated it, it is measured here, at the point's parameters (one evaluation).
     let measured = match &out {
@@ -409,14 +406,9 @@ pub(crate) fn relaxing<S: Solver>(
     })
 }
 
-/// One attempt at the update: `step`, run again with the barriers relaxed where a prediction
+/// One attempt at the update: [`step`], run again with the barriers relaxed where a prediction
 /// left a barrier's domain (see [`UpdateInfo::relaxed`]).
-fn attempt<S: Solver>(
-    solver: &mut S,
-    t: f64,
-    x: &[f64],
-    step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
-) -> Result<UpdateInfo, Error> {
+fn attempt<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
     match step(solver, t, x) {
         Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
             .map(|info| UpdateInfo {
@@ -434,14 +426,13 @@ fn attempt<S: Solver>(
 /// recovery off, and the one with the lower error after is kept (see
 /// [`UpdateInfo::recovery_undone`]). Also returns the error after where it measured one for the
 /// update it returns.
-fn undoing_recovery<S: Solver>(
+fn undoing_recovery<S: Shooting>(
     solver: &mut S,
     t: f64,
     x: &[f64],
-    step: fn(&mut S, f64, &[f64]) -> Result<UpdateInfo, Error>,
 ) -> (Result<UpdateInfo, Error>, Option<f64>) {
     solver.core_mut().start.clear();
-    let recovered = attempt(solver, t, x, step);
+    let recovered = attempt(solver, t, x);
     let threshold = solver.settings().recovery.threshold;
     let (after, judged) = match &recovered {
         Ok(info) if info.error_recovered.is_none() || !judged_by_after(solver, info) => {
@@ -466,7 +457,7 @@ fn undoing_recovery<S: Solver>(
     core.nlp.unrelax();
     let (recovery, budget) = (core.settings.recovery, core.settings.recovery_evaluations());
     core.settings.recovery.budget = Budget::Evaluations(0);
-    let plain = attempt(solver, t, x, step);
+    let plain = attempt(solver, t, x);
     solver.core_mut().settings.recovery = recovery;
     let plain_after = match &plain {
         Ok(info) => error_after(solver, t, info),
@@ -526,7 +517,7 @@ fn error_after<S: Solver>(solver: &mut S, t: f64, info: &UpdateInfo) -> Option<f
 }
 
 /// The smallest step fraction an update tries (fraction to the boundary) before it takes none.
-pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
+const MIN_STEP: f64 = 1.0 / 1024.0;
 
 /// Fraction to the boundary: `candidate(α)` builds an update's candidate for the step fraction
 /// α and says whether it stays inside every log barrier's domain. α is halved from 1 until it
@@ -535,7 +526,7 @@ pub(crate) const MIN_STEP: f64 = 1.0 / 1024.0;
 /// state, decides (relaxing the barriers if it must, see [`relaxing`]); multiple shooting
 /// runs the update relaxed at once. Returns the fraction taken.
 #[inline(always)]
-pub(crate) fn fraction_to_boundary(
+fn fraction_to_boundary(
     mut candidate: impl FnMut(f64) -> Result<bool, Error>,
 ) -> Result<f64, Error> {
     let mut step = 1.0;
@@ -558,7 +549,7 @@ pub(crate) fn fraction_to_boundary(
 /// evaluation (`None` where it fails), until one is within twice `start`. Returns the fraction
 /// with the lowest error after, that error, and the evaluations spent, or `None` where the step
 /// stands; the caller builds the returned fraction's candidate again.
-pub(crate) fn shorter_step(
+fn shorter_step(
     step: f64,
     error_after: Option<f64>,
     start: f64,
@@ -599,7 +590,7 @@ pub(crate) fn continuation_reserve(settings: &Settings) -> usize {
 /// exceeds half the recovery threshold over Δt. With ζ·Δt = 1 the error after the step is
 /// Δt·‖r‖ to first order, so the extension stops where that is half the threshold. None where
 /// `start` exceeds [`FAR`] times the threshold.
-pub(crate) fn continuation_more(settings: &Settings, spent: usize, start: f64) -> (usize, f64) {
+fn continuation_more(settings: &Settings, spent: usize, start: f64) -> (usize, f64) {
     let r = settings.recovery;
     // (A NaN start is not near either.)
     let near = start <= FAR * r.threshold;
@@ -618,7 +609,7 @@ pub(crate) fn continuation_more(settings: &Settings, spent: usize, start: f64) -
 /// 92 at 1000, 91 without the bound (where a pushed cart-pole with semi-smooth bounds in
 /// multiple shooting bang-banged into twelve resets); 79 without the extension. The runs that
 /// change between 100 and 1000 are dummy-bounded ones at the margin.
-pub(crate) const FAR: f64 = 1e3;
+const FAR: f64 = 1e3;
 
 #[cfg(test)]
 mod tests {

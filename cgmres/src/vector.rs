@@ -261,6 +261,15 @@ avx_kernel! {
 }
 
 avx_kernel! {
+    /// `out = alpha·x` (the same bits as copying `x` and [`scale`]-ing it).
+    pub(crate) fn scaled / scaled_portable(alpha: f64, x: &[f64], out: &mut [f64]) {
+        for (o, xi) in out.iter_mut().zip(x) {
+            *o = xi * alpha;
+        }
+    }
+}
+
+avx_kernel! {
     /// `x = Σⱼ y[j]·vⱼ` for the first `y.len()` vectors of `n = x.len()` values laid end to end
     /// in `basis`: the sums taken in the order of j from zero, sixteen values at a time held
     /// across the vectors, so that each value of `x` is stored once (the same bits as `x = 0`
@@ -637,6 +646,13 @@ mod tests {
             let fast = unsafe { lanes::avx::subtract_dot(a, &v, &mut w_fast, None) };
             assert_eq!(fast.map(f64::to_bits), slow.map(f64::to_bits));
             assert_eq!(w_fast, w);
+            // `scaled` is a copy `scale`d, on either path.
+            let mut by_copy = u.clone();
+            scale(a, &mut by_copy);
+            let (mut out, mut out_portable) = (vec![0.0; n], vec![0.0; n]);
+            scaled(a, &u, &mut out);
+            scaled_portable(a, &u, &mut out_portable);
+            assert_eq!((&out, &out_portable), (&by_copy, &by_copy));
             // The expansion, over three responses (n − 3 rates: a tail past the sixteens).
             let m = n - 3;
             let responses = [&v[..m], &u[..m], &w[..m]];
