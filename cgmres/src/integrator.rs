@@ -234,15 +234,19 @@ fn euler_step<O: Ocp>(
     // Fixed-length, so that the model's stores just above stay in registers; the offset in the
     // same pass, so that x_next is stored once (it is the next stage's x, on the recursion's
     // critical path).
+    // (Sliced first: with a run-time length, indexing the whole slices kept a bounds check and
+    // a reload of the length in each iteration.)
+    let nx = ocp.dims().nx;
+    let (x, x_next) = (&x[..nx], &mut x_next[..nx]);
     match offset {
         None => {
-            for j in 0..ocp.dims().nx {
+            for j in 0..nx {
                 x_next[j] = x[j] + dt * x_next[j];
             }
         }
         Some(d) => {
-            let d = &d[..ocp.dims().nx];
-            for j in 0..ocp.dims().nx {
+            let d = &d[..nx];
+            for j in 0..nx {
                 x_next[j] = x[j] + dt * x_next[j] + d[j];
             }
         }

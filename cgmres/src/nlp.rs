@@ -776,14 +776,15 @@ impl Nlp {
             if i > 0 {
                 // An offset in the same pass, so that λᵢ (the next stage's λᵢ₊₁, on the
                 // recursion's critical path) is stored once.
+                // (Zipped: see `integrator::euler_step`.)
+                let terms = lam_here.iter_mut().zip(&base[..nx]).zip(&gx[..nx]);
                 if let Trajectory::Offset { l_offset, .. } = traj {
-                    let d = &l_offset[i * nx..][..ocp.dims().nx];
-                    for j in 0..ocp.dims().nx {
-                        lam_here[j] = base[j] + dtau * gx[j] + d[j];
+                    for (((l, &b), &g), &d) in terms.zip(&l_offset[i * nx..][..nx]) {
+                        *l = b + dtau * g + d;
                     }
                 } else {
-                    for j in 0..ocp.dims().nx {
-                        lam_here[j] = base[j] + dtau * gx[j];
+                    for ((l, &b), &g) in terms {
+                        *l = b + dtau * g;
                     }
                     offset_costate(traj, i * nx, lam_here);
                 }

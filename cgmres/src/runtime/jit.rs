@@ -270,13 +270,20 @@ fn define(
             .iter()
             .map(|(name, id)| (*name, module.declare_func_in_func(*id, b.func)))
             .collect();
+        // Outputs are read (to add into them) and written; everything else the function reads
+        // (the slice tables, the inputs, the parameters) is not written while it runs, so those
+        // loads are pure: Cranelift places each at its first use rather than all at the top,
+        // which kept every input live across the body and spilled them.
         let flags = MemFlagsData::trusted();
+        let fixed = flags.with_readonly().with_can_move();
         let slot =
             b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
         let mut temps: Vec<Option<Value>> = vec![None; program.temps];
         let mut slices: HashMap<(bool, usize), Value> = HashMap::new();
         let mut loaded: HashMap<(usize, usize), Value> = HashMap::new();
         let mut loaded_params: HashMap<usize, Value> = HashMap::new();
+        // v ↦ w where v = −w, so that a sum takes w by a subtraction (see `add`).
+        let mut negated: HashMap<Value, Value> = HashMap::new();
         let offset = |i: usize| -> Result<i32, Failure> {
             i32::try_from(8 * i).map_err(|_| String::from("a slice too long to compile"))
         };
@@ -287,7 +294,7 @@ fn define(
                     return Ok(*v);
                 }
                 let base = if out { outputs } else { inputs };
-                let v = b.ins().load(ptr, flags, base, offset(slot)?);
+                let v = b.ins().load(ptr, fixed, base, offset(slot)?);
                 slices.insert((out, slot), v);
                 Ok(v)
             };
@@ -302,7 +309,7 @@ fn define(
                     Operand::Param(k) => match loaded_params.get(&k) {
                         Some(v) => *v,
                         None => {
-                            let v = b.ins().load(types::F64, flags, pars, offset(k)?);
+                            let v = b.ins().load(types::F64, fixed, pars, offset(k)?);
                             loaded_params.insert(k, v);
                             v
                         }
@@ -311,7 +318,7 @@ fn define(
                         Some(v) => *v,
                         None => {
                             let base = slice(&mut b, false, slot)?;
-                            let v = b.ins().load(types::F64, flags, base, offset(index)?);
+                            let v = b.ins().load(types::F64, fixed, base, offset(index)?);
                             loaded.insert((slot, index), v);
                             v
                         }
@@ -330,11 +337,13 @@ fn define(
                 b.inst_results(call)[0]
             };
             let v = match inst.code {
-                Code::Add => fold(&mut b, &vals, 0.0, |b, x, y| b.ins().fadd(x, y)),
+                Code::Add => add(&mut b, &vals, &negated),
                 Code::Mul { neg } => {
                     let p = fold(&mut b, &vals, 1.0, |b, x, y| b.ins().fmul(x, y));
                     if neg {
-                        b.ins().fneg(p)
+                        let v = b.ins().fneg(p);
+                        negated.insert(v, p);
+                        v
                     } else {
                         p
                     }
@@ -394,6 +403,22 @@ fn define(
         .map_err(|e| format!("{e:?}"))?;
     module.clear_context(ctx);
     Ok(id)
+}
+
+/// The sum of `vals` left to right, a term −w (`negated`) taken as a subtraction of w: the same
+/// value bit for bit (a + (−w) is a − w in IEEE arithmetic, and addition commutes), without
+/// materialising the sign mask a negation costs on x86.
+fn add(b: &mut FunctionBuilder, vals: &[Value], negated: &HashMap<Value, Value>) -> Value {
+    let Some((&first, rest)) = vals.split_first() else {
+        return b.ins().f64const(0.0);
+    };
+    rest.iter().fold(first, |acc, &v| {
+        match (negated.get(&acc), negated.get(&v)) {
+            (_, Some(&w)) => b.ins().fsub(acc, w),
+            (Some(&w), None) => b.ins().fsub(v, w),
+            (None, None) => b.ins().fadd(acc, v),
+        }
+    })
 }
 
 /// `vals` combined left to right by `op` (`empty` for none).

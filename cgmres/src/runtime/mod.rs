@@ -508,7 +508,7 @@ impl Ocp for Model {
     const NX: usize = 0;
     const NU: usize = 0;
 
-    #[inline]
+    #[inline(always)]
     fn dims(&self) -> Dims {
         self.dims
     }
@@ -531,10 +531,12 @@ impl Ocp for Model {
         self.params.copy_from_slice(p);
     }
 
+    #[inline(always)]
     fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], xdot: &mut [f64]) {
         self.run(M::F, t, [x, u, w], [xdot]);
     }
 
+    #[inline(always)]
     fn l_grad(
         &self,
         t: f64,
@@ -547,10 +549,12 @@ impl Ocp for Model {
         self.run(M::LGrad, t, [x, u, w], [out_x, out_u]);
     }
 
+    #[inline(always)]
     fn phi_x(&self, t: f64, x: &[f64], w: &[f64], out: &mut [f64]) {
         self.run(M::PhiX, t, [x, w], [out]);
     }
 
+    #[inline(always)]
     fn f_vjp(
         &self,
         t: f64,
@@ -564,10 +568,12 @@ impl Ocp for Model {
         self.run(M::FVjp, t, [x, u, w, v], [out_x, out_u]);
     }
 
+    #[inline(always)]
     fn constraints(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], c: &mut [f64]) {
         self.run(M::Constraints, t, [x, u, w], [c]);
     }
 
+    #[inline(always)]
     fn c_vjp(
         &self,
         t: f64,
@@ -594,10 +600,12 @@ impl Ocp for Model {
         b
     }
 
+    #[inline(always)]
     fn inequalities(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], z: &mut [f64]) {
         self.run(M::Inequalities, t, [x, u, w], [z]);
     }
 
+    #[inline(always)]
     fn inequalities_vjp(
         &self,
         t: f64,
@@ -611,10 +619,12 @@ impl Ocp for Model {
         self.run(M::InequalitiesVjp, t, [x, u, w, v], [out_x, out_u]);
     }
 
+    #[inline(always)]
     fn terminal_constraints(&self, t: f64, x: &[f64], w: &[f64], psi: &mut [f64]) {
         self.run(M::TerminalConstraints, t, [x, w], [psi]);
     }
 
+    #[inline(always)]
     fn terminal_constraints_vjp(&self, t: f64, x: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
         self.run(M::TerminalConstraintsVjp, t, [x, w, v], [out]);
     }
@@ -623,14 +633,17 @@ impl Ocp for Model {
         self.terminal_bounds.get(i).map(|d| self.declared(d))
     }
 
+    #[inline(always)]
     fn terminal_inequalities(&self, t: f64, x: &[f64], w: &[f64], z: &mut [f64]) {
         self.run(M::TerminalInequalities, t, [x, w], [z]);
     }
 
+    #[inline(always)]
     fn terminal_inequalities_vjp(&self, t: f64, x: &[f64], w: &[f64], v: &[f64], out: &mut [f64]) {
         self.run(M::TerminalInequalitiesVjp, t, [x, w, v], [out]);
     }
 
+    #[inline(always)]
     fn h_grad(
         &self,
         t: f64,
@@ -645,10 +658,12 @@ impl Ocp for Model {
         self.run(M::HGrad, t, [x, u, w, lambda, mu], [out_x, out_u]);
     }
 
+    #[inline(always)]
     fn time_values(&self, t: f64, w: &[f64], out: &mut [f64]) {
         self.run(M::TimeValues, t, [w], [out]);
     }
 
+    #[inline(always)]
     fn f_cached(
         &self,
         t: f64,
@@ -662,6 +677,7 @@ impl Ocp for Model {
         self.run(M::FCached, t, [x, u, w, time], [xdot, cache]);
     }
 
+    #[inline(always)]
     fn h_grad_cached(
         &self,
         t: f64,
