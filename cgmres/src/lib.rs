@@ -237,61 +237,50 @@
 
 extern crate alloc;
 
+// The files at this level are the vocabulary every layer shares. The layers are the folders
+// below, from the bottom: model, linalg, discretisation, nlp, continuation, safeguards, solver,
+// tools; each names only those before it (`tests/layers.rs`).
 mod clock;
-mod continuation;
-mod core;
-mod discretisation;
+mod error;
 #[doc = include_str!("guide.md")]
 pub mod guide {}
-mod error;
-mod gmres;
 mod horizon;
-mod inequality;
-mod init;
-mod integrator;
-mod layout;
-#[cfg(feature = "qp")]
-mod linearised;
 pub mod math;
-mod multiple_shooting;
-mod nlp;
-mod ocp;
-mod path;
-mod precondition;
-mod prediction;
-#[cfg(feature = "qp")]
-pub mod qp;
-mod recovery;
-mod reference;
-#[cfg(feature = "runtime")]
-pub mod runtime;
-mod safety;
 mod settings;
-#[cfg(feature = "sim")]
-pub mod sim;
-mod single_shooting;
-mod solver;
 mod status;
 #[cfg(test)]
 mod testing;
-mod update;
-mod vector;
+
+mod continuation;
+mod discretisation;
+mod linalg;
+mod model;
+mod nlp;
+mod safeguards;
+mod solver;
+mod tools;
 
 pub use clock::Clock;
+pub use discretisation::layout::Layout;
 pub use error::{Error, SettingsError};
-pub use gmres::{LinearOperator, MatrixFreeGmres};
 pub use horizon::Horizon;
-pub use inequality::{Inequality, Method};
-pub use layout::Layout;
-#[cfg(feature = "qp")]
-pub use linearised::Linearised;
-pub use multiple_shooting::{Dummies, MultipleShooting};
-pub use ocp::{Dims, Ocp, QuadraticModel};
-pub use reference::{RateLimited, Sampled};
+pub use linalg::gmres::{LinearOperator, MatrixFreeGmres};
+pub use model::inequality::{Inequality, Method};
+pub use model::ocp::{Dims, Ocp, QuadraticModel};
+pub use model::reference::{RateLimited, Sampled};
 pub use settings::{Budget, HeldInput, InitSettings, Integrator, Prediction, Recovery, Settings};
-pub use single_shooting::SingleShooting;
+pub use solver::multiple_shooting::{Dummies, MultipleShooting};
+pub use solver::single_shooting::SingleShooting;
 pub use solver::Solver;
 pub use status::{GmresInfo, InitInfo, SafetyInfo, UpdateInfo};
+#[cfg(feature = "qp")]
+pub use tools::linearised::Linearised;
+#[cfg(feature = "qp")]
+pub use tools::qp;
+#[cfg(feature = "runtime")]
+pub use tools::runtime;
+#[cfg(feature = "sim")]
+pub use tools::sim;
 
 #[cfg(feature = "derive")]
 pub use cgmres_derive::Ocp;
@@ -299,7 +288,7 @@ pub use cgmres_derive::Ocp;
 /// Paths the derive's expansion uses; not part of the API.
 #[doc(hidden)]
 pub mod __private {
-    pub use crate::inequality::{Inequality, Method, StageMethods};
     pub use crate::math;
-    pub use crate::ocp::{Ocp, QuadraticModel};
+    pub use crate::model::inequality::{Inequality, Method, StageMethods};
+    pub use crate::model::ocp::{Ocp, QuadraticModel};
 }

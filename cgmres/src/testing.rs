@@ -1,6 +1,6 @@
 //! A model the unit tests share (compiled only for them).
 
-use crate::ocp::Ocp;
+use crate::model::ocp::Ocp;
 
 /// ẋ = x + u, L = ½(x² + u²), φ = ½x²: unstable without control, and linear-quadratic, so that
 /// single shooting's unknowns and multiple shooting's condensed ones are the same system, and

@@ -539,7 +539,7 @@ pub(crate) fn consistent_multiplier(spec: &Inequality, z: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::inequality::Method;
+    use crate::model::inequality::Method;
 
     fn slope_fd(f: impl Fn(f64) -> f64, z: f64) -> f64 {
         let h = 1e-6;

@@ -1,11 +1,17 @@
 //! [`Solver`]: what both C/GMRES solvers offer, so that code driving a controller (a control
 //! loop, the `sim` feature's closed loop, a benchmark) is written once for either.
 
-use crate::core::Core;
+pub(crate) mod core;
+pub(crate) mod init;
+pub(crate) mod multiple_shooting;
+pub(crate) mod single_shooting;
+pub(crate) mod update;
+
+use crate::discretisation::layout::Layout;
 use crate::error::Error;
-use crate::layout::Layout;
-use crate::ocp::Ocp;
+use crate::model::ocp::Ocp;
 use crate::settings::{InitSettings, Settings};
+use crate::solver::core::Core;
 use crate::status::{InitInfo, SafetyInfo, UpdateInfo};
 
 use crate::clock::Clock;

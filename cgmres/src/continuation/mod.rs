@@ -21,12 +21,15 @@
 //! to first order in Δt ([`estimated_error`]). It leaves out the O(Δt²) curvature of F along the
 //! step and the forward differences' error, which a measured error includes.
 
+pub(crate) mod precondition;
+pub(crate) mod prediction;
+
 use crate::error::Error;
-use crate::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::linalg::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::linalg::vector::{advance, avx_kernel};
 use crate::math;
+use crate::model::ocp::Ocp;
 use crate::nlp::{Nlp, Trajectory};
-use crate::ocp::Ocp;
-use crate::vector::{advance, avx_kernel};
 
 /// Within this of ζΔt = 1 the linear model's estimate is not given: its (1 − ζΔt)·F term
 /// vanishes and what is left, Δt·‖r‖, leaves out the O(Δt²) curvature that is then most of the
@@ -145,7 +148,7 @@ pub(crate) struct ForwardDifference<'a, 'b, O: Ocp> {
     pub(crate) res_base: &'a [f64],
     pub(crate) u_trial: &'a mut [f64],
     pub(crate) h: f64,
-    pub(crate) blocks: Option<&'a mut crate::precondition::DummyBlocks>,
+    pub(crate) blocks: Option<&'a mut crate::continuation::precondition::DummyBlocks>,
 }
 
 impl<O: Ocp> LinearOperator for ForwardDifference<'_, '_, O> {

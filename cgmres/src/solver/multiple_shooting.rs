@@ -30,24 +30,24 @@
 
 use alloc::{vec, vec::Vec};
 
+use crate::continuation::precondition::DummyBlocks;
 use crate::continuation::{estimated_error, rhs, At};
-use crate::core::{Core, Start, Times};
 use crate::error::{check_len, Error};
-use crate::gmres::{LinearOperator, MatrixFreeGmres};
-use crate::inequality::S_MIN;
-use crate::math;
-use crate::nlp::{Nlp, Trajectory};
-use crate::ocp::Ocp;
-use crate::precondition::DummyBlocks;
-use crate::recovery::{recover, recovers, recovery_gmres, ENOUGH};
-use crate::settings::Settings;
-use crate::solver::Solver;
-use crate::status::{GmresInfo, UpdateInfo};
-use crate::update::{continuation_reserve, relaxing, Buffers, Recovered, Shooting};
-use crate::vector::{
+use crate::linalg::gmres::{LinearOperator, MatrixFreeGmres};
+use crate::linalg::vector::{
     advance, dot, expand, first_non_finite, gather, gather_blocks, norm, scaled, scatter_add,
     scatter_add_blocks, step_blocks, step_kept,
 };
+use crate::math;
+use crate::model::inequality::S_MIN;
+use crate::model::ocp::Ocp;
+use crate::nlp::{Nlp, Trajectory};
+use crate::safeguards::recovery::{recover, recovers, recovery_gmres, ENOUGH};
+use crate::settings::Settings;
+use crate::solver::core::{Core, Start, Times};
+use crate::solver::update::{continuation_reserve, relaxing, Buffers, Recovered, Shooting};
+use crate::solver::Solver;
+use crate::status::{GmresInfo, UpdateInfo};
 
 /// Multiple-shooting Continuation/GMRES for an [`Ocp`], condensed to the input-sized system.
 ///

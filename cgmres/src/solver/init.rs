@@ -7,17 +7,17 @@ use faer::{linalg::solvers::Solve, Mat};
 
 use crate::clock::{Clock, Stopwatch};
 use crate::continuation::{At, ForwardDifference};
-use crate::core::Core;
-use crate::discretisation;
+use crate::discretisation::stability;
 use crate::error::{check_len, Error};
-use crate::gmres::MatrixFreeGmres;
-use crate::inequality::Role;
-use crate::inequality::{consistent_dummy, consistent_multiplier};
+use crate::linalg::gmres::MatrixFreeGmres;
+use crate::linalg::vector::norm;
+use crate::model::inequality::Role;
+use crate::model::inequality::{consistent_dummy, consistent_multiplier};
+use crate::model::ocp::Ocp;
 use crate::nlp::{Nlp, Trajectory};
-use crate::ocp::Ocp;
 use crate::settings::{InitSettings, Integrator};
+use crate::solver::core::Core;
 use crate::status::InitInfo;
-use crate::vector::norm;
 
 /// How a Newton step's direction is found.
 enum Direction {
@@ -243,24 +243,24 @@ impl<O: Ocp> Core<O> {
     /// final horizon (see `discretisation`); for [`Integrator::Auto`], chooses Euler where it is
     /// stable and otherwise the fewest RK4 sub-steps that are, and rebuilds the NLP for it.
     /// A prediction left to [`Integrator::Auto`] gets its RK4 sub-steps here too (see
-    /// `discretisation::prediction_substeps`).
+    /// `stability::prediction_substeps`).
     fn check_discretisation(&mut self, t0: f64, x0: &[f64], u: &[f64]) -> Result<(), Error> {
         let s = self.settings;
         let tau = s.horizon.final_length / s.stages as f64;
         let n = self.ocp.dims().nx;
         // (Not finite: no check can be made, and the prediction keeps one sub-step.)
-        let Some(a) = discretisation::jacobian(&self.ocp, (t0, x0, u)) else {
+        let Some(a) = stability::jacobian(&self.ocp, (t0, x0, u)) else {
             self.predictor.choose(1);
             return self.use_integrator(s.integrator.resolved());
         };
         self.predictor
-            .choose(discretisation::prediction_substeps(&a, n, s.sampling_time));
+            .choose(stability::prediction_substeps(&a, n, s.sampling_time));
         let tried = s.integrator.resolved();
-        let g = discretisation::growth(&a, n, (tried, tau, s.stages));
+        let g = stability::growth(&a, n, (tried, tau, s.stages));
         if !g.unstable() {
             return self.use_integrator(tried);
         }
-        let rk4_substeps = discretisation::stable_rk4(&a, n, (tau, s.stages));
+        let rk4_substeps = stability::stable_rk4(&a, n, (tau, s.stages));
         if let (Integrator::Auto, Some(substeps)) = (s.integrator, rk4_substeps) {
             return self.use_integrator(Integrator::Rk4 { substeps });
         }

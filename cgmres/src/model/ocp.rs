@@ -1,6 +1,6 @@
 //! The problem contract: what an optimal control problem provides to the solver.
 
-use crate::inequality::{Inequality, StageMethods};
+use crate::model::inequality::{Inequality, StageMethods};
 
 /// An optimal control problem, as C/GMRES evaluates it:
 ///

@@ -53,8 +53,8 @@ use cgmres_model::analysis::{Bound, Plan};
 use cgmres_model::parse::{MethodKind, Problem};
 use cgmres_model::Diagnostic;
 
-use crate::inequality::{Inequality, Method};
-use crate::ocp::{Dims, Ocp, QuadraticModel};
+use crate::model::inequality::{Inequality, Method};
+use crate::model::ocp::{Dims, Ocp, QuadraticModel};
 use program::{Operand, Program};
 
 /// Why a run-time model could not be built or changed.

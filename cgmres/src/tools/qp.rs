@@ -23,11 +23,11 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
 
+use crate::discretisation::integrator::Stepper;
 use crate::error::{check_len, Error, SettingsError};
 use crate::horizon::Horizon;
-use crate::inequality::{cost_curvature, cost_slope, Method};
-use crate::integrator::Stepper;
-use crate::ocp::QuadraticModel;
+use crate::model::inequality::{cost_curvature, cost_slope, Method};
+use crate::model::ocp::QuadraticModel;
 use crate::settings::{Integrator, Settings};
 use crate::solver::Solver;
 
@@ -164,9 +164,9 @@ impl Triplets {
 
 /// An inequality's declaration, or the error for a missing one.
 fn declared(
-    spec: Option<crate::inequality::Inequality>,
+    spec: Option<crate::model::inequality::Inequality>,
     index: usize,
-) -> Result<crate::inequality::Inequality, Error> {
+) -> Result<crate::model::inequality::Inequality, Error> {
     spec.ok_or(Error::InvalidInequality {
         index,
         reason: "not declared (`Ocp::inequality` returned None)",
@@ -174,7 +174,7 @@ fn declared(
 }
 
 /// Whether C/GMRES imposes the inequality by a term in the cost.
-fn is_cost_term(spec: &crate::inequality::Inequality) -> bool {
+fn is_cost_term(spec: &crate::model::inequality::Inequality) -> bool {
     matches!(
         spec.method,
         Method::Barrier { .. } | Method::RelaxedBarrier { .. } | Method::Penalty { .. }
@@ -334,7 +334,7 @@ pub fn solve_linearised_with<O: QuadraticModel>(
         ocp.dims().ni,
         ocp.dims().nw,
     );
-    let modelled = |spec: &crate::inequality::Inequality| {
+    let modelled = |spec: &crate::model::inequality::Inequality| {
         cost == CostInequalities::Modelled && is_cost_term(spec)
     };
     let n = d.stages;

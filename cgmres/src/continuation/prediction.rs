@@ -4,8 +4,8 @@
 use alloc::{vec, vec::Vec};
 
 use crate::error::Error;
+use crate::model::ocp::{project, Dims, Ocp};
 use crate::nlp::Nlp;
-use crate::ocp::{project, Dims, Ocp};
 use crate::settings::{HeldInput, Integrator, Prediction};
 
 /// RK4's nodes: (time as a fraction of the step, weight of the rate, where the next node's

@@ -11,16 +11,16 @@
 //!
 //! and F = ∇_U J / Δτ, which for Euler is exactly Ohtsuka's H_u with λ_{i+1}.
 
+use crate::discretisation::integrator::Stepper;
+use crate::discretisation::layout::Layout;
 use crate::error::Error;
-use crate::inequality::{
+use crate::linalg::vector::{first_non_finite, gather_quotient_blocks, quotient};
+use crate::model::inequality::{
     consistent_dummy, cost, cost_slope, inside, psi, slack, Role, Rows, S_MIN,
 };
-use crate::inequality::{Inequality, Method};
-use crate::integrator::Stepper;
-use crate::layout::Layout;
-use crate::ocp::{Ocp, QuadraticModel};
+use crate::model::inequality::{Inequality, Method};
+use crate::model::ocp::{Ocp, QuadraticModel};
 use crate::settings::Integrator;
-use crate::vector::{first_non_finite, gather_quotient_blocks, quotient};
 use alloc::{vec, vec::Vec};
 
 /// Up to this many states, the stage loop sums H_x in a local array (see `evaluate_unchecked`).

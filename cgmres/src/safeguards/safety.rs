@@ -11,14 +11,14 @@
 
 use alloc::{vec, vec::Vec};
 
+use crate::continuation::prediction::Predictor;
 use crate::error::{check_len, Error};
-use crate::inequality::{slacks, Inequality, Method};
+use crate::linalg::vector::{advance, axpy, dot, first_non_finite};
 use crate::math;
+use crate::model::inequality::{slacks, Inequality, Method};
+use crate::model::ocp::{project, Dims, Ocp};
 use crate::nlp::Nlp;
-use crate::ocp::{project, Dims, Ocp};
-use crate::prediction::Predictor;
 use crate::status::SafetyInfo;
-use crate::vector::{advance, axpy, dot, first_non_finite};
 
 /// Gauss–Newton rounds the filter takes at most.
 const ROUNDS: usize = 3;

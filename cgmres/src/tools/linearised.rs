@@ -4,8 +4,8 @@
 // Index loops read like the matrix formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
-use crate::inequality::{cost, cost_curvature, cost_slope, Method};
-use crate::ocp::{Dims, Ocp, QuadraticModel};
+use crate::model::inequality::{cost, cost_curvature, cost_slope, Method};
+use crate::model::ocp::{Dims, Ocp, QuadraticModel};
 
 /// The linear-quadratic model of `O` around (t̄, x̄, ū) with the signals frozen at w(t̄):
 ///

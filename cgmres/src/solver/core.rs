@@ -2,14 +2,14 @@
 //! its direction U̇, the start time, and the checks every entry point makes.
 
 use crate::clock::{self, Clock};
+use crate::continuation::precondition::DummyBlocks;
+use crate::continuation::prediction::Predictor;
+use crate::discretisation::layout::Layout;
 use crate::error::{check_len, Error};
-use crate::layout::Layout;
+use crate::model::ocp::{project, Ocp};
 use crate::nlp::{Nlp, Trajectory};
-use crate::ocp::{project, Ocp};
-use crate::path::{ParameterPath, StatePath};
-use crate::precondition::DummyBlocks;
-use crate::prediction::Predictor;
-use crate::safety::SafetyFilter;
+use crate::safeguards::path::{ParameterPath, StatePath};
+use crate::safeguards::safety::SafetyFilter;
 use crate::settings::Settings;
 use crate::status::SafetyInfo;
 use alloc::{vec, vec::Vec};
@@ -227,7 +227,7 @@ impl<O: Ocp> Core<O> {
         let dtau = self.stage_length(t);
         let mut f = vec![0.0; self.u.len()];
         self.nlp.residual(&self.ocp, t, dtau, x, &self.u, &mut f)?;
-        Ok(crate::vector::norm(&f))
+        Ok(crate::linalg::vector::norm(&f))
     }
 
     /// The states the current inputs produce from (t, x), on the grid at t: one forward pass.

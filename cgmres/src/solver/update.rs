@@ -19,15 +19,15 @@ use alloc::{vec, vec::Vec};
 use core::time::Duration;
 
 use crate::clock::Stopwatch;
-use crate::core::{Core, Times};
+use crate::discretisation::layout::keep_dummies_positive;
 use crate::error::Error;
-use crate::gmres::MatrixFreeGmres;
-use crate::layout::keep_dummies_positive;
-use crate::recovery::Workspace;
+use crate::linalg::gmres::MatrixFreeGmres;
+use crate::linalg::vector::advance;
+use crate::safeguards::recovery::Workspace;
 use crate::settings::{Budget, HeldInput, Settings};
+use crate::solver::core::{Core, Times};
 use crate::solver::Solver;
 use crate::status::{GmresInfo, UpdateInfo};
-use crate::vector::advance;
 
 /// The buffers an update works in, alike for both engines (each as long as U unless said).
 #[derive(Debug, Clone)]

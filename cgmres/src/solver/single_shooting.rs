@@ -4,17 +4,21 @@
 use alloc::{vec, vec::Vec};
 
 use crate::continuation::{estimated_error, rhs, At, ForwardDifference};
-use crate::core::{Core, Times};
 use crate::error::{check_len, Error};
-use crate::gmres::MatrixFreeGmres;
+use crate::linalg::gmres::MatrixFreeGmres;
+use crate::linalg::vector::{advance, first_non_finite, norm};
+use crate::model::ocp::Ocp;
 use crate::nlp::Nlp;
-use crate::ocp::Ocp;
-use crate::recovery::{recover, recover_along, recovers, recovery_gmres, ENOUGH, FORCING};
+use crate::safeguards::recovery::{
+    recover, recover_along, recovers, recovery_gmres, ENOUGH, FORCING,
+};
 use crate::settings::{HeldInput, Settings};
+use crate::solver::core::{Core, Times};
+use crate::solver::update::{
+    continuation_reserve, relaxing, Buffers, Correction, Recovered, Shooting,
+};
 use crate::solver::Solver;
 use crate::status::{GmresInfo, UpdateInfo};
-use crate::update::{continuation_reserve, relaxing, Buffers, Correction, Recovered, Shooting};
-use crate::vector::{advance, first_non_finite, norm};
 
 /// Single-shooting Continuation/GMRES (Ohtsuka 2004) for an [`Ocp`].
 ///

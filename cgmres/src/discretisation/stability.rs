@@ -14,7 +14,7 @@
 use alloc::{vec, vec::Vec};
 
 use crate::math;
-use crate::ocp::Ocp;
+use crate::model::ocp::Ocp;
 use crate::settings::Integrator;
 
 /// How many times more than the model's own flow the stage discretisation may amplify a mode

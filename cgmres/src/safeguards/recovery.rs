@@ -2,14 +2,14 @@
 //! a budget of residual evaluations, for an update whose starting point has lost track.
 
 use crate::continuation::{At, ForwardDifference};
+use crate::discretisation::layout::keep_dummies_positive;
 use crate::error::Error;
-use crate::gmres::MatrixFreeGmres;
-use crate::layout::keep_dummies_positive;
+use crate::linalg::gmres::MatrixFreeGmres;
+use crate::linalg::vector::{advance, norm};
+use crate::model::ocp::Ocp;
 use crate::nlp::Nlp;
-use crate::ocp::Ocp;
-use crate::path::StatePath;
+use crate::safeguards::path::StatePath;
 use crate::settings::Settings;
-use crate::vector::{advance, norm};
 use alloc::{vec, vec::Vec};
 
 /// The recovery's GMRES for `dim` unknowns: `krylov` iterations, or none when recovery is off.

@@ -5,7 +5,7 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::error::Error;
-use crate::ocp::Ocp;
+use crate::model::ocp::Ocp;
 use crate::solver::Solver;
 
 /// What [`simulate`] does when an update fails.

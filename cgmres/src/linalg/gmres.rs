@@ -2,11 +2,11 @@
 //! fixed iteration budget with an optional relative tolerance, and breakdown detection.
 
 use crate::error::Error;
-use crate::math;
-use crate::status::GmresInfo;
-use crate::vector::{
+use crate::linalg::vector::{
     axpy, combine, dot, first_non_finite, norm, scale, subtract_dot, subtract_dot_self,
 };
+use crate::math;
+use crate::status::GmresInfo;
 use alloc::{vec, vec::Vec};
 
 /// A square linear operator y = A·x, known only through its action.

@@ -5,7 +5,7 @@
 //! four evaluation points of every step on a tape. The signals of a stage are sampled at the
 //! half-steps: sample k is at `t + k·h/2`, k = 0..=2m.
 
-use crate::ocp::{Dims, Ocp};
+use crate::model::ocp::{Dims, Ocp};
 use crate::settings::Integrator;
 use alloc::{vec, vec::Vec};
 

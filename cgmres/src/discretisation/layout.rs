@@ -3,7 +3,7 @@
 use alloc::vec::Vec;
 use core::ops::Range;
 
-use crate::vector::KeptRows;
+use crate::linalg::vector::KeptRows;
 
 /// Per stage, U holds `[u (NU) | s (ND) | μ_C (NC) | μ_D (ND) | ν (NF)]`: inputs, dummy inputs,
 /// the equality constraints' multipliers, the dummy constraints' multipliers and the
@@ -169,7 +169,7 @@ pub(crate) fn keep_dummies_positive(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vector::{
+    use crate::linalg::vector::{
         gather, gather_blocks, gather_quotient_blocks, scatter_add, scatter_add_blocks,
         step_blocks, step_kept,
     };

@@ -30,11 +30,11 @@
 
 use alloc::{vec, vec::Vec};
 
-use crate::inequality::S_MIN;
-use crate::layout::Layout;
+use crate::discretisation::layout::Layout;
+use crate::linalg::vector::advance;
+use crate::model::inequality::S_MIN;
+use crate::model::ocp::Ocp;
 use crate::nlp::Nlp;
-use crate::ocp::Ocp;
-use crate::vector::advance;
 
 /// a: the inputs' curvature the preconditioner assumes.
 pub(crate) const INPUT_SCALE: f64 = 1.0;
