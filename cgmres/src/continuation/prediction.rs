@@ -160,7 +160,7 @@ impl Rk4Work {
         } = self;
         match integrator {
             Integrator::Euler | Integrator::Auto => {
-                let w = nlp.signals_now(ocp, t, dtau)?;
+                let w = nlp.signals().now(ocp, t, dtau)?;
                 ocp.f(t, x, held, w, xdot);
             }
             Integrator::Rk4 { substeps } => {

@@ -15,31 +15,25 @@ use crate::discretisation::integrator::Stepper;
 use crate::discretisation::layout::Layout;
 use crate::error::Error;
 use crate::linalg::vector::{first_non_finite, gather_quotient_blocks, quotient};
+use crate::model::inequality::Inequality;
 use crate::model::inequality::{
-    consistent_dummy, cost, cost_slope, inside, psi, slack, Role, Rows, S_MIN,
+    consistent_dummy, cost, cost_slope, inside, psi, slack, Role, S_MIN,
 };
-use crate::model::inequality::{Inequality, Method};
 use crate::model::ocp::{Ocp, QuadraticModel};
 use crate::settings::Integrator;
 use alloc::{vec, vec::Vec};
+
+pub(crate) mod inequalities;
+pub(crate) mod signals;
+
+use inequalities::Inequalities;
+use signals::{Grid, Signals};
 
 /// Up to this many states, the stage loop sums H_x in a local array (see `evaluate_unchecked`).
 const LOCAL_GX: usize = 16;
 
 /// Up to this many stage inequalities, the stage loop keeps z and its weights in local arrays.
 const LOCAL_Z: usize = 16;
-
-/// Signals sampled over one time grid, and the model's time values at its stages (Euler),
-/// cached by (t, Δτ).
-#[derive(Debug, Clone)]
-struct SignalGrid {
-    t: f64,
-    dtau: f64,
-    valid: bool,
-    w: Vec<f64>,
-    /// NTIME values per stage, in blocks of `max(NTIME, 1)` (as `Nlp::caches`).
-    time: Vec<f64>,
-}
 
 /// Where the stage states xᵢ and costates λᵢ of an evaluation come from.
 ///
@@ -81,24 +75,12 @@ pub(crate) struct Nlp {
     /// The model's caches of the Euler steps, `max(NCACHE, 1)` values a stage (at least one,
     /// so that the stage loops walk them as chunks), the first NCACHE of each used.
     caches: Vec<f64>,
-    /// Signal samples per stage: 1 for Euler, 2m + 1 for RK4.
-    samples: usize,
-    /// How each inequality enters.
-    roles: Vec<Role>,
-    /// The inequalities as read at the last refresh.
-    specs: Vec<Inequality>,
-    /// The terminal inequalities (cost-term methods), likewise.
-    terminal_specs: Vec<Inequality>,
-    /// While relaxed (see [`relax`](Self::relax)), the specs as read; otherwise spare room.
-    read_specs: Vec<Inequality>,
-    read_terminal_specs: Vec<Inequality>,
-    relaxed: bool,
+    /// The inequalities as the stage loop reads them.
+    inequalities: Inequalities,
     /// z_T and the weights of its gradient.
     zt: Vec<f64>,
     zt_weights: Vec<f64>,
-    rows: Rows,
-    grids: [SignalGrid; 2],
-    next_grid: usize,
+    signals: Signals,
     xs: Vec<f64>,
     /// The costates of the last backward pass, slot i for λᵢ (slot 0 unused).
     ls: Vec<f64>,
@@ -122,33 +104,8 @@ impl Nlp {
         stages: usize,
         integrator: Integrator,
     ) -> Result<Self, Error> {
-        let mut specs = Vec::with_capacity(ocp.dims().ni);
-        let mut roles = Vec::with_capacity(ocp.dims().ni);
-        let (mut nd, mut nf) = (0, 0);
-        for i in 0..ocp.dims().ni {
-            let spec = read_inequality(ocp, i)?;
-            roles.push(match spec.method {
-                Method::Barrier { .. } | Method::RelaxedBarrier { .. } | Method::Penalty { .. } => {
-                    Role::Cost
-                }
-                Method::Dummy { .. } => {
-                    nd += 1;
-                    Role::Dummy(nd - 1)
-                }
-                Method::SemiSmooth { .. } => {
-                    nf += 1;
-                    Role::SemiSmooth(nf - 1)
-                }
-            });
-            specs.push(spec);
-        }
-        if let Some(index) = O::STAGE_METHODS.and_then(|m| m.mismatch(&roles)) {
-            return Err(Error::InvalidInequality {
-                index,
-                reason: "the methods the model declares for its stage inequalities \
-                         (`Ocp::STAGE_METHODS`) differ from its inequalities' methods",
-            });
-        }
+        let inequalities = Inequalities::read(ocp)?;
+        let (nd, nf) = inequalities.counts();
         let layout = Layout {
             nu: ocp.dims().nu,
             nd,
@@ -157,38 +114,19 @@ impl Nlp {
             stages,
             terminal: ocp.dims().ntc,
         };
-        let terminal_specs = (0..ocp.dims().nti)
-            .map(|i| read_terminal_inequality(ocp, i))
-            .collect::<Result<Vec<_>, _>>()?;
         let integrator = integrator.resolved();
         let stepper = Stepper::new(ocp.dims(), integrator, stages);
         let samples = stepper.samples();
-        let grid = SignalGrid {
-            t: f64::NAN,
-            dtau: f64::NAN,
-            valid: false,
-            w: vec![0.0; (stages * samples + 1) * ocp.dims().nw],
-            time: vec![0.0; stages * ocp.dims().ntime.max(1)],
-        };
-        let mut rows = Rows::default();
-        rows.read(&specs, &roles);
+        let grid = Grid::new(ocp.dims(), stages, samples);
         Ok(Nlp {
             layout,
             integrator,
             stepper,
             caches: vec![0.0; stages * ocp.dims().ncache.max(1)],
-            samples,
-            rows,
-            roles,
-            read_specs: specs.clone(),
-            read_terminal_specs: terminal_specs.clone(),
-            relaxed: false,
-            specs,
-            terminal_specs,
+            inequalities,
             zt: vec![0.0; ocp.dims().nti],
             zt_weights: vec![0.0; ocp.dims().nti],
-            grids: [grid.clone(), grid],
-            next_grid: 0,
+            signals: Signals::new(grid, stages, samples, integrator),
             xs: vec![0.0; (stages + 1) * ocp.dims().nx],
             ls: vec![0.0; (stages + 1) * ocp.dims().nx],
             dummy_values: vec![0.0; stages * 2 * nd],
@@ -202,29 +140,8 @@ impl Nlp {
     /// forgets the cached signals (they may depend on parameters).
     /// A relaxation in force is kept (recomputed from the new values).
     pub(crate) fn refresh<O: Ocp>(&mut self, ocp: &O) -> Result<(), Error> {
-        let relaxed = self.relaxed;
-        self.unrelax();
-        for (i, spec) in self.specs.iter_mut().enumerate() {
-            let new = read_inequality(ocp, i)?;
-            if core::mem::discriminant(&new.method) != core::mem::discriminant(&spec.method) {
-                return Err(Error::MethodChanged(i));
-            }
-            *spec = new;
-        }
-        for (i, spec) in self.terminal_specs.iter_mut().enumerate() {
-            let new = read_terminal_inequality(ocp, i)?;
-            if core::mem::discriminant(&new.method) != core::mem::discriminant(&spec.method) {
-                return Err(Error::MethodChanged(ocp.dims().ni + i));
-            }
-            *spec = new;
-        }
-        self.rows.read(&self.specs, &self.roles);
-        for g in &mut self.grids {
-            g.valid = false;
-        }
-        if relaxed {
-            self.relax();
-        }
+        self.inequalities.refresh(ocp)?;
+        self.signals.forget();
         Ok(())
     }
 
@@ -244,12 +161,14 @@ impl Nlp {
         }
     }
 
-    pub(crate) fn specs(&self) -> &[Inequality] {
-        &self.specs
+    /// The inequalities as the NLP evaluates them.
+    pub(crate) fn inequalities(&self) -> &Inequalities {
+        &self.inequalities
     }
 
-    pub(crate) fn role(&self, i: usize) -> Role {
-        self.roles[i]
+    /// The inequalities, to relax or restore for an update.
+    pub(crate) fn inequalities_mut(&mut self) -> &mut Inequalities {
+        &mut self.inequalities
     }
 
     /// The predicted states of the last forward pass, (N + 1)·NX values.
@@ -296,18 +215,19 @@ impl Nlp {
         if nd == 0 {
             return Ok(());
         }
-        let slot = self.grid(ocp, t, dtau)?;
+        let slot = self.signals.slot(ocp, t, dtau)?;
         let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.samples * nw;
+        let stride = self.signals.samples() * nw;
         let Nlp {
             xs,
-            grids,
-            rows,
+            signals,
+            inequalities,
             z,
             z_weights,
             gx,
             ..
         } = self;
+        let rows = &inequalities.rows;
         let z_weights = &mut z_weights[..ocp.dims().ni];
         z_weights.fill(0.0);
         let dummy_index = rows.indices(O::STAGE_METHODS).1;
@@ -315,7 +235,7 @@ impl Nlp {
             let ti = t + i as f64 * dtau;
             let xi = &xs[i * nx..(i + 1) * nx];
             let ui = &u[layout.u(i)];
-            let w0 = &grids[slot].w[i * stride..i * stride + nw];
+            let w0 = &signals.w(slot)[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, ui, w0, &mut z[..ocp.dims().ni]);
             let stage = &mut out[i * nd * nu..(i + 1) * nd * nu];
             // One chunk of NU per dummy (none without inputs: nothing to couple).
@@ -336,68 +256,9 @@ impl Nlp {
         &self.dummy_values
     }
 
-    /// Samples the signals on the grid (t, Δτ), and the time values at its stages, unless
-    /// cached; returns the grid's slot. The cached case, every evaluation's but the first of
-    /// an update, inline; the sampling not.
-    #[inline(always)]
-    fn grid<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<usize, Error> {
-        if ocp.dims().nw == 0 && ocp.dims().ntime == 0 {
-            return Ok(0);
-        }
-        for (slot, g) in self.grids.iter().enumerate() {
-            if g.valid && g.t == t && g.dtau == dtau {
-                return Ok(slot);
-            }
-        }
-        self.sample_grid(ocp, t, dtau)
-    }
-
-    /// The grid (t, Δτ) sampled into the slot not used last; returns the slot.
-    #[inline(never)]
-    fn sample_grid<O: Ocp>(&mut self, ocp: &O, t: f64, dtau: f64) -> Result<usize, Error> {
-        let slot = self.next_grid;
-        self.next_grid = 1 - slot;
-        let g = &mut self.grids[slot];
-        let nw = ocp.dims().nw;
-        let stages = self.layout.stages;
-        let m = self.integrator.substeps() as f64;
-        let half = 0.5 * dtau / m;
-        for (k, w) in g.w.chunks_exact_mut(nw.max(1)).enumerate() {
-            let (stage, s) = (k / self.samples, k % self.samples);
-            let time = if stage == stages {
-                t + stages as f64 * dtau
-            } else {
-                t + stage as f64 * dtau + s as f64 * half
-            };
-            ocp.signals(time, w);
-            if let Some(index) = w.iter().position(|v| !v.is_finite()) {
-                g.valid = false;
-                return Err(Error::NonFiniteSignal { index, time });
-            }
-        }
-        // Only the cached pair, which Euler steps use, reads the time values.
-        if ocp.dims().ntime > 0 && self.integrator == Integrator::Euler {
-            let stride = self.samples * nw;
-            for (i, time) in g.time.chunks_exact_mut(ocp.dims().ntime).enumerate() {
-                let ti = t + i as f64 * dtau;
-                ocp.time_values(ti, &g.w[i * stride..i * stride + nw], time);
-            }
-        }
-        g.t = t;
-        g.dtau = dtau;
-        g.valid = true;
-        Ok(slot)
-    }
-
-    /// The signals at time t (the first sample of the grid (t, Δτ)).
-    pub(crate) fn signals_now<O: Ocp>(
-        &mut self,
-        ocp: &O,
-        t: f64,
-        dtau: f64,
-    ) -> Result<&[f64], Error> {
-        let slot = self.grid(ocp, t, dtau)?;
-        Ok(&self.grids[slot].w[..ocp.dims().nw])
+    /// The signal grid.
+    pub(crate) fn signals(&mut self) -> &mut Signals {
+        &mut self.signals
     }
 
     /// The forward recursion: fills the predicted states from x0 with the inputs in `u`.
@@ -434,7 +295,7 @@ impl Nlp {
         u: &[f64],
         traj: &mut Trajectory<'_>,
     ) -> Result<usize, Error> {
-        let slot = self.grid(ocp, t, dtau)?;
+        let slot = self.signals.slot(ocp, t, dtau)?;
         self.xs[..ocp.dims().nx].copy_from_slice(x0);
         match traj {
             Trajectory::Simulated => {
@@ -466,8 +327,8 @@ impl Nlp {
         mut pinned: Option<(&[f64], &mut [f64])>,
     ) {
         let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.samples * nw;
-        let (w, time) = (&self.grids[slot].w, &self.grids[slot].time);
+        let stride = self.signals.samples() * nw;
+        let (w, time) = (self.signals.w(slot), self.signals.time(slot));
         let (sd, nu) = (self.stage_layout(ocp).stage_dim(), ocp.dims().nu);
         let Nlp {
             xs,
@@ -621,7 +482,7 @@ impl Nlp {
         // The forward recursion, already dispatched on the integrator.
         let slot = self.forward_kinds::<O, EULER>(ocp, t, dtau, x0, u, traj)?;
         let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.samples * nw;
+        let stride = self.signals.samples() * nw;
         let n = self.layout.stages;
         // The stage layout's sizes, constants where the model fixes its methods' numbers.
         let stage = self.stage_layout(ocp);
@@ -629,21 +490,25 @@ impl Nlp {
             layout,
             stepper,
             caches,
-            rows,
-            specs,
-            grids,
+            inequalities:
+                Inequalities {
+                    rows,
+                    specs,
+                    terminal: terminal_specs,
+                    ..
+                },
+            signals,
             xs,
             ls,
             dummy_values,
             gx,
             z,
             z_weights,
-            terminal_specs,
             zt,
             zt_weights,
             ..
         } = self;
-        let (w, time) = (&grids[slot].w, &grids[slot].time);
+        let (w, time) = (signals.w(slot), signals.time(slot));
         let tn = t + n as f64 * dtau;
         let mut outside = None;
         // The costates live in `ls`: stage i reads λᵢ₊₁ from slot i + 1 and writes slot i.
@@ -797,65 +662,6 @@ impl Nlp {
         }
     }
 
-    /// Evaluates every log barrier as the relaxed log barrier with the same weight and a slack
-    /// δ of 1 % of its bounds' scale (the box's width, or max(1, |bound|) for one bound), so that
-    /// every prediction is inside its domain; the rest is unchanged. Returns false (and changes
-    /// nothing) when there is no barrier or they are relaxed already. Allocates nothing.
-    pub(crate) fn relax(&mut self) -> bool {
-        if self.relaxed || !self.has_barriers() {
-            return false;
-        }
-        let relaxed = |s: &Inequality| match s.method {
-            Method::Barrier { weight } => {
-                let scale = if s.lower.is_finite() && s.upper.is_finite() {
-                    s.upper - s.lower
-                } else {
-                    s.lower.abs().min(s.upper.abs()).max(1.0)
-                };
-                Inequality {
-                    method: Method::RelaxedBarrier {
-                        weight,
-                        delta: 0.01 * scale,
-                    },
-                    ..*s
-                }
-            }
-            _ => *s,
-        };
-        for (r, s) in self.read_specs.iter_mut().zip(&self.specs) {
-            *r = relaxed(s);
-        }
-        for (r, s) in self
-            .read_terminal_specs
-            .iter_mut()
-            .zip(&self.terminal_specs)
-        {
-            *r = relaxed(s);
-        }
-        core::mem::swap(&mut self.specs, &mut self.read_specs);
-        core::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
-        self.relaxed = true;
-        true
-    }
-
-    /// Undoes [`relax`](Self::relax), if it was in force.
-    pub(crate) fn unrelax(&mut self) {
-        if self.relaxed {
-            core::mem::swap(&mut self.specs, &mut self.read_specs);
-            core::mem::swap(&mut self.terminal_specs, &mut self.read_terminal_specs);
-            self.relaxed = false;
-        }
-    }
-
-    /// Whether the problem has exact barrier inequalities (none while they are relaxed for an
-    /// update, see [`relax`](Self::relax)).
-    pub(crate) fn has_barriers(&self) -> bool {
-        self.specs
-            .iter()
-            .chain(&self.terminal_specs)
-            .any(|s| matches!(s.method, Method::Barrier { .. }))
-    }
-
     /// The first stage whose prediction from x0 with `u` leaves a barrier's domain, if any.
     pub(crate) fn barrier_violation<O: Ocp>(
         &mut self,
@@ -890,18 +696,18 @@ impl Nlp {
             return Ok(0);
         }
         self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
-        let slot = self.grid(ocp, t, dtau)?;
+        let slot = self.signals.slot(ocp, t, dtau)?;
         let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.samples * nw;
+        let stride = self.signals.samples() * nw;
         let layout = self.layout;
         let mut count = 0;
         for i in 0..layout.stages {
             let ti = t + i as f64 * dtau;
             let xi = &self.xs[i * nx..(i + 1) * nx];
-            let w0 = &self.grids[slot].w[i * stride..i * stride + nw];
+            let w0 = &self.signals.w(slot)[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, &u[layout.u(i)], w0, &mut self.z);
-            for (j, spec) in self.specs.iter().enumerate() {
-                if let Role::Dummy(k) = self.roles[j] {
+            for (j, spec) in self.inequalities.specs.iter().enumerate() {
+                if let Role::Dummy(k) = self.inequalities.role(j) {
                     let (s, mu) = consistent_dummy(spec, self.z[j]);
                     let (d, m) = (layout.dummy(i).start + k, layout.mu_d(i).start + k);
                     if u[d] < 0.1 * s && s > S_MIN {
@@ -926,17 +732,17 @@ impl Nlp {
         xs: &[f64],
         u: &[f64],
     ) -> Result<Option<Error>, Error> {
-        let slot = self.grid(ocp, t, dtau)?;
+        let slot = self.signals.slot(ocp, t, dtau)?;
         let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.samples * nw;
-        let w = &self.grids[slot].w;
+        let stride = self.signals.samples() * nw;
+        let w = self.signals.w(slot);
         for i in 0..self.layout.stages {
             let ti = t + i as f64 * dtau;
             let xi = &xs[i * nx..(i + 1) * nx];
             let w0 = &w[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, &u[self.layout.u(i)], w0, &mut self.z);
-            for (j, spec) in self.specs.iter().enumerate() {
-                if self.roles[j] == Role::Cost && !inside(spec, self.z[j]) {
+            for (j, spec) in self.inequalities.specs.iter().enumerate() {
+                if self.inequalities.role(j) == Role::Cost && !inside(spec, self.z[j]) {
                     return Ok(Some(domain_error(spec, i, j, self.z[j])));
                 }
             }
@@ -945,7 +751,7 @@ impl Nlp {
             let n = self.layout.stages;
             let (tn, wn) = (t + n as f64 * dtau, &w[n * stride..n * stride + nw]);
             ocp.terminal_inequalities(tn, &xs[n * nx..(n + 1) * nx], wn, &mut self.zt);
-            for (j, spec) in self.terminal_specs.iter().enumerate() {
+            for (j, spec) in self.inequalities.terminal.iter().enumerate() {
                 if !inside(spec, self.zt[j]) {
                     return Ok(Some(domain_error(spec, n, ocp.dims().ni + j, self.zt[j])));
                 }
@@ -964,12 +770,12 @@ impl Nlp {
         u: &[f64],
     ) -> Result<f64, Error> {
         self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
-        let slot = self.grid(ocp, t, dtau)?;
+        let slot = self.signals.slot(ocp, t, dtau)?;
         let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.samples * nw;
+        let stride = self.signals.samples() * nw;
         let n = self.layout.stages;
         let layout = self.layout;
-        let w = &self.grids[slot].w;
+        let w = self.signals.w(slot);
         let mut c = vec![0.0; ocp.dims().nc];
         let mut z = vec![0.0; ocp.dims().ni];
         let (tn, xn, wn) = (t + n as f64 * dtau, &self.xs[n * nx..], &w[n * stride..]);
@@ -984,7 +790,7 @@ impl Nlp {
             .sum::<f64>();
         let mut zt = vec![0.0; ocp.dims().nti];
         ocp.terminal_inequalities(tn, xn, wn, &mut zt);
-        for (k, spec) in self.terminal_specs.iter().enumerate() {
+        for (k, spec) in self.inequalities.terminal.iter().enumerate() {
             j +=
                 cost(spec, zt[k]).ok_or_else(|| domain_error(spec, n, ocp.dims().ni + k, zt[k]))?;
         }
@@ -1001,8 +807,8 @@ impl Nlp {
                 .map(|(a, b)| a * b)
                 .sum::<f64>();
             ocp.inequalities(ti, xi, ui, w0, &mut z);
-            for (k, spec) in self.specs.iter().enumerate() {
-                match self.roles[k] {
+            for (k, spec) in self.inequalities.specs.iter().enumerate() {
+                match self.inequalities.role(k) {
                     Role::Cost => {
                         l += cost(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?
                     }
@@ -1073,34 +879,6 @@ fn domain_error(spec: &Inequality, stage: usize, constraint: usize, value: f64) 
         lower: spec.lower,
         upper: spec.upper,
     }
-}
-
-/// Terminal inequality `i`, validated: a cost-term method (errors name it as inequality NI + i).
-fn read_terminal_inequality<O: Ocp>(ocp: &O, i: usize) -> Result<Inequality, Error> {
-    let index = ocp.dims().ni + i;
-    let spec = ocp.terminal_inequality(i).ok_or(Error::InvalidInequality {
-        index,
-        reason: "terminal inequality not declared (`Ocp::terminal_inequality` returned None)",
-    })?;
-    spec.validate()
-        .map_err(|reason| Error::InvalidInequality { index, reason })?;
-    if !spec.method.is_cost() {
-        return Err(Error::InvalidInequality {
-            index,
-            reason: "a terminal inequality takes a barrier, relaxed barrier or penalty",
-        });
-    }
-    Ok(spec)
-}
-
-fn read_inequality<O: Ocp>(ocp: &O, index: usize) -> Result<Inequality, Error> {
-    let spec = ocp.inequality(index).ok_or(Error::InvalidInequality {
-        index,
-        reason: "not declared (`Ocp::inequality` returned None)",
-    })?;
-    spec.validate()
-        .map_err(|reason| Error::InvalidInequality { index, reason })?;
-    Ok(spec)
 }
 
 #[cfg(test)]

@@ -175,7 +175,9 @@ impl SafetyFilter {
         let mut any = false;
         // (Within the capacity allocated for NI: no allocation.)
         self.rows.specs.clear();
-        self.rows.specs.extend_from_slice(nlp.specs());
+        self.rows
+            .specs
+            .extend_from_slice(nlp.inequalities().specs());
         for (i, spec) in self.rows.specs.iter().enumerate() {
             let hard = !matches!(spec.method, Method::Penalty { .. });
             for (side, slack) in slacks(spec, probe.z[i]).into_iter().enumerate() {

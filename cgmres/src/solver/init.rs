@@ -194,8 +194,8 @@ fn consistent_guess<O: Ocp>(
         fixed.ocp.signals(ti, &mut w);
         let xi = &fixed.nlp.states()[i * nx..(i + 1) * nx];
         fixed.ocp.inequalities(ti, xi, u_guess, &w, &mut z);
-        for (j, spec) in fixed.nlp.specs().iter().enumerate() {
-            match fixed.nlp.role(j) {
+        for (j, spec) in fixed.nlp.inequalities().specs().iter().enumerate() {
+            match fixed.nlp.inequalities().role(j) {
                 Role::Dummy(k) => {
                     let (s, mu) = consistent_dummy(spec, z[j]);
                     u[layout.dummy(i).start + k] = s;

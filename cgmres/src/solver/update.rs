@@ -278,7 +278,7 @@ fn fraction_inside<S: Shooting>(
     let mut left = None;
     let step = fraction_to_boundary(|fraction| {
         solver.build(fraction, x);
-        if !solver.core().nlp.has_barriers() {
+        if !solver.core().nlp.inequalities().has_barriers() {
             return Ok(true);
         }
         let outside = solver.outside(times)?;
@@ -334,7 +334,7 @@ fn judge<S: Shooting>(
         current: true,
         evaluations: spent,
     };
-    let guard = S::SHORTER_WITH_BARRIERS || !solver.core().nlp.has_barriers();
+    let guard = S::SHORTER_WITH_BARRIERS || !solver.core().nlp.inequalities().has_barriers();
     let guarded = taken.error_after.filter(|_| guard);
     let shorter = shorter_step(step, guarded, start, s, spent, |fraction| {
         solver.build(fraction, x);
@@ -385,7 +385,7 @@ pub(crate) fn relaxing<S: Shooting>(
         _ => measured,
     };
     let core = solver.core_mut();
-    core.nlp.unrelax();
+    core.nlp.inequalities_mut().unrelax();
     if let Some(s) = parameters {
         core.restore_parameters(s);
     }
@@ -410,11 +410,12 @@ pub(crate) fn relaxing<S: Shooting>(
 /// left a barrier's domain (see [`UpdateInfo::relaxed`]).
 fn attempt<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<UpdateInfo, Error> {
     match step(solver, t, x) {
-        Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.relax() => step(solver, t, x)
-            .map(|info| UpdateInfo {
+        Err(Error::BarrierDomain { .. }) if solver.core_mut().nlp.inequalities_mut().relax() => {
+            step(solver, t, x).map(|info| UpdateInfo {
                 relaxed: true,
                 ..info
-            }),
+            })
+        }
         other => other,
     }
 }
@@ -454,7 +455,7 @@ fn undoing_recovery<S: Shooting>(
     }
     let core = solver.core_mut();
     let reach = core.path.reach();
-    core.nlp.unrelax();
+    core.nlp.inequalities_mut().unrelax();
     let (recovery, budget) = (core.settings.recovery, core.settings.recovery_evaluations());
     core.settings.recovery.budget = Budget::Evaluations(0);
     let plain = attempt(solver, t, x);
