@@ -333,3 +333,64 @@ fn hildreth<O: Ocp>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::Unstable;
+
+    /// Two inputs, the first at most 0.2 (the dynamics are not read: Hildreth is given its rows).
+    struct TwoInputs;
+
+    impl Ocp for TwoInputs {
+        const NX: usize = 1;
+        const NU: usize = 2;
+        fn f(&self, t: f64, x: &[f64], u: &[f64], w: &[f64], xdot: &mut [f64]) {
+            Unstable.f(t, x, &u[..1], w, xdot);
+        }
+        fn l_grad(&self, _: f64, _: &[f64], _: &[f64], _: &[f64], _: &mut [f64], _: &mut [f64]) {}
+        fn phi_x(&self, _: f64, _: &[f64], _: &[f64], _: &mut [f64]) {}
+        #[allow(clippy::too_many_arguments)]
+        fn f_vjp(
+            &self,
+            _: f64,
+            _: &[f64],
+            _: &[f64],
+            _: &[f64],
+            _: &[f64],
+            _: &mut [f64],
+            _: &mut [f64],
+        ) {
+        }
+        fn input_bounds(&self, k: usize) -> (f64, f64) {
+            [(f64::NEG_INFINITY, 0.2), (f64::NEG_INFINITY, f64::INFINITY)][k]
+        }
+    }
+
+    /// Hildreth's move for rows `jac`·δ ≥ `r` from u = 0.
+    fn moved(jac: &[f64], r: &[f64]) -> [f64; 2] {
+        let mut lambda = vec![0.0; r.len() + 4];
+        let mut delta = [0.0; 2];
+        hildreth(&TwoInputs, jac, r, &[0.0, 0.0], &mut lambda, &mut delta);
+        delta
+    }
+
+    #[test]
+    fn hildreth_finds_the_least_norm_move_inside_the_box() {
+        let close = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() + (a[1] - b[1]).abs() < 1e-10;
+        // δ₁ + δ₂ ≥ 0.2: the least-norm move is along the row, (0.1, 0.1), inside the box.
+        let d = moved(&[1.0, 1.0], &[0.2]);
+        assert!(close(d, [0.1, 0.1]), "{d:?}");
+        // δ₁ + δ₂ ≥ 1: along the row, δ₁ = 0.5 would leave the box; the KKT point of
+        // min ½|δ|² with δ₁ + δ₂ ≥ 1 and δ₁ ≤ 0.2 is (0.2, 0.8).
+        let d = moved(&[1.0, 1.0], &[1.0]);
+        assert!(close(d, [0.2, 0.8]), "{d:?}");
+        // A row already held, a row left out (NaN) and one the inputs cannot move (no slope)
+        // leave the input where it is.
+        let d = moved(&[1.0, 1.0, 3.0, -1.0, 0.0, 0.0], &[-1.0, f64::NAN, 5.0]);
+        assert_eq!(d, [0.0, 0.0]);
+        // Two rows that cannot both hold: the move stays in the box.
+        let d = moved(&[1.0, 0.0, -1.0, 0.0], &[1.0, 1.0]);
+        assert!(d[0] <= 0.2 + 1e-12 && d[1] == 0.0, "{d:?}");
+    }
+}
