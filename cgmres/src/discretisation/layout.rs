@@ -3,7 +3,7 @@
 use alloc::vec::Vec;
 use core::ops::Range;
 
-use crate::linalg::vector::KeptRows;
+use crate::linalg::vector::{Kept, KeptRows};
 
 /// Per stage, U holds `[u (NU) | s (ND) | μ_C (NC) | μ_D (ND) | ν (NF)]`: inputs, dummy inputs,
 /// the equality constraints' multipliers, the dummy constraints' multipliers and the
@@ -95,6 +95,17 @@ impl Layout {
         }
     }
 
+    /// The kept rows `index`: by their blocks per stage where the dummies are condensed out
+    /// (`condensed`), otherwise one by one.
+    #[inline(always)]
+    pub(crate) fn kept<'a>(&self, index: &'a [usize], condensed: bool) -> Kept<'a> {
+        if condensed {
+            Kept::Blocks(self.kept_rows(index, true))
+        } else {
+            Kept::Index(index)
+        }
+    }
+
     /// The kept blocks of a stage: (offset in the stage, length).
     #[inline(always)]
     fn kept_blocks(&self, condensed: bool) -> [(usize, usize); 3] {
@@ -169,10 +180,7 @@ pub(crate) fn keep_dummies_positive(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::linalg::vector::{
-        gather, gather_blocks, gather_quotient_blocks, scatter_add, scatter_add_blocks,
-        step_blocks, step_kept,
-    };
+    use crate::linalg::vector::{gather, gather_quotient_blocks};
 
     /// Four stages with every kind of unknown, and `terminal` terminal multipliers.
     fn every_kind(terminal: usize) -> Layout {
@@ -208,7 +216,7 @@ mod tests {
         gather(&index, &full, &mut kept);
         assert_eq!(&kept[..7], &[0.0, 1.0, 3.0, 4.0, 5.0, 7.0, 8.0]);
         let mut back = vec![0.0; l.dim()];
-        scatter_add(&index, &kept, 2.0, &mut back);
+        Kept::Index(&index).scatter_add(&kept, 2.0, &mut back);
         assert_eq!(
             &back[..9],
             &[0.0, 2.0, 0.0, 6.0, 8.0, 10.0, 0.0, 14.0, 16.0]
@@ -218,10 +226,10 @@ mod tests {
         assert_eq!(all, full);
         // A step: the identity in one pass, a subset as a copy and a scatter.
         let mut stepped = vec![0.0; l.dim()];
-        step_kept(&index, &full, &kept, 2.0, &mut stepped);
+        Kept::Index(&index).step(&full, &kept, 2.0, &mut stepped);
         let expected: Vec<f64> = full.iter().zip(&back).map(|(f, b)| f + b).collect();
         assert_eq!(stepped, expected);
-        step_kept(&l.kept_indices(false), &full, &full, 0.5, &mut stepped);
+        Kept::Index(&l.kept_indices(false)).step(&full, &full, 0.5, &mut stepped);
         assert_eq!(stepped, full.iter().map(|f| 1.5 * f).collect::<Vec<_>>());
     }
 
@@ -247,15 +255,16 @@ mod tests {
         assert_eq!(by_blocks, by_index);
         let kept: Vec<f64> = (0..index.len()).map(|k| k as f64 - 3.5).collect();
         let (mut a, mut b) = (vec![0.0; l.dim()], vec![0.0; l.dim()]);
-        step_blocks(rows, &base, &kept, 0.25, &mut a);
-        step_kept(&index, &base, &kept, 0.25, &mut b);
+        let (blocks, one_by_one) = (Kept::Blocks(rows), Kept::Index(&index));
+        blocks.step(&base, &kept, 0.25, &mut a);
+        one_by_one.step(&base, &kept, 0.25, &mut b);
         assert_eq!(a, b);
-        scatter_add_blocks(rows, &kept, -0.5, &mut a);
-        scatter_add(&index, &kept, -0.5, &mut b);
+        blocks.scatter_add(&kept, -0.5, &mut a);
+        one_by_one.scatter_add(&kept, -0.5, &mut b);
         assert_eq!(a, b);
         let (mut a, mut b) = (vec![1.0; index.len()], vec![2.0; index.len()]);
-        gather_blocks(rows, &y, &mut a);
-        gather(&index, &y, &mut b);
+        blocks.gather(&y, &mut a);
+        one_by_one.gather(&y, &mut b);
         assert_eq!(a, b);
         // The first non-finite quotient names its row in U's layout: a terminal row here.
         let mut bad = y.clone();

@@ -322,7 +322,7 @@ pub(crate) fn gather(index: &[usize], full: &[f64], kept: &mut [f64]) {
 
 /// `full[index[k]] += scale·kept[k]`. (Increasing indices, as in [`gather`].)
 #[inline]
-pub(crate) fn scatter_add(index: &[usize], kept: &[f64], scale: f64, full: &mut [f64]) {
+fn scatter_add(index: &[usize], kept: &[f64], scale: f64, full: &mut [f64]) {
     if index.len() == full.len() {
         return axpy(scale, kept, full);
     }
@@ -333,7 +333,7 @@ pub(crate) fn scatter_add(index: &[usize], kept: &[f64], scale: f64, full: &mut 
 
 /// `out = base + scale·(kept scattered to full[index])`: one pass when every index is kept.
 #[inline]
-pub(crate) fn step_kept(index: &[usize], base: &[f64], kept: &[f64], scale: f64, out: &mut [f64]) {
+fn step_kept(index: &[usize], base: &[f64], kept: &[f64], scale: f64, out: &mut [f64]) {
     if index.len() == base.len() {
         return advance(base, kept, scale, out);
     }
@@ -499,6 +499,46 @@ impl KeptRows<'_> {
     }
 }
 
+/// The rows GMRES keeps of a vector in U's layout, the one selection its kernels take: listed one
+/// by one (every row, or any increasing list), or by their blocks per stage (the closed-form
+/// dummies condensed out; whole blocks, constants where the model fixes its stage layout).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Kept<'a> {
+    /// Rows `index[k]`.
+    Index(&'a [usize]),
+    /// The same rows by their stage blocks.
+    Blocks(KeptRows<'a>),
+}
+
+impl Kept<'_> {
+    /// `out[k] = full[i]` for the k-th kept row i.
+    #[inline(always)]
+    pub(crate) fn gather(self, full: &[f64], out: &mut [f64]) {
+        match self {
+            Kept::Index(index) => gather(index, full, out),
+            Kept::Blocks(rows) => gather_blocks(rows, full, out),
+        }
+    }
+
+    /// `full[i] += scale·values[k]` for the k-th kept row i.
+    #[inline(always)]
+    pub(crate) fn scatter_add(self, values: &[f64], scale: f64, full: &mut [f64]) {
+        match self {
+            Kept::Index(index) => scatter_add(index, values, scale, full),
+            Kept::Blocks(rows) => scatter_add_blocks(rows, values, scale, full),
+        }
+    }
+
+    /// `out = base`, then `out[i] += scale·values[k]` for the k-th kept row i.
+    #[inline(always)]
+    pub(crate) fn step(self, base: &[f64], values: &[f64], scale: f64, out: &mut [f64]) {
+        match self {
+            Kept::Index(index) => step_kept(index, base, values, scale, out),
+            Kept::Blocks(rows) => step_blocks(rows, base, values, scale, out),
+        }
+    }
+}
+
 /// `out[k] = (y[i] − base[i])/h` for the k-th kept row i, by the blocks of `kept`, `base` finite;
 /// the position in `y` of the first kept row whose quotient is not finite (a non-finite entry,
 /// or a quotient that overflows), if any. The check is a pass over `out` that vectorises.
@@ -542,7 +582,7 @@ pub(crate) fn gather_quotient_blocks(
 
 /// [`gather`] by the blocks of `kept`: `out[k] = full[i]` for the k-th kept row i.
 #[inline(always)]
-pub(crate) fn gather_blocks(kept: KeptRows<'_>, full: &[f64], out: &mut [f64]) {
+fn gather_blocks(kept: KeptRows<'_>, full: &[f64], out: &mut [f64]) {
     let (stride, width) = (kept.stride, kept.per_stage());
     debug_assert_eq!(kept.index.len(), out.len());
     let (fs, f_tail) = full.split_at(kept.stages * stride);
@@ -563,12 +603,7 @@ pub(crate) fn gather_blocks(kept: KeptRows<'_>, full: &[f64], out: &mut [f64]) {
 /// [`scatter_add`] by the blocks of `kept`: `full[i] += scale·kept_values[k]` for the k-th kept
 /// row i.
 #[inline(always)]
-pub(crate) fn scatter_add_blocks(
-    kept: KeptRows<'_>,
-    kept_values: &[f64],
-    scale: f64,
-    full: &mut [f64],
-) {
+fn scatter_add_blocks(kept: KeptRows<'_>, kept_values: &[f64], scale: f64, full: &mut [f64]) {
     let (stride, width) = (kept.stride, kept.per_stage());
     debug_assert_eq!(kept.index.len(), kept_values.len());
     let (fs, f_tail) = full.split_at_mut(kept.stages * stride);
@@ -593,13 +628,7 @@ pub(crate) fn scatter_add_blocks(
 /// [`step_kept`] by the blocks of `kept`: `out = base`, then `scale·kept_values` added to the
 /// kept rows.
 #[inline(always)]
-pub(crate) fn step_blocks(
-    kept: KeptRows<'_>,
-    base: &[f64],
-    kept_values: &[f64],
-    scale: f64,
-    out: &mut [f64],
-) {
+fn step_blocks(kept: KeptRows<'_>, base: &[f64], kept_values: &[f64], scale: f64, out: &mut [f64]) {
     out.copy_from_slice(base);
     scatter_add_blocks(kept, kept_values, scale, out);
 }

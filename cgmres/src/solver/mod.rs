@@ -392,9 +392,9 @@ pub trait Solver {
     /// Also the one-call reset where an update has lost track beyond what recovery can pull
     /// back (it failed on a finite measurement, or left ‖F‖ orders of magnitude above
     /// [`Recovery::threshold`](crate::Recovery)): re-initialise at the measured state and update
-    /// again. On the flagship it costs 7 % of an update (`benches/update.rs`, side by side),
-    /// and after a driver-torque impulse with relaxed gain barriers it ends the runs of failed
-    /// updates that otherwise diverged the loop (the stress suite resets above ‖F‖ = 1e3).
+    /// again: it costs less than an update (BENCHMARKS.md, "Initialisation"), and after a
+    /// driver-torque impulse with relaxed gain barriers it ends the runs of failed updates that
+    /// otherwise diverged the loop (the stress suite resets above ‖F‖ = 1e3).
     fn init_zero_horizon(
         &mut self,
         t0: f64,

@@ -34,10 +34,7 @@ use crate::continuation::precondition::DummyBlocks;
 use crate::continuation::{estimated_error, rhs, At};
 use crate::error::{check_len, Error};
 use crate::linalg::gmres::{LinearOperator, MatrixFreeGmres};
-use crate::linalg::vector::{
-    advance, dot, expand, first_non_finite, gather, gather_blocks, norm, scaled, scatter_add,
-    scatter_add_blocks, step_blocks, step_kept,
-};
+use crate::linalg::vector::{advance, dot, expand, first_non_finite, gather, norm, scaled};
 use crate::math;
 use crate::model::inequality::S_MIN;
 use crate::model::ocp::Ocp;
@@ -487,10 +484,9 @@ impl<O: Ocp> MultipleShooting<O> {
         let (kept, delta_kept) = (&self.kept[..], &self.delta_kept);
         let delta = &mut b.direction;
         delta.fill(0.0);
-        match closed.then(|| nlp.stage_layout(ocp).kept_rows(kept, true)) {
-            Some(rows) => scatter_add_blocks(rows, delta_kept, 1.0, delta),
-            None => scatter_add(kept, delta_kept, 1.0, delta),
-        }
+        nlp.stage_layout(ocp)
+            .kept(kept, closed)
+            .scatter_add(delta_kept, 1.0, delta);
         if closed {
             // The stored values, gathered from U, then their rates, scattered into it.
             let slots = &self.dummy_slots;
@@ -680,11 +676,9 @@ impl<O: Ocp> LinearOperator for Condensed<'_, O> {
         let all = self.kept.len() == self.u.len();
         if let Some(p) = self.blocks.as_deref_mut() {
             p.step(self.u, v, self.h, self.u_trial);
-        } else if all {
-            step_kept(self.kept, self.u, v, self.h, self.u_trial);
         } else {
-            let rows = self.nlp.stage_layout(self.ocp).kept_rows(self.kept, true);
-            step_blocks(rows, self.u, v, self.h, self.u_trial);
+            let kept = self.nlp.stage_layout(self.ocp).kept(self.kept, !all);
+            kept.step(self.u, v, self.h, self.u_trial);
         }
         let mut traj = Trajectory::Offset {
             x_offset: self.offset_x,
@@ -783,18 +777,10 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
         };
         // With the closed-form dummies condensed out, the kept rows by their blocks (constants
         // where the model fixes its stage layout); otherwise every row is kept.
-        let rows = closed.then(|| nlp.stage_layout(ocp).kept_rows(kept, true));
+        let rows = nlp.stage_layout(ocp).kept(kept, closed);
         let udot0 = &mut self.udot0;
-        match rows {
-            Some(rows) => {
-                gather_blocks(rows, udot, udot0);
-                step_blocks(rows, u, udot0, h, &mut b.u_shift);
-            }
-            None => {
-                gather(kept, udot, udot0);
-                step_kept(kept, u, udot0, h, &mut b.u_shift);
-            }
-        }
+        rows.gather(udot, udot0);
+        rows.step(u, udot0, h, &mut b.u_shift);
         let (ts, dtau_s) = (times.ts, times.dtau_s);
         nlp.evaluate(
             ocp,
@@ -807,10 +793,7 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
         )?;
         self.base.take(nlp);
         rhs(s.zeta(), h, &b.res, &b.res_shift, &mut b.b);
-        match rows {
-            Some(rows) => gather_blocks(rows, &b.b, &mut self.b_kept),
-            None => gather(kept, &b.b, &mut self.b_kept),
-        }
+        rows.gather(&b.b, &mut self.b_kept);
         Ok(())
     }
 
