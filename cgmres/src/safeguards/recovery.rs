@@ -50,6 +50,8 @@ pub(crate) struct Workspace {
     b: Vec<f64>,
     d: Vec<f64>,
     trial: Vec<f64>,
+    candidate: Vec<f64>,
+    residual: Vec<f64>,
 }
 
 impl Workspace {
@@ -66,6 +68,8 @@ impl Workspace {
             b: vec![0.0; n],
             d: vec![0.0; n],
             trial: vec![0.0; n],
+            candidate: vec![0.0; n],
+            residual: vec![0.0; n],
         }
     }
 
@@ -76,6 +80,8 @@ impl Workspace {
             b: &mut self.b,
             d: &mut self.d,
             trial: &mut self.trial,
+            candidate: &mut self.candidate,
+            residual: &mut self.residual,
         }
     }
 }
@@ -83,12 +89,16 @@ impl Workspace {
 /// The buffers one recovery uses (each as long as U), lent by the solver.
 pub(crate) struct Work<'a> {
     pub(crate) gmres: &'a mut MatrixFreeGmres,
-    /// −F, GMRES' right-hand side, then the trial point's residual.
+    /// −F, GMRES' right-hand side.
     pub(crate) b: &'a mut [f64],
     /// The Newton direction.
     pub(crate) d: &'a mut [f64],
-    /// The operator's trial point, then the Newton step's.
+    /// The operator's trial point U + h·v.
     pub(crate) trial: &'a mut [f64],
+    /// A point tried for a lower ‖F‖: U + α·d, or U with its dummies re-seated.
+    pub(crate) candidate: &'a mut [f64],
+    /// F at the candidate.
+    pub(crate) residual: &'a mut [f64],
 }
 
 /// Damped Newton–GMRES on F(U; t, x) = 0 from U within `budget` residual evaluations, `res`
@@ -117,11 +127,11 @@ pub(crate) fn recover<O: Ocp>(
     // Collapsed dummy inputs first (a forward pass and a residual, counted as two): Newton
     // cannot move them.
     if budget >= 2 {
-        w.trial.copy_from_slice(u);
-        if let Ok(n) = nlp.reseat_dummies(ocp, at.t, at.dtau, at.state(), w.trial) {
+        w.candidate.copy_from_slice(u);
+        if let Ok(n) = nlp.reseat_dummies(ocp, at.t, at.dtau, at.state(), w.candidate) {
             if n > 0 {
                 spent += 2;
-                take_if_lower(ocp, nlp, at, w.trial, w.b, u, res, &mut error);
+                take_if_lower(ocp, nlp, at, w.candidate, w.residual, u, res, &mut error);
             }
         }
     }
@@ -158,9 +168,9 @@ pub(crate) fn recover<O: Ocp>(
         keep_dummies_positive(&nlp.layout, u, w.d, 1.0);
         let mut alpha = 1.0;
         while spent < budget {
-            advance(u, w.d, alpha, w.trial);
+            advance(u, w.d, alpha, w.candidate);
             spent += 1;
-            if take_if_lower(ocp, nlp, at, w.trial, w.b, u, res, &mut error) {
+            if take_if_lower(ocp, nlp, at, w.candidate, w.residual, u, res, &mut error) {
                 improved = true;
                 break;
             }
@@ -197,31 +207,45 @@ pub(crate) fn recover_along<O: Ocp>(
     (evaluations, enough, forcing): (usize, f64, f64),
     follow: bool,
 ) -> Result<(usize, f64, Option<f64>), Error> {
-    let Work { gmres, b, d, trial } = w;
+    let Work {
+        gmres,
+        b,
+        d,
+        trial,
+        candidate,
+        residual,
+    } = w;
     // Newton–GMRES at `at` within `budget`.
-    let mut newton =
-        |nlp: &mut Nlp, b: &mut [f64], at: &[f64], u: &mut [f64], res: &mut [f64], e, budget| {
-            let work = Work {
-                gmres: &mut *gmres,
-                b,
-                d: &mut *d,
-                trial: &mut *trial,
-            };
-            let mut at = At::fixed(t, dtau, at);
-            recover(
-                ocp,
-                nlp,
-                work,
-                &mut at,
-                u,
-                res,
-                e,
-                h,
-                (budget, enough, usize::MAX, forcing),
-            )
+    let mut newton = |nlp: &mut Nlp,
+                      residual: &mut [f64],
+                      at: &[f64],
+                      u: &mut [f64],
+                      res: &mut [f64],
+                      e,
+                      budget| {
+        let work = Work {
+            gmres: &mut *gmres,
+            b: &mut *b,
+            d: &mut *d,
+            trial: &mut *trial,
+            candidate: &mut *candidate,
+            residual,
         };
+        let mut at = At::fixed(t, dtau, at);
+        recover(
+            ocp,
+            nlp,
+            work,
+            &mut at,
+            u,
+            res,
+            e,
+            h,
+            (budget, enough, usize::MAX, forcing),
+        )
+    };
     let Some(reach) = path.begin(x, u, follow && evaluations >= FOLLOWS) else {
-        let (spent, e) = newton(nlp, b, x, u, res, error, evaluations);
+        let (spent, e) = newton(nlp, residual, x, u, res, error, evaluations);
         path.settle(None, x);
         return Ok((spent, e, None));
     };
@@ -234,14 +258,14 @@ pub(crate) fn recover_along<O: Ocp>(
     // the anchor.
     let kept = if reach < 1.0 { 1 } else { 2 };
     let budget = evaluations - spent - kept;
-    let (n, mut e) = newton(nlp, b, path.point(), u, res, start, budget);
+    let (n, mut e) = newton(nlp, residual, path.point(), u, res, start, budget);
     spent += n;
     let mut fraction = Some(reach);
     let mut anchor_evaluations = 0;
     let mut at_anchor = |anchor: &[f64], saved: &[f64]| {
         anchor_evaluations += 1;
-        let at = nlp.residual(ocp, t, dtau, anchor, saved, b);
-        at.ok().map(|()| norm(b))
+        let at = nlp.residual(ocp, t, dtau, anchor, saved, residual);
+        at.ok().map(|()| norm(residual))
     };
     let retreat = path.judge(x, (start, e, enough), u, &mut at_anchor);
     spent += anchor_evaluations;
