@@ -52,6 +52,9 @@ pub(crate) struct Workspace {
     trial: Vec<f64>,
     candidate: Vec<f64>,
     residual: Vec<f64>,
+    /// Single shooting's F along the way, for a solver whose own residual is another
+    /// (multiple shooting's, with the defects): see [`with_residual`](Self::with_residual).
+    f: Vec<f64>,
 }
 
 impl Workspace {
@@ -70,7 +73,31 @@ impl Workspace {
             trial: vec![0.0; n],
             candidate: vec![0.0; n],
             residual: vec![0.0; n],
+            f: vec![0.0; n],
         }
+    }
+
+    /// The buffers lent to one recovery, and one for single shooting's F at U (recovery's
+    /// `res`), for a solver that keeps another residual in its own.
+    pub(crate) fn with_residual(&mut self) -> (Work<'_>, &mut [f64]) {
+        let Workspace {
+            gmres,
+            b,
+            d,
+            trial,
+            candidate,
+            residual,
+            f,
+        } = self;
+        let work = Work {
+            gmres,
+            b,
+            d,
+            trial,
+            candidate,
+            residual,
+        };
+        (work, f)
     }
 
     /// The buffers lent to one recovery.

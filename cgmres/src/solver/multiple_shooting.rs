@@ -414,12 +414,16 @@ impl<O: Ocp> MultipleShooting<O> {
         let (xs, ls, xs_dot, ls_dot) = (&self.xs, &self.ls, &self.xs_dot, &self.ls_dot);
         let b = buffers;
         start.keep(&[u, udot, &b.x_next, projected, xs, ls, xs_dot, ls_dot]);
-        // A residual that fails here leaves everything as it was: nothing to recover from.
-        let res = &mut b.res;
-        if nlp.residual(ocp, t, dtau, x, u, res).is_err() {
-            return Ok((1, Some(error)));
+        // Recovery works on single shooting's F (its own buffer: `res` holds this solver's).
+        // Where the rollout from x leaves a barrier's domain, the update is rerun with the
+        // barriers relaxed (see `update::relaxing`), where recovery can start; another failing
+        // residual leaves everything as it was: nothing to recover from.
+        let (work, res) = b.recovery.with_residual();
+        match nlp.residual(ocp, t, dtau, x, u, res) {
+            Err(e @ Error::BarrierDomain { .. }) => return Err(e),
+            Err(_) => return Ok((1, Some(error))),
+            Ok(()) => {}
         }
-        let work = b.recovery.work();
         let mut at = At::fixed(t, dtau, x);
         let start = norm(res);
         let budget = (evaluations, ENOUGH * r.threshold, usize::MAX, 0.0);
