@@ -61,7 +61,9 @@ impl Entry {
         let outs: [*mut f64; O] = core::array::from_fn(|o| outputs[o].as_mut_ptr());
         // SAFETY: every slice the code reads or writes is at least as long as it needs
         // (checked above), the outputs are distinct mutable borrows, `params` holds every
-        // parameter it reads, and the code is alive (the model holds its `Compiled`).
+        // parameter it reads, and the code is alive (the model holds its `Compiled`). The
+        // inputs and `params` are shared borrows, so nothing writes them while the code runs:
+        // its read-only loads of them (see `define`) rely on that.
         unsafe { (self.code)(t, ins.as_ptr(), outs.as_ptr(), params.as_ptr()) }
     }
 }
