@@ -15,17 +15,15 @@ pub(crate) struct Inequalities {
     roles: Vec<Role>,
     /// The stage inequalities as read at the last refresh (relaxed while [`relax`](Self::relax)
     /// is in force).
-    pub(crate) specs: Vec<Inequality>,
+    specs: Vec<Inequality>,
     /// The terminal inequalities (cost-term methods), likewise.
-    pub(crate) terminal: Vec<Inequality>,
+    terminal: Vec<Inequality>,
     /// While relaxed, the specs as read; otherwise spare room.
     read_specs: Vec<Inequality>,
     read_terminal: Vec<Inequality>,
     relaxed: bool,
     /// The dummy and semi-smooth rows, and which inequality each stage loop reads.
-    pub(crate) rows: Rows,
-    /// How many are dummy inputs and how many semi-smooth rows.
-    counts: (usize, usize),
+    rows: Rows,
 }
 
 impl Inequalities {
@@ -71,18 +69,30 @@ impl Inequalities {
             specs,
             terminal,
             rows,
-            counts: (nd, nf),
         })
     }
 
     /// How many stage inequalities are dummy inputs and how many semi-smooth rows.
     pub(crate) fn counts(&self) -> (usize, usize) {
-        self.counts
+        (self.rows.dummies.len(), self.rows.semismooth.len())
     }
 
     /// The stage inequalities as the NLP evaluates them.
+    #[inline(always)]
     pub(crate) fn specs(&self) -> &[Inequality] {
         &self.specs
+    }
+
+    /// The terminal inequalities as the NLP evaluates them.
+    #[inline(always)]
+    pub(crate) fn terminal(&self) -> &[Inequality] {
+        &self.terminal
+    }
+
+    /// The dummy and semi-smooth rows.
+    #[inline(always)]
+    pub(crate) fn rows(&self) -> &Rows {
+        &self.rows
     }
 
     /// How stage inequality `i` enters.
@@ -274,11 +284,11 @@ mod tests {
         let relaxed = |weight, delta| Method::RelaxedBarrier { weight, delta };
         assert_eq!(set.specs()[0].method, relaxed(0.5, 0.03));
         assert_eq!(set.specs()[1].method, Method::Dummy { weight: 0.1 });
-        assert_eq!(set.terminal[0].method, relaxed(1.0, 0.03));
+        assert_eq!(set.terminal()[0].method, relaxed(1.0, 0.03));
         assert!(!set.has_barriers() && !set.relax(), "relaxed once only");
         set.unrelax();
         assert_eq!(set.specs()[0].method, BARRIER);
-        assert_eq!(set.terminal[0].method, Method::Barrier { weight: 1.0 });
+        assert_eq!(set.terminal()[0].method, Method::Barrier { weight: 1.0 });
         // A refresh reads the new bound, and a relaxation in force is recomputed from it.
         set.relax();
         model.upper = 4.0;

@@ -227,7 +227,7 @@ impl Nlp {
             gx,
             ..
         } = self;
-        let rows = &inequalities.rows;
+        let rows = inequalities.rows();
         let z_weights = &mut z_weights[..ocp.dims().ni];
         z_weights.fill(0.0);
         let dummy_index = rows.indices(O::STAGE_METHODS).1;
@@ -490,13 +490,7 @@ impl Nlp {
             layout,
             stepper,
             caches,
-            inequalities:
-                Inequalities {
-                    rows,
-                    specs,
-                    terminal: terminal_specs,
-                    ..
-                },
+            inequalities,
             signals,
             xs,
             ls,
@@ -508,6 +502,8 @@ impl Nlp {
             zt_weights,
             ..
         } = self;
+        let (rows, specs) = (inequalities.rows(), inequalities.specs());
+        let terminal_specs = inequalities.terminal();
         let (w, time) = (signals.w(slot), signals.time(slot));
         let tn = t + n as f64 * dtau;
         let mut outside = None;
@@ -544,7 +540,6 @@ impl Nlp {
         let (dummy_rows, semismooth) = (&rows.dummies[..nd], &rows.semismooth[..nf]);
         let (costs, dummy_index, semismooth_index) = rows.indices(O::STAGE_METHODS);
         let (dummy_index, semismooth_index) = (&dummy_index[..nd], &semismooth_index[..nf]);
-        let specs = &specs[..];
         // Up to LOCAL_Z inequalities, z and its weights in local arrays: with the indices into
         // them constants (a model that declares its methods), in registers once the model is
         // inlined, rather than stored and loaded at each stage.
@@ -706,7 +701,7 @@ impl Nlp {
             let xi = &self.xs[i * nx..(i + 1) * nx];
             let w0 = &self.signals.w(slot)[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, &u[layout.u(i)], w0, &mut self.z);
-            for (j, spec) in self.inequalities.specs.iter().enumerate() {
+            for (j, spec) in self.inequalities.specs().iter().enumerate() {
                 if let Role::Dummy(k) = self.inequalities.role(j) {
                     let (s, mu) = consistent_dummy(spec, self.z[j]);
                     let (d, m) = (layout.dummy(i).start + k, layout.mu_d(i).start + k);
@@ -741,7 +736,7 @@ impl Nlp {
             let xi = &xs[i * nx..(i + 1) * nx];
             let w0 = &w[i * stride..i * stride + nw];
             ocp.inequalities(ti, xi, &u[self.layout.u(i)], w0, &mut self.z);
-            for (j, spec) in self.inequalities.specs.iter().enumerate() {
+            for (j, spec) in self.inequalities.specs().iter().enumerate() {
                 if self.inequalities.role(j) == Role::Cost && !inside(spec, self.z[j]) {
                     return Ok(Some(domain_error(spec, i, j, self.z[j])));
                 }
@@ -751,7 +746,7 @@ impl Nlp {
             let n = self.layout.stages;
             let (tn, wn) = (t + n as f64 * dtau, &w[n * stride..n * stride + nw]);
             ocp.terminal_inequalities(tn, &xs[n * nx..(n + 1) * nx], wn, &mut self.zt);
-            for (j, spec) in self.inequalities.terminal.iter().enumerate() {
+            for (j, spec) in self.inequalities.terminal().iter().enumerate() {
                 if !inside(spec, self.zt[j]) {
                     return Ok(Some(domain_error(spec, n, ocp.dims().ni + j, self.zt[j])));
                 }
@@ -790,7 +785,7 @@ impl Nlp {
             .sum::<f64>();
         let mut zt = vec![0.0; ocp.dims().nti];
         ocp.terminal_inequalities(tn, xn, wn, &mut zt);
-        for (k, spec) in self.inequalities.terminal.iter().enumerate() {
+        for (k, spec) in self.inequalities.terminal().iter().enumerate() {
             j +=
                 cost(spec, zt[k]).ok_or_else(|| domain_error(spec, n, ocp.dims().ni + k, zt[k]))?;
         }
@@ -807,7 +802,7 @@ impl Nlp {
                 .map(|(a, b)| a * b)
                 .sum::<f64>();
             ocp.inequalities(ti, xi, ui, w0, &mut z);
-            for (k, spec) in self.inequalities.specs.iter().enumerate() {
+            for (k, spec) in self.inequalities.specs().iter().enumerate() {
                 match self.inequalities.role(k) {
                     Role::Cost => {
                         l += cost(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?

@@ -102,14 +102,7 @@ impl Workspace {
 
     /// The buffers lent to one recovery.
     pub(crate) fn work(&mut self) -> Work<'_> {
-        Work {
-            gmres: &mut self.gmres,
-            b: &mut self.b,
-            d: &mut self.d,
-            trial: &mut self.trial,
-            candidate: &mut self.candidate,
-            residual: &mut self.residual,
-        }
+        self.with_residual().0
     }
 }
 
