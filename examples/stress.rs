@@ -51,9 +51,9 @@ fn run(args: &Args) -> Result<bool, String> {
     for o in &outcomes {
         if let Ok(trace) = &o.trace {
             let path = runs.join(format!("{}.csv", o.label()));
-            let file =
-                std::fs::File::create(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            trace.write_csv(file).map_err(|e| e.to_string())?;
+            trace
+                .save_csv(&path)
+                .map_err(|e| format!("{}: {e}", path.display()))?;
         }
     }
     write_summary(&args.out.join("summary.csv"), &outcomes)?;
@@ -138,8 +138,8 @@ fn write_figure(path: &std::path::Path, outcomes: &[Outcome]) -> Result<(), Stri
         for (j, o) in runs.iter().enumerate() {
             let Ok(trace) = &o.trace else { continue };
             let pts = (0..trace.t.len())
-                .filter(|&k| !trace.delivered[k].is_nan())
-                .map(|k| (trace.t[k], trace.delivered[k].max(1e-16).log10()))
+                .filter(|&k| !trace.delivered(k).is_nan())
+                .map(|k| (trace.t[k], trace.delivered(k).max(1e-16).log10()))
                 .collect();
             let name = format!("{} {}", o.bounding.name(), o.shooting.name());
             series.push((name, PALETTE[j % PALETTE.len()], pts));
@@ -231,7 +231,7 @@ fn print_table(outcomes: &[Outcome]) {
             v.moves,
             if v.holds() { "holds" } else { "FAILS" }
         );
-        if let Ok(Some((t, e))) = o.trace.as_ref().map(|t| t.first_error.as_ref()) {
+        if let Ok(Some((t, e))) = o.trace.as_ref().map(|t| t.failure.as_ref()) {
             if v.longest_failure > 1 {
                 println!("    first failure at t = {t:.3}: {e}");
             }

@@ -9,7 +9,8 @@ BEFORE and AFTER are folders holding the example binaries of each build (copies 
 built with `cargo build --release --workspace --examples`). Each example runs once per build,
 writing into OUT/before and OUT/after (default /tmp/compare-outputs); then every CSV is compared
 cell by cell as text, except the columns that hold measured times (`update_us`), and the exit
-codes. Prints each file that differs, with its first differing cell, and exits 1 if any does.
+codes; columns are matched by name, and those only one build writes are listed, not compared.
+Prints each file that differs, with its first differing cell, and exits 1 if any does.
 """
 
 import csv
@@ -46,17 +47,26 @@ def run_all(binaries, out):
 
 
 def first_difference(a, b):
+    """The first cell that differs between two CSVs, over the columns both have (by name), or
+    None. A column only one of them has is reported in `added` and not compared."""
     rows_a = list(csv.reader(open(a, newline="")))
     rows_b = list(csv.reader(open(b, newline="")))
-    if not rows_a or not rows_b or rows_a[0] != rows_b[0] or len(rows_a) != len(rows_b):
-        return "header or length"
-    header = rows_a[0]
-    columns = [i for i, h in enumerate(header) if h not in TIMES]
+    if not rows_a or not rows_b or len(rows_a) != len(rows_b):
+        return "length"
+    head_a, head_b = rows_a[0], rows_b[0]
+    common = [h for h in head_a if h in head_b and h not in TIMES]
+    if not common:
+        return "no column in common"
+    added.update(set(head_a) ^ set(head_b))
+    pairs = [(head_a.index(h), head_b.index(h), h) for h in common]
     for k, (ra, rb) in enumerate(zip(rows_a[1:], rows_b[1:]), start=1):
-        for i in columns:
-            if ra[i] != rb[i]:
-                return f"row {k}, {header[i]}: {ra[i]} against {rb[i]}"
+        for i, j, h in pairs:
+            if ra[i] != rb[j]:
+                return f"row {k}, {h}: {ra[i]} against {rb[j]}"
     return None
+
+
+added = set()
 
 
 def main():
@@ -77,6 +87,8 @@ def main():
         if found:
             differing += 1
             print(f"{a.relative_to(out / 'before')}: {found}")
+    if added:
+        print(f"columns in one build only (not compared): {', '.join(sorted(added))}")
     print(f"{len(files)} CSVs compared, {differing} differ")
     sys.exit(1 if differing else 0)
 

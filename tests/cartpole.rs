@@ -130,7 +130,9 @@ fn closed_loop_log_writes_csv() {
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
         lines[0],
-        "t,x0,x1,x2,x3,u0,error,update_us,gmres_iterations,solution_u0,error_after,error_estimate"
+        "t,x0,x1,x2,x3,u0,error,update_us,gmres_iterations,solution_u0,error_after,\
+         error_estimate,error_recovered,delivered,recovery_evaluations,relaxed,state_fraction,\
+         moved,reset"
     );
     assert_eq!(lines.len(), 51);
     let row: Vec<f64> = lines[10].split(',').map(|v| v.parse().unwrap()).collect();
@@ -142,6 +144,14 @@ fn closed_loop_log_writes_csv() {
     // (NaN where the estimate does not apply: it prints as NaN and parses back.)
     let estimate = log.error_estimate[9];
     assert!(row[11] == estimate || (row[11].is_nan() && estimate.is_nan()));
+    let same = |a: f64, b: f64| a == b || (a.is_nan() && b.is_nan());
+    assert!(same(row[12], log.error_recovered[9]));
+    assert!(same(row[13], log.delivered(9)));
+    assert_eq!(row[14], log.recovery_evaluations[9] as f64);
+    assert_eq!(row[15], f64::from(u8::from(log.relaxed[9])));
+    assert!(same(row[16], log.state_fraction[9]));
+    assert_eq!(row[17], f64::from(u8::from(log.moved[9])));
+    assert_eq!(row[18], f64::from(u8::from(log.reset[9])));
     // An unwritable path is an error value.
     assert!(log.save_csv("/nonexistent-dir/log.csv").is_err());
 }

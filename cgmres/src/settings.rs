@@ -53,13 +53,14 @@ impl Integrator {
 
 /// Which input the plant holds over the sample [t, t + Δt) after an update at t, as the
 /// update's prediction of the next measured state assumes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum HeldInput {
     /// The first input of the solution the update steps from (after any recovery), as it is:
     /// Ohtsuka's and AutoGenU's prediction ẋ = f(t, x, u(t)).
     /// [`Solver::current_input`](crate::Solver::current_input) is its projection onto the box
-    /// (the same inside it).
+    /// (the same inside it). The default.
+    #[default]
     Current,
     /// The updated solution's first input, projected onto its box: what
     /// [`Solver::projected_input`](crate::Solver::projected_input) returns after the update (the
@@ -128,7 +129,7 @@ impl Default for Prediction {
     fn default() -> Self {
         Prediction {
             integrator: Integrator::Auto,
-            input: HeldInput::Current,
+            input: HeldInput::default(),
         }
     }
 }

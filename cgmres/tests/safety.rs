@@ -195,6 +195,7 @@ fn a_closed_loop_with_the_filter_keeps_the_plant_inside() {
             plant_substeps: 10,
             on_failure: OnFailure::Hold,
             safety_filter,
+            ..ClosedLoop::default()
         };
         let plant = |_: f64, x: &[f64], u: &[f64], dx: &mut [f64]| dx[0] = -x[0] + u[0];
         simulate(&mut solver, plant, 0.0, &[0.1], &config, |_, _, _| {})
@@ -206,7 +207,7 @@ fn a_closed_loop_with_the_filter_keeps_the_plant_inside() {
         unfiltered.x
     );
     let filtered = run(true);
-    assert!(filtered.moved_inputs >= 1, "{}", filtered.moved_inputs);
+    assert!(filtered.moved_inputs() >= 1, "{}", filtered.moved_inputs());
     assert_eq!(filtered.failed_updates, 0);
     assert_eq!(filtered.x.len(), 5);
     assert!(

@@ -15,11 +15,14 @@ class Log:
     Attributes (numpy arrays, K samples):
       t (K,), x (K, nx) the plant's states, u (K, nu) the inputs the plant received,
       solution_u (K, nu) the solutions' raw first inputs (NaN where an update failed),
-      error (K,) ‖F‖ at each update's start, error_after, error_estimate, update_time (s),
-      gmres_iterations, step;
+      error (K,) ‖F‖ at each update's start, error_after (at the predicted next state),
+      error_estimate, error_recovered (after recovery, NaN where none), delivered (‖F‖ of the
+      solution the plant's input came from), update_time (s), gmres_iterations, step,
+      recovery_evaluations, relaxed (bool), state_fraction, moved (bool: the safety filter
+      moved the input);
     and failed_updates, moved_inputs (samples the safety filter moved), failure (None, or
     (t, kind, message) of the first failure: an update, the initialiser, a state that stopped
-    being finite).
+    being finite), diverged (None, or when the plant's state stopped being finite).
     """
 
     _FIELDS = (
@@ -30,12 +33,19 @@ class Log:
         "error",
         "error_after",
         "error_estimate",
+        "error_recovered",
+        "delivered",
         "update_time",
         "gmres_iterations",
         "step",
+        "recovery_evaluations",
+        "relaxed",
+        "state_fraction",
+        "moved",
         "failed_updates",
         "moved_inputs",
         "failure",
+        "diverged",
     )
 
     def __init__(self, data):

@@ -168,6 +168,7 @@ where
             Failure::Hold => OnFailure::Hold,
         },
         safety_filter: spec.safety_filter,
+        reset: None,
     };
     let mut events: Vec<&Event> = spec.events.iter().collect();
     events.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -328,8 +329,10 @@ fn read_exact(v: &Bound<'_, PyAny>, out: &mut [f64], what: &str) -> PyResult<()>
 
 /// A log as a dict of arrays: `t` (K), `x` (K × nx), `u` (the applied inputs, K × nu),
 /// `solution_u` (the solutions' raw first inputs, NaN where an update failed), `error`,
-/// `error_after`, `error_estimate`, `update_time` (s), `gmres_iterations`, `step`, and
-/// `failed_updates`, `moved_inputs`, `failure` (None, or (t, kind, message)).
+/// `error_after`, `error_estimate`, `error_recovered`, `delivered`, `update_time` (s),
+/// `gmres_iterations`, `step`, `recovery_evaluations`, `relaxed`, `state_fraction`, `moved`,
+/// and `failed_updates`, `moved_inputs`, `failure` (None, or (t, kind, message)), `diverged`
+/// (None, or t).
 fn log_dict(py: Python<'_>, log: &Log) -> PyResult<Py<PyAny>> {
     let d = PyDict::new(py);
     d.set_item("t", array1(py, &log.t))?;
@@ -339,18 +342,33 @@ fn log_dict(py: Python<'_>, log: &Log) -> PyResult<Py<PyAny>> {
     d.set_item("error", array1(py, &log.error))?;
     d.set_item("error_after", array1(py, &log.error_after))?;
     d.set_item("error_estimate", array1(py, &log.error_estimate))?;
+    d.set_item("error_recovered", array1(py, &log.error_recovered))?;
+    let delivered: Vec<f64> = (0..log.len()).map(|k| log.delivered(k)).collect();
+    d.set_item("delivered", PyArray1::from_vec(py, delivered))?;
     d.set_item("update_time", array1(py, &log.update_time))?;
-    let iterations: Vec<i64> = log.gmres_iterations.iter().map(|&k| k as i64).collect();
-    d.set_item("gmres_iterations", PyArray1::from_vec(py, iterations))?;
+    d.set_item("gmres_iterations", counts(py, &log.gmres_iterations))?;
     d.set_item("step", array1(py, &log.step))?;
+    d.set_item(
+        "recovery_evaluations",
+        counts(py, &log.recovery_evaluations),
+    )?;
+    d.set_item("relaxed", PyArray1::from_slice(py, &log.relaxed))?;
+    d.set_item("state_fraction", array1(py, &log.state_fraction))?;
+    d.set_item("moved", PyArray1::from_slice(py, &log.moved))?;
     d.set_item("failed_updates", log.failed_updates)?;
-    d.set_item("moved_inputs", log.moved_inputs)?;
+    d.set_item("moved_inputs", log.moved_inputs())?;
+    d.set_item("diverged", log.diverged)?;
     let failure = match &log.failure {
         None => py.None(),
         Some((t, e)) => (*t, kind(e), e.to_string()).into_py_any(py)?,
     };
     d.set_item("failure", failure)?;
     d.into_py_any(py)
+}
+
+/// Counts as a numpy int64 array.
+fn counts<'py>(py: Python<'py>, values: &[usize]) -> Bound<'py, PyArray1<i64>> {
+    PyArray1::from_vec(py, values.iter().map(|&k| k as i64).collect())
 }
 
 /// One run of a sweep, read and checked: its controller and plant models, how it starts and

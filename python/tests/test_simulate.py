@@ -66,8 +66,15 @@ def test_a_nan_measurement_leaves_the_plant_alone(model):
         warnings.simplefilter("ignore", cgmres.PerformanceWarning)
         log = cgmres.simulate(solver(model), 0.1, np.zeros(4), measure=measure, on_failure="hold")
     assert log.failed_updates == 1 and log.failure[1] == "NonFiniteState"
-    assert np.all(np.isfinite(log.x)) and len(log) == 100
+    assert np.all(np.isfinite(log.x)) and len(log) == 100 and log.diverged is None
     assert math.isnan(log.error[50]) and math.isfinite(log.error[51])
+    # The per-update columns: NaN or zero where the update failed; the plant receives the
+    # current input (the default), so the delivered error is the one after recovery or before.
+    assert math.isnan(log.delivered[50]) and log.recovery_evaluations[50] == 0
+    assert not log.relaxed[50] and not log.moved.any()
+    delivered = np.where(np.isnan(log.error_recovered), log.error, log.error_recovered)
+    np.testing.assert_array_equal(log.delivered, delivered)
+    assert log.state_fraction.shape == (100,) and log.recovery_evaluations.dtype == np.int64
     # Held: the input of the sample before.
     np.testing.assert_array_equal(log.u[50], log.u[49])
 

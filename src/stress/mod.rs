@@ -8,7 +8,7 @@
 
 pub mod models;
 
-use cgmres::sim::rk4_step;
+use cgmres::sim::{simulate_measured, ClosedLoop, Log, OnFailure, Reset};
 use cgmres::{
     Dummies, HeldInput, Horizon, InitSettings, MultipleShooting, Ocp, Prediction, Recovery,
     Settings, SingleShooting, Solver,
@@ -58,57 +58,9 @@ pub const MAX_FAILURES: usize = 5;
 /// Where an update fails (on a finite measurement) or leaves ‖F‖ after recovery above this
 /// (a million times the recovery threshold), it has lost track beyond what its budget can pull
 /// back: the application re-initialises the solver by the zero-horizon solution at the measured
-/// state (`Solver::init_zero_horizon`, 7 % of an update on the flagship) and updates
-/// again, the one-call recovery the README describes. (At 1e3 times the threshold, ‖F‖ = 1, the
-/// reset replaced solutions recovery would have pulled back: 53 runs met the criteria instead
-/// of 79, before the continuation's GMRES could go on beyond kmax.)
+/// state and updates again (`sim::Reset`, the one-call reset of `Solver::init_zero_horizon`;
+/// its cost is in BENCHMARKS.md, "Initialisation").
 pub const RESET: f64 = 1e3;
-
-/// One closed loop's record, one row per sample.
-#[derive(Debug, Clone, Default)]
-pub struct Trace {
-    /// States per row.
-    pub nx: usize,
-    /// Inputs per row.
-    pub nu: usize,
-    /// Times (s).
-    pub t: Vec<f64>,
-    /// The plant's states, `nx` per row.
-    pub x: Vec<f64>,
-    /// The applied inputs (projected onto their boxes, then through the safety filter), `nu` per
-    /// row.
-    pub u: Vec<f64>,
-    /// ‖F‖ at the start of each update, at the measured state; NaN where the update failed.
-    /// Beside the solver's tracking it holds the plant's departure from the last prediction
-    /// (a plant unlike its model), which in single shooting of an unstable plant the horizon
-    /// amplifies: on the cart-pole ±20 % from its model, 0.3 in single shooting where multiple
-    /// shooting, along the same trajectory to three digits, reads 2e-4.
-    pub error: Vec<f64>,
-    /// ‖F‖ of the solution the plant's input came from, at the time and state that solution was
-    /// computed for: the updated solution at the predicted next state (`error_after`) where the
-    /// plant receives the updated input, the solution after recovery at the measured state where
-    /// it receives the current one; NaN where the update failed. The acceptance criteria judge
-    /// this one.
-    pub delivered: Vec<f64>,
-    /// Residual evaluations spent on recovery.
-    pub recovery: Vec<usize>,
-    /// Whether the application re-initialised the solver and updated again (see [`RESET`]).
-    pub reset: Vec<bool>,
-    /// Whether the safety filter moved the applied input (`Solver::safe_input`).
-    pub moved: Vec<bool>,
-    /// Whether the update ran with its barriers relaxed (`UpdateInfo::relaxed`; false where it
-    /// failed).
-    pub relaxed: Vec<bool>,
-    /// The fraction of the way to the measured state the update worked at
-    /// (`UpdateInfo::state_fraction`; 1 where it did not follow the state path or failed).
-    /// Where it is below 1 the delivered solution is for a state short of the measured one: the
-    /// acceptance criteria count such a sample as not back, whatever its ‖F‖.
-    pub fraction: Vec<f64>,
-    /// The plant's state stopped being finite at this time.
-    pub diverged: Option<f64>,
-    /// The first failed update's time and error.
-    pub first_error: Option<(f64, cgmres::Error)>,
-}
 
 /// How a run met the acceptance criteria.
 #[derive(Debug, Clone, PartialEq)]
@@ -134,7 +86,7 @@ pub struct Verdict {
     pub moves: usize,
 }
 
-/// How the delivered solution's ‖F‖ ([`Trace::delivered`]) came back after one event.
+/// How the delivered solution's ‖F‖ ([`Log::delivered`]) came back after one event.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Recovered {
     /// When the event happened.
@@ -215,14 +167,15 @@ pub fn prediction(setup: &Setup) -> Prediction {
 }
 
 /// Runs `scenario` with `solver` (not yet initialised; it is initialised by dense Newton at
-/// (0, x0)) against a plant that starts as a copy of the model.
-pub fn run<S>(mut solver: S, setup: &Setup, scenario: &Scenario) -> Result<Trace, cgmres::Error>
+/// (0, x0)) against a plant that starts as a copy of the model, through `sim`: the events in
+/// the hook (a setpoint through `ocp_mut`, an impulse on the plant) and the measurement (a NaN
+/// sample), the last input held after a failed update, the safety filter on, and the reset
+/// above [`RESET`].
+pub fn run<S>(mut solver: S, setup: &Setup, scenario: &Scenario) -> Result<Log, cgmres::Error>
 where
     S: Solver,
     S::Problem: StressModel,
 {
-    let dims = solver.ocp().dims();
-    let (nx, nu, nw) = (dims.nx, dims.nu, dims.nw);
     let init = InitSettings {
         tolerance: 1e-10,
         ..InitSettings::default()
@@ -231,99 +184,57 @@ where
     let mut plant = solver.ocp().clone();
     plant.scale_parameters(scenario.plant_scale);
     let dt = solver.settings().sampling_time;
-    let steps = (scenario.duration / dt).round() as usize;
-    let m = setup.plant_substeps.max(1);
-    let mut trace = Trace {
-        nx,
-        nu,
-        ..Trace::default()
+    let config = ClosedLoop {
+        duration: scenario.duration,
+        plant_substeps: setup.plant_substeps,
+        on_failure: OnFailure::Hold,
+        safety_filter: true,
+        reset: Some(Reset {
+            above: RESET,
+            guess: setup.guess.clone(),
+            init,
+        }),
     };
-    // The plant receives the input the solver's prediction assumes (`Solver::applied_input`).
-    let current = solver.settings().prediction.input == HeldInput::Current;
-    let mut x = setup.x0.clone();
-    let mut y = vec![0.0; nx];
-    let mut u = solver.projected_input().to_vec();
-    let mut w = vec![0.0; nw];
-    let mut work = vec![0.0; 5 * nx];
-    for k in 0..steps {
-        let t = k as f64 * dt;
-        y.copy_from_slice(&x);
-        for (_, event) in scenario
+    let mut w = vec![0.0; plant.dims().nw];
+    let f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
+        plant.signals(t, &mut w);
+        plant.f(t, x, u, &w, dx);
+    };
+    let at = |t: f64| {
+        scenario
             .events
             .iter()
-            .filter(|(te, _)| (te - t).abs() < 0.5 * dt)
-        {
+            .filter(move |(te, _)| (te - t).abs() < 0.5 * dt)
+            .map(|(_, event)| event)
+    };
+    let hook = |t: f64, x: &mut [f64], solver: &mut S| {
+        for event in at(t) {
             match event {
                 Event::Setpoint(p) => solver.ocp_mut().set_setpoint(p),
-                Event::Impulse { index, delta } => {
-                    x[*index] += delta;
-                    y[*index] += delta;
-                }
-                Event::NonFinite => y.fill(f64::NAN),
+                Event::Impulse { index, delta } => x[*index] += delta,
+                Event::NonFinite => {}
             }
         }
-        let mut outcome = solver.update(t, &y);
-        let lost = match &outcome {
-            Ok(info) => info.error_recovered.unwrap_or(info.error_before) > RESET,
-            Err(_) => y.iter().all(|v| v.is_finite()),
-        };
-        let reset = lost && solver.init_zero_horizon(t, &y, &setup.guess, &init).is_ok();
-        if reset {
-            outcome = solver.update(t, &y);
+    };
+    let measure = |t: f64, x: &[f64], y: &mut [f64]| {
+        y.copy_from_slice(x);
+        if at(t).any(|e| *e == Event::NonFinite) {
+            y.fill(f64::NAN);
         }
-        trace.reset.push(reset);
-        match outcome {
-            Ok(info) => {
-                u.copy_from_slice(solver.applied_input());
-                trace.error.push(info.error_before);
-                trace.delivered.push(if current {
-                    info.error_recovered.unwrap_or(info.error_before)
-                } else {
-                    info.error_after.unwrap_or(f64::NAN)
-                });
-                trace.recovery.push(info.recovery_evaluations);
-                trace.relaxed.push(info.relaxed);
-                trace.fraction.push(info.state_fraction.unwrap_or(1.0));
-            }
-            // The application holds its last input.
-            Err(e) => {
-                if trace.first_error.is_none() {
-                    trace.first_error = Some((t, e));
-                }
-                trace.error.push(f64::NAN);
-                trace.delivered.push(f64::NAN);
-                trace.recovery.push(0);
-                trace.relaxed.push(false);
-                trace.fraction.push(1.0);
-            }
-        }
-        // The safety filter, on the updated input or the one held after a failure: the
-        // prediction from it keeps the hard bounds (a NaN measurement leaves it as it is). The
-        // update is not needed: the filter reads only the model and the measured state.
-        trace
-            .moved
-            .push(solver.safe_input(t, &y, &mut u).is_ok_and(|s| s.moved));
-        trace.t.push(t);
-        trace.x.extend_from_slice(&x);
-        trace.u.extend_from_slice(&u);
-        let h = dt / m as f64;
-        let mut f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
-            plant.signals(t, &mut w);
-            plant.f(t, x, u, &w, dx);
-        };
-        for j in 0..m {
-            rk4_step(&mut f, t + j as f64 * h, h, &mut x, &u, &mut work);
-        }
-        if x.iter().any(|v| !v.is_finite()) {
-            trace.diverged = Some(t + dt);
-            break;
-        }
-    }
-    Ok(trace)
+    };
+    Ok(simulate_measured(
+        &mut solver,
+        f,
+        0.0,
+        &setup.x0,
+        &config,
+        hook,
+        measure,
+    ))
 }
 
-/// Judges a trace of `scenario` run on a problem like `model`.
-pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> Verdict {
+/// Judges the log of `scenario` run on a problem like `model`.
+pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Log) -> Verdict {
     let n = trace.t.len();
     let mut input_violation = 0.0f64;
     for k in 0..n {
@@ -362,7 +273,7 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
                 .map_or(f64::INFINITY, |(next, _)| *next);
             let before = (0..n)
                 .filter(|&k| trace.t[k] < te - 1e-9 && trace.t[k] >= te - 0.1)
-                .map(|k| trace.delivered[k])
+                .map(|k| trace.delivered(k))
                 .filter(|e| !e.is_nan())
                 .fold(0.0, f64::max);
             let target = (2.0 * before).max(1e-3);
@@ -371,7 +282,7 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
                 .collect();
             let peak = after
                 .iter()
-                .map(|&k| trace.delivered[k])
+                .map(|&k| trace.delivered(k))
                 .filter(|e| !e.is_nan())
                 .fold(0.0, f64::max);
             // The last sample above the target (a failed update counts as above, and so does one
@@ -380,8 +291,8 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
                 .iter()
                 .rev()
                 .find(|&&k| {
-                    let e = trace.delivered[k];
-                    e.is_nan() || e > target || trace.fraction[k] < 1.0
+                    let e = trace.delivered(k);
+                    e.is_nan() || e > target || trace.state_fraction[k] < 1.0
                 })
                 .copied();
             let back_after = match last_above {
@@ -405,9 +316,14 @@ pub fn judge<O: StressModel>(model: &O, scenario: &Scenario, trace: &Trace) -> V
         longest_failure: longest,
         events,
         completed: trace.diverged.is_none(),
-        recovery_peak: trace.recovery.iter().copied().max().unwrap_or(0),
+        recovery_peak: trace
+            .recovery_evaluations
+            .iter()
+            .copied()
+            .max()
+            .unwrap_or(0),
         resets: trace.reset.iter().filter(|r| **r).count(),
-        moves: trace.moved.iter().filter(|m| **m).count(),
+        moves: trace.moved_inputs(),
     }
 }
 
@@ -572,7 +488,7 @@ pub struct Outcome {
     /// The scenario.
     pub scenario: Scenario,
     /// The record (or why the run could not start).
-    pub trace: Result<Trace, cgmres::Error>,
+    pub trace: Result<Log, cgmres::Error>,
     /// The judgement (None when the run could not start).
     pub verdict: Option<Verdict>,
 }
@@ -809,61 +725,4 @@ pub fn suite_with(models: &[&str], tuning: Tuning) -> Vec<Outcome> {
         }
     }
     out
-}
-
-impl Trace {
-    /// Writes the trace as CSV: t, ‖F‖ at the start of the update and that of the solution
-    /// delivered (each empty where the update failed), recovery evaluations, whether the
-    /// application re-initialised (1) or not (0), whether the safety filter moved the input (1)
-    /// or not (0), whether the update ran relaxed (1) or not (0), the fraction of the way to the
-    /// measured state it worked at, the states x0.., the applied inputs u0...
-    pub fn write_csv<W: std::io::Write>(&self, out: W) -> Result<(), csv::Error> {
-        let mut w = csv::Writer::from_writer(out);
-        let mut header = vec![
-            "t".to_string(),
-            "error".into(),
-            "delivered".into(),
-            "recovery".into(),
-            "reset".into(),
-            "moved".into(),
-            "relaxed".into(),
-            "fraction".into(),
-        ];
-        header.extend((0..self.nx).map(|i| format!("x{i}")));
-        header.extend((0..self.nu).map(|i| format!("u{i}")));
-        w.write_record(&header)?;
-        for k in 0..self.t.len() {
-            let mut row = vec![
-                self.t[k].to_string(),
-                finite_or_empty(self.error[k]),
-                finite_or_empty(self.delivered[k]),
-                self.recovery[k].to_string(),
-                u8::from(self.reset[k]).to_string(),
-                u8::from(self.moved[k]).to_string(),
-                u8::from(self.relaxed[k]).to_string(),
-                self.fraction[k].to_string(),
-            ];
-            row.extend(
-                self.x[k * self.nx..(k + 1) * self.nx]
-                    .iter()
-                    .map(f64::to_string),
-            );
-            row.extend(
-                self.u[k * self.nu..(k + 1) * self.nu]
-                    .iter()
-                    .map(f64::to_string),
-            );
-            w.write_record(&row)?;
-        }
-        w.flush()?;
-        Ok(())
-    }
-}
-
-fn finite_or_empty(v: f64) -> String {
-    if v.is_nan() {
-        String::new()
-    } else {
-        v.to_string()
-    }
 }

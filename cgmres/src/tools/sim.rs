@@ -6,7 +6,9 @@ use std::path::Path;
 
 use crate::error::Error;
 use crate::model::ocp::Ocp;
+use crate::settings::{HeldInput, InitSettings};
 use crate::solver::Solver;
+use crate::status::UpdateInfo;
 
 /// What [`simulate`] does when an update fails.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -20,8 +22,32 @@ pub enum OnFailure {
     Hold,
 }
 
+/// Where an update has lost track beyond what recovery can pull back, the application
+/// re-initialises the solver at the measured state by the zero-horizon solution
+/// ([`Solver::init_zero_horizon`]) and updates again, the one-call reset of the settings guide.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reset {
+    /// An update has lost track where it failed on a finite measurement, or where ‖F‖ after its
+    /// recovery ([`UpdateInfo::error_recovered`], else its error before) is above this.
+    pub above: f64,
+    /// One stage's inputs, the zero-horizon initialiser's first guess.
+    pub guess: Vec<f64>,
+    /// The initialiser's settings.
+    pub init: InitSettings,
+}
+
+impl Reset {
+    /// Whether `outcome`, an update's at the measurement `y`, has lost track.
+    fn lost(&self, outcome: &Result<UpdateInfo, Error>, y: &[f64]) -> bool {
+        match outcome {
+            Ok(info) => info.error_recovered.unwrap_or(info.error_before) > self.above,
+            Err(_) => y.iter().all(|v| v.is_finite()),
+        }
+    }
+}
+
 /// How long to simulate and how finely to integrate the plant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ClosedLoop {
     /// Simulated time after t0, in seconds.
     pub duration: f64,
@@ -32,8 +58,11 @@ pub struct ClosedLoop {
     /// Whether the applied input ([`Solver::applied_input`], or the one held after a failed
     /// update) goes through the safety filter ([`Solver::safe_input`]) at the measured state:
     /// projected onto its box, and moved where the one-sample prediction would take a hard
-    /// bound past its bound ([`Log::moved_inputs`] counts those samples). Default false.
+    /// bound past its bound ([`Log::moved`] marks those samples). Default false.
     pub safety_filter: bool,
+    /// Whether, and when, the application re-initialises the solver and updates again
+    /// ([`Log::reset`] marks those samples). Default `None`: never.
+    pub reset: Option<Reset>,
 }
 
 impl Default for ClosedLoop {
@@ -43,6 +72,7 @@ impl Default for ClosedLoop {
             plant_substeps: 10,
             on_failure: OnFailure::Stop,
             safety_filter: false,
+            reset: None,
         }
     }
 }
@@ -101,19 +131,40 @@ pub struct Log {
     /// The continuation's estimate of it
     /// ([`UpdateInfo::error_estimate`](crate::UpdateInfo::error_estimate); NaN where none).
     pub error_estimate: Vec<f64>,
+    /// ‖F‖ after each update's recovery at the measured state
+    /// ([`UpdateInfo::error_recovered`]; NaN where it did not recover or failed).
+    pub error_recovered: Vec<f64>,
+    /// Residual evaluations each update spent on recovery
+    /// ([`UpdateInfo::recovery_evaluations`]; 0 where it failed).
+    pub recovery_evaluations: Vec<usize>,
+    /// Whether each update ran with its barriers relaxed ([`UpdateInfo::relaxed`]; false where
+    /// it failed).
+    pub relaxed: Vec<bool>,
+    /// The fraction of the way to the measured state each update worked at
+    /// ([`UpdateInfo::state_fraction`]; NaN where it did not follow the state path or failed).
+    pub state_fraction: Vec<f64>,
+    /// Whether the safety filter moved each sample's applied input ([`ClosedLoop::safety_filter`]).
+    pub moved: Vec<bool>,
+    /// Whether the application re-initialised the solver and updated again at each sample
+    /// ([`ClosedLoop::reset`]); the row's other columns are the second update's.
+    pub reset: Vec<bool>,
+    /// The input the plant receives ([`Prediction::input`](crate::Prediction::input)): it says
+    /// which error is the [`delivered`](Self::delivered) one.
+    pub held: HeldInput,
     /// Wall-clock time of each update, in seconds.
     pub update_time: Vec<f64>,
     /// GMRES iterations of each update.
     pub gmres_iterations: Vec<usize>,
     /// The fraction of each update's step taken (see [`UpdateInfo::step`](crate::UpdateInfo)).
     pub step: Vec<f64>,
-    /// The first failed update (where the run stopped, with [`OnFailure::Stop`]) or where the
-    /// plant's state stopped being finite (where it stopped either way), if any.
+    /// The first failure, if any: the first failed update (where the run stopped, with
+    /// [`OnFailure::Stop`]), or where the plant's state stopped being finite (where it stopped
+    /// either way), whichever came first.
     pub failure: Option<(f64, Error)>,
+    /// When the plant's state stopped being finite (the run ended there), if it did.
+    pub diverged: Option<f64>,
     /// How many updates failed (at most 1 with [`OnFailure::Stop`]).
     pub failed_updates: usize,
-    /// How many samples the safety filter moved the applied input ([`ClosedLoop::safety_filter`]).
-    pub moved_inputs: usize,
 }
 
 impl Log {
@@ -137,8 +188,55 @@ impl Log {
         &self.u[k * self.nu..(k + 1) * self.nu]
     }
 
+    /// The updated solution's own first input at row `k` (see [`solution_u`](Self::solution_u)).
+    pub fn solution_input(&self, k: usize) -> &[f64] {
+        &self.solution_u[k * self.nu..(k + 1) * self.nu]
+    }
+
+    /// ‖F‖ of the solution the plant's input at row `k` came from, at the time and state that
+    /// solution was computed for: the updated one's at the predicted next state
+    /// ([`error_after`](Self::error_after)) where the plant receives the updated input, the one
+    /// after recovery at the measured state ([`error_recovered`](Self::error_recovered), else
+    /// the [`error`](Self::error) before) where it receives the current one. NaN where the
+    /// update failed (or the error after was not measured).
+    pub fn delivered(&self, k: usize) -> f64 {
+        match self.held {
+            HeldInput::Updated => self.error_after[k],
+            HeldInput::Current if self.error_recovered[k].is_nan() => self.error[k],
+            HeldInput::Current => self.error_recovered[k],
+        }
+    }
+
+    /// How many samples the safety filter moved the applied input.
+    pub fn moved_inputs(&self) -> usize {
+        self.moved.iter().filter(|m| **m).count()
+    }
+
+    /// Appends what an update reported (`None` where it failed) to the per-update columns.
+    fn record(&mut self, info: Option<&UpdateInfo>) {
+        let nan = f64::NAN;
+        self.error.push(info.map_or(nan, |i| i.error_before));
+        self.error_after
+            .push(info.and_then(|i| i.error_after).unwrap_or(nan));
+        self.error_estimate
+            .push(info.and_then(|i| i.error_estimate).unwrap_or(nan));
+        self.error_recovered
+            .push(info.and_then(|i| i.error_recovered).unwrap_or(nan));
+        self.recovery_evaluations
+            .push(info.map_or(0, |i| i.recovery_evaluations));
+        self.relaxed.push(info.is_some_and(|i| i.relaxed));
+        self.state_fraction
+            .push(info.and_then(|i| i.state_fraction).unwrap_or(nan));
+        self.update_time
+            .push(info.map_or(0.0, |i| i.elapsed.as_secs_f64()));
+        self.gmres_iterations
+            .push(info.map_or(0, |i| i.gmres.iterations));
+        self.step.push(info.map_or(0.0, |i| i.step));
+    }
+
     /// Writes the log as CSV: `t, x0.., u0.., error, update_us, gmres_iterations,
-    /// solution_u0.., error_after, error_estimate`.
+    /// solution_u0.., error_after, error_estimate, error_recovered, delivered,
+    /// recovery_evaluations, relaxed, state_fraction, moved, reset` (the flags as 0 or 1).
     pub fn write_csv<W: Write>(&self, out: W) -> Result<(), csv::Error> {
         let mut w = csv::Writer::from_writer(out);
         let mut header = vec!["t".to_string()];
@@ -146,7 +244,20 @@ impl Log {
         header.extend((0..self.nu).map(|i| format!("u{i}")));
         header.extend(["error", "update_us", "gmres_iterations"].map(String::from));
         header.extend((0..self.nu).map(|i| format!("solution_u{i}")));
-        header.extend(["error_after", "error_estimate"].map(String::from));
+        header.extend(
+            [
+                "error_after",
+                "error_estimate",
+                "error_recovered",
+                "delivered",
+                "recovery_evaluations",
+                "relaxed",
+                "state_fraction",
+                "moved",
+                "reset",
+            ]
+            .map(String::from),
+        );
         w.write_record(&header)?;
         for k in 0..self.len() {
             let mut row = vec![self.t[k].to_string()];
@@ -155,10 +266,16 @@ impl Log {
             row.push(self.error[k].to_string());
             row.push((self.update_time[k] * 1e6).to_string());
             row.push(self.gmres_iterations[k].to_string());
-            let raw = &self.solution_u[k * self.nu..(k + 1) * self.nu];
-            row.extend(raw.iter().map(f64::to_string));
+            row.extend(self.solution_input(k).iter().map(f64::to_string));
             row.push(self.error_after[k].to_string());
             row.push(self.error_estimate[k].to_string());
+            row.push(self.error_recovered[k].to_string());
+            row.push(self.delivered(k).to_string());
+            row.push(self.recovery_evaluations[k].to_string());
+            row.push(u8::from(self.relaxed[k]).to_string());
+            row.push(self.state_fraction[k].to_string());
+            row.push(u8::from(self.moved[k]).to_string());
+            row.push(u8::from(self.reset[k]).to_string());
             w.write_record(&row)?;
         }
         Ok(w.flush()?)
@@ -197,12 +314,13 @@ where
 /// problem's parameters through [`Solver::ocp_mut`] (a mode switch, a new setpoint), or the
 /// solver itself (refine or re-initialise it). Then `measure(t, x, y)` writes the measurement
 /// `y` the solver is updated with from the plant's state `x` (noise, a delay, a NaN sample):
-/// the plant's own state is not changed by it. The plant receives
-/// [`Solver::applied_input`], the input the solver's prediction assumes (the last one applied
-/// where the update failed), through the safety filter if [`ClosedLoop::safety_filter`]. The
-/// run stops early, with the reason in [`Log::failure`], when the plant state stops being
-/// finite, and when an update fails unless [`ClosedLoop::on_failure`] holds the last input
-/// instead. The solver must be initialised.
+/// the plant's own state is not changed by it. Where [`ClosedLoop::reset`] says the update has
+/// lost track, the solver is re-initialised at the measurement and updated again. The plant
+/// receives [`Solver::applied_input`], the input the solver's prediction assumes (the last one
+/// applied where the update failed), through the safety filter if
+/// [`ClosedLoop::safety_filter`]. The run stops early, with the reason in [`Log::failure`], when
+/// the plant state stops being finite ([`Log::diverged`]), and when an update fails unless
+/// [`ClosedLoop::on_failure`] holds the last input instead. The solver must be initialised.
 pub fn simulate_measured<S, P, H, M>(
     solver: &mut S,
     mut plant: P,
@@ -226,6 +344,7 @@ where
     let mut log = Log {
         nx,
         nu,
+        held: solver.settings().prediction.input,
         ..Log::default()
     };
     let mut x = x0.to_vec();
@@ -237,15 +356,21 @@ where
         let t = t0 + k as f64 * dt;
         hook(t, &mut x, solver);
         measure(t, &x, &mut y);
-        let info = match solver.update(t, &y) {
+        let mut outcome = solver.update(t, &y);
+        let reset = config.reset.as_ref().is_some_and(|r| {
+            r.lost(&outcome, &y) && solver.init_zero_horizon(t, &y, &r.guess, &r.init).is_ok()
+        });
+        if reset {
+            outcome = solver.update(t, &y);
+        }
+        let info = match outcome {
             Ok(info) => Some(info),
             Err(e) => {
                 log.failed_updates += 1;
-                let stop = config.on_failure == OnFailure::Stop;
                 if log.failure.is_none() {
                     log.failure = Some((t, e));
                 }
-                if stop {
+                if config.on_failure == OnFailure::Stop {
                     break;
                 }
                 None
@@ -259,34 +384,28 @@ where
         }
         // The input updated, or the one held after a failed update (a state the filter cannot
         // read, or a parameter that is not finite, leaves it as it is).
-        if config.safety_filter && solver.safe_input(t, &y, &mut u).is_ok_and(|s| s.moved) {
-            log.moved_inputs += 1;
-        }
+        log.moved
+            .push(config.safety_filter && solver.safe_input(t, &y, &mut u).is_ok_and(|s| s.moved));
+        log.reset.push(reset);
         log.t.push(t);
         log.x.extend_from_slice(&x);
         log.u.extend_from_slice(&u);
-        log.error.push(info.map_or(f64::NAN, |i| i.error_before));
-        log.error_after
-            .push(info.and_then(|i| i.error_after).unwrap_or(f64::NAN));
-        log.error_estimate
-            .push(info.and_then(|i| i.error_estimate).unwrap_or(f64::NAN));
-        log.update_time
-            .push(info.map_or(0.0, |i| i.elapsed.as_secs_f64()));
-        log.gmres_iterations
-            .push(info.map_or(0, |i| i.gmres.iterations));
-        log.step.push(info.map_or(0.0, |i| i.step));
+        log.record(info.as_ref());
         let h = dt / m as f64;
         for j in 0..m {
             rk4_step(&mut plant, t + j as f64 * h, h, &mut x, &u, &mut work);
         }
         if let Some(index) = x.iter().position(|v| !v.is_finite()) {
-            log.failure = Some((
-                t + dt,
-                Error::NonFiniteState {
-                    index,
-                    value: x[index],
-                },
-            ));
+            log.diverged = Some(t + dt);
+            if log.failure.is_none() {
+                log.failure = Some((
+                    t + dt,
+                    Error::NonFiniteState {
+                        index,
+                        value: x[index],
+                    },
+                ));
+            }
             break;
         }
     }
