@@ -31,10 +31,11 @@
 use alloc::{vec, vec::Vec};
 
 use crate::discretisation::layout::Layout;
+use crate::error::Error;
 use crate::linalg::vector::advance;
 use crate::model::inequality::S_MIN;
 use crate::model::ocp::Ocp;
-use crate::nlp::Nlp;
+use crate::nlp::{Nlp, Stages};
 
 /// a: the inputs' curvature the preconditioner assumes.
 pub(crate) const INPUT_SCALE: f64 = 1.0;
@@ -110,7 +111,7 @@ impl DummyBlocks {
         dtau: f64,
         u: &[f64],
     ) -> bool {
-        if self.is_identity() || nlp.dummy_slopes(ocp, t, dtau, u, &mut self.slopes).is_err() {
+        if self.is_identity() || dummy_slopes(ocp, nlp, t, dtau, u, &mut self.slopes).is_err() {
             return false;
         }
         self.factor_slopes(u);
@@ -294,6 +295,51 @@ fn solve(l: &[f64], n: usize, b: &mut [f64]) {
         }
         b[r] = e / l[r * n + r];
     }
+}
+
+/// For each stage i and dummy row k, c = ψ'(z)·∂z/∂u (NU values) of its inequality at the
+/// states of `nlp`'s last forward pass and the inputs in `u`, into `out` (stage-major, then
+/// row): a dummy's coupling to the inputs. Allocates nothing.
+fn dummy_slopes<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    t: f64,
+    dtau: f64,
+    u: &[f64],
+    out: &mut [f64],
+) -> Result<(), Error> {
+    let (nu, nd) = (nlp.layout.nu, nlp.layout.nd);
+    if nd == 0 {
+        return Ok(());
+    }
+    let Stages {
+        grid,
+        layout,
+        inequalities,
+        z,
+        z_weights,
+        gx,
+        ..
+    } = nlp.stages(ocp, t, dtau)?;
+    let rows = inequalities.rows();
+    let z_weights = &mut z_weights[..ocp.dims().ni];
+    z_weights.fill(0.0);
+    let dummy_index = rows.indices(O::STAGE_METHODS).1;
+    for i in 0..layout.stages {
+        let (ti, xi, w0) = grid.at(i);
+        let ui = &u[layout.u(i)];
+        ocp.inequalities(ti, xi, ui, w0, &mut z[..ocp.dims().ni]);
+        let stage = &mut out[i * nd * nu..(i + 1) * nd * nu];
+        // One chunk of NU per dummy (none without inputs: nothing to couple).
+        let chunks = stage.chunks_exact_mut(nu.max(1));
+        for ((d, &j), c) in rows.dummies.iter().zip(dummy_index).zip(chunks) {
+            c.fill(0.0);
+            z_weights[j] = d.slope(z[j]);
+            ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, c);
+            z_weights[j] = 0.0;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -15,11 +15,10 @@ use crate::discretisation::integrator::Stepper;
 use crate::discretisation::layout::Layout;
 use crate::error::Error;
 use crate::linalg::vector::{first_non_finite, gather_quotient_blocks, quotient};
-use crate::model::inequality::Inequality;
 use crate::model::inequality::{
-    consistent_dummy, cost, cost_slope, inside, psi, slack, Role, S_MIN,
+    cost_slope, inside, DummyRow, Inequality, Role, Rows, SemiSmoothRow,
 };
-use crate::model::ocp::{Ocp, QuadraticModel};
+use crate::model::ocp::Ocp;
 use crate::settings::Integrator;
 use alloc::{vec, vec::Vec};
 
@@ -63,6 +62,55 @@ pub(crate) enum Trajectory<'a> {
         x_defect: &'a mut [f64],
         l_defect: &'a mut [f64],
     },
+}
+
+/// Where a candidate's prediction is, against the barriers' domains.
+#[derive(Debug)]
+pub(crate) enum Domain {
+    /// Inside every barrier's domain.
+    Inside,
+    /// Outside one: the error names the first stage and inequality.
+    Outside(Error),
+}
+
+/// The stage grid of a forward pass: stage i's time, states and signals.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct StageGrid<'a> {
+    t: f64,
+    dtau: f64,
+    nx: usize,
+    nw: usize,
+    stride: usize,
+    /// The states, slot i for stage i ((N + 1)·NX values).
+    pub(crate) xs: &'a [f64],
+    w: &'a [f64],
+}
+
+impl StageGrid<'_> {
+    /// Stage i's (tᵢ, xᵢ, wᵢ) (the terminal ones at i = N).
+    #[inline(always)]
+    pub(crate) fn at(&self, i: usize) -> (f64, &[f64], &[f64]) {
+        let (nx, at) = (self.nx, i * self.stride);
+        let ti = self.t + i as f64 * self.dtau;
+        (
+            ti,
+            &self.xs[i * nx..(i + 1) * nx],
+            &self.w[at..at + self.nw],
+        )
+    }
+}
+
+/// [`Nlp::stages`]: the grid of the last forward pass, the layout, the inequality set, and
+/// scratch for a stage's inequality values (z, NI), their weights (NI), an H_x (NX) and the
+/// terminal inequality values (NTI).
+pub(crate) struct Stages<'a> {
+    pub(crate) grid: StageGrid<'a>,
+    pub(crate) layout: Layout,
+    pub(crate) inequalities: &'a Inequalities,
+    pub(crate) z: &'a mut [f64],
+    pub(crate) z_weights: &'a mut [f64],
+    pub(crate) gx: &'a mut [f64],
+    pub(crate) zt: &'a mut [f64],
 }
 
 /// Workspace and fixed structure of the residual, allocated once.
@@ -196,58 +244,6 @@ impl Nlp {
         core::mem::swap(&mut self.xs, xs);
         core::mem::swap(&mut self.ls, ls);
         core::mem::swap(&mut self.dummy_values, dummy_values);
-    }
-
-    /// For each stage i and dummy row k, ψ'(z)·∂z/∂u (NU values) of its inequality at the states
-    /// of the last forward pass and the inputs in `u`, into `out` (stage-major, then row). The
-    /// right preconditioner's coupling of a dummy to the inputs (see `precondition`); allocates
-    /// nothing.
-    pub(crate) fn dummy_slopes<O: Ocp>(
-        &mut self,
-        ocp: &O,
-        t: f64,
-        dtau: f64,
-        u: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), Error> {
-        let layout = self.layout;
-        let (nu, nd) = (layout.nu, layout.nd);
-        if nd == 0 {
-            return Ok(());
-        }
-        let slot = self.signals.slot(ocp, t, dtau)?;
-        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.signals.samples() * nw;
-        let Nlp {
-            xs,
-            signals,
-            inequalities,
-            z,
-            z_weights,
-            gx,
-            ..
-        } = self;
-        let rows = inequalities.rows();
-        let z_weights = &mut z_weights[..ocp.dims().ni];
-        z_weights.fill(0.0);
-        let dummy_index = rows.indices(O::STAGE_METHODS).1;
-        for i in 0..layout.stages {
-            let ti = t + i as f64 * dtau;
-            let xi = &xs[i * nx..(i + 1) * nx];
-            let ui = &u[layout.u(i)];
-            let w0 = &signals.w(slot)[i * stride..i * stride + nw];
-            ocp.inequalities(ti, xi, ui, w0, &mut z[..ocp.dims().ni]);
-            let stage = &mut out[i * nd * nu..(i + 1) * nd * nu];
-            // One chunk of NU per dummy (none without inputs: nothing to couple).
-            let chunks = stage.chunks_exact_mut(nu.max(1));
-            for ((d, &j), c) in rows.dummies.iter().zip(dummy_index).zip(chunks) {
-                c.fill(0.0);
-                z_weights[j] = d.slope(z[j]);
-                ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, c);
-                z_weights[j] = 0.0;
-            }
-        }
-        Ok(())
     }
 
     /// The dummy inputs and multipliers of the last condensed evaluation, per stage
@@ -509,37 +505,163 @@ impl Nlp {
         let mut outside = None;
         // The costates live in `ls`: stage i reads λᵢ₊₁ from slot i + 1 and writes slot i.
         let terminal = &mut ls[n * nx..];
-        terminal.fill(0.0);
         let (xn, wn) = (&xs[n * nx..], &w[n * stride..n * stride + nw]);
-        ocp.phi_x(tn, xn, wn, terminal);
-        // λ_N = φ_x + Ψ_xᵀν_T + z_T,xᵀ·(the terminal cost terms' slopes); F_ν = Ψ(x_N).
-        if ocp.dims().ntc > 0 {
-            let nu_t = &u[layout.terminal()];
-            ocp.terminal_constraints_vjp(tn, xn, wn, nu_t, terminal);
-            ocp.terminal_constraints(tn, xn, wn, &mut out[layout.terminal()]);
-        }
-        if ocp.dims().nti > 0 {
-            ocp.terminal_inequalities(tn, xn, wn, zt);
-            for (j, spec) in terminal_specs.iter().enumerate() {
-                if !inside(spec, zt[j]) {
-                    outside = Some(domain_error(spec, n, ocp.dims().ni + j, zt[j]));
-                }
-                zt_weights[j] = cost_slope(spec, zt[j]);
-            }
-            ocp.terminal_inequalities_vjp(tn, xn, wn, zt_weights, terminal);
-        }
+        let z_terminal = (terminal_specs, &mut zt[..], &mut zt_weights[..]);
+        terminal_costate(
+            ocp,
+            (n, tn, xn, wn),
+            layout,
+            z_terminal,
+            (u, out),
+            terminal,
+            &mut outside,
+        );
         offset_costate(traj, n * nx, terminal);
         // The closed-form dummies' offsets, if this evaluation solves for them.
         let closed_offsets = match traj {
             Trajectory::Offset { dummies, .. } => *dummies,
             _ => None,
         };
-        // Each stage's unknowns and rows split once, in U's stage layout; the rows and buffers
-        // the stage loop reads as slices of their fixed lengths, bound once.
-        let (nu, nd, nc, nf, sd) = (stage.nu, stage.nd, stage.nc, stage.nf, stage.stage_dim());
-        let (dummy_rows, semismooth) = (&rows.dummies[..nd], &rows.semismooth[..nf]);
-        let (costs, dummy_index, semismooth_index) = rows.indices(O::STAGE_METHODS);
-        let (dummy_index, semismooth_index) = (&dummy_index[..nd], &semismooth_index[..nf]);
+        let context = Sweep {
+            t,
+            dtau,
+            stage,
+            w,
+            stride,
+            rows: StageRows::new::<O>(rows, specs, stage.nd, stage.nf),
+            closed: closed_offsets,
+        };
+        let trajectories = (&xs[..], u, &mut *out, &mut ls[..], time, &caches[..]);
+        let scratch = (
+            &mut dummy_values[..],
+            &mut z[..],
+            &mut z_weights[..],
+            &mut gx[..],
+        );
+        context.sweep::<O, EULER>(ocp, stepper, trajectories, scratch, traj, &mut outside);
+        match outside {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
+    /// The last forward pass, stage by stage, on the grid (t, Δτ): for a pass over the stages
+    /// outside the evaluation (the preconditioner's slopes, recovery's re-seating, the
+    /// barriers' domains, the Lagrangian). Fails only where the signals there are not finite.
+    pub(crate) fn stages<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+    ) -> Result<Stages<'_>, Error> {
+        let slot = self.signals.slot(ocp, t, dtau)?;
+        let nw = ocp.dims().nw;
+        Ok(Stages {
+            grid: StageGrid {
+                t,
+                dtau,
+                nx: ocp.dims().nx,
+                nw,
+                stride: self.signals.samples() * nw,
+                xs: &self.xs,
+                w: self.signals.w(slot),
+            },
+            layout: self.layout,
+            inequalities: &self.inequalities,
+            z: &mut self.z,
+            z_weights: &mut self.z_weights,
+            gx: &mut self.gx,
+            zt: &mut self.zt,
+        })
+    }
+
+    /// The first stage at which the states with `u` leave a barrier's domain, on the grid
+    /// (t, Δτ): [`Domain::Outside`] with the error that says where, else [`Domain::Inside`].
+    /// The states are `xs` ((N + 1)·NX values, slot i for stage i: multiple shooting's stored
+    /// trajectory), or with `None` those of the last forward pass.
+    pub(crate) fn domain<O: Ocp>(
+        &mut self,
+        ocp: &O,
+        t: f64,
+        dtau: f64,
+        xs: Option<&[f64]>,
+        u: &[f64],
+    ) -> Result<Domain, Error> {
+        let Stages {
+            grid,
+            layout,
+            inequalities,
+            z,
+            zt,
+            ..
+        } = self.stages(ocp, t, dtau)?;
+        let grid = StageGrid {
+            xs: xs.unwrap_or(grid.xs),
+            ..grid
+        };
+        for i in 0..layout.stages {
+            let (ti, xi, w0) = grid.at(i);
+            ocp.inequalities(ti, xi, &u[layout.u(i)], w0, z);
+            for (j, spec) in inequalities.specs().iter().enumerate() {
+                if inequalities.role(j) == Role::Cost && !inside(spec, z[j]) {
+                    return Ok(Domain::Outside(domain_error(spec, i, j, z[j])));
+                }
+            }
+        }
+        if ocp.dims().nti > 0 {
+            let n = layout.stages;
+            let (tn, xn, wn) = grid.at(n);
+            ocp.terminal_inequalities(tn, xn, wn, zt);
+            for (j, spec) in inequalities.terminal().iter().enumerate() {
+                if !inside(spec, zt[j]) {
+                    return Ok(Domain::Outside(domain_error(
+                        spec,
+                        n,
+                        ocp.dims().ni + j,
+                        zt[j],
+                    )));
+                }
+            }
+        }
+        Ok(Domain::Inside)
+    }
+}
+
+/// What every stage of the backward sweep reads, bound once per evaluation.
+struct Sweep<'a> {
+    t: f64,
+    dtau: f64,
+    /// The stage layout's sizes, constants where the model fixes its methods' numbers.
+    stage: Layout,
+    /// The signals, `stride` values per stage.
+    w: &'a [f64],
+    stride: usize,
+    rows: StageRows<'a>,
+    /// The closed-form dummies' offsets, if this evaluation solves for them.
+    closed: Option<&'a [f64]>,
+}
+
+impl Sweep<'_> {
+    /// The backward sweep, last stage first: stage i's rows of F from λᵢ₊₁ (the slot the stage
+    /// before wrote, at first the terminal one) and its costate λᵢ into slot i of `ls` (stage
+    /// 0's slot is not written). `trajectories` are the states, U, F, the costates, the time
+    /// values and the caches; `scratch` the dummy values, z, its weights and H_x.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn sweep<O: Ocp, const EULER: bool>(
+        &self,
+        ocp: &O,
+        stepper: &mut Stepper,
+        (xs, u, out, ls, time, caches): (&[f64], &[f64], &mut [f64], &mut [f64], &[f64], &[f64]),
+        (dummy_values, z, z_weights, gx): (&mut [f64], &mut [f64], &mut [f64], &mut [f64]),
+        traj: &mut Trajectory<'_>,
+        outside: &mut Option<Error>,
+    ) {
+        let (t, dtau, stride) = (self.t, self.dtau, self.stride);
+        let (nx, nw, n) = (ocp.dims().nx, ocp.dims().nw, self.stage.stages);
+        // Each stage's unknowns and rows split once, in U's stage layout.
+        let stage = self.stage;
+        let (nu, nd, nc, sd) = (stage.nu, stage.nd, stage.nc, stage.stage_dim());
         // Up to LOCAL_Z inequalities, z and its weights in local arrays: with the indices into
         // them constants (a model that declares its methods), in registers once the model is
         // inlined, rather than stored and loaded at each stage.
@@ -551,17 +673,17 @@ impl Nlp {
         // each of its terms was a store and a load per stage.
         let mut gx_local = [0.0; LOCAL_GX];
         // The stages' states, inputs, rows and costate slots as chunks, last stage first: no
-        // index arithmetic or checks per stage. λᵢ₊₁ is the slot the previous stage wrote (at
-        // first the terminal one); stage 0's slot is not written.
+        // index arithmetic or checks per stage.
         let (lam_slots, lam_terminal) = ls[..(n + 1) * nx].split_at_mut(n * nx);
         let mut lam_next: &[f64] = lam_terminal;
+        let (ntime, ncache) = (ocp.dims().ntime.max(1), ocp.dims().ncache.max(1));
         let stages = xs[..n * nx]
             .chunks_exact(nx.max(1))
             .zip(u[..n * sd].chunks_exact(sd.max(1)))
             .zip(out[..n * sd].chunks_exact_mut(sd.max(1)))
             .zip(lam_slots.chunks_exact_mut(nx.max(1)))
-            .zip(time[..n * ocp.dims().ntime.max(1)].chunks_exact(ocp.dims().ntime.max(1)))
-            .zip(caches[..n * ocp.dims().ncache.max(1)].chunks_exact(ocp.dims().ncache.max(1)))
+            .zip(time[..n * ntime].chunks_exact(ntime))
+            .zip(caches[..n * ncache].chunks_exact(ncache))
             .enumerate()
             .rev();
         for (i, (((((xi, ui), fi), lam_here), time), cache)) in stages {
@@ -571,57 +693,29 @@ impl Nlp {
             let (s, rest) = rest.split_at(nd);
             let (mu_c, rest) = rest.split_at(nc);
             let (mu_d, nu_ss) = rest.split_at(nd);
-            let wi = &w[i * stride..(i + 1) * stride];
+            let wi = &self.w[i * stride..(i + 1) * stride];
             let w0 = &wi[..nw];
             let (f_u, rest) = fi.split_at_mut(nu);
             let (f_s, rest) = rest.split_at_mut(nd);
             let (f_c, rest) = rest.split_at_mut(nc);
             let (f_d, f_f) = rest.split_at_mut(nd);
             if ocp.dims().ni > 0 {
-                ocp.inequalities(ti, xi, ui, w0, z);
-                for &j in costs {
-                    let spec = &specs[j];
-                    if !inside(spec, z[j]) {
-                        // Keep going down to report the earliest stage.
-                        outside = Some(domain_error(spec, i, j, z[j]));
-                    }
-                    z_weights[j] = cost_slope(spec, z[j]);
-                }
-                let closed = closed_offsets.map(|e| {
+                let closed = self.closed.map(|e| {
                     let at = 2 * nd * i..2 * nd * (i + 1);
                     (&e[at.clone()], &mut dummy_values[at])
                 });
-                // Two loops rather than a branch per dummy: measured 2–3 % faster on the
-                // closed-form hexacopter.
-                match closed {
-                    // One Newton step from U's (s, μ), linear in z, on the offset rows
-                    // `[e_s | e_ψ]`; the values are kept per stage as `[s | μ]`. Their own rows
-                    // are solved, not formed (no caller reads them: the condensed product keeps
-                    // the other rows): written as zero.
-                    Some((e, values)) => {
-                        let (e_s, e_psi) = e.split_at(nd);
-                        let (v_s, v_mu) = values.split_at_mut(nd);
-                        for (k, (d, &j)) in dummy_rows.iter().zip(dummy_index).enumerate() {
-                            let (sk, mk) = d.closed_form(z[j], s[k], mu_d[k], e_s[k], e_psi[k]);
-                            (v_s[k], v_mu[k]) = (sk, mk);
-                            (f_s[k], f_d[k], z_weights[j]) = (0.0, 0.0, d.weight(z[j], mk));
-                        }
-                    }
-                    None => {
-                        for (k, (d, &j)) in dummy_rows.iter().zip(dummy_index).enumerate() {
-                            (f_s[k], f_d[k], z_weights[j]) = d.terms(z[j], s[k], mu_d[k]);
-                        }
-                    }
-                }
-                for (k, (f, &j)) in semismooth.iter().zip(semismooth_index).enumerate() {
-                    (f_f[k], z_weights[j]) = f.terms(z[j], nu_ss[k]);
-                }
+                let (at, unknowns) = ((i, ti, xi, ui, w0), (s, mu_d, nu_ss));
+                let rows = (&mut *f_s, &mut *f_d, &mut *f_f);
+                let z = (&mut *z, &mut *z_weights);
+                self.rows
+                    .evaluate(ocp, at, z, unknowns, rows, closed, outside);
             }
             if ocp.dims().nc > 0 {
                 ocp.constraints(ti, xi, ui, w0, f_c);
             }
-            // Fixed lengths (NU, NX: constants for a compiled model) keep these tiny fills and the costate loop below free
-            // of calls, and let the model's inlined stores reach their loads through registers.
+            // Fixed lengths (NU, NX: constants for a compiled model) keep these tiny fills and
+            // the costate loop below free of calls, and let the model's inlined stores reach
+            // their loads through registers.
             f_u[..ocp.dims().nu].fill(0.0);
             let gx = local_or(&mut gx_local, gx, ocp.dims().nx);
             gx.fill(0.0);
@@ -634,190 +728,151 @@ impl Nlp {
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, f_u);
             }
             if i > 0 {
-                // An offset in the same pass, so that λᵢ (the next stage's λᵢ₊₁, on the
-                // recursion's critical path) is stored once.
-                // (Zipped: see `integrator::euler_step`.)
-                let terms = lam_here.iter_mut().zip(&base[..nx]).zip(&gx[..nx]);
-                if let Trajectory::Offset { l_offset, .. } = traj {
-                    for (((l, &b), &g), &d) in terms.zip(&l_offset[i * nx..][..nx]) {
-                        *l = b + dtau * g + d;
-                    }
-                } else {
-                    for ((l, &b), &g) in terms {
-                        *l = b + dtau * g;
-                    }
-                    offset_costate(traj, i * nx, lam_here);
-                }
+                costate_step(traj, i, dtau, (&base[..nx], &gx[..nx]), lam_here);
             }
             lam_next = lam_here;
         }
-        match outside {
-            Some(e) => Err(e),
-            None => Ok(()),
+    }
+}
+
+/// λᵢ = base + Δτ·H_x (into `lam`, stage i's slot) with the trajectory's costate offset, in
+/// the same pass, so that λᵢ (the next stage's λᵢ₊₁, on the recursion's critical path) is
+/// stored once. (Zipped: see `integrator::euler_step`.)
+#[inline(always)]
+fn costate_step(
+    traj: &mut Trajectory<'_>,
+    i: usize,
+    dtau: f64,
+    (base, gx): (&[f64], &[f64]),
+    lam: &mut [f64],
+) {
+    let nx = lam.len();
+    let terms = lam.iter_mut().zip(base).zip(gx);
+    if let Trajectory::Offset { l_offset, .. } = traj {
+        for (((l, &b), &g), &d) in terms.zip(&l_offset[i * nx..][..nx]) {
+            *l = b + dtau * g + d;
+        }
+    } else {
+        for ((l, &b), &g) in terms {
+            *l = b + dtau * g;
+        }
+        offset_costate(traj, i * nx, lam);
+    }
+}
+
+/// λ_N = φ_x + Ψ_xᵀν_T + z_T,xᵀ·(the terminal cost terms' slopes) into `lam`, and F_ν = Ψ(x_N)
+/// into the terminal rows of `out`, at (t_N, x_N, w_N) of stage `n`, with ν_T from `u`'s
+/// terminal rows; a terminal inequality outside its barrier's domain goes to `outside`. `zt`
+/// holds its values and `zt_weights` their cost slopes.
+#[inline(always)]
+fn terminal_costate<O: Ocp>(
+    ocp: &O,
+    (n, tn, xn, wn): (usize, f64, &[f64], &[f64]),
+    layout: &Layout,
+    (specs, zt, zt_weights): (&[Inequality], &mut [f64], &mut [f64]),
+    (u, out): (&[f64], &mut [f64]),
+    lam: &mut [f64],
+    outside: &mut Option<Error>,
+) {
+    lam.fill(0.0);
+    ocp.phi_x(tn, xn, wn, lam);
+    if ocp.dims().ntc > 0 {
+        let nu_t = &u[layout.terminal()];
+        ocp.terminal_constraints_vjp(tn, xn, wn, nu_t, lam);
+        ocp.terminal_constraints(tn, xn, wn, &mut out[layout.terminal()]);
+    }
+    if ocp.dims().nti > 0 {
+        ocp.terminal_inequalities(tn, xn, wn, zt);
+        for (j, spec) in specs.iter().enumerate() {
+            if !inside(spec, zt[j]) {
+                *outside = Some(domain_error(spec, n, ocp.dims().ni + j, zt[j]));
+            }
+            zt_weights[j] = cost_slope(spec, zt[j]);
+        }
+        ocp.terminal_inequalities_vjp(tn, xn, wn, zt_weights, lam);
+    }
+}
+
+/// The stage loop's view of the inequalities, bound once per evaluation: the specs, the cost
+/// terms' indices, and the dummy-input and semi-smooth rows with their inequalities' indices,
+/// as slices of their fixed lengths (constants where the model declares its methods).
+struct StageRows<'a> {
+    specs: &'a [Inequality],
+    costs: &'a [usize],
+    dummies: &'a [DummyRow],
+    dummy_index: &'a [usize],
+    semismooth: &'a [SemiSmoothRow],
+    semismooth_index: &'a [usize],
+}
+
+impl<'a> StageRows<'a> {
+    /// `rows` and `specs` of a model with `nd` dummy rows and `nf` semi-smooth rows per stage.
+    #[inline(always)]
+    fn new<O: Ocp>(rows: &'a Rows, specs: &'a [Inequality], nd: usize, nf: usize) -> Self {
+        let (costs, dummy_index, semismooth_index) = rows.indices(O::STAGE_METHODS);
+        StageRows {
+            specs,
+            costs,
+            dummies: &rows.dummies[..nd],
+            dummy_index: &dummy_index[..nd],
+            semismooth: &rows.semismooth[..nf],
+            semismooth_index: &semismooth_index[..nf],
         }
     }
 
-    /// The first stage whose prediction from x0 with `u` leaves a barrier's domain, if any.
-    pub(crate) fn barrier_violation<O: Ocp>(
-        &mut self,
+    /// Stage i's inequalities z at (tᵢ, xᵢ, uᵢ, w), and from them the weights of z's gradient
+    /// in H (`z_weights`) and the rows of F of the dummy inputs (`f_s`, `f_d`) and of the
+    /// semi-smooth multipliers (`f_f`), from the stage's unknowns (s, μ_d, ν). With `closed`
+    /// (the closed-form dummies' offsets and where their values go), the dummies are solved
+    /// rather than formed. A cost term outside its barrier's domain goes to `outside`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn evaluate<O: Ocp>(
+        &self,
         ocp: &O,
-        t: f64,
-        dtau: f64,
-        x0: &[f64],
-        u: &[f64],
-    ) -> Result<Option<Error>, Error> {
-        self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
-        let xs = core::mem::take(&mut self.xs);
-        let found = self.outside(ocp, t, dtau, &xs, u);
-        self.xs = xs;
-        found
-    }
-
-    /// Re-seats collapsed dummy inputs: along the rollout of `u` from (t, x0), every dummy input
-    /// of an inactive inequality (−ψ(z) > s_min²) below a tenth of its consistent value
-    /// s = √(−ψ(z)) (it has fallen towards zero, or through it: a point where the dummy's rows of
-    /// F have no derivative in the dummy and its multiplier, so Newton cannot leave it) is set to
-    /// s, its multiplier to r/(2s). A small dummy of an active or violated inequality is where it
-    /// may be and is left. Returns how many were; allocates nothing.
-    pub(crate) fn reseat_dummies<O: Ocp>(
-        &mut self,
-        ocp: &O,
-        t: f64,
-        dtau: f64,
-        x0: &[f64],
-        u: &mut [f64],
-    ) -> Result<usize, Error> {
-        if self.layout.nd == 0 {
-            return Ok(0);
+        (i, ti, xi, ui, w0): (usize, f64, &[f64], &[f64], &[f64]),
+        (z, z_weights): (&mut [f64], &mut [f64]),
+        (s, mu_d, nu_ss): (&[f64], &[f64], &[f64]),
+        (f_s, f_d, f_f): (&mut [f64], &mut [f64], &mut [f64]),
+        closed: Option<(&[f64], &mut [f64])>,
+        outside: &mut Option<Error>,
+    ) {
+        ocp.inequalities(ti, xi, ui, w0, z);
+        for &j in self.costs {
+            let spec = &self.specs[j];
+            if !inside(spec, z[j]) {
+                // Keep going down to report the earliest stage.
+                *outside = Some(domain_error(spec, i, j, z[j]));
+            }
+            z_weights[j] = cost_slope(spec, z[j]);
         }
-        self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
-        let slot = self.signals.slot(ocp, t, dtau)?;
-        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.signals.samples() * nw;
-        let layout = self.layout;
-        let mut count = 0;
-        for i in 0..layout.stages {
-            let ti = t + i as f64 * dtau;
-            let xi = &self.xs[i * nx..(i + 1) * nx];
-            let w0 = &self.signals.w(slot)[i * stride..i * stride + nw];
-            ocp.inequalities(ti, xi, &u[layout.u(i)], w0, &mut self.z);
-            for (j, spec) in self.inequalities.specs().iter().enumerate() {
-                if let Role::Dummy(k) = self.inequalities.role(j) {
-                    let (s, mu) = consistent_dummy(spec, self.z[j]);
-                    let (d, m) = (layout.dummy(i).start + k, layout.mu_d(i).start + k);
-                    if u[d] < 0.1 * s && s > S_MIN {
-                        u[d] = s;
-                        u[m] = mu;
-                        count += 1;
-                    }
+        let dummies = self.dummies.iter().zip(self.dummy_index);
+        // Two loops rather than a branch per dummy: measured 2–3 % faster on the closed-form
+        // hexacopter.
+        match closed {
+            // One Newton step from U's (s, μ), linear in z, on the offset rows `[e_s | e_ψ]`;
+            // the values are kept per stage as `[s | μ]`. Their own rows are solved, not formed
+            // (no caller reads them: the condensed product keeps the other rows): written as
+            // zero.
+            Some((e, values)) => {
+                let (e_s, e_psi) = e.split_at(s.len());
+                let (v_s, v_mu) = values.split_at_mut(s.len());
+                for (k, (d, &j)) in dummies.enumerate() {
+                    let (sk, mk) = d.closed_form(z[j], s[k], mu_d[k], e_s[k], e_psi[k]);
+                    (v_s[k], v_mu[k]) = (sk, mk);
+                    (f_s[k], f_d[k], z_weights[j]) = (0.0, 0.0, d.weight(z[j], mk));
+                }
+            }
+            None => {
+                for (k, (d, &j)) in dummies.enumerate() {
+                    (f_s[k], f_d[k], z_weights[j]) = d.terms(z[j], s[k], mu_d[k]);
                 }
             }
         }
-        Ok(count)
-    }
-
-    /// The first stage at which the states `xs` ((N + 1)·NX values, slot i for stage i) with
-    /// `u` leave a barrier's domain, if any: the check for stored (multiple-shooting)
-    /// trajectories.
-    pub(crate) fn outside<O: Ocp>(
-        &mut self,
-        ocp: &O,
-        t: f64,
-        dtau: f64,
-        xs: &[f64],
-        u: &[f64],
-    ) -> Result<Option<Error>, Error> {
-        let slot = self.signals.slot(ocp, t, dtau)?;
-        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.signals.samples() * nw;
-        let w = self.signals.w(slot);
-        for i in 0..self.layout.stages {
-            let ti = t + i as f64 * dtau;
-            let xi = &xs[i * nx..(i + 1) * nx];
-            let w0 = &w[i * stride..i * stride + nw];
-            ocp.inequalities(ti, xi, &u[self.layout.u(i)], w0, &mut self.z);
-            for (j, spec) in self.inequalities.specs().iter().enumerate() {
-                if self.inequalities.role(j) == Role::Cost && !inside(spec, self.z[j]) {
-                    return Ok(Some(domain_error(spec, i, j, self.z[j])));
-                }
-            }
+        let semismooth = self.semismooth.iter().zip(self.semismooth_index);
+        for (k, (f, &j)) in semismooth.enumerate() {
+            (f_f[k], z_weights[j]) = f.terms(z[j], nu_ss[k]);
         }
-        if ocp.dims().nti > 0 {
-            let n = self.layout.stages;
-            let (tn, wn) = (t + n as f64 * dtau, &w[n * stride..n * stride + nw]);
-            ocp.terminal_inequalities(tn, &xs[n * nx..(n + 1) * nx], wn, &mut self.zt);
-            for (j, spec) in self.inequalities.terminal().iter().enumerate() {
-                if !inside(spec, self.zt[j]) {
-                    return Ok(Some(domain_error(spec, n, ocp.dims().ni + j, self.zt[j])));
-                }
-            }
-        }
-        Ok(None)
-    }
-
-    /// The discretised Lagrangian J(U; t, x0) whose gradient is Δτ·F.
-    pub(crate) fn lagrangian<O: QuadraticModel>(
-        &mut self,
-        ocp: &O,
-        t: f64,
-        dtau: f64,
-        x0: &[f64],
-        u: &[f64],
-    ) -> Result<f64, Error> {
-        self.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
-        let slot = self.signals.slot(ocp, t, dtau)?;
-        let (nx, nw) = (ocp.dims().nx, ocp.dims().nw);
-        let stride = self.signals.samples() * nw;
-        let n = self.layout.stages;
-        let layout = self.layout;
-        let w = self.signals.w(slot);
-        let mut c = vec![0.0; ocp.dims().nc];
-        let mut z = vec![0.0; ocp.dims().ni];
-        let (tn, xn, wn) = (t + n as f64 * dtau, &self.xs[n * nx..], &w[n * stride..]);
-        let mut j = ocp.terminal_cost(tn, xn, wn);
-        // νᵀΨ(x_N) and the terminal inequalities' cost terms.
-        let mut psi_t = vec![0.0; ocp.dims().ntc];
-        ocp.terminal_constraints(tn, xn, wn, &mut psi_t);
-        j += psi_t
-            .iter()
-            .zip(&u[layout.terminal()])
-            .map(|(a, b)| a * b)
-            .sum::<f64>();
-        let mut zt = vec![0.0; ocp.dims().nti];
-        ocp.terminal_inequalities(tn, xn, wn, &mut zt);
-        for (k, spec) in self.inequalities.terminal().iter().enumerate() {
-            j +=
-                cost(spec, zt[k]).ok_or_else(|| domain_error(spec, n, ocp.dims().ni + k, zt[k]))?;
-        }
-        for i in 0..n {
-            let ti = t + i as f64 * dtau;
-            let xi = &self.xs[i * nx..(i + 1) * nx];
-            let ui = &u[layout.u(i)];
-            let w0 = &w[i * stride..i * stride + nw];
-            let mut l = ocp.stage_cost(ti, xi, ui, w0);
-            ocp.constraints(ti, xi, ui, w0, &mut c);
-            l += c
-                .iter()
-                .zip(&u[layout.mu_c(i)])
-                .map(|(a, b)| a * b)
-                .sum::<f64>();
-            ocp.inequalities(ti, xi, ui, w0, &mut z);
-            for (k, spec) in self.inequalities.specs().iter().enumerate() {
-                match self.inequalities.role(k) {
-                    Role::Cost => {
-                        l += cost(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?
-                    }
-                    Role::Dummy(d) => {
-                        let s = u[layout.dummy(i)][d];
-                        let mu = u[layout.mu_d(i)][d];
-                        l += mu * (psi(spec, z[k]) + s * s) - spec.method.weight() * s;
-                    }
-                    Role::SemiSmooth(f) => l -= u[layout.semismooth(i)][f] * slack(spec, z[k]).0,
-                }
-            }
-            j += dtau * l;
-        }
-        Ok(j)
     }
 }
 
@@ -866,7 +921,12 @@ fn local_or<'a, const L: usize>(
     }
 }
 
-fn domain_error(spec: &Inequality, stage: usize, constraint: usize, value: f64) -> Error {
+pub(crate) fn domain_error(
+    spec: &Inequality,
+    stage: usize,
+    constraint: usize,
+    value: f64,
+) -> Error {
     Error::BarrierDomain {
         stage,
         constraint,

@@ -6,8 +6,9 @@ use crate::discretisation::layout::keep_dummies_positive;
 use crate::error::Error;
 use crate::linalg::gmres::MatrixFreeGmres;
 use crate::linalg::vector::{advance, norm};
+use crate::model::inequality::{consistent_dummy, Role, S_MIN};
 use crate::model::ocp::Ocp;
-use crate::nlp::Nlp;
+use crate::nlp::{Nlp, Stages, Trajectory};
 use crate::safeguards::path::StatePath;
 use crate::settings::Settings;
 use alloc::{vec, vec::Vec};
@@ -148,7 +149,7 @@ pub(crate) fn recover<O: Ocp>(
     // cannot move them.
     if budget >= 2 {
         w.candidate.copy_from_slice(u);
-        if let Ok(n) = nlp.reseat_dummies(ocp, at.t, at.dtau, at.state(), w.candidate) {
+        if let Ok(n) = reseat_dummies(ocp, nlp, (at.t, at.dtau, at.state()), w.candidate) {
             if n > 0 {
                 spent += 2;
                 take_if_lower(ocp, nlp, at, w.candidate, w.residual, u, res, &mut error);
@@ -325,6 +326,48 @@ fn take_if_lower<O: Ocp>(
         return true;
     }
     false
+}
+
+/// Re-seats collapsed dummy inputs: along the rollout of `u` from (t, x0), every dummy input
+/// of an inactive inequality (−ψ(z) > s_min²) below a tenth of its consistent value
+/// s = √(−ψ(z)) (it has fallen towards zero, or through it: a point where the dummy's rows of
+/// F have no derivative in the dummy and its multiplier, so Newton cannot leave it) is set to
+/// s, its multiplier to r/(2s). A small dummy of an active or violated inequality is where it
+/// may be and is left. Returns how many were; allocates nothing.
+fn reseat_dummies<O: Ocp>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    (t, dtau, x0): (f64, f64, &[f64]),
+    u: &mut [f64],
+) -> Result<usize, Error> {
+    if nlp.layout.nd == 0 {
+        return Ok(0);
+    }
+    nlp.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
+    let Stages {
+        grid,
+        layout,
+        inequalities,
+        z,
+        ..
+    } = nlp.stages(ocp, t, dtau)?;
+    let mut count = 0;
+    for i in 0..layout.stages {
+        let (ti, xi, w0) = grid.at(i);
+        ocp.inequalities(ti, xi, &u[layout.u(i)], w0, z);
+        for (j, spec) in inequalities.specs().iter().enumerate() {
+            if let Role::Dummy(k) = inequalities.role(j) {
+                let (s, mu) = consistent_dummy(spec, z[j]);
+                let (d, m) = (layout.dummy(i).start + k, layout.mu_d(i).start + k);
+                if u[d] < 0.1 * s && s > S_MIN {
+                    u[d] = s;
+                    u[m] = mu;
+                    count += 1;
+                }
+            }
+        }
+    }
+    Ok(count)
 }
 
 #[cfg(test)]

@@ -38,7 +38,7 @@ use crate::linalg::vector::{advance, dot, expand, first_non_finite, gather, norm
 use crate::math;
 use crate::model::inequality::S_MIN;
 use crate::model::ocp::Ocp;
-use crate::nlp::{Nlp, Trajectory};
+use crate::nlp::{Domain, Nlp, Trajectory};
 use crate::safeguards::recovery::{recover, recovers, recovery_gmres, ENOUGH};
 use crate::settings::Settings;
 use crate::solver::core::{Core, Start, Times};
@@ -879,10 +879,10 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
     }
 
     /// The stored trajectory of the candidate.
-    fn outside(&mut self, times: &Times) -> Result<Option<Error>, Error> {
+    fn outside(&mut self, times: &Times) -> Result<Domain, Error> {
         let Core { ocp, nlp, .. } = &mut self.core;
         let (t, dtau) = (times.t_next, times.dtau_next);
-        nlp.outside(ocp, t, dtau, &self.xs_new, &self.buffers.candidate)
+        nlp.domain(ocp, t, dtau, Some(&self.xs_new), &self.buffers.candidate)
     }
 
     /// The defects and the closed-form rows decay exactly at ζ: the estimate's rest.

@@ -7,8 +7,9 @@ use crate::continuation::{estimated_error, rhs, At, ForwardDifference};
 use crate::error::{check_len, Error};
 use crate::linalg::gmres::MatrixFreeGmres;
 use crate::linalg::vector::{advance, first_non_finite, norm};
+use crate::model::inequality::{cost, psi, slack, Role};
 use crate::model::ocp::Ocp;
-use crate::nlp::Nlp;
+use crate::nlp::{domain_error, Domain, Nlp, Stages, Trajectory};
 use crate::safeguards::recovery::{
     recover, recover_along, recovers, recovery_gmres, ENOUGH, FORCING,
 };
@@ -91,7 +92,7 @@ impl<O: Ocp> SingleShooting<O> {
         c.check_point(t, x)?;
         check_len("U", u.len(), c.u.len())?;
         let dtau = c.stage_length(t);
-        c.nlp.lagrangian(&c.ocp, t, dtau, x, u)
+        lagrangian(&c.ocp, &mut c.nlp, (t, dtau, x), u)
     }
 }
 
@@ -255,11 +256,19 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
     }
 
     /// The candidate's prediction from the predicted next state.
-    fn outside(&mut self, times: &Times) -> Result<Option<Error>, Error> {
+    fn outside(&mut self, times: &Times) -> Result<Domain, Error> {
         let Core { ocp, nlp, .. } = &mut self.core;
         let b = &self.buffers;
         let (t, dtau) = (times.t_next, times.dtau_next);
-        nlp.barrier_violation(ocp, t, dtau, &b.x_next, &b.candidate)
+        nlp.forward(
+            ocp,
+            t,
+            dtau,
+            &b.x_next,
+            &b.candidate,
+            &mut Trajectory::Simulated,
+        )?;
+        nlp.domain(ocp, t, dtau, None, &b.candidate)
     }
 
     fn estimate(&mut self, _start: f64) -> Option<f64> {
@@ -387,4 +396,58 @@ impl<O: Ocp> SingleShooting<O> {
         }
         Ok((n, corrected))
     }
+}
+
+/// The discretised Lagrangian J(U; t, x0), whose gradient in U is Δτ·F.
+fn lagrangian<O: crate::QuadraticModel>(
+    ocp: &O,
+    nlp: &mut Nlp,
+    (t, dtau, x0): (f64, f64, &[f64]),
+    u: &[f64],
+) -> Result<f64, Error> {
+    nlp.forward(ocp, t, dtau, x0, u, &mut Trajectory::Simulated)?;
+    let Stages {
+        grid,
+        layout,
+        inequalities,
+        z,
+        zt,
+        ..
+    } = nlp.stages(ocp, t, dtau)?;
+    let n = layout.stages;
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+    let (tn, xn, wn) = grid.at(n);
+    let mut j = ocp.terminal_cost(tn, xn, wn);
+    // νᵀΨ(x_N) and the terminal inequalities' cost terms.
+    let mut psi_t = vec![0.0; ocp.dims().ntc];
+    ocp.terminal_constraints(tn, xn, wn, &mut psi_t);
+    j += dot(&psi_t, &u[layout.terminal()]);
+    ocp.terminal_inequalities(tn, xn, wn, zt);
+    for (k, spec) in inequalities.terminal().iter().enumerate() {
+        j += cost(spec, zt[k]).ok_or_else(|| domain_error(spec, n, ocp.dims().ni + k, zt[k]))?;
+    }
+    let mut c = vec![0.0; ocp.dims().nc];
+    for i in 0..n {
+        let (ti, xi, w0) = grid.at(i);
+        let ui = &u[layout.u(i)];
+        let mut l = ocp.stage_cost(ti, xi, ui, w0);
+        ocp.constraints(ti, xi, ui, w0, &mut c);
+        l += dot(&c, &u[layout.mu_c(i)]);
+        ocp.inequalities(ti, xi, ui, w0, z);
+        for (k, spec) in inequalities.specs().iter().enumerate() {
+            match inequalities.role(k) {
+                Role::Cost => {
+                    l += cost(spec, z[k]).ok_or_else(|| domain_error(spec, i, k, z[k]))?
+                }
+                Role::Dummy(d) => {
+                    let s = u[layout.dummy(i)][d];
+                    let mu = u[layout.mu_d(i)][d];
+                    l += mu * (psi(spec, z[k]) + s * s) - spec.method.weight() * s;
+                }
+                Role::SemiSmooth(f) => l -= u[layout.semismooth(i)][f] * slack(spec, z[k]).0,
+            }
+        }
+        j += dtau * l;
+    }
+    Ok(j)
 }

@@ -23,6 +23,7 @@ use crate::discretisation::layout::keep_dummies_positive;
 use crate::error::Error;
 use crate::linalg::gmres::MatrixFreeGmres;
 use crate::linalg::vector::advance;
+use crate::nlp::Domain;
 use crate::safeguards::recovery::Workspace;
 use crate::settings::{Budget, HeldInput, Settings};
 use crate::solver::core::{Core, Times};
@@ -144,7 +145,7 @@ pub(crate) trait Shooting: Solver {
     fn build(&mut self, fraction: f64, x: &[f64]);
 
     /// The first barrier's domain the candidate built last leaves at the next sample, if any.
-    fn outside(&mut self, times: &Times) -> Result<Option<Error>, Error>;
+    fn outside(&mut self, times: &Times) -> Result<Domain, Error>;
 
     /// The continuation's linear model of the error after a full step that started at
     /// `start` (see `continuation::estimated_error`).
@@ -281,12 +282,13 @@ fn fraction_inside<S: Shooting>(
         if !solver.core().nlp.inequalities().has_barriers() {
             return Ok(true);
         }
-        let outside = solver.outside(times)?;
-        let inside = outside.is_none();
-        if left.is_none() {
-            left = outside;
+        match solver.outside(times)? {
+            Domain::Inside => Ok(true),
+            Domain::Outside(e) => {
+                left.get_or_insert(e);
+                Ok(false)
+            }
         }
-        Ok(inside)
     })?;
     match left {
         Some(e) if S::RELAX_WITHOUT_STEP && step == 0.0 => Err(e),
