@@ -13,13 +13,12 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cgmres::sim::Log;
-use cgmres::Dummies;
+use cgmres::sim::{simulate, ClosedLoop, Log};
+use cgmres::{Dummies, InitSettings, MultipleShooting, Ocp, Solver};
 use cgmres_examples::plot::{self, Panel, PALETTE};
 use cgmres_examples::problems::hexacopter::{example_settings, hexacopter};
 use cgmres_examples::report::{
-    claim, curve, error_panel, exit_code, level, multiple_shooting_run, print_summary, write_csvs,
-    Labelled,
+    claim, curve, error_panel, exit_code, level, print_summary, write_csvs, Labelled,
 };
 use clap::Parser;
 
@@ -42,14 +41,27 @@ fn run(args: &Args) -> Result<bool, String> {
     let model = hexacopter();
     let settings = example_settings();
     let hover = model.m * model.g / 6.0;
-    let log = multiple_shooting_run(
-        &model,
-        settings,
-        Dummies::Unknowns,
-        &[0.0; 12],
-        &[hover; 6],
-        args.duration,
-    )?;
+    // The controller: multiple shooting, initialised by the zero-horizon solution at (0, x0),
+    // in closed loop with the model itself as the plant (RK4 × 10 per sample).
+    let x0 = [0.0; 12];
+    let e = |e: cgmres::Error| e.to_string();
+    let mut solver = MultipleShooting::new(model.clone(), settings).map_err(e)?;
+    solver.set_dummies(Dummies::Unknowns);
+    let init = solver
+        .init_zero_horizon(0.0, &x0, &[hover; 6], &InitSettings::default())
+        .map_err(e)?;
+    if !init.converged {
+        return Err(format!(
+            "the zero-horizon initialisation did not converge: {init:?}"
+        ));
+    }
+    let config = ClosedLoop {
+        duration: args.duration,
+        plant_substeps: 10,
+        ..ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
     let run = Labelled {
         label: "hexacopter",
         log: &log,

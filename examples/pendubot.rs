@@ -10,11 +10,10 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cgmres::Dummies;
+use cgmres::sim::{simulate, ClosedLoop};
+use cgmres::{Dummies, InitSettings, MultipleShooting, Ocp, Solver};
 use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
-use cgmres_examples::report::{
-    claim, exit_code, input_bounds, multiple_shooting_run, print_summary, write, Labelled,
-};
+use cgmres_examples::report::{claim, exit_code, input_bounds, print_summary, write, Labelled};
 use clap::Parser;
 
 #[derive(Parser, Debug)]
@@ -35,14 +34,27 @@ fn main() -> ExitCode {
 fn run(args: &Args) -> Result<bool, String> {
     let model = Pendubot::default();
     let settings = swing_up_settings();
-    let log = multiple_shooting_run(
-        &model,
-        settings,
-        Dummies::Unknowns,
-        &[0.0; 4],
-        &[0.01],
-        args.duration,
-    )?;
+    // The controller: multiple shooting, initialised by the zero-horizon solution at (0, x0),
+    // in closed loop with the model itself as the plant (RK4 × 10 per sample).
+    let x0 = [0.0; 4];
+    let e = |e: cgmres::Error| e.to_string();
+    let mut solver = MultipleShooting::new(model.clone(), settings).map_err(e)?;
+    solver.set_dummies(Dummies::Unknowns);
+    let init = solver
+        .init_zero_horizon(0.0, &x0, &[0.01], &InitSettings::default())
+        .map_err(e)?;
+    if !init.converged {
+        return Err(format!(
+            "the zero-horizon initialisation did not converge: {init:?}"
+        ));
+    }
+    let config = ClosedLoop {
+        duration: args.duration,
+        plant_substeps: 10,
+        ..ClosedLoop::default()
+    };
+    let plant = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| model.f(t, x, u, &[], dx);
+    let log = simulate(&mut solver, plant, 0.0, &x0, &config, |_, _, _| {});
     let run = Labelled {
         label: "pendubot",
         log: &log,

@@ -193,7 +193,9 @@ pub fn claim(what: &str, measured: f64, holds: bool) -> bool {
 
 /// Multiple shooting on `model` in closed loop for `duration` seconds, with the model itself as
 /// the plant (RK4 × 10 per sample), from the zero-horizon solution at (0, x0) with every input
-/// `guess`; `dummies` says how the dummy inputs are found.
+/// `guess`; `dummies` says how the dummy inputs are found. The closed loop the hexacopter,
+/// mobile robot and pendubot examples write out, for the tests of their claims and the latency
+/// benchmark.
 pub fn multiple_shooting_run<O: cgmres::Ocp + Clone>(
     model: &O,
     settings: cgmres::Settings,
