@@ -183,10 +183,8 @@ pub struct Settings {
     /// How the next measured state is predicted. Default: RK4 over the sample with the
     /// initialiser's sub-steps ([`Integrator::Auto`]), holding the current input.
     pub prediction: Prediction,
-    /// Whether the continuation's GMRES is right-preconditioned on the dummy inputs' rows at
-    /// every update. Default false: then only at an update that recovers (its ‖F‖ at the
-    /// measured state above [`Recovery::threshold`], with a budget), where tracking is lost, at
-    /// no cost to the others.
+    /// Whether the continuation's GMRES is right-preconditioned on the dummy inputs' rows.
+    /// Default false.
     ///
     /// Each stage's block of inputs, dummy inputs s and multipliers μ is solved as the
     /// closed-form dummies eliminate it, read at the update's base point: GMRES then solves
@@ -195,10 +193,7 @@ pub struct Settings {
     /// every stage, and unpreconditioned GMRES needs an iteration for each.
     ///
     /// **Choose it** where dummy-bounded inputs sit at their bounds while the loop tracks: the
-    /// stress suite's tuned runs use it (`examples/stress.rs`). Of the suite's runs at defaults,
-    /// the flagship's dummy-bounded torque impulse in single shooting is the one that needs it:
-    /// preconditioned at every update it tracks at ‖F‖ ≈ 1e-6 rather than 3e-4, and is back
-    /// 120 ms after the impulse rather than 1.2 s. Its exact solve can overshoot far
+    /// stress suite's tuned runs use it (`examples/stress.rs`). Its exact solve can overshoot far
     /// from the solution; recovery's guard ([`Settings::recovery`]) shortens a step that makes
     /// the error worse. Recovery's own Newton directions are not preconditioned.
     ///
@@ -376,10 +371,8 @@ impl Recovery {
     /// The default, recovery for a model nobody has tuned: above ‖F‖ = 1e-3, at most 16 plain
     /// updates' worth of evaluations ([`Budget::Updates`]), 40 GMRES iterations per direction,
     /// the state path followed. With nothing but each problem's Δt, N, T and kmax set, every run
-    /// of the stress suite keeps its plant and 116 of 117 come back within 200 ms (54 with
-    /// [`Recovery::OFF`]), and no run is worse than with it off (`tests/stress.rs`). An update
-    /// that recovers also preconditions its continuation step on the dummy rows (see
-    /// [`Settings::precondition_dummies`]).
+    /// of the stress suite keeps its plant and 115 of 117 come back within 200 ms (54 with
+    /// [`Recovery::OFF`]), and no run is worse than with it off (`tests/stress.rs`).
     ///
     /// Its threshold is absolute: an update that starts or ends above 1e-3 spends, and a loop
     /// that tracks above it by design spends at every update. Its worst case is about 18 plain

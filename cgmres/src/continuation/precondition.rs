@@ -70,8 +70,8 @@ pub(crate) struct DummyBlocks {
 }
 
 impl DummyBlocks {
-    /// P for `layout`'s dummy rows where `on` (where an update may be preconditioned);
-    /// otherwise, or without dummy rows, the identity, which allocates nothing.
+    /// P for `layout`'s dummy rows where `on` (`Settings::precondition_dummies`); otherwise,
+    /// or without dummy rows, the identity, which allocates nothing.
     pub(crate) fn new(layout: Layout, on: bool) -> Self {
         let (n, nu, nd) = (layout.stages, layout.nu, layout.nd);
         let on = on && nd > 0 && nu > 0;

@@ -142,11 +142,7 @@ impl<O: Ocp> Core<O> {
             projected: vec![0.0; 2 * d.nu],
             clock: clock::DEFAULT,
             predictor: Predictor::new(d, settings.prediction),
-            // Allocated where an update may be preconditioned (see `update::preconditioned`).
-            blocks: DummyBlocks::new(
-                nlp_layout,
-                settings.precondition_dummies || settings.recovery_evaluations() > 0,
-            ),
+            blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
             filter: SafetyFilter::new(d),
             path: StatePath::new(d.nx, dim),
             params: ParameterPath::new(d.np, d.nx),

@@ -804,12 +804,7 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
     /// GMRES on the condensed operator (A·P⁻¹ where the dummy rows are preconditioned unknowns,
     /// see `precondition`), then the direction and the trajectories' rates by the expansion
     /// (`expand_direction`).
-    fn solve(
-        &mut self,
-        times: &Times,
-        more: (usize, f64),
-        precondition: bool,
-    ) -> Result<GmresInfo, Error> {
+    fn solve(&mut self, times: &Times, more: (usize, f64)) -> Result<GmresInfo, Error> {
         let s = self.core.settings;
         let h = s.fd_step;
         let closed = self.dummies == Dummies::ClosedForm;
@@ -819,8 +814,7 @@ impl<O: Ocp> Shooting for MultipleShooting<O> {
         let b = &mut self.buffers;
         let kept: &[usize] = &self.kept;
         let (ts, dtau_s) = (times.ts, times.dtau_s);
-        let precondition =
-            precondition && !closed && blocks.factor(ocp, nlp, ts, dtau_s, &b.u_shift);
+        let precondition = !closed && blocks.factor(ocp, nlp, ts, dtau_s, &b.u_shift);
         let delta_kept = &mut self.delta_kept;
         let mut op = Condensed {
             ocp,

@@ -210,12 +210,7 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
 
     /// GMRES on A·P⁻¹ (forward differences of F), the dummy rows preconditioned where they are
     /// (see `precondition`); the direction is U̇₀ + P⁻¹ times its solution.
-    fn solve(
-        &mut self,
-        times: &Times,
-        more: (usize, f64),
-        precondition: bool,
-    ) -> Result<GmresInfo, Error> {
+    fn solve(&mut self, times: &Times, more: (usize, f64)) -> Result<GmresInfo, Error> {
         let Core {
             ocp,
             settings: s,
@@ -226,7 +221,7 @@ impl<O: Ocp> Shooting for SingleShooting<O> {
         } = &mut self.core;
         let b = &mut self.buffers;
         let (ts, dtau_s) = (times.ts, times.dtau_s);
-        let precondition = precondition && blocks.factor(ocp, nlp, ts, dtau_s, &b.u_shift);
+        let precondition = blocks.factor(ocp, nlp, ts, dtau_s, &b.u_shift);
         let mut op = ForwardDifference {
             ocp,
             nlp,

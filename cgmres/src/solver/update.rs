@@ -24,7 +24,7 @@ use crate::error::Error;
 use crate::linalg::gmres::MatrixFreeGmres;
 use crate::linalg::vector::advance;
 use crate::nlp::Domain;
-use crate::safeguards::recovery::{recovers, Workspace};
+use crate::safeguards::recovery::Workspace;
 use crate::settings::{Budget, HeldInput, Settings};
 use crate::solver::core::{Core, Times};
 use crate::solver::Solver;
@@ -138,12 +138,7 @@ pub(crate) trait Shooting: Solver {
     /// GMRES on the continuation operator, within `more` iterations beyond kmax (see
     /// `continuation_more`), and the update's direction over all of U from its solution,
     /// checked finite.
-    fn solve(
-        &mut self,
-        times: &Times,
-        more: (usize, f64),
-        precondition: bool,
-    ) -> Result<GmresInfo, Error>;
+    fn solve(&mut self, times: &Times, more: (usize, f64)) -> Result<GmresInfo, Error>;
 
     /// Builds the candidate of the step fraction `fraction` along the direction into `candidate`
     /// (and the engine's trajectories), `x` the measured state.
@@ -193,8 +188,7 @@ pub(crate) fn step<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<Upd
     // the error after would exceed half the threshold (see `continuation_more`).
     let start = recovered.error.unwrap_or(error_before);
     let more = continuation_more(&s, recovered.evaluations, start);
-    let precondition = preconditioned(&s, error_before);
-    let gmres = solver.solve(&times, more, precondition)?;
+    let gmres = solver.solve(&times, more)?;
     let spent = recovered.evaluations + gmres.iterations.saturating_sub(s.kmax);
     let step = fraction_inside(solver, &times, x, fraction)?;
     let mut taken = judge(solver, &s, (&times, x), step, (start, spent))?;
@@ -234,15 +228,6 @@ pub(crate) fn step<S: Shooting>(solver: &mut S, t: f64, x: &[f64]) -> Result<Upd
         // Measured by `relaxing`.
         elapsed: Duration::ZERO,
     })
-}
-
-/// Whether the continuation step of an update that starts at ‖F‖ = `error_before` is
-/// preconditioned on the dummy rows (see `precondition`): every one with
-/// [`Settings::precondition_dummies`], otherwise one that recovers (above the recovery
-/// threshold, with a budget), where tracking is lost and the dummies' rows are what GMRES
-/// converges on last.
-fn preconditioned(s: &Settings, error_before: f64) -> bool {
-    s.precondition_dummies || recovers(s, error_before)
 }
 
 /// Keeps the input the update steps from (`current_input`), and predicts the measured state's
@@ -635,21 +620,6 @@ mod tests {
     use crate::settings::Recovery;
     use crate::testing::Unstable;
     use crate::{Horizon, InitSettings, MultipleShooting, Settings, SingleShooting};
-
-    /// The dummy rows' preconditioner: every update with `precondition_dummies`, otherwise the
-    /// updates that recover, and never with recovery off.
-    #[test]
-    fn the_continuation_is_preconditioned_where_the_update_recovers() {
-        let defaults = Settings::default();
-        assert!(preconditioned(&defaults, 2e-3) && !preconditioned(&defaults, 5e-4));
-        assert!(!preconditioned(&defaults, f64::NAN));
-        assert!(!preconditioned(&Settings::plain(), 1e9));
-        let always = Settings {
-            precondition_dummies: true,
-            ..Settings::plain()
-        };
-        assert!(preconditioned(&always, 0.0));
-    }
 
     fn settings() -> Settings {
         Settings {
