@@ -29,6 +29,9 @@ struct Args {
     /// does.
     #[arg(long)]
     recovery_off: bool,
+    /// With `--defaults`: the dummy inputs preconditioned (`Settings::precondition_dummies`).
+    #[arg(long)]
+    precondition: bool,
 }
 
 fn main() -> ExitCode {
@@ -39,6 +42,8 @@ fn run(args: &Args) -> Result<bool, String> {
     let models: Vec<&str> = args.models.iter().map(String::as_str).collect();
     let tuning = if args.defaults && args.recovery_off {
         stress::Tuning::DefaultsWithoutRecovery
+    } else if args.defaults && args.precondition {
+        stress::Tuning::DefaultsPreconditioned
     } else if args.defaults {
         stress::Tuning::Defaults
     } else {

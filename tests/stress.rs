@@ -95,6 +95,23 @@ fn default_settings_keep_every_plant_and_bring_back_all_but_two() {
     assert!(wrong.is_empty(), "at defaults:\n{}", wrong.join("\n"));
 }
 
+/// The runs at defaults that miss their return ([`SLOW_AT_DEFAULTS`]) come back with the
+/// dummy inputs preconditioned (`Settings::precondition_dummies`), as its doc says, and every
+/// other flagship run still meets every criterion.
+#[test]
+fn the_slow_runs_at_defaults_come_back_with_the_dummies_preconditioned() {
+    let outcomes = suite_with(&["flagship"], Tuning::DefaultsPreconditioned);
+    assert!(SLOW_AT_DEFAULTS
+        .iter()
+        .all(|slow| outcomes.iter().any(|o| o.label() == *slow)));
+    let missed: Vec<String> = outcomes
+        .iter()
+        .filter(|o| !o.holds())
+        .map(|o| format!("{}: {:?}", o.label(), o.verdict))
+        .collect();
+    assert!(missed.is_empty(), "{}", missed.join("\n"));
+}
+
 /// What makes a run with recovery worse than the same run without (`off`): the plant lost only
 /// with recovery, a criterion missed only with it (unless the run without it was, before an
 /// event, already above the peak of the run with it: its criterion, relative to that level,

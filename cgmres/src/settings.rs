@@ -193,9 +193,11 @@ pub struct Settings {
     /// every stage, and unpreconditioned GMRES needs an iteration for each.
     ///
     /// **Choose it** where dummy-bounded inputs sit at their bounds while the loop tracks: the
-    /// stress suite's tuned runs use it (`examples/stress.rs`). Its exact solve can overshoot far
-    /// from the solution; recovery's guard ([`Settings::recovery`]) shortens a step that makes
-    /// the error worse. Recovery's own Newton directions are not preconditioned.
+    /// stress suite's tuned runs use it (`examples/stress.rs`), and the two runs the suite's
+    /// defaults do not bring back within 200 ms (the flagship's dummy-bounded torque impulse)
+    /// come back with it (`tests/stress.rs`). Its exact solve can overshoot far from the
+    /// solution; recovery's guard ([`Settings::recovery`]) shortens a step that makes the error
+    /// worse. Recovery's own Newton directions are not preconditioned.
     ///
     /// **Its cost** per update: per stage, a vector–Jacobian product of the inequalities for
     /// each dummy and M's factorisation (diagonal where each bound is on one input or on the

@@ -525,6 +525,9 @@ pub enum Tuning {
     TunedWithoutRecovery,
     /// [`Tuning::Defaults`] with recovery off (`Recovery::OFF`).
     DefaultsWithoutRecovery,
+    /// [`Tuning::Defaults`] with the dummy inputs preconditioned
+    /// (`Settings::precondition_dummies`).
+    DefaultsPreconditioned,
 }
 
 fn run_both<O: StressModel>(
@@ -552,7 +555,7 @@ fn run_both<O: StressModel>(
             },
             setup.clone(),
         ),
-        Tuning::Defaults | Tuning::DefaultsWithoutRecovery => {
+        Tuning::Defaults | Tuning::DefaultsWithoutRecovery | Tuning::DefaultsPreconditioned => {
             let defaults = Settings {
                 sampling_time: settings.sampling_time,
                 stages: settings.stages,
@@ -561,11 +564,15 @@ fn run_both<O: StressModel>(
                 ..Settings::default()
             };
             let defaults = match tuning {
-                Tuning::Defaults => defaults,
-                _ => Settings {
+                Tuning::DefaultsWithoutRecovery => Settings {
                     recovery: Recovery::OFF,
                     ..defaults
                 },
+                Tuning::DefaultsPreconditioned => Settings {
+                    precondition_dummies: true,
+                    ..defaults
+                },
+                _ => defaults,
             };
             (defaults, setup.clone())
         }
