@@ -48,25 +48,22 @@ def run_all(binaries, out):
 
 def first_difference(a, b):
     """The first cell that differs between two CSVs, over the columns both have (by name), or
-    None. A column only one of them has is reported in `added` and not compared."""
+    None; and the columns only one of them has (not compared)."""
     rows_a = list(csv.reader(open(a, newline="")))
     rows_b = list(csv.reader(open(b, newline="")))
     if not rows_a or not rows_b or len(rows_a) != len(rows_b):
-        return "length"
+        return "length", set()
     head_a, head_b = rows_a[0], rows_b[0]
     common = [h for h in head_a if h in head_b and h not in TIMES]
+    only = set(head_a) ^ set(head_b)
     if not common:
-        return "no column in common"
-    added.update(set(head_a) ^ set(head_b))
+        return "no column in common", only
     pairs = [(head_a.index(h), head_b.index(h), h) for h in common]
     for k, (ra, rb) in enumerate(zip(rows_a[1:], rows_b[1:]), start=1):
         for i, j, h in pairs:
             if ra[i] != rb[j]:
-                return f"row {k}, {h}: {ra[i]} against {rb[j]}"
-    return None
-
-
-added = set()
+                return f"row {k}, {h}: {ra[i]} against {rb[j]}", only
+    return None, only
 
 
 def main():
@@ -81,9 +78,11 @@ def main():
             differing += 1
             print(f"{name} {' '.join(args)}: exit {a} against {b}")
     files = sorted((out / "before").rglob("*.csv"))
+    added = set()
     for a in files:
         b = out / "after" / a.relative_to(out / "before")
-        found = first_difference(a, b) if b.exists() else "missing"
+        found, only = first_difference(a, b) if b.exists() else ("missing", set())
+        added |= only
         if found:
             differing += 1
             print(f"{a.relative_to(out / 'before')}: {found}")

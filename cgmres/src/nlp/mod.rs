@@ -82,7 +82,7 @@ pub(crate) struct StageGrid<'a> {
     nw: usize,
     stride: usize,
     /// The states, slot i for stage i ((N + 1)·NX values).
-    pub(crate) xs: &'a [f64],
+    xs: &'a [f64],
     w: &'a [f64],
 }
 
