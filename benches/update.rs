@@ -14,12 +14,19 @@ use cgmres::{
     Recovery, Settings, SingleShooting, Solver,
 };
 use cgmres_examples::haptic::model::{Cooperation, HapticBarrier, HapticModel, Mode};
-use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Run, Scenario};
+use cgmres_examples::haptic::scenario::{Controller, Run, Scenario};
 use cgmres_examples::problems::cartpole::{CartPole, DerivedCartPole};
 use cgmres_examples::problems::hexacopter::hexacopter;
 use cgmres_examples::problems::mobile_robot::MobileRobot;
 use cgmres_examples::problems::pendubot::{swing_up_settings, Pendubot};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+
+/// The flagship example's own closed loop (its adaptive run; the pair with the baseline is
+/// unused here).
+#[allow(dead_code)]
+#[path = "../examples/haptic_steering/closed_loop.rs"]
+mod closed_loop;
+use closed_loop::run_adaptive;
 
 /// Whether criterion is measuring (`cargo bench`) rather than smoke-testing (`cargo test`).
 fn measuring() -> bool {

@@ -1,12 +1,15 @@
 //! The flagship scenarios: every claim of the paper (HAPTIC_SPEC.md) holds for every mode, the
 //! figures agree with the spec's exact-NLP reference where the formulations match, and nothing
-//! diverges. The example runs this same scenario code.
+//! diverges. The closed loop is the example's own file.
 
 use cgmres_examples::haptic::metrics::{claims, summarize, Summary};
 use cgmres_examples::haptic::model::{HapticBarrier, Mode};
-use cgmres_examples::haptic::scenario::{
-    driver_alone, run_pair, Bounds, Controller, Run, Scenario,
-};
+use cgmres_examples::haptic::scenario::{driver_alone, Bounds, Controller, Run, Scenario};
+
+/// The example's own closed loop.
+#[path = "../examples/haptic_steering/closed_loop.rs"]
+mod closed_loop;
+use closed_loop::run_pair;
 
 fn summaries(scenario: &Scenario, from: f64, to: f64) -> (Run, Summary, Summary) {
     let (adaptive, fixed) = run_pair(Bounds::Barrier, scenario, &Controller::default());

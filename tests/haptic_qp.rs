@@ -4,11 +4,17 @@
 use cgmres::qp::{solve_linearised, Discretisation};
 use cgmres::{InitSettings, SingleShooting, Solver};
 
+/// The example's own closed loop (its adaptive run; the pair with the baseline is unused here).
+#[allow(dead_code)]
+#[path = "../examples/haptic_steering/closed_loop.rs"]
+mod closed_loop;
+use closed_loop::run_adaptive;
+
 #[test]
 fn haptic_linearised_in_every_mode_agrees_with_clarabel() {
     use cgmres::{Linearised, Ocp};
     use cgmres_examples::haptic::model::{HapticBarrier, HapticModel};
-    use cgmres_examples::haptic::scenario::{run_adaptive, Controller, Scenario};
+    use cgmres_examples::haptic::scenario::{Controller, Scenario};
     let ctl = Controller::default();
     for scenario in Scenario::four_modes() {
         let run = run_adaptive(HapticBarrier::new(), &scenario, &ctl).unwrap();

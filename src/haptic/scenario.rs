@@ -1,9 +1,9 @@
-//! The scenarios of the paper and their closed-loop runs: driver alone, the four interaction
-//! modes (adaptive and non-adaptive), and the four modes in sequence.
+//! The scenarios of the paper, the controller's settings and the runs' records: driver alone,
+//! the four interaction modes, and the four modes in sequence. The adaptive closed loop itself
+//! is the example's (`examples/haptic_steering/closed_loop.rs`); the non-adaptive baseline and
+//! the driver alone, which optimise nothing, are here.
 
-use std::cell::RefCell;
-
-use cgmres::sim::{rk4_step, simulate, ClosedLoop, Log};
+use cgmres::sim::{rk4_step, Log};
 use cgmres::{Error, Horizon, InitSettings, Integrator, Ocp, Settings, SingleShooting, Solver};
 
 use super::model::{Cooperation, HapticModel, Mode};
@@ -178,7 +178,7 @@ impl Run {
 }
 
 /// Sets the driver's gains Z_H (and, `reset_automation`, Z_A) in a state.
-fn set_gains(x: &mut [f64], mode: Mode, reset_automation: bool) {
+pub fn set_gains(x: &mut [f64], mode: Mode, reset_automation: bool) {
     let z = mode.driver_gains();
     x[4] = z[0];
     x[5] = z[1];
@@ -188,79 +188,37 @@ fn set_gains(x: &mut [f64], mode: Mode, reset_automation: bool) {
     }
 }
 
-fn signals<M: Ocp>(m: &M, t: f64) -> [f64; 7] {
+/// The signals w of `m` at t.
+pub fn signals<M: Ocp>(m: &M, t: f64) -> [f64; 7] {
     let mut w = [0.0; 7];
     m.signals(t, &mut w);
     w
 }
 
-/// The adaptive run: C/GMRES modulates Γ_A, initialised by dense Newton at t = 0.
-pub fn run_adaptive<M: HapticModel>(
-    model: M,
-    scenario: &Scenario,
-    ctl: &Controller,
-) -> Result<Run, Error> {
-    let first = scenario.phases[0];
-    let mut ocp = model;
-    ocp.set_mode(first.mode, first.cooperation);
-    ocp.set_adaptive(true);
-    ocp.set_period(scenario.period);
-    ocp.set_stage_length(ctl.horizon / ctl.stages as f64);
-    let plant = RefCell::new(ocp.clone());
-    let mut x0 = [0.0; 8];
-    set_gains(&mut x0, first.mode, true);
-    let mut solver = SingleShooting::new(ocp, ctl.settings())?;
-    let init = InitSettings {
-        tolerance: 1e-10,
-        ..InitSettings::default()
-    };
-    solver.init_dense_newton(0.0, &x0, &[0.0, 0.0], &init)?;
-    let mut current = first;
-    let hook = |t: f64, x: &mut [f64], solver: &mut SingleShooting<M>| {
-        let p = scenario.phase_at(t);
-        if p != current {
-            current = p;
-            solver.ocp_mut().set_mode(p.mode, p.cooperation);
-            plant.borrow_mut().set_mode(p.mode, p.cooperation);
-            set_gains(x, p.mode, false);
+impl Run {
+    /// The adaptive run of `scenario` from its closed loop's log, with the signals each row
+    /// saw (`model`'s, under that row's phase).
+    pub fn from_log<M: HapticModel>(log: &Log, mut model: M, scenario: &Scenario) -> Run {
+        let mut run = Run {
+            adaptive: true,
+            failure: log.failure.clone(),
+            ..Run::default()
+        };
+        for k in 0..log.len() {
+            let p = scenario.phase_at(log.t[k]);
+            model.set_mode(p.mode, p.cooperation);
+            let mut x = [0.0; 8];
+            x.copy_from_slice(log.state(k));
+            run.t.push(log.t[k]);
+            run.x.push(x);
+            run.w.push(signals(&model, log.t[k]));
+            run.u.push([log.input(k)[0], log.input(k)[1]]);
+            run.error.push(log.error[k]);
+            run.update_time.push(log.update_time[k]);
+            run.step.push(log.step[k]);
         }
-    };
-    let dynamics = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
-        let p = plant.borrow();
-        let w = signals(&*p, t);
-        p.f(t, x, u, &w, dx);
-    };
-    let config = ClosedLoop {
-        duration: scenario.duration,
-        plant_substeps: ctl.plant_substeps,
-        ..ClosedLoop::default()
-    };
-    let log = simulate(&mut solver, dynamics, 0.0, &x0, &config, hook);
-    let run = to_run(&log, plant.into_inner(), scenario);
-    Ok(run)
-}
-
-/// The log as a run, with the signals each row saw (under that row's phase).
-fn to_run<M: HapticModel>(log: &Log, mut model: M, scenario: &Scenario) -> Run {
-    let mut run = Run {
-        adaptive: true,
-        failure: log.failure.clone(),
-        ..Run::default()
-    };
-    for k in 0..log.len() {
-        let p = scenario.phase_at(log.t[k]);
-        model.set_mode(p.mode, p.cooperation);
-        let mut x = [0.0; 8];
-        x.copy_from_slice(log.state(k));
-        run.t.push(log.t[k]);
-        run.x.push(x);
-        run.w.push(signals(&model, log.t[k]));
-        run.u.push([log.input(k)[0], log.input(k)[1]]);
-        run.error.push(log.error[k]);
-        run.update_time.push(log.update_time[k]);
-        run.step.push(log.step[k]);
+        run
     }
-    run
 }
 
 /// The non-adaptive baseline: Z_A held at Z_H (α_A = 0, Γ_A = 0), no optimisation.
@@ -332,21 +290,6 @@ pub enum Bounds {
     Barrier,
     /// The paper's slack form with dummy inputs (penalty 1e-3).
     Slack,
-}
-
-/// The adaptive and non-adaptive runs of a scenario with the default parameters.
-pub fn run_pair(
-    bounds: Bounds,
-    scenario: &Scenario,
-    ctl: &Controller,
-) -> (Result<Run, Error>, Run) {
-    use super::model::{HapticBarrier, HapticSlack};
-    let fixed = run_fixed(HapticBarrier::new(), scenario, ctl);
-    let adaptive = match bounds {
-        Bounds::Barrier => run_adaptive(HapticBarrier::new(), scenario, ctl),
-        Bounds::Slack => run_adaptive(HapticSlack::new(), scenario, ctl),
-    };
-    (adaptive, fixed)
 }
 
 impl Run {

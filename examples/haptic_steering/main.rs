@@ -26,6 +26,10 @@
 //! - initial Z_A = Z_H (the non-adaptive baseline holds Z_A = Z_H), initial U by dense Newton to
 //!   ‖F‖ < 1e-10.
 //!
+//! The closed loop (the solver, its initialisation, the plant and the mode switches) is in
+//! `closed_loop.rs` beside this file; this one runs the scenarios, checks the claims, and
+//! writes the CSVs and figures.
+//!
 //! Run: `cargo run --release --example haptic_steering -- --help`.
 
 use std::path::PathBuf;
@@ -37,10 +41,13 @@ use cgmres_examples::haptic::metrics::{claims, summarize, Claim, Summary};
 use cgmres_examples::haptic::model::HapticBarrier;
 use cgmres_examples::haptic::plot::figure;
 use cgmres_examples::haptic::scenario::{
-    cross_check, driver_alone, run_pair, Bounds, Controller, CrossCheck, Run, Scenario,
+    cross_check, driver_alone, Bounds, Controller, CrossCheck, Run, Scenario,
 };
 use cgmres_examples::plot::{self, Panel, PALETTE};
 use clap::{Parser, ValueEnum};
+
+mod closed_loop;
+use closed_loop::run_pair;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Which {
