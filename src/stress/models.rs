@@ -1,6 +1,12 @@
 //! The stress suite's models: the cart-pole (a cart position setpoint, |u| ≤ 15, |y| ≤ 1.8) and
 //! the hexacopter (a position setpoint, six thrusts in [0.144, 6], roll and pitch within ±0.6
 //! rad), each written once per way of imposing its bounds.
+//!
+//! Their dynamics and physical parameters are the standard problems'
+//! ([`cgmres_embedded::CartPole`], [`crate::problems::hexacopter::Hexacopter`]); their costs
+//! (a setpoint rather than a reference trajectory) and their bounds are their own, and one
+//! derive cannot take another's attributes, so the dynamics are written again here and
+//! `tests/stress_models.rs` checks them equal to the standard problems' at random points.
 
 use cgmres::Ocp;
 
@@ -108,18 +114,21 @@ macro_rules! cartpole {
             pub y_max: f64,
         }
 
+        /// The embedded controller's cart-pole (its parameters, weights and force bound), the
+        /// cart held within ±1.8 m.
         impl Default for $name {
             fn default() -> Self {
+                let c = cgmres_embedded::CartPole::new();
                 $name {
-                    m_c: 2.0,
-                    m_p: 0.2,
-                    l: 0.5,
-                    g: 9.80665,
-                    q: [2.5, 10.0, 0.01, 0.01],
-                    r: 1.0,
-                    y_ref: 0.0,
-                    th_ref: std::f64::consts::PI,
-                    u_max: 15.0,
+                    m_c: c.m_c,
+                    m_p: c.m_p,
+                    l: c.l,
+                    g: c.g,
+                    q: c.q,
+                    r: c.r,
+                    y_ref: c.x_ref[0],
+                    th_ref: c.x_ref[1],
+                    u_max: c.u_max,
                     y_max: 1.8,
                 }
             }
