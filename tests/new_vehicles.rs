@@ -1,11 +1,14 @@
 //! Vehicles written as a new user writes them (the derive, `Settings` with only the sampling
 //! time, stages, horizon and kmax set, everything else default), their setpoints changed at run
 //! time by plain assignment between updates: each keeps its plant, its attitude never flips,
-//! and it settles at the new setpoint. The same loops with the parameter path turned off
+//! and it settles at the new setpoint, under every way of bounding its thrusts and in both
+//! solvers. The same loops with the parameter path turned off
 //! (`Settings::follow_parameters`) lose the vehicle: the path is what keeps it.
 
 use cgmres::sim::{simulate, ClosedLoop, OnFailure};
-use cgmres::{Horizon, InitSettings, Ocp, Recovery, Settings, SingleShooting, Solver};
+use cgmres::{
+    Horizon, InitSettings, MultipleShooting, Ocp, Recovery, Settings, SingleShooting, Solver,
+};
 
 /// A planar quadrotor: position (px, pz), attitude th, two thrusts in [0, u_max], its bounds
 /// imposed as the macro's last tokens say.
@@ -80,6 +83,20 @@ quadrotor!(
 );
 
 quadrotor!(
+    /// The thrusts bounded by dummy inputs.
+    DummyQuad,
+    inequality(u1, lower = 0.0, upper = u_max, dummy = 0.1),
+    inequality(u2, lower = 0.0, upper = u_max, dummy = 0.1),
+);
+
+quadrotor!(
+    /// The thrusts bounded by exact log barriers.
+    BarrierQuad,
+    inequality(u1, lower = 0.0, upper = u_max, barrier = 0.01),
+    inequality(u2, lower = 0.0, upper = u_max, barrier = 0.01),
+);
+
+quadrotor!(
     /// The thrusts bounded by semi-smooth Fischer–Burmeister multipliers, one per bound.
     SemiSmoothQuad,
     inequality(u1, lower = 0.0, semismooth = 1e-3),
@@ -116,9 +133,17 @@ fn fly<V: Vehicle>(settings: Settings) -> Flight {
 const PUSH: f64 = 1.0;
 
 fn fly_pushed<V: Vehicle>(settings: Settings, push: f64) -> Flight {
-    let quad = V::default();
+    fly_solver(SingleShooting::new(V::default(), settings).unwrap(), push)
+}
+
+/// [`fly_pushed`] with `solver` (not yet initialised), of either shooting engine.
+fn fly_solver<S>(mut solver: S, push: f64) -> Flight
+where
+    S: Solver,
+    S::Problem: Vehicle,
+{
+    let quad = solver.ocp().clone();
     let x0 = [0.0, 1.0, 0.0, 0.0, 0.0, 0.0];
-    let mut solver = SingleShooting::new(quad.clone(), settings).unwrap();
     let hover = 0.5 * 9.81;
     solver
         .init_zero_horizon(0.0, &x0, &[hover, hover], &InitSettings::default())
@@ -228,6 +253,29 @@ fn recovery_brings_back_a_push_that_loses_both_vehicles_without_it() {
             without.tilt,
             without.miss
         );
+    }
+}
+
+/// Every way of bounding the thrusts, in both solvers, at defaults: the setpoint steps and a
+/// 3 rad/s push, no failed update, no flip, the thrusts in their box, and the vehicle at its last
+/// setpoint (the dummy inputs' penalty leaves it about 1e-3 m off).
+#[test]
+fn every_bounding_method_in_both_solvers_keeps_its_attitude_at_defaults() {
+    fn both<V: Vehicle>() -> [Flight; 2] {
+        let s = new_user_settings();
+        [
+            fly_solver(SingleShooting::new(V::default(), s).unwrap(), 3.0),
+            fly_solver(MultipleShooting::new(V::default(), s).unwrap(), 3.0),
+        ]
+    }
+    let flights = [
+        both::<DummyQuad>(),
+        both::<BarrierQuad>(),
+        both::<PlanarQuad>(),
+        both::<SemiSmoothQuad>(),
+    ];
+    for flight in flights.iter().flatten() {
+        keeps_its_attitude(flight);
     }
 }
 
