@@ -2,11 +2,13 @@
 //! at compile time: the cart-pole, the hexacopter, the mobile robot and the chain of 10 masses,
 //! each read from its own `#[derive(Ocp)]` source (one definition), equal the derived code in
 //! every `Ocp` and `QuadraticModel` method at random points, and their closed loops equal the
-//! derived ones'.
+//! derived ones'. So does the flagship's problem, whose signals the application gives.
 
 use cgmres::runtime::{Backend, Model, ModelError};
 use cgmres::{Dims, MultipleShooting, Ocp, QuadraticModel, SingleShooting, Solver};
 use cgmres_embedded::CartPole;
+use cgmres_examples::haptic::model::HapticBarrier;
+use cgmres_examples::haptic::scenario::Controller;
 use cgmres_examples::problems::chain::{self, Chain10};
 use cgmres_examples::problems::hexacopter;
 use cgmres_examples::problems::mobile_robot::{self, MobileRobot};
@@ -220,7 +222,8 @@ fn text_models_equal_the_derived_ones_in_every_method() {
 }
 
 /// Runs `updates` updates of `solver` from `x0` with the plant the solver's own prediction
-/// (Euler over the sample with the applied input): the states and inputs of every step.
+/// (Euler over the sample with the applied input and the model's signals): the states and
+/// inputs of every step.
 fn closed_loop<S: Solver>(mut solver: S, x0: &[f64], updates: usize) -> Vec<f64> {
     let dt = solver.settings().sampling_time;
     let nu = solver.ocp().dims().nu;
@@ -230,11 +233,13 @@ fn closed_loop<S: Solver>(mut solver: S, x0: &[f64], updates: usize) -> Vec<f64>
     let mut x = x0.to_vec();
     let mut out = Vec::new();
     let mut xdot = vec![0.0; x.len()];
+    let mut w = vec![0.0; solver.ocp().dims().nw];
     for k in 0..updates {
         let t = k as f64 * dt;
         solver.update(t, &x).expect("updated");
         let u = solver.projected_input().to_vec();
-        solver.ocp().f(t, &x, &u, &[], &mut xdot);
+        solver.ocp().signals(t, &mut w);
+        solver.ocp().f(t, &x, &u, &w, &mut xdot);
         for (xi, d) in x.iter_mut().zip(&xdot) {
             *xi += dt * d;
         }
@@ -511,4 +516,83 @@ fn the_qp_cross_check_takes_a_run_time_model() {
     let b = cgmres::qp::cross_check(&derived, 0.05, &x0).unwrap();
     same_loops(&a.u, &b.u, "the QP's inputs");
     same_loops(&a.x, &b.x, "the QP's states");
+}
+
+/// 3 s of the flagship's closed loop (its plant the solver's model, with its signals, by RK4 at
+/// 1 ms, as the example integrates it), from dense Newton at (0, `x0`): the states and inputs
+/// of every sample.
+fn flagship_loop<S: Solver>(mut solver: S, x0: &[f64]) -> Vec<f64>
+where
+    S::Problem: Clone,
+{
+    use cgmres::sim::{simulate, ClosedLoop};
+    let init = cgmres::InitSettings {
+        tolerance: 1e-10,
+        ..Default::default()
+    };
+    solver
+        .init_dense_newton(0.0, x0, &[0.0; 2], &init)
+        .expect("initialised");
+    let plant = solver.ocp().clone();
+    let mut w = [0.0; 7];
+    let dynamics = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| {
+        plant.signals(t, &mut w);
+        plant.f(t, x, u, &w, dx);
+    };
+    let config = ClosedLoop {
+        duration: 3.0,
+        plant_substeps: 10,
+        ..ClosedLoop::default()
+    };
+    let log = simulate(&mut solver, dynamics, 0.0, x0, &config, |_, _, _| {});
+    assert!(log.failure.is_none(), "{:?}", log.failure);
+    let mut out = log.x.clone();
+    out.extend(&log.u);
+    out
+}
+
+/// A model with signals read as text (the flagship's problem: the driver's intent as seven
+/// signals): its signals are NaN, and refused by the solver, until the application gives the
+/// function that writes them; then it equals the derived model in every method, its signals
+/// included, and closes the loop as the derived one does. A model without signals refuses one.
+#[test]
+fn a_model_with_signals_takes_them_from_the_application() {
+    let derived = HapticBarrier::new();
+    let settings = Controller::default().settings();
+    let x0 = [0.0, 0.0, 0.0, 0.0, 0.5, 2.0, 0.5, 2.0];
+    for backend in [Backend::Jit, Backend::Interpreter] {
+        let mut model = twin_by(backend, &text::haptic_barrier(), &derived);
+        let names = ["th_h", "dth_h", "th_a", "dth_a", "tau_v", "g_bh", "g_kh"];
+        assert_eq!(model.signal_names(), names);
+        let mut w = [0.0; 7];
+        model.signals(1.0, &mut w);
+        assert!(w.iter().all(|v| v.is_nan()));
+        let mut solver = SingleShooting::new(model.clone(), settings).unwrap();
+        let refused = solver.init_newton_gmres(0.0, &x0, &[0.0; 2], &Default::default());
+        assert!(
+            matches!(
+                refused,
+                Err(cgmres::Error::NonFiniteSignal { index: 0, .. })
+            ),
+            "{refused:?}"
+        );
+
+        let intent = derived.clone();
+        model.set_signals(move |t, w| intent.signals(t, w)).unwrap();
+        for t in [0.0, 0.7, 1.9, 3.3, 8.0] {
+            let (mut a, mut b) = ([0.0; 7], [0.0; 7]);
+            model.signals(t, &mut a);
+            derived.signals(t, &mut b);
+            assert_eq!(a, b);
+        }
+        same_methods(&model, &derived, 1.0, 5);
+        let a = flagship_loop(SingleShooting::new(model, settings).unwrap(), &x0);
+        let b = flagship_loop(SingleShooting::new(derived.clone(), settings).unwrap(), &x0);
+        same_loops(&a, &b, "flagship SS");
+    }
+    let mut no_signals = runtime_twin(&text::cartpole(), &CartPole::new());
+    assert_eq!(
+        no_signals.set_signals(|_, _| {}),
+        Err(ModelError::NoSignals)
+    );
 }

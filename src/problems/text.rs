@@ -36,3 +36,17 @@ pub fn chain(masses: usize) -> String {
         .replace("$m", &masses.to_string())
         .replace("$name", &format!("Chain{masses}"))
 }
+
+/// The flagship's problem with its gain bounds as log barriers
+/// ([`crate::haptic::model::HapticBarrier`]), from the macro that writes each formulation: the
+/// struct with that invocation's bounds. Its signals (the driver's intent) are the
+/// application's to give (`Model::set_signals`).
+pub fn haptic_barrier() -> String {
+    let source = include_str!("../haptic/model.rs");
+    let name = "\n    HapticBarrier,\n";
+    let invocation = &source[source.find(name).expect("the invocation") + name.len()..];
+    let bounds = &invocation[..invocation.find("\n);").expect("its end")];
+    derive_text(source, "$name")
+        .replace("$($bounds)*", bounds)
+        .replace("$name", "HapticBarrier")
+}

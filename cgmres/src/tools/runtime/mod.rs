@@ -30,6 +30,10 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
+//! Signals (`signals(..)` with `signal_fn = name`, as the derive takes them) are written by a
+//! function the application gives with [`Model::set_signals`]: text cannot name a Rust
+//! function, so the text's `signal_fn` only names the one the application supplies.
+//!
 //! Each method's schedule is a straight-line program: the sums, products, powers
 //! and functions of the derived code in the derived code's order, through [`crate::math`], so
 //! that a run-time model computes the derived model's values bit for bit. Evaluations allocate
@@ -77,10 +81,11 @@ pub enum ModelError {
         /// The number given.
         given: usize,
     },
-    /// The model has signals: their `signal_fn` names a Rust function, which a model read at
-    /// run time cannot call (signals need a compiled model today).
-    #[error("a model read at run time cannot have signals: `signal_fn` names a Rust function, which text cannot call; write the model with `#[derive(Ocp)]`")]
-    SignalFunction,
+    /// Signals were given to a model that declares none.
+    #[error(
+        "the model declares no signals: declare them with `signals(..)` and `signal_fn = name`"
+    )]
+    NoSignals,
     /// A model file gives no value for this parameter.
     #[error("the model file gives no value for parameter `{0}`")]
     MissingParameter(String),
@@ -154,6 +159,9 @@ enum M {
     LHessians,
 }
 
+/// A run-time model's signal function: writes w(t) into its slice.
+type SignalFn = dyn Fn(f64, &mut [f64]) + Send + Sync;
+
 /// An inequality's declaration: the program of its bounds, weight and δ (parameters only).
 #[derive(Debug, Clone)]
 struct Declaration {
@@ -170,8 +178,10 @@ struct Declaration {
 /// [`dims`](Ocp::dims) (the trait's constants are 0).
 pub struct Model {
     name: String,
-    /// The states' and the inputs' names.
-    names: [Vec<String>; 2],
+    /// The states', the inputs' and the signals' names.
+    names: [Vec<String>; 3],
+    /// What writes the signals w(t), where the application gave it ([`Model::set_signals`]).
+    signals: Option<Arc<SignalFn>>,
     dims: Dims,
     fields: Vec<Field>,
     params: Vec<f64>,
@@ -195,6 +205,7 @@ impl Clone for Model {
         Model {
             name: self.name.clone(),
             names: self.names.clone(),
+            signals: self.signals.clone(),
             dims: self.dims,
             fields: self.fields.clone(),
             params: self.params.clone(),
@@ -289,9 +300,6 @@ impl Model {
     }
 
     fn from_plan(problem: &Problem, plan: &Plan) -> Result<Self, ModelError> {
-        if problem.signal_fn.is_some() {
-            return Err(ModelError::SignalFunction);
-        }
         let mut offset = 0;
         let fields: Vec<Field> = problem
             .fields
@@ -348,7 +356,9 @@ impl Model {
             names: [
                 names(&problem.states, plan.nx, "x"),
                 names(&problem.inputs, plan.nu, "u"),
+                names(&problem.signals, plan.nw, "w"),
             ],
+            signals: None,
             dims: Dims {
                 nx: plan.nx,
                 nu: plan.nu,
@@ -388,6 +398,29 @@ impl Model {
     /// The inputs' names, in order (`u[k]` where the model declares arrays).
     pub fn input_names(&self) -> &[String] {
         &self.names[1]
+    }
+
+    /// The signals' names, in order (`w[k]` where the model declares arrays).
+    pub fn signal_names(&self) -> &[String] {
+        &self.names[2]
+    }
+
+    /// Gives the function that writes the signals w(t) (as many values as
+    /// [`signal_names`](Self::signal_names)) for a model that declares signals: the text's
+    /// `signal_fn = name` names it, and a model read at run time takes it here. A copy of the
+    /// model shares it. Until it is given every signal reads NaN, which the solver refuses
+    /// ([`Error::NonFiniteSignal`](crate::Error::NonFiniteSignal)). The solver calls it at
+    /// every stage of every evaluation: for an update that allocates nothing, it allocates
+    /// nothing either. A model without signals refuses it ([`ModelError::NoSignals`]).
+    pub fn set_signals(
+        &mut self,
+        signals: impl Fn(f64, &mut [f64]) + Send + Sync + 'static,
+    ) -> Result<(), ModelError> {
+        if self.dims.nw == 0 {
+            return Err(ModelError::NoSignals);
+        }
+        self.signals = Some(Arc::new(signals));
+        Ok(())
     }
 
     /// The parameters' names, in field order.
@@ -511,6 +544,13 @@ impl Ocp for Model {
     #[inline(always)]
     fn dims(&self) -> Dims {
         self.dims
+    }
+
+    fn signals(&self, t: f64, w: &mut [f64]) {
+        match &self.signals {
+            Some(signals) => signals(t, w),
+            None => w.fill(f64::NAN),
+        }
     }
 
     fn nonfinite_parameter(&self) -> Option<&'static str> {
