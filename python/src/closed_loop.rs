@@ -23,7 +23,7 @@ use serde_json::Value;
 use crate::convert::{
     array1, array2, expect_len, from_value, kind, lock, model_error, to_json, values,
 };
-use crate::model::PyModel;
+use crate::model::{rate, PyModel};
 use crate::solver::{init, Init};
 
 /// What a failed update does to the run (`cgmres::sim::OnFailure`).
@@ -249,7 +249,7 @@ pub(crate) fn simulate<S: Solver<Problem = Model> + Send>(
                 }
             };
             py.detach(move || {
-                let f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| m.f(t, x, u, &[], dx);
+                let f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| rate(&m, t, x, u, dx);
                 run(solver, &x0, &spec, f, |_, x, y| y.copy_from_slice(x), &stop)
             })
         }
@@ -275,7 +275,7 @@ pub(crate) fn simulate<S: Solver<Problem = Model> + Send>(
                 &model_plant,
                 &python_plant,
             ) {
-                (Some(m), _) => m.f(t, x, u, &[], dx),
+                (Some(m), _) => rate(m, t, x, u, dx),
                 (None, Some(f)) => {
                     let r = f.call1((t, array1(py, x), array1(py, u)));
                     if let Err(e) = r.and_then(|v| read_exact(&v, dx, "the plant's dx")) {
@@ -427,7 +427,7 @@ fn run_case(case: Case, stop: &AtomicBool) -> Outcome {
         plant,
     } = case;
     let stop = || stop.load(Ordering::Relaxed);
-    let f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| plant.f(t, x, u, &[], dx);
+    let f = |t: f64, x: &[f64], u: &[f64], dx: &mut [f64]| rate(&plant, t, x, u, dx);
     let copy = |_: f64, x: &[f64], y: &mut [f64]| y.copy_from_slice(x);
     let which = match head.init {
         InitChoice::Auto if head.settings.horizon.rate > 0.0 => Init::ZeroHorizon,

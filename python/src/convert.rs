@@ -181,6 +181,9 @@ pub(crate) fn solver_error(py: Python<'_>, e: cgmres::Error) -> PyErr {
         cgmres::Error::NonFiniteParameter(name) => {
             format!("{e} (set it: model.set(\"{name}\", value))")
         }
+        cgmres::Error::NonFiniteSignal { .. } => {
+            format!("{e} (a model's signals come from model.set_signals(f), f(t) -> values)")
+        }
         _ => e.to_string(),
     };
     let err = SolverError::new_err(message);

@@ -5,14 +5,15 @@ use std::sync::Mutex;
 use cgmres::runtime::{Backend, Model};
 use cgmres::{Ocp, QuadraticModel};
 use numpy::{PyArray1, PyArray2};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use pyo3::IntoPyObjectExt;
 
 use crate::convert::{array1, array2, expect_len, lock, model_error, values};
 
-/// A model read from text at run time: `Model(text, backend="jit", parameters=None)`.
+/// A model read from text at run time: `Model(text, backend="jit", parameters=None,
+/// signals=None)`; `signals(t)` writes the values of the signals it declares.
 ///
 /// The text is a struct with its `#[ocp(...)]` attributes, as written for `#[derive(Ocp)]`;
 /// expressions may be given as strings in Python's syntax (`dynamics(v = "-g*sin(th)")`), so
@@ -24,6 +25,9 @@ use crate::convert::{array1, array2, expect_len, lock, model_error, values};
 pub(crate) struct PyModel {
     pub(crate) model: Mutex<Model>,
     pub(crate) text: String,
+    /// The Python function that writes the signals, where one was given (`set_signals`), kept
+    /// for copies and pickling.
+    signals: Mutex<Option<Py<PyAny>>>,
 }
 
 impl PyModel {
@@ -32,12 +36,24 @@ impl PyModel {
         PyModel {
             model: Mutex::new(model),
             text: text.to_owned(),
+            signals: Mutex::new(None),
         }
     }
 
     /// A copy of the model (its compiled code shared).
     pub(crate) fn model(&self) -> Model {
         lock(&self.model).clone()
+    }
+
+    /// The Python function that writes the signals, where one was given.
+    pub(crate) fn signal_function(&self, py: Python<'_>) -> Option<Py<PyAny>> {
+        lock(&self.signals).as_ref().map(|f| f.clone_ref(py))
+    }
+
+    /// Keeps `f` as the function the model's signals come from (already the Rust model's), for
+    /// copies and pickling.
+    pub(crate) fn keep_signal_function(&self, f: Option<Py<PyAny>>) {
+        *lock(&self.signals) = f;
     }
 }
 
@@ -88,6 +104,53 @@ pub(crate) fn set_parameters(
     Ok(())
 }
 
+/// Runs `body` with `m`'s signals at t (none for a model without signals; a model with signals
+/// allocates their values).
+pub(crate) fn with_signals<R>(m: &Model, t: f64, body: impl FnOnce(&[f64]) -> R) -> R {
+    let nw = m.dims().nw;
+    if nw == 0 {
+        return body(&[]);
+    }
+    let mut w = vec![0.0; nw];
+    m.signals(t, &mut w);
+    body(&w)
+}
+
+/// f(t, x, u) of `m`, with its signals at t.
+pub(crate) fn rate(m: &Model, t: f64, x: &[f64], u: &[f64], dx: &mut [f64]) {
+    with_signals(m, t, |w| m.f(t, x, u, w, dx));
+}
+
+/// A Python function `signals(t) -> sequence` as the model's signal function: it takes the GIL
+/// for each call. Where it raises or returns another number of values, the exception is
+/// reported as unraisable (Python prints it) and the signals read NaN, which the solver
+/// refuses.
+fn python_signals(signals: Py<PyAny>) -> impl Fn(f64, &mut [f64]) + Send + Sync + 'static {
+    move |t: f64, w: &mut [f64]| {
+        Python::attach(|py| {
+            let f = signals.bind(py);
+            let read = f.call1((t,)).and_then(|v| values(&v)).and_then(|v| {
+                if v.len() == w.len() {
+                    Ok(v)
+                } else {
+                    Err(PyValueError::new_err(format!(
+                        "the signal function returned {} values at t = {t}; the model has {} signals",
+                        v.len(),
+                        w.len()
+                    )))
+                }
+            });
+            match read {
+                Ok(v) => w.copy_from_slice(&v),
+                Err(e) => {
+                    e.write_unraisable(py, Some(f));
+                    w.fill(f64::NAN);
+                }
+            }
+        });
+    }
+}
+
 fn backend_of(name: &str) -> PyResult<Backend> {
     match name {
         "jit" => Ok(Backend::Jit),
@@ -108,12 +171,13 @@ fn backend_name(b: Backend) -> &'static str {
 #[pymethods]
 impl PyModel {
     #[new]
-    #[pyo3(signature = (text, *, backend = "jit", parameters = None))]
+    #[pyo3(signature = (text, *, backend = "jit", parameters = None, signals = None))]
     fn new(
         py: Python<'_>,
         text: &str,
         backend: &str,
         parameters: Option<&Bound<'_, PyDict>>,
+        signals: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let backend = backend_of(backend)?;
         let mut model = py
@@ -122,7 +186,34 @@ impl PyModel {
         if let Some(p) = parameters {
             set_parameters(py, &mut model, text, p)?;
         }
-        Ok(Self::wrap(model, text))
+        let this = Self::wrap(model, text);
+        if let Some(f) = signals.filter(|f| !f.is_none()) {
+            this.set_signals(py, f)?;
+        }
+        Ok(this)
+    }
+
+    /// The signals' names, in order.
+    #[getter]
+    fn signals(&self) -> Vec<String> {
+        lock(&self.model).signal_names().to_vec()
+    }
+
+    /// Gives the function that writes the model's signals: `signals(t)` returns their values at
+    /// time t (a sequence as long as `signals`). The solver calls it at every stage of every
+    /// evaluation, taking the GIL each time. Until it is given the signals are NaN and the
+    /// solver refuses them; where it raises, Python reports the exception and the update fails.
+    fn set_signals(&self, py: Python<'_>, signals: &Bound<'_, PyAny>) -> PyResult<()> {
+        if !signals.is_callable() {
+            return Err(PyTypeError::new_err(
+                "signals must be a function signals(t) -> sequence",
+            ));
+        }
+        lock(&self.model)
+            .set_signals(python_signals(signals.clone().unbind()))
+            .map_err(|e| model_error(py, e, &self.text))?;
+        self.keep_signal_function(Some(signals.clone().unbind()));
+        Ok(())
     }
 
     /// The model's text, as given.
@@ -214,45 +305,56 @@ impl PyModel {
     }
 
     /// A copy: the same text and parameter values, sharing the compiled code.
-    fn copy(&self) -> Self {
-        Self::wrap(self.model(), &self.text)
+    fn copy(&self, py: Python<'_>) -> Self {
+        let copy = Self::wrap(self.model(), &self.text);
+        copy.keep_signal_function(self.signal_function(py));
+        copy
     }
 
-    fn __copy__(&self) -> Self {
-        self.copy()
+    fn __copy__(&self, py: Python<'_>) -> Self {
+        self.copy(py)
     }
 
-    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
-        self.copy()
+    fn __deepcopy__(&self, py: Python<'_>, _memo: &Bound<'_, PyAny>) -> Self {
+        self.copy(py)
     }
 
-    /// Pickling (for multiprocessing and Dask): the text, the backend and the parameters; the
+    /// Pickling (for multiprocessing and Dask): the text, the backend, the parameters and the
+    /// signal function (pickled as Python pickles it: by name for a module's function); the
     /// model is compiled again where it is unpickled.
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
         let py = slf.py();
         let this = slf.get();
         let restore = slf.get_type().getattr("_restore")?;
+        let signals = this.signal_function(py);
         let args = (
             this.text.clone(),
             this.backend(),
             this.parameter_values(py)?,
+            signals,
         );
         PyTuple::new(py, [restore, args.into_bound_py_any(py)?])
     }
 
     /// The model from its pickled state (see `__reduce__`).
     #[staticmethod]
+    #[pyo3(signature = (text, backend, parameters, signals = None))]
     fn _restore(
         py: Python<'_>,
         text: &str,
         backend: &str,
         parameters: &Bound<'_, PyDict>,
+        signals: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let mut model = Model::from_text_with(text, backend_of(backend)?)
             .map_err(|e| model_error(py, e, text))?;
         // An unset parameter pickles as NaN and is set so again.
         set_parameters(py, &mut model, text, parameters)?;
-        Ok(Self::wrap(model, text))
+        let this = Self::wrap(model, text);
+        if let Some(f) = signals.filter(|f| !f.is_none()) {
+            this.set_signals(py, f)?;
+        }
+        Ok(this)
     }
 
     fn __repr__(&self) -> String {
@@ -277,7 +379,7 @@ impl PyModel {
         let m = lock(&self.model);
         let (x, u) = point(&m, x, u)?;
         let mut dx = vec![0.0; x.len()];
-        m.f(t, &x, &u, &[], &mut dx);
+        rate(&m, t, &x, &u, &mut dx);
         Ok(array1(py, &dx))
     }
 
@@ -292,7 +394,7 @@ impl PyModel {
         let m = lock(&self.model);
         let (x, u) = point(&m, x, u)?;
         let mut out = vec![0.0; x.len() * x.len()];
-        m.f_x(t, &x, &u, &[], &mut out);
+        with_signals(&m, t, |w| m.f_x(t, &x, &u, w, &mut out));
         array2(py, &out, x.len())
     }
 
@@ -307,7 +409,7 @@ impl PyModel {
         let m = lock(&self.model);
         let (x, u) = point(&m, x, u)?;
         let mut out = vec![0.0; x.len() * u.len()];
-        m.f_u(t, &x, &u, &[], &mut out);
+        with_signals(&m, t, |w| m.f_u(t, &x, &u, w, &mut out));
         array2(py, &out, u.len())
     }
 
@@ -315,7 +417,7 @@ impl PyModel {
     fn stage_cost(&self, t: f64, x: &Bound<'_, PyAny>, u: &Bound<'_, PyAny>) -> PyResult<f64> {
         let m = lock(&self.model);
         let (x, u) = point(&m, x, u)?;
-        Ok(m.stage_cost(t, &x, &u, &[]))
+        Ok(with_signals(&m, t, |w| m.stage_cost(t, &x, &u, w)))
     }
 
     /// The terminal cost φ(t, x).
@@ -323,7 +425,7 @@ impl PyModel {
         let m = lock(&self.model);
         let x = values(x)?;
         expect_len("x", x.len(), m.dims().nx)?;
-        Ok(m.terminal_cost(t, &x, &[]))
+        Ok(with_signals(&m, t, |w| m.terminal_cost(t, &x, w)))
     }
 
     /// (H_x, H_u) at (t, x, u, λ, μ), H = L + λᵀf + μᵀC (μ: the equalities' multipliers, none
@@ -349,7 +451,9 @@ impl PyModel {
         };
         expect_len("mu", mu.len(), d.nc)?;
         let (mut hx, mut hu) = (vec![0.0; d.nx], vec![0.0; d.nu]);
-        m.h_grad(t, &x, &u, &[], &lmd, &mu, &mut hx, &mut hu);
+        with_signals(&m, t, |w| {
+            m.h_grad(t, &x, &u, w, &lmd, &mu, &mut hx, &mut hu)
+        });
         Ok((array1(py, &hx), array1(py, &hu)))
     }
 }

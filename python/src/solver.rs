@@ -248,6 +248,8 @@ macro_rules! solver_class {
         pub(crate) struct $class {
             held: Mutex<Held<$solver<Model>>>,
             text: String,
+            /// The model's Python signal function, where it has one (for `model`'s copies).
+            signals: Option<Py<PyAny>>,
         }
 
         #[pymethods]
@@ -266,6 +268,7 @@ macro_rules! solver_class {
                 Ok($class {
                     held: Mutex::new(Held::new(solver)),
                     text: model.text.clone(),
+                    signals: model.signal_function(py),
                 })
             }
 
@@ -453,8 +456,10 @@ macro_rules! solver_class {
 
             /// A copy of the model the solver holds, with its current parameters.
             #[getter]
-            fn model(&self) -> PyModel {
-                PyModel::wrap(lock(&self.held).solver.ocp().clone(), &self.text)
+            fn model(&self, py: Python<'_>) -> PyModel {
+                let model = PyModel::wrap(lock(&self.held).solver.ocp().clone(), &self.text);
+                model.keep_signal_function(self.signals.as_ref().map(|f| f.clone_ref(py)));
+                model
             }
 
             /// Parameter `name` of the solver's model.
