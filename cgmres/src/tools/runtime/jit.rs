@@ -110,6 +110,49 @@ unsafe extern "C" fn jit_sin_cos(x: f64, out: *mut f64) {
     }
 }
 
+/// Sets `n` f64s from `out` to +0.0.
+///
+/// # Safety
+/// `out` points to `n` writable f64s (an output slice of the compiled code's caller, whose
+/// length `Entry::call` checked).
+unsafe extern "C" fn jit_zero(out: *mut f64, n: usize) {
+    // SAFETY: the caller's slice holds `n` f64s; all-zero bits are +0.0.
+    unsafe { out.write_bytes(0, n) }
+}
+
+/// An output slice written whole with at least this many +0.0 entries (a Jacobian's or a
+/// Hessian's structural zeros) is zero-filled by one call and only its other entries are
+/// stored: the same values, with less code to compile (the chain of 10 masses' dense 51 × 51
+/// derivatives were most of its compile time).
+const ZERO_FILL: usize = 32;
+
+/// Which output slices of `program` [`ZERO_FILL`] applies to: every entry stored exactly once,
+/// none added to, at least `ZERO_FILL` of them +0.0.
+fn zero_filled(program: &Program) -> Vec<bool> {
+    program
+        .output_lens
+        .iter()
+        .enumerate()
+        .map(|(slot, &len)| {
+            let mut seen = vec![false; len];
+            let (mut stored, mut zeros) = (0, 0);
+            for st in program.stores.iter().filter(|st| st.slot == slot) {
+                if st.add || st.index >= len || core::mem::replace(&mut seen[st.index], true) {
+                    return false;
+                }
+                stored += 1;
+                zeros += usize::from(is_zero(st.value));
+            }
+            stored == len && zeros >= ZERO_FILL
+        })
+        .collect()
+}
+
+/// Whether `v` is the constant +0.0 (bit for bit: −0.0 is stored as it is).
+fn is_zero(v: Operand) -> bool {
+    matches!(v, Operand::Const(c) if c.to_bits() == 0)
+}
+
 macro_rules! unary_entries {
     ($($f:ident => $name:ident),* $(,)?) => {
         $(extern "C" fn $name(x: f64) -> f64 { math::$f(x) })*
@@ -170,6 +213,7 @@ impl Compiled {
         builder.symbol("jit_powf", jit_powf as *const u8);
         builder.symbol("jit_atan2", jit_atan2 as *const u8);
         builder.symbol("jit_sin_cos", jit_sin_cos as *const u8);
+        builder.symbol("jit_zero", jit_zero as *const u8);
         for (name, f) in unary_symbols() {
             builder.symbol(name, f);
         }
@@ -234,6 +278,8 @@ fn define(
     binary.params.push(AbiParam::new(types::F64));
     let mut powi = unary.clone();
     powi.params.push(AbiParam::new(types::I32));
+    let mut zero = module.make_signature();
+    zero.params.extend([AbiParam::new(ptr), AbiParam::new(ptr)]);
     let mut sin_cos = module.make_signature();
     sin_cos
         .params
@@ -244,6 +290,10 @@ fn define(
             .map_err(|e| e.to_string())
     };
     let mut imports: HashMap<&'static str, FuncId> = HashMap::new();
+    let filled = zero_filled(program);
+    if filled.contains(&true) {
+        imports.insert("jit_zero", import("jit_zero", &zero)?);
+    }
     for inst in &program.insts {
         let (name, sig) = match inst.code {
             Code::Pow(n) if !(1..=3).contains(&n) => ("jit_powi", &powi),
@@ -380,7 +430,15 @@ fn define(
             };
             temps[inst.dst] = Some(v);
         }
+        for (slot, _) in filled.iter().enumerate().filter(|(_, f)| **f) {
+            let base = slice(&mut b, true, slot)?;
+            let n = b.ins().iconst(ptr, program.output_lens[slot] as i64);
+            b.ins().call(refs["jit_zero"], &[base, n]);
+        }
         for s in &program.stores {
+            if filled[s.slot] && is_zero(s.value) {
+                continue;
+            }
             let value = operand!(s.value);
             let base = slice(&mut b, true, s.slot)?;
             let at = offset(s.index)?;
@@ -433,5 +491,68 @@ fn fold(
     match vals.split_first() {
         None => b.ins().f64const(empty),
         Some((first, rest)) => rest.iter().fold(*first, |acc, v| op(b, acc, *v)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tools::runtime::program::Store;
+
+    /// A program storing `values` into one output slice of `len` entries (`add` for every
+    /// store where `add`).
+    fn storing(len: usize, values: &[(usize, f64)], add: bool) -> Program {
+        Program {
+            stores: values
+                .iter()
+                .map(|&(index, v)| Store {
+                    slot: 0,
+                    index,
+                    value: Operand::Const(v),
+                    add,
+                })
+                .collect(),
+            output_lens: vec![len],
+            ..Program::default()
+        }
+    }
+
+    /// Only a slice stored whole, once per entry, none added to, with enough +0.0 entries is
+    /// zero-filled; −0.0 is not a zero to fill.
+    #[test]
+    fn a_slice_is_zero_filled_only_where_that_writes_what_its_stores_write() {
+        let n = 2 * ZERO_FILL;
+        let dense: Vec<(usize, f64)> = (0..n).map(|i| (i, (i % 2) as f64)).collect();
+        assert_eq!(zero_filled(&storing(n, &dense, false)), [true]);
+        // Added to: the old values matter.
+        assert_eq!(zero_filled(&storing(n, &dense, true)), [false]);
+        // An entry not stored keeps the caller's value.
+        assert_eq!(zero_filled(&storing(n, &dense[1..], false)), [false]);
+        // An entry stored twice.
+        let mut twice = dense.clone();
+        twice[1].0 = 0;
+        assert_eq!(zero_filled(&storing(n, &twice, false)), [false]);
+        // Too few zeros.
+        let few: Vec<(usize, f64)> = (0..n).map(|i| (i, (i % 8) as f64)).collect();
+        assert_eq!(zero_filled(&storing(n, &few, false)), [false]);
+        let negative: Vec<(usize, f64)> = (0..n).map(|i| (i, -0.0)).collect();
+        assert_eq!(zero_filled(&storing(n, &negative, false)), [false]);
+    }
+
+    /// A zero-filled slice gets the values its stores give, whatever it held.
+    #[test]
+    fn compiled_zero_filling_writes_the_stores_values() {
+        let n = 2 * ZERO_FILL;
+        let values: Vec<(usize, f64)> = (0..n)
+            .map(|i| (i, if i % 3 == 0 { 1.5 } else { 0.0 }))
+            .collect();
+        let program = storing(n, &values, false);
+        assert_eq!(zero_filled(&program), [true]);
+        let compiled = Compiled::new(&[&program]).expect("compiled");
+        let entry = compiled.entry(0, &program);
+        let mut out = vec![f64::NAN; n];
+        entry.call::<0, 1>(0.0, [], [&mut out], &[]);
+        let expected: Vec<f64> = values.iter().map(|v| v.1).collect();
+        assert_eq!(out, expected);
     }
 }
