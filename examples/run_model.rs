@@ -69,6 +69,14 @@ fn run(args: &Args) -> Result<bool, String> {
     let file: ModelFile =
         toml::from_str(&text).map_err(|e| format!("{}: {e}", args.file.display()))?;
     let model = file.model().map_err(|e| e.to_string())?;
+    if !model.signal_names().is_empty() {
+        return Err(format!(
+            "{}: the model declares signals ({}), which a model file cannot give: a program \
+             that reads it gives them with `Model::set_signals`",
+            args.file.display(),
+            model.signal_names().join(", ")
+        ));
+    }
     let plant = model.clone();
     let e = |e: cgmres::Error| e.to_string();
     let log = match file.solver {

@@ -111,3 +111,33 @@ fn unwritable_output_folder_is_exit_code_2() {
     }
     std::fs::remove_file(&blocker).unwrap();
 }
+
+/// A model file whose model declares signals is refused by name, with what to do: a file
+/// cannot give the function that writes them.
+#[test]
+fn a_model_file_with_signals_is_refused_with_what_to_do() {
+    let dir = std::env::temp_dir().join(format!("run-model-signals-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("tracker.toml");
+    let model = r#"
+model = """
+#[ocp(states(p, v), inputs(a), signals(r), signal_fn = reference)]
+#[ocp(dynamics(p = v, v = a), stage_cost = 0.5 * ((p - r).powi(2) + a.powi(2)))]
+struct Tracker {}
+"""
+"#;
+    std::fs::write(&file, model).unwrap();
+    let out = Command::new(example("run_model"))
+        .arg(&file)
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("the example is built by cargo test");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("declares signals (r)") && stderr.contains("Model::set_signals"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -115,7 +115,9 @@ pub struct ModelFile {
 
 impl ModelFile {
     /// The model, with every parameter set: an error names a parameter the file misses, gives
-    /// that the model does not have, or gives with the wrong number of values.
+    /// that the model does not have, or gives with the wrong number of values. A file cannot
+    /// give signals: for a model that declares them the program gives the function that
+    /// writes them ([`Model::set_signals`]; `run_model` refuses such a file).
     pub fn model(&self) -> Result<Model, ModelError> {
         let mut model = Model::from_text(&self.model)?;
         for (name, value) in &self.parameters {
