@@ -123,7 +123,7 @@ fn main() {
     let quiet = |s: Settings| {
         let s = Settings {
             measure_error_after: false,
-            precondition_dummies: args.precondition,
+            precondition_dummies: args.precondition.then_some(true),
             ..s
         };
         match args.defaults {

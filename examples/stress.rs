@@ -29,9 +29,10 @@ struct Args {
     /// does.
     #[arg(long)]
     recovery_off: bool,
-    /// With `--defaults`: the dummy inputs preconditioned (`Settings::precondition_dummies`).
+    /// With `--defaults`: the dummy rows never preconditioned (`precondition_dummies:
+    /// Some(false)`), to see what the default's preconditioning of RK4 stages does.
     #[arg(long)]
-    precondition: bool,
+    no_precondition: bool,
 }
 
 fn main() -> ExitCode {
@@ -42,8 +43,8 @@ fn run(args: &Args) -> Result<bool, String> {
     let models: Vec<&str> = args.models.iter().map(String::as_str).collect();
     let tuning = if args.defaults && args.recovery_off {
         stress::Tuning::DefaultsWithoutRecovery
-    } else if args.defaults && args.precondition {
-        stress::Tuning::DefaultsPreconditioned
+    } else if args.defaults && args.no_precondition {
+        stress::Tuning::DefaultsUnpreconditioned
     } else if args.defaults {
         stress::Tuning::Defaults
     } else {

@@ -144,19 +144,28 @@ fn combined_scenario_switches_modes_live_and_every_phase_holds_its_claims() {
     assert_eq!(scenario.phase_at(20.0).mode, Mode::Autopilot);
 }
 
+/// The paper's slack form (dummy inputs, penalty 1e-3), with its dummy rows preconditioned as
+/// the default does with the flagship's RK4 stages: every claim holds in every mode, and the
+/// run completes. (Unpreconditioned, the uncooperative autopilot lost track, ‖F‖ reaching 9e6,
+/// and missed two claims.)
 #[test]
-fn the_slack_formulation_runs_and_reports_its_outcome() {
-    // The paper's slack form with a 1e-3 dummy penalty is measured to diverge (HAPTIC_SPEC.md);
-    // whatever happens, it is an error value with its time, never a panic.
-    let scenario = Scenario::single(
-        Mode::Autopilot,
-        cgmres_examples::haptic::model::Cooperation::Cooperative,
-    );
-    let (adaptive, _) = run_pair(Bounds::Slack, &scenario, &Controller::default());
-    let run = adaptive.unwrap();
-    match &run.failure {
-        Some((t, _)) => assert!(*t > 0.0 && *t < scenario.duration),
-        None => assert_eq!(run.t.len(), 1500),
+fn the_slack_formulation_holds_every_claim_with_its_dummies_preconditioned() {
+    let m = HapticBarrier::new();
+    for scenario in Scenario::four_modes() {
+        let (adaptive, fixed) = run_pair(Bounds::Slack, &scenario, &Controller::default());
+        let run = adaptive.unwrap();
+        assert!(
+            run.failure.is_none(),
+            "{}: {:?}",
+            scenario.name,
+            run.failure
+        );
+        let a = summarize(&run, m.k_t, m.rho, 0.0, scenario.duration);
+        let f = summarize(&fixed, m.k_t, m.rho, 0.0, scenario.duration);
+        let p = scenario.phases[0];
+        for c in claims(p.mode, p.cooperation, &a, &f) {
+            assert!(c.holds, "slack, {}: {}", scenario.name, c.text);
+        }
     }
 }
 

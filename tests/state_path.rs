@@ -30,7 +30,7 @@ fn settings(follow_path: bool) -> Settings {
             follow_path,
             ..RECOVERY
         },
-        precondition_dummies: true,
+        precondition_dummies: Some(true),
         ..cartpole_settings()
     }
 }

@@ -63,24 +63,24 @@ fn kept(o: &Outcome) -> bool {
         .is_some_and(|v| v.completed && v.input_violation == 0.0 && v.longest_failure <= 5)
 }
 
-/// The runs at defaults that keep their plant but do not come back within 200 ms: the
-/// flagship's torque impulse with dummy-input bounds, in single shooting (back in 1.92 s) and
-/// in multiple shooting with the dummies as unknowns (0.99 s). Both track at ‖F‖ near the
-/// recovery threshold before the impulse, recovery spending its budget at most updates.
-const SLOW_AT_DEFAULTS: [&str; 2] = [
+/// The runs that the default's preconditioning of the dummy rows with RK4 stages brings back
+/// within 200 ms: the flagship's torque impulse with dummy-input bounds, in single shooting
+/// and in multiple shooting with the dummies as unknowns. Unpreconditioned, both track at ‖F‖
+/// near the recovery threshold before the impulse, the corrector or recovery spending the
+/// budget at most updates, and are back in 1.92 s and 0.99 s.
+const PRECONDITIONED_BY_DEFAULT: [&str; 2] = [
     "flagship-torque-impulse-dummy-single",
     "flagship-torque-impulse-dummy-multiple",
 ];
 
 /// The suite again with only each problem's sampling time, stages, horizon and kmax set
-/// (`Tuning::Defaults`), as a new user starts: every run keeps its plant, every run but the two
-/// of [`SLOW_AT_DEFAULTS`] meets every criterion (115 of 117), and no run is worse than at
-/// defaults with recovery off (where one flagship run loses its plant: the barrier-bounded
+/// (`Tuning::Defaults`), as a new user starts: every run keeps its plant and meets every
+/// criterion (117 of 117), and no run is worse than at defaults with recovery off (where one flagship run loses its plant: the barrier-bounded
 /// torque impulse in single shooting fails 197 updates in a row). The flagship, whose 426 rad/s torque-sensor mode explicit Euler
 /// cannot integrate over 10 ms stages, runs RK4 with two sub-steps there, its own settings'
 /// choice, by the default `Integrator::Auto`, and ζ = 1/Δt by default.
 #[test]
-fn default_settings_keep_every_plant_and_bring_back_all_but_two() {
+fn default_settings_keep_every_plant_and_bring_back_every_run() {
     let outcomes = defaults();
     assert_eq!(outcomes.len(), 117);
     let mut wrong = worse_than(outcomes, defaults_without_recovery());
@@ -88,28 +88,28 @@ fn default_settings_keep_every_plant_and_bring_back_all_but_two() {
         let label = o.label();
         if !kept(o) {
             wrong.push(format!("{label} lost its plant: {:?}", o.verdict));
-        } else if !o.holds() && !SLOW_AT_DEFAULTS.contains(&label.as_str()) {
+        } else if !o.holds() {
             wrong.push(format!("{label} misses a criterion: {:?}", o.verdict));
         }
     }
     assert!(wrong.is_empty(), "at defaults:\n{}", wrong.join("\n"));
 }
 
-/// The runs at defaults that miss their return ([`SLOW_AT_DEFAULTS`]) come back with the
-/// dummy inputs preconditioned (`Settings::precondition_dummies`), as its doc says, and every
-/// other flagship run still meets every criterion.
+/// What the default's preconditioning of RK4 stages does (`Settings::precondition_dummies`,
+/// as its doc says): with the dummy rows never preconditioned, the runs of
+/// [`PRECONDITIONED_BY_DEFAULT`] keep their plant but miss their return, and every other
+/// flagship run still meets every criterion.
 #[test]
-fn the_slow_runs_at_defaults_come_back_with_the_dummies_preconditioned() {
-    let outcomes = suite_with(&["flagship"], Tuning::DefaultsPreconditioned);
-    assert!(SLOW_AT_DEFAULTS
+fn without_the_default_preconditioning_two_flagship_runs_miss_their_return() {
+    let outcomes = suite_with(&["flagship"], Tuning::DefaultsUnpreconditioned);
+    for o in &outcomes {
+        let slow = PRECONDITIONED_BY_DEFAULT.contains(&o.label().as_str());
+        assert!(kept(o), "{}: {:?}", o.label(), o.verdict);
+        assert_eq!(o.holds(), !slow, "{}: {:?}", o.label(), o.verdict);
+    }
+    assert!(PRECONDITIONED_BY_DEFAULT
         .iter()
         .all(|slow| outcomes.iter().any(|o| o.label() == *slow)));
-    let missed: Vec<String> = outcomes
-        .iter()
-        .filter(|o| !o.holds())
-        .map(|o| format!("{}: {:?}", o.label(), o.verdict))
-        .collect();
-    assert!(missed.is_empty(), "{}", missed.join("\n"));
 }
 
 /// What makes a run with recovery worse than the same run without (`off`): the plant lost only

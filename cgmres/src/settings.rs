@@ -183,29 +183,34 @@ pub struct Settings {
     /// How the next measured state is predicted. Default: RK4 over the sample with the
     /// initialiser's sub-steps ([`Integrator::Auto`]), holding the current input.
     pub prediction: Prediction,
-    /// Whether the continuation's GMRES is right-preconditioned on the dummy inputs' rows.
-    /// Default false.
+    /// Whether the continuation's GMRES is right-preconditioned on the dummy inputs' rows:
+    /// `Some(true)` at every update, `Some(false)` never. Default `None`: where the stages are
+    /// RK4 (set, or chosen by [`Integrator::Auto`]), not with Euler stages.
     ///
     /// Each stage's block of inputs, dummy inputs s and multipliers μ is solved as the
     /// closed-form dummies eliminate it, read at the update's base point: GMRES then solves
     /// A·P⁻¹·w = b and the step is P⁻¹·w, with the same residual. Near an active bound
     /// (s → 0, μ = r/(2s)) a dummy's rows spread A's spectrum like r/s, a different value at
-    /// every stage, and unpreconditioned GMRES needs an iteration for each.
-    ///
-    /// **Choose it** where dummy-bounded inputs sit at their bounds while the loop tracks: the
-    /// stress suite's tuned runs use it (`examples/stress.rs`), and the two runs the suite's
-    /// defaults do not bring back within 200 ms (the flagship's dummy-bounded torque impulse)
-    /// come back with it (`tests/stress.rs`). Its exact solve can overshoot far from the
-    /// solution; recovery's guard ([`Settings::recovery`]) shortens a step that makes the error
-    /// worse. Recovery's own Newton directions are not preconditioned.
+    /// every stage, and unpreconditioned GMRES needs an iteration for each: the continuation's
+    /// step then raises ‖F‖ where it should lower it, and recovery spends its budget at most
+    /// updates. With it, every run of the stress suite comes back within 200 ms at defaults;
+    /// without it the flagship's dummy-bounded torque impulse takes 1.9 s in single shooting
+    /// and 1.0 s in multiple shooting (`tests/stress.rs`). Its exact solve can overshoot far
+    /// from the solution; recovery's guard ([`Settings::recovery`]) shortens a step that makes
+    /// the error worse. Recovery's own Newton directions are not preconditioned.
     ///
     /// **Its cost** per update: per stage, a vector–Jacobian product of the inequalities for
     /// each dummy and M's factorisation (diagonal where each bound is on one input or on the
-    /// state, an NU × NU Cholesky otherwise); per GMRES iteration, one pass over U. About a third
-    /// more instructions per update on the hexacopter and the cart-pole in multiple shooting
-    /// (BENCHMARKS.md). Nothing without dummy inputs, nor in multiple shooting with
-    /// [`Dummies::ClosedForm`](crate::Dummies::ClosedForm), which has no dummy unknowns.
-    pub precondition_dummies: bool,
+    /// state, an NU × NU Cholesky otherwise); per GMRES iteration, one pass over U. An RK4
+    /// stage costs four evaluations of f and their adjoints, and this is about 5 % more
+    /// instructions per update (the cart-pole with RK4 stages); an Euler stage is cheap beside
+    /// it, and on the hexacopter and the cart-pole in multiple shooting it is about a third
+    /// more (BENCHMARKS.md), which is why Euler stages are not preconditioned by default.
+    /// **Choose `Some(true)`** where Euler-stage dummy-bounded inputs sit at their bounds while
+    /// the loop tracks (the stress suite's tuned runs). Nothing without dummy inputs, nor in
+    /// multiple shooting with [`Dummies::ClosedForm`](crate::Dummies::ClosedForm), which has no
+    /// dummy unknowns.
+    pub precondition_dummies: Option<bool>,
     /// Whether a changed parameter ([`Ocp::parameters`](crate::Ocp::parameters): a setpoint, a
     /// weight or a bound set through `ocp_mut` between updates) is followed as a path from the
     /// values the solution was made for, over as many updates as the continuation needs to keep
@@ -373,7 +378,7 @@ impl Recovery {
     /// The default, recovery for a model nobody has tuned: above ‖F‖ = 1e-3, at most 16 plain
     /// updates' worth of evaluations ([`Budget::Updates`]), 40 GMRES iterations per direction,
     /// the state path followed. With nothing but each problem's Δt, N, T and kmax set, every run
-    /// of the stress suite keeps its plant and 115 of 117 come back within 200 ms (54 with
+    /// of the stress suite keeps its plant and all 117 come back within 200 ms (53 with
     /// [`Recovery::OFF`]), and no run is worse than with it off (`tests/stress.rs`).
     ///
     /// Its threshold is absolute: an update that starts or ends above 1e-3 spends, and a loop
@@ -403,7 +408,7 @@ impl Default for Settings {
             measure_error_after: true,
             recovery: Recovery::default(),
             prediction: Prediction::default(),
-            precondition_dummies: false,
+            precondition_dummies: None,
             follow_parameters: true,
         }
     }

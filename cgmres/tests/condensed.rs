@@ -101,6 +101,9 @@ fn check_direction_with<O: Ocp + Clone>(
         recovery: cgmres::Recovery::OFF,
         // The dense system below takes ẋ = f(t, x, u₀), Euler's prediction.
         prediction: cgmres::Prediction::EULER,
+        // The operator itself, unpreconditioned (RK4 stages precondition the dummy rows by
+        // default; `tests/precondition.rs` checks that).
+        precondition_dummies: Some(false),
         ..Settings::default()
     };
     let dim = cgmres::SingleShooting::new(ocp.clone(), settings)

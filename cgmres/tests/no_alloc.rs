@@ -100,7 +100,7 @@ fn update_allocates_nothing() {
     assert_eq!(count(tracking.clone(), fixed, &[0.0, 0.0], &[0.0]), 0);
     // The dummy rows preconditioned, with recovery on at every update.
     let preconditioned = Settings {
-        precondition_dummies: true,
+        precondition_dummies: Some(true),
         recovery: cgmres::Recovery {
             threshold: 0.0,
             budget: cgmres::Budget::Evaluations(25),

@@ -37,7 +37,7 @@ fn settings(precondition_dummies: bool) -> Settings {
         stages: 30,
         kmax: 5,
         horizon: Horizon::fixed(1.5),
-        precondition_dummies,
+        precondition_dummies: Some(precondition_dummies),
         // The plain continuation step this test checks (recovery is on by default).
         recovery: cgmres::Recovery::OFF,
         ..Settings::default()

@@ -39,7 +39,7 @@ fn settings_round_trip_through_toml() {
                 integrator: Integrator::Rk4 { substeps: 2 },
                 input: HeldInput::Updated,
             },
-            precondition_dummies: true,
+            precondition_dummies: Some(true),
             ..Settings::default()
         },
         init: InitSettings {

@@ -13,10 +13,11 @@
 //! - the bounds as log barriers, ε = 1e-6 (`--bounds barrier`, the default): every claim holds,
 //!   ‖F‖ stays below 1e-4, and the figures agree with the spec's exact-NLP reference (the K_A
 //!   peaks come out lower: 0.33 and 0.62 against 0.37 and 0.74). The paper's slack form
-//!   (`--bounds slack`, dummy penalty 1e-3) is offered and reported as it is: measured, it
-//!   diverges in every mode (autopilot-cooperative at 9.5 s, as B_A nears 0; the active-safety
-//!   modes within the first second). The solver halves a continuation step whose prediction
-//!   would leave a barrier's domain (fraction to the boundary);
+//!   (`--bounds slack`, dummy penalty 1e-3) is offered and reported as it is: with its dummy
+//!   rows preconditioned (the default with RK4 stages) every claim holds in every mode too,
+//!   ‖F‖ up to 7e-4 in the autopilot modes and 1.0 in the active-safety ones. The solver
+//!   halves a continuation step whose prediction would leave a barrier's domain (fraction to
+//!   the boundary);
 //! - horizon 0.1 s in N = 10 stages, kmax = 12, ζ = 1/Δt, h = 1e-8 (the paper's);
 //! - RK4 with 2 sub-steps per 10 ms stage: Euler amplifies the 426 rad/s torque-sensor mode 4.4×
 //!   per step and RK4 needs steps below 6.6 ms; the plant is integrated separately by RK4 at 1 ms;

@@ -525,9 +525,9 @@ pub enum Tuning {
     TunedWithoutRecovery,
     /// [`Tuning::Defaults`] with recovery off (`Recovery::OFF`).
     DefaultsWithoutRecovery,
-    /// [`Tuning::Defaults`] with the dummy inputs preconditioned
-    /// (`Settings::precondition_dummies`).
-    DefaultsPreconditioned,
+    /// [`Tuning::Defaults`] with the dummy rows never preconditioned
+    /// (`Settings::precondition_dummies: Some(false)`; the default preconditions RK4 stages).
+    DefaultsUnpreconditioned,
 }
 
 fn run_both<O: StressModel>(
@@ -550,12 +550,12 @@ fn run_both<O: StressModel>(
                 },
                 prediction: prediction(setup),
                 measure_error_after: settings.measure_error_after || !setup.apply_current,
-                precondition_dummies: true,
+                precondition_dummies: Some(true),
                 ..settings
             },
             setup.clone(),
         ),
-        Tuning::Defaults | Tuning::DefaultsWithoutRecovery | Tuning::DefaultsPreconditioned => {
+        Tuning::Defaults | Tuning::DefaultsWithoutRecovery | Tuning::DefaultsUnpreconditioned => {
             let defaults = Settings {
                 sampling_time: settings.sampling_time,
                 stages: settings.stages,
@@ -568,8 +568,8 @@ fn run_both<O: StressModel>(
                     recovery: Recovery::OFF,
                     ..defaults
                 },
-                Tuning::DefaultsPreconditioned => Settings {
-                    precondition_dummies: true,
+                Tuning::DefaultsUnpreconditioned => Settings {
+                    precondition_dummies: Some(false),
                     ..defaults
                 },
                 _ => defaults,

@@ -53,6 +53,24 @@ struct Pair {
     c: f64,
 }
 
+/// A pair where M is diagonal, with where its entries are in its stage's part of U and
+/// the products the application reads, formed once per factorisation in the order the
+/// formulas multiply them (the same values bit for bit).
+#[derive(Debug, Clone, Copy, Default)]
+struct Placed {
+    /// The input c applies to, the dummy input and its multiplier, as indices into the stage's
+    /// entries of U.
+    input: usize,
+    s: usize,
+    mu: usize,
+    c: f64,
+    /// c·(1/(2s)).
+    c_inv2s: f64,
+    /// 2μ⁺.
+    two_mu: f64,
+    inv2s: f64,
+}
+
 /// P⁻¹ for a base point: per stage and dummy row its pair and slope c; M diagonal where every c
 /// has at most one non-zero entry, else its Cholesky factor.
 #[derive(Debug, Clone)]
@@ -61,6 +79,8 @@ pub(crate) struct DummyBlocks {
     /// Per stage and dummy row, c (NU values).
     slopes: Vec<f64>,
     pairs: Vec<Pair>,
+    /// The pairs placed in U, where M is diagonal.
+    placed: Vec<Placed>,
     /// Whether M is diagonal at every stage (then `factors` holds its inverse diagonal, NU per
     /// stage); otherwise its Cholesky factor per stage (NU × NU, lower, row-major).
     diagonal: bool,
@@ -85,6 +105,11 @@ impl DummyBlocks {
             slopes: sized(n * nd * nu),
             pairs: if on {
                 vec![Pair::default(); n * nd]
+            } else {
+                Vec::new()
+            },
+            placed: if on {
+                vec![Placed::default(); n * nd]
             } else {
                 Vec::new()
             },
@@ -166,6 +191,18 @@ impl DummyBlocks {
                 for v in m.iter_mut() {
                     *v = 1.0 / *v;
                 }
+                let placed = &mut self.placed[i * nd..(i + 1) * nd];
+                for (k, (q, p)) in placed.iter_mut().zip(pairs).enumerate() {
+                    *q = Placed {
+                        input: p.input,
+                        s: nu + k,
+                        mu: nu + nd + l.nc + k,
+                        c: p.c,
+                        c_inv2s: p.c * p.inv2s,
+                        two_mu: 2.0 * p.mu,
+                        inv2s: p.inv2s,
+                    };
+                }
                 continue;
             }
             m.fill(0.0);
@@ -192,6 +229,16 @@ impl DummyBlocks {
         }
         let l = self.layout;
         let (nu, nd, nc, sd) = (l.nu, l.nd, l.nc, l.stage_dim());
+        if self.diagonal {
+            let stages = v
+                .chunks_exact_mut(sd)
+                .zip(self.placed.chunks_exact(nd))
+                .zip(self.factors.chunks_exact(nu * nu));
+            for ((stage, placed), inv) in stages {
+                inverse_placed(placed, &inv[..nu], stage);
+            }
+            return;
+        }
         for i in 0..l.stages {
             // A stage's inputs, dummy inputs and dummy multipliers.
             let (du, rest) = v[i * sd..(i + 1) * sd].split_at_mut(nu);
@@ -199,10 +246,6 @@ impl DummyBlocks {
             let dm = &mut rest[nc..nc + nd];
             let pairs = &self.pairs[i * nd..(i + 1) * nd];
             let m = &self.factors[i * nu * nu..(i + 1) * nu * nu];
-            if self.diagonal {
-                inverse_diagonal(pairs, &m[..nu], du, ds, dm);
-                continue;
-            }
             // The inputs: M·du = w_u − Σ c·(p/(2s) − μ·q/(2s²)), (p, q) a pair's entries.
             let slopes = &self.slopes[i * nd * nu..(i + 1) * nd * nu];
             for ((pair, c), (&p, &q)) in pairs
@@ -242,20 +285,22 @@ impl DummyBlocks {
     }
 }
 
-/// A stage's P⁻¹ where M is diagonal (`inv` its inverse): `du` the inputs' entries, `ds` and `dm`
-/// the dummy inputs' and multipliers' (p and q on entry, the step on exit).
+/// A stage's P⁻¹ where M is diagonal (`inv` its inverse), on the stage's entries of U in `v`:
+/// for each pair (p, q) its dummy input's and multiplier's entries on entry
+/// and the step on exit. Eliminating the pairs first, `M·du = w_u − Σ c·(p/(2s) − μ·q/(2s²))`;
+/// then each pair, `2s·ds = q − c·du` and `2μ·ds + 2s·dμ = p`.
 #[inline]
-fn inverse_diagonal(pairs: &[Pair], inv: &[f64], du: &mut [f64], ds: &mut [f64], dm: &mut [f64]) {
-    for (pair, (&p, &q)) in pairs.iter().zip(ds.iter().zip(dm.iter())) {
-        du[pair.input] -= pair.c * pair.inv2s * (p - 2.0 * pair.mu * q * pair.inv2s);
+fn inverse_placed(placed: &[Placed], inv: &[f64], v: &mut [f64]) {
+    for p in placed {
+        v[p.input] -= p.c_inv2s * (v[p.s] - p.two_mu * v[p.mu] * p.inv2s);
     }
-    for (d, m) in du.iter_mut().zip(inv) {
+    for (d, m) in v.iter_mut().zip(inv) {
         *d *= m;
     }
-    for (pair, (p, q)) in pairs.iter().zip(ds.iter_mut().zip(dm.iter_mut())) {
-        let s_step = (*q - pair.c * du[pair.input]) * pair.inv2s;
-        *q = (*p - 2.0 * pair.mu * s_step) * pair.inv2s;
-        *p = s_step;
+    for p in placed {
+        let s_step = (v[p.mu] - p.c * v[p.input]) * p.inv2s;
+        v[p.mu] = (v[p.s] - p.two_mu * s_step) * p.inv2s;
+        v[p.s] = s_step;
     }
 }
 

@@ -10,7 +10,7 @@ use crate::model::ocp::{project, Ocp};
 use crate::nlp::{Nlp, Trajectory};
 use crate::safeguards::path::{ParameterPath, StatePath};
 use crate::safeguards::safety::SafetyFilter;
-use crate::settings::Settings;
+use crate::settings::{Integrator, Settings};
 use crate::status::SafetyInfo;
 use alloc::{vec, vec::Vec};
 
@@ -120,6 +120,15 @@ pub struct Core<O: Ocp> {
     pub(crate) start: Start,
 }
 
+/// Whether the continuation's GMRES is preconditioned on the dummy rows for stages integrated
+/// by `integrator` (see `Settings::precondition_dummies`): as the settings say, by default with
+/// RK4 stages.
+pub(crate) fn preconditions(settings: &Settings, integrator: Integrator) -> bool {
+    settings
+        .precondition_dummies
+        .unwrap_or(matches!(integrator, Integrator::Rk4 { .. }))
+}
+
 impl<O: Ocp> Core<O> {
     /// Validates the settings, the parameters and the inequalities, and sizes U.
     pub(crate) fn new(ocp: O, settings: Settings) -> Result<Self, Error> {
@@ -131,6 +140,7 @@ impl<O: Ocp> Core<O> {
         let d = ocp.dims();
         let dim = nlp.layout.dim();
         let nlp_layout = nlp.layout;
+        let nlp_integrator = nlp.integrator();
         Ok(Core {
             ocp,
             settings,
@@ -142,7 +152,7 @@ impl<O: Ocp> Core<O> {
             projected: vec![0.0; 2 * d.nu],
             clock: clock::DEFAULT,
             predictor: Predictor::new(d, settings.prediction),
-            blocks: DummyBlocks::new(nlp_layout, settings.precondition_dummies),
+            blocks: DummyBlocks::new(nlp_layout, preconditions(&settings, nlp_integrator)),
             filter: SafetyFilter::new(d),
             path: StatePath::new(d.nx, dim),
             params: ParameterPath::new(d.np, d.nx),

@@ -6,6 +6,7 @@ use alloc::{vec, vec::Vec};
 use faer::{linalg::solvers::Solve, Mat};
 
 use crate::clock::{Clock, Stopwatch};
+use crate::continuation::precondition::DummyBlocks;
 use crate::continuation::{At, ForwardDifference};
 use crate::discretisation::stability;
 use crate::error::{check_len, Error};
@@ -281,6 +282,8 @@ impl<O: Ocp> Core<O> {
     fn use_integrator(&mut self, integrator: Integrator) -> Result<(), Error> {
         if self.nlp.integrator() != integrator {
             self.nlp = Nlp::new(&self.ocp, self.settings.stages, integrator)?;
+            let on = crate::solver::core::preconditions(&self.settings, integrator);
+            self.blocks = DummyBlocks::new(self.nlp.layout, on);
         }
         Ok(())
     }
