@@ -22,11 +22,7 @@ pub fn run_adaptive<M: HapticModel>(
     ctl: &Controller,
 ) -> Result<Run, Error> {
     let first = scenario.phases[0];
-    let mut ocp = model;
-    ocp.set_mode(first.mode, first.cooperation);
-    ocp.set_adaptive(true);
-    ocp.set_period(scenario.period);
-    ocp.set_stage_length(ctl.horizon / ctl.stages as f64);
+    let ocp = scenario.adaptive_model(model, ctl);
     let plant = RefCell::new(ocp.clone());
     let mut x0 = [0.0; 8];
     set_gains(&mut x0, first.mode, true);

@@ -83,6 +83,18 @@ impl Scenario {
         }
     }
 
+    /// `model` as the adaptive controller starts it: in the first phase's mode, Z_A adaptive,
+    /// with the scenario's period and the stage length of `ctl` as the terminal weight.
+    pub fn adaptive_model<M: HapticModel>(&self, model: M, ctl: &Controller) -> M {
+        let first = self.phases[0];
+        let mut ocp = model;
+        ocp.set_mode(first.mode, first.cooperation);
+        ocp.set_adaptive(true);
+        ocp.set_period(self.period);
+        ocp.set_stage_length(ctl.horizon / ctl.stages as f64);
+        ocp
+    }
+
     /// The phase in force at time t.
     pub fn phase_at(&self, t: f64) -> Phase {
         *self
@@ -379,11 +391,7 @@ pub fn cross_check<M: HapticModel>(
     every: f64,
 ) -> Result<Vec<CrossCheck>, Error> {
     let first = scenario.phases[0];
-    let mut ocp = model;
-    ocp.set_mode(first.mode, first.cooperation);
-    ocp.set_adaptive(true);
-    ocp.set_period(scenario.period);
-    ocp.set_stage_length(ctl.horizon / ctl.stages as f64);
+    let ocp = scenario.adaptive_model(model, ctl);
     let settings = ctl.settings();
     let mut solver = SingleShooting::new(ocp, settings)?;
     let init = InitSettings {
