@@ -145,9 +145,8 @@ fn combined_scenario_switches_modes_live_and_every_phase_holds_its_claims() {
 }
 
 /// The paper's slack form (dummy inputs, penalty 1e-3), with its dummy rows preconditioned as
-/// the default does with the flagship's RK4 stages: every claim holds in every mode, and the
-/// run completes. (Unpreconditioned, the uncooperative autopilot lost track, ‖F‖ reaching 9e6,
-/// and missed two claims.)
+/// the default does with the flagship's RK4 stages: every claim holds in every mode, the run
+/// completes, and in the autopilot modes ‖F‖ stays below 1e-3 (as the example's doc says).
 #[test]
 fn the_slack_formulation_holds_every_claim_with_its_dummies_preconditioned() {
     let m = HapticBarrier::new();
@@ -165,6 +164,10 @@ fn the_slack_formulation_holds_every_claim_with_its_dummies_preconditioned() {
         let p = scenario.phases[0];
         for c in claims(p.mode, p.cooperation, &a, &f) {
             assert!(c.holds, "slack, {}: {}", scenario.name, c.text);
+        }
+        if p.mode == Mode::Autopilot {
+            let peak = run.error.iter().fold(0.0f64, |m, e| m.max(*e));
+            assert!(peak < 1e-3, "slack, {}: ‖F‖ up to {peak}", scenario.name);
         }
     }
 }

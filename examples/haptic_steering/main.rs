@@ -15,7 +15,7 @@
 //!   peaks come out lower: 0.33 and 0.62 against 0.37 and 0.74). The paper's slack form
 //!   (`--bounds slack`, dummy penalty 1e-3) is offered and reported as it is: with its dummy
 //!   rows preconditioned (the default with RK4 stages) every claim holds in every mode too,
-//!   ‖F‖ up to 7e-4 in the autopilot modes and 1.0 in the active-safety ones. The solver
+//!   with ‖F‖ below 1e-3 all along in the autopilot modes. The solver
 //!   halves a continuation step whose prediction would leave a barrier's domain (fraction to
 //!   the boundary);
 //! - horizon 0.1 s in N = 10 stages, kmax = 12, ζ = 1/Δt, h = 1e-8 (the paper's);

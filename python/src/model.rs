@@ -200,8 +200,8 @@ impl PyModel {
     }
 
     /// Gives the function that writes the model's signals: `signals(t)` returns their values at
-    /// time t (a sequence as long as `signals`). The solver calls it at every stage of every
-    /// evaluation, taking the GIL each time. Until it is given the signals are NaN and the
+    /// time t (a sequence as long as `signals`). The solver calls it at the stages of each time
+    /// grid an update evaluates on (a few grids an update), taking the GIL for each call. Until it is given the signals are NaN and the
     /// solver refuses them; where it raises, Python reports the exception and the update fails.
     fn set_signals(&self, py: Python<'_>, signals: &Bound<'_, PyAny>) -> PyResult<()> {
         if !signals.is_callable() {

@@ -409,9 +409,11 @@ impl Model {
     /// [`signal_names`](Self::signal_names)) for a model that declares signals: the text's
     /// `signal_fn = name` names it, and a model read at run time takes it here. A copy of the
     /// model shares it. Until it is given every signal reads NaN, which the solver refuses
-    /// ([`Error::NonFiniteSignal`](crate::Error::NonFiniteSignal)). The solver calls it at
-    /// every stage of every evaluation: for an update that allocates nothing, it allocates
-    /// nothing either. A model without signals refuses it ([`ModelError::NoSignals`]).
+    /// ([`Error::NonFiniteSignal`](crate::Error::NonFiniteSignal)). The solver samples it at
+    /// the stages of each time grid an update evaluates on (with RK4 stages also at the
+    /// sub-steps) and keeps the samples for the other evaluations on that grid: for an update
+    /// that allocates nothing, it allocates nothing either. A model without signals refuses it
+    /// ([`ModelError::NoSignals`]).
     pub fn set_signals(
         &mut self,
         signals: impl Fn(f64, &mut [f64]) + Send + Sync + 'static,
