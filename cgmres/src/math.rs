@@ -166,28 +166,50 @@ pub fn cos(x: f64) -> f64 {
 #[inline(always)]
 fn sin_cos_small(y: f64) -> (f64, f64) {
     // Below 2⁻²⁷, sin y rounds to y and cos y to 1; this also keeps sin(−0) = −0.
-    if abs(y) < 1.0 / 134_217_728.0 {
+    if abs(y) < SIN_COS_TINY {
         return (y, 1.0);
     }
+    let [s1, s2, s3, s4, s5, s6, s7, s8] = SIN_TAYLOR;
+    let [c1, c2, c3, c4, c5, c6, c7] = COS_TAYLOR;
     let z = y * y;
     let z2 = z * z;
     let z4 = z2 * z2;
-    // sin y = y + y·z·(−1/3! + z/5! − z²/7! + …), each 1/n! rounded once (n! is exact).
-    let ps = (-1.0 / 6.0 + z * (1.0 / 120.0))
-        + z2 * (-1.0 / 5_040.0 + z * (1.0 / 362_880.0))
-        + z4 * ((-1.0 / 39_916_800.0 + z * (1.0 / 6_227_020_800.0))
-            + z2 * (-1.0 / 1_307_674_368_000.0 + z * (1.0 / 355_687_428_096_000.0)));
+    // sin y = y + y·z·(−1/3! + z/5! − z²/7! + …).
+    let ps = (s1 + z * s2) + z2 * (s3 + z * s4) + z4 * ((s5 + z * s6) + z2 * (s7 + z * s8));
     let s = y + (y * z) * ps;
     // cos y = 1 − z/2 + z²·(1/4! − z/6! + …).
-    let pc = (1.0 / 24.0 + z * (-1.0 / 720.0))
-        + z2 * (1.0 / 40_320.0 + z * (-1.0 / 3_628_800.0))
-        + z4 * ((1.0 / 479_001_600.0 + z * (-1.0 / 87_178_291_200.0))
-            + z2 * (1.0 / 20_922_789_888_000.0));
+    let pc = (c1 + z * c2) + z2 * (c3 + z * c4) + z4 * ((c5 + z * c6) + z2 * c7);
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     let c = w + (((1.0 - w) - hz) + z2 * pc);
     (s, c)
 }
+
+/// Below this |y|, [`sin_cos_small`] gives (y, 1).
+pub(crate) const SIN_COS_TINY: f64 = 1.0 / 134_217_728.0;
+
+/// sin y's Taylor coefficients from −1/3! to 1/17!, each 1/n! rounded once (n! is exact).
+pub(crate) const SIN_TAYLOR: [f64; 8] = [
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5_040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+];
+
+/// cos y's Taylor coefficients from 1/4! to 1/16!.
+pub(crate) const COS_TAYLOR: [f64; 7] = [
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+    -1.0 / 87_178_291_200.0,
+    1.0 / 20_922_789_888_000.0,
+];
 
 /// softplus(x) = ln(1 + eˣ), the smooth ramp (→ 0 for x → −∞, → x for x → +∞), without
 /// overflow or cancellation. `#[derive(Ocp)]` writes `x.softplus()` with it; its derivative is

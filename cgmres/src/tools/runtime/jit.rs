@@ -11,6 +11,7 @@ use alloc::{string::String, vec::Vec};
 use std::collections::HashMap;
 
 use cgmres_symbolic::Func;
+use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{
     types, AbiParam, InstBuilder, MemFlagsData, StackSlotData, StackSlotKind, UserFuncName, Value,
 };
@@ -25,6 +26,13 @@ use crate::math;
 
 /// A compiled program's machine code.
 type Function = unsafe extern "C" fn(f64, *const *const f64, *const *mut f64, *const f64) -> f64;
+
+/// A slice shorter than the model's size, reported as the derived code's slicing reports it.
+#[cold]
+#[inline(never)]
+fn too_short() -> ! {
+    panic!("a slice shorter than the model's size")
+}
 
 /// A compiled program's entry point, with the lengths of the slices it reads and writes (a
 /// plain copy: the code stays alive while the [`Compiled`] it came from does).
@@ -44,21 +52,25 @@ impl Entry {
         &self,
         t: f64,
         inputs: [&[f64]; I],
-        mut outputs: [&mut [f64]; O],
+        outputs: [&mut [f64]; O],
         params: &[f64],
     ) -> f64 {
         // (Every method's signature has at most 8 input and 4 output slices.)
         const { assert!(I <= 8 && O <= 4) };
-        let mut enough = params.len() >= self.params as usize;
-        for (s, &len) in inputs.iter().zip(&self.inputs) {
-            enough &= s.len() >= len as usize;
+        let mut ins = [core::ptr::null::<f64>(); I];
+        let mut outs = [core::ptr::null_mut::<f64>(); O];
+        let mut short = params.len() < self.params as usize;
+        for k in 0..I {
+            short |= inputs[k].len() < self.inputs[k] as usize;
+            ins[k] = inputs[k].as_ptr();
         }
-        for (s, &len) in outputs.iter().zip(&self.outputs) {
-            enough &= s.len() >= len as usize;
+        for k in 0..O {
+            short |= outputs[k].len() < self.outputs[k] as usize;
+            outs[k] = outputs[k].as_mut_ptr();
         }
-        assert!(enough, "a slice shorter than the model's size");
-        let ins: [*const f64; I] = inputs.map(|s| s.as_ptr());
-        let outs: [*mut f64; O] = core::array::from_fn(|o| outputs[o].as_mut_ptr());
+        if short {
+            too_short();
+        }
         // SAFETY: every slice the code reads or writes is at least as long as it needs
         // (checked above), the outputs are distinct mutable borrows, `params` holds every
         // parameter it reads, and the code is alive (the model holds its `Compiled`). The
@@ -420,12 +432,28 @@ fn define(
                 Code::Atan2 => call(&mut b, "jit_atan2", &vals[..2]),
                 Code::Func(Func::Sqrt) => b.ins().sqrt(vals[0]),
                 Code::Func(Func::Abs) => b.ins().fabs(vals[0]),
+                Code::Func(f @ (Func::Sin | Func::Cos)) => {
+                    let sin = f == Func::Sin;
+                    let (s, c) = inline_sin_cos(&mut b, vals[0], (sin, !sin), |b| {
+                        let v = call(b, unary_symbol(f), &vals[..1]);
+                        (v, v)
+                    });
+                    if sin {
+                        s
+                    } else {
+                        c
+                    }
+                }
                 Code::Func(f) => call(&mut b, unary_symbol(f), &vals[..1]),
                 Code::SinCos { cos } => {
-                    let at = b.ins().stack_addr(ptr, slot, 0);
-                    b.ins().call(refs["jit_sin_cos"], &[vals[0], at]);
-                    temps[cos] = Some(b.ins().stack_load(ptr, types::F64, slot, 8));
-                    b.ins().stack_load(ptr, types::F64, slot, 0)
+                    let (s, c) = inline_sin_cos(&mut b, vals[0], (true, true), |b| {
+                        let at = b.ins().stack_addr(ptr, slot, 0);
+                        b.ins().call(refs["jit_sin_cos"], &[vals[0], at]);
+                        let s = b.ins().stack_load(ptr, types::F64, slot, 0);
+                        (s, b.ins().stack_load(ptr, types::F64, slot, 8))
+                    });
+                    temps[cos] = Some(c);
+                    s
                 }
             };
             temps[inst.dst] = Some(v);
@@ -465,6 +493,86 @@ fn define(
     Ok(id)
 }
 
+/// (sin x, cos x) as [`math::sin_cos`] computes them: for |x| ≤ π/4 its polynomials inline (the
+/// same operations in the same order, so the same bits, without a call that spills every
+/// floating-point register), beyond it and for NaN what `call` emits (the functions of
+/// `math`). `want` says which of the two the polynomials compute (the other is then
+/// unspecified).
+fn inline_sin_cos(
+    b: &mut FunctionBuilder,
+    x: Value,
+    want: (bool, bool),
+    call: impl FnOnce(&mut FunctionBuilder) -> (Value, Value),
+) -> (Value, Value) {
+    let (small, large, join) = (b.create_block(), b.create_block(), b.create_block());
+    b.append_block_param(join, types::F64);
+    b.append_block_param(join, types::F64);
+    let ax = b.ins().fabs(x);
+    let quarter = b.ins().f64const(core::f64::consts::FRAC_PI_4);
+    let inside = b.ins().fcmp(FloatCC::LessThanOrEqual, ax, quarter);
+    b.ins().brif(inside, small, &[], large, &[]);
+
+    b.switch_to_block(small);
+    let k = |b: &mut FunctionBuilder, c: f64| b.ins().f64const(c);
+    // a + z·c, a and c constants.
+    let lin = |b: &mut FunctionBuilder, a: f64, z: Value, c: f64| {
+        let (a, c) = (k(b, a), k(b, c));
+        let zc = b.ins().fmul(z, c);
+        b.ins().fadd(a, zc)
+    };
+    // p + q·r.
+    let madd = |b: &mut FunctionBuilder, p: Value, q: Value, r: Value| {
+        let qr = b.ins().fmul(q, r);
+        b.ins().fadd(p, qr)
+    };
+    let z = b.ins().fmul(x, x);
+    let z2 = b.ins().fmul(z, z);
+    let z4 = b.ins().fmul(z2, z2);
+    let tiny = k(b, math::SIN_COS_TINY);
+    let tiny = b.ins().fcmp(FloatCC::LessThan, ax, tiny);
+    let one = k(b, 1.0);
+    let s = if want.0 {
+        let [s1, s2, s3, s4, s5, s6, s7, s8] = math::SIN_TAYLOR;
+        let (lo, hi) = (lin(b, s1, z, s2), lin(b, s3, z, s4));
+        let p = madd(b, lo, z2, hi);
+        let (lo, hi) = (lin(b, s5, z, s6), lin(b, s7, z, s8));
+        let q = madd(b, lo, z2, hi);
+        let ps = madd(b, p, z4, q);
+        let yz = b.ins().fmul(x, z);
+        let s = madd(b, x, yz, ps);
+        b.ins().select(tiny, x, s)
+    } else {
+        x
+    };
+    let c = if want.1 {
+        let [c1, c2, c3, c4, c5, c6, c7] = math::COS_TAYLOR;
+        let (lo, hi) = (lin(b, c1, z, c2), lin(b, c3, z, c4));
+        let p = madd(b, lo, z2, hi);
+        let (lo, hi) = (lin(b, c5, z, c6), k(b, c7));
+        let q = madd(b, lo, z2, hi);
+        let pc = madd(b, p, z4, q);
+        let half = k(b, 0.5);
+        let hz = b.ins().fmul(half, z);
+        let w = b.ins().fsub(one, hz);
+        let e = b.ins().fsub(one, w);
+        let e = b.ins().fsub(e, hz);
+        let e = madd(b, e, z2, pc);
+        let c = b.ins().fadd(w, e);
+        b.ins().select(tiny, one, c)
+    } else {
+        one
+    };
+    b.ins().jump(join, &[s.into(), c.into()]);
+
+    b.switch_to_block(large);
+    let (s, c) = call(b);
+    b.ins().jump(join, &[s.into(), c.into()]);
+
+    b.switch_to_block(join);
+    let params = b.block_params(join);
+    (params[0], params[1])
+}
+
 /// The sum of `vals` left to right, a term −w (`negated`) taken as a subtraction of w: the same
 /// value bit for bit (a + (−w) is a − w in IEEE arithmetic, and addition commutes), without
 /// materialising the sign mask a negation costs on x86.
@@ -497,7 +605,7 @@ fn fold(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tools::runtime::program::Store;
+    use crate::tools::runtime::program::{Inst, Store};
 
     /// A program storing `values` into one output slice of `len` entries (`add` for every
     /// store where `add`).
@@ -554,5 +662,81 @@ mod tests {
         entry.call::<0, 1>(0.0, [], [&mut out], &[]);
         let expected: Vec<f64> = values.iter().map(|v| v.1).collect();
         assert_eq!(out, expected);
+    }
+
+    /// The inlined sine and cosine give `math`'s bits: at both sides of π/4 and 2⁻²⁷, at ±0,
+    /// subnormals, large and non-finite arguments, and a sweep of [−1, 1].
+    #[test]
+    fn compiled_sines_and_cosines_are_maths_bit_for_bit() {
+        let x = Operand::Input { slot: 0, index: 0 };
+        let inst = |dst: usize, code: Code| Inst {
+            dst,
+            code,
+            args: 0..1,
+        };
+        let store = |index: usize, temp: usize| Store {
+            slot: 0,
+            index,
+            value: Operand::Temp(temp),
+            add: false,
+        };
+        let program = Program {
+            insts: vec![
+                inst(0, Code::SinCos { cos: 1 }),
+                inst(2, Code::Func(Func::Sin)),
+                inst(3, Code::Func(Func::Cos)),
+            ],
+            operands: vec![x],
+            stores: (0..4).map(|k| store(k, k)).collect(),
+            temps: 4,
+            input_lens: vec![1],
+            output_lens: vec![4],
+            ..Program::default()
+        };
+        let compiled = Compiled::new(&[&program]).expect("compiled");
+        let entry = compiled.entry(0, &program);
+        let quarter = core::f64::consts::FRAC_PI_4;
+        let tiny = math::SIN_COS_TINY;
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            5e-324,
+            -1e-310,
+            1e-20,
+            tiny,
+            f64::from_bits(tiny.to_bits() - 1),
+            f64::from_bits(tiny.to_bits() + 1),
+            quarter,
+            -quarter,
+            f64::from_bits(quarter.to_bits() - 1),
+            f64::from_bits(quarter.to_bits() + 1),
+            1.0,
+            -3.0,
+            1e6,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        for _ in 0..10_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            xs.push(2.0 * (state >> 11) as f64 / (1u64 << 53) as f64 - 1.0);
+        }
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+        for x in xs {
+            let mut out = [0.0; 4];
+            entry.call::<1, 1>(0.0, [&[x]], [&mut out], &[]);
+            let (s, c) = math::sin_cos(x);
+            let expected = [s, c, math::sin(x), math::cos(x)];
+            for (k, (&got, &want)) in out.iter().zip(&expected).enumerate() {
+                assert!(
+                    same(got, want),
+                    "x = {x:e}, output {k}: {got:e} against {want:e}"
+                );
+            }
+        }
     }
 }
