@@ -35,8 +35,12 @@ enum Case {
     /// The cart-pole read as text at run time and compiled (`runtime::Model`), single shooting,
     /// N = 100, kmax = 10.
     CartpoleSsJit,
+    /// The cart-pole read as text at run time and compiled, multiple shooting, N = 100, kmax = 5.
+    CartpoleMsJit,
     /// The hexacopter, multiple shooting, N = 50, kmax = 6, dummies as unknowns.
     HexacopterMs,
+    /// The hexacopter read as text at run time and compiled, as `hexacopter-ms`.
+    HexacopterMsJit,
     /// The same with closed-form dummies.
     HexacopterMsClosed,
     /// The pendubot held upright, multiple shooting, N = 50, kmax = 5.
@@ -90,6 +94,15 @@ fn run<C: Solver + Clone, O: Ocp + Clone>(mut solver: C, ocp: O, x: &[f64], t0: 
             black_box(&f);
         }
     }
+}
+
+/// `text` read at run time and compiled, with the parameters of `derived`.
+fn compiled<O: Ocp>(text: &str, derived: &O) -> Model {
+    let mut ocp = Model::from_text(text).unwrap();
+    let mut p = vec![0.0; derived.dims().np];
+    derived.parameters(&mut p);
+    ocp.set_parameters(&p);
+    ocp
 }
 
 /// A cart-pole single-shooting case: `ocp` with settings `s`, initialised at `x`.
@@ -150,12 +163,13 @@ fn main() {
             &args,
         ),
         Case::CartpoleSsJit => {
-            let derived = DerivedCartPole::new();
-            let mut ocp = Model::from_text(&text::cartpole()).unwrap();
-            let mut p = vec![0.0; derived.dims().np];
-            derived.parameters(&mut p);
-            ocp.set_parameters(&p);
+            let ocp = compiled(&text::cartpole(), &DerivedCartPole::new());
             single(ocp, quiet(cartpole::single_shooting_settings()), &xc, &args);
+        }
+        Case::CartpoleMsJit => {
+            let ocp = compiled(&text::cartpole(), &DerivedCartPole::new());
+            let s = quiet(cartpole::multiple_shooting_settings());
+            multiple(ocp, s, Dummies::Unknowns, &xc, &[0.01], 3.0, &args)
         }
         Case::CartpoleSsRk4 => {
             let s = Settings {
@@ -178,6 +192,15 @@ fn main() {
         }
         Case::HexacopterMs => multiple(
             hexacopter(),
+            hex,
+            Dummies::Unknowns,
+            &xq,
+            &[hover; 6],
+            1.0,
+            &args,
+        ),
+        Case::HexacopterMsJit => multiple(
+            compiled(&text::hexacopter(), &hexacopter()),
             hex,
             Dummies::Unknowns,
             &xq,
