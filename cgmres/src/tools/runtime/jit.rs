@@ -4,10 +4,9 @@
 //! bit) except sine and cosine for |x| ≤ π/4, whose polynomials are inlined with the same
 //! operations, and `sqrt` and `abs` as the instructions they are.
 //!
-//! A compiled function is `extern "C" fn(t, slices…, params) -> f64`, with one pointer
-//! argument per slice of the method's signature (inputs, then outputs) and one to the
-//! parameters. It reads and writes them without checks: [`Entry::call`] checks every slice's
-//! length first.
+//! A compiled function is `extern "C" fn(t, inputs, outputs, params) -> f64`, with `inputs` and
+//! `outputs` arrays of pointers to the method's slices in signature order. It reads and writes
+//! them without checks: [`Entry::call`] checks every slice's length first.
 
 use alloc::{string::String, vec::Vec};
 use std::collections::HashMap;
@@ -26,62 +25,8 @@ use cranelift_module::{default_libcall_names, FuncId, Linkage, Module};
 use super::program::{Code, Operand, Program};
 use crate::math;
 
-/// A compiled program's machine code: `extern "C" fn(t, slices…, params) -> f64`, with one
-/// pointer argument per input and output slice (in signature order, inputs first), called by
-/// [`Entry::call`] through the signature of its number of slices.
-type Function = unsafe extern "C" fn();
-
-/// The most slices a method's signature has (8 inputs and 4 outputs).
-const SLICES: usize = 12;
-
-/// Calls `code` with `t`, the first `n` of the slices' addresses `s` and `params`, through the
-/// signature of `n` slices (`n` is a constant where [`Entry::call`] is inlined, so the match
-/// folds away).
-///
-/// # Safety
-/// `code` is a compiled program's function of `n` slices, alive, and every address it is given
-/// is valid for what the program reads and writes there.
-#[inline(always)]
-unsafe fn call_with(
-    code: Function,
-    t: f64,
-    s: &[*const f64; SLICES],
-    n: usize,
-    params: *const f64,
-) -> f64 {
-    type P = *const f64;
-    macro_rules! arity {
-        ($($n:literal => ($($k:literal),*)),* $(,)?) => {
-            match n {
-                $($n => {
-                    // SAFETY: the function was defined with this signature (see `define`),
-                    // the platform's default calling convention, which `extern "C"` is.
-                    let f: unsafe extern "C" fn(f64, $(arity!(@p $k),)* P) -> f64 =
-                        unsafe { core::mem::transmute(code) };
-                    // SAFETY: the caller's contract.
-                    unsafe { f(t, $(s[$k],)* params) }
-                })*
-                _ => unreachable!("a method has at most 12 slices"),
-            }
-        };
-        (@p $k:literal) => { P };
-    }
-    arity! {
-        0 => (),
-        1 => (0),
-        2 => (0, 1),
-        3 => (0, 1, 2),
-        4 => (0, 1, 2, 3),
-        5 => (0, 1, 2, 3, 4),
-        6 => (0, 1, 2, 3, 4, 5),
-        7 => (0, 1, 2, 3, 4, 5, 6),
-        8 => (0, 1, 2, 3, 4, 5, 6, 7),
-        9 => (0, 1, 2, 3, 4, 5, 6, 7, 8),
-        10 => (0, 1, 2, 3, 4, 5, 6, 7, 8, 9),
-        11 => (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10),
-        12 => (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11),
-    }
-}
+/// A compiled program's machine code.
+type Function = unsafe extern "C" fn(f64, *const *const f64, *const *mut f64, *const f64) -> f64;
 
 /// A slice shorter than the model's size, reported as the derived code's slicing reports it.
 #[cold]
@@ -95,8 +40,6 @@ fn too_short() -> ! {
 #[derive(Clone, Copy)]
 pub(crate) struct Entry {
     code: Function,
-    /// How many input and output slices its function takes.
-    slices: (usize, usize),
     inputs: [u32; 8],
     outputs: [u32; 4],
     params: u32,
@@ -115,29 +58,26 @@ impl Entry {
     ) -> f64 {
         // (Every method's signature has at most 8 input and 4 output slices.)
         const { assert!(I <= 8 && O <= 4) };
-        let mut slices = [core::ptr::null::<f64>(); SLICES];
+        let mut ins = [core::ptr::null::<f64>(); I];
+        let mut outs = [core::ptr::null_mut::<f64>(); O];
         let mut short = params.len() < self.params as usize;
         for k in 0..I {
             short |= inputs[k].len() < self.inputs[k] as usize;
-            slices[k] = inputs[k].as_ptr();
+            ins[k] = inputs[k].as_ptr();
         }
         for k in 0..O {
             short |= outputs[k].len() < self.outputs[k] as usize;
-            slices[I + k] = outputs[k].as_mut_ptr().cast_const();
+            outs[k] = outputs[k].as_mut_ptr();
         }
         if short {
             too_short();
         }
-        assert!(
-            self.slices == (I, O),
-            "a method called with other slices than its program's"
-        );
         // SAFETY: every slice the code reads or writes is at least as long as it needs
         // (checked above), the outputs are distinct mutable borrows, `params` holds every
         // parameter it reads, and the code is alive (the model holds its `Compiled`). The
         // inputs and `params` are shared borrows, so nothing writes them while the code runs:
         // its read-only loads of them (see `define`) rely on that.
-        unsafe { call_with(self.code, t, &slices, I + O, params.as_ptr()) }
+        unsafe { (self.code)(t, ins.as_ptr(), outs.as_ptr(), params.as_ptr()) }
     }
 }
 
@@ -303,8 +243,8 @@ impl Compiled {
             .into_iter()
             .map(|id| {
                 let code = module.get_finalized_function(id);
-                // SAFETY: a function's address as a function pointer, only ever called through
-                // the signature it was defined with (`call_with`).
+                // SAFETY: the function was defined with `Entry`'s signature in the platform's
+                // default calling convention, which `extern "C"` is.
                 unsafe { core::mem::transmute::<*const u8, Function>(code) }
             })
             .collect();
@@ -320,7 +260,6 @@ impl Compiled {
         let len = |v: &[usize], k: usize| v.get(k).map_or(0, |&n| n as u32);
         Entry {
             code: self.entries[k],
-            slices: (program.input_lens.len(), program.output_lens.len()),
             inputs: core::array::from_fn(|i| len(&program.input_lens, i)),
             outputs: core::array::from_fn(|o| len(&program.output_lens, o)),
             params: program.params as u32,
@@ -338,16 +277,8 @@ fn define(
 ) -> Result<FuncId, Failure> {
     let ptr = module.target_config().pointer_type();
     let mut sig = module.make_signature();
-    let (ni, no) = (program.input_lens.len(), program.output_lens.len());
-    if ni > 8 || no > 4 {
-        return Err(String::from(
-            "a method with more slices than a signature has",
-        ));
-    }
-    // t, one address per input and output slice, the parameters' address (see `call_with`).
     sig.params.push(AbiParam::new(types::F64));
-    sig.params
-        .extend(core::iter::repeat_n(AbiParam::new(ptr), ni + no + 1));
+    sig.params.extend([AbiParam::new(ptr); 3]);
     sig.returns.push(AbiParam::new(types::F64));
     let id = module
         .declare_function(&format!("m{k}"), Linkage::Local, &sig)
@@ -399,14 +330,13 @@ fn define(
         b.append_block_params_for_function_params(block);
         b.switch_to_block(block);
         let params = b.block_params(block).to_vec();
-        let (t, pars) = (params[0], params[1 + ni + no]);
-        let (inputs, outputs) = params[1..1 + ni + no].split_at(ni);
+        let (t, inputs, outputs, pars) = (params[0], params[1], params[2], params[3]);
         let refs: HashMap<&'static str, cranelift_codegen::ir::FuncRef> = imports
             .iter()
             .map(|(name, id)| (*name, module.declare_func_in_func(*id, b.func)))
             .collect();
         // Outputs are read (to add into them) and written; everything else the function reads
-        // (the inputs, the parameters) is not written while it runs, so those
+        // (the slice tables, the inputs, the parameters) is not written while it runs, so those
         // loads are pure: Cranelift places each at its first use rather than all at the top,
         // which kept every input live across the body and spilled them.
         let flags = MemFlagsData::trusted();
@@ -414,6 +344,7 @@ fn define(
         let slot =
             b.create_sized_stack_slot(StackSlotData::new(StackSlotKind::ExplicitSlot, 16, 3));
         let mut temps: Vec<Option<Value>> = vec![None; program.temps];
+        let mut slices: HashMap<(bool, usize), Value> = HashMap::new();
         let mut loaded: HashMap<(usize, usize), Value> = HashMap::new();
         let mut loaded_params: HashMap<usize, Value> = HashMap::new();
         // v ↦ w where v = −w, so that a sum takes w by a subtraction (see `add`).
@@ -421,14 +352,17 @@ fn define(
         let offset = |i: usize| -> Result<i32, Failure> {
             i32::try_from(8 * i).map_err(|_| String::from("a slice too long to compile"))
         };
-        // The address of slice `slot` (an output when `out`): the function's argument.
-        let slice = |out: bool, slot: usize| -> Result<Value, Failure> {
-            let given = if out { outputs } else { inputs };
-            given
-                .get(slot)
-                .copied()
-                .ok_or_else(|| String::from("a slice the signature does not have"))
-        };
+        // The address of slice `slot` (an output when `out`), loaded once.
+        let mut slice =
+            |b: &mut FunctionBuilder, out: bool, slot: usize| -> Result<Value, Failure> {
+                if let Some(v) = slices.get(&(out, slot)) {
+                    return Ok(*v);
+                }
+                let base = if out { outputs } else { inputs };
+                let v = b.ins().load(ptr, fixed, base, offset(slot)?);
+                slices.insert((out, slot), v);
+                Ok(v)
+            };
         macro_rules! operand {
             ($o:expr) => {{
                 let o: Operand = $o;
@@ -448,7 +382,7 @@ fn define(
                     Operand::Input { slot, index } => match loaded.get(&(slot, index)) {
                         Some(v) => *v,
                         None => {
-                            let base = slice(false, slot)?;
+                            let base = slice(&mut b, false, slot)?;
                             let v = b.ins().load(types::F64, fixed, base, offset(index)?);
                             loaded.insert((slot, index), v);
                             v
@@ -526,7 +460,7 @@ fn define(
             temps[inst.dst] = Some(v);
         }
         for (slot, _) in filled.iter().enumerate().filter(|(_, f)| **f) {
-            let base = slice(true, slot)?;
+            let base = slice(&mut b, true, slot)?;
             let n = b.ins().iconst(ptr, program.output_lens[slot] as i64);
             b.ins().call(refs["jit_zero"], &[base, n]);
         }
@@ -535,7 +469,7 @@ fn define(
                 continue;
             }
             let value = operand!(s.value);
-            let base = slice(true, s.slot)?;
+            let base = slice(&mut b, true, s.slot)?;
             let at = offset(s.index)?;
             let value = if s.add {
                 let old = b.ins().load(types::F64, flags, base, at);
