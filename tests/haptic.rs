@@ -11,8 +11,10 @@ use cgmres_examples::haptic::scenario::{driver_alone, Bounds, Controller, Run, S
 mod closed_loop;
 use closed_loop::run_pair;
 
-fn summaries(scenario: &Scenario, from: f64, to: f64) -> (Run, Summary, Summary) {
-    let (adaptive, fixed) = run_pair(Bounds::Barrier, scenario, &Controller::default());
+/// The adaptive run of `scenario` with its gains bounded by `bounds`, and the summaries over
+/// [from, to] of it and of the non-adaptive baseline.
+fn summaries(bounds: Bounds, scenario: &Scenario, from: f64, to: f64) -> (Run, Summary, Summary) {
+    let (adaptive, fixed) = run_pair(bounds, scenario, &Controller::default());
     let adaptive = adaptive.unwrap();
     assert!(
         adaptive.failure.is_none(),
@@ -72,7 +74,7 @@ fn driver_alone_error_falls_as_the_driver_stiffens() {
 #[test]
 fn every_claim_holds_in_every_mode() {
     for scenario in Scenario::four_modes() {
-        let (run, a, f) = summaries(&scenario, 0.0, scenario.duration);
+        let (run, a, f) = summaries(Bounds::Barrier, &scenario, 0.0, scenario.duration);
         solver_health(&run, &scenario.name);
         let p = scenario.phases[0];
         for c in claims(p.mode, p.cooperation, &a, &f) {
@@ -90,12 +92,22 @@ fn figures_agree_with_the_exact_nlp_reference() {
             .find(|s| s.name == n)
             .unwrap()
     };
-    let (_, a, f) = summaries(&by_name("autopilot-cooperative"), 0.0, 15.0);
+    let (_, a, f) = summaries(
+        Bounds::Barrier,
+        &by_name("autopilot-cooperative"),
+        0.0,
+        15.0,
+    );
     assert!(
         near(f.rms_tau_t, 0.031, 0.05) && near(a.rms_tau_t, 0.0014, 0.15),
         "{a:?} {f:?}"
     );
-    let (_, a, f) = summaries(&by_name("autopilot-uncooperative"), 0.0, 15.0);
+    let (_, a, f) = summaries(
+        Bounds::Barrier,
+        &by_name("autopilot-uncooperative"),
+        0.0,
+        15.0,
+    );
     assert!(
         near(f.rms_tau_t, 0.59, 0.05) && a.rms_tau_t < 0.005,
         "{a:?} {f:?}"
@@ -104,10 +116,20 @@ fn figures_agree_with_the_exact_nlp_reference() {
         near(f.mean_driver_error, 0.44, 0.05) && a.mean_driver_error < 0.003,
         "{a:?} {f:?}"
     );
-    let (_, a, f) = summaries(&by_name("active-safety-cooperative"), 0.0, 15.0);
+    let (_, a, f) = summaries(
+        Bounds::Barrier,
+        &by_name("active-safety-cooperative"),
+        0.0,
+        15.0,
+    );
     assert!(near(f.mean_automation_error, 0.028, 0.05), "{f:?}");
     assert!(near(a.mean_automation_error, 0.016, 0.10), "{a:?}");
-    let (_, a, f) = summaries(&by_name("active-safety-uncooperative"), 0.0, 15.0);
+    let (_, a, f) = summaries(
+        Bounds::Barrier,
+        &by_name("active-safety-uncooperative"),
+        0.0,
+        15.0,
+    );
     assert!(
         near(f.mean_automation_error, 0.44, 0.05) && near(a.mean_automation_error, 0.12, 0.20),
         "{a:?}"
@@ -149,18 +171,8 @@ fn combined_scenario_switches_modes_live_and_every_phase_holds_its_claims() {
 /// completes, and in the autopilot modes ‖F‖ stays below 1e-3 (as the example's doc says).
 #[test]
 fn the_slack_formulation_holds_every_claim_with_its_dummies_preconditioned() {
-    let m = HapticBarrier::new();
     for scenario in Scenario::four_modes() {
-        let (adaptive, fixed) = run_pair(Bounds::Slack, &scenario, &Controller::default());
-        let run = adaptive.unwrap();
-        assert!(
-            run.failure.is_none(),
-            "{}: {:?}",
-            scenario.name,
-            run.failure
-        );
-        let a = summarize(&run, m.k_t, m.rho, 0.0, scenario.duration);
-        let f = summarize(&fixed, m.k_t, m.rho, 0.0, scenario.duration);
+        let (run, a, f) = summaries(Bounds::Slack, &scenario, 0.0, scenario.duration);
         let p = scenario.phases[0];
         for c in claims(p.mode, p.cooperation, &a, &f) {
             assert!(c.holds, "slack, {}: {}", scenario.name, c.text);
@@ -226,11 +238,21 @@ fn the_whole_horizon_is_costed_as_in_the_exact_reference() {
     };
     // 1e-3 relative, plus half a unit of the reference's last printed digit.
     let close = |got: f64, want: f64, unit: f64| (got - want).abs() <= 1e-3 * want + 0.5 * unit;
-    let (_, a, _) = summaries(&by_name("active-safety-uncooperative"), 0.0, 15.0);
+    let (_, a, _) = summaries(
+        Bounds::Barrier,
+        &by_name("active-safety-uncooperative"),
+        0.0,
+        15.0,
+    );
     assert!(close(a.mean_automation_error, 0.1176, 1e-4), "{a:?}");
     assert!(close(a.rms_tau_t, 0.1069, 1e-4), "{a:?}");
     assert!(close(a.k_a[3], 0.735, 1e-3), "{a:?}");
-    let (_, a, _) = summaries(&by_name("active-safety-cooperative"), 0.0, 15.0);
+    let (_, a, _) = summaries(
+        Bounds::Barrier,
+        &by_name("active-safety-cooperative"),
+        0.0,
+        15.0,
+    );
     assert!(close(a.mean_automation_error, 0.0148, 1e-4), "{a:?}");
     assert!(close(a.k_a[3], 0.380, 1e-3), "{a:?}");
 }

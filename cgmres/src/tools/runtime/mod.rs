@@ -473,8 +473,8 @@ impl Model {
         Ok(())
     }
 
-    /// Runs method `m` with the interpreter (out of line, so that the compiled path passes
-    /// only the slices' addresses).
+    /// Runs method `m` with the interpreter (out of line: the methods inline only their
+    /// compiled path, see `run!`).
     #[inline(never)]
     fn interpret<const I: usize, const O: usize>(
         &self,
