@@ -5,7 +5,7 @@
 //! four evaluation points of every step on a tape. The signals of a stage are sampled at the
 //! half-steps: sample k is at `t + k·h/2`, k = 0..=2m.
 
-use crate::model::ocp::{Dims, Ocp};
+use crate::model::ocp::{stored, Dims, Ocp};
 use crate::settings::Integrator;
 use alloc::{vec, vec::Vec};
 
@@ -241,13 +241,13 @@ fn euler_step<O: Ocp>(
     match offset {
         None => {
             for j in 0..nx {
-                x_next[j] = x[j] + dt * x_next[j];
+                x_next[j] = x[j] + dt * stored::<O>(&x_next[j]);
             }
         }
         Some(d) => {
             let d = &d[..nx];
             for j in 0..nx {
-                x_next[j] = x[j] + dt * x_next[j] + d[j];
+                x_next[j] = x[j] + dt * stored::<O>(&x_next[j]) + d[j];
             }
         }
     }

@@ -27,8 +27,8 @@ use crate::model::inequality::{Inequality, StageMethods};
 ///   gradient can be accumulated from its parts without temporaries).
 /// - Evaluators do not fail: non-finite results are caught by the solver.
 ///
-/// The hidden items (`NCACHE`, `NTIME`, `STAGE_METHODS`, `time_values`, `f_cached`, `h_grad_cached`,
-/// `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
+/// The hidden items (`NCACHE`, `NTIME`, `STAGE_METHODS`, `OUT_OF_LINE`, `time_values`, `f_cached`,
+/// `h_grad_cached`, `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
 /// are right for a hand-written model.
 pub trait Ocp {
     /// The problem's sizes, which the solver reads: by default the constants below. A model
@@ -234,6 +234,14 @@ pub trait Ocp {
     #[doc(hidden)]
     const STAGE_METHODS: Option<StageMethods> = None;
 
+    /// Whether the methods are calls the optimiser cannot see into (a model compiled at run
+    /// time): their outputs are then in memory, stored one value at a time. The stage loop reads
+    /// what it combines straight after such a call one value at a time as well,
+    /// since a vector load of values stored singly waits for the stores to drain rather than
+    /// taking them from the store buffer. False (the default) for a model the compiler inlines.
+    #[doc(hidden)]
+    const OUT_OF_LINE: bool = false;
+
     /// The arithmetic operations of each generated method (a call of a special function counts
     /// one); empty for hand-written models.
     #[doc(hidden)]
@@ -288,6 +296,18 @@ pub trait Ocp {
     ) {
         let _ = (time, cache);
         self.h_grad(t, x, u, w, lambda, mu, out_x, out_u);
+    }
+}
+
+/// `*v`, a value a method of `O` has just written: for an [`OUT_OF_LINE`](Ocp::OUT_OF_LINE)
+/// model, read by a load of its own, which the compiler does not merge into a vector load.
+#[inline(always)]
+pub(crate) fn stored<O: Ocp>(v: &f64) -> f64 {
+    if O::OUT_OF_LINE {
+        // SAFETY: `v` is a reference, so valid and aligned for a read.
+        unsafe { core::ptr::read_volatile(v) }
+    } else {
+        *v
     }
 }
 

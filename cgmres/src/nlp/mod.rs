@@ -18,7 +18,7 @@ use crate::linalg::vector::{first_non_finite, gather_quotient_blocks, quotient};
 use crate::model::inequality::{
     cost_slope, inside, DummyRow, Inequality, Role, Rows, SemiSmoothRow,
 };
-use crate::model::ocp::Ocp;
+use crate::model::ocp::{stored, Ocp};
 use crate::settings::Integrator;
 use alloc::{vec, vec::Vec};
 
@@ -728,7 +728,7 @@ impl Sweep<'_> {
                 ocp.inequalities_vjp(ti, xi, ui, w0, z_weights, gx, f_u);
             }
             if i > 0 {
-                costate_step(traj, i, dtau, (&base[..nx], &gx[..nx]), lam_here);
+                costate_step::<O>(traj, i, dtau, (&base[..nx], &gx[..nx]), lam_here);
             }
             lam_next = lam_here;
         }
@@ -739,7 +739,7 @@ impl Sweep<'_> {
 /// the same pass, so that λᵢ (the next stage's λᵢ₊₁, on the recursion's critical path) is
 /// stored once. (Zipped: see `integrator::euler_step`.)
 #[inline(always)]
-fn costate_step(
+fn costate_step<O: Ocp>(
     traj: &mut Trajectory<'_>,
     i: usize,
     dtau: f64,
@@ -749,12 +749,12 @@ fn costate_step(
     let nx = lam.len();
     let terms = lam.iter_mut().zip(base).zip(gx);
     if let Trajectory::Offset { l_offset, .. } = traj {
-        for (((l, &b), &g), &d) in terms.zip(&l_offset[i * nx..][..nx]) {
-            *l = b + dtau * g + d;
+        for (((l, b), g), &d) in terms.zip(&l_offset[i * nx..][..nx]) {
+            *l = stored::<O>(b) + dtau * stored::<O>(g) + d;
         }
     } else {
-        for ((l, &b), &g) in terms {
-            *l = b + dtau * g;
+        for ((l, b), g) in terms {
+            *l = stored::<O>(b) + dtau * stored::<O>(g);
         }
         offset_costate(traj, i * nx, lam);
     }

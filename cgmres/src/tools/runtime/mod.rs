@@ -559,6 +559,8 @@ macro_rules! run {
 impl Ocp for Model {
     const NX: usize = 0;
     const NU: usize = 0;
+    // Compiled or interpreted, every method is a call.
+    const OUT_OF_LINE: bool = true;
 
     #[inline(always)]
     fn dims(&self) -> Dims {
