@@ -162,6 +162,19 @@ fn zero_filled(program: &Program) -> Vec<bool> {
 }
 
 /// Whether `v` is the constant +0.0 (bit for bit: −0.0 is stored as it is).
+/// For each store of `program`, whether it is the only store to its entry.
+fn stored_once(program: &Program) -> Vec<bool> {
+    let mut count: HashMap<(usize, usize), usize> = HashMap::new();
+    for s in &program.stores {
+        *count.entry((s.slot, s.index)).or_default() += 1;
+    }
+    program
+        .stores
+        .iter()
+        .map(|s| count[&(s.slot, s.index)] == 1)
+        .collect()
+}
+
 fn is_zero(v: Operand) -> bool {
     matches!(v, Operand::Const(c) if c.to_bits() == 0)
 }
@@ -464,7 +477,8 @@ fn define(
             let n = b.ins().iconst(ptr, program.output_lens[slot] as i64);
             b.ins().call(refs["jit_zero"], &[base, n]);
         }
-        for s in &program.stores {
+        let once = stored_once(program);
+        for (s, once) in program.stores.iter().zip(once) {
             if filled[s.slot] && is_zero(s.value) {
                 continue;
             }
@@ -472,8 +486,17 @@ fn define(
             let base = slice(&mut b, true, s.slot)?;
             let at = offset(s.index)?;
             let value = if s.add {
-                let old = b.ins().load(types::F64, flags, base, at);
-                b.ins().fadd(old, value)
+                // An entry this program stores once, in a slice it does not zero-fill, is not
+                // written before this load: the load may then move to where the sum is formed
+                // rather than stay above every computation before it (which kept the old value
+                // live across them).
+                let load_flags = if once && !filled[s.slot] {
+                    fixed
+                } else {
+                    flags
+                };
+                let old = b.ins().load(types::F64, load_flags, base, at);
+                b.ins().fadd(value, old)
             } else {
                 value
             };
@@ -663,6 +686,28 @@ mod tests {
         entry.call::<0, 1>(0.0, [], [&mut out], &[]);
         let expected: Vec<f64> = values.iter().map(|v| v.1).collect();
         assert_eq!(out, expected);
+    }
+
+    /// An entry added to once is loaded where its sum is formed; one added to twice keeps its
+    /// loads in order, so that the second addition reads the first one's store.
+    #[test]
+    fn compiled_additions_add_to_what_the_entry_held_before_each() {
+        let mut program = storing(3, &[(0, 1.5), (1, 2.0), (0, 0.25)], true);
+        // The first store's value is a product, so that its load has a computation to move past.
+        program.insts.push(Inst {
+            dst: 0,
+            code: Code::Mul { neg: false },
+            args: 0..2,
+        });
+        program.operands = vec![Operand::T, Operand::Const(3.0)];
+        program.temps = 1;
+        program.stores[0].value = Operand::Temp(0);
+        assert_eq!(stored_once(&program), [false, true, false]);
+        let compiled = Compiled::new(&[&program]).expect("compiled");
+        let entry = compiled.entry(0, &program);
+        let mut out = vec![1.0, 2.0, 7.0];
+        entry.call::<0, 1>(0.5, [], [&mut out], &[]);
+        assert_eq!(out, [1.0 + 1.5 + 0.25, 2.0 + 2.0, 7.0]);
     }
 
     /// The inlined sine and cosine give `math`'s bits: at both sides of π/4 and 2⁻²⁷, at ±0,
