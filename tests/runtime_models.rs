@@ -167,6 +167,22 @@ fn same_methods<A: QuadraticModel, B: QuadraticModel>(a: &A, b: &B, scale: f64, 
         a.f_cached(t, &x, &u, &w, &ta, &mut fa, &mut ca);
         b.f_cached(t, &x, &u, &w, &tb, &mut fb, &mut cb);
         close(&fa, &fb, "f_cached");
+        // The Euler step, which a run-time model forms in its own code: x + dt·f bit for bit,
+        // with the same cache.
+        let dt = 0.037;
+        let (mut ea, mut eb) = (vec![0.0; d.nx], vec![0.0; d.nx]);
+        let (mut cea, mut ceb) = (vec![0.0; d.ncache], vec![0.0; d.ncache]);
+        a.euler_cached(t, &x, &u, &w, &ta, dt, &mut ea, &mut cea);
+        b.euler_cached(t, &x, &u, &w, &tb, dt, &mut eb, &mut ceb);
+        close(&ea, &eb, "euler_cached");
+        for j in 0..d.nx {
+            assert_eq!(
+                ea[j].to_bits(),
+                (x[j] + dt * fa[j]).to_bits(),
+                "euler_cached {j}"
+            );
+        }
+        assert_eq!(cea, ca, "euler_cached's cache");
         let (mut ga, mut gb) = (pair(d.nx), pair(d.nx));
         let (mut ha, mut hb) = (pair(d.nu), pair(d.nu));
         a.h_grad_cached(t, &x, &u, &w, &ta, &lam, &mu, &ca, &mut ga.0, &mut ha.0);

@@ -230,24 +230,35 @@ fn euler_step<O: Ocp>(
     x_next: &mut [f64],
     cache: &mut [f64],
 ) {
+    let nx = ocp.dims().nx;
+    if O::OUT_OF_LINE {
+        // The step formed in the model's code; the offset added to it as read back.
+        ocp.euler_cached(t, x, u, w, time, dt, x_next, cache);
+        if let Some(d) = offset {
+            let (d, x_next) = (&d[..nx], &mut x_next[..nx]);
+            for j in 0..nx {
+                x_next[j] = stored::<O>(&x_next[j]) + d[j];
+            }
+        }
+        return;
+    }
     ocp.f_cached(t, x, u, w, time, x_next, cache);
     // Fixed-length, so that the model's stores just above stay in registers; the offset in the
     // same pass, so that x_next is stored once (it is the next stage's x, on the recursion's
     // critical path).
     // (Sliced first: with a run-time length, indexing the whole slices kept a bounds check and
     // a reload of the length in each iteration.)
-    let nx = ocp.dims().nx;
     let (x, x_next) = (&x[..nx], &mut x_next[..nx]);
     match offset {
         None => {
             for j in 0..nx {
-                x_next[j] = x[j] + dt * stored::<O>(&x_next[j]);
+                x_next[j] = x[j] + dt * x_next[j];
             }
         }
         Some(d) => {
             let d = &d[..nx];
             for j in 0..nx {
-                x_next[j] = x[j] + dt * stored::<O>(&x_next[j]) + d[j];
+                x_next[j] = x[j] + dt * x_next[j] + d[j];
             }
         }
     }

@@ -28,7 +28,7 @@ use crate::model::inequality::{Inequality, StageMethods};
 /// - Evaluators do not fail: non-finite results are caught by the solver.
 ///
 /// The hidden items (`NCACHE`, `NTIME`, `STAGE_METHODS`, `OUT_OF_LINE`, `time_values`, `f_cached`,
-/// `h_grad_cached`, `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
+/// `euler_cached`, `h_grad_cached`, `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
 /// are right for a hand-written model.
 pub trait Ocp {
     /// The problem's sizes, which the solver reads: by default the constants below. A model
@@ -277,6 +277,32 @@ pub trait Ocp {
         self.f(t, x, u, w, xdot);
     }
 
+    /// The Euler step `x_next = x + dt·f` with [`f_cached`](Ocp::f_cached) (its `time` and
+    /// `cache` as there). The stage loop takes it for a model whose methods are calls
+    /// ([`OUT_OF_LINE`](Ocp::OUT_OF_LINE)), so that the step is formed in the model's code from
+    /// f in registers rather than from f read back from memory; for any other model it writes
+    /// f and forms the step itself. The sums are the same: x + (dt·f), entry by entry.
+    #[doc(hidden)]
+    #[allow(clippy::too_many_arguments)]
+    fn euler_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        dt: f64,
+        x_next: &mut [f64],
+        cache: &mut [f64],
+    ) {
+        self.f_cached(t, x, u, w, time, x_next, cache);
+        let nx = self.dims().nx;
+        let (x, x_next) = (&x[..nx], &mut x_next[..nx]);
+        for j in 0..nx {
+            x_next[j] = x[j] + dt * stored::<Self>(&x_next[j]);
+        }
+    }
+
     /// [`h_grad`](Ocp::h_grad) at the (t, x, u, w) for which [`f_cached`](Ocp::f_cached)
     /// filled `cache`, with the same `time`.
     #[doc(hidden)]
@@ -302,7 +328,7 @@ pub trait Ocp {
 /// `*v`, a value a method of `O` has just written: for an [`OUT_OF_LINE`](Ocp::OUT_OF_LINE)
 /// model, read by a load of its own, which the compiler does not merge into a vector load.
 #[inline(always)]
-pub(crate) fn stored<O: Ocp>(v: &f64) -> f64 {
+pub(crate) fn stored<O: Ocp + ?Sized>(v: &f64) -> f64 {
     if O::OUT_OF_LINE {
         // SAFETY: `v` is a reference, so valid and aligned for a read.
         unsafe { core::ptr::read_volatile(v) }

@@ -355,7 +355,7 @@ impl Nlp {
             let offset = offsets.map(|d| &d[next..][..nx]);
             stepper.forward::<O, EULER>(ocp, i, ti, dtau, xi, ui, wi, time, offset, cache, xn);
             if let Some((xs, x_defect)) = &mut pinned {
-                pin(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
+                pin::<O>(xn, &xs[next..][..nx], &mut x_defect[next..][..nx]);
             }
             xi = xn;
         }
@@ -516,7 +516,7 @@ impl Nlp {
             terminal,
             &mut outside,
         );
-        offset_costate(traj, n * nx, terminal);
+        offset_costate::<O>(traj, n * nx, terminal);
         // The closed-form dummies' offsets, if this evaluation solves for them.
         let closed_offsets = match traj {
             Trajectory::Offset { dummies, .. } => *dummies,
@@ -756,7 +756,7 @@ fn costate_step<O: Ocp>(
         for ((l, b), g) in terms {
             *l = stored::<O>(b) + dtau * stored::<O>(g);
         }
-        offset_costate(traj, i * nx, lam);
+        offset_costate::<O>(traj, i * nx, lam);
     }
 }
 
@@ -878,30 +878,30 @@ impl<'a> StageRows<'a> {
 
 /// Applies the trajectory's costate offset of slot `at` to the costate just computed there.
 #[inline(always)]
-fn offset_costate(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
+fn offset_costate<O: Ocp>(traj: &mut Trajectory<'_>, at: usize, lam: &mut [f64]) {
     let n = lam.len();
     match traj {
         Trajectory::Simulated => {}
-        Trajectory::Offset { l_offset, .. } => add_offset(lam, &l_offset[at..][..n]),
+        Trajectory::Offset { l_offset, .. } => add_offset::<O>(lam, &l_offset[at..][..n]),
         Trajectory::Pinned { ls, l_defect, .. } => {
-            pin(lam, &ls[at..][..n], &mut l_defect[at..][..n])
+            pin::<O>(lam, &ls[at..][..n], &mut l_defect[at..][..n])
         }
     }
 }
 
 /// `v += offset`.
 #[inline(always)]
-fn add_offset(v: &mut [f64], offset: &[f64]) {
+fn add_offset<O: Ocp>(v: &mut [f64], offset: &[f64]) {
     for (a, d) in v.iter_mut().zip(offset) {
-        *a += d;
+        *a = stored::<O>(a) + d;
     }
 }
 
-/// Writes the defect `stored − v` and replaces `v` by `stored`.
+/// Writes the defect `kept − v` and replaces `v` by `kept`.
 #[inline(always)]
-fn pin(v: &mut [f64], stored: &[f64], defect: &mut [f64]) {
-    for ((a, d), s) in v.iter_mut().zip(defect).zip(stored) {
-        *d = s - *a;
+fn pin<O: Ocp>(v: &mut [f64], kept: &[f64], defect: &mut [f64]) {
+    for ((a, d), s) in v.iter_mut().zip(defect).zip(kept) {
+        *d = s - stored::<O>(a);
         *a = *s;
     }
 }

@@ -106,7 +106,7 @@ struct Field {
 
 /// The methods of [`Ocp`] and [`QuadraticModel`] a model evaluates, in the order of
 /// the model's programs.
-const METHODS: [&str; 22] = [
+const METHODS: [&str; 23] = [
     "f",
     "l_grad",
     "phi_x",
@@ -129,6 +129,9 @@ const METHODS: [&str; 22] = [
     "f_u",
     "phi_xx",
     "l_hessians",
+    // (Not a schedule of the analysis: f_cached's program with the Euler step, see
+    // `Program::euler_step`.)
+    "euler_cached",
 ];
 
 /// Indices into [`METHODS`].
@@ -157,6 +160,7 @@ enum M {
     FU,
     PhiXx,
     LHessians,
+    EulerCached,
 }
 
 /// A run-time model's signal function: writes w(t) into its slice.
@@ -318,13 +322,15 @@ impl Model {
             })
             .collect();
         let param = |f: usize, e: Option<usize>| fields[f].offset + e.unwrap_or(0);
-        let programs: Vec<Program> = METHODS
+        let mut programs: Vec<Program> = METHODS
             .iter()
             .map(|name| {
                 let method = plan.methods.iter().find(|m| m.name == *name);
                 method.map_or_else(Program::default, |m| Program::new(m, &param))
             })
             .collect();
+        // f_cached's slices: x, u, w, time; xdot, cache.
+        programs[M::EulerCached as usize] = programs[M::FCached as usize].euler_step(0, 0);
         let declare = |b: &Bound| {
             let program = Program::new(&bound_method(b), &param);
             let at = |id| program_operand(b, id, &param);
@@ -736,6 +742,28 @@ impl Ocp for Model {
         cache: &mut [f64],
     ) {
         run!(self, M::FCached, t, [x, u, w, time], [xdot, cache]);
+    }
+
+    #[inline(always)]
+    fn euler_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        dt: f64,
+        x_next: &mut [f64],
+        cache: &mut [f64],
+    ) {
+        let dt = [dt];
+        run!(
+            self,
+            M::EulerCached,
+            t,
+            [x, u, w, time, &dt],
+            [x_next, cache]
+        );
     }
 
     #[inline(always)]

@@ -209,6 +209,53 @@ impl Program {
         p
     }
 
+    /// The Euler step of this program, `f_cached`'s (f into output slice `xdot`, from the
+    /// states in input slice `x`): the same program with one more input slice, the step dt (one
+    /// value), that writes `x + dt·f` into `xdot` instead of f, entry by entry. Its sums are the
+    /// stage loop's, x + (dt·f). (f_cached sets every entry of f, zeros included; an entry it
+    /// did not set would be NaN here, not what the slice held.)
+    pub(crate) fn euler_step(&self, x: usize, xdot: usize) -> Program {
+        let mut p = self.clone();
+        let dt = Operand::Input {
+            slot: p.input_lens.len(),
+            index: 0,
+        };
+        p.input_lens.push(1);
+        let n = p.output_lens[xdot];
+        let mut value = vec![Operand::Const(f64::NAN); n];
+        p.stores.retain(|s| {
+            if s.slot == xdot && !s.add {
+                value[s.index] = s.value;
+            }
+            s.slot != xdot
+        });
+        for (index, f) in value.into_iter().enumerate() {
+            let (step, next) = (p.temps, p.temps + 1);
+            let start = p.operands.len();
+            p.operands.extend([dt, f]);
+            p.insts.push(Inst {
+                dst: step,
+                code: Code::Mul { neg: false },
+                args: start..start + 2,
+            });
+            p.operands
+                .extend([Operand::Input { slot: x, index }, Operand::Temp(step)]);
+            p.insts.push(Inst {
+                dst: next,
+                code: Code::Add,
+                args: start + 2..start + 4,
+            });
+            p.temps += 2;
+            p.stores.push(Store {
+                slot: xdot,
+                index,
+                value: Operand::Temp(next),
+                add: false,
+            });
+        }
+        p
+    }
+
     /// Runs the program: the inputs and outputs in signature order (each at least its
     /// method's length), the parameters, and `temps` (at least [`temps`](Self::temps) values);
     /// returns the value of a scalar method (0 for one that writes slices).
