@@ -189,6 +189,54 @@ fn same_methods<A: QuadraticModel, B: QuadraticModel>(a: &A, b: &B, scale: f64, 
         b.h_grad_cached(t, &x, &u, &w, &tb, &lam, &mu, &cb, &mut gb.0, &mut hb.0);
         close(&ga.0, &gb.0, "h_grad_cached x");
         close(&ha.0, &hb.0, "h_grad_cached u");
+        // The costate step, which a run-time model forms in its own code: the bits of the two
+        // calls from zeros and λ + Δτ·g, with out_u set to H_u + z_uᵀν.
+        let dtau = 0.021;
+        let (mut g, mut h) = (vec![0.0; d.nx], vec![0.0; d.nu]);
+        a.h_grad_cached(t, &x, &u, &w, &ta, &lam, &mu, &ca, &mut g, &mut h);
+        if d.ni > 0 {
+            a.inequalities_vjp(t, &x, &u, &w, &vi, &mut g, &mut h);
+        }
+        let expected: Vec<f64> = (0..d.nx).map(|j| lam[j] + dtau * g[j]).collect();
+        let (mut sa, mut sb) = (vec![f64::NAN; d.nx], vec![f64::NAN; d.nx]);
+        let (mut oa, mut ob) = (start(d.nu), start(d.nu));
+        let mut scratch = vec![f64::NAN; d.nx];
+        let step = (&lam, &mu, &vi);
+        a.costate_euler_cached(
+            t,
+            &x,
+            &u,
+            &w,
+            &ta,
+            step.0,
+            step.1,
+            &ca,
+            step.2,
+            dtau,
+            &mut scratch,
+            &mut oa,
+            &mut sa,
+        );
+        b.costate_euler_cached(
+            t,
+            &x,
+            &u,
+            &w,
+            &tb,
+            step.0,
+            step.1,
+            &cb,
+            step.2,
+            dtau,
+            &mut scratch,
+            &mut ob,
+            &mut sb,
+        );
+        let bits = |v: &[f64]| v.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&sa), bits(&expected), "costate_euler_cached λ");
+        assert_eq!(bits(&oa), bits(&h), "costate_euler_cached out_u");
+        close(&sa, &sb, "costate_euler_cached λ");
+        close(&oa, &ob, "costate_euler_cached out_u");
         // QuadraticModel.
         close(
             &[a.stage_cost(t, &x, &u, &w)],

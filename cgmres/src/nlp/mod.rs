@@ -713,14 +713,25 @@ impl Sweep<'_> {
             if ocp.dims().nc > 0 {
                 ocp.constraints(ti, xi, ui, w0, f_c);
             }
+            let gx = local_or(&mut gx_local, gx, ocp.dims().nx);
+            let time = &time[..ocp.dims().ntime];
+            if O::OUT_OF_LINE && EULER && i > 0 {
+                // The costate step and F_u formed in the model's code, H_x never stored (the
+                // sums below: see `Ocp::costate_euler_cached`), then the trajectory's offset.
+                let cache = &cache[..ocp.dims().ncache];
+                ocp.costate_euler_cached(
+                    ti, xi, ui, w0, time, lam_next, mu_c, cache, z_weights, dtau, gx, f_u, lam_here,
+                );
+                offset_costate::<O>(traj, i * nx, lam_here);
+                lam_next = lam_here;
+                continue;
+            }
             // Fixed lengths (NU, NX: constants for a compiled model) keep these tiny fills and
             // the costate loop below free of calls, and let the model's inlined stores reach
             // their loads through registers.
             f_u[..ocp.dims().nu].fill(0.0);
-            let gx = local_or(&mut gx_local, gx, ocp.dims().nx);
             gx.fill(0.0);
             // Euler: λᵢ = λᵢ₊₁ + Δτ·H_x. RK4: λᵢ = Φ_xᵀλᵢ₊₁ + Δτ·(L_x + C_xᵀμ + z_xᵀν).
-            let time = &time[..ocp.dims().ntime];
             let base = stepper.adjoint::<O, EULER>(
                 ocp, i, ti, dtau, xi, ui, wi, time, lam_next, mu_c, cache, gx, f_u,
             );

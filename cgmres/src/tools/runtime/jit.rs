@@ -40,7 +40,7 @@ fn too_short() -> ! {
 #[derive(Clone, Copy)]
 pub(crate) struct Entry {
     code: Function,
-    inputs: [u32; 8],
+    inputs: [u32; 9],
     outputs: [u32; 4],
     params: u32,
 }
@@ -56,8 +56,8 @@ impl Entry {
         outputs: [&mut [f64]; O],
         params: &[f64],
     ) -> f64 {
-        // (Every method's signature has at most 8 input and 4 output slices.)
-        const { assert!(I <= 8 && O <= 4) };
+        // (Every method's signature has at most 9 input and 4 output slices.)
+        const { assert!(I <= 9 && O <= 4) };
         let mut ins = [core::ptr::null::<f64>(); I];
         let mut outs = [core::ptr::null_mut::<f64>(); O];
         let mut short = params.len() < self.params as usize;
@@ -268,7 +268,7 @@ impl Compiled {
     }
 
     /// Program `k`'s entry point (`program` is the program it was compiled from). A method's
-    /// signature has at most 8 input and 4 output slices.
+    /// signature has at most 9 input and 4 output slices.
     pub(crate) fn entry(&self, k: usize, program: &Program) -> Entry {
         let len = |v: &[usize], k: usize| v.get(k).map_or(0, |&n| n as u32);
         Entry {

@@ -106,7 +106,7 @@ struct Field {
 
 /// The methods of [`Ocp`] and [`QuadraticModel`] a model evaluates, in the order of
 /// the model's programs.
-const METHODS: [&str; 23] = [
+const METHODS: [&str; 24] = [
     "f",
     "l_grad",
     "phi_x",
@@ -129,9 +129,11 @@ const METHODS: [&str; 23] = [
     "f_u",
     "phi_xx",
     "l_hessians",
-    // (Not a schedule of the analysis: f_cached's program with the Euler step, see
-    // `Program::euler_step`.)
+    // (Not schedules of the analysis: f_cached's program with the Euler step, and
+    // h_grad_cached's with inequalities_vjp's and the Euler costate step, see
+    // `Program::euler_step` and `Program::costate_step`.)
     "euler_cached",
+    "costate_euler_cached",
 ];
 
 /// Indices into [`METHODS`].
@@ -161,6 +163,7 @@ enum M {
     PhiXx,
     LHessians,
     EulerCached,
+    CostateEulerCached,
 }
 
 /// A run-time model's signal function: writes w(t) into its slice.
@@ -331,6 +334,8 @@ impl Model {
             .collect();
         // f_cached's slices: x, u, w, time; xdot, cache.
         programs[M::EulerCached as usize] = programs[M::FCached as usize].euler_step(0, 0);
+        programs[M::CostateEulerCached as usize] =
+            programs[M::HGradCached as usize].costate_step(&programs[M::InequalitiesVjp as usize]);
         let declare = |b: &Bound| {
             let program = Program::new(&bound_method(b), &param);
             let at = |id| program_operand(b, id, &param);
@@ -763,6 +768,33 @@ impl Ocp for Model {
             t,
             [x, u, w, time, &dt],
             [x_next, cache]
+        );
+    }
+
+    #[inline(always)]
+    fn costate_euler_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        lambda_next: &[f64],
+        mu: &[f64],
+        cache: &[f64],
+        nu: &[f64],
+        dtau: f64,
+        _gx: &mut [f64],
+        out_u: &mut [f64],
+        lambda: &mut [f64],
+    ) {
+        let dtau = [dtau];
+        run!(
+            self,
+            M::CostateEulerCached,
+            t,
+            [x, u, w, time, lambda_next, mu, cache, nu, &dtau],
+            [out_u, lambda]
         );
     }
 

@@ -256,6 +256,88 @@ impl Program {
         p
     }
 
+    /// The Euler costate step of `h_grad` (this program, `h_grad_cached`'s: inputs x, u, w,
+    /// time, λ, μ, cache; outputs H_x, H_u added to) and `vjp` (`inequalities_vjp`'s: inputs
+    /// x, u, w, ν; outputs z_xᵀν, z_uᵀν added to), as one program: inputs x, u, w, time,
+    /// λᵢ₊₁, μ, cache, ν and the step Δτ (one value); outputs `out_u` set to (0 + H_u) + z_uᵀν
+    /// and λᵢ = λᵢ₊₁ + Δτ·g, where g = (0 + H_x) + z_xᵀν, entry by entry. Its sums are the
+    /// stage loop's from zero-filled outputs with the two methods called in turn, so it gives
+    /// their bits; g itself is never stored.
+    pub(crate) fn costate_step(&self, vjp: &Program) -> Program {
+        let mut p = self.clone();
+        let nx = p.output_lens[0];
+        let dtau = Operand::Input { slot: 8, index: 0 };
+        p.input_lens
+            .extend([vjp.input_lens.get(3).copied().unwrap_or(0), 1]);
+        // vjp's temporaries after this program's, its inputs x, u, w, ν at slots 0, 1, 2, 7.
+        let shift = p.temps;
+        let moved = |o: Operand| match o {
+            Operand::Temp(k) => Operand::Temp(k + shift),
+            Operand::Input { slot: 3, index } => Operand::Input { slot: 7, index },
+            o => o,
+        };
+        let base = p.operands.len();
+        p.operands.extend(vjp.operands.iter().map(|&o| moved(o)));
+        p.insts.extend(vjp.insts.iter().map(|inst| Inst {
+            dst: inst.dst + shift,
+            code: match inst.code {
+                Code::SinCos { cos } => Code::SinCos { cos: cos + shift },
+                c => c,
+            },
+            args: inst.args.start + base..inst.args.end + base,
+        }));
+        p.temps += vjp.temps;
+        p.params = p.params.max(vjp.params);
+        // g entry by entry as the two programs' stores form it in turn from zeros; their
+        // stores to out_u as they are.
+        let mut g = vec![Operand::Const(0.0); nx];
+        let mut out_u = vec![Operand::Const(0.0); p.output_lens[1]];
+        let ours = self.stores.iter().map(|s| (*s, s.value));
+        let theirs = vjp.stores.iter().map(|s| (*s, moved(s.value)));
+        for (s, value) in ours.chain(theirs) {
+            let sum = if s.slot == 0 { &mut g } else { &mut out_u };
+            sum[s.index] = match s.add {
+                true => p.push(Code::Add, &[sum[s.index], value]),
+                false => value,
+            };
+        }
+        // λᵢ first: it is the recursion's critical path (the next stage's λᵢ₊₁), and the code
+        // computes each value where it is first stored.
+        p.stores.clear();
+        for (index, g) in g.into_iter().enumerate() {
+            let step = p.push(Code::Mul { neg: false }, &[dtau, g]);
+            let lam = Operand::Input { slot: 4, index };
+            let value = p.push(Code::Add, &[lam, step]);
+            p.stores.push(Store {
+                slot: 1,
+                index,
+                value,
+                add: false,
+            });
+        }
+        p.stores.extend(out_u.into_iter().enumerate().map(|(index, value)| Store {
+            slot: 0,
+            index,
+            value,
+            add: false,
+        }));
+        p.output_lens = vec![p.output_lens[1], nx];
+        p
+    }
+
+    /// Appends the step `code` of `args` into a new temporary, which it returns.
+    fn push(&mut self, code: Code, args: &[Operand]) -> Operand {
+        let start = self.operands.len();
+        self.operands.extend_from_slice(args);
+        self.insts.push(Inst {
+            dst: self.temps,
+            code,
+            args: start..start + args.len(),
+        });
+        self.temps += 1;
+        Operand::Temp(self.temps - 1)
+    }
+
     /// Runs the program: the inputs and outputs in signature order (each at least its
     /// method's length), the parameters, and `temps` (at least [`temps`](Self::temps) values);
     /// returns the value of a scalar method (0 for one that writes slices).
