@@ -14,7 +14,8 @@ use std::collections::HashMap;
 use cgmres_symbolic::Func;
 use cranelift_codegen::ir::condcodes::FloatCC;
 use cranelift_codegen::ir::{
-    types, AbiParam, InstBuilder, MemFlagsData, StackSlotData, StackSlotKind, UserFuncName, Value,
+    types, AbiParam, InstBuilder, MemFlagsData, Opcode, StackSlotData, StackSlotKind, UserFuncName,
+    Value, ValueDef,
 };
 use cranelift_codegen::settings::{self, Configurable};
 use cranelift_codegen::Context;
@@ -417,7 +418,10 @@ fn define(
             let v = match inst.code {
                 Code::Add => add(&mut b, &vals, &negated),
                 Code::Mul { neg } => {
-                    let p = fold(&mut b, &vals, 1.0, |b, x, y| b.ins().fmul(x, y));
+                    let p = fold(&mut b, &vals, 1.0, |b, x, y| {
+                        let (x, y) = constant_last(b, x, y);
+                        b.ins().fmul(x, y)
+                    });
                     if neg {
                         let v = b.ins().fneg(p);
                         negated.insert(v, p);
@@ -542,7 +546,7 @@ fn inline_sin_cos(
     let lin = |b: &mut FunctionBuilder, a: f64, z: Value, c: f64| {
         let (a, c) = (k(b, a), k(b, c));
         let zc = b.ins().fmul(z, c);
-        b.ins().fadd(a, zc)
+        b.ins().fadd(zc, a)
     };
     // p + q·r.
     let madd = |b: &mut FunctionBuilder, p: Value, q: Value, r: Value| {
@@ -576,7 +580,7 @@ fn inline_sin_cos(
         let q = madd(b, lo, z2, hi);
         let pc = madd(b, p, z4, q);
         let half = k(b, 0.5);
-        let hz = b.ins().fmul(half, z);
+        let hz = b.ins().fmul(z, half);
         let w = b.ins().fsub(one, hz);
         let e = b.ins().fsub(one, w);
         let e = b.ins().fsub(e, hz);
@@ -608,9 +612,27 @@ fn add(b: &mut FunctionBuilder, vals: &[Value], negated: &HashMap<Value, Value>)
         match (negated.get(&acc), negated.get(&v)) {
             (_, Some(&w)) => b.ins().fsub(acc, w),
             (Some(&w), None) => b.ins().fsub(v, w),
-            (None, None) => b.ins().fadd(acc, v),
+            (None, None) => {
+                let (acc, v) = constant_last(b, acc, v);
+                b.ins().fadd(acc, v)
+            }
         }
     })
+}
+
+/// The operands of a commutative operation with a constant second: x86 reads a constant from
+/// memory as the second operand only, and otherwise builds it in a register (two instructions).
+/// The result is the same bits (addition and multiplication commute in IEEE arithmetic).
+fn constant_last(b: &FunctionBuilder, x: Value, y: Value) -> (Value, Value) {
+    let constant = |v: Value| match b.func.dfg.value_def(v) {
+        ValueDef::Result(inst, _) => b.func.dfg.insts[inst].opcode() == Opcode::F64const,
+        _ => false,
+    };
+    if constant(x) && !constant(y) {
+        (y, x)
+    } else {
+        (x, y)
+    }
 }
 
 /// `vals` combined left to right by `op` (`empty` for none).

@@ -315,12 +315,13 @@ impl Program {
                 add: false,
             });
         }
-        p.stores.extend(out_u.into_iter().enumerate().map(|(index, value)| Store {
-            slot: 0,
-            index,
-            value,
-            add: false,
-        }));
+        p.stores
+            .extend(out_u.into_iter().enumerate().map(|(index, value)| Store {
+                slot: 0,
+                index,
+                value,
+                add: false,
+            }));
         p.output_lens = vec![p.output_lens[1], nx];
         p
     }
