@@ -9,6 +9,10 @@
 //!
 //! The warm-up (1000 updates, as in the benchmark) is the same with `--updates 0`; the
 //! difference between two runs divided by the count is the cost of one call.
+//!
+//! `--batches N` times N batches of 20 updates in the process instead, and prints the
+//! minimum, the 10th percentile and the median time per update in µs: what
+//! `scripts/alternate-times.py --batches` compares between builds.
 
 use std::hint::black_box;
 
@@ -58,6 +62,11 @@ struct Args {
     /// Single-shooting residual evaluations at the warmed solution instead (the benchmark's F).
     #[arg(long, default_value_t = 0)]
     residuals: usize,
+    /// Batches of 20 updates to time after the warm-up (each restarted from the warmed
+    /// solution as the updates are): prints the minimum, the 10th percentile and the median
+    /// time per update, in µs.
+    #[arg(long, default_value_t = 0)]
+    batches: usize,
     /// With `Settings::precondition_dummies` on.
     #[arg(long)]
     precondition: bool,
@@ -67,8 +76,8 @@ struct Args {
     defaults: bool,
 }
 
-/// After the warm-up: `updates` updates from t0, then `residuals` evaluations of F at the
-/// solution reached.
+/// After the warm-up: `updates` updates from t0, then `batches` timed batches, then
+/// `residuals` evaluations of F at the solution reached.
 fn run<C: Solver + Clone, O: Ocp + Clone>(mut solver: C, ocp: O, x: &[f64], t0: f64, args: &Args) {
     let settings = *solver.settings();
     let dt = settings.sampling_time;
@@ -84,6 +93,25 @@ fn run<C: Solver + Clone, O: Ocp + Clone>(mut solver: C, ocp: O, x: &[f64], t0: 
             solver = warmed.clone();
         }
         black_box(solver.update(t0 + (k % 500) as f64 * dt, x).unwrap());
+    }
+    if args.batches > 0 {
+        const BATCH: usize = 20;
+        // 25 batches are the 500 updates after which the updates above restart.
+        let mut per = Vec::with_capacity(args.batches);
+        for b in 0..args.batches {
+            if b % 25 == 0 {
+                solver = warmed.clone();
+            }
+            let start = std::time::Instant::now();
+            for k in 0..BATCH {
+                let t = t0 + ((b % 25) * BATCH + k) as f64 * dt;
+                black_box(solver.update(t, x).unwrap());
+            }
+            per.push(start.elapsed().as_secs_f64() / BATCH as f64 * 1e6);
+        }
+        per.sort_by(f64::total_cmp);
+        let n = per.len();
+        println!("{:.3} {:.3} {:.3}", per[0], per[n / 10], per[n / 2]);
     }
     if args.residuals > 0 {
         let mut reference = SingleShooting::new(ocp, settings).unwrap();

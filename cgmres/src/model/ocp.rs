@@ -27,9 +27,10 @@ use crate::model::inequality::{Inequality, StageMethods};
 ///   gradient can be accumulated from its parts without temporaries).
 /// - Evaluators do not fail: non-finite results are caught by the solver.
 ///
-/// The hidden items (`NCACHE`, `NTIME`, `STAGE_METHODS`, `OUT_OF_LINE`, `time_values`, `f_cached`,
-/// `euler_cached`, `h_grad_cached`, `costate_euler_cached`, `operation_counts`) are the derive's interface to the solver's stage loop; their defaults
-/// are right for a hand-written model.
+/// The hidden items (`NCACHE`, `NTIME`, `STAGE_METHODS`, `OUT_OF_LINE`, `time_values`,
+/// `f_cached`, `euler_cached`, `h_grad_cached`, `costate_euler_cached`, `operation_counts`) are
+/// the interface of generated models (derived, or read at run time) to the solver's stage loop;
+/// their defaults are right for a hand-written model.
 pub trait Ocp {
     /// The problem's sizes, which the solver reads: by default the constants below. A model
     /// whose sizes are known only when it is built (a model read at run time) leaves the
@@ -235,49 +236,14 @@ pub trait Ocp {
     const STAGE_METHODS: Option<StageMethods> = None;
 
     /// Whether the methods are calls the optimiser cannot see into (a model compiled at run
-    /// time): their outputs are then in memory, stored one value at a time. The stage loop reads
-    /// what it combines straight after such a call one value at a time as well,
-    /// since a vector load of values stored singly waits for the stores to drain rather than
-    /// taking them from the store buffer. False (the default) for a model the compiler inlines.
+    /// time): their outputs are then in memory, stored one value at a time. The stage loop
+    /// reads what it combines straight after such a call one value at a time as well, since a
+    /// vector load of values stored singly waits for the stores to drain rather than taking
+    /// them from the store buffer; and it takes [`euler_cached`](Ocp::euler_cached) and
+    /// [`costate_euler_cached`](Ocp::costate_euler_cached), which such a model forms in its own
+    /// code. False (the default) for a model the compiler inlines.
     #[doc(hidden)]
     const OUT_OF_LINE: bool = false;
-
-    /// The Euler costate step at the point of [`h_grad_cached`](Ocp::h_grad_cached), with the
-    /// inequalities' weights `nu`: sets `out_u` to H_u + z_uᵀν and
-    /// `lambda = lambda_next + dtau·g` where g = H_x + z_xᵀν (each summed from zeros, the two
-    /// methods in turn; g in `gx`). The stage loop takes it for an
-    /// [`OUT_OF_LINE`](Ocp::OUT_OF_LINE) model, which forms the step in its own code without
-    /// storing g; for any other model it is the two calls and the step.
-    #[doc(hidden)]
-    #[allow(clippy::too_many_arguments)]
-    fn costate_euler_cached(
-        &self,
-        t: f64,
-        x: &[f64],
-        u: &[f64],
-        w: &[f64],
-        time: &[f64],
-        lambda_next: &[f64],
-        mu: &[f64],
-        cache: &[f64],
-        nu: &[f64],
-        dtau: f64,
-        gx: &mut [f64],
-        out_u: &mut [f64],
-        lambda: &mut [f64],
-    ) {
-        let nx = self.dims().nx;
-        let gx = &mut gx[..nx];
-        gx.fill(0.0);
-        out_u[..self.dims().nu].fill(0.0);
-        self.h_grad_cached(t, x, u, w, time, lambda_next, mu, cache, gx, out_u);
-        if self.dims().ni > 0 {
-            self.inequalities_vjp(t, x, u, w, nu, gx, out_u);
-        }
-        for j in 0..nx {
-            lambda[j] = lambda_next[j] + dtau * stored::<Self>(&gx[j]);
-        }
-    }
 
     /// The arithmetic operations of each generated method (a call of a special function counts
     /// one); empty for hand-written models.
@@ -359,6 +325,43 @@ pub trait Ocp {
     ) {
         let _ = (time, cache);
         self.h_grad(t, x, u, w, lambda, mu, out_x, out_u);
+    }
+
+    /// The Euler costate step at the point of [`h_grad_cached`](Ocp::h_grad_cached), with the
+    /// inequalities' weights `nu`: sets `out_u` to H_u + z_uᵀν and
+    /// `lambda = lambda_next + dtau·g` where g = H_x + z_xᵀν (each summed from zeros, the two
+    /// methods in turn; g in `gx`). The stage loop takes it for an
+    /// [`OUT_OF_LINE`](Ocp::OUT_OF_LINE) model, which forms the step in its own code without
+    /// storing g; for any other model it is the two calls and the step.
+    #[doc(hidden)]
+    #[allow(clippy::too_many_arguments)]
+    fn costate_euler_cached(
+        &self,
+        t: f64,
+        x: &[f64],
+        u: &[f64],
+        w: &[f64],
+        time: &[f64],
+        lambda_next: &[f64],
+        mu: &[f64],
+        cache: &[f64],
+        nu: &[f64],
+        dtau: f64,
+        gx: &mut [f64],
+        out_u: &mut [f64],
+        lambda: &mut [f64],
+    ) {
+        let nx = self.dims().nx;
+        let gx = &mut gx[..nx];
+        gx.fill(0.0);
+        out_u[..self.dims().nu].fill(0.0);
+        self.h_grad_cached(t, x, u, w, time, lambda_next, mu, cache, gx, out_u);
+        if self.dims().ni > 0 {
+            self.inequalities_vjp(t, x, u, w, nu, gx, out_u);
+        }
+        for j in 0..nx {
+            lambda[j] = lambda_next[j] + dtau * stored::<Self>(&gx[j]);
+        }
     }
 }
 

@@ -81,6 +81,11 @@ pub(crate) struct Program {
     pub(crate) output_lens: Vec<usize>,
 }
 
+/// The length of `program`'s output slice `slot` (0 where it has none).
+fn out_len(program: &Program, slot: usize) -> usize {
+    program.output_lens.get(slot).copied().unwrap_or(0)
+}
+
 impl Program {
     /// The program of a method of the plan; `param` gives the index of a field's element.
     pub(crate) fn new(method: &Method, param: &dyn Fn(usize, Option<usize>) -> usize) -> Self {
@@ -221,7 +226,7 @@ impl Program {
             index: 0,
         };
         p.input_lens.push(1);
-        let n = p.output_lens[xdot];
+        let n = out_len(&p, xdot);
         let mut value = vec![Operand::Const(f64::NAN); n];
         p.stores.retain(|s| {
             if s.slot == xdot && !s.add {
@@ -265,7 +270,8 @@ impl Program {
     /// their bits; g itself is never stored.
     pub(crate) fn costate_step(&self, vjp: &Program) -> Program {
         let mut p = self.clone();
-        let nx = p.output_lens[0];
+        // (h_grad_cached's outputs: H_x, H_u.)
+        let (nx, nu) = (out_len(&p, 0), out_len(&p, 1));
         let dtau = Operand::Input { slot: 8, index: 0 };
         p.input_lens
             .extend([vjp.input_lens.get(3).copied().unwrap_or(0), 1]);
@@ -291,7 +297,7 @@ impl Program {
         // g entry by entry as the two programs' stores form it in turn from zeros; their
         // stores to out_u as they are.
         let mut g = vec![Operand::Const(0.0); nx];
-        let mut out_u = vec![Operand::Const(0.0); p.output_lens[1]];
+        let mut out_u = vec![Operand::Const(0.0); nu];
         let ours = self.stores.iter().map(|s| (*s, s.value));
         let theirs = vjp.stores.iter().map(|s| (*s, moved(s.value)));
         for (s, value) in ours.chain(theirs) {
@@ -322,7 +328,7 @@ impl Program {
                 value,
                 add: false,
             }));
-        p.output_lens = vec![p.output_lens[1], nx];
+        p.output_lens = vec![nu, nx];
         p
     }
 
