@@ -162,7 +162,6 @@ fn zero_filled(program: &Program) -> Vec<bool> {
         .collect()
 }
 
-/// Whether `v` is the constant +0.0 (bit for bit: −0.0 is stored as it is).
 /// For each store of `program`, whether it is the only store to its entry.
 fn stored_once(program: &Program) -> Vec<bool> {
     let mut count: HashMap<(usize, usize), usize> = HashMap::new();
@@ -176,6 +175,7 @@ fn stored_once(program: &Program) -> Vec<bool> {
         .collect()
 }
 
+/// Whether `v` is the constant +0.0 (bit for bit: −0.0 is stored as it is).
 fn is_zero(v: Operand) -> bool {
     matches!(v, Operand::Const(c) if c.to_bits() == 0)
 }
@@ -490,15 +490,11 @@ fn define(
             let base = slice(&mut b, true, s.slot)?;
             let at = offset(s.index)?;
             let value = if s.add {
-                // An entry this program stores once, in a slice it does not zero-fill, is not
-                // written before this load: the load may then move to where the sum is formed
-                // rather than stay above every computation before it (which kept the old value
-                // live across them).
-                let load_flags = if once && !filled[s.slot] {
-                    fixed
-                } else {
-                    flags
-                };
+                // An entry this program stores once is not written before this load (a
+                // zero-filled slice is never added to): the load may then move to where the
+                // sum is formed rather than stay above every computation before it (which kept
+                // the old value live across them).
+                let load_flags = if once { fixed } else { flags };
                 let old = b.ins().load(types::F64, load_flags, base, at);
                 b.ins().fadd(value, old)
             } else {

@@ -235,26 +235,12 @@ impl Program {
             s.slot != xdot
         });
         for (index, f) in value.into_iter().enumerate() {
-            let (step, next) = (p.temps, p.temps + 1);
-            let start = p.operands.len();
-            p.operands.extend([dt, f]);
-            p.insts.push(Inst {
-                dst: step,
-                code: Code::Mul { neg: false },
-                args: start..start + 2,
-            });
-            p.operands
-                .extend([Operand::Input { slot: x, index }, Operand::Temp(step)]);
-            p.insts.push(Inst {
-                dst: next,
-                code: Code::Add,
-                args: start + 2..start + 4,
-            });
-            p.temps += 2;
+            let step = p.push(Code::Mul { neg: false }, &[dt, f]);
+            let value = p.push(Code::Add, &[Operand::Input { slot: x, index }, step]);
             p.stores.push(Store {
                 slot: xdot,
                 index,
-                value: Operand::Temp(next),
+                value,
                 add: false,
             });
         }
